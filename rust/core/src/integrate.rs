@@ -1,0 +1,251 @@
+//! Integrators. Each one moves the state through `System::displace`, so the
+//! history of every contact follows the integrator's own path.
+
+use crate::error::{CoreError, Result};
+use crate::laws::ContactLaw;
+use crate::system::System;
+
+/// Fraction of the stability limit 2 / omega_max used by default.
+pub const DYNAMICS_DT_FRACTION: f64 = 0.05;
+pub const FIRE_DT_FRACTION: f64 = 0.1;
+
+/// A step that moves a particle by more than this fraction of the smallest
+/// radius means the time step is far too large: stop before NaNs appear.
+const BLOWUP_DISPLACEMENT: f64 = 0.25;
+
+/// Damping rates of the damped dynamics, -m eta v and -I eta_rot omega (SPEC §5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Damping {
+    pub translation: f64,
+    pub rotation: f64,
+}
+
+/// FIRE 2.0 parameters (Guenole et al. 2020, Table 1 defaults).
+#[derive(Clone, Copy, Debug)]
+pub struct FireParams {
+    /// Initial time step; None = FIRE_DT_FRACTION * 2 / omega_max.
+    pub dt: Option<f64>,
+    pub dt_max_factor: f64,
+    pub dt_min_factor: f64,
+    pub n_delay: u64,
+    pub f_inc: f64,
+    pub f_dec: f64,
+    pub alpha0: f64,
+    pub f_alpha: f64,
+    /// Largest displacement of a particle in one step (length units).
+    pub max_step: f64,
+    /// abc-FIRE correction (Echeverri Restrepo & Andric 2023): v /= 1 - (1 - alpha)^k.
+    pub abc: bool,
+    /// Converged when max_i |f_i| < tol.
+    pub tol: f64,
+    pub max_iter: u64,
+}
+
+impl Default for FireParams {
+    fn default() -> Self {
+        Self {
+            dt: None,
+            dt_max_factor: 10.0,
+            dt_min_factor: 0.02,
+            n_delay: 20,
+            f_inc: 1.1,
+            f_dec: 0.5,
+            alpha0: 0.25,
+            f_alpha: 0.99,
+            max_step: 0.05,
+            abc: false,
+            tol: 1e-13,
+            max_iter: 1_000_000,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxReport {
+    pub converged: bool,
+    pub iterations: u64,
+    pub max_force: f64,
+    pub dt: f64,
+}
+
+fn check_positive(field: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(CoreError::invalid(field, format!("must be positive and finite, got {x}")))
+    }
+}
+
+impl<L: ContactLaw> System<L> {
+    /// Default time step: `fraction` of the stability limit 2 / omega_max,
+    /// omega_max bounded from above by Gershgorin's theorem on D. Without any
+    /// contact, the stiffness of a contact at 1% of the smallest radius.
+    pub fn default_dt(&self, fraction: f64) -> f64 {
+        let mut w2 = self.omega_max_squared_bound();
+        if w2 <= 0.0 {
+            let rmin = self.state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            let mmin = self.state.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+            w2 = 4.0 * self.law.normal(0.01 * rmin).1 / mmin;
+        }
+        fraction * 2.0 / w2.sqrt()
+    }
+
+    fn max_translation(dq: &[[f64; 3]]) -> f64 {
+        dq.iter().map(|d| d[0] * d[0] + d[1] * d[1]).fold(0.0, f64::max).sqrt()
+    }
+
+    fn step_guard(&self, step: u64, dq: &[[f64; 3]], dt: f64) -> Result<()> {
+        let rmin = self.state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let moved = Self::max_translation(dq);
+        if !(moved <= BLOWUP_DISPLACEMENT * rmin) {
+            return Err(CoreError::Unstable {
+                step,
+                message: format!(
+                    "a particle moved {moved:.3e} (> {BLOWUP_DISPLACEMENT} x smallest radius) in one step of dt = {dt:.3e}; the time step is too large"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    fn with_step(step: u64, r: Result<()>) -> Result<()> {
+        r.map_err(|e| match e {
+            CoreError::Unstable { message, .. } => CoreError::Unstable { step, message },
+            other => other,
+        })
+    }
+
+    /// Velocity Verlet, Newtonian (damping None) or damped:
+    /// v(t+dt/2) = v + dt/2 (f/m - eta v); q += dt v(t+dt/2);
+    /// v(t+dt) = (v(t+dt/2) + dt/2 f(t+dt)/m) / (1 + eta dt / 2).
+    /// Second order in dt; each linear mode obeys s^2 + eta s + lambda = 0.
+    pub fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()> {
+        check_positive("dt", dt)?;
+        let (et, er) = match damping {
+            None => (0.0, 0.0),
+            Some(d) => {
+                if !(d.translation.is_finite() && d.translation >= 0.0 && d.rotation.is_finite() && d.rotation >= 0.0) {
+                    return Err(CoreError::invalid("eta", "damping rates must be finite and non-negative"));
+                }
+                (d.translation, d.rotation)
+            }
+        };
+        let eta = [et, et, er];
+        let n = self.n();
+        let mut dq = vec![[0.0; 3]; n];
+        for step in 1..=nsteps {
+            for p in 0..n {
+                let w = self.state.inverse_mass(p);
+                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+                for a in 0..3 {
+                    v[a] += 0.5 * dt * (f[a] * w[a] - eta[a] * v[a]);
+                    dq[p][a] = dt * v[a];
+                }
+            }
+            self.step_guard(step, &dq, dt)?;
+            Self::with_step(step, self.displace(&dq, 0.0))?;
+            for p in 0..n {
+                let w = self.state.inverse_mass(p);
+                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+                for a in 0..3 {
+                    v[a] = (v[a] + 0.5 * dt * f[a] * w[a]) / (1.0 + 0.5 * dt * eta[a]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// FIRE 2.0 with semi-implicit Euler steps, to max_i |f_i| < tol.
+    /// Converges on forces (frictional packings have no energy). The history
+    /// follows the real displacements, including the half step back.
+    pub fn fire(&mut self, params: &FireParams) -> Result<RelaxReport> {
+        check_positive("tol", params.tol)?;
+        check_positive("max_step", params.max_step)?;
+        let dt0 = match params.dt {
+            Some(dt) => {
+                check_positive("dt", dt)?;
+                dt
+            }
+            None => self.default_dt(FIRE_DT_FRACTION),
+        };
+        let (dt_max, dt_min) = (params.dt_max_factor * dt0, params.dt_min_factor * dt0);
+        let n = self.n();
+        let mut dt = dt0;
+        let mut alpha = params.alpha0;
+        let mut since_negative: u64 = 0;
+        let mut dq = vec![[0.0; 3]; n];
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        let mut it: u64 = 0;
+        while self.max_force() >= params.tol {
+            if it >= params.max_iter {
+                return Ok(RelaxReport { converged: false, iterations: it, max_force: self.max_force(), dt });
+            }
+            it += 1;
+            // Fixed-order reductions: runs are reproducible.
+            let mut power = 0.0;
+            for (v, f) in self.state.v.iter().zip(&self.forces) {
+                power += v[0] * f[0] + v[1] * f[1] + v[2] * f[2];
+            }
+            if power > 0.0 {
+                since_negative += 1;
+                if since_negative > params.n_delay {
+                    dt = (dt * params.f_inc).min(dt_max);
+                    alpha *= params.f_alpha;
+                }
+            } else {
+                since_negative = 0;
+                if it > params.n_delay {
+                    dt = (dt * params.f_dec).max(dt_min);
+                    alpha = params.alpha0;
+                }
+                // half step back, carrying the history back along the path
+                for (d, v) in dq.iter_mut().zip(&self.state.v) {
+                    *d = [-0.5 * dt * v[0], -0.5 * dt * v[1], -0.5 * dt * v[2]];
+                }
+                Self::with_step(it, self.displace(&dq, 0.0))?;
+                for v in self.state.v.iter_mut() {
+                    *v = [0.0; 3];
+                }
+            }
+            // semi-implicit Euler: kick, mix, drift
+            for p in 0..n {
+                let w = self.state.inverse_mass(p);
+                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+                for a in 0..3 {
+                    v[a] += dt * f[a] * w[a];
+                }
+            }
+            let (mut vv, mut ff) = (0.0, 0.0);
+            for (v, f) in self.state.v.iter().zip(&self.forces) {
+                vv += v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                ff += f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+            }
+            let mut c_v = 1.0 - alpha;
+            let mut c_f = if ff > 0.0 { alpha * (vv / ff).sqrt() } else { 0.0 };
+            if params.abc {
+                let k = since_negative.max(1).min(i32::MAX as u64) as i32;
+                let abc = 1.0 - (1.0 - alpha).powi(k);
+                c_v /= abc;
+                c_f /= abc;
+            }
+            let mut vmax2: f64 = 0.0;
+            for (v, f) in self.state.v.iter_mut().zip(&self.forces) {
+                for a in 0..3 {
+                    v[a] = c_v * v[a] + c_f * f[a];
+                }
+                vmax2 = vmax2.max(v[0] * v[0] + v[1] * v[1]);
+            }
+            let step_dt = if dt * vmax2.sqrt() > params.max_step { params.max_step / vmax2.sqrt() } else { dt };
+            for (d, v) in dq.iter_mut().zip(&self.state.v) {
+                *d = [step_dt * v[0], step_dt * v[1], step_dt * v[2]];
+            }
+            Self::with_step(it, self.displace(&dq, 0.0))?;
+        }
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        Ok(RelaxReport { converged: true, iterations: it, max_force: self.max_force(), dt })
+    }
+}

@@ -1,0 +1,297 @@
+//! Contact laws (SPEC §3), one trait per sub-model kind. The force kernel and
+//! the Jacobian are generic over [`ContactLaw`], so every combination is
+//! compiled into its own loop: a frictionless scene carries a zero-sized
+//! history and never evaluates a tangential force or a torque.
+//!
+//! Adding a law: implement [`NormalLaw`], [`TangentialStiffness`] or
+//! [`FrictionLaw`] here, add it to `model.rs`, and give it a test.
+
+/// Normal force magnitude |F_n|(delta) on a contact of overlap delta > 0.
+pub trait NormalLaw: Copy + Send + Sync + 'static {
+    /// (|F_n|, d|F_n|/d delta).
+    fn force(&self, delta: f64) -> (f64, f64);
+    /// Elastic energy stored at overlap delta (integral of |F_n|).
+    fn energy(&self, delta: f64) -> f64;
+}
+
+/// Hertz: |F_n| = k_n delta^(3/2).
+#[derive(Clone, Copy, Debug)]
+pub struct Hertz {
+    pub kn: f64,
+}
+
+impl NormalLaw for Hertz {
+    #[inline(always)]
+    fn force(&self, delta: f64) -> (f64, f64) {
+        let s = delta.sqrt();
+        (self.kn * delta * s, 1.5 * self.kn * s)
+    }
+    fn energy(&self, delta: f64) -> f64 {
+        0.4 * self.kn * delta * delta * delta.sqrt()
+    }
+}
+
+/// Harmonic: |F_n| = k_n delta.
+#[derive(Clone, Copy, Debug)]
+pub struct Harmonic {
+    pub kn: f64,
+}
+
+impl NormalLaw for Harmonic {
+    #[inline(always)]
+    fn force(&self, delta: f64) -> (f64, f64) {
+        (self.kn * delta, self.kn)
+    }
+    fn energy(&self, delta: f64) -> f64 {
+        0.5 * self.kn * delta * delta
+    }
+}
+
+/// Tangential stiffness h(delta) multiplying the history tau.
+pub trait TangentialStiffness: Copy + Send + Sync + 'static {
+    /// (h, dh/d delta).
+    fn stiffness(&self, delta: f64) -> (f64, f64);
+}
+
+/// Mindlin: h = k_t delta^(1/2).
+#[derive(Clone, Copy, Debug)]
+pub struct Mindlin {
+    pub kt: f64,
+}
+
+impl TangentialStiffness for Mindlin {
+    #[inline(always)]
+    fn stiffness(&self, delta: f64) -> (f64, f64) {
+        let s = delta.sqrt();
+        (self.kt * s, 0.5 * self.kt / s)
+    }
+}
+
+/// Constant tangential stiffness h = k_t (harmonic tangential spring, paper §VIII).
+#[derive(Clone, Copy, Debug)]
+pub struct ConstantStiffness {
+    pub kt: f64,
+}
+
+impl TangentialStiffness for ConstantStiffness {
+    #[inline(always)]
+    fn stiffness(&self, _delta: f64) -> (f64, f64) {
+        (self.kt, 0.0)
+    }
+}
+
+/// The tangential law below the Coulomb cap (|tau| < t*), as
+/// F_t = ft e with ft = -h tau g(s), s = |tau| / t*.
+/// Above the cap every law saturates at |F_t| = mu |F_n| (done in [`Frictional`]).
+pub trait FrictionLaw: Copy + Send + Sync + 'static {
+    /// (ft, d ft / d tau, d ft / d delta) for 0 <= |tau| < t*, given the
+    /// stiffness h, dh/d delta, the threshold t* and dt*/d delta.
+    fn elastic(&self, tau: f64, h: f64, dh: f64, tstar: f64, dtstar: f64) -> (f64, f64, f64);
+}
+
+/// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
+/// continuous at s = 1 where dF_t/dtau = 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Smooth;
+
+impl FrictionLaw for Smooth {
+    #[inline(always)]
+    fn elastic(&self, tau: f64, h: f64, dh: f64, tstar: f64, dtstar: f64) -> (f64, f64, f64) {
+        if tau == 0.0 {
+            // s = 0 exactly; never form 0 / t* with t* possibly tiny.
+            return (0.0, -h, 0.0);
+        }
+        let s = tau.abs() / tstar; // t* > |tau| > 0 here
+        let g = 1.0 + s - s * s;
+        let ft = -h * tau * g;
+        let dft_dtau = -h * (1.0 + 2.0 * s - 3.0 * s * s);
+        // ds/d delta = -s t*'/t*;  d ft/d delta = -h' tau g - h tau g'(s) ds/d delta
+        let ds = -s * dtstar / tstar;
+        let dft_ddelta = -dh * tau * g - h * tau * (1.0 - 2.0 * s) * ds;
+        (ft, dft_dtau, dft_ddelta)
+    }
+}
+
+/// Cundall-Strack: a linear spring capped at mu |F_n| (g = 1 below the cap).
+#[derive(Clone, Copy, Debug)]
+pub struct Abrupt;
+
+impl FrictionLaw for Abrupt {
+    #[inline(always)]
+    fn elastic(&self, tau: f64, h: f64, dh: f64, _tstar: f64, _dtstar: f64) -> (f64, f64, f64) {
+        (-h * tau, -h, -dh * tau)
+    }
+}
+
+/// The tangential response of one contact and its derivatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tangential {
+    /// Signed tangential force along e on particle i (F_t = ft e).
+    pub ft: f64,
+    pub dft_dtau: f64,
+    pub dft_ddelta: f64,
+    /// Coulomb threshold t* = mu |F_n| / h.
+    pub tstar: f64,
+    /// |tau| >= t*: the contact is at the Coulomb threshold.
+    pub sliding: bool,
+}
+
+/// Per-contact history of a frictional contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Slip {
+    /// Tangential displacement of i relative to j at the contact point (SPEC §3).
+    pub tau: f64,
+    /// The pair was in contact at the last evaluation (so tau is advanced,
+    /// not created).
+    pub touching: bool,
+}
+
+/// A complete contact model: the one type the kernels are generic over.
+pub trait ContactLaw: Copy + Send + Sync + 'static {
+    /// false: no history is stored, no torque is computed.
+    const FRICTIONAL: bool;
+    /// Per-pair history: [`Slip`] or `()` (zero-sized: frictionless scenes store nothing).
+    type History: Copy + Default + Send + Sync + std::fmt::Debug + 'static;
+
+    fn normal(&self, delta: f64) -> (f64, f64);
+    fn normal_energy(&self, delta: f64) -> f64;
+
+    /// Advance the history of a contact of overlap delta by the kinematic
+    /// increment `dtau` (a contact not touching before is born with tau = 0),
+    /// truncate it on slip, and return the tangential response. `None`: no
+    /// motion since the last evaluation (only births happen).
+    fn advance(&self, delta: f64, fnorm: f64, dfn: f64, hist: &mut Self::History, dtau: Option<f64>) -> Tangential;
+    /// The tangential response at the stored history (no update).
+    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Self::History) -> Tangential;
+    /// The pair separated: forget the history.
+    fn open(hist: &mut Self::History);
+    fn tau(hist: &Self::History) -> f64;
+    fn touching(hist: &Self::History) -> bool;
+    fn set_tau(hist: &mut Self::History, tau: f64);
+    /// Friction coefficient (0 for frictionless scenes).
+    fn mu(&self) -> f64;
+}
+
+/// Frictionless contacts with normal law `N`.
+#[derive(Clone, Copy, Debug)]
+pub struct Frictionless<N: NormalLaw> {
+    pub normal: N,
+}
+
+impl<N: NormalLaw> ContactLaw for Frictionless<N> {
+    const FRICTIONAL: bool = false;
+    type History = ();
+
+    #[inline(always)]
+    fn normal(&self, delta: f64) -> (f64, f64) {
+        self.normal.force(delta)
+    }
+    fn normal_energy(&self, delta: f64) -> f64 {
+        self.normal.energy(delta)
+    }
+    #[inline(always)]
+    fn advance(&self, _: f64, _: f64, _: f64, _: &mut (), _: Option<f64>) -> Tangential {
+        Tangential::default()
+    }
+    #[inline(always)]
+    fn response(&self, _: f64, _: f64, _: f64, _: &()) -> Tangential {
+        Tangential::default()
+    }
+    #[inline(always)]
+    fn open(_: &mut ()) {}
+    fn tau(_: &()) -> f64 {
+        0.0
+    }
+    fn touching(_: &()) -> bool {
+        false
+    }
+    fn set_tau(_: &mut (), _: f64) {}
+    fn mu(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Frictional contacts: normal law `N`, tangential stiffness `S`, friction law `F`.
+#[derive(Clone, Copy, Debug)]
+pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> {
+    pub normal: N,
+    pub stiffness: S,
+    pub friction: F,
+    pub mu: f64,
+    /// Truncate the history to |tau| = t* while sliding (SPEC §3 default).
+    pub truncate: bool,
+}
+
+impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
+    #[inline(always)]
+    fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64) -> Tangential {
+        let (h, dh) = self.stiffness.stiffness(delta);
+        // t* = mu |F_n| / h, and its derivative written without 0/0 as delta -> 0.
+        let fn_over_h = fnorm / h;
+        let tstar = self.mu * fn_over_h;
+        let dtstar = self.mu * (dfn / h - fn_over_h * (dh / h));
+        if tau != 0.0 && tau.abs() >= tstar {
+            // Saturated: F_t = -mu |F_n| sign(tau) e, independent of tau.
+            let sgn = tau.signum();
+            Tangential {
+                ft: -sgn * self.mu * fnorm,
+                dft_dtau: 0.0,
+                dft_ddelta: -sgn * self.mu * dfn,
+                tstar,
+                sliding: true,
+            }
+        } else {
+            let (ft, dft_dtau, dft_ddelta) = self.friction.elastic(tau, h, dh, tstar, dtstar);
+            Tangential { ft, dft_dtau, dft_ddelta, tstar, sliding: false }
+        }
+    }
+}
+
+impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Frictional<N, S, F> {
+    const FRICTIONAL: bool = true;
+    type History = Slip;
+
+    #[inline(always)]
+    fn normal(&self, delta: f64) -> (f64, f64) {
+        self.normal.force(delta)
+    }
+    fn normal_energy(&self, delta: f64) -> f64 {
+        self.normal.energy(delta)
+    }
+    #[inline(always)]
+    fn advance(&self, delta: f64, fnorm: f64, dfn: f64, hist: &mut Slip, dtau: Option<f64>) -> Tangential {
+        if !hist.touching {
+            *hist = Slip { tau: 0.0, touching: true };
+        } else if let Some(d) = dtau {
+            hist.tau += d;
+        } else {
+            return self.evaluate(delta, fnorm, dfn, hist.tau);
+        }
+        let t = self.evaluate(delta, fnorm, dfn, hist.tau);
+        if self.truncate && t.sliding {
+            // Coulomb slip: keep |tau| = t*, so that a reversal unloads at once.
+            hist.tau = t.tstar.copysign(hist.tau);
+        }
+        t
+    }
+    #[inline(always)]
+    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Slip) -> Tangential {
+        self.evaluate(delta, fnorm, dfn, if hist.touching { hist.tau } else { 0.0 })
+    }
+    #[inline(always)]
+    fn open(hist: &mut Slip) {
+        *hist = Slip::default();
+    }
+    fn tau(hist: &Slip) -> f64 {
+        hist.tau
+    }
+    fn touching(hist: &Slip) -> bool {
+        hist.touching
+    }
+    fn set_tau(hist: &mut Slip, tau: f64) {
+        *hist = Slip { tau, touching: true };
+    }
+    fn mu(&self) -> f64 {
+        self.mu
+    }
+}

@@ -1,0 +1,396 @@
+//! A packing under one contact law: state, persistent contact list with
+//! history, and the force kernel.
+//!
+//! The candidate list (pairs within sigma_i + sigma_j + skin) is the contact
+//! list: each entry carries the history of its pair, which survives list
+//! rebuilds (merged by pair key), is created at 0 when the pair starts to
+//! overlap and is dropped when the overlap vanishes.
+//!
+//! Forces are evaluated in two passes so that results are bit-identical for
+//! any thread count: (1) per pair, geometry + history update + pair force;
+//! (2) per particle, a sum over its pairs in a fixed order.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::error::{CoreError, Result};
+use crate::geometry::Metric;
+use crate::laws::{ContactLaw, Tangential};
+use crate::neighbors::{candidate_pairs, BuildReference};
+use crate::state::State;
+
+/// Force on particle i of one pair (the force on j is its opposite) and the
+/// signed tangential force ft: the reduced torques are T~_i = T~_j = -ft.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairForce {
+    pub fx: f64,
+    pub fy: f64,
+    pub ft: f64,
+}
+
+/// Geometry of an overlapping pair.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactGeometry {
+    /// Minimum-image r_i - r_j.
+    pub d: [f64; 2],
+    pub r: f64,
+    /// n = d / r; the tangent is e = (-n_y, n_x).
+    pub n: [f64; 2],
+    pub delta: f64,
+    /// Lattice row of the image used (d = r_i - r_j - ny a2 - nx a1).
+    pub ny: f64,
+}
+
+#[inline(always)]
+pub fn contact_geometry(metric: &Metric, qi: &[f64; 3], qj: &[f64; 3], ri: f64, rj: f64) -> Option<ContactGeometry> {
+    let (dx, dy, ny) = metric.min_image(qi[0] - qj[0], qi[1] - qj[1]);
+    let r2 = dx * dx + dy * dy;
+    let s = ri + rj;
+    if r2 >= s * s {
+        return None;
+    }
+    let r = r2.sqrt();
+    let inv = 1.0 / r;
+    Some(ContactGeometry { d: [dx, dy], r, n: [dx * inv, dy * inv], delta: s - r, ny })
+}
+
+/// Motion since the last evaluation: increments of q per particle and of the strain.
+#[derive(Clone, Copy)]
+pub struct Motion<'a> {
+    pub dq: &'a [[f64; 3]],
+    pub dgamma: f64,
+}
+
+/// Chunk size of the parallel passes (large enough to amortize scheduling).
+const CHUNK: usize = 4096;
+
+/// Options that trade speed for accuracy or resources (not physics).
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Verlet skin of the candidate list, in length units.
+    pub skin: f64,
+    /// Worker threads for the force passes (1 = serial).
+    pub threads: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { skin: 0.2, threads: 1 }
+    }
+}
+
+#[derive(Clone)]
+pub struct System<L: ContactLaw> {
+    pub law: L,
+    pub(crate) state: State,
+    pub(crate) pairs: Vec<[u32; 2]>,
+    pub(crate) hist: Vec<L::History>,
+    /// Per particle p, adj[adj_ptr[p]..adj_ptr[p+1]] = 2 * pair + (p is the pair's j).
+    pub(crate) adj_ptr: Vec<u32>,
+    pub(crate) adj: Vec<u32>,
+    reference: BuildReference,
+    options: Options,
+    rc_max: f64,
+    pub(crate) forces: Vec<[f64; 3]>,
+    pub(crate) pair_force: Vec<PairForce>,
+    max_force: f64,
+    pool: Option<Arc<rayon::ThreadPool>>,
+    /// Number of candidate-list builds so far.
+    pub rebuilds: u64,
+}
+
+impl<L: ContactLaw> System<L> {
+    pub fn new(law: L, state: State, options: Options) -> Result<Self> {
+        state.validate()?;
+        if !(options.skin.is_finite() && options.skin >= 0.0) {
+            return Err(CoreError::invalid("skin", "must be a finite non-negative length"));
+        }
+        if options.threads == 0 {
+            return Err(CoreError::invalid("threads", "must be at least 1"));
+        }
+        let rc_max = 2.0 * state.radius.iter().cloned().fold(0.0, f64::max);
+        let mut options = options;
+        // Candidates must stay within half a box so each has one image.
+        options.skin = options.skin.min(0.5 * (0.5 * state.bx.l - rc_max)).max(0.0);
+        let pool = if options.threads > 1 {
+            let p = rayon::ThreadPoolBuilder::new()
+                .num_threads(options.threads)
+                .build()
+                .map_err(|e| CoreError::invalid("threads", e.to_string()))?;
+            Some(Arc::new(p))
+        } else {
+            None
+        };
+        let n = state.n();
+        let mut sys = System {
+            law,
+            state,
+            pairs: Vec::new(),
+            hist: Vec::new(),
+            adj_ptr: vec![0; n + 1],
+            adj: Vec::new(),
+            reference: BuildReference::default(),
+            options,
+            rc_max,
+            forces: vec![[0.0; 3]; n],
+            pair_force: Vec::new(),
+            max_force: 0.0,
+            pool,
+            rebuilds: 0,
+        };
+        sys.rebuild();
+        sys.evaluate(None)?;
+        Ok(sys)
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    pub fn n(&self) -> usize {
+        self.state.n()
+    }
+    pub fn options(&self) -> Options {
+        self.options
+    }
+    /// Generalized forces (F_x, F_y, T / sigma) at the current state.
+    pub fn forces(&self) -> &[[f64; 3]] {
+        &self.forces
+    }
+    /// max_i |f_i| (Euclidean norm of the generalized force of each particle).
+    pub fn max_force(&self) -> f64 {
+        self.max_force
+    }
+    pub fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+    pub fn history(&self) -> &[L::History] {
+        &self.hist
+    }
+
+    /// Rebuild the candidate list, carrying every pair's history over.
+    fn rebuild(&mut self) {
+        let metric = self.state.bx.metric();
+        let new_pairs = candidate_pairs(&self.state.q, &self.state.radius, &metric, self.options.skin);
+        let mut new_hist = vec![L::History::default(); new_pairs.len()];
+        if L::FRICTIONAL {
+            // Both lists are sorted by (i, j): merge.
+            let mut k = 0;
+            for (p, key) in new_pairs.iter().enumerate() {
+                while k < self.pairs.len() && self.pairs[k] < *key {
+                    k += 1;
+                }
+                if k < self.pairs.len() && self.pairs[k] == *key {
+                    new_hist[p] = self.hist[k];
+                }
+            }
+        }
+        self.pairs = new_pairs;
+        self.hist = new_hist;
+        self.pair_force = vec![PairForce::default(); self.pairs.len()];
+        // Per-particle adjacency in pair order: rows come out sorted by partner.
+        let n = self.n();
+        let mut count = vec![0u32; n + 1];
+        for &[i, j] in &self.pairs {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
+        }
+        for p in 0..n {
+            count[p + 1] += count[p];
+        }
+        let mut fill = count.clone();
+        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            adj[fill[i as usize] as usize] = 2 * k as u32;
+            fill[i as usize] += 1;
+            adj[fill[j as usize] as usize] = 2 * k as u32 + 1;
+            fill[j as usize] += 1;
+        }
+        self.adj_ptr = count;
+        self.adj = adj;
+        self.reference = BuildReference::new(&self.state.q, self.state.bx.gamma);
+        self.rebuilds += 1;
+    }
+
+    /// Pass 1 over a range of pairs starting at `offset`.
+    #[inline(never)]
+    fn pair_pass(&self, motion: Option<Motion>, offset: usize, hist: &mut [L::History], out: &mut [PairForce]) {
+        let metric = self.state.bx.metric();
+        let q = &self.state.q;
+        let radius = &self.state.radius;
+        let law = &self.law;
+        for (k, (h, pf)) in hist.iter_mut().zip(out.iter_mut()).enumerate() {
+            let [i, j] = self.pairs[offset + k];
+            let (i, j) = (i as usize, j as usize);
+            let Some(g) = contact_geometry(&metric, &q[i], &q[j], radius[i], radius[j]) else {
+                L::open(h);
+                *pf = PairForce::default();
+                continue;
+            };
+            let (fnorm, dfn) = law.normal(g.delta);
+            let [nx, ny] = g.n;
+            if L::FRICTIONAL {
+                let (ex, ey) = (-ny, nx);
+                let dtau = motion.map(|m| {
+                    let (a, b) = (&m.dq[i], &m.dq[j]);
+                    // relative displacement of the image vector: dr_i - dr_j - ny dgamma L e_x
+                    let ddx = a[0] - b[0] - g.ny * m.dgamma * metric.l;
+                    let ddy = a[1] - b[1];
+                    ex * ddx + ey * ddy - (a[2] + b[2])
+                });
+                let t = law.advance(g.delta, fnorm, dfn, h, dtau);
+                *pf = PairForce { fx: fnorm * nx + t.ft * ex, fy: fnorm * ny + t.ft * ey, ft: t.ft };
+            } else {
+                *pf = PairForce { fx: fnorm * nx, fy: fnorm * ny, ft: 0.0 };
+            }
+        }
+    }
+
+    /// Pass 2 over a range of particles: sum the pair forces; returns max |f|^2.
+    #[inline(never)]
+    fn particle_pass(&self, pair_force: &[PairForce], offset: usize, out: &mut [[f64; 3]]) -> f64 {
+        let mut fmax2: f64 = 0.0;
+        for (k, f) in out.iter_mut().enumerate() {
+            let p = offset + k;
+            let mut acc = [0.0; 3];
+            for &a in &self.adj[self.adj_ptr[p] as usize..self.adj_ptr[p + 1] as usize] {
+                let pf = &pair_force[(a >> 1) as usize];
+                let sign = if a & 1 == 0 { 1.0 } else { -1.0 };
+                acc[0] += sign * pf.fx;
+                acc[1] += sign * pf.fy;
+                if L::FRICTIONAL {
+                    acc[2] -= pf.ft;
+                }
+            }
+            *f = acc;
+            let m2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
+            // NaN must win the max so that it is reported
+            fmax2 = if m2.is_nan() || fmax2.is_nan() { f64::NAN } else { fmax2.max(m2) };
+        }
+        fmax2
+    }
+
+    /// Evaluate forces at the current positions, advancing every history by
+    /// `motion` (None: no motion since the last evaluation).
+    pub(crate) fn evaluate(&mut self, motion: Option<Motion>) -> Result<()> {
+        let mut hist = std::mem::take(&mut self.hist);
+        let mut pf = std::mem::take(&mut self.pair_force);
+        let mut forces = std::mem::take(&mut self.forces);
+        let fmax2 = {
+            let this = &*self;
+            match &this.pool {
+                None => {
+                    this.pair_pass(motion, 0, &mut hist, &mut pf);
+                    this.particle_pass(&pf, 0, &mut forces)
+                }
+                Some(pool) => pool.install(|| {
+                    hist.par_chunks_mut(CHUNK).zip(pf.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (h, o))| {
+                        this.pair_pass(motion, c * CHUNK, h, o);
+                    });
+                    forces
+                        .par_chunks_mut(CHUNK)
+                        .enumerate()
+                        .map(|(c, o)| this.particle_pass(&pf, c * CHUNK, o))
+                        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+                }),
+            }
+        };
+        self.hist = hist;
+        self.pair_force = pf;
+        self.forces = forces;
+        self.max_force = fmax2.sqrt();
+        if !self.max_force.is_finite() {
+            return Err(CoreError::Unstable { step: 0, message: "forces are not finite (particles on top of each other?)".into() });
+        }
+        Ok(())
+    }
+
+    /// Move by dq (x, y, sigma theta per particle) and change the strain by
+    /// dgamma; every contact's history is advanced by the kinematic rule.
+    pub fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()> {
+        if dq.len() != self.n() {
+            return Err(CoreError::invalid("dq", format!("{} increments for {} particles", dq.len(), self.n())));
+        }
+        for (q, d) in self.state.q.iter_mut().zip(dq) {
+            q[0] += d[0];
+            q[1] += d[1];
+            q[2] += d[2];
+        }
+        self.state.bx.gamma += dgamma;
+        if !self.reference.still_valid(&self.state.q, self.state.bx.gamma, self.options.skin, self.rc_max) {
+            self.rebuild();
+        }
+        self.evaluate(Some(Motion { dq, dgamma }))
+    }
+
+    /// Affine shear step: x_i += dgamma * y_i, gamma += dgamma (SPEC §6).
+    pub fn shear(&mut self, dgamma: f64) -> Result<()> {
+        if !dgamma.is_finite() {
+            return Err(CoreError::invalid("dgamma", "must be finite"));
+        }
+        let dq: Vec<[f64; 3]> = self.state.q.iter().map(|q| [dgamma * q[1], 0.0, 0.0]).collect();
+        self.displace(&dq, dgamma)
+    }
+
+    /// Forces after a trial displacement, the state left untouched.
+    pub fn trial_forces(&self, dq: &[[f64; 3]], dgamma: f64) -> Result<Vec<[f64; 3]>> {
+        let mut probe = self.clone();
+        probe.pool = None;
+        probe.displace(dq, dgamma)?;
+        Ok(probe.forces)
+    }
+
+    /// Replace the state's velocities (generalized).
+    pub fn set_velocities(&mut self, v: Vec<[f64; 3]>) -> Result<()> {
+        if v.len() != self.n() {
+            return Err(CoreError::invalid("velocities", format!("{} velocities for {} particles", v.len(), self.n())));
+        }
+        if !v.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+            return Err(CoreError::invalid("velocities", "velocities must be finite (found NaN or inf)"));
+        }
+        self.state.v = v;
+        Ok(())
+    }
+
+    /// Set the history of listed contacts (i < j); each pair must overlap.
+    pub fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()> {
+        let metric = self.state.bx.metric();
+        for &(i, j, tau) in contacts {
+            let n = self.n() as u32;
+            if i >= n || j >= n {
+                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) names a particle outside 0..{n}")));
+            }
+            if i >= j {
+                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) must have i < j")));
+            }
+            if !tau.is_finite() {
+                return Err(CoreError::invalid("contacts", format!("tau of pair ({i}, {j}) is not finite")));
+            }
+            let (iu, ju) = (i as usize, j as usize);
+            let q = &self.state.q;
+            let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu], self.state.radius[ju]);
+            if overlap.is_none() {
+                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) is listed but the disks do not overlap")));
+            }
+            if L::FRICTIONAL {
+                let k = self.pairs.binary_search(&[i, j]).expect("an overlapping pair is always a candidate");
+                L::set_tau(&mut self.hist[k], tau);
+            }
+        }
+        self.evaluate(None)
+    }
+
+    /// Visit every overlapping pair with its geometry and tangential response.
+    pub fn for_each_contact(&self, mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, Tangential)) {
+        let metric = self.state.bx.metric();
+        let q = &self.state.q;
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            if let Some(g) = contact_geometry(&metric, &q[i], &q[j], self.state.radius[i], self.state.radius[j]) {
+                let (fnorm, dfn) = self.law.normal(g.delta);
+                let t = if L::FRICTIONAL { self.law.response(g.delta, fnorm, dfn, &self.hist[k]) } else { Tangential::default() };
+                f(i, j, &g, fnorm, dfn, &self.hist[k], t);
+            }
+        }
+    }
+}
