@@ -13,6 +13,8 @@ pub struct ContactRow {
     pub fn_: f64,
     pub ft: f64,
     pub delta: f64,
+    /// Coulomb threshold t* = mu |F_n| / h (0 when frictionless).
+    pub tstar: f64,
     /// At the Coulomb threshold |tau| >= t*.
     pub sliding: bool,
 }
@@ -21,7 +23,7 @@ impl<L: ContactLaw> System<L> {
     pub fn contact_rows(&self) -> Vec<ContactRow> {
         let mut rows = Vec::new();
         self.for_each_contact(|i, j, g, fnorm, _, h, t| {
-            rows.push(ContactRow { i: i as u32, j: j as u32, tau: L::tau(h), fn_: fnorm, ft: t.ft, delta: g.delta, sliding: t.sliding });
+            rows.push(ContactRow { i: i as u32, j: j as u32, tau: L::tau(h), fn_: fnorm, ft: t.ft, delta: g.delta, tstar: t.tstar, sliding: t.sliding });
         });
         rows
     }
