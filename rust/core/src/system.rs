@@ -236,7 +236,10 @@ impl<L: ContactLaw> System<L> {
                     // relative displacement of the image vector: dr_i - dr_j - ny dgamma L e_x
                     let ddx = a[0] - b[0] - g.ny * m.dgamma * metric.l;
                     let ddy = a[1] - b[1];
-                    ex * ddx + ey * ddy - (a[2] + b[2])
+                    // tangent at the middle of the step: second-order accurate in time
+                    let (mx, my) = (g.d[0] - 0.5 * ddx, g.d[1] - 0.5 * ddy);
+                    let inv = 1.0 / (mx * mx + my * my).sqrt();
+                    (-my * ddx + mx * ddy) * inv - (a[2] + b[2])
                 });
                 let t = law.advance(g.delta, fnorm, dfn, h, dtau);
                 *pf = PairForce { fx: fnorm * nx + t.ft * ex, fy: fnorm * ny + t.ft * ey, ft: t.ft };
