@@ -249,3 +249,34 @@ impl<L: ContactLaw> System<L> {
         Ok(RelaxReport { converged: true, iterations: it, max_force: self.max_force(), dt })
     }
 }
+
+impl<L: ContactLaw> System<L> {
+    /// Relax by damped dynamics (the paper's protocol) to max_i |f_i| < tol.
+    pub fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport> {
+        check_positive("tol", tol)?;
+        let dt = match dt {
+            Some(dt) => dt,
+            None => self.default_dt(DYNAMICS_DT_FRACTION),
+        };
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        let mut steps = 0;
+        while self.max_force() >= tol {
+            if steps >= max_steps {
+                return Ok(RelaxReport { converged: false, iterations: steps, max_force: self.max_force(), dt });
+            }
+            // a chunk of steps between checks keeps the loop tight
+            let chunk = 16.min(max_steps - steps);
+            self.run_dynamics(chunk, dt, Some(damping)).map_err(|e| match e {
+                CoreError::Unstable { step, message } => CoreError::Unstable { step: step + steps, message },
+                other => other,
+            })?;
+            steps += chunk;
+        }
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        Ok(RelaxReport { converged: true, iterations: steps, max_force: self.max_force(), dt })
+    }
+}

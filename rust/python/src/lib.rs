@@ -1,1 +1,341 @@
-// bindings: written next
+//! granstab._core: the PyO3 face of granstab-core. Argument conversion,
+//! error mapping and GIL release only; the physics lives in the core crate.
+//! Python callers (python/granstab/) normalize arrays before calling here.
+
+use granstab_core::jacobian::Order;
+use granstab_core::{with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, RelaxReport, State, StiffnessKind, TangentialKind};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+create_exception!(_core, SimulationError, PyRuntimeError, "Dynamics or relaxation became unstable; the message names the step.");
+
+fn to_py(e: CoreError) -> PyErr {
+    match e {
+        CoreError::InvalidInput { .. } => PyValueError::new_err(e.to_string()),
+        CoreError::Unstable { .. } => SimulationError::new_err(e.to_string()),
+    }
+}
+
+fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyResult<Vec<[f64; K]>> {
+    let v = a.as_array();
+    if v.shape() != [n, K] {
+        return Err(PyValueError::new_err(format!("{field}: expected shape ({n}, {K}), got {:?}", v.shape())));
+    }
+    Ok(v.outer_iter().map(|r| std::array::from_fn(|k| r[k])).collect())
+}
+
+fn vector(a: &PyReadonlyArray1<f64>, field: &str, n: usize) -> PyResult<Vec<f64>> {
+    let v = a.as_array();
+    if v.len() != n {
+        return Err(PyValueError::new_err(format!("{field}: expected {n} values, got {}", v.len())));
+    }
+    Ok(v.to_vec())
+}
+
+fn matrix<'py>(py: Python<'py>, v: Vec<[f64; 3]>, cols: usize) -> Bound<'py, PyArray2<f64>> {
+    let n = v.len();
+    let flat: Vec<f64> = v.into_iter().flat_map(|r| r.into_iter().take(cols)).collect();
+    Array2::from_shape_vec((n, cols), flat).expect("shape matches").into_pyarray(py)
+}
+
+fn report<'py>(py: Python<'py>, r: RelaxReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("converged", r.converged)?;
+    d.set_item("iterations", r.iterations)?;
+    d.set_item("max_force", r.max_force)?;
+    d.set_item("dt", r.dt)?;
+    Ok(d)
+}
+
+fn parse_spec(normal: &str, tangential: &str, stiffness: &str, mu: f64, kn: f64, kt: f64, truncate: bool) -> PyResult<ModelSpec> {
+    let normal = match normal {
+        "hertz" => NormalKind::Hertz,
+        "harmonic" => NormalKind::Harmonic,
+        o => return Err(PyValueError::new_err(format!("normal: unknown law {o:?} (use 'hertz' or 'harmonic')"))),
+    };
+    let tangential = match tangential {
+        "smooth" => TangentialKind::Smooth,
+        "abrupt" => TangentialKind::Abrupt,
+        "none" => TangentialKind::None,
+        o => return Err(PyValueError::new_err(format!("tangential: unknown law {o:?} (use 'smooth', 'abrupt' or 'none')"))),
+    };
+    let stiffness = match stiffness {
+        "mindlin" => StiffnessKind::Mindlin,
+        "constant" => StiffnessKind::Constant,
+        o => return Err(PyValueError::new_err(format!("tangential_stiffness: unknown {o:?} (use 'mindlin' or 'constant')"))),
+    };
+    Ok(ModelSpec { normal, tangential, stiffness, mu, kn, kt, truncate })
+}
+
+/// A packing under one contact model (see granstab.Packing for the documented face).
+#[pyclass(module = "granstab._core")]
+struct Core {
+    sys: AnySystem,
+}
+
+#[pymethods]
+impl Core {
+    #[new]
+    #[pyo3(signature = (normal, tangential, stiffness, mu, kn, kt, truncate, positions, angles, velocities, omegas, radii, masses, inertia_factor, box_side, gamma, skin, threads, ci, cj, ctau))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        normal: &str,
+        tangential: &str,
+        stiffness: &str,
+        mu: f64,
+        kn: f64,
+        kt: f64,
+        truncate: bool,
+        positions: PyReadonlyArray2<f64>,
+        angles: PyReadonlyArray1<f64>,
+        velocities: PyReadonlyArray2<f64>,
+        omegas: PyReadonlyArray1<f64>,
+        radii: PyReadonlyArray1<f64>,
+        masses: PyReadonlyArray1<f64>,
+        inertia_factor: f64,
+        box_side: f64,
+        gamma: f64,
+        skin: f64,
+        threads: usize,
+        ci: PyReadonlyArray1<i64>,
+        cj: PyReadonlyArray1<i64>,
+        ctau: PyReadonlyArray1<f64>,
+    ) -> PyResult<Self> {
+        let spec = parse_spec(normal, tangential, stiffness, mu, kn, kt, truncate)?;
+        let n = positions.as_array().shape()[0];
+        let xy: Vec<[f64; 2]> = rows(&positions, "positions", n)?;
+        let radius = vector(&radii, "radii", n)?;
+        let theta = vector(&angles, "angles", n)?;
+        let vxy: Vec<[f64; 2]> = rows(&velocities, "velocities", n)?;
+        let omega = vector(&omegas, "angular_velocities", n)?;
+        let mass = vector(&masses, "masses", n)?;
+        // generalized coordinates: thetatilde = sigma theta (a NaN radius is refused by validation)
+        let q = (0..n).map(|p| [xy[p][0], xy[p][1], radius[p] * theta[p]]).collect();
+        let v = (0..n).map(|p| [vxy[p][0], vxy[p][1], radius[p] * omega[p]]).collect();
+        let state = State { q, v, radius, mass, inertia_factor, bx: LeBox::new(box_side, gamma) };
+        let (ci, cj, ctau) = (ci.as_array().to_vec(), cj.as_array().to_vec(), ctau.as_array().to_vec());
+        if ci.len() != cj.len() || ci.len() != ctau.len() {
+            return Err(PyValueError::new_err("contacts: i, j and tau must have the same length"));
+        }
+        let mut contacts = Vec::with_capacity(ci.len());
+        for k in 0..ci.len() {
+            if ci[k] < 0 || cj[k] < 0 || ci[k] >= n as i64 || cj[k] >= n as i64 {
+                return Err(PyValueError::new_err(format!("contacts: pair ({}, {}) names a particle outside 0..{n}", ci[k], cj[k])));
+            }
+            contacts.push((ci[k] as u32, cj[k] as u32, ctau[k]));
+        }
+        let options = Options { skin, threads };
+        let sys = py
+            .detach(|| {
+                let mut sys = AnySystem::new(&spec, state, options)?;
+                if !contacts.is_empty() {
+                    with_system!(&mut sys, s => s.set_history(&contacts))?;
+                }
+                Ok(sys)
+            })
+            .map_err(to_py)?;
+        Ok(Core { sys })
+    }
+
+    #[getter]
+    fn n(&self) -> usize {
+        with_system!(&self.sys, s => s.n())
+    }
+    #[getter]
+    fn gamma(&self) -> f64 {
+        with_system!(&self.sys, s => s.state().bx.gamma)
+    }
+    #[getter]
+    fn box_side(&self) -> f64 {
+        with_system!(&self.sys, s => s.state().bx.l)
+    }
+    #[getter]
+    fn frictional(&self) -> bool {
+        self.sys.frictional()
+    }
+    #[getter]
+    fn rebuilds(&self) -> u64 {
+        with_system!(&self.sys, s => s.rebuilds)
+    }
+    #[getter]
+    fn skin(&self) -> f64 {
+        with_system!(&self.sys, s => s.options().skin)
+    }
+
+    /// (N, 2) positions, as they moved (not wrapped into the box).
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix(py, with_system!(&self.sys, s => s.state().q.clone()), 2)
+    }
+    fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let a: Vec<f64> = with_system!(&self.sys, s => s.state().q.iter().zip(&s.state().radius).map(|(q, r)| q[2] / r).collect());
+        a.into_pyarray(py)
+    }
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix(py, with_system!(&self.sys, s => s.state().v.clone()), 2)
+    }
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let a: Vec<f64> = with_system!(&self.sys, s => s.state().v.iter().zip(&s.state().radius).map(|(v, r)| v[2] / r).collect());
+        a.into_pyarray(py)
+    }
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        with_system!(&self.sys, s => s.state().radius.clone()).into_pyarray(py)
+    }
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        with_system!(&self.sys, s => s.state().mass.clone()).into_pyarray(py)
+    }
+
+    fn set_velocities(&mut self, velocities: PyReadonlyArray2<f64>, omegas: PyReadonlyArray1<f64>) -> PyResult<()> {
+        let n = self.n();
+        let vxy: Vec<[f64; 2]> = rows(&velocities, "velocities", n)?;
+        let omega = vector(&omegas, "angular_velocities", n)?;
+        with_system!(&mut self.sys, s => {
+            let v = (0..n).map(|p| [vxy[p][0], vxy[p][1], s.state().radius[p] * omega[p]]).collect();
+            s.set_velocities(v)
+        })
+        .map_err(to_py)
+    }
+
+    /// (N, 3) generalized forces (F_x, F_y, T / sigma).
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix(py, with_system!(&self.sys, s => s.forces().to_vec()), 3)
+    }
+    fn max_force(&self) -> f64 {
+        with_system!(&self.sys, s => s.max_force())
+    }
+
+    /// Overlapping pairs as arrays: i, j, tau, fn, ft, delta, tstar, sliding.
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let rows = with_system!(&self.sys, s => s.contact_rows());
+        let d = PyDict::new(py);
+        d.set_item("i", rows.iter().map(|r| r.i as i64).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("j", rows.iter().map(|r| r.j as i64).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("tau", rows.iter().map(|r| r.tau).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("fn", rows.iter().map(|r| r.fn_).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("ft", rows.iter().map(|r| r.ft).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("delta", rows.iter().map(|r| r.delta).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("tstar", rows.iter().map(|r| r.tstar).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("sliding", rows.iter().map(|r| r.sliding).collect::<Vec<_>>().into_pyarray(py))?;
+        Ok(d)
+    }
+
+    fn shear(&mut self, py: Python<'_>, dgamma: f64) -> PyResult<()> {
+        let sys = &mut self.sys;
+        py.detach(|| with_system!(sys, s => s.shear(dgamma))).map_err(to_py)
+    }
+
+    /// Move by dq (N, 3) in generalized coordinates (x, y, sigma theta).
+    fn displace(&mut self, py: Python<'_>, dq: PyReadonlyArray2<f64>, dgamma: f64) -> PyResult<()> {
+        let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
+        if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
+            return Err(PyValueError::new_err("dq: displacements must be finite"));
+        }
+        let sys = &mut self.sys;
+        py.detach(|| with_system!(sys, s => s.displace(&dq, dgamma))).map_err(to_py)
+    }
+
+    /// Forces after a trial displacement dq (N, 3) (history advanced), the state untouched.
+    fn trial_forces<'py>(&self, py: Python<'py>, dq: PyReadonlyArray2<f64>, dgamma: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
+        if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
+            return Err(PyValueError::new_err("dq: displacements must be finite"));
+        }
+        let f = with_system!(&self.sys, s => s.trial_forces(&dq, dgamma)).map_err(to_py)?;
+        Ok(matrix(py, f, 3))
+    }
+
+    /// Velocity Verlet for nsteps; eta None = Newtonian.
+    #[pyo3(signature = (nsteps, dt, eta=None, eta_rot=None))]
+    fn run(&mut self, py: Python<'_>, nsteps: u64, dt: f64, eta: Option<f64>, eta_rot: Option<f64>) -> PyResult<()> {
+        let damping = eta.map(|e| Damping { translation: e, rotation: eta_rot.unwrap_or(e) });
+        let sys = &mut self.sys;
+        py.detach(|| with_system!(sys, s => s.run_dynamics(nsteps, dt, damping))).map_err(to_py)
+    }
+
+    #[pyo3(signature = (tol, max_iter, dt=None, abc=false, max_step=0.05, dt_max_factor=10.0, dt_min_factor=0.02, n_delay=20, f_inc=1.1, f_dec=0.5, alpha0=0.25, f_alpha=0.99))]
+    #[allow(clippy::too_many_arguments)]
+    fn relax_fire<'py>(
+        &mut self,
+        py: Python<'py>,
+        tol: f64,
+        max_iter: u64,
+        dt: Option<f64>,
+        abc: bool,
+        max_step: f64,
+        dt_max_factor: f64,
+        dt_min_factor: f64,
+        n_delay: u64,
+        f_inc: f64,
+        f_dec: f64,
+        alpha0: f64,
+        f_alpha: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let p = FireParams { dt, dt_max_factor, dt_min_factor, n_delay, f_inc, f_dec, alpha0, f_alpha, max_step, abc, tol, max_iter };
+        let sys = &mut self.sys;
+        let r = py.detach(|| with_system!(sys, s => s.fire(&p))).map_err(to_py)?;
+        report(py, r)
+    }
+
+    #[pyo3(signature = (tol, max_steps, eta, eta_rot, dt=None))]
+    fn relax_damped<'py>(&mut self, py: Python<'py>, tol: f64, max_steps: u64, eta: f64, eta_rot: f64, dt: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
+        let d = Damping { translation: eta, rotation: eta_rot };
+        let sys = &mut self.sys;
+        let r = py.detach(|| with_system!(sys, s => s.relax_damped(tol, max_steps, dt, d))).map_err(to_py)?;
+        report(py, r)
+    }
+
+    /// CSR triple (data, indices, indptr, nrows) of K, or D with dynamical=True.
+    fn stiffness_matrix<'py>(&self, py: Python<'py>, order: &str, dynamical: bool) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i32>>, Bound<'py, PyArray1<i32>>, usize)> {
+        let order = match order {
+            "particle" => Order::Particle,
+            "paper" => Order::Paper,
+            o => return Err(PyValueError::new_err(format!("order: unknown {o:?} (use 'particle' or 'paper')"))),
+        };
+        let sys = &self.sys;
+        let csr = py.detach(|| with_system!(sys, s => s.stiffness_matrix(order, dynamical))).map_err(to_py)?;
+        Ok((csr.data.into_pyarray(py), csr.indices.into_pyarray(py), csr.indptr.into_pyarray(py), csr.nrows))
+    }
+
+    /// Cauchy stress (tension positive) from contact forces, 2 x 2.
+    fn stress<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = with_system!(&self.sys, s => s.stress());
+        Array2::from_shape_vec((2, 2), vec![s[0][0], s[0][1], s[1][0], s[1][1]]).expect("2x2").into_pyarray(py)
+    }
+    fn pressure(&self) -> f64 {
+        with_system!(&self.sys, s => s.pressure())
+    }
+    fn particle_pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        with_system!(&self.sys, s => s.particle_pressure()).into_pyarray(py)
+    }
+    fn contact_numbers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        with_system!(&self.sys, s => s.contact_numbers()).into_iter().map(|z| z as i64).collect::<Vec<_>>().into_pyarray(py)
+    }
+    fn sliding_contacts(&self) -> usize {
+        with_system!(&self.sys, s => s.sliding_contacts())
+    }
+    fn kinetic_energy(&self) -> f64 {
+        with_system!(&self.sys, s => s.kinetic_energy())
+    }
+    fn normal_energy(&self) -> f64 {
+        with_system!(&self.sys, s => s.normal_energy())
+    }
+    fn default_dt(&self, fraction: f64) -> f64 {
+        with_system!(&self.sys, s => s.default_dt(fraction))
+    }
+    fn __copy__(&self) -> Self {
+        Core { sys: self.sys.clone() }
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Core>()?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("DYNAMICS_DT_FRACTION", granstab_core::integrate::DYNAMICS_DT_FRACTION)?;
+    m.add("FIRE_DT_FRACTION", granstab_core::integrate::FIRE_DT_FRACTION)?;
+    Ok(())
+}

@@ -1,0 +1,308 @@
+"""A packing of disks in a Lees-Edwards box under one contact model: the
+Python face of the Rust core (forces, history, integrators, stability matrix).
+
+Generalized coordinates are q_i = (x_i, y_i, sigma_i theta_i) and forces
+f_i = (F_x, F_y, T_i / sigma_i) (SPEC §4). Matrices come in the
+particle-interleaved order (3 i + a) or the paper's order (a N + i).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import _core
+from ._arrays import count, float_array, index_array, real_number
+from .model import Model
+
+SimulationError = _core.SimulationError
+
+
+class ConvergenceError(RuntimeError):
+    """A relaxation did not reach its force tolerance within its budget."""
+
+
+@dataclass(frozen=True)
+class RelaxResult:
+    converged: bool
+    iterations: int
+    max_force: float
+    dt: float
+    method: str
+
+
+RELAX_METHODS = ("fire", "damped")
+
+
+class Packing:
+    """Disks with positions (N, 2), radii (N,), in a periodic square box of side
+    `box` at shear strain `gamma`, under `model` (default: the paper's).
+
+    contacts: optional (i, j, tau) arrays with i < j giving the tangential
+    history of overlapping pairs; every listed pair must overlap, and
+    overlapping pairs not listed start with tau = 0.
+    skin: Verlet skin of the contact list; threads: worker threads of the
+    force passes (results do not depend on it).
+    """
+
+    def __init__(self, positions, radii, box, gamma=0.0, model: Model | None = None, angles=None,
+                 velocities=None, masses=None, contacts=None, angular_velocities=None,
+                 skin: float = 0.2, threads: int = 1):
+        model = Model() if model is None else model
+        if not isinstance(model, Model):
+            raise TypeError(f"model: expected granstab.Model, got {type(model).__name__}")
+        positions = float_array("positions", positions, (None, 2))
+        n = positions.shape[0]
+        if n == 0:
+            raise ValueError("positions: at least one particle is needed")
+        radii = float_array("radii", radii, (n,))
+        if np.any(radii <= 0):
+            raise ValueError(f"radii: must be positive (particle {int(np.argmax(radii <= 0))} has {radii[radii <= 0][0]})")
+        masses = np.ones(n) if masses is None else float_array("masses", masses, (n,))
+        if np.any(masses <= 0):
+            raise ValueError(f"masses: must be positive (particle {int(np.argmax(masses <= 0))})")
+        angles = np.zeros(n) if angles is None else float_array("angles", angles, (n,))
+        velocities = np.zeros((n, 2)) if velocities is None else float_array("velocities", velocities, (n, 2))
+        omegas = np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
+        box = real_number("box", box, positive=True)
+        if box <= 4.0 * radii.max():
+            raise ValueError(f"box: side {box} must exceed twice the largest diameter ({4.0 * radii.max()}) "
+                             "so that a pair meets only one periodic image")
+        gamma = real_number("gamma", gamma)
+        skin = real_number("skin", skin)
+        if skin < 0:
+            raise ValueError(f"skin: must be >= 0, got {skin}")
+        threads = count("threads", threads, minimum=1)
+        if contacts is None:
+            ci = cj = np.zeros(0, dtype=np.int64)
+            ctau = np.zeros(0)
+        else:
+            try:
+                ci, cj, ctau = contacts
+            except (TypeError, ValueError):
+                raise TypeError("contacts: expected a tuple of arrays (i, j, tau)") from None
+            ci, cj = index_array("contacts i", ci), index_array("contacts j", cj)
+            ctau = float_array("contacts tau", ctau, (ci.shape[0],))
+            if cj.shape != ci.shape:
+                raise ValueError("contacts: i, j and tau must have the same length")
+        self.model = model
+        self._threads = threads
+        self._core = _core.Core(
+            model.normal, model.tangential, model.tangential_stiffness, float(model.mu), float(model.kn),
+            model.tangential_stiffness_constant, model.truncate_history, positions, angles, velocities, omegas,
+            radii, masses, float(model.I0), box, gamma, skin, threads, ci, cj, ctau)
+
+    # ----------------------------------------------------------------- state
+    @property
+    def n(self) -> int:
+        return self._core.n
+
+    @property
+    def box(self) -> float:
+        return self._core.box_side
+
+    @property
+    def gamma(self) -> float:
+        return self._core.gamma
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2), as the particles moved (not wrapped; see wrapped_positions)."""
+        return self._core.positions()
+
+    @property
+    def angles(self) -> np.ndarray:
+        return self._core.angles()
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self._core.velocities()
+
+    @property
+    def angular_velocities(self) -> np.ndarray:
+        return self._core.angular_velocities()
+
+    @property
+    def radii(self) -> np.ndarray:
+        return self._core.radii()
+
+    @property
+    def masses(self) -> np.ndarray:
+        return self._core.masses()
+
+    def set_velocities(self, velocities, angular_velocities=None) -> None:
+        v = float_array("velocities", velocities, (self.n, 2))
+        w = np.zeros(self.n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (self.n,))
+        self._core.set_velocities(v, w)
+
+    def wrapped_positions(self) -> np.ndarray:
+        """Positions mapped into the primary cell, lattice coordinates in [0, 1)."""
+        x, y = self.positions.T
+        L, g = self.box, self.gamma - round(self.gamma)
+        ny = np.floor(y / L)
+        y = y - ny * L
+        x = x - ny * g * L
+        x = x - L * np.floor((x - g * y) / L)
+        return np.column_stack([x, y])
+
+    def generalized_velocities(self) -> np.ndarray:
+        """(N, 3) velocities of q: (v_x, v_y, sigma omega)."""
+        return np.column_stack([self.velocities, self.radii * self.angular_velocities])
+
+    def with_model(self, model: Model, keep_history: bool = False) -> "Packing":
+        """The same particles under another model (e.g. friction switched on):
+        histories start at zero unless keep_history."""
+        contacts = self.contacts if keep_history and model.frictional else None
+        return Packing(self.positions, self.radii, self.box, self.gamma, model, angles=self.angles,
+                       velocities=self.velocities, masses=self.masses, contacts=contacts,
+                       angular_velocities=self.angular_velocities, skin=self._core.skin,
+                       threads=self._threads)
+
+    def copy(self) -> "Packing":
+        new = Packing.__new__(Packing)
+        new.model = self.model
+        new._threads = self._threads
+        new._core = self._core.__copy__()
+        return new
+
+    # -------------------------------------------------------------- contacts
+    @property
+    def contacts(self):
+        """(i, j, tau) of every overlapping pair, i < j (SPEC §3 sign)."""
+        c = self._core.contacts()
+        return c["i"], c["j"], c["tau"]
+
+    def contact_table(self) -> dict:
+        """Per contact: i, j, tau, fn (|F_n|), ft (F_t = ft e on i), delta,
+        tstar (Coulomb threshold of tau) and sliding (|tau| >= t*)."""
+        return self._core.contacts()
+
+    # ---------------------------------------------------------------- forces
+    def forces(self) -> np.ndarray:
+        """(N, 3) generalized forces (F_x, F_y, T / sigma)."""
+        return self._core.forces()
+
+    def max_force(self) -> float:
+        """max_i |f_i|, the equilibrium criterion."""
+        return self._core.max_force()
+
+    def trial_forces(self, dq, dgamma: float = 0.0) -> np.ndarray:
+        """Forces after a displacement dq (N, 3) of q with the history advanced
+        by the kinematic rule; the packing itself is not changed."""
+        return self._core.trial_forces(float_array("dq", dq, (self.n, 3)), real_number("dgamma", dgamma))
+
+    def stress(self) -> np.ndarray:
+        """2 x 2 Cauchy stress from contact forces (tension positive, so sigma_xy > 0
+        resists positive shear); the kinetic part is not included."""
+        return self._core.stress()
+
+    def pressure(self) -> float:
+        """P = (1 / 4L^2) sum_i sum_j r_ij . F_ij = -tr(stress) / 2."""
+        return self._core.pressure()
+
+    def shear_stress(self) -> float:
+        return float(self.stress()[0, 1])
+
+    def particle_pressure(self) -> np.ndarray:
+        """P_i = (1 / 4L^2) sum_j r_ij . F_ij (sums to the pressure)."""
+        return self._core.particle_pressure()
+
+    def contact_numbers(self) -> np.ndarray:
+        return self._core.contact_numbers()
+
+    def sliding_contacts(self) -> int:
+        """Number of contacts at the Coulomb threshold."""
+        return self._core.sliding_contacts()
+
+    def kinetic_energy(self) -> float:
+        return self._core.kinetic_energy()
+
+    def potential_energy(self) -> float:
+        """Elastic energy of the normal springs: the potential energy of a
+        frictionless scene (frictional scenes have none)."""
+        return self._core.normal_energy()
+
+    # ------------------------------------------------------------ protocols
+    def shear(self, dgamma: float) -> None:
+        """Affine step x_i += dgamma y_i, gamma += dgamma, histories advanced by
+        the affine relative displacements (SPEC §6)."""
+        self._core.shear(real_number("dgamma", dgamma))
+
+    def displace(self, dq, dgamma: float = 0.0) -> None:
+        """Move q by dq (N, 3) (and the strain by dgamma), advancing histories."""
+        self._core.displace(float_array("dq", dq, (self.n, 3)), real_number("dgamma", dgamma))
+
+    def default_dt(self, method: str = "dynamics") -> float:
+        """Default time step: a fixed fraction (dynamics 0.05, FIRE 0.1) of the
+        stability limit 2 / omega_max, omega_max from a Gershgorin bound on D."""
+        fraction = {"dynamics": _core.DYNAMICS_DT_FRACTION, "fire": _core.FIRE_DT_FRACTION}.get(method)
+        if fraction is None:
+            raise ValueError(f"method: expected 'dynamics' or 'fire', got {method!r}")
+        return self._core.default_dt(fraction)
+
+    def run(self, nsteps: int, dt: float | None = None, eta: float | None = None, eta_rot: float | None = None) -> None:
+        """Velocity Verlet for nsteps: Newtonian (eta None) or damped by -m eta v
+        and -I eta_rot omega (eta_rot defaults to eta; the paper's eta0 = 2.2e-2)."""
+        nsteps = count("nsteps", nsteps)
+        dt = self.default_dt() if dt is None else real_number("dt", dt, positive=True)
+        if eta is not None:
+            eta = real_number("eta", eta)
+            eta_rot = eta if eta_rot is None else real_number("eta_rot", eta_rot)
+            if eta < 0 or eta_rot < 0:
+                raise ValueError("eta: damping rates must be >= 0")
+        self._core.run(nsteps, dt, eta, eta_rot)
+
+    def relax(self, method: str = "fire", tol: float = 5e-14, max_iter: int = 2_000_000, check: bool = True,
+              dt: float | None = None, **params) -> RelaxResult:
+        """Relax to max_i |f_i| < tol.
+
+        method "fire": FIRE 2.0 (Guenole et al. 2020) with its published
+          defaults; params: abc (False), max_step (0.05), dt_max_factor (10),
+          dt_min_factor (0.02), n_delay (20), f_inc (1.1), f_dec (0.5),
+          alpha0 (0.25), f_alpha (0.99).
+        method "damped": damped dynamics, the paper's protocol; params: eta
+          (2.2e-2), eta_rot (= eta).
+        The two follow different paths, so frictional histories differ.
+        Raises ConvergenceError when the budget runs out (unless check=False).
+        """
+        tol = real_number("tol", tol, positive=True)
+        max_iter = count("max_iter", max_iter)
+        dt = None if dt is None else real_number("dt", dt, positive=True)
+        if method == "fire":
+            allowed = {"abc", "max_step", "dt_max_factor", "dt_min_factor", "n_delay", "f_inc", "f_dec", "alpha0", "f_alpha"}
+            unknown = set(params) - allowed
+            if unknown:
+                raise TypeError(f"relax: unknown FIRE parameters {sorted(unknown)}")
+            r = self._core.relax_fire(tol, max_iter, dt, **params)
+        elif method == "damped":
+            unknown = set(params) - {"eta", "eta_rot"}
+            if unknown:
+                raise TypeError(f"relax: unknown damped-dynamics parameters {sorted(unknown)}")
+            eta = real_number("eta", params.get("eta", 2.2e-2), positive=True)
+            eta_rot = real_number("eta_rot", params.get("eta_rot", eta), positive=True)
+            r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
+        else:
+            raise ValueError(f"method: unknown relaxation {method!r}; expected one of {RELAX_METHODS}")
+        result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)
+        if check and not result.converged:
+            raise ConvergenceError(f"{method} stopped after {result.iterations} iterations at max|f| = "
+                                   f"{result.max_force:.3e} > tol = {tol:.1e}")
+        return result
+
+    # ------------------------------------------------------------- matrices
+    def _matrix(self, order: str, dynamical: bool) -> sp.csr_matrix:
+        if order not in ("particle", "paper"):
+            raise ValueError(f"order: expected 'particle' or 'paper', got {order!r}")
+        data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical)
+        return sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
+
+    def stiffness_matrix(self, order: str = "particle") -> sp.csr_matrix:
+        """Exact K = -df/dq (3N x 3N), including the history's response to dq.
+        Frictionless scenes store no rotational entries (those rows are empty)."""
+        return self._matrix(order, False)
+
+    def dynamical_matrix(self, order: str = "particle") -> sp.csr_matrix:
+        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (SPEC §4)."""
+        return self._matrix(order, True)
