@@ -84,9 +84,9 @@ class Packing:
             except (TypeError, ValueError):
                 raise TypeError("contacts: expected a tuple of arrays (i, j, tau)") from None
             ci, cj = index_array("contacts i", ci), index_array("contacts j", cj)
-            ctau = float_array("contacts tau", ctau, (ci.shape[0],))
-            if cj.shape != ci.shape:
-                raise ValueError("contacts: i, j and tau must have the same length")
+            ctau = float_array("contacts tau", ctau, (None,))
+            if not (ci.shape == cj.shape == ctau.shape):
+                raise ValueError(f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}")
         self.model = model
         self._threads = threads
         self._core = _core.Core(

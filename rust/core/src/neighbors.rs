@@ -17,8 +17,11 @@ pub fn candidate_pairs(q: &[[f64; 3]], radius: &[f64], metric: &Metric, skin: f6
     let rmax = radius.iter().cloned().fold(0.0, f64::max);
     let rc = 2.0 * rmax + skin;
     let stretch = (1.0 + metric.gamma_reduced * metric.gamma_reduced).sqrt();
-    let ncx = (metric.l / (rc * stretch)).floor() as usize;
-    let ncy = (metric.l / rc).floor() as usize;
+    // Cells at least rc wide, and no more cells than ~2 per particle (a dilute
+    // gas in a huge box must not allocate a huge grid; wider cells stay correct).
+    let cap = ((2 * n) as f64).sqrt().ceil().max(3.0);
+    let ncx = (metric.l / (rc * stretch)).floor().min(cap) as usize;
+    let ncy = (metric.l / rc).floor().min(cap) as usize;
     let within = |i: usize, j: usize| -> bool {
         let (dx, dy, _) = metric.min_image(q[i][0] - q[j][0], q[i][1] - q[j][1]);
         let cut = radius[i] + radius[j] + skin;

@@ -140,7 +140,7 @@ impl<L: ContactLaw> System<L> {
             rebuilds: 0,
         };
         sys.rebuild();
-        sys.evaluate(None)?;
+        sys.evaluate(None).map_err(|_| CoreError::invalid("positions", "two particles sit on top of each other (their contact normal is undefined)"))?;
         Ok(sys)
     }
 
