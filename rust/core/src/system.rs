@@ -274,8 +274,9 @@ impl<L: ContactLaw> System<L> {
     }
 
     /// Evaluate forces at the current positions, advancing every history by
-    /// `motion` (None: no motion since the last evaluation).
-    pub(crate) fn evaluate(&mut self, motion: Option<Motion>) -> Result<()> {
+    /// `motion` (None: no motion since the last evaluation). The candidate
+    /// list must be current (`displace` sees to it).
+    pub fn evaluate(&mut self, motion: Option<Motion>) -> Result<()> {
         let mut hist = std::mem::take(&mut self.hist);
         let mut pf = std::mem::take(&mut self.pair_force);
         let mut forces = std::mem::take(&mut self.forces);

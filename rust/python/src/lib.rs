@@ -3,6 +3,7 @@
 //! Python callers (python/granstab/) normalize arrays before calling here.
 
 use granstab_core::jacobian::Order;
+use granstab_core::system::Motion;
 use granstab_core::{with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, RelaxReport, State, StiffnessKind, TangentialKind};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -326,6 +327,38 @@ impl Core {
     fn default_dt(&self, fraction: f64) -> f64 {
         with_system!(&self.sys, s => s.default_dt(fraction))
     }
+    /// Benchmark hook: seconds per force + history evaluation (zero motion,
+    /// so the state is unchanged), timed inside Rust.
+    fn _time_forces(&mut self, py: Python<'_>, repeats: u32) -> PyResult<f64> {
+        let sys = &mut self.sys;
+        py.detach(|| {
+            with_system!(sys, s => {
+                let zero = vec![[0.0; 3]; s.n()];
+                let start = std::time::Instant::now();
+                for _ in 0..repeats.max(1) {
+                    s.evaluate(Some(Motion { dq: &zero, dgamma: 0.0 }))?;
+                }
+                Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
+            })
+        })
+        .map_err(to_py)
+    }
+
+    /// Benchmark hook: seconds per assembly of K (CSR, particle order), timed inside Rust.
+    fn _time_stiffness(&self, py: Python<'_>, repeats: u32) -> PyResult<f64> {
+        let sys = &self.sys;
+        py.detach(|| {
+            with_system!(sys, s => {
+                let start = std::time::Instant::now();
+                for _ in 0..repeats.max(1) {
+                    std::hint::black_box(s.stiffness_matrix(Order::Particle, false)?);
+                }
+                Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
+            })
+        })
+        .map_err(to_py)
+    }
+
     fn __copy__(&self) -> Self {
         Core { sys: self.sys.clone() }
     }
