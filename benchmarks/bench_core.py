@@ -36,7 +36,7 @@ def jammed_packing(n: int, seed: int = 0):
     xy = rng.uniform(0, side, (n, 2))
     order = gs.prepare.spatial_order(xy, side)
     xy, r = xy[order], r[order]
-    p = gs.Packing(xy, r, side, model=gs.Model(mu=0.0))
+    p = gs.Packing(xy, r, side, gamma=0.1, model=gs.Model(mu=0.0))
     # a jammed contact network is what matters for timing, not 1e-13 equilibrium
     p.relax("fire", tol=1e-6, max_iter=3000 if n < 500_000 else 1500, check=False)
     c = p.contact_table()

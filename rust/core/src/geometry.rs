@@ -29,6 +29,19 @@ impl LeBox {
     }
 }
 
+/// Nearest integer (ties either way). `f64::round` is a libm call on the
+/// x86-64 baseline (no SSE4.1); adding and removing 1.5 * 2^52 rounds in the
+/// FPU instead, exactly for |x| < 2^51, the only range that occurs in practice.
+#[inline(always)]
+pub fn round_nearest(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    if x.abs() < 2_251_799_813_685_248.0 {
+        (x + MAGIC) - MAGIC
+    } else {
+        x.round()
+    }
+}
+
 /// What the minimum-image computation needs, precomputed once per pass.
 #[derive(Clone, Copy, Debug)]
 pub struct Metric {
@@ -45,10 +58,10 @@ impl Metric {
     /// (needed to turn a change of strain into a relative displacement).
     #[inline(always)]
     pub fn min_image(&self, mut dx: f64, mut dy: f64) -> (f64, f64, f64) {
-        let ny = (dy * self.inv_l).round();
+        let ny = round_nearest(dy * self.inv_l);
         dy -= ny * self.l;
         dx -= ny * self.shift;
-        dx -= self.l * (dx * self.inv_l).round();
+        dx -= self.l * round_nearest(dx * self.inv_l);
         (dx, dy, ny)
     }
 
@@ -79,6 +92,13 @@ mod tests {
             }
         }
         (best.1, best.2)
+    }
+
+    #[test]
+    fn round_nearest_matches_round_away_from_ties() {
+        for &x in &[0.0, 0.49, 0.51, -0.49, -0.51, 1.7, -2.3, 1e10 + 0.3, -4e14 - 0.7, 3e15, -1e300, 7.25] {
+            assert_eq!(round_nearest(x), x.round(), "{x}");
+        }
     }
 
     #[test]

@@ -64,6 +64,22 @@ pub struct Motion<'a> {
 
 /// Chunk size of the parallel passes (large enough to amortize scheduling).
 const CHUNK: usize = 4096;
+/// Fewer candidate pairs than this run serially even with a thread pool.
+pub const PARALLEL_MIN_PAIRS: usize = 4 * CHUNK;
+
+/// max of two squared norms where a NaN wins, so that it is reported.
+#[inline]
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+fn max_norm2(f: &[[f64; 3]]) -> f64 {
+    f.iter().map(|x| x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).fold(0.0, nan_max)
+}
 
 /// Options that trade speed for accuracy or resources (not physics).
 #[derive(Clone, Copy, Debug)]
@@ -187,7 +203,8 @@ impl<L: ContactLaw> System<L> {
         }
         self.pairs = new_pairs;
         self.hist = new_hist;
-        self.pair_force = vec![PairForce::default(); self.pairs.len()];
+        // per-pair forces are only needed by the parallel path (sized lazily)
+        self.pair_force.clear();
         // Per-particle adjacency in pair order: rows come out sorted by partner.
         let n = self.n();
         let mut count = vec![0u32; n + 1];
@@ -212,47 +229,74 @@ impl<L: ContactLaw> System<L> {
         self.rebuilds += 1;
     }
 
-    /// Pass 1 over a range of pairs starting at `offset`.
+    /// Geometry, history update and force of candidate pair k (None: apart,
+    /// and its history is dropped).
+    #[inline(always)]
+    fn pair_force(&self, metric: &Metric, k: usize, h: &mut L::History, motion: Option<Motion>) -> Option<PairForce> {
+        let [i, j] = self.pairs[k];
+        let (i, j) = (i as usize, j as usize);
+        let q = &self.state.q;
+        let Some(g) = contact_geometry(metric, &q[i], &q[j], self.state.radius[i], self.state.radius[j]) else {
+            L::open(h);
+            return None;
+        };
+        let (fnorm, dfn) = self.law.normal(g.delta);
+        let [nx, ny] = g.n;
+        if !L::FRICTIONAL {
+            return Some(PairForce { fx: fnorm * nx, fy: fnorm * ny, ft: 0.0 });
+        }
+        let (ex, ey) = (-ny, nx);
+        let dtau = motion.map(|m| {
+            let (a, b) = (&m.dq[i], &m.dq[j]);
+            // relative displacement of the image vector: dr_i - dr_j - ny dgamma L e_x
+            let ddx = a[0] - b[0] - g.ny * m.dgamma * metric.l;
+            let ddy = a[1] - b[1];
+            // tangent at the middle of the step: second-order accurate in time
+            let (mx, my) = (g.d[0] - 0.5 * ddx, g.d[1] - 0.5 * ddy);
+            let inv = 1.0 / (mx * mx + my * my).sqrt();
+            (-my * ddx + mx * ddy) * inv - (a[2] + b[2])
+        });
+        let t = self.law.advance(g.delta, fnorm, dfn, h, dtau);
+        Some(PairForce { fx: fnorm * nx + t.ft * ex, fy: fnorm * ny + t.ft * ey, ft: t.ft })
+    }
+
+    /// Pass 1 (parallel path) over a range of pairs starting at `offset`.
     #[inline(never)]
     fn pair_pass(&self, motion: Option<Motion>, offset: usize, hist: &mut [L::History], out: &mut [PairForce]) {
         let metric = self.state.bx.metric();
-        let q = &self.state.q;
-        let radius = &self.state.radius;
-        let law = &self.law;
         for (k, (h, pf)) in hist.iter_mut().zip(out.iter_mut()).enumerate() {
-            let [i, j] = self.pairs[offset + k];
-            let (i, j) = (i as usize, j as usize);
-            let Some(g) = contact_geometry(&metric, &q[i], &q[j], radius[i], radius[j]) else {
-                L::open(h);
-                *pf = PairForce::default();
-                continue;
-            };
-            let (fnorm, dfn) = law.normal(g.delta);
-            let [nx, ny] = g.n;
-            if L::FRICTIONAL {
-                let (ex, ey) = (-ny, nx);
-                let dtau = motion.map(|m| {
-                    let (a, b) = (&m.dq[i], &m.dq[j]);
-                    // relative displacement of the image vector: dr_i - dr_j - ny dgamma L e_x
-                    let ddx = a[0] - b[0] - g.ny * m.dgamma * metric.l;
-                    let ddy = a[1] - b[1];
-                    // tangent at the middle of the step: second-order accurate in time
-                    let (mx, my) = (g.d[0] - 0.5 * ddx, g.d[1] - 0.5 * ddy);
-                    let inv = 1.0 / (mx * mx + my * my).sqrt();
-                    (-my * ddx + mx * ddy) * inv - (a[2] + b[2])
-                });
-                let t = law.advance(g.delta, fnorm, dfn, h, dtau);
-                *pf = PairForce { fx: fnorm * nx + t.ft * ex, fy: fnorm * ny + t.ft * ey, ft: t.ft };
-            } else {
-                *pf = PairForce { fx: fnorm * nx, fy: fnorm * ny, ft: 0.0 };
+            *pf = self.pair_force(&metric, offset + k, h, motion).unwrap_or_default();
+        }
+    }
+
+    /// The serial path: one pass over the pairs that adds each pair force to
+    /// both particles at once. Every particle receives its pair forces in
+    /// pair order, exactly as the parallel pass 2 sums them, so the results
+    /// are bit-identical to the parallel path's.
+    #[inline(never)]
+    fn fused_pass(&self, motion: Option<Motion>, hist: &mut [L::History], forces: &mut [[f64; 3]]) -> f64 {
+        let metric = self.state.bx.metric();
+        forces.fill([0.0; 3]);
+        for (k, h) in hist.iter_mut().enumerate() {
+            if let Some(pf) = self.pair_force(&metric, k, h, motion) {
+                let [i, j] = self.pairs[k];
+                let (fi, fj) = (i as usize, j as usize);
+                forces[fi][0] += pf.fx;
+                forces[fi][1] += pf.fy;
+                forces[fj][0] -= pf.fx;
+                forces[fj][1] -= pf.fy;
+                if L::FRICTIONAL {
+                    forces[fi][2] -= pf.ft;
+                    forces[fj][2] -= pf.ft;
+                }
             }
         }
+        max_norm2(forces)
     }
 
     /// Pass 2 over a range of particles: sum the pair forces; returns max |f|^2.
     #[inline(never)]
     fn particle_pass(&self, pair_force: &[PairForce], offset: usize, out: &mut [[f64; 3]]) -> f64 {
-        let mut fmax2: f64 = 0.0;
         for (k, f) in out.iter_mut().enumerate() {
             let p = offset + k;
             let mut acc = [0.0; 3];
@@ -266,11 +310,8 @@ impl<L: ContactLaw> System<L> {
                 }
             }
             *f = acc;
-            let m2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
-            // NaN must win the max so that it is reported
-            fmax2 = if m2.is_nan() || fmax2.is_nan() { f64::NAN } else { fmax2.max(m2) };
         }
-        fmax2
+        max_norm2(out)
     }
 
     /// Evaluate forces at the current positions, advancing every history by
@@ -283,11 +324,11 @@ impl<L: ContactLaw> System<L> {
         let fmax2 = {
             let this = &*self;
             match &this.pool {
-                None => {
-                    this.pair_pass(motion, 0, &mut hist, &mut pf);
-                    this.particle_pass(&pf, 0, &mut forces)
-                }
-                Some(pool) => pool.install(|| {
+                // small scenes: threads cost more than they bring
+                Some(pool) if hist.len() >= PARALLEL_MIN_PAIRS => pool.install(|| {
+                    if pf.len() != hist.len() {
+                        pf.resize(hist.len(), PairForce::default());
+                    }
                     hist.par_chunks_mut(CHUNK).zip(pf.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (h, o))| {
                         this.pair_pass(motion, c * CHUNK, h, o);
                     });
@@ -295,8 +336,9 @@ impl<L: ContactLaw> System<L> {
                         .par_chunks_mut(CHUNK)
                         .enumerate()
                         .map(|(c, o)| this.particle_pass(&pf, c * CHUNK, o))
-                        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+                        .reduce(|| 0.0, nan_max)
                 }),
+                _ => this.fused_pass(motion, &mut hist, &mut forces),
             }
         };
         self.hist = hist;

@@ -141,12 +141,14 @@ fn frictionless_energy_drift_shrinks_as_dt_squared() {
 
 #[test]
 fn damped_dynamics_loses_energy_and_threads_do_not_change_results() {
-    let st = with_random_velocities(relaxed_frictionless(400, 0.88, 9), 1e-2, 10);
+    // large enough for the parallel path (PARALLEL_MIN_PAIRS candidate pairs)
+    let st = with_random_velocities(relaxed_frictionless(8000, 0.88, 9), 1e-2, 10);
     let run = |threads: usize, damping: Option<Damping>| {
         let mut sys = AnySystem::new(&ModelSpec::paper(0.5), st.clone(), Options { threads, ..Default::default() }).unwrap();
         with_system!(&mut sys, s => {
             let dt = s.default_dt(0.05);
-            s.run_dynamics(500, dt, damping).unwrap();
+            assert!(s.pairs().len() >= granstab_core::system::PARALLEL_MIN_PAIRS);
+            s.run_dynamics(200, dt, damping).unwrap();
             (s.state().q.clone(), s.forces().to_vec(), s.kinetic_energy())
         })
     };
