@@ -14,7 +14,7 @@
 //! The term -(ft/r) n e^T is the turning of the tangent that the paper's
 //! Appendix drops; it is the only non-symmetric piece for a linear spring.
 
-use nalgebra::{Matrix2, Matrix3, RowVector2, Vector2};
+use nalgebra::{Matrix2, RowVector2, Vector2};
 
 use crate::error::{CoreError, Result};
 use crate::laws::{ContactLaw, Tangential};
@@ -40,14 +40,62 @@ impl PairDerivative {
         PairDerivative { a, b: -t.dft_dtau * e, c: (t.dft_ddelta * n - t.dft_dtau * e).transpose(), d: t.dft_dtau }
     }
 
-    fn block(a: Matrix2<f64>, b: Vector2<f64>, c: RowVector2<f64>, d: f64) -> Matrix3<f64> {
-        Matrix3::new(a[(0, 0)], a[(0, 1)], b[0], a[(1, 0)], a[(1, 1)], b[1], c[0], c[1], d)
+    /// -[[sa A, sb b], [sc c, d]]: every block of K has this shape.
+    #[inline(always)]
+    fn block(&self, sa: f64, sb: f64, sc: f64) -> Block {
+        let (a, b, c, d) = (&self.a, &self.b, &self.c, self.d);
+        [
+            [-sa * a[(0, 0)], -sa * a[(0, 1)], -sb * b[0]],
+            [-sa * a[(1, 0)], -sa * a[(1, 1)], -sb * b[1]],
+            [-sc * c[0], -sc * c[1], -d],
+        ]
     }
 
-    /// [K_ii, K_ij, K_ji, K_jj] (3 x 3 each, rows/cols x, y, thetatilde).
-    pub fn stiffness_blocks(&self) -> [Matrix3<f64>; 4] {
-        let (a, b, c, d) = (self.a, self.b, self.c, self.d);
-        [-Self::block(a, b, c, d), -Self::block(-a, b, -c, d), -Self::block(-a, -b, c, d), -Self::block(a, -b, -c, d)]
+    // The four 3x3 blocks of K (rows/cols x, y, thetatilde).
+    pub fn k_ii(&self) -> Block {
+        self.block(1.0, 1.0, 1.0)
+    }
+    pub fn k_ij(&self) -> Block {
+        self.block(-1.0, 1.0, -1.0)
+    }
+    pub fn k_ji(&self) -> Block {
+        self.block(-1.0, -1.0, 1.0)
+    }
+    pub fn k_jj(&self) -> Block {
+        self.block(1.0, -1.0, -1.0)
+    }
+}
+
+/// An empty Vec with room for `len` elements. Large matrices are written
+/// once into fresh memory, so first-touch page faults cost as much as the
+/// assembly itself: ask Linux for transparent huge pages (512x fewer faults).
+fn large_vec<T>(len: usize) -> Vec<T> {
+    let v: Vec<T> = Vec::with_capacity(len);
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let bytes = len * std::mem::size_of::<T>();
+        if bytes >= 4 << 20 {
+            // madvise wants a page-aligned start: advise the whole pages inside
+            let start = (v.as_ptr() as usize).next_multiple_of(PAGE);
+            let end = (v.as_ptr() as usize + bytes) & !(PAGE - 1);
+            // SAFETY: advice on memory this Vec owns; madvise never changes its contents.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    v
+}
+
+/// A 3x3 block of K, row-major.
+pub type Block = [[f64; 3]; 3];
+
+fn add_block(acc: &mut Block, m: &Block) {
+    for (ra, rm) in acc.iter_mut().zip(m) {
+        for (x, y) in ra.iter_mut().zip(rm) {
+            *x += y;
+        }
     }
 }
 
@@ -83,9 +131,12 @@ impl Csr {
 }
 
 impl<L: ContactLaw> System<L> {
-    /// Derivative of every overlapping pair (index-aligned with `pairs`).
-    fn pair_derivatives(&self) -> Vec<Option<PairDerivative>> {
-        let mut out = vec![None; self.pairs.len()];
+    /// The derivative of every overlapping pair, and for each candidate pair
+    /// its index in that list (u32::MAX when apart).
+    fn pair_derivatives(&self) -> (Vec<u32>, Vec<PairDerivative>) {
+        let mut index = large_vec(self.pairs.len());
+        index.resize(self.pairs.len(), u32::MAX);
+        let mut derivs = large_vec(self.pairs.len());
         // contacts are visited in pair order, so a forward scan finds each one
         let mut k = 0;
         let pairs = &self.pairs;
@@ -93,108 +144,124 @@ impl<L: ContactLaw> System<L> {
             while pairs[k] != [i as u32, j as u32] {
                 k += 1;
             }
-            out[k] = Some(PairDerivative::new(g, fnorm, dfn, &t));
+            index[k] = derivs.len() as u32;
+            derivs.push(PairDerivative::new(g, fnorm, dfn, &t));
         });
-        out
+        (index, derivs)
     }
 
     /// The 3x3 blocks of particle p's block row, sorted by column particle.
-    fn block_row(&self, p: usize, derivs: &[Option<PairDerivative>], row: &mut Vec<(usize, Matrix3<f64>)>) {
+    fn block_row(&self, p: usize, index: &[u32], derivs: &[PairDerivative], row: &mut Vec<(usize, Block)>) {
         row.clear();
-        let mut diag = Matrix3::zeros();
+        let mut diag: Block = [[0.0; 3]; 3];
         let mut diag_at = None;
         for &a in &self.adj[self.adj_ptr[p] as usize..self.adj_ptr[p + 1] as usize] {
             let k = (a >> 1) as usize;
-            let Some(dv) = &derivs[k] else { continue };
+            let c = index[k];
+            if c == u32::MAX {
+                continue;
+            }
+            let dv = &derivs[c as usize];
             let [i, j] = self.pairs[k];
-            let blocks = dv.stiffness_blocks();
-            let (partner, own, cross) = if a & 1 == 0 { (j as usize, blocks[0], blocks[1]) } else { (i as usize, blocks[3], blocks[2]) };
-            diag += own;
+            let (partner, own, cross) = if a & 1 == 0 { (j as usize, dv.k_ii(), dv.k_ij()) } else { (i as usize, dv.k_jj(), dv.k_ji()) };
+            add_block(&mut diag, &own);
             if partner > p && diag_at.is_none() {
                 diag_at = Some(row.len());
-                row.push((p, Matrix3::zeros()));
+                row.push((p, [[0.0; 3]; 3]));
             }
             row.push((partner, cross));
         }
         let at = diag_at.unwrap_or_else(|| {
-            row.push((p, Matrix3::zeros()));
+            row.push((p, [[0.0; 3]; 3]));
             row.len() - 1
         });
         row[at].1 = diag;
     }
 
-    /// Assemble K (or D = M^-1 K with `dynamical`) as CSR in the given order.
+    /// Assemble K (or D = M^-1 K with `dynamical`) as CSR in the given order,
+    /// in O(contacts), writing the arrays front to back (no zero-fill pass).
     /// Frictionless scenes store no rotational entries (those rows are empty).
     pub fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr> {
         let n = self.n();
-        let derivs = self.pair_derivatives();
+        let (index, derivs) = self.pair_derivatives();
         let dofs: &[usize] = if L::FRICTIONAL { &[0, 1, 2] } else { &[0, 1] };
         let nd = dofs.len();
-        let mut rows: Vec<Vec<(usize, Matrix3<f64>)>> = Vec::with_capacity(n);
-        let mut buf = Vec::new();
-        for p in 0..n {
-            self.block_row(p, &derivs, &mut buf);
-            if dynamical {
-                let w = self.state.inverse_mass(p);
-                for (_, m) in buf.iter_mut() {
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            m[(a, b)] *= w[a];
-                        }
-                    }
-                }
-            }
-            rows.push(buf.clone());
-        }
-        let nnz: usize = rows.iter().map(|r| r.len() * nd * nd).sum();
+        let nnz = (n + 2 * derivs.len()) * nd * nd;
         if nnz > i32::MAX as usize {
             return Err(CoreError::invalid("matrix", "more than 2^31 non-zeros"));
         }
         let mut indptr = Vec::with_capacity(3 * n + 1);
-        let mut indices = Vec::with_capacity(nnz);
-        let mut data = Vec::with_capacity(nnz);
+        let mut indices = large_vec(nnz);
+        let mut data = large_vec(nnz);
         indptr.push(0i32);
-        let emit_row = |p: usize, a: usize, indptr: &mut Vec<i32>, indices: &mut Vec<i32>, data: &mut Vec<f64>| {
-            if dofs.contains(&a) {
-                match order {
-                    Order::Particle => {
-                        for (k, m) in &rows[p] {
-                            for &b in dofs {
-                                indices.push((3 * k + b) as i32);
-                                data.push(m[(a, b)]);
-                            }
+        let mut row = Vec::new();
+        // one row (particle p, dof a), weighted by 1/M for D
+        let emit = |p: usize, a: usize, row: &[(usize, Block)], indices: &mut Vec<i32>, data: &mut Vec<f64>| {
+            let w = if dynamical { self.state.inverse_mass(p)[a] } else { 1.0 };
+            match order {
+                Order::Particle => {
+                    for (k, m) in row {
+                        let (k, r) = (3 * *k as i32, &m[a]);
+                        if L::FRICTIONAL {
+                            indices.extend_from_slice(&[k, k + 1, k + 2]);
+                            data.extend_from_slice(&[r[0] * w, r[1] * w, r[2] * w]);
+                        } else {
+                            indices.extend_from_slice(&[k, k + 1]);
+                            data.extend_from_slice(&[r[0] * w, r[1] * w]);
                         }
                     }
-                    Order::Paper => {
-                        for &b in dofs {
-                            for (k, m) in &rows[p] {
-                                indices.push((b * n + k) as i32);
-                                data.push(m[(a, b)]);
-                            }
+                }
+                Order::Paper => {
+                    for b in 0..nd {
+                        for (k, m) in row {
+                            indices.push((b * n + k) as i32);
+                            data.push(m[a][b] * w);
                         }
                     }
                 }
             }
-            indptr.push(indices.len() as i32);
         };
         match order {
-            Order::Particle => (0..n).for_each(|p| (0..3).for_each(|a| emit_row(p, a, &mut indptr, &mut indices, &mut data))),
-            Order::Paper => (0..3).for_each(|a| (0..n).for_each(|p| emit_row(p, a, &mut indptr, &mut indices, &mut data))),
+            Order::Particle => {
+                for p in 0..n {
+                    self.block_row(p, &index, &derivs, &mut row);
+                    for a in 0..3 {
+                        if dofs.contains(&a) {
+                            emit(p, a, &row, &mut indices, &mut data);
+                        }
+                        indptr.push(indices.len() as i32);
+                    }
+                }
+            }
+            // rows of one particle lie in three places: rebuild its block
+            // row once per dof rather than hold all blocks in memory
+            Order::Paper => {
+                for a in 0..3 {
+                    for p in 0..n {
+                        if dofs.contains(&a) {
+                            self.block_row(p, &index, &derivs, &mut row);
+                            emit(p, a, &row, &mut indices, &mut data);
+                        }
+                        indptr.push(indices.len() as i32);
+                    }
+                }
+            }
         }
+        debug_assert_eq!(indices.len(), nnz);
         Ok(Csr { nrows: 3 * n, indptr, indices, data })
     }
 
     /// Upper bound on the largest |eigenvalue| of D (Gershgorin row sums):
     /// omega_max^2 <= this, for choosing stable time steps.
     pub fn omega_max_squared_bound(&self) -> f64 {
-        let derivs = self.pair_derivatives();
+        let (index, derivs) = self.pair_derivatives();
         let mut buf = Vec::new();
         let mut bound: f64 = 0.0;
         for p in 0..self.n() {
-            self.block_row(p, &derivs, &mut buf);
+            self.block_row(p, &index, &derivs, &mut buf);
             let w = self.state.inverse_mass(p);
             for a in 0..3 {
-                let s: f64 = buf.iter().map(|(_, m)| (0..3).map(|b| m[(a, b)].abs()).sum::<f64>()).sum();
+                let s: f64 = buf.iter().map(|(_, m)| m[a].iter().map(|x| x.abs()).sum::<f64>()).sum();
                 bound = bound.max(s * w[a]);
             }
         }
