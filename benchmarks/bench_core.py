@@ -81,7 +81,8 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
             for style in lammps_peer.STYLES:
                 for threads in (1, 2):
                     r = lammps_peer.time_lammps(base.positions, base.radii, base.box, base.gamma, style,
-                                                nsteps=lsteps, dt=dt, threads=threads, mu=0.5)
+                                                nsteps=lsteps, dt=dt, threads=threads, mu=0.5,
+                                                skin=base._core.skin)
                     out[f"lammps_{style}_ns_t{threads}"] = r["ns_per_particle_step"]
                     out["lammps_contacts"] = r["ncontacts"]
                     out["lammps_version"] = r.get("lammps_version")

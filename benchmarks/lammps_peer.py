@@ -194,7 +194,7 @@ def _write_data(path, pos, types, radii, box, xy, ntypes):
 
 
 def time_lammps(
-    positions, radii, box, gamma, style, nsteps=200, dt=0.01, threads=1, mu=0.5, masses=None
+    positions, radii, box, gamma, style, nsteps=200, dt=0.01, threads=1, mu=0.5, masses=None, skin=0.2
 ) -> dict:
     """Wall-clock time per step of LAMMPS on a static 2D disk packing.
 
@@ -242,7 +242,8 @@ def time_lammps(
         lmp.commands_list(
             pair_cmds
             + [
-                "neighbor 0.3 bin",
+                # the same Verlet skin as granstab's default, so both lists hold the same pairs
+                f"neighbor {skin:.17g} bin",
                 "neigh_modify delay 0 every 1 check yes",
                 # Granular pair styles need ghost-atom velocities.
                 "comm_modify vel yes",

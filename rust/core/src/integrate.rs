@@ -3,7 +3,7 @@
 
 use crate::error::{CoreError, Result};
 use crate::laws::ContactLaw;
-use crate::system::System;
+use crate::system::{MaxOrNan, Motion, System};
 
 /// Fraction of the stability limit 2 / omega_max used by default.
 pub const DYNAMICS_DT_FRACTION: f64 = 0.05;
@@ -90,14 +90,9 @@ impl<L: ContactLaw> System<L> {
         fraction * 2.0 / w2.sqrt()
     }
 
-    fn max_translation(dq: &[[f64; 3]]) -> f64 {
-        dq.iter().map(|d| d[0] * d[0] + d[1] * d[1]).fold(0.0, f64::max).sqrt()
-    }
-
-    fn step_guard(&self, step: u64, dq: &[[f64; 3]], dt: f64) -> Result<()> {
-        let rmin = self.state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-        let moved = Self::max_translation(dq);
-        if !(moved <= BLOWUP_DISPLACEMENT * rmin) {
+    /// `moved`: the largest translation of this step (NaN counts as too large).
+    fn step_guard(&self, step: u64, moved: f64, rmin: f64, dt: f64) -> Result<()> {
+        if moved.is_nan() || moved > BLOWUP_DISPLACEMENT * rmin {
             return Err(CoreError::Unstable {
                 step,
                 message: format!(
@@ -132,23 +127,46 @@ impl<L: ContactLaw> System<L> {
         };
         let eta = [et, et, er];
         let n = self.n();
+        let inverse_mass: Vec<[f64; 3]> = (0..n).map(|p| self.state.inverse_mass(p)).collect();
+        let damp = eta.map(|e| 1.0 / (1.0 + 0.5 * dt * e));
+        let rmin = self.state.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let half = 0.5 * dt;
         let mut dq = vec![[0.0; 3]; n];
+        // One pass per step: finish the previous step's velocity, kick, drift,
+        // and measure the displacements (bit-identical to separate loops).
         for step in 1..=nsteps {
-            for p in 0..n {
-                let w = self.state.inverse_mass(p);
-                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+            let finish_previous = step > 1;
+            let dg = self.state.bx.gamma - self.reference.gamma;
+            let (mut moved2, mut umax2) = (MaxOrNan::default(), MaxOrNan::default());
+            let particles = self.state.q.iter_mut().zip(&self.reference.xy).zip(dq.iter_mut());
+            let dynamics = self.state.v.iter_mut().zip(&self.forces).zip(&inverse_mass);
+            for (((q, r), d), ((v, f), w)) in particles.zip(dynamics) {
+                // values kept in registers: re-reading d or q right after
+                // storing them stalls on store forwarding
+                let mut step_of = [0.0; 3];
                 for a in 0..3 {
-                    v[a] += 0.5 * dt * (f[a] * w[a] - eta[a] * v[a]);
-                    dq[p][a] = dt * v[a];
+                    let mut va = v[a];
+                    if finish_previous {
+                        va = (va + half * f[a] * w[a]) * damp[a];
+                    }
+                    va += half * (f[a] * w[a] - eta[a] * va);
+                    v[a] = va;
+                    step_of[a] = dt * va;
                 }
+                *d = step_of;
+                let (x, y) = (q[0] + step_of[0], q[1] + step_of[1]);
+                *q = [x, y, q[2] + step_of[2]];
+                moved2.add(step_of[0] * step_of[0] + step_of[1] * step_of[1]);
+                let (ux, uy) = (x - r[0] - dg * r[1], y - r[1]);
+                umax2.add(ux * ux + uy * uy);
             }
-            self.step_guard(step, &dq, dt)?;
-            Self::with_step(step, self.displace(&dq, 0.0))?;
-            for p in 0..n {
-                let w = self.state.inverse_mass(p);
-                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+            self.step_guard(step, moved2.get().sqrt(), rmin, dt)?;
+            Self::with_step(step, self.after_move(umax2.get().sqrt(), Motion { dq: &dq, dgamma: 0.0 }))?;
+        }
+        if nsteps > 0 {
+            for ((v, f), w) in self.state.v.iter_mut().zip(&self.forces).zip(&inverse_mass) {
                 for a in 0..3 {
-                    v[a] = (v[a] + 0.5 * dt * f[a] * w[a]) / (1.0 + 0.5 * dt * eta[a]);
+                    v[a] = (v[a] + half * f[a] * w[a]) * damp[a];
                 }
             }
         }

@@ -8,6 +8,9 @@
 
 /// Normal force magnitude |F_n|(delta) on a contact of overlap delta > 0.
 pub trait NormalLaw: Copy + Send + Sync + 'static {
+    /// |F_n| = kn delta^(HALF_POWER / 2).
+    const HALF_POWER: i32;
+    fn kn(&self) -> f64;
     /// (|F_n|, d|F_n|/d delta).
     fn force(&self, delta: f64) -> (f64, f64);
     /// Elastic energy stored at overlap delta (integral of |F_n|).
@@ -21,6 +24,10 @@ pub struct Hertz {
 }
 
 impl NormalLaw for Hertz {
+    const HALF_POWER: i32 = 3;
+    fn kn(&self) -> f64 {
+        self.kn
+    }
     #[inline(always)]
     fn force(&self, delta: f64) -> (f64, f64) {
         let s = delta.sqrt();
@@ -38,6 +45,10 @@ pub struct Harmonic {
 }
 
 impl NormalLaw for Harmonic {
+    const HALF_POWER: i32 = 2;
+    fn kn(&self) -> f64 {
+        self.kn
+    }
     #[inline(always)]
     fn force(&self, delta: f64) -> (f64, f64) {
         (self.kn * delta, self.kn)
@@ -49,6 +60,9 @@ impl NormalLaw for Harmonic {
 
 /// Tangential stiffness h(delta) multiplying the history tau.
 pub trait TangentialStiffness: Copy + Send + Sync + 'static {
+    /// h = kt delta^(HALF_POWER / 2).
+    const HALF_POWER: i32;
+    fn kt(&self) -> f64;
     /// (h, dh/d delta).
     fn stiffness(&self, delta: f64) -> (f64, f64);
 }
@@ -60,6 +74,10 @@ pub struct Mindlin {
 }
 
 impl TangentialStiffness for Mindlin {
+    const HALF_POWER: i32 = 1;
+    fn kt(&self) -> f64 {
+        self.kt
+    }
     #[inline(always)]
     fn stiffness(&self, delta: f64) -> (f64, f64) {
         let s = delta.sqrt();
@@ -74,6 +92,10 @@ pub struct ConstantStiffness {
 }
 
 impl TangentialStiffness for ConstantStiffness {
+    const HALF_POWER: i32 = 0;
+    fn kt(&self) -> f64 {
+        self.kt
+    }
     #[inline(always)]
     fn stiffness(&self, _delta: f64) -> (f64, f64) {
         (self.kt, 0.0)
@@ -84,9 +106,9 @@ impl TangentialStiffness for ConstantStiffness {
 /// F_t = ft e with ft = -h tau g(s), s = |tau| / t*.
 /// Above the cap every law saturates at |F_t| = mu |F_n| (done in [`Frictional`]).
 pub trait FrictionLaw: Copy + Send + Sync + 'static {
-    /// (ft, d ft / d tau, d ft / d delta) for 0 <= |tau| < t*, given the
-    /// stiffness h, dh/d delta, the threshold t* and dt*/d delta.
-    fn elastic(&self, tau: f64, h: f64, dh: f64, tstar: f64, dtstar: f64) -> (f64, f64, f64);
+    /// (ft, d ft / d tau, d ft / d delta) for 0 <= s < 1, given the
+    /// stiffness h, dh/d delta and ds/d delta at fixed tau.
+    fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64);
 }
 
 /// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
@@ -96,18 +118,12 @@ pub struct Smooth;
 
 impl FrictionLaw for Smooth {
     #[inline(always)]
-    fn elastic(&self, tau: f64, h: f64, dh: f64, tstar: f64, dtstar: f64) -> (f64, f64, f64) {
-        if tau == 0.0 {
-            // s = 0 exactly; never form 0 / t* with t* possibly tiny.
-            return (0.0, -h, 0.0);
-        }
-        let s = tau.abs() / tstar; // t* > |tau| > 0 here
+    fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64) {
         let g = 1.0 + s - s * s;
         let ft = -h * tau * g;
         let dft_dtau = -h * (1.0 + 2.0 * s - 3.0 * s * s);
-        // ds/d delta = -s t*'/t*;  d ft/d delta = -h' tau g - h tau g'(s) ds/d delta
-        let ds = -s * dtstar / tstar;
-        let dft_ddelta = -dh * tau * g - h * tau * (1.0 - 2.0 * s) * ds;
+        // d ft/d delta = -h' tau g - h tau g'(s) ds/d delta
+        let dft_ddelta = -dh * tau * g - h * tau * (1.0 - 2.0 * s) * ds_ddelta;
         (ft, dft_dtau, dft_ddelta)
     }
 }
@@ -118,7 +134,7 @@ pub struct Abrupt;
 
 impl FrictionLaw for Abrupt {
     #[inline(always)]
-    fn elastic(&self, tau: f64, h: f64, dh: f64, _tstar: f64, _dtstar: f64) -> (f64, f64, f64) {
+    fn elastic(&self, tau: f64, _s: f64, h: f64, dh: f64, _ds: f64) -> (f64, f64, f64) {
         (-h * tau, -h, -dh * tau)
     }
 }
@@ -158,9 +174,10 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
 
     /// Advance the history of a contact of overlap delta by the kinematic
     /// increment `dtau` (a contact not touching before is born with tau = 0),
-    /// truncate it on slip, and return the tangential response. `None`: no
-    /// motion since the last evaluation (only births happen).
-    fn advance(&self, delta: f64, fnorm: f64, dfn: f64, hist: &mut Self::History, dtau: Option<f64>) -> Tangential;
+    /// truncate it on slip, and return the tangential force ft. `None`: no
+    /// motion since the last evaluation (only births happen). The hot path:
+    /// no derivative is computed.
+    fn advance(&self, delta: f64, fnorm: f64, hist: &mut Self::History, dtau: Option<f64>) -> f64;
     /// The tangential response at the stored history (no update).
     fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Self::History) -> Tangential;
     /// The pair separated: forget the history.
@@ -190,8 +207,8 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
         self.normal.energy(delta)
     }
     #[inline(always)]
-    fn advance(&self, _: f64, _: f64, _: f64, _: &mut (), _: Option<f64>) -> Tangential {
-        Tangential::default()
+    fn advance(&self, _: f64, _: f64, _: &mut (), _: Option<f64>) -> f64 {
+        0.0
     }
     #[inline(always)]
     fn response(&self, _: f64, _: f64, _: f64, _: &()) -> Tangential {
@@ -222,26 +239,44 @@ pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> {
     pub truncate: bool,
 }
 
+/// delta^(k/2) for the small k that power laws produce. Built from 1/delta
+/// and sqrt(delta), which depend on delta alone: the division starts as soon
+/// as the overlap is known, in parallel with the normal law's square root.
+#[inline(always)]
+fn half_power(delta: f64, k: i32) -> f64 {
+    match k {
+        0 => 1.0,
+        -1 => delta.sqrt() / delta,
+        -2 => 1.0 / delta,
+        -3 => delta.sqrt() / (delta * delta),
+        _ => delta.powf(0.5 * k as f64),
+    }
+}
+
 impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
+    /// s = |tau| / t* = |tau| h / (mu |F_n|), with h / |F_n| = (kt/kn) delta^((b-a)/2)
+    /// written from delta alone: no 0/0 as delta -> 0, and no division that
+    /// waits for the forces. (t* itself is only formed when needed.)
+    #[inline(always)]
+    fn slip_per_tau(&self, delta: f64) -> f64 {
+        self.stiffness.kt() / (self.mu * self.normal.kn()) * half_power(delta, S::HALF_POWER - N::HALF_POWER)
+    }
+
+    /// The response with derivatives.
     #[inline(always)]
     fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64) -> Tangential {
         let (h, dh) = self.stiffness.stiffness(delta);
-        // t* = mu |F_n| / h, and its derivative written without 0/0 as delta -> 0.
-        let fn_over_h = fnorm / h;
-        let tstar = self.mu * fn_over_h;
-        let dtstar = self.mu * (dfn / h - fn_over_h * (dh / h));
-        if tau != 0.0 && tau.abs() >= tstar {
+        let per_tau = self.slip_per_tau(delta);
+        let tstar = 1.0 / per_tau;
+        let s = if tau == 0.0 { 0.0 } else { tau.abs() * per_tau };
+        if s >= 1.0 {
             // Saturated: F_t = -mu |F_n| sign(tau) e, independent of tau.
             let sgn = tau.signum();
-            Tangential {
-                ft: -sgn * self.mu * fnorm,
-                dft_dtau: 0.0,
-                dft_ddelta: -sgn * self.mu * dfn,
-                tstar,
-                sliding: true,
-            }
+            Tangential { ft: -sgn * self.mu * fnorm, dft_dtau: 0.0, dft_ddelta: -sgn * self.mu * dfn, tstar, sliding: true }
         } else {
-            let (ft, dft_dtau, dft_ddelta) = self.friction.elastic(tau, h, dh, tstar, dtstar);
+            // ds/d delta = -s t*'/t* = -s (a - b) / (2 delta)
+            let ds = -s * 0.5 * (N::HALF_POWER - S::HALF_POWER) as f64 / delta;
+            let (ft, dft_dtau, dft_ddelta) = self.friction.elastic(tau, s, h, dh, ds);
             Tangential { ft, dft_dtau, dft_ddelta, tstar, sliding: false }
         }
     }
@@ -259,20 +294,26 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
         self.normal.energy(delta)
     }
     #[inline(always)]
-    fn advance(&self, delta: f64, fnorm: f64, dfn: f64, hist: &mut Slip, dtau: Option<f64>) -> Tangential {
+    fn advance(&self, delta: f64, fnorm: f64, hist: &mut Slip, dtau: Option<f64>) -> f64 {
         if !hist.touching {
             *hist = Slip { tau: 0.0, touching: true };
-        } else if let Some(d) = dtau {
-            hist.tau += d;
+            return 0.0;
+        }
+        let moved = dtau.is_some();
+        hist.tau += dtau.unwrap_or(0.0);
+        let tau = hist.tau;
+        let per_tau = self.slip_per_tau(delta);
+        let s = if tau == 0.0 { 0.0 } else { tau.abs() * per_tau };
+        if s >= 1.0 {
+            if self.truncate && moved {
+                // Coulomb slip: keep |tau| = t*, so that a reversal unloads at once.
+                hist.tau = (1.0 / per_tau).copysign(tau);
+            }
+            -(self.mu * fnorm).copysign(tau)
         } else {
-            return self.evaluate(delta, fnorm, dfn, hist.tau);
+            let h = self.stiffness.stiffness(delta).0;
+            self.friction.elastic(tau, s, h, 0.0, 0.0).0
         }
-        let t = self.evaluate(delta, fnorm, dfn, hist.tau);
-        if self.truncate && t.sliding {
-            // Coulomb slip: keep |tau| = t*, so that a reversal unloads at once.
-            hist.tau = t.tstar.copysign(hist.tau);
-        }
-        t
     }
     #[inline(always)]
     fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Slip) -> Tangential {

@@ -100,16 +100,11 @@ impl BuildReference {
 
     /// The list stays complete while no pair distance can have dropped by
     /// `skin`: a pair vector changes by the non-affine displacements
-    /// u_i - u_j plus the affine part dgamma * d_y (|d_y| < rc + skin).
-    pub fn still_valid(&self, q: &[[f64; 3]], gamma: f64, skin: f64, rc_max: f64) -> bool {
-        let dg = gamma - self.gamma;
-        let mut umax2: f64 = 0.0;
-        for (p, r) in q.iter().zip(&self.xy) {
-            let ux = p[0] - r[0] - dg * r[1];
-            let uy = p[1] - r[1];
-            umax2 = umax2.max(ux * ux + uy * uy);
-        }
-        2.0 * umax2.sqrt() + dg.abs() * (rc_max + skin) < skin
+    /// u_i - u_j plus the affine part dgamma * d_y (|d_y| < rc + skin), where
+    /// u = r - r_ref - dgamma y_ref e_x and dgamma is the strain since the build.
+    /// A NaN displacement is never valid.
+    pub fn still_valid(&self, umax: f64, dgamma: f64, skin: f64, rc_max: f64) -> bool {
+        2.0 * umax + dgamma.abs() * (rc_max + skin) < skin
     }
 }
 

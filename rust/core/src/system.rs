@@ -43,10 +43,11 @@ pub struct ContactGeometry {
 }
 
 #[inline(always)]
-pub fn contact_geometry(metric: &Metric, qi: &[f64; 3], qj: &[f64; 3], ri: f64, rj: f64) -> Option<ContactGeometry> {
+/// `reach` = sigma_i + sigma_j.
+pub fn contact_geometry(metric: &Metric, qi: &[f64; 3], qj: &[f64; 3], reach: f64) -> Option<ContactGeometry> {
     let (dx, dy, ny) = metric.min_image(qi[0] - qj[0], qi[1] - qj[1]);
     let r2 = dx * dx + dy * dy;
-    let s = ri + rj;
+    let s = reach;
     if r2 >= s * s {
         return None;
     }
@@ -77,8 +78,38 @@ fn nan_max(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Running max of non-negative values that reports any NaN. Plain compares
+/// plus a sum (NaN propagates through it) keep hot loops free of per-element
+/// NaN logic, whose dependency chain costs more than the loop body.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct MaxOrNan {
+    max: f64,
+    sum: f64,
+}
+
+impl MaxOrNan {
+    #[inline(always)]
+    pub(crate) fn add(&mut self, v: f64) {
+        if v > self.max {
+            self.max = v;
+        }
+        self.sum += v;
+    }
+    pub(crate) fn get(self) -> f64 {
+        if self.sum.is_nan() {
+            f64::NAN
+        } else {
+            self.max
+        }
+    }
+}
+
 fn max_norm2(f: &[[f64; 3]]) -> f64 {
-    f.iter().map(|x| x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).fold(0.0, nan_max)
+    let mut m = MaxOrNan::default();
+    for x in f {
+        m.add(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    }
+    m.get()
 }
 
 /// Options that trade speed for accuracy or resources (not physics).
@@ -101,11 +132,13 @@ pub struct System<L: ContactLaw> {
     pub law: L,
     pub(crate) state: State,
     pub(crate) pairs: Vec<[u32; 2]>,
+    /// sigma_i + sigma_j of each pair: read in sequence, not gathered per particle.
+    reach: Vec<f64>,
     pub(crate) hist: Vec<L::History>,
     /// Per particle p, adj[adj_ptr[p]..adj_ptr[p+1]] = 2 * pair + (p is the pair's j).
     pub(crate) adj_ptr: Vec<u32>,
     pub(crate) adj: Vec<u32>,
-    reference: BuildReference,
+    pub(crate) reference: BuildReference,
     options: Options,
     rc_max: f64,
     pub(crate) forces: Vec<[f64; 3]>,
@@ -143,6 +176,7 @@ impl<L: ContactLaw> System<L> {
             law,
             state,
             pairs: Vec::new(),
+            reach: Vec::new(),
             hist: Vec::new(),
             adj_ptr: vec![0; n + 1],
             adj: Vec::new(),
@@ -201,6 +235,7 @@ impl<L: ContactLaw> System<L> {
                 }
             }
         }
+        self.reach = new_pairs.iter().map(|&[i, j]| self.state.radius[i as usize] + self.state.radius[j as usize]).collect();
         self.pairs = new_pairs;
         self.hist = new_hist;
         // per-pair forces are only needed by the parallel path (sized lazily)
@@ -236,11 +271,11 @@ impl<L: ContactLaw> System<L> {
         let [i, j] = self.pairs[k];
         let (i, j) = (i as usize, j as usize);
         let q = &self.state.q;
-        let Some(g) = contact_geometry(metric, &q[i], &q[j], self.state.radius[i], self.state.radius[j]) else {
+        let Some(g) = contact_geometry(metric, &q[i], &q[j], self.reach[k]) else {
             L::open(h);
             return None;
         };
-        let (fnorm, dfn) = self.law.normal(g.delta);
+        let fnorm = self.law.normal(g.delta).0;
         let [nx, ny] = g.n;
         if !L::FRICTIONAL {
             return Some(PairForce { fx: fnorm * nx, fy: fnorm * ny, ft: 0.0 });
@@ -251,13 +286,17 @@ impl<L: ContactLaw> System<L> {
             // relative displacement of the image vector: dr_i - dr_j - ny dgamma L e_x
             let ddx = a[0] - b[0] - g.ny * m.dgamma * metric.l;
             let ddy = a[1] - b[1];
-            // tangent at the middle of the step: second-order accurate in time
+            // Tangent at the middle of the step, d_mid = d - dd/2, which makes
+            // the history second-order accurate in time. 1/|d_mid| is expanded
+            // to first order in dd: its error, O(|dd|^2 / r^2), changes tau by
+            // O(dt^3) per step, below the time-discretization error.
             let (mx, my) = (g.d[0] - 0.5 * ddx, g.d[1] - 0.5 * ddy);
-            let inv = 1.0 / (mx * mx + my * my).sqrt();
+            let inv_r = 1.0 / g.r;
+            let inv = inv_r * (1.0 + 0.5 * (g.d[0] * ddx + g.d[1] * ddy) * inv_r * inv_r);
             (-my * ddx + mx * ddy) * inv - (a[2] + b[2])
         });
-        let t = self.law.advance(g.delta, fnorm, dfn, h, dtau);
-        Some(PairForce { fx: fnorm * nx + t.ft * ex, fy: fnorm * ny + t.ft * ey, ft: t.ft })
+        let ft = self.law.advance(g.delta, fnorm, h, dtau);
+        Some(PairForce { fx: fnorm * nx + ft * ex, fy: fnorm * ny + ft * ey, ft })
     }
 
     /// Pass 1 (parallel path) over a range of pairs starting at `offset`.
@@ -357,16 +396,31 @@ impl<L: ContactLaw> System<L> {
         if dq.len() != self.n() {
             return Err(CoreError::invalid("dq", format!("{} increments for {} particles", dq.len(), self.n())));
         }
-        for (q, d) in self.state.q.iter_mut().zip(dq) {
+        self.state.bx.gamma += dgamma;
+        // move, and measure the non-affine displacement since the last list
+        // build in the same pass (see BuildReference::still_valid)
+        let reference = &self.reference;
+        let dg = self.state.bx.gamma - reference.gamma;
+        let mut umax2 = MaxOrNan::default();
+        for ((q, d), r) in self.state.q.iter_mut().zip(dq).zip(&reference.xy) {
             q[0] += d[0];
             q[1] += d[1];
             q[2] += d[2];
+            let (ux, uy) = (q[0] - r[0] - dg * r[1], q[1] - r[1]);
+            umax2.add(ux * ux + uy * uy);
         }
-        self.state.bx.gamma += dgamma;
-        if !self.reference.still_valid(&self.state.q, self.state.bx.gamma, self.options.skin, self.rc_max) {
+        self.after_move(umax2.get().sqrt(), Motion { dq, dgamma })
+    }
+
+    /// After positions moved by `motion` (largest non-affine displacement
+    /// since the list was built: `umax`): rebuild the list if the skin no
+    /// longer covers it, then evaluate forces and advance histories.
+    pub(crate) fn after_move(&mut self, umax: f64, motion: Motion) -> Result<()> {
+        let dg = self.state.bx.gamma - self.reference.gamma;
+        if !self.reference.still_valid(umax, dg, self.options.skin, self.rc_max) {
             self.rebuild();
         }
-        self.evaluate(Some(Motion { dq, dgamma }))
+        self.evaluate(Some(motion))
     }
 
     /// Affine shear step: x_i += dgamma * y_i, gamma += dgamma (SPEC §6).
@@ -414,7 +468,7 @@ impl<L: ContactLaw> System<L> {
             }
             let (iu, ju) = (i as usize, j as usize);
             let q = &self.state.q;
-            let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu], self.state.radius[ju]);
+            let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu] + self.state.radius[ju]);
             if overlap.is_none() {
                 return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) is listed but the disks do not overlap")));
             }
@@ -432,7 +486,7 @@ impl<L: ContactLaw> System<L> {
         let q = &self.state.q;
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
-            if let Some(g) = contact_geometry(&metric, &q[i], &q[j], self.state.radius[i], self.state.radius[j]) {
+            if let Some(g) = contact_geometry(&metric, &q[i], &q[j], self.reach[k]) {
                 let (fnorm, dfn) = self.law.normal(g.delta);
                 let t = if L::FRICTIONAL { self.law.response(g.delta, fnorm, dfn, &self.hist[k]) } else { Tangential::default() };
                 f(i, j, &g, fnorm, dfn, &self.hist[k], t);

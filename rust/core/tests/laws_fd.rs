@@ -25,6 +25,9 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
                 };
                 let t0 = at(delta, tau);
                 assert!(t0.ft.is_finite() && t0.dft_dtau.is_finite() && t0.dft_ddelta.is_finite());
+                // the force path (no derivatives) gives the same force
+                let mut hist = Slip { tau, touching: true };
+                assert_eq!(law.advance(delta, fnorm, &mut hist, None), t0.ft, "{name}: advance vs response");
                 assert!(t0.ft.abs() <= law.mu() * fnorm * (1.0 + 1e-12), "{name}: Coulomb bound");
                 // tau steps of 1e-6 t* stay on one side of s = 1 for every s
                 // listed; at tau = 0 the smooth law's tau |tau| term makes the
@@ -84,18 +87,21 @@ fn history_is_born_at_zero_advanced_truncated_and_dropped() {
     let delta = 0.01;
     let (f, df) = law.normal(delta);
     let mut h = Slip::default();
-    law.advance(delta, f, df, &mut h, Some(0.123));
+    assert_eq!(law.advance(delta, f, &mut h, Some(0.123)), 0.0);
     assert_eq!(h, Slip { tau: 0.0, touching: true }, "born at 0, the birth step's increment ignored");
-    law.advance(delta, f, df, &mut h, Some(1e-4));
+    law.advance(delta, f, &mut h, Some(1e-4));
     assert_eq!(h.tau, 1e-4);
-    let t = law.advance(delta, f, df, &mut h, Some(1.0));
+    let ft = law.advance(delta, f, &mut h, Some(1.0));
+    let t = law.response(delta, f, df, &h);
     assert!(t.sliding && h.tau == t.tstar, "truncated to t* on slip");
-    let t = law.advance(delta, f, df, &mut h, Some(-1e-6));
-    assert!(!t.sliding, "unloads at once after a reversal");
+    assert_eq!(ft, -0.5 * f, "saturated at mu |F_n|");
+    let ft = law.advance(delta, f, &mut h, Some(-1e-6));
+    let t = law.response(delta, f, df, &h);
+    assert!(!t.sliding && ft == t.ft, "unloads at once after a reversal; advance and response agree");
     <Frictional<Hertz, Mindlin, Smooth> as ContactLaw>::open(&mut h);
     assert_eq!(h, Slip::default());
     let keep = Frictional { truncate: false, ..law };
     let mut h = Slip { tau: 0.0, touching: true };
-    keep.advance(delta, f, df, &mut h, Some(1.0));
+    keep.advance(delta, f, &mut h, Some(1.0));
     assert_eq!(h.tau, 1.0, "untruncated history keeps growing");
 }
