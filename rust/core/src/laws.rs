@@ -321,7 +321,10 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
     }
     #[inline(always)]
     fn open(hist: &mut Slip) {
-        *hist = Slip::default();
+        // most candidates were apart already: skip the store
+        if hist.touching {
+            *hist = Slip::default();
+        }
     }
     fn tau(hist: &Slip) -> f64 {
         hist.tau
