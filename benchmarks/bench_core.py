@@ -45,32 +45,39 @@ def jammed_packing(n: int, seed: int = 0):
                       contacts=(c["i"], c["j"], tau))
 
 
-def best_of(fn, repeats: int = 3) -> float:
+def best_of(fn, repeats: int = 5) -> float:
     return min(fn() for _ in range(repeats))
 
 
 def measure(n: int, lammps: bool, steps: int) -> dict:
+    """All timings of one N. Machines here are shared: every figure is the
+    best of several runs, and granstab is timed before and after LAMMPS
+    (the best of both counts), so that a slow spell does not decide a ratio."""
     import granstab as gs
 
     t0 = time.perf_counter()
     base = jammed_packing(n)
     out = dict(n=n, prepare_s=time.perf_counter() - t0, contacts=int(base.contacts[0].size))
     reps = max(1, int(2e6 // n))
-    for threads in (1, 2):
-        p = gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts,
-                       threads=threads)
-        out[f"force_ns_t{threads}"] = 1e9 * best_of(lambda: p._core._time_forces(reps)) / n
-        dt = p.default_dt()
-        nsteps = max(steps, reps)
+    packings = {t: gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts,
+                              threads=t) for t in (1, 2)}
+    dt = packings[1].default_dt()
+    nsteps = max(steps, reps)
 
-        def verlet():
-            t = time.perf_counter()
-            p.run(nsteps, dt)
-            return (time.perf_counter() - t) / nsteps
+    def time_granstab():
+        for threads, p in packings.items():
+            def verlet():
+                t = time.perf_counter()
+                p.run(nsteps, dt)
+                return (time.perf_counter() - t) / nsteps
 
-        out[f"verlet_ns_t{threads}"] = 1e9 * best_of(verlet) / n
-        if threads == 1:
-            out["stiffness_ns_t1"] = 1e9 * best_of(lambda: p._core._time_stiffness(max(1, reps // 4))) / n
+            for key, seconds in ((f"force_ns_t{threads}", best_of(lambda: p._core._time_forces(reps))),
+                                 (f"verlet_ns_t{threads}", best_of(verlet))):
+                out[key] = min(out.get(key, np.inf), 1e9 * seconds / n)
+        k = best_of(lambda: packings[1]._core._time_stiffness(max(1, reps // 4)))
+        out["stiffness_ns_t1"] = min(out.get("stiffness_ns_t1", np.inf), 1e9 * k / n)
+
+    time_granstab()
     out["granstab_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     if lammps:
         sys.path.insert(0, HERE)
@@ -82,10 +89,11 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
                 for threads in (1, 2):
                     r = lammps_peer.time_lammps(base.positions, base.radii, base.box, base.gamma, style,
                                                 nsteps=lsteps, dt=dt, threads=threads, mu=0.5,
-                                                skin=base._core.skin)
+                                                skin=base._core.skin, repeats=3)
                     out[f"lammps_{style}_ns_t{threads}"] = r["ns_per_particle_step"]
                     out["lammps_contacts"] = r["ncontacts"]
                     out["lammps_version"] = r.get("lammps_version")
+            time_granstab()
         else:
             out["lammps"] = "not importable"
     return out
@@ -97,7 +105,7 @@ def table(rows: list[dict]) -> str:
             ("verlet t1", "verlet_ns_t1", "{:>9.1f}"), ("verlet t2", "verlet_ns_t2", "{:>9.1f}"),
             ("K t1", "stiffness_ns_t1", "{:>9.1f}"), ("K/force", None, "{:>9.2f}"),
             ("RSS MB", "granstab_peak_rss_mb", "{:>9.0f}")]
-    lines = ["ns per particle (best of 3); K/force = K assembly over one force evaluation",
+    lines = ["ns per particle (best of 5, before and after LAMMPS); K/force = K assembly over one force evaluation",
              " ".join(f"{c[0]:>9}" for c in cols)]
     for r in rows:
         vals = []

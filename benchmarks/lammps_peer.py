@@ -194,13 +194,14 @@ def _write_data(path, pos, types, radii, box, xy, ntypes):
 
 
 def time_lammps(
-    positions, radii, box, gamma, style, nsteps=200, dt=0.01, threads=1, mu=0.5, masses=None, skin=0.2
+    positions, radii, box, gamma, style, nsteps=200, dt=0.01, threads=1, mu=0.5, masses=None, skin=0.2,
+    repeats=1,
 ) -> dict:
     """Wall-clock time per step of LAMMPS on a static 2D disk packing.
 
     Velocities start at zero; after a 10-step warm-up the loop time of
     ``run nsteps`` (LAMMPS' own "Loop time", which excludes run setup) is
-    measured.  threads == 1 runs the plain styles; with threads > 1 the
+    measured (the best of ``repeats`` such runs).  threads == 1 runs the plain styles; with threads > 1 the
     OPENMP package is used (``package omp`` + ``suffix omp``); ``omp_pair``
     tells whether ``style`` has an /omp variant (if not, only neighbour lists
     and integration are threaded and the pair force runs serially).
@@ -254,10 +255,13 @@ def time_lammps(
                 "thermo_style custom step cpu",
                 f"thermo {nsteps}",
                 "run 10",
-                f"run {nsteps}",
             ]
         )
-        seconds = lmp.last_thermo()["CPU"]
+        # best of `repeats` timed runs (shared machines are noisy)
+        seconds = float("inf")
+        for _ in range(max(1, repeats)):
+            lmp.command(f"run {nsteps}")
+            seconds = min(seconds, lmp.last_thermo()["CPU"])
         version = lmp.version()
     finally:
         lmp.close()

@@ -6,9 +6,11 @@
 //! rebuilds (merged by pair key), is created at 0 when the pair starts to
 //! overlap and is dropped when the overlap vanishes.
 //!
-//! Forces are evaluated in two passes so that results are bit-identical for
-//! any thread count: (1) per pair, geometry + history update + pair force;
-//! (2) per particle, a sum over its pairs in a fixed order.
+//! With threads, forces are evaluated in two passes: (1) per pair, geometry +
+//! history update + pair force; (2) per particle, a sum over its pairs in
+//! pair order. Serially, one fused pass adds each pair force to both
+//! particles at once, which sums in the same order: results are
+//! bit-identical for any thread count.
 
 use std::sync::Arc;
 
@@ -42,18 +44,17 @@ pub struct ContactGeometry {
     pub ny: f64,
 }
 
+/// The geometry of a pair if it overlaps; `reach` = sigma_i + sigma_j.
 #[inline(always)]
-/// `reach` = sigma_i + sigma_j.
 pub fn contact_geometry(metric: &Metric, qi: &[f64; 3], qj: &[f64; 3], reach: f64) -> Option<ContactGeometry> {
     let (dx, dy, ny) = metric.min_image(qi[0] - qj[0], qi[1] - qj[1]);
     let r2 = dx * dx + dy * dy;
-    let s = reach;
-    if r2 >= s * s {
+    if r2 >= reach * reach {
         return None;
     }
     let r = r2.sqrt();
     let inv = 1.0 / r;
-    Some(ContactGeometry { d: [dx, dy], r, n: [dx * inv, dy * inv], delta: s - r, ny })
+    Some(ContactGeometry { d: [dx, dy], r, n: [dx * inv, dy * inv], delta: reach - r, ny })
 }
 
 /// Motion since the last evaluation: increments of q per particle and of the strain.
