@@ -67,8 +67,8 @@ class Packing:
         velocities = np.zeros((n, 2)) if velocities is None else float_array("velocities", velocities, (n, 2))
         omegas = np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
         box = real_number("box", box, positive=True)
-        if box <= 4.0 * radii.max():
-            raise ValueError(f"box: side {box} must exceed twice the largest diameter ({4.0 * radii.max()}) "
+        if radii.max() >= box / 4.0:
+            raise ValueError(f"box: side {box} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
                              "so that a pair meets only one periodic image")
         gamma = real_number("gamma", gamma)
         skin = real_number("skin", skin)

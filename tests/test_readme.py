@@ -1,0 +1,26 @@
+"""The README's example must keep running as written, and its CLI command too."""
+
+import pathlib
+import re
+
+import granstab.cli
+
+README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_python_example_runs():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    assert blocks, "README has a python example"
+    for code in blocks:
+        exec(compile(code, str(README), "exec"), {})
+
+
+def test_cli_main_job_runs_on_a_small_scene(capsys):
+    assert granstab.cli.main(["run", "--n", "32", "--steps", "2", "--tol", "1e-12"]) == 0
+    out = capsys.readouterr().out
+    assert "sigma_xy" in out and len(out.strip().splitlines()) == 2 + 1 + 3
+
+
+def test_cli_reports_bad_input_without_a_traceback(capsys):
+    assert granstab.cli.main(["run", "--n", "32", "--mu", "-1"]) == 2
+    assert "mu" in capsys.readouterr().err
