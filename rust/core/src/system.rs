@@ -64,8 +64,28 @@ pub struct Motion<'a> {
     pub dgamma: f64,
 }
 
+/// Pairs whose geometry is computed together (see `System::geometry_block`).
+const BLOCK: usize = 32;
+
+/// Minimum images, distances and inverse distances of a block of pairs.
+struct GeometryBlock {
+    dx: [f64; BLOCK],
+    dy: [f64; BLOCK],
+    ny: [f64; BLOCK],
+    r2: [f64; BLOCK],
+    r: [f64; BLOCK],
+    inv_r: [f64; BLOCK],
+}
+
+impl Default for GeometryBlock {
+    fn default() -> Self {
+        let z = [0.0; BLOCK];
+        GeometryBlock { dx: z, dy: z, ny: z, r2: z, r: z, inv_r: z }
+    }
+}
+
 /// Chunk size of the parallel passes (large enough to amortize scheduling).
-const CHUNK: usize = 4096;
+const CHUNK: usize = 128 * BLOCK;
 /// Fewer candidate pairs than this run serially even with a thread pool.
 pub const PARALLEL_MIN_PAIRS: usize = 4 * CHUNK;
 
@@ -265,17 +285,42 @@ impl<L: ContactLaw> System<L> {
         self.rebuilds += 1;
     }
 
-    /// Geometry, history update and force of candidate pair k (None: apart,
-    /// and its history is dropped).
+    /// Geometry of the candidate pairs start..start+len (len <= BLOCK), in two
+    /// loops: the minimum images, then the square roots and divisions over
+    /// the whole block, a branch-free loop the compiler turns into packed
+    /// (two-wide) sqrt and div. The values are those of `contact_geometry`.
     #[inline(always)]
-    fn pair_force(&self, metric: &Metric, k: usize, h: &mut L::History, motion: Option<Motion>) -> Option<PairForce> {
-        let [i, j] = self.pairs[k];
-        let (i, j) = (i as usize, j as usize);
+    fn geometry_block(&self, metric: &Metric, start: usize, len: usize, b: &mut GeometryBlock) {
         let q = &self.state.q;
-        let Some(g) = contact_geometry(metric, &q[i], &q[j], self.reach[k]) else {
+        for t in 0..len {
+            let [i, j] = self.pairs[start + t];
+            let (qi, qj) = (&q[i as usize], &q[j as usize]);
+            let (dx, dy, ny) = metric.min_image(qi[0] - qj[0], qi[1] - qj[1]);
+            b.dx[t] = dx;
+            b.dy[t] = dy;
+            b.ny[t] = ny;
+            b.r2[t] = dx * dx + dy * dy;
+        }
+        for t in 0..len {
+            let r = b.r2[t].sqrt();
+            b.r[t] = r;
+            b.inv_r[t] = 1.0 / r;
+        }
+    }
+
+    /// History update and force of candidate pair k from its geometry
+    /// (None: apart, and its history is dropped).
+    #[inline(always)]
+    fn pair_force(&self, metric: &Metric, k: usize, b: &GeometryBlock, t: usize, h: &mut L::History, motion: Option<Motion>) -> Option<PairForce> {
+        let reach = self.reach[k];
+        if b.r2[t] >= reach * reach {
             L::open(h);
             return None;
-        };
+        }
+        let (r, inv) = (b.r[t], b.inv_r[t]);
+        let g = ContactGeometry { d: [b.dx[t], b.dy[t]], r, n: [b.dx[t] * inv, b.dy[t] * inv], delta: reach - r, ny: b.ny[t] };
+        let [i, j] = self.pairs[k];
+        let (i, j) = (i as usize, j as usize);
         let fnorm = self.law.normal(g.delta).0;
         let [nx, ny] = g.n;
         if !L::FRICTIONAL {
@@ -292,9 +337,8 @@ impl<L: ContactLaw> System<L> {
             // to first order in dd: its error, O(|dd|^2 / r^2), changes tau by
             // O(dt^3) per step, below the time-discretization error.
             let (mx, my) = (g.d[0] - 0.5 * ddx, g.d[1] - 0.5 * ddy);
-            let inv_r = 1.0 / g.r;
-            let inv = inv_r * (1.0 + 0.5 * (g.d[0] * ddx + g.d[1] * ddy) * inv_r * inv_r);
-            (-my * ddx + mx * ddy) * inv - (a[2] + b[2])
+            let inv_mid = inv * (1.0 + 0.5 * (g.d[0] * ddx + g.d[1] * ddy) * inv * inv);
+            (-my * ddx + mx * ddy) * inv_mid - (a[2] + b[2])
         });
         let ft = self.law.advance(g.delta, fnorm, h, dtau);
         Some(PairForce { fx: fnorm * nx + ft * ex, fy: fnorm * ny + ft * ey, ft })
@@ -304,8 +348,13 @@ impl<L: ContactLaw> System<L> {
     #[inline(never)]
     fn pair_pass(&self, motion: Option<Motion>, offset: usize, hist: &mut [L::History], out: &mut [PairForce]) {
         let metric = self.state.bx.metric();
-        for (k, (h, pf)) in hist.iter_mut().zip(out.iter_mut()).enumerate() {
-            *pf = self.pair_force(&metric, offset + k, h, motion).unwrap_or_default();
+        let mut b = GeometryBlock::default();
+        for (c, (hb, ob)) in hist.chunks_mut(BLOCK).zip(out.chunks_mut(BLOCK)).enumerate() {
+            let start = offset + c * BLOCK;
+            self.geometry_block(&metric, start, hb.len(), &mut b);
+            for (t, (h, pf)) in hb.iter_mut().zip(ob.iter_mut()).enumerate() {
+                *pf = self.pair_force(&metric, start + t, &b, t, h, motion).unwrap_or_default();
+            }
         }
     }
 
@@ -317,8 +366,13 @@ impl<L: ContactLaw> System<L> {
     fn fused_pass(&self, motion: Option<Motion>, hist: &mut [L::History], forces: &mut [[f64; 3]]) -> f64 {
         let metric = self.state.bx.metric();
         forces.fill([0.0; 3]);
-        for (k, h) in hist.iter_mut().enumerate() {
-            if let Some(pf) = self.pair_force(&metric, k, h, motion) {
+        let mut b = GeometryBlock::default();
+        for (c, hb) in hist.chunks_mut(BLOCK).enumerate() {
+            let start = c * BLOCK;
+            self.geometry_block(&metric, start, hb.len(), &mut b);
+            for (t, h) in hb.iter_mut().enumerate() {
+                let k = start + t;
+                let Some(pf) = self.pair_force(&metric, k, &b, t, h, motion) else { continue };
                 let [i, j] = self.pairs[k];
                 let (fi, fj) = (i as usize, j as usize);
                 forces[fi][0] += pf.fx;
