@@ -243,7 +243,8 @@ impl<L: ContactLaw> System<L> {
             let mut c_v = 1.0 - alpha;
             let mut c_f = if ff > 0.0 { alpha * (vv / ff).sqrt() } else { 0.0 };
             if params.abc {
-                let k = since_negative.max(1).min(i32::MAX as u64) as i32;
+                // k = steps since the last restart, counting this one
+                let k = (since_negative + 1).min(i32::MAX as u64) as i32;
                 let abc = 1.0 - (1.0 - alpha).powi(k);
                 c_v /= abc;
                 c_f /= abc;
