@@ -18,7 +18,7 @@ use nalgebra::{Matrix2, RowVector2, Vector2};
 
 use crate::error::{CoreError, Result};
 use crate::laws::{ContactLaw, Tangential};
-use crate::system::{ContactGeometry, System};
+use crate::system::{ContactGeometry, GeometryBlock, System, BLOCK};
 
 /// The derivative of one contact's forces with respect to its pair vector
 /// and the two reduced angles.
@@ -132,21 +132,27 @@ impl Csr {
 
 impl<L: ContactLaw> System<L> {
     /// The derivative of every overlapping pair, and for each candidate pair
-    /// its index in that list (u32::MAX when apart).
+    /// its index in that list (u32::MAX when apart). Geometry comes in blocks,
+    /// as in the force kernel.
     fn pair_derivatives(&self) -> (Vec<u32>, Vec<PairDerivative>) {
-        let mut index = large_vec(self.pairs.len());
-        index.resize(self.pairs.len(), u32::MAX);
-        let mut derivs = large_vec(self.pairs.len());
-        // contacts are visited in pair order, so a forward scan finds each one
-        let mut k = 0;
-        let pairs = &self.pairs;
-        self.for_each_contact(|i, j, g, fnorm, dfn, _, t| {
-            while pairs[k] != [i as u32, j as u32] {
-                k += 1;
+        let npairs = self.pairs.len();
+        let metric = self.state.bx.metric();
+        let mut index = large_vec(npairs);
+        index.resize(npairs, u32::MAX);
+        let mut derivs = large_vec(npairs);
+        let mut b = GeometryBlock::default();
+        for start in (0..npairs).step_by(BLOCK) {
+            let len = BLOCK.min(npairs - start);
+            self.geometry_block(&metric, start, len, &mut b);
+            for t in 0..len {
+                let k = start + t;
+                let Some(g) = b.contact(t, self.reach[k]) else { continue };
+                let (fnorm, dfn) = self.law.normal(g.delta);
+                let tg = if L::FRICTIONAL { self.law.response(g.delta, fnorm, dfn, &self.hist[k]) } else { Tangential::default() };
+                index[k] = derivs.len() as u32;
+                derivs.push(PairDerivative::new(&g, fnorm, dfn, &tg));
             }
-            index[k] = derivs.len() as u32;
-            derivs.push(PairDerivative::new(g, fnorm, dfn, &t));
-        });
+        }
         (index, derivs)
     }
 

@@ -65,10 +65,10 @@ pub struct Motion<'a> {
 }
 
 /// Pairs whose geometry is computed together (see `System::geometry_block`).
-const BLOCK: usize = 32;
+pub(crate) const BLOCK: usize = 32;
 
 /// Minimum images, distances and inverse distances of a block of pairs.
-struct GeometryBlock {
+pub(crate) struct GeometryBlock {
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
     ny: [f64; BLOCK],
@@ -81,6 +81,18 @@ impl Default for GeometryBlock {
     fn default() -> Self {
         let z = [0.0; BLOCK];
         GeometryBlock { dx: z, dy: z, ny: z, r2: z, r: z, inv_r: z }
+    }
+}
+
+impl GeometryBlock {
+    /// Pair t of the block as `contact_geometry` gives it (None: apart).
+    #[inline(always)]
+    pub(crate) fn contact(&self, t: usize, reach: f64) -> Option<ContactGeometry> {
+        if self.r2[t] >= reach * reach {
+            return None;
+        }
+        let (r, inv) = (self.r[t], self.inv_r[t]);
+        Some(ContactGeometry { d: [self.dx[t], self.dy[t]], r, n: [self.dx[t] * inv, self.dy[t] * inv], delta: reach - r, ny: self.ny[t] })
     }
 }
 
@@ -154,7 +166,7 @@ pub struct System<L: ContactLaw> {
     pub(crate) state: State,
     pub(crate) pairs: Vec<[u32; 2]>,
     /// sigma_i + sigma_j of each pair: read in sequence, not gathered per particle.
-    reach: Vec<f64>,
+    pub(crate) reach: Vec<f64>,
     pub(crate) hist: Vec<L::History>,
     /// Per particle p, adj[adj_ptr[p]..adj_ptr[p+1]] = 2 * pair + (p is the pair's j).
     pub(crate) adj_ptr: Vec<u32>,
@@ -290,7 +302,7 @@ impl<L: ContactLaw> System<L> {
     /// the whole block, a branch-free loop the compiler turns into packed
     /// (two-wide) sqrt and div. The values are those of `contact_geometry`.
     #[inline(always)]
-    fn geometry_block(&self, metric: &Metric, start: usize, len: usize, b: &mut GeometryBlock) {
+    pub(crate) fn geometry_block(&self, metric: &Metric, start: usize, len: usize, b: &mut GeometryBlock) {
         let q = &self.state.q;
         for t in 0..len {
             let [i, j] = self.pairs[start + t];
@@ -312,13 +324,11 @@ impl<L: ContactLaw> System<L> {
     /// (None: apart, and its history is dropped).
     #[inline(always)]
     fn pair_force(&self, metric: &Metric, k: usize, b: &GeometryBlock, t: usize, h: &mut L::History, motion: Option<Motion>) -> Option<PairForce> {
-        let reach = self.reach[k];
-        if b.r2[t] >= reach * reach {
+        let Some(g) = b.contact(t, self.reach[k]) else {
             L::open(h);
             return None;
-        }
-        let (r, inv) = (b.r[t], b.inv_r[t]);
-        let g = ContactGeometry { d: [b.dx[t], b.dy[t]], r, n: [b.dx[t] * inv, b.dy[t] * inv], delta: reach - r, ny: b.ny[t] };
+        };
+        let inv = b.inv_r[t];
         let [i, j] = self.pairs[k];
         let (i, j) = (i as usize, j as usize);
         let fnorm = self.law.normal(g.delta).0;
