@@ -56,6 +56,11 @@ def test_bad_model_names_the_field(kw, err, match):
         gs.Model(**kw)
 
 
+def test_repr_names_the_essentials():
+    r = repr(gs.Packing(**pair_scene()))
+    assert r.startswith("Packing(n=3, box=8") and "contacts=1" in r
+
+
 def test_model_defaults():
     m = gs.Model()
     assert m.tangential_stiffness_constant == pytest.approx(2 / 7)

@@ -94,6 +94,10 @@ class Packing:
             model.tangential_stiffness_constant, model.truncate_history, positions, angles, velocities, omegas,
             radii, masses, float(model.I0), box, gamma, skin, threads, ci, cj, ctau)
 
+    def __repr__(self) -> str:
+        return (f"Packing(n={self.n}, box={self.box:.6g}, gamma={self.gamma:.6g}, contacts={self.contacts[0].size}, "
+                f"max|f|={self.max_force():.2e}, model={self.model})")
+
     # ----------------------------------------------------------------- state
     @property
     def n(self) -> int:
