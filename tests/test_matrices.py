@@ -80,3 +80,12 @@ def test_translations_are_the_zero_modes_of_a_relaxed_packing(jammed64):
     assert lam.min() > -1e-12
     assert np.sum(np.abs(lam) < 1e-12) >= p.n + 2
     assert np.sum(np.abs(lam) < 1e-12) <= p.n + 2 + 2 * rattlers
+
+
+def test_default_time_step_bounds_the_spectrum(sheared64):
+    """default_dt = fraction * 2 / omega_max with omega_max^2 a Gershgorin bound:
+    it must lie above every |lambda| of D, and not absurdly far above."""
+    p = sheared64
+    bound = (2 * gs.packing._core.DYNAMICS_DT_FRACTION / p.default_dt()) ** 2
+    lam_max = np.abs(np.linalg.eigvals(p.dynamical_matrix().toarray())).max()
+    assert lam_max <= bound < 20 * lam_max

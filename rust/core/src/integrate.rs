@@ -188,6 +188,7 @@ impl<L: ContactLaw> System<L> {
         };
         let (dt_max, dt_min) = (params.dt_max_factor * dt0, params.dt_min_factor * dt0);
         let n = self.n();
+        let inverse_mass: Vec<[f64; 3]> = (0..n).map(|p| self.state.inverse_mass(p)).collect();
         let mut dt = dt0;
         let mut alpha = params.alpha0;
         let mut since_negative: u64 = 0;
@@ -228,9 +229,7 @@ impl<L: ContactLaw> System<L> {
                 }
             }
             // semi-implicit Euler: kick, mix, drift
-            for p in 0..n {
-                let w = self.state.inverse_mass(p);
-                let (v, f) = (&mut self.state.v[p], &self.forces[p]);
+            for ((v, f), w) in self.state.v.iter_mut().zip(&self.forces).zip(&inverse_mass) {
                 for a in 0..3 {
                     v[a] += dt * f[a] * w[a];
                 }
