@@ -108,7 +108,7 @@ def test_bad_method_arguments():
     with pytest.raises(ValueError, match="dt"):
         p.run(10, dt=-1.0)
     with pytest.raises(ValueError, match="method"):
-        p.relax("newton")
+        p.relax("conjugate-gradient")
     with pytest.raises(TypeError, match="unknown FIRE"):
         p.relax("fire", alpha=3)
     with pytest.raises(ValueError, match="order"):

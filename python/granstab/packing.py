@@ -33,7 +33,7 @@ class RelaxResult:
     method: str
 
 
-RELAX_METHODS = ("fire", "damped")
+RELAX_METHODS = ("fire", "damped", "newton")
 
 
 class Packing:
@@ -268,6 +268,10 @@ class Packing:
           alpha0 (0.25), f_alpha (0.99).
         method "damped": damped dynamics, the paper's protocol; params: eta
           (2.2e-2), eta_rot (= eta).
+        method "newton": `pre` ("damped" default, "fire" or None) to pre_tol
+          (1e-9), then Newton steps with the exact K and a line search
+          (granstab.newton); max_iter bounds the pre-relaxation, at most 100
+          Newton steps. iterations counts both.
         The two follow different paths, so frictional histories differ.
         Raises ConvergenceError when the budget runs out (unless check=False).
         """
@@ -287,6 +291,18 @@ class Packing:
             eta = real_number("eta", params.get("eta", 2.2e-2), positive=True)
             eta_rot = real_number("eta_rot", params.get("eta_rot", eta), positive=True)
             r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
+        elif method == "newton":
+            from .newton import newton_relax
+            allowed = {"pre", "pre_tol", "regularization", "max_halvings", "factorize", "eta", "eta_rot", "abc"}
+            unknown = set(params) - allowed
+            if unknown:
+                raise TypeError(f"relax: unknown Newton parameters {sorted(unknown)}")
+            rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
+            r = {"converged": rep.converged, "iterations": rep.pre_iterations + rep.iterations,
+                 "max_force": rep.max_force, "dt": float("nan")}
+            if check and not rep.converged:
+                raise ConvergenceError(f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
+                                       f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)")
         else:
             raise ValueError(f"method: unknown relaxation {method!r}; expected one of {RELAX_METHODS}")
         result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)

@@ -34,12 +34,14 @@ def spatial_order(xy: np.ndarray, box: float) -> np.ndarray:
 
 
 def random_packing(n: int, phi: float = 0.88, seed: int = 0, model: Model | None = None,
-                   radii=(0.5, 0.7), tol: float = 1e-13, max_iter: int = 2_000_000,
-                   threads: int = 1, spatial_sort: bool = True) -> Packing:
-    """A jammed binary packing of n disks (50:50 radii) at packing fraction phi:
-    uniform random positions, FIRE relaxation of the frictionless scene to
-    max|f| < tol, then `model` (default: the paper's frictional model) with
-    every history at zero."""
+                   radii=(0.5, 0.7), tol: float = 5e-14, max_iter: int = 2_000_000,
+                   threads: int = 1, spatial_sort: bool = True, relax: str = "fire") -> Packing:
+    """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
+    (SPEC §6): uniform random positions from `seed`, relaxation of the
+    frictionless scene to max|f| < tol (default 5e-14, the paper's) by
+    `relax` ("fire", "damped" or "newton"), then `model` (default: the
+    paper's frictional model) with every history at zero. The same
+    arguments give the same packing, bit for bit."""
     n = count("n", n, minimum=2)
     phi = real_number("phi", phi, positive=True)
     model = Model() if model is None else model
@@ -51,5 +53,5 @@ def random_packing(n: int, phi: float = 0.88, seed: int = 0, model: Model | None
         order = spatial_order(xy, side)
         xy, r = xy[order], r[order]
     p = Packing(xy, r, box=side, model=model.frictionless(), threads=threads)
-    p.relax("fire", tol=tol, max_iter=max_iter)
+    p.relax(relax, tol=tol, max_iter=max_iter)
     return p.with_model(model)

@@ -1,0 +1,151 @@
+"""Newton relaxation with the exact stability matrix.
+
+At a state q with generalized forces f(q), the exact K = -df/dq of the core
+(the history's response included) gives the Newton step K dq = f. The step is
+applied through the same kinematic history rule that K differentiates
+(Packing.displace), so near equilibrium the residual falls quadratically.
+
+Where it helps: damped dynamics (the paper's path) and FIRE spend most of
+their iterations on the last decades of max|f|. Run either to a loose
+tolerance (`pre_tol`, where the path, and hence the history, is already
+fixed to that precision), then let Newton finish in a few solves. The
+finisher moves particles by about |K^-1 f| ~ pre_tol / k_soft, so it changes
+the equilibrium by that much; `benchmarks/bench_aqs.py` measures it.
+
+K is singular (two uniform translations; rattlers and, without friction, the
+free spins have empty rows). Empty rows are dropped; the translations are
+regularized by a tiny multiple of M (Levenberg-Marquardt), which leaves
+directions that carry force untouched to relative order `regularization`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ._arrays import count, real_number
+
+
+@dataclass(frozen=True)
+class NewtonReport:
+    converged: bool
+    iterations: int          # Newton steps
+    factorizations: int      # LU factorizations (chord steps reuse the last one)
+    pre_iterations: int      # iterations of the pre-relaxation (FIRE / damped)
+    max_force: float
+    history: tuple           # max|f| after each Newton step
+    seconds: float
+    reason: str
+
+
+def mass_diagonal(packing) -> np.ndarray:
+    """Diagonal of M in particle order: (m, m, I0 m) per particle (SPEC §4)."""
+    m = packing.masses
+    return np.column_stack([m, m, packing.model.I0 * m]).ravel()
+
+
+def _default_factorize(a):
+    try:
+        from .linalg import factorize  # faer sparse LU, when built in
+        return factorize(a)
+    except ImportError:
+        import scipy.sparse.linalg as spla
+        return spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
+
+
+def _remove_translation(step, masses):
+    """Drop the uniform translation of the connected particles (the null space
+    that the regularization blows up): it moves nothing relative to anything.
+    Rattlers (no stiffness, zero step) stay where they are."""
+    s = step.reshape(-1, 3)
+    moving = np.any(s[:, :2] != 0.0, axis=1)
+    w = masses[moving, None]
+    s[moving, :2] -= (w * s[moving, :2]).sum(axis=0) / w.sum()
+
+
+def _factor(packing, mdiag, regularization, factorize):
+    """LU of K + eps M on the DOFs that have stiffness (rows or columns)."""
+    k = packing.stiffness_matrix().tocsr()
+    n3 = k.shape[0]
+    live = np.flatnonzero((np.diff(k.indptr) > 0) | (np.bincount(k.indices, minlength=n3) > 0))
+    kr = k[live][:, live]
+    eps = regularization * float(np.abs(kr.diagonal()).max() / mdiag[live].max())
+    try:
+        return factorize((kr + sp.diags(eps * mdiag[live])).tocsc()), live, ""
+    except (RuntimeError, ValueError) as exc:
+        return None, live, f"factorization failed: {exc}"
+
+
+def newton_relax(packing, tol: float = 5e-14, max_iter: int = 30, pre: str | None = "damped",
+                 pre_tol: float = 1e-9, pre_max_iter: int = 2_000_000, regularization: float = 1e-12,
+                 max_halvings: int = 30, factorize=None, **pre_params) -> NewtonReport:
+    """Relax `packing` in place to max|f| < tol: `pre` ("fire", "damped" or
+    None) to pre_tol, then Newton steps with a backtracking line search on
+    |f|_2 (Armijo). Returns a NewtonReport; never raises on non-convergence
+    (the caller decides), but reports why it stopped."""
+    tol = real_number("tol", tol, positive=True)
+    pre_tol = real_number("pre_tol", pre_tol, positive=True)
+    max_iter = count("max_iter", max_iter)
+    regularization = real_number("regularization", regularization)
+    if regularization < 0:
+        raise ValueError("regularization: must be >= 0")
+    if pre not in (None, "fire", "damped"):
+        raise ValueError(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
+    factorize = _default_factorize if factorize is None else factorize
+    t0 = time.perf_counter()
+    pre_iterations = 0
+    if pre is not None and packing.max_force() >= max(tol, pre_tol):
+        r = packing.relax(pre, tol=max(tol, pre_tol), max_iter=pre_max_iter, check=False, **pre_params)
+        pre_iterations = r.iterations
+    n3 = 3 * packing.n
+    f = packing.forces().ravel()
+    fmax = packing.max_force()
+    history = []
+    mdiag = mass_diagonal(packing)
+    lu = live = None
+    factorizations = 0
+    for it in range(max_iter + 1):
+        if fmax < tol:
+            return NewtonReport(True, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, "converged")
+        if it == max_iter:
+            break
+        step = None
+        if lu is not None:
+            # Chord step: reuse the last factorization while it still
+            # contracts the residual by 2 per step (K changes by O(|dq|)).
+            step = np.zeros(n3)
+            step[live] = lu.solve(f[live])
+            _remove_translation(step, packing.masses)
+            trial = packing.trial_forces(step.reshape(-1, 3))
+            if not np.linalg.norm(trial, axis=1).max() * 2.0 < fmax:
+                step = None
+        if step is None:
+            lu, live, reason = _factor(packing, mdiag, regularization, factorize)
+            if lu is None:
+                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, reason)
+            factorizations += 1
+            step = np.zeros(n3)
+            step[live] = lu.solve(f[live])
+            _remove_translation(step, packing.masses)
+            if not np.all(np.isfinite(step)):
+                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
+                                    "Newton step is not finite (K singular beyond the translations?)")
+            norm0 = float(np.linalg.norm(f))
+            alpha = 1.0
+            for _ in range(max_halvings + 1):
+                if np.linalg.norm(packing.trial_forces((alpha * step).reshape(-1, 3))) <= (1.0 - 1e-4 * alpha) * norm0:
+                    break
+                alpha *= 0.5
+            else:
+                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
+                                    "line search failed: no step reduces |f| (a saddle or a non-smooth law?)")
+            step *= alpha
+        packing.displace(step.reshape(-1, 3))
+        f = packing.forces().ravel()
+        fmax = packing.max_force()
+        history.append(fmax)
+    return NewtonReport(False, max_iter, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
+                        f"max_iter = {max_iter} Newton steps did not reach tol")

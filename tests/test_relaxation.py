@@ -1,0 +1,70 @@
+"""Every relaxation method reaches the paper's tolerance (5e-14) after an AQS
+step, and Newton with the exact K converges in a few solves."""
+
+import numpy as np
+import pytest
+
+import granstab as gs
+from granstab.newton import newton_relax
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    p = gs.random_packing(128, phi=0.88, seed=5, model=gs.Model(mu=0.5))
+    for _ in range(3):
+        p.shear(1e-4)
+        p.relax("fire", tol=1e-12)
+    p.shear(1e-5)
+    return p
+
+
+@pytest.mark.parametrize("method", ["fire", "damped", "newton"])
+def test_each_method_reaches_the_paper_tolerance(stepped, method):
+    p = stepped.copy()
+    assert p.max_force() > 1e-8
+    r = p.relax(method, tol=5e-14)
+    assert r.converged and p.max_force() < 5e-14 and r.max_force == p.max_force()
+
+
+def test_newton_finishes_damped_dynamics_quadratically(stepped):
+    p = stepped.copy()
+    rep = newton_relax(p, tol=5e-14, pre="damped", pre_tol=1e-8)
+    assert rep.converged, rep.reason
+    assert rep.iterations <= 3 and rep.pre_iterations > 0
+    # quadratic: the first Newton step takes 1e-8 at least to ~1e-12
+    assert rep.history[0] < 1e-11
+
+
+def test_newton_finisher_stays_on_the_damped_path(stepped):
+    """Finishing by Newton from 1e-9 moves the equilibrium by ~ pre_tol / k_soft,
+    far less than FIRE's different path does."""
+    a, b, c = stepped.copy(), stepped.copy(), stepped.copy()
+    a.relax("damped", tol=5e-14)
+    b.relax("newton", tol=5e-14, pre="damped", pre_tol=1e-9)
+    c.relax("fire", tol=5e-14)
+    d_newton = np.abs(a.positions - b.positions).max()
+    d_fire = np.abs(a.positions - c.positions).max()
+    assert d_newton < 0.1 * d_fire
+
+
+def test_newton_reports_what_it_cannot_do(stepped):
+    p = stepped.copy()
+    rep = newton_relax(p, tol=5e-14, pre=None, max_iter=1)
+    assert not rep.converged and "max_iter" in rep.reason
+    with pytest.raises(gs.ConvergenceError, match="newton"):
+        stepped.copy().relax("newton", tol=1e-30, pre=None)
+    with pytest.raises(ValueError, match="pre"):
+        newton_relax(stepped.copy(), pre="nope")
+    with pytest.raises(TypeError, match="unknown Newton"):
+        stepped.copy().relax("newton", bogus=1)
+
+
+def test_preparation_is_reproducible_from_the_seed():
+    a = gs.random_packing(64, phi=0.86, seed=11)
+    b = gs.random_packing(64, phi=0.86, seed=11)
+    c = gs.random_packing(64, phi=0.86, seed=12)
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.radii, b.radii)
+    assert not np.allclose(a.positions, c.positions)
+    assert a.max_force() < 5e-14                      # the paper's tolerance, frictionless
+    assert a.model.frictional and np.all(a.contacts[2] == 0.0)   # friction on, zero history
+    assert a.contacts[0].size > 64                    # jammed: a contact network
