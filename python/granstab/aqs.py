@@ -1,0 +1,464 @@
+"""Athermal quasi-static shear with eigen-tracking of complex pairs (paper §V).
+
+Each step: affine shear by dgamma, relaxation to max|f| < tol, records
+(strain, stresses, z, sliding contacts, residual, timings), a census of the
+complex pairs of D, their tracking by eigenvector overlap, and, when the set
+of pairs changes within the step, bracketing of the event: from the saved
+state before the step, bisect the step (one AQS sub-step from the left end of
+the bracket each time) until gamma_c is known to `bracket_precision`. The
+probes of the bisection sample |lambda_1 - lambda_2| on both sides of
+gamma_c, which the square-root law is fitted to. Bracketing is a side
+computation: the main run stays on its uniform grid of strains.
+
+Reproducibility: every step starts from a Packing rebuilt from the previous
+step's state (positions, angles, velocities, contact histories), so the run
+does not depend on when checkpoints were written, and a run resumed from its
+last checkpoint ends with the same records, bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import Model
+from .newton import mass_diagonal
+from .storage import RunFile, packing_from_state, packing_state
+from .tracking import PairTracker, fit_square_root, growth_rate, pair_overlap
+
+SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """AQS options. Every speed/accuracy trade is here (benchmarks/bench_aqs.py)."""
+    dgamma: float = 1e-4
+    gamma_max: float = 1e-2
+    relax: str = "fire"                  # "fire" | "damped" | "newton"
+    tol: float = 5e-14
+    spectrum: str = "dense"              # "dense" | "slicing" | "shift-invert" | "none"
+    k: int = 20                          # eigenvalues per shift (shift-invert, slicing)
+    targets: tuple = ()                  # shifts for "shift-invert" (default: 0 and the tracked pairs)
+    band: tuple | None = None            # Re-lambda band of the slicing census (None: all)
+    bracket: bool = True
+    bracket_precision: float = 1e-9
+    stop_after_births: int = 0           # 0: run to gamma_max
+    checkpoint_seconds: float = 60.0
+    min_overlap: float = 0.5
+
+    def __post_init__(self):
+        for name in ("dgamma", "gamma_max", "tol", "bracket_precision"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"{name}: must be a positive number, got {v!r}")
+        if self.relax not in ("fire", "damped", "newton"):
+            raise ValueError(f"relax: expected 'fire', 'damped' or 'newton', got {self.relax!r}")
+        if self.spectrum not in SPECTRUM_METHODS:
+            raise ValueError(f"spectrum: expected one of {SPECTRUM_METHODS}, got {self.spectrum!r}")
+        if not isinstance(self.k, int) or self.k < 2:
+            raise ValueError(f"k: must be an integer >= 2, got {self.k!r}")
+        if self.bracket_precision >= self.dgamma:
+            raise ValueError(f"bracket_precision ({self.bracket_precision}) must be finer than dgamma ({self.dgamma})")
+        if not 0 < self.min_overlap < 1:
+            raise ValueError(f"min_overlap: must be in (0, 1), got {self.min_overlap}")
+
+    def attrs(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["targets"] = np.asarray(self.targets, float)
+        d["band"] = np.asarray(self.band if self.band is not None else [], float)
+        return d
+
+
+# ------------------------------------------------------------------ census
+@dataclass
+class Census:
+    pairs: np.ndarray                 # eigenvalues (Im > 0 member) of the complex pairs found
+    vectors: list                     # their right eigenvectors (3N, complex, unit)
+    threshold: float
+    eigenvalues: np.ndarray | None    # the whole list found (dense / slicing)
+    seconds_assembly: float = 0.0
+    seconds_spectrum: float = 0.0
+
+
+def _force_scale(p) -> float:
+    fn = p.contact_table()["fn"]
+    return float(np.median(fn)) if fn.size else 1.0
+
+
+def take_census(p, proto: Protocol, tracked=()) -> Census:
+    """Complex pairs of D at the packing's state, with their eigenvectors."""
+    from . import spectrum as spec
+    t0 = time.perf_counter()
+    k = p.stiffness_matrix()
+    mdiag = mass_diagonal(p)
+    t1 = time.perf_counter()
+    fscale = _force_scale(p)
+    if proto.spectrum == "dense":
+        s = spec.dense_spectrum(k, mdiag, max_force=p.max_force(), force_scale=fscale)
+        lams, allv = s.pairs(), s.eigenvalues
+        thr = s.threshold
+    elif proto.spectrum == "slicing":
+        s = spec.slice_spectrum(k, mdiag, band=proto.band, k=proto.k, max_force=p.max_force(), force_scale=fscale)
+        lams, allv = s.pairs(), s.eigenvalues
+        thr = s.threshold
+    else:
+        targets = list(proto.targets) or [0.0]
+        targets += [t.real for t in tracked]
+        found = []
+        for sigma in targets:
+            lam, _ = spec.eigs_near(k, mdiag, sigma, proto.k)
+            found.append(lam)
+        allv = np.unique(np.concatenate(found)) if found else np.zeros(0, complex)
+        thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), fscale)
+        lams = np.sort_complex(allv[allv.imag > thr])
+        lams = _dedupe(lams, thr)
+    vectors = [spec.eigenvector(k, mdiag, lam) for lam in lams]
+    t2 = time.perf_counter()
+    return Census(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1)
+
+
+def _norm1(k, mdiag) -> float:
+    return float((abs(k).T @ (1.0 / mdiag)).max()) if k.nnz else 0.0
+
+
+def _dedupe(lams, thr):
+    out = []
+    for lam in lams:
+        if not any(abs(lam - o) <= 10 * thr for o in out):
+            out.append(lam)
+    return np.asarray(out, complex)
+
+
+# -------------------------------------------------------------- bracketing
+@dataclass
+class Probe:
+    gamma: float
+    complex_: bool
+    lam: complex       # the pair's eigenvalue (complex side) or the midpoint (real side)
+    delta: float       # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
+
+
+def _probe(p, proto: Protocol, lam_ref: complex, u_ref: np.ndarray):
+    """Is the pair near (lam_ref, u_ref) complex at this state? Uses the few
+    eigenvalues of D nearest Re lam_ref (shift-invert), not a full census."""
+    from . import spectrum as spec
+    k = p.stiffness_matrix()
+    mdiag = mass_diagonal(p)
+    thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), _force_scale(p))
+    lam, vec = spec.eigs_near(k, mdiag, lam_ref.real, min(8, k.shape[0] - 2), vectors=True)
+    best, score = None, 0.0
+    for a in range(lam.size):
+        if lam[a].imag > thr:
+            s = pair_overlap(u_ref, vec[:, a])
+            if s > score:
+                best, score = a, s
+    if best is not None and score > 0.3:
+        return Probe(p.gamma, True, complex(lam[best]), 2.0 * lam[best].imag), vec[:, best]
+    real = lam[np.abs(lam.imag) <= thr].real
+    if real.size < 2:
+        return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), None
+    two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
+    return Probe(p.gamma, False, complex(two.mean()), float(abs(two[0] - two[1]))), None
+
+
+def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
+    """Bisect (lo, hi] for the strain where a pair appears (birth) or
+    disappears (death). evaluate(left, gamma) -> (Probe, vector, state) probes
+    the system at gamma starting from the state `left` at the bracket's lower
+    end (an AQS sub-step for a packing). Returns (lo, hi, probes, state at hi)."""
+    probes, state_hi = [], None
+    while hi - lo > precision:
+        mid = 0.5 * (lo + hi)
+        pr, vec, state = evaluate(left, mid)
+        probes.append(pr)
+        if pr.complex_ == birth:          # the event is at or before mid
+            hi, state_hi = mid, state
+        else:
+            lo, left = mid, state
+    return lo, hi, probes, (state_hi if state_hi is not None else left)
+
+
+def bracket_event(before, gamma_after: float, proto: Protocol, relax, lam_ref: complex, u_ref, birth: bool):
+    """bisect_event for a packing: each probe is one AQS sub-step from the
+    bracket's lower end, relaxed, then the few eigenvalues of D near the
+    pair (shift-invert), the reference following the pair as it moves."""
+    ref = {"lam": lam_ref, "u": u_ref}
+
+    def evaluate(left, gamma):
+        p = left.copy()
+        p.shear(gamma - left.gamma)
+        relax(p)
+        pr, vec = _probe(p, proto, ref["lam"], ref["u"])
+        if pr.complex_:
+            ref["lam"], ref["u"] = pr.lam, vec
+        return pr, vec, p
+
+    return bisect_event(before.gamma, gamma_after, before.copy(), evaluate, birth, proto.bracket_precision)
+
+
+EVENT_BIRTH, EVENT_DEATH = 0, 1
+
+
+def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, probes: list, g_step: tuple):
+    """One row of the events table, with square-root fits on both sides."""
+    gc = 0.5 * (lo + hi)
+    g = np.array([pr.gamma for pr in probes])
+    d = np.array([pr.delta for pr in probes])
+    c = np.array([pr.complex_ for pr in probes], bool)
+    fits = {}
+    for side, mask in (("complex", c), ("real", ~c)):
+        fits[side] = fit_square_root(g[mask], d[mask], gc, min_distance=2.0 * (hi - lo))
+    cplx = [pr for pr in probes if pr.complex_]
+    nearest = min(cplx, key=lambda pr: abs(pr.gamma - gc)) if cplx else None
+    row = {
+        "kind": kind, "track": track_id, "step": step, "gamma_step_lo": g_step[0], "gamma_step_hi": g_step[1],
+        "gamma_lo": lo, "gamma_hi": hi, "gamma_c": gc,
+        "lam_c": complex(nearest.lam.real) if nearest else complex("nan"),
+        "probes": len(probes),
+    }
+    for side in ("complex", "real"):
+        f = fits[side]
+        nan = float("nan")
+        row[f"x_{side}"] = f.exponent if f else nan
+        row[f"x_{side}_err"] = f.exponent_err if f else nan
+        row[f"gamma_c_fit_{side}"] = f.gamma_c if f else nan
+        row[f"gamma_c_fit_{side}_err"] = f.gamma_c_err if f else nan
+    return row
+
+
+# ---------------------------------------------------------------- the run
+@dataclass
+class Scene:
+    n: int = 500
+    phi: float = 0.88
+    seed: int = 0
+    model: Model = field(default_factory=Model)
+    prepare_relax: str = "fire"
+    threads: int = 1
+
+    def attrs(self) -> dict:
+        m = self.model
+        return {"n": self.n, "phi": self.phi, "seed": self.seed, "prepare_relax": self.prepare_relax,
+                "normal": m.normal, "tangential": m.tangential, "mu": m.mu, "kn": m.kn,
+                "kt": m.tangential_stiffness_constant, "I0": m.I0, "tangential_stiffness": m.tangential_stiffness,
+                "truncate_history": m.truncate_history}
+
+    @staticmethod
+    def model_from_attrs(a: dict) -> Model:
+        return Model(normal=a["normal"], tangential=a["tangential"], mu=float(a["mu"]), kn=float(a["kn"]),
+                     kt=float(a["kt"]), I0=float(a["I0"]), tangential_stiffness=a["tangential_stiffness"],
+                     truncate_history=bool(a["truncate_history"]))
+
+
+RECORD_COLUMNS = ("step", "gamma", "sigma_xy", "pressure", "z", "sliding", "contacts", "residual", "relax_iterations",
+                  "n_pairs", "max_omega_i", "t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
+
+
+class AQSRun:
+    """An AQS run bound to its HDF5 file. `run()` starts it or resumes it."""
+
+    def __init__(self, path, scene: Scene | None = None, protocol: Protocol | None = None, progress: bool = True,
+                 packing=None):
+        self.file = RunFile(path)
+        self.scene = scene or Scene()
+        self.proto = protocol or Protocol()
+        self.progress = progress
+        self._initial = packing
+
+    # -------------------------------------------------------- relaxation
+    def _relax(self, p):
+        if self.proto.relax == "newton":
+            return p.relax("newton", tol=self.proto.tol)
+        return p.relax(self.proto.relax, tol=self.proto.tol)
+
+    # ------------------------------------------------------------ start
+    def _start(self):
+        from . import __version__
+        from .prepare import random_packing
+        s = self.scene
+        p = self._initial if self._initial is not None else random_packing(
+            s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
+        self.file.create(s.attrs(), self.proto.attrs(), p.radii, p.masses, __version__)
+        return p
+
+    def _check_same(self, data):
+        want_s, want_p = self.scene.attrs(), self.proto.attrs()
+        for name, want, got in (("scene", want_s, data["scene"]), ("protocol", want_p, data["protocol"])):
+            for key, v in want.items():
+                g = got.get(key)
+                same = np.array_equal(np.asarray(v), np.asarray(g)) if isinstance(v, np.ndarray) else v == g
+                if not same:
+                    raise ValueError(f"{self.file.path}: exists with {name} {key} = {g!r}, not {v!r}; "
+                                     "use another output file (or delete it) to start a new run")
+
+    def run(self) -> dict:
+        proto = self.proto
+        if self.file.exists():
+            data = self.file.read()
+            self._check_same(data)
+            if data["checkpoint"] is None:
+                raise ValueError(f"{self.file.path}: has no checkpoint to resume from")
+            ck = data["checkpoint"]
+            model = Scene.model_from_attrs(data["scene"])
+            p = packing_from_state(self.file.read_named_state(ck["state"]), model, self.scene.threads)
+            tracker = PairTracker.from_state(data["tracker"], proto.min_overlap)
+            step, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
+            if ck.get("finished"):
+                return self.file.read()
+        else:
+            p = self._start()
+            step, births, n_events = 0, 0, 0
+            tracker = PairTracker(proto.min_overlap)
+        pending = _Pending()
+        if step == 0:
+            # step 0: the prepared state, relaxed (friction just switched on)
+            t = time.perf_counter()
+            r = self._relax(p)
+            t_relax = time.perf_counter() - t
+            census = self._census(p, tracker)
+            m = tracker.match(census.pairs, census.vectors)
+            tracker.apply(m, census.pairs, census.vectors, [float("nan")] * len(census.pairs))
+            pending.add_step(0, p, r, census, tracker, 0.0, t_relax, 0.0)
+            pending.states["initial"] = (packing_state(p), {"step": 0})
+            self._checkpoint(pending, p, tracker, 0, births, n_events)
+        bar = self._bar(step, p.gamma)
+        last_ck = time.perf_counter()
+        n_steps = int(round(proto.gamma_max / proto.dgamma))
+        try:
+            while step < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
+                step += 1
+                before = packing_from_state(packing_state(p), p.model, self.scene.threads)
+                p = before.copy()
+                t0 = time.perf_counter()
+                p.shear(proto.dgamma)
+                t1 = time.perf_counter()
+                r = self._relax(p)
+                t2 = time.perf_counter()
+                census = self._census(p, tracker)
+                m = tracker.match(census.pairs, census.vectors)
+                born_at = [p.gamma] * len(census.pairs)
+                t3 = time.perf_counter()
+                if proto.bracket and (m.born or m.died):
+                    for idx in m.born:
+                        lo, hi, probes, st = bracket_event(before, p.gamma, proto, self._relax, census.pairs[idx],
+                                                           census.vectors[idx], birth=True)
+                        born_at[idx] = 0.5 * (lo + hi)
+                        pending.add_event(EVENT_BIRTH, tracker.next_id + m.born.index(idx), step, lo, hi, probes,
+                                          (before.gamma, p.gamma), st, n_events)
+                        n_events += 1
+                    for t in m.died:
+                        lo, hi, probes, st = bracket_event(before, p.gamma, proto, self._relax, t.lam, t.vector,
+                                                           birth=False)
+                        pending.add_event(EVENT_DEATH, t.id, step, lo, hi, probes, (before.gamma, p.gamma), st, n_events)
+                        n_events += 1
+                else:
+                    for idx in m.born:
+                        pending.add_event(EVENT_BIRTH, tracker.next_id + m.born.index(idx), step, before.gamma,
+                                          p.gamma, [], (before.gamma, p.gamma), None, n_events)
+                        n_events += 1
+                    for t in m.died:
+                        pending.add_event(EVENT_DEATH, t.id, step, before.gamma, p.gamma, [],
+                                          (before.gamma, p.gamma), None, n_events)
+                        n_events += 1
+                births += len(m.born)
+                tracker.apply(m, census.pairs, census.vectors, born_at)
+                t4 = time.perf_counter()
+                pending.add_step(step, p, r, census, tracker, t1 - t0, t2 - t1, t4 - t3)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}")
+                if time.perf_counter() - last_ck > proto.checkpoint_seconds:
+                    self._checkpoint(pending, p, tracker, step, births, n_events)
+                    last_ck = time.perf_counter()
+            self._checkpoint(pending, p, tracker, step, births, n_events, finished=True)
+        finally:
+            if bar is not None:
+                bar.close()
+        return self.file.read()
+
+    # -------------------------------------------------------------- helpers
+    def _census(self, p, tracker) -> Census:
+        if self.proto.spectrum == "none":
+            return Census(np.zeros(0, complex), [], 0.0, None)
+        return take_census(p, self.proto, [t.lam for t in tracker.tracks])
+
+    def _bar(self, step, gamma):
+        if not self.progress:
+            return None
+        from tqdm import tqdm
+        total = int(round(self.proto.gamma_max / self.proto.dgamma))
+        return tqdm(total=total, initial=step, unit="step", desc="AQS", dynamic_ncols=True)
+
+    def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
+        name = f"checkpoint_{step:08d}"
+        pending.states[name] = (packing_state(p), {"step": step})
+        ck = {"step": step, "state": name, "births": births, "events": n_events, "finished": bool(finished),
+              "gamma": p.gamma}
+        self.file.commit(pending.records, pending.pairs, pending.events, pending.probes, pending.states,
+                         checkpoint=ck, tracker=tracker.state())
+        pending.clear()
+
+
+class _Pending:
+    """Rows produced since the last commit."""
+
+    def __init__(self):
+        self.clear()
+
+    def clear(self):
+        self.records = {c: [] for c in RECORD_COLUMNS}
+        self.pairs = {"step": [], "gamma": [], "track": [], "re": [], "im": [], "omega_i": []}
+        self.events = {}
+        self.probes = {"event": [], "gamma": [], "complex": [], "re": [], "im": [], "delta": []}
+        self.states = {}
+
+    def add_step(self, step, p, r, census, tracker, t_shear, t_relax, t_bracket):
+        rec = self.records
+        z = p.contact_numbers()
+        rec["step"].append(step)
+        rec["gamma"].append(p.gamma)
+        rec["sigma_xy"].append(p.shear_stress())
+        rec["pressure"].append(p.pressure())
+        rec["z"].append(float(z.mean()))
+        rec["sliding"].append(p.sliding_contacts())
+        rec["contacts"].append(int(z.sum() // 2))
+        rec["residual"].append(r.max_force)
+        rec["relax_iterations"].append(r.iterations)
+        rec["n_pairs"].append(len(census.pairs))
+        rec["max_omega_i"].append(max((growth_rate(l) for l in census.pairs), default=0.0))
+        rec["t_shear"].append(t_shear)
+        rec["t_relax"].append(t_relax)
+        rec["t_assembly"].append(census.seconds_assembly)
+        rec["t_spectrum"].append(census.seconds_spectrum)
+        rec["t_bracket"].append(t_bracket)
+        ids = {}
+        for t in tracker.tracks:
+            ids[complex(t.lam)] = t.id
+        for lam in census.pairs:
+            self.pairs["step"].append(step)
+            self.pairs["gamma"].append(p.gamma)
+            self.pairs["track"].append(ids.get(complex(lam), -1))
+            self.pairs["re"].append(lam.real)
+            self.pairs["im"].append(lam.imag)
+            self.pairs["omega_i"].append(growth_rate(lam))
+
+    def add_event(self, kind, track_id, step, lo, hi, probes, g_step, state, index):
+        row = summarize_event(kind, track_id, step, lo, hi, probes, g_step)
+        row["index"] = index
+        lam_c = row.pop("lam_c")
+        row["lam_c"] = lam_c.real
+        for k, v in row.items():
+            self.events.setdefault(k, []).append(v)
+        for pr in probes:
+            self.probes["event"].append(index)
+            self.probes["gamma"].append(pr.gamma)
+            self.probes["complex"].append(pr.complex_)
+            self.probes["re"].append(pr.lam.real)
+            self.probes["im"].append(pr.lam.imag)
+            self.probes["delta"].append(pr.delta)
+        if state is not None:
+            self.states[f"event_{index:05d}"] = (packing_state(state), {"event": index, "kind": kind})

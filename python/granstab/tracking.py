@@ -1,0 +1,160 @@
+"""Following complex pairs of D from one AQS step to the next, and the
+square-root law of their birth and death (paper §III.C, §V.B).
+
+A pair is identified by its right eigenvector u (unit 2-norm, complex, of the
+member with Im lambda > 0): from one step to the next the eigenvectors turn
+little, so the overlap |u_old^H u_new| of the same pair stays near 1 while
+two different modes overlap little (eigenvectors of a non-symmetric matrix
+are not orthogonal, so "little" is not 0; `min_overlap` sets the bar).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def overlap(u: np.ndarray, v: np.ndarray) -> float:
+    """|u^H v| / (|u| |v|), in [0, 1]: 1 for the same mode."""
+    return float(abs(np.vdot(u, v)) / (np.linalg.norm(u) * np.linalg.norm(v)))
+
+
+def pair_overlap(u: np.ndarray, v: np.ndarray) -> float:
+    """Overlap of two complex pairs: a pair's modes are u and conj(u), so the
+    better of the two pairings counts."""
+    return max(overlap(u, v), overlap(u, np.conj(v)))
+
+
+@dataclass
+class Track:
+    id: int
+    lam: complex
+    vector: np.ndarray
+    born: float                     # gamma_c1 when bracketed, else the step's strain (nan: before the run)
+    max_omega_i: float = 0.0
+
+
+@dataclass
+class Matching:
+    continued: list = field(default_factory=list)   # (track, index into the new pairs)
+    born: list = field(default_factory=list)        # indices of new pairs without a track
+    died: list = field(default_factory=list)        # tracks without a new pair
+
+
+class PairTracker:
+    """The set of live complex pairs, matched step to step by eigenvector overlap."""
+
+    def __init__(self, min_overlap: float = 0.5):
+        self.min_overlap = float(min_overlap)
+        self.tracks: list[Track] = []
+        self.next_id = 0
+
+    def match(self, lams, vectors) -> Matching:
+        """Greedy matching, best overlap first; nothing is changed."""
+        m = Matching()
+        if not self.tracks:
+            m.born = list(range(len(lams)))
+            return m
+        scores = np.array([[pair_overlap(t.vector, v) for v in vectors] for t in self.tracks]).reshape(len(self.tracks), len(lams))
+        used_t, used_p = set(), set()
+        for flat in np.argsort(-scores, axis=None):
+            t, p = np.unravel_index(flat, scores.shape)
+            if scores[t, p] < self.min_overlap:
+                break
+            if t in used_t or p in used_p:
+                continue
+            used_t.add(t)
+            used_p.add(p)
+            m.continued.append((self.tracks[t], int(p)))
+        m.born = [p for p in range(len(lams)) if p not in used_p]
+        m.died = [t for k, t in enumerate(self.tracks) if k not in used_t]
+        return m
+
+    def apply(self, m: Matching, lams, vectors, born_at) -> list[Track]:
+        """Update continued tracks, drop dead ones, open new ones (born_at[i]
+        is the birth strain of new pair i). Returns the new tracks."""
+        for t, p in m.continued:
+            t.lam, t.vector = complex(lams[p]), vectors[p]
+            t.max_omega_i = max(t.max_omega_i, growth_rate(lams[p]))
+        dead = {id(t) for t in m.died}
+        self.tracks = [t for t in self.tracks if id(t) not in dead]
+        new = []
+        for p in m.born:
+            t = Track(self.next_id, complex(lams[p]), vectors[p], float(born_at[p]), growth_rate(lams[p]))
+            self.next_id += 1
+            self.tracks.append(t)
+            new.append(t)
+        return new
+
+    # ---------------------------------------------------------- checkpoints
+    def state(self) -> dict:
+        n = len(self.tracks)
+        dim = self.tracks[0].vector.size if n else 0
+        return {
+            "track_id": np.array([t.id for t in self.tracks], dtype=np.int64),
+            "track_lam": np.array([t.lam for t in self.tracks], dtype=complex),
+            "track_born": np.array([t.born for t in self.tracks], dtype=float),
+            "track_max_omega_i": np.array([t.max_omega_i for t in self.tracks], dtype=float),
+            "track_vector": np.array([t.vector for t in self.tracks], dtype=complex).reshape(n, dim),
+            "next_id": np.array([self.next_id], dtype=np.int64),
+        }
+
+    @classmethod
+    def from_state(cls, state: dict, min_overlap: float = 0.5) -> "PairTracker":
+        tr = cls(min_overlap)
+        tr.next_id = int(state["next_id"][0])
+        for k in range(len(state["track_id"])):
+            tr.tracks.append(Track(int(state["track_id"][k]), complex(state["track_lam"][k]),
+                                   np.array(state["track_vector"][k]), float(state["track_born"][k]),
+                                   float(state["track_max_omega_i"][k])))
+        return tr
+
+
+def growth_rate(lam) -> float:
+    """omega_i = Im sqrt(lambda) >= 0 of the unstable member of the pair."""
+    return float(abs(np.sqrt(complex(lam)).imag))
+
+
+@dataclass(frozen=True)
+class SquareRootFit:
+    exponent: float        # x in |Delta lambda| ~ |gamma - gamma_c|^x
+    exponent_err: float
+    gamma_c: float         # from the linear fit Delta^2 = alpha |gamma - gamma_c|
+    gamma_c_err: float
+    alpha: float
+    points: int
+
+
+def fit_square_root(gamma, delta, gamma_c: float, min_distance: float = 0.0) -> SquareRootFit | None:
+    """Fit the square-root law on one side of a collision.
+
+    gamma, delta: strains and splittings |lambda_1 - lambda_2| (real side) or
+    2 Im lambda (complex side), all on one side of gamma_c.
+    exponent: least squares of log delta against log |gamma - gamma_c| with
+    gamma_c given (the bracketed value), points closer than min_distance
+    (the bracket's own uncertainty) left out. gamma_c, alpha: least squares
+    of delta^2 = alpha |gamma - gamma_c| + O(|gamma - gamma_c|^{3/2}), which
+    needs no gamma_c and so checks the bracket independently.
+    Standard errors come from the fit residuals. None if fewer than 3 points.
+    """
+    g = np.asarray(gamma, float)
+    d = np.asarray(delta, float)
+    keep = (np.abs(g - gamma_c) > min_distance) & (d > 0) & np.isfinite(d)
+    g, d = g[keep], d[keep]
+    if g.size < 3:
+        return None
+    x = np.log(np.abs(g - gamma_c))
+    y = np.log(d)
+    (slope, _), cov = np.polyfit(x, y, 1, cov=True)
+    # Delta^2 is linear in gamma near gamma_c: use the points nearest to it.
+    near = np.argsort(np.abs(g - gamma_c))[: max(3, g.size // 2)]
+    (a, b), cov2 = np.polyfit(g[near], d[near] ** 2, 1, cov=True) if near.size > 3 else (np.polyfit(g[near], d[near] ** 2, 1), np.full((2, 2), np.nan))
+    gc = -b / a
+    # error propagation of -b/a
+    ja = b / a**2
+    jb = -1.0 / a
+    var = ja**2 * cov2[0, 0] + jb**2 * cov2[1, 1] + 2 * ja * jb * cov2[0, 1]
+    return SquareRootFit(float(slope), float(np.sqrt(max(cov[0, 0], 0.0))), float(gc),
+                         float(np.sqrt(max(var, 0.0))) if np.isfinite(var) else float("nan"),
+                         float(abs(a)), int(g.size))
