@@ -297,11 +297,10 @@ class AQSRun:
 
     def run(self) -> dict:
         proto = self.proto
-        if self.file.exists():
-            data = self.file.read()
+        data = self.file.read() if self.file.exists() else None
+        if data is not None:
             self._check_same(data)
-            if data["checkpoint"] is None:
-                raise ValueError(f"{self.file.path}: has no checkpoint to resume from")
+        if data is not None and data["checkpoint"] is not None:
             ck = data["checkpoint"]
             model = Scene.model_from_attrs(data["scene"])
             p = packing_from_state(self.file.read_named_state(ck["state"]), model, self.scene.threads)
@@ -309,7 +308,7 @@ class AQSRun:
             step, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
             if ck.get("finished"):
                 return self.file.read()
-        else:
+        else:                 # new, or killed before its first checkpoint
             p = self._start()
             step, births, n_events = 0, 0, 0
             tracker = PairTracker(proto.min_overlap)

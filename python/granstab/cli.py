@@ -1,5 +1,10 @@
-"""Command line: `granstab run` prepares a jammed packing, shears it by AQS and
-reports, step by step, the mechanics and the complex pairs of D."""
+"""Command line.
+
+granstab run      prepare a jammed packing, shear it by AQS, print a table
+granstab aqs      the paper's AQS experiment with eigen-tracking of complex
+                  pairs, event bracketing and an HDF5 file that resumes
+granstab inspect  summary of an AQS run file (events, strains, growth rates)
+"""
 
 from __future__ import annotations
 
@@ -46,6 +51,93 @@ def run(args) -> int:
     return 0
 
 
+def _positive_float(text):
+    v = float(text)
+    if not (np.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return v
+
+
+def _nonneg_float(text):
+    v = float(text)
+    if not (np.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text}")
+    return v
+
+
+def _positive_int(text):
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return v
+
+
+def aqs(args) -> int:
+    from .aqs import AQSRun, Protocol, Scene
+    model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
+    scene = Scene(n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax,
+                  threads=args.threads)
+    band = None if args.band is None else tuple(args.band)
+    if band is not None and not band[0] < band[1]:
+        raise ValueError(f"--band: expected LOW < HIGH, got {band}")
+    proto = Protocol(dgamma=args.dgamma, gamma_max=args.gamma_max, relax=args.relax, tol=args.tol,
+                     spectrum=args.spectrum, k=args.k, targets=tuple(args.target or ()), band=band,
+                     bracket=not args.no_bracket, bracket_precision=args.bracket_precision,
+                     stop_after_births=args.births, checkpoint_seconds=args.checkpoint_seconds)
+    if args.spectrum == "dense" and args.n > 3000:
+        raise ValueError(f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
+                         "(cubic cost); use --spectrum slicing or shift-invert")
+    resumed = __import__("os").path.exists(args.out)
+    print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
+    AQSRun(args.out, scene, proto, progress=not args.no_progress).run()
+    print(inspect_text(args.out))
+    return 0
+
+
+def inspect_text(path) -> str:
+    from .storage import RunFile
+    from .tracking import growth_rate
+    d = RunFile(path).read()
+    sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
+    ck = d["checkpoint"] or {}
+    out = [f"run {path}",
+           f"  scene: N = {sc['n']}, phi = {sc['phi']}, seed = {sc['seed']}, {sc['normal']} + {sc['tangential']} "
+           f"({sc['tangential_stiffness']}), mu = {sc['mu']}",
+           f"  protocol: dgamma = {pr['dgamma']}, gamma_max = {pr['gamma_max']}, relax = {pr['relax']} to {pr['tol']}, "
+           f"spectrum = {pr['spectrum']}, bracketing = {bool(pr['bracket'])} to {pr['bracket_precision']}"]
+    nrec = len(rec.get("gamma", []))
+    if nrec:
+        out.append(f"  steps recorded: {nrec} (gamma {rec['gamma'][0]:.6g} .. {rec['gamma'][-1]:.6g}), "
+                   f"{'finished' if ck.get('finished') else 'not finished (resume with the same command)'}")
+        out.append(f"  max residual {np.max(rec['residual']):.2e}; complex pairs per step: max {int(np.max(rec['n_pairs']))}, "
+                   f"last {int(rec['n_pairs'][-1])}; largest omega_i {np.max(rec['max_omega_i']):.4e}")
+        t = {k: float(np.mean(rec[k])) for k in ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")}
+        out.append("  mean seconds per step: " + ", ".join(f"{k[2:]} {v:.3g}" for k, v in t.items()))
+    nev = len(ev.get("kind", []))
+    out.append(f"  events: {nev}")
+    if nev:
+        out.append(f"  {'#':>3} {'kind':>5} {'track':>5} {'gamma_c':>14} {'+-':>8} {'Re lambda_c':>11} "
+                   f"{'x (real side)':>15} {'x (complex side)':>17} {'max omega_i':>11}")
+        track_omega = {}
+        if len(pairs.get("track", [])):
+            for tid, om in zip(pairs["track"], pairs["omega_i"]):
+                track_omega[int(tid)] = max(track_omega.get(int(tid), 0.0), float(om))
+        for k in range(nev):
+            kind = "birth" if ev["kind"][k] == 0 else "death"
+            err = 0.5 * (ev["gamma_hi"][k] - ev["gamma_lo"][k])
+            xr = f"{ev['x_real'][k]:.3f}+-{ev['x_real_err'][k]:.3f}" if np.isfinite(ev["x_real"][k]) else "-"
+            xc = f"{ev['x_complex'][k]:.3f}+-{ev['x_complex_err'][k]:.3f}" if np.isfinite(ev["x_complex"][k]) else "-"
+            om = track_omega.get(int(ev["track"][k]), float("nan"))
+            out.append(f"  {k:3d} {kind:>5} {int(ev['track'][k]):5d} {ev['gamma_c'][k]:14.9f} {err:8.1e} "
+                       f"{ev['lam_c'][k]:11.5f} {xr:>15} {xc:>17} {om:11.4e}")
+    return "\n".join(out)
+
+
+def inspect(args) -> int:
+    print(inspect_text(args.file))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="granstab", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -63,10 +155,48 @@ def main(argv=None) -> int:
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--threads", type=int, default=1)
     r.add_argument("--max-dense", type=int, default=600, help="largest N for which the spectrum is computed densely")
+    a = sub.add_parser("aqs", help="AQS shear with eigen-tracking of complex pairs, written to an HDF5 file",
+                       description="The paper's AQS experiment (§V). Running it again with the same options "
+                       "and file resumes from the last checkpoint.")
+    a.add_argument("--out", required=True, help="HDF5 run file (resumed if it exists)")
+    a.add_argument("--n", type=_positive_int, default=500, help="number of disks (default 500)")
+    a.add_argument("--phi", type=_positive_float, default=0.88, help="packing fraction (default 0.88)")
+    a.add_argument("--mu", type=_nonneg_float, default=10.0, help="friction coefficient (default 10)")
+    a.add_argument("--normal", default="hertz", choices=["hertz", "harmonic"])
+    a.add_argument("--tangential", default="smooth", choices=["smooth", "abrupt", "none"])
+    a.add_argument("--stiffness", default="mindlin", choices=["mindlin", "constant"])
+    a.add_argument("--seed", type=int, default=0)
+    a.add_argument("--prepare-relax", default="fire", choices=["fire", "damped", "newton"],
+                   help="relaxation of the frictionless preparation")
+    a.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
+    a.add_argument("--gamma-max", type=_positive_float, default=1e-2, help="final strain (default 1e-2)")
+    a.add_argument("--relax", default="fire", choices=["fire", "damped", "newton"],
+                   help="relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)")
+    a.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
+    a.add_argument("--spectrum", default="dense", choices=["dense", "slicing", "shift-invert", "none"],
+                   help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
+                   "shift-invert (the --k eigenvalues nearest each --target)")
+    a.add_argument("--k", type=_positive_int, default=20, help="eigenvalues per shift (default 20)")
+    a.add_argument("--target", type=float, action="append", help="shift-invert target (repeatable; default 0)")
+    a.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
+    a.add_argument("--no-bracket", action="store_true", help="do not bisect steps in which pairs are born or die")
+    a.add_argument("--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)")
+    a.add_argument("--births", type=int, default=0, help="stop after this many births (default 0: run to gamma-max)")
+    a.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)")
+    a.add_argument("--threads", type=_positive_int, default=1)
+    a.add_argument("--no-progress", action="store_true", help="no progress bar")
+    i = sub.add_parser("inspect", help="summary of an AQS run file")
+    i.add_argument("file")
     args = ap.parse_args(argv)
     try:
+        if args.command == "aqs":
+            return aqs(args)
+        if args.command == "inspect":
+            if not __import__("os").path.exists(args.file):
+                raise ValueError(f"{args.file}: no such file")
+            return inspect(args)
         return run(args)
-    except (ValueError, TypeError) as exc:
+    except (ValueError, TypeError, OSError, KeyError) as exc:
         print(f"granstab: error: {exc}", file=sys.stderr)
         return 2
 
