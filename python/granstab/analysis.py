@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["GrowthFit", "fit_growth", "find_maxima", "damped_growth", "undamped_growth", "Phases",
-           "growth_phases", "contact_number_distribution", "contact_pressures", "pressure_by_z", "pdf"]
+           "growth_phases", "contact_number_distribution", "contact_pressures", "particle_pressures", "pressure_by_z",
+           "pdf"]
 
 
 # ------------------------------------------------------------ predictions
@@ -141,10 +142,10 @@ def find_maxima(t, y, prominence: float | None = None):
 def _coarse_run(tk, zk, slack):
     """The exponential regime, coarsely: the maxima are cut into up to 40
     blocks; among the runs of consecutive blocks whose slopes agree within
-    `slack`, those that explain at least half of the largest change of log y
-    compete, and the one with the largest slope wins (the unstable mode
-    against the transient before it and the plateau after it; the slowest
-    decay against faster ones)."""
+    `slack`, the one that explains the largest change of log y wins (against
+    the transient before it and the plateau after it). If that run decays,
+    the runs explaining at least half as much compete and the slowest decay
+    wins (it is the asymptotic one)."""
     m = tk.size
     nb = int(np.clip(m // 4, 1, 40))
     edges = np.linspace(0, m, nb + 1).astype(int)
@@ -171,9 +172,10 @@ def _coarse_run(tk, zk, slack):
                 runs.append((abs(med) * (tk[edges[j] - 1] - tk[edges[i]]), med, i, j))
     if not runs:
         return 0, m
-    top = max(r[0] for r in runs)
-    _, _, i, j = max((r for r in runs if r[0] >= 0.5 * top), key=lambda r: (r[1], r[0]))
-    return edges[i], edges[j]
+    best = max(runs)
+    if best[1] < 0:
+        best = max((r for r in runs if r[0] >= 0.5 * best[0]), key=lambda r: (r[1], r[0]))
+    return edges[best[2]], edges[best[3]]
 
 
 def _noise(zk):
@@ -185,39 +187,49 @@ def _noise(zk):
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
 
 
+def _theil_sen(x, y, max_points=200):
+    """Median of pairwise slopes and the median intercept (on at most
+    max_points evenly spaced points)."""
+    if x.size > max_points:
+        pick = np.linspace(0, x.size - 1, max_points).astype(int)
+        x, y = x[pick], y[pick]
+    i, j = np.triu_indices(x.size, 1)
+    b = float(np.median((y[j] - y[i]) / (x[j] - x[i])))
+    return float(np.median(y - b * x)), b
+
+
 def _refine_window(tk, zk, lo, hi, tol, min_points):
-    """Grow or shrink [lo, hi) to the contiguous run of maxima around the
-    current window that lies within tol_eff of the line fitted to the
-    window, refitting until the window is stable; tol_eff = max(tol, 4 x the
-    scatter of single maxima)."""
+    """Move [lo, hi) to the longest run of consecutive maxima meeting it
+    that lies within tol_eff of the line fitted to it (Theil-Sen first,
+    least squares after), refitting until the window is stable;
+    tol_eff = max(tol, 4 x the scatter of single maxima)."""
     tol_eff = max(tol, 4.0 * _noise(zk[lo:hi]))
     seen = set()
-    for _ in range(100):
+    for it in range(100):
         if hi - lo < max(min_points, 3) or (lo, hi) in seen:
             break
         seen.add((lo, hi))
-        a, b, _, _ = _line(tk[lo:hi], zk[lo:hi])
+        # the first line is robust (Theil-Sen) against curved ends of the run
+        a, b = _theil_sen(tk[lo:hi], zk[lo:hi]) if it == 0 else _line(tk[lo:hi], zk[lo:hi])[:2]
         res = np.abs(zk - a - b * tk) <= tol_eff
-        inside = np.flatnonzero(res[lo:hi]) + lo
-        if inside.size == 0:
+        # runs of consecutive maxima within tol_eff; the longest that meets [lo, hi)
+        d = np.diff(np.concatenate([[0], res.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+        meet = (ends > lo) & (starts < hi)
+        if not np.any(meet):
             break
-        centre = inside[np.argmin(np.abs(inside - (lo + hi - 1) / 2))]
-        new_lo = centre
-        while new_lo > 0 and res[new_lo - 1]:
-            new_lo -= 1
-        new_hi = centre + 1
-        while new_hi < tk.size and res[new_hi]:
-            new_hi += 1
-        lo, hi = new_lo, new_hi
+        k = np.argmax(np.where(meet, ends - starts, -1))
+        lo, hi = int(starts[k]), int(ends[k])
     return lo, hi
 
 
 def _auto_window(tk, zk, tol, slack, min_points):
     """The straight stretch of the log-envelope, searched from the start:
     the window is found in the first L maxima, L = 64, 128, ... doubling
-    until a growing stretch ends well inside them (so a long record of the
-    nonlinear regime after it does not dilute the search). A decaying one is
-    searched in the whole record (its slowest decay comes last)."""
+    until a growing stretch of at least 16 maxima and one e-fold ends well
+    inside them (so a long record of the nonlinear regime after it does not
+    dilute the search; shorter stretches may be beats of stable modes). A decay is searched in the whole record (its
+    slowest decay comes last)."""
     m = tk.size
     length = min(m, 64)
     while True:
@@ -225,14 +237,12 @@ def _auto_window(tk, zk, tol, slack, min_points):
         lo, hi = _refine_window(tk[:length], zk[:length], lo, hi, tol, min_points)
         if length == m:
             break
-        if hi - lo >= min_points and hi <= length - max(3, length // 8):
-            # a growth ends where it bends; a decay has its slowest, asymptotic
-            # part last, so it is searched in the whole record
-            if _line(tk[lo:hi], zk[lo:hi])[1] > 0:
+        inside = hi - lo >= max(min_points, 16) and hi <= length - max(3, length // 8)
+        if inside:
+            slope = _line(tk[lo:hi], zk[lo:hi])[1]
+            if slope > 0 and slope * (tk[hi - 1] - tk[lo]) >= 1.0:
                 break
         length = min(m, 2 * length)
-    if length < m and hi - lo >= 3:
-        lo, hi = _refine_window(tk, zk, lo, hi, tol, min_points)
     return lo, hi
 
 
@@ -249,18 +259,18 @@ def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float
 
     window: (t0, t1) to use the maxima with t0 <= t_k <= t1. Default:
     automatic, searched from the start (in the first 64, 128, ... maxima,
-    doubling until a growing stretch ends well inside them; a decay in the
-    whole record), in two steps: (1) the maxima are cut into up to 40 blocks;
-    among the runs of consecutive blocks whose slopes agree within `slack`
-    (relative) and that explain at least half of the largest change of
-    log y, the one with the largest slope is the exponential regime (the
-    transient before it, from the decaying spiral, and the plateau after it
-    are left out; of two decays the slower one, which is the asymptotic
-    one); (2) a line is fitted to that run and the window is
-    grown or shrunk to the contiguous maxima within `tol` (log units,
-    default 0.01: a 1 % departure of the envelope from its straight line;
-    at least 4 times the scatter of single maxima, estimated from second
-    differences) of it, refitting until it is stable. At least `min_points` maxima must remain.
+    doubling until a growing stretch of at least 16 maxima and one e-fold
+    ends well inside them; a decay in the whole record), in two steps: (1) the maxima are cut into
+    up to 40 blocks; the run of consecutive blocks whose slopes agree
+    within `slack` (relative) and that explains the largest change of log y
+    is the exponential regime (the transient before it, from the decaying
+    spiral and the t^2 start of M, and the plateau after it are left out;
+    of two decays the slower, asymptotic one); (2) the run is trimmed from
+    its ends until all its maxima lie within `tol` of the line fitted to
+    them (log units, default 0.01: a 1 % departure of the envelope from its
+    straight line; at least 4 times the scatter of single maxima, from
+    second differences), then extended over neighbours within tol,
+    repeatedly until stable. At least `min_points` maxima must remain.
     If fewer than min_points maxima are found at all (growth faster than the
     oscillation, or no oscillation), log y itself is fitted in the window
     (method "samples") and omega_r is nan.
