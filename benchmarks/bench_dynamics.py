@@ -9,12 +9,17 @@
    Packing.run (no records): the Python overhead of the records, and what
    1e6 time units cost.
 2. The dt trade: a packing with a complex pair (AQS from a jammed state
-   until D has one), kicked along its dominant pair (max-norm 1e-6) and
-   followed with Newtonian dynamics at dt = 0.05, 0.1, 0.2 of the limit;
-   fit_growth(M) against Im sqrt(lambda) and against Verlet's own modified
-   frequency (2/dt) arcsin(sqrt(lambda) dt / 2), and the cost. One damped
-   run (eta = omega_i, so the predicted growth is about omega_i / 2) checks
-   the damped prediction max Re s of s^2 + eta s + lambda = 0.
+   until D has one), kicked along its dominant pair (max-norm --amplitude,
+   default 1e-8) and followed with Newtonian dynamics at dt = 0.05, 0.1,
+   0.2 of the limit; fit_growth(M) against Im sqrt(lambda) and against
+   Verlet's own modified frequency (2/dt) arcsin(sqrt(lambda) dt / 2), and
+   the cost. One damped run (eta = omega_i, so the predicted growth is
+   about omega_i / 2) checks the damped prediction max Re s of
+   s^2 + eta s + lambda = 0.
+3. The amplitude trade at the default dt: kicks of 1e-6 ... 1e-9. A contact
+   close to its Coulomb threshold (analysis.contact_margins) ends the
+   linear regime once the motion reaches its slip margin, long before
+   contacts break, and biases the fitted growth low.
 
 Every figure is one run (best of --repeat for the timings) on a shared,
 noisy 2-core machine. Results go to benchmarks/results/bench_dynamics.json.
@@ -30,7 +35,7 @@ import time
 import numpy as np
 
 import granstab as gs
-from granstab.analysis import damped_growth, fit_growth, undamped_growth
+from granstab.analysis import contact_margins, damped_growth, fit_growth, undamped_growth
 from granstab.dynamics import dominant_pair, follow, kick, kick_direction
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -121,7 +126,7 @@ def verlet_growth(lam: complex, dt: float) -> tuple[float, float]:
     return abs(wt.imag), abs(wt.real)
 
 
-def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma):
+def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitude, amplitudes):
     p0 = unstable_packing(n, seed, min_growth, max_steps, dgamma)
     lam, u = dominant_pair(p0)
     omega = np.sqrt(lam)
@@ -130,33 +135,42 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma):
     limit = p0.default_dt() / dt_fraction()
     w = kick_direction(p0, lam, u)
     t_end = e_folds / omega.imag
+    margins = contact_margins(p0)
     print(f"N = {n}: lambda = {lam:.6g}, omega = {omega:.6g}; limit 2/omega_max: Gershgorin {limit:.4f}, "
           f"exact {true_limit:.4f}; following {t_end:.0f} time units", flush=True)
+    print(f"  contact margins: smallest overlap {margins['min_overlap']:.2e}, smallest slip margin t* - |tau| "
+          f"{margins['min_slip']:.2e} (s = {margins['max_s']:.4f}), {margins['sliding']} sliding", flush=True)
     rows = []
-    runs = [(f, None) for f in fractions] + [(dt_fraction(), float(omega.imag))]
-    for f, eta in runs:
+    runs = ([(f, None, amplitude) for f in fractions] + [(dt_fraction(), float(omega.imag), amplitude)]
+            + [(dt_fraction(), None, a) for a in amplitudes if a != amplitude])
+    for f, eta, amp in runs:
         dt = f * limit
         p = p0.copy()
-        kick(p, w, 1e-6)
+        kick(p, w, amp)
         t0 = time.perf_counter()
         tr = follow(p, t_end, dt=dt, eta=eta, record_every=max(dt, 0.5))
         seconds = time.perf_counter() - t0
         fit = fit_growth(tr.t, tr.msd)
         pred_i, pred_r = damped_growth(lam, eta or 0.0)
         vi, vr = verlet_growth(lam, dt) if eta is None else (float("nan"), float("nan"))
-        row = {"fraction": f, "fraction_of_exact_limit": dt / true_limit, "dt": dt, "eta": eta,
+        changed = np.flatnonzero(tr.births + tr.breaks)
+        slid = np.flatnonzero(tr.sliding != tr.sliding[0])
+        row = {"fraction": f, "fraction_of_exact_limit": dt / true_limit, "dt": dt, "eta": eta, "amplitude": amp,
+               "first_contact_change": float(tr.t[changed[0]]) if changed.size else None,
+               "first_threshold_change": float(tr.t[slid[0]]) if slid.size else None,
                "omega_i": fit.omega_i, "omega_i_err": fit.omega_i_err, "predicted_omega_i": pred_i,
                "rel_error_omega_i": fit.omega_i / pred_i - 1, "verlet_omega_i": vi,
                "omega_r": fit.omega_r, "predicted_omega_r": pred_r, "rel_error_omega_r": fit.omega_r / pred_r - 1,
                "window": list(fit.window), "maxima": fit.points, "seconds": seconds,
                "seconds_per_unit_time": seconds / t_end}
         rows.append(row)
-        label = f"{f:.3f}" + (f" eta={eta:.2e}" if eta else "")
-        print(f"  dt {label:18s} = {dt:.4f} ({dt / true_limit:.3f} of exact limit): omega_i {fit.omega_i:.6e} "
+        label = f"{f:.3f} amp {amp:.0e}" + (f" eta={eta:.2e}" if eta else "")
+        print(f"  dt {label:30s} = {dt:.4f} ({dt / true_limit:.3f} of exact limit): omega_i {fit.omega_i:.6e} "
               f"+- {fit.omega_i_err:.1e} vs {pred_i:.6e} ({row['rel_error_omega_i']:+.3%}; Verlet's own "
               f"{(vi / pred_i - 1) if eta is None else float('nan'):+.1e}), omega_r {row['rel_error_omega_r']:+.3%}, "
-              f"{fit.points} maxima, {1e3 * seconds / t_end:.3f} ms / unit", flush=True)
-    return {"n": n, "lambda": [lam.real, lam.imag], "omega": [omega.real, omega.imag],
+              f"{fit.points} maxima, window {fit.window[0]:.0f}..{fit.window[1]:.0f}, first sliding change "
+              f"{row['first_threshold_change']}, {1e3 * seconds / t_end:.3f} ms / unit", flush=True)
+    return {"n": n, "margins": margins, "lambda": [lam.real, lam.imag], "omega": [omega.real, omega.imag],
             "limit_gershgorin": limit, "limit_exact": true_limit, "time_units": t_end, "rows": rows}
 
 
@@ -170,6 +184,9 @@ def main():
     ap.add_argument("--fractions", type=float, nargs="+", default=[0.05, 0.1, 0.2])
     ap.add_argument("--e-folds", type=float, default=8.0, help="follow for this many 1/omega_i")
     ap.add_argument("--min-growth", type=float, default=1e-3, help="omega_i wanted of the dominant pair")
+    ap.add_argument("--amplitude", type=float, default=1e-8, help="kick (max-norm) of the dt study")
+    ap.add_argument("--amplitudes", type=float, nargs="*", default=[1e-6, 1e-7, 1e-9],
+                    help="further kicks at the default dt")
     ap.add_argument("--quick", action="store_true", help="repeat 1, shorter cost runs")
     args = ap.parse_args()
     if args.quick:
@@ -181,7 +198,7 @@ def main():
     if args.dt_n:
         print("\naccuracy of the growth rate against dt")
         out["dt"] = bench_dt(args.dt_n, args.dt_seed, args.fractions, args.e_folds, args.min_growth,
-                             max_steps=40, dgamma=1e-4)
+                             max_steps=40, dgamma=1e-4, amplitude=args.amplitude, amplitudes=args.amplitudes)
     os.makedirs(RESULTS, exist_ok=True)
     path = os.path.join(RESULTS, "bench_dynamics.json")
     with open(path, "w") as fh:

@@ -18,9 +18,11 @@ import pytest
 import scipy.linalg as sl
 
 import granstab as gs
-from granstab.analysis import (contact_number_distribution, contact_pressures, damped_growth, fit_growth,
+from granstab.analysis import (contact_margins, contact_number_distribution, contact_pressures, damped_growth,
+                               fit_growth,
                                growth_phases, particle_pressures, pressure_by_z, undamped_growth)
-from granstab.dynamics import Trajectory, canonical_eigenvector, dominant_pair, follow, kick, kick_direction
+from granstab.dynamics import (Trajectory, canonical_eigenvector, dominant_pair, follow, kick, kick_direction,
+                               spectrum_dense, spectrum_near)
 
 C = 0.52                                    # > 1/2: a complex pair
 LAM = 1.5 + 0.5j * np.sqrt(2 * C - 1)       # closed form of the 2 x 2 block's eigenvalue
@@ -313,6 +315,21 @@ def test_follow_stop_and_damping(unstable32):
     assert tr.kinetic[-1] < 1e-2 * tr.kinetic[0], "damping at 0.05 for 100 time units"
 
 
+def test_spectrum_callables_find_the_pair(unstable32):
+    p = unstable32
+    lam_all = np.linalg.eigvals(p.dynamical_matrix().toarray())
+    lam = lam_all[np.argmax(np.abs(np.sqrt(lam_all.astype(complex)).imag))]
+    dense = spectrum_dense(p)
+    assert dense.size == 3 * p.n and np.all(np.diff(dense.real) >= 0)
+    assert np.min(np.abs(dense - lam)) < 1e-12
+    near = spectrum_near(lam.real, k=6)(p)
+    assert near.size == 6
+    assert np.min(np.abs(near - lam)) < 1e-9 and np.min(np.abs(near - np.conj(lam))) < 1e-9
+    # the six nearest to the shift, as the dense spectrum has them
+    closest = lam_all[np.argsort(np.abs(lam_all - lam.real))[:6]]
+    assert np.allclose(np.sort_complex(near), np.sort_complex(closest), atol=1e-9)
+
+
 def test_bad_input_is_named(unstable32):
     p = unstable32.copy()
     w = kick_direction(p, mode="random", seed=0)
@@ -349,3 +366,22 @@ def test_contact_pressures_sum_to_the_pressure(sheared64):
     zs, mean_p, counts = pressure_by_z(p)
     assert counts.sum() == p.n
     assert np.sum(mean_p * counts) == pytest.approx(p.pressure(), rel=1e-12)
+
+
+def test_contact_margins(sheared64):
+    p = sheared64.copy()
+    c = p.contact_table()
+    m = contact_margins(p)
+    assert m["min_overlap"] == c["delta"].min() > 0
+    below = ~c["sliding"].astype(bool)
+    assert m["min_slip"] == pytest.approx(np.min(c["tstar"][below] - np.abs(c["tau"][below])))
+    assert 0 <= m["max_s"] < 1 and m["sliding"] == p.sliding_contacts()
+    # moving the contact with the smallest slip margin by just over that margin
+    # (tangentially) brings it to the threshold
+    k = m["min_slip_contact"]
+    i, j = c["i"][k], c["j"][k]
+    dq = np.zeros((p.n, 3))
+    dq[i, 2] = -1.01 * m["min_slip"] * np.sign(c["tau"][k]) / 2
+    dq[j, 2] = -1.01 * m["min_slip"] * np.sign(c["tau"][k]) / 2
+    p.displace(dq)
+    assert p.contact_table()["sliding"][k]

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["GrowthFit", "fit_growth", "find_maxima", "damped_growth", "undamped_growth", "Phases",
-           "growth_phases", "contact_number_distribution", "contact_pressures", "particle_pressures", "pressure_by_z",
-           "pdf"]
+           "growth_phases", "contact_margins", "contact_number_distribution", "contact_pressures",
+           "particle_pressures", "pressure_by_z", "pdf"]
 
 
 # ------------------------------------------------------------ predictions
@@ -437,6 +437,34 @@ def contact_number_distribution(packing_or_z):
     z = np.asarray(z).astype(np.int64)
     counts = np.bincount(z)
     return np.arange(counts.size), counts / z.size
+
+
+def contact_margins(packing) -> dict:
+    """How far the contacts are from a change of the force law, the bounds
+    of the linear regime of a kick: min_overlap, the smallest delta (a
+    contact breaks when the relative normal displacement reaches it);
+    min_slip, the smallest (1 - s) t* = t* - |tau| over the contacts below
+    the Coulomb threshold (the tangential displacement that brings one to
+    it; the smooth law is strongly nonlinear there, dF_t/dtau -> 0); the
+    contacts (indices into contact_table) where they occur; max_s, the
+    largest s = |tau| / t* below the threshold; sliding, the number at it.
+    A kick whose motion reaches these displacements leaves the linear regime
+    early, whatever M(t) is."""
+    c = packing.contact_table()
+    out = {"contacts": int(c["i"].size), "sliding": int(np.count_nonzero(c["sliding"])),
+           "min_overlap": float("nan"), "min_overlap_contact": -1, "min_slip": float("nan"),
+           "min_slip_contact": -1, "max_s": float("nan")}
+    if c["i"].size == 0:
+        return out
+    k = int(np.argmin(c["delta"]))
+    out.update(min_overlap=float(c["delta"][k]), min_overlap_contact=k)
+    below = np.flatnonzero(~np.asarray(c["sliding"], bool) & (c["tstar"] > 0))
+    if below.size:
+        margin = c["tstar"][below] - np.abs(c["tau"][below])
+        j = int(np.argmin(margin))
+        out.update(min_slip=float(margin[j]), min_slip_contact=int(below[j]),
+                   max_s=float(np.max(np.abs(c["tau"][below]) / c["tstar"][below])))
+    return out
 
 
 def contact_pressures(packing) -> np.ndarray:

@@ -41,7 +41,8 @@ import scipy.sparse as sp
 from ._arrays import count, float_array, real_number
 from .packing import Packing, SimulationError
 
-__all__ = ["canonical_eigenvector", "dominant_pair", "kick_direction", "kick", "follow", "Trajectory"]
+__all__ = ["canonical_eigenvector", "dominant_pair", "kick_direction", "kick", "follow", "Trajectory",
+           "spectrum_dense", "spectrum_near"]
 
 
 # ------------------------------------------------------------------ modes
@@ -223,6 +224,33 @@ def kick(packing: Packing, direction, amplitude: float, norm: str = "max", add: 
     return v
 
 
+# ------------------------------------------------- spectra along the run
+def spectrum_dense(packing: Packing) -> np.ndarray:
+    """Every eigenvalue of D at the packing's current (moving, not
+    equilibrium) state, dense LAPACK, sorted by real part: a `spectrum`
+    callable for follow() at small N (N = 500: seconds per call)."""
+    lam = np.linalg.eigvals(packing.dynamical_matrix().toarray())
+    return lam[np.argsort(lam.real, kind="stable")]
+
+
+def spectrum_near(sigma: float, k: int = 8):
+    """A `spectrum` callable for follow(): the k eigenvalues of D nearest
+    the real shift sigma (e.g. Re lambda of the kicked pair), by ARPACK
+    shift-invert on the sparse D, sorted by real part. sigma must be real:
+    scipy's eigs returns zeros for a complex shift of a real matrix, and
+    a real shift finds both members of a pair alike."""
+    sigma = real_number("sigma", sigma)
+    k = count("k", k, minimum=1)
+
+    def spectrum(packing: Packing) -> np.ndarray:
+        import scipy.sparse.linalg as sla
+        d = packing.dynamical_matrix().tocsc()
+        lam = sla.eigs(d, k=min(k, d.shape[0] - 2), sigma=sigma, return_eigenvectors=False)
+        return lam[np.argsort(lam.real, kind="stable")]
+
+    return spectrum
+
+
 # ------------------------------------------------------------- trajectory
 _SERIES = ("t", "msd", "asd", "pressure", "shear_stress", "z_mean", "contacts", "sliding", "births", "breaks",
            "kinetic")
@@ -307,20 +335,24 @@ class Trajectory:
 
 
 class _Recorder:
-    """Observables of one state, with the contact set of the previous record."""
+    """Observables of one state into preallocated arrays, with the contact
+    set of the previous record (no per-record Python objects are kept, so a
+    run of 1e6 records costs 1e6 x 11 x 8 bytes)."""
 
-    def __init__(self, p: Packing):
+    INTS = ("contacts", "sliding", "births", "breaks")
+
+    def __init__(self, p: Packing, capacity: int):
         self.p = p
         self.n = p.n
         self.x0 = p.positions.copy()
         self.a0 = p.angles.copy()
         self.keys = None
-        self.rows = {name: [] for name in _SERIES}
+        self.size = 0
+        self.cols = {name: np.zeros(capacity, dtype=np.int64 if name in self.INTS else float) for name in _SERIES}
 
-    def record(self, t: float) -> dict:
+    def record(self, t: float) -> int:
         p = self.p
-        x = p.positions
-        dx = x - self.x0
+        dx = p.positions - self.x0
         da = p.angles - self.a0
         s = p.stress()
         c = p.contact_table()
@@ -331,18 +363,27 @@ class _Recorder:
             born = int(np.count_nonzero(~np.isin(keys, self.keys, assume_unique=True)))
             broken = int(np.count_nonzero(~np.isin(self.keys, keys, assume_unique=True)))
         self.keys = keys
-        row = {"t": t, "msd": float(np.einsum("ij,ij->", dx, dx) / self.n), "asd": float(da @ da / self.n),
-               "pressure": -0.5 * float(s[0, 0] + s[1, 1]), "shear_stress": float(s[0, 1]),
-               "z_mean": 2.0 * keys.size / self.n, "contacts": int(keys.size),
-               "sliding": int(np.count_nonzero(c["sliding"])), "births": born, "breaks": broken,
-               "kinetic": p.kinetic_energy()}
-        for k, v in row.items():
-            self.rows[k].append(v)
-        return row
+        k = self.size
+        cols = self.cols
+        cols["t"][k] = t
+        cols["msd"][k] = np.einsum("ij,ij->", dx, dx) / self.n
+        cols["asd"][k] = da @ da / self.n
+        cols["pressure"][k] = -0.5 * (s[0, 0] + s[1, 1])
+        cols["shear_stress"][k] = s[0, 1]
+        cols["z_mean"][k] = 2.0 * keys.size / self.n
+        cols["contacts"][k] = keys.size
+        cols["sliding"][k] = np.count_nonzero(c["sliding"])
+        cols["births"][k] = born
+        cols["breaks"][k] = broken
+        cols["kinetic"][k] = p.kinetic_energy()
+        self.size = k + 1
+        return k
+
+    def row(self, k: int) -> dict:
+        return {name: self.cols[name][k].item() for name in _SERIES}
 
     def arrays(self) -> dict:
-        ints = {"contacts", "sliding", "births", "breaks"}
-        return {k: np.asarray(v, dtype=np.int64 if k in ints else float) for k, v in self.rows.items()}
+        return {name: col[:self.size].copy() for name, col in self.cols.items()}
 
 
 def follow(packing: Packing, time: float, dt: float | None = None, eta: float | None = None,
@@ -356,7 +397,8 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
       fraction 0.05 of the stability limit 2 / omega_max), kept for the run.
     record_every: time between records, rounded to a whole number k >= 1 of
       steps; each chunk is one packing.run(k), so the Python work per record
-      (~80 us for N = 500, about three Verlet steps) is spread over k steps.
+      (~80 us for N = 500, about three Verlet steps) is spread over k steps;
+      the records are preallocated arrays (88 bytes per record).
       The run has round(time / dt) steps; the last chunk may be shorter.
     spectrum: callable(packing) -> array, called every `spectrum_every`
       records (default 1 when spectrum is given), t = 0 included, e.g. the
@@ -405,7 +447,7 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
     k = max(1, int(round(record_every / dt)))
     nrec = -(-total // k)
 
-    rec = _Recorder(packing)
+    rec = _Recorder(packing, nrec + 1)
     spec_t, spec = [], []
     bar = None
     if progress:
@@ -416,13 +458,13 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
             "seconds": 0.0, "seconds_per_unit_time": float("nan"), "stopped": False}
 
     def observe(index: int, t: float) -> bool:
-        row = rec.record(t)
+        k = rec.record(t)
         if spectrum is not None and index % spectrum_every == 0:
             spec_t.append(t)
             spec.append(np.asarray(spectrum(packing)))
         if on_frame is not None and index % frame_every == 0:
             on_frame(packing, t)
-        return bool(stop(packing, row)) if stop is not None else False
+        return bool(stop(packing, rec.row(k))) if stop is not None else False
 
     def result(steps: int, seconds: float, stopped: bool) -> Trajectory:
         meta.update(steps=steps, seconds=seconds, stopped=stopped,
