@@ -98,7 +98,7 @@ def take_census(p, proto: Protocol, tracked=()) -> Census:
     t1 = time.perf_counter()
     fscale = _force_scale(p)
     if proto.spectrum == "dense":
-        s = spec.dense_spectrum(k, mdiag, max_force=p.max_force(), force_scale=fscale)
+        s = spec.dense_spectrum((k, mdiag), max_force=p.max_force(), force_scale=fscale)
         lams, allv = s.pairs(), s.eigenvalues
         thr = s.threshold
     elif proto.spectrum == "slicing":
@@ -110,13 +110,12 @@ def take_census(p, proto: Protocol, tracked=()) -> Census:
         targets += [t.real for t in tracked]
         found = []
         for sigma in targets:
-            lam, _ = spec.eigs_near(k, mdiag, sigma, proto.k)
-            found.append(lam)
+            found.append(spec.eigs_near(k, mdiag, sigma, proto.k).eigenvalues)
         allv = np.unique(np.concatenate(found)) if found else np.zeros(0, complex)
         thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), fscale)
         lams = np.sort_complex(allv[allv.imag > thr])
         lams = _dedupe(lams, thr)
-    vectors = [spec.eigenvector(k, mdiag, lam) for lam in lams]
+    vectors = [spec.eigenvector(k, mdiag, lam, left=False).right for lam in lams]
     t2 = time.perf_counter()
     return Census(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1)
 
@@ -149,7 +148,7 @@ def _probe(p, proto: Protocol, lam_ref: complex, u_ref: np.ndarray):
     k = p.stiffness_matrix()
     mdiag = mass_diagonal(p)
     thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), _force_scale(p))
-    lam, vec = spec.eigs_near(k, mdiag, lam_ref.real, min(8, k.shape[0] - 2), vectors=True)
+    lam, vec, _ = spec.eigs_near(k, mdiag, lam_ref.real, min(8, k.shape[0] - 2))
     best, score = None, 0.0
     for a in range(lam.size):
         if lam[a].imag > thr:
