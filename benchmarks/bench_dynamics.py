@@ -5,9 +5,10 @@
 
 1. Cost per unit of simulated time of follow() at the default dt (0.05 of
    the Gershgorin stability limit 2 / omega_max), Newtonian and damped
-   (eta0 = 2.2e-2), recording every 1 and every 10 time units, against bare
-   Packing.run (no records): the Python overhead of the records, and what
-   1e6 time units cost.
+   (eta0 = 2.2e-2), recording every 1 and every 10 time units ("record
+   1/10": M, A and the kinetic energy every unit, the contact observables
+   every 10th record), against bare Packing.run (no records): the overhead
+   of the records, and what 1e6 time units cost.
 2. The dt trade: a packing with a complex pair (AQS from a jammed state
    until D has one), kicked along its dominant pair (max-norm --amplitude,
    default 1e-8) and followed with Newtonian dynamics at dt = 0.05, 0.1,
@@ -63,9 +64,10 @@ def bench_cost(sizes, repeat, time_units):
         dt = p0.default_dt()
         units = time_units.get(n, 2e6 / n)
         w = kick_direction(p0, mode="random", seed=0)
-        cases = [("bare run", None, None), ("newtonian, record 1", None, 1.0), ("newtonian, record 10", None, 10.0),
-                 ("damped, record 1", ETA0, 1.0), ("damped, record 10", ETA0, 10.0)]
-        for label, eta, every in cases:
+        cases = [("bare run", None, None, 1), ("newtonian, record 1", None, 1.0, 1),
+                 ("newtonian, record 1/10", None, 1.0, 10), ("newtonian, record 10", None, 10.0, 1),
+                 ("damped, record 1", ETA0, 1.0, 1), ("damped, record 10", ETA0, 10.0, 1)]
+        for label, eta, every, full in cases:
             best = np.inf
             for _ in range(repeat):
                 p = p0.copy()
@@ -75,7 +77,7 @@ def bench_cost(sizes, repeat, time_units):
                 if every is None:
                     p.run(steps, dt, eta)
                 else:
-                    follow(p, units, dt=dt, eta=eta, record_every=every)
+                    follow(p, units, dt=dt, eta=eta, record_every=every, full_every=full)
                 best = min(best, time.perf_counter() - t0)
             per_unit = best / units
             row = {"n": n, "case": label, "dt": dt, "time_units": units, "seconds": best,

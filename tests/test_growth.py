@@ -86,6 +86,14 @@ def test_known_pair_is_found_and_the_kick_lies_in_its_plane():
     w2 = kick_direction(d, lam.conjugate(), np.exp(0.7j) * np.conj(u) * 3.0)
     assert np.allclose(w, w2)
     assert np.allclose(canonical_eigenvector(1j * u), u)
+    # a real mode: D w = lambda w for the smallest (real) eigenvalue
+    lam0 = np.sort(np.linalg.eigvals(d).real)[0]
+    w0 = kick_direction(d, mode=0)
+    assert np.linalg.norm(d @ w0 - lam0 * w0) < 1e-9
+    with pytest.raises(ValueError, match="complex"):
+        kick_direction(d, mode=int(np.argmin(np.abs(np.sort_complex(np.linalg.eigvals(d)).real - 1.5))))
+    v = np.arange(12.0)
+    assert np.allclose(kick_direction(d, mode=v), v / np.linalg.norm(v))
 
 
 @pytest.mark.parametrize("mode", ["pair", "random"])
@@ -304,6 +312,20 @@ def test_trajectory_hdf5_round_trip(shaken, tmp_path):
     assert len(back.spectrum) == len(tr.spectrum)
     assert all(np.array_equal(a, b) for a, b in zip(back.spectrum, tr.spectrum))
     assert back.meta == tr.meta
+
+
+def test_follow_full_records_every_third(unstable32):
+    p = unstable32.copy()
+    kick(p, kick_direction(p, mode="random", seed=4), 3e-3)
+    counts, pressures = [], []
+    tr = follow(p, 60.0, record_every=1.0, full_every=3,
+                on_frame=lambda pk, t: (counts.append(len(pk.contacts[0])), pressures.append(pk.pressure())))
+    full = np.arange(len(tr)) % 3 == 0
+    assert np.all(np.isfinite(tr.msd)) and np.all(np.isfinite(tr.kinetic))
+    assert np.array_equal(tr.contacts[full], np.array(counts)[full]) and np.all(tr.contacts[~full] == -1)
+    assert np.allclose(tr.pressure[full], np.array(pressures)[full], rtol=1e-12)
+    assert np.all(np.isnan(tr.pressure[~full])) and np.all(tr.births[~full] == -1)
+    assert np.all(np.diff(tr.contacts[full]) == tr.births[full][1:] - tr.breaks[full][1:])
 
 
 def test_follow_stop_and_damping(unstable32):

@@ -266,9 +266,10 @@ class Trajectory:
     sliding: contacts at the Coulomb threshold; births, breaks: contacts
     present now and absent at the previous record and vice versa (contacts
     born and broken between two records are not seen); kinetic: kinetic
-    energy (translation + rotation). spectrum_t, spectrum: the times and
+    energy (translation + rotation). With follow(full_every=m > 1) the
+    contact observables are NaN / -1 except every m-th record. spectrum_t, spectrum: the times and
     results of the `spectrum` callable. meta: n, dt, eta, eta_rot,
-    record_steps, steps, box, gamma, model, seconds, seconds_per_unit_time,
+    record_steps, full_every, steps, box, gamma, model, seconds, seconds_per_unit_time,
     stopped (True when `stop` ended the run early). positions0, angles0: the
     state at t = 0.
     """
@@ -350,32 +351,38 @@ class _Recorder:
         self.size = 0
         self.cols = {name: np.zeros(capacity, dtype=np.int64 if name in self.INTS else float) for name in _SERIES}
 
-    def record(self, t: float) -> int:
+    def record(self, t: float, full: bool = True) -> int:
         p = self.p
         dx = p.positions - self.x0
         da = p.angles - self.a0
-        s = p.stress()
-        c = p.contact_table()
-        keys = c["i"].astype(np.int64) * self.n + c["j"].astype(np.int64)
-        if self.keys is None or np.array_equal(keys, self.keys):
-            born = broken = 0
-        else:
-            born = int(np.count_nonzero(~np.isin(keys, self.keys, assume_unique=True)))
-            broken = int(np.count_nonzero(~np.isin(self.keys, keys, assume_unique=True)))
-        self.keys = keys
         k = self.size
         cols = self.cols
         cols["t"][k] = t
         cols["msd"][k] = np.einsum("ij,ij->", dx, dx) / self.n
         cols["asd"][k] = da @ da / self.n
-        cols["pressure"][k] = -0.5 * (s[0, 0] + s[1, 1])
-        cols["shear_stress"][k] = s[0, 1]
-        cols["z_mean"][k] = 2.0 * keys.size / self.n
-        cols["contacts"][k] = keys.size
-        cols["sliding"][k] = np.count_nonzero(c["sliding"])
-        cols["births"][k] = born
-        cols["breaks"][k] = broken
         cols["kinetic"][k] = p.kinetic_energy()
+        if full:
+            s = p.stress()
+            c = p.contact_table()
+            keys = c["i"].astype(np.int64) * self.n + c["j"].astype(np.int64)
+            if self.keys is None or np.array_equal(keys, self.keys):
+                born = broken = 0
+            else:
+                born = int(np.count_nonzero(~np.isin(keys, self.keys, assume_unique=True)))
+                broken = int(np.count_nonzero(~np.isin(self.keys, keys, assume_unique=True)))
+            self.keys = keys
+            cols["pressure"][k] = -0.5 * (s[0, 0] + s[1, 1])
+            cols["shear_stress"][k] = s[0, 1]
+            cols["z_mean"][k] = 2.0 * keys.size / self.n
+            cols["contacts"][k] = keys.size
+            cols["sliding"][k] = np.count_nonzero(c["sliding"])
+            cols["births"][k] = born
+            cols["breaks"][k] = broken
+        else:
+            for name in ("pressure", "shear_stress", "z_mean"):
+                cols[name][k] = np.nan
+            for name in self.INTS:
+                cols[name][k] = -1
         self.size = k + 1
         return k
 
@@ -387,8 +394,9 @@ class _Recorder:
 
 
 def follow(packing: Packing, time: float, dt: float | None = None, eta: float | None = None,
-           eta_rot: float | None = None, record_every: float = 1.0, spectrum_every: int | None = None,
-           spectrum=None, on_frame=None, frame_every: int = 1, stop=None, progress: bool = False) -> Trajectory:
+           eta_rot: float | None = None, record_every: float = 1.0, full_every: int = 1,
+           spectrum_every: int | None = None, spectrum=None, on_frame=None, frame_every: int = 1, stop=None,
+           progress: bool = False) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
     units and record the observables of SPEC §6 (see Trajectory).
@@ -399,6 +407,12 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
       steps; each chunk is one packing.run(k), so the Python work per record
       (~80 us for N = 500, about three Verlet steps) is spread over k steps;
       the records are preallocated arrays (88 bytes per record).
+    full_every: the observables that need the contacts (pressure,
+      shear_stress, z_mean, contacts, sliding, births, breaks; about 3/4 of
+      a record's cost) every `full_every` records only (t = 0 included);
+      in between they are NaN (floats) or -1 (counts), and births/breaks
+      count the changes since the previous full record. t, msd, asd and
+      kinetic are recorded every time.
       The run has round(time / dt) steps; the last chunk may be shorter.
     spectrum: callable(packing) -> array, called every `spectrum_every`
       records (default 1 when spectrum is given), t = 0 included, e.g. the
@@ -438,6 +452,7 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
     if on_frame is not None and not callable(on_frame):
         raise TypeError("on_frame: expected a callable(packing, t) or None")
     frame_every = count("frame_every", frame_every, minimum=1)
+    full_every = count("full_every", full_every, minimum=1)
     if stop is not None and not callable(stop):
         raise TypeError("stop: expected a callable(packing, row) or None")
 
@@ -453,12 +468,13 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=nrec, unit="rec", desc="follow")
-    meta = {"n": packing.n, "dt": dt, "eta": eta, "eta_rot": eta_rot, "record_steps": k, "steps": 0,
+    meta = {"n": packing.n, "dt": dt, "eta": eta, "eta_rot": eta_rot, "record_steps": k, "full_every": full_every,
+            "steps": 0,
             "box": packing.box, "gamma": packing.gamma, "model": repr(packing.model), "time": time,
             "seconds": 0.0, "seconds_per_unit_time": float("nan"), "stopped": False}
 
     def observe(index: int, t: float) -> bool:
-        k = rec.record(t)
+        k = rec.record(t, index % full_every == 0)
         if spectrum is not None and index % spectrum_every == 0:
             spec_t.append(t)
             spec.append(np.asarray(spectrum(packing)))
