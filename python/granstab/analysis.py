@@ -328,8 +328,8 @@ def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float
 class Phases:
     """Stages of a kicked unstable packing (paper §VII.B), from M(t).
     growth: the fit of the exponential growth (GrowthFit);
-    t_end, M_end: end of the exponential growth (the last maximum of the
-      fitted window) and the envelope M there;
+    t_end, M_end: end of the exponential growth: the last maximum of M in
+      the fitted window, and its value;
     t_plateau, M_plateau: start of the plateau and its level (median M over
       the plateau, nan if none);
     t_second, M_second: onset of the second, system-spanning instability
@@ -362,15 +362,16 @@ def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = 
 
     Criteria (all on log M smoothed by a running mean over `smooth` time
     units, default 10 oscillation periods pi / omega_r of the fit, which
-    removes the sin^2 oscillation):
+    removes the sin^2 oscillation; "plateau level" below is that smoothed
+    log M at the plateau's start, its median over `plateau_window`):
     * end of growth: the end of fit_growth's automatic window (where the log
       envelope departs from its straight line by more than its tolerance);
-      M_end is the fitted envelope there. `growth` may be passed in.
+      M_end is the last maximum of M in the window. `growth` may be passed in.
     * plateau: the first time after t_end at which the slope of smoothed
       log M, measured over `plateau_window` (default 3 / omega_i of the
       fit), falls below `plateau_slope` times the growth's log-slope
-      2 omega_i; its level is the median of M from there to the rise (or to
-      the end).
+      2 omega_i; M_plateau is the median of M from there to the rise (or
+      to the end).
     * second instability: a sustained rise after the plateau: t_rise is the
       first time at which smoothed M exceeds `rise` (default 100, two
       decades) times the plateau level and stays above it until the end;
@@ -383,11 +384,8 @@ def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = 
         raise ValueError(f"t, M: expected two 1-d arrays of the same length, got {t.shape} and {M.shape}")
     fit = fit_growth(t, M, power=2.0) if growth is None else growth
     t_end = fit.window[1]
-    M_end = float(fit.envelope(t_end)) * 1.0
-    # the maximum observed there is the better level of M_end
-    near = np.abs(fit.t_max - t_end) <= 1e-12 * max(1.0, abs(t_end))
-    if np.any(near):
-        M_end = float(fit.y_max[near][0])
+    used = np.flatnonzero(fit.used)
+    M_end = float(fit.y_max[used[-1]]) if used.size else float(fit.envelope(t_end))
     nan = float("nan")
     period = np.pi / fit.omega_r if np.isfinite(fit.omega_r) and fit.omega_r > 0 else (t[-1] - t[0]) / 100
     smooth = 10 * period if smooth is None else float(smooth)
@@ -420,7 +418,7 @@ def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = 
                     t_rise = float(ta[k])
                     level = np.median(np.exp(zg[after][i0:k]))
                     M_plat = float(level)
-                    within = np.flatnonzero(za[i0:k] <= np.log(level) + np.log(onset))
+                    within = np.flatnonzero(za[i0:k] <= level0 + np.log(onset))
                     if within.size:
                         s = i0 + within[-1]
                         t_sec, M_sec = float(ta[s]), float(np.exp(za[s]))
