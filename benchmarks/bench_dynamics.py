@@ -84,8 +84,8 @@ def bench_cost(sizes, repeat, time_units):
                    "seconds_per_unit_time": per_unit, "us_per_step": 1e6 * best / steps,
                    "hours_for_1e6": per_unit * 1e6 / 3600}
             rows.append(row)
-            print(f"{n:6d}  {label:22s} dt {dt:.4f}  {1e3 * per_unit:8.3f} ms / unit  {row['us_per_step']:7.1f} us / step"
-                  f"  1e6 units: {row['hours_for_1e6'] * 60:7.1f} min", flush=True)
+            print(f"{n:6d}  {label:22s} dt {dt:.4f}  {1e3 * per_unit:8.3f} ms / unit  "
+                  f"{row['us_per_step']:7.1f} us / step  1e6 units: {row['hours_for_1e6'] * 60:7.1f} min", flush=True)
         bare = next(r for r in rows if r["n"] == n and r["case"] == "bare run")["seconds_per_unit_time"]
         for r in rows:
             if r["n"] == n:
