@@ -22,7 +22,6 @@ import scipy.linalg as sla
 
 import granstab as gs
 from granstab.aqs import Protocol, bracket_event, take_census
-from granstab.newton import mass_diagonal
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -129,7 +128,8 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
             for _ in range(int(round(coarse / fine))):
                 q.shear(fine)
                 relax(q)
-                pr, _ = _probe(q, proto, lam_ref, u_ref)
+                pr, u_ref = _probe(q, lam_ref, u_ref)
+                lam_ref = pr.lam
                 if pr.complex_:
                     g_fine = q.gamma
                     break

@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from .model import Model
 from .newton import mass_diagonal
@@ -141,27 +142,69 @@ class Probe:
     delta: float       # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
 
 
-def _probe(p, proto: Protocol, lam_ref: complex, u_ref: np.ndarray):
-    """Is the pair near (lam_ref, u_ref) complex at this state? Uses the few
-    eigenvalues of D nearest Re lam_ref (shift-invert), not a full census."""
+def _probe_eigs(p, lam_ref: complex, u_ref: np.ndarray, thr: float):
+    """Fallback probe: the eigenvalues of D nearest Re lam_ref by ARPACK
+    shift-invert; the pair is the complex one that overlaps u_ref best."""
     from . import spectrum as spec
     k = p.stiffness_matrix()
-    mdiag = mass_diagonal(p)
-    thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), _force_scale(p))
-    lam, vec, _ = spec.eigs_near(k, mdiag, lam_ref.real, min(8, k.shape[0] - 2))
+    lam, vec, _ = spec.eigs_near(k, mass_diagonal(p), lam_ref.real, min(8, k.shape[0] - 2))
     best, score = None, 0.0
     for a in range(lam.size):
         if lam[a].imag > thr:
-            s = pair_overlap(u_ref, vec[:, a])
-            if s > score:
-                best, score = a, s
+            s_ = pair_overlap(u_ref, vec[:, a])
+            if s_ > score:
+                best, score = a, s_
     if best is not None and score > 0.3:
         return Probe(p.gamma, True, complex(lam[best]), 2.0 * lam[best].imag), vec[:, best]
     real = lam[np.abs(lam.imag) <= thr].real
     if real.size < 2:
-        return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), None
+        return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), u_ref
     two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
-    return Probe(p.gamma, False, complex(two.mean()), float(abs(two[0] - two[1]))), None
+    return Probe(p.gamma, False, complex(two.mean()), float(abs(two[0] - two[1]))), u_ref
+
+
+def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 8, tol: float = 1e-10):
+    """Is the pair complex at this state? The pair spans a two-dimensional
+    invariant subspace of D on both sides of gamma_c (a complex pair's Re u,
+    Im u; the two colliding real modes), well conditioned even where the
+    eigenvectors themselves are not. Subspace iteration with (D - sigma)^-1,
+    sigma = Re lam_ref, from the previous probe's subspace converges in a few
+    solves of one real LU (the pair is much nearer sigma than any other
+    eigenvalue), and the 2 x 2 Rayleigh-Ritz matrix gives both eigenvalues of
+    the pair. Falls back to ARPACK (_probe_eigs) if the subspace does not
+    converge. Returns (Probe, basis as a complex vector u_r + i u_i)."""
+    from . import spectrum as spec
+    k = p.stiffness_matrix().tocsr()
+    mdiag = mass_diagonal(p)
+    norm = _norm1(k, mdiag)
+    thr = spec.complex_threshold(norm, p.max_force(), _force_scale(p))
+    live = np.flatnonzero(np.diff(k.indptr) > 0)
+    kr, m = k[live][:, live], mdiag[live]
+    sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
+    b = np.column_stack([basis.real, basis.imag])[live] if np.iscomplexobj(basis) else basis[live]
+    x, _ = np.linalg.qr(b)
+    try:
+        lu = spec.superlu((kr - sigma * sp.diags(m)).tocsc())
+    except RuntimeError:
+        return _probe_eigs(p, lam_ref, basis, thr)
+    res = np.inf
+    for _ in range(iterations):
+        x, _ = np.linalg.qr(lu.solve(m[:, None] * x))
+        dx = (kr @ x) / m[:, None]
+        h = x.T @ dx
+        res = np.linalg.norm(dx - x @ h) / max(np.linalg.norm(h), 1e-300)
+        if res < tol:
+            break
+    if not res < 1e-7:
+        return _probe_eigs(p, lam_ref, basis, thr)
+    mu = np.linalg.eigvals(h)
+    full = np.zeros((k.shape[0], 2))
+    full[live] = x
+    u = full[:, 0] + 1j * full[:, 1]
+    if abs(mu[0].imag) > thr:
+        top = mu[0] if mu[0].imag > 0 else mu[1]
+        return Probe(p.gamma, True, complex(top), float(2.0 * abs(top.imag))), u
+    return Probe(p.gamma, False, complex(mu.real.mean()), float(abs(mu[0].real - mu[1].real))), u
 
 
 def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
@@ -181,22 +224,43 @@ def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: f
     return lo, hi, probes, (state_hi if state_hi is not None else left)
 
 
-def bracket_event(before, gamma_after: float, proto: Protocol, relax, lam_ref: complex, u_ref, birth: bool):
+class SubStepTree:
+    """Relaxed states at the dyadic strains of one AQS step, each reached by
+    one sub-step from the state at the lower end of its dyadic interval. Every
+    event of the step bisects on this same tree, so their probes share the
+    relaxations (a state is a deterministic function of its parent)."""
+
+    def __init__(self, before, relax, max_particles: float = 2e8):
+        self.relax = relax
+        self.states = {before.gamma: before}
+        self.capacity = max(1, int(max_particles // before.n))
+
+    def at(self, left, gamma):
+        q = self.states.get(gamma)
+        if q is None:
+            q = left.copy()
+            q.shear(gamma - left.gamma)
+            self.relax(q)
+            if len(self.states) < self.capacity:
+                self.states[gamma] = q
+        return q
+
+
+def bracket_event(before, gamma_after: float, proto: Protocol, relax, lam_ref: complex, u_ref, birth: bool,
+                  tree: SubStepTree | None = None):
     """bisect_event for a packing: each probe is one AQS sub-step from the
-    bracket's lower end, relaxed, then the few eigenvalues of D near the
-    pair (shift-invert), the reference following the pair as it moves."""
-    ref = {"lam": lam_ref, "u": u_ref}
+    bracket's lower end, relaxed (shared through `tree`), then the pair's two
+    eigenvalues by subspace iteration from the previous probe's subspace."""
+    tree = SubStepTree(before, relax) if tree is None else tree
+    ref = {"lam": complex(lam_ref), "u": u_ref}
 
     def evaluate(left, gamma):
-        p = left.copy()
-        p.shear(gamma - left.gamma)
-        relax(p)
-        pr, vec = _probe(p, proto, ref["lam"], ref["u"])
-        if pr.complex_:
-            ref["lam"], ref["u"] = pr.lam, vec
-        return pr, vec, p
+        q = tree.at(left, gamma)
+        pr, u = _probe(q, ref["lam"], ref["u"])
+        ref["lam"], ref["u"] = pr.lam, u
+        return pr, u, q
 
-    return bisect_event(before.gamma, gamma_after, before.copy(), evaluate, birth, proto.bracket_precision)
+    return bisect_event(before.gamma, gamma_after, before, evaluate, birth, proto.bracket_precision)
 
 
 EVENT_BIRTH, EVENT_DEATH = 0, 1
@@ -341,16 +405,17 @@ class AQSRun:
                 born_at = [p.gamma] * len(census.pairs)
                 t3 = time.perf_counter()
                 if proto.bracket and (m.born or m.died):
+                    tree = SubStepTree(before, self._relax)
                     for idx in m.born:
                         lo, hi, probes, st = bracket_event(before, p.gamma, proto, self._relax, census.pairs[idx],
-                                                           census.vectors[idx], birth=True)
+                                                           census.vectors[idx], birth=True, tree=tree)
                         born_at[idx] = 0.5 * (lo + hi)
                         pending.add_event(EVENT_BIRTH, tracker.next_id + m.born.index(idx), step, lo, hi, probes,
                                           (before.gamma, p.gamma), st, n_events)
                         n_events += 1
                     for t in m.died:
                         lo, hi, probes, st = bracket_event(before, p.gamma, proto, self._relax, t.lam, t.vector,
-                                                           birth=False)
+                                                           birth=False, tree=tree)
                         pending.add_event(EVENT_DEATH, t.id, step, lo, hi, probes, (before.gamma, p.gamma), st, n_events)
                         n_events += 1
                 else:

@@ -48,12 +48,8 @@ def mass_diagonal(packing) -> np.ndarray:
 
 
 def _default_factorize(a):
-    try:
-        from .linalg import factorize  # faer sparse LU, when built in
-        return factorize(a)
-    except ImportError:
-        import scipy.sparse.linalg as spla
-        return spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
+    from .spectrum import superlu   # minimum degree on A^T + A, symmetric mode
+    return superlu(a)
 
 
 def _remove_translation(step, masses):
