@@ -8,7 +8,7 @@
 
 from .model import Model
 from .packing import ConvergenceError, Packing, RelaxResult, SimulationError
-from . import io, prepare
+from . import io, linalg, prepare
 from .prepare import random_packing
 
 __all__ = ["Model", "Packing", "RelaxResult", "ConvergenceError", "SimulationError", "random_packing"]

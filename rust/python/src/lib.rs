@@ -4,9 +4,9 @@
 
 use granstab_core::jacobian::Order;
 use granstab_core::system::Motion;
-use granstab_core::{with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, RelaxReport, State, StiffnessKind, TangentialKind};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use granstab_core::{with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, Ordering, RelaxReport, SparseLu, State, StiffnessKind, TangentialKind};
+use numpy::ndarray::{Array1, Array2, ShapeBuilder};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -364,9 +364,72 @@ impl Core {
     }
 }
 
+/// LU factors of a square sparse matrix given as CSR arrays (see granstab.linalg.factorize).
+#[pyclass(module = "granstab._core", frozen)]
+struct SparseLU {
+    lu: SparseLu,
+}
+
+fn contiguous<'a, T: numpy::Element>(a: &'a PyReadonlyArray1<'_, T>, field: &str) -> PyResult<&'a [T]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: expected a contiguous 1-d array")))
+}
+
+#[pymethods]
+impl SparseLU {
+    #[new]
+    #[pyo3(signature = (data, indices, indptr, n, ordering="colamd"))]
+    fn new(py: Python<'_>, data: PyReadonlyArray1<f64>, indices: PyReadonlyArray1<i64>, indptr: PyReadonlyArray1<i64>, n: usize, ordering: &str) -> PyResult<Self> {
+        let ordering = Ordering::parse(ordering).map_err(to_py)?;
+        let (data, indices, indptr) = (contiguous(&data, "data")?, contiguous(&indices, "indices")?, contiguous(&indptr, "indptr")?);
+        let lu = py.detach(|| SparseLu::from_csr(n, indptr, indices, data, ordering)).map_err(to_py)?;
+        Ok(SparseLU { lu })
+    }
+
+    /// x with A x = b, for b of shape (n,) or (n, k).
+    fn solve<'py>(&self, py: Python<'py>, b: PyReadonlyArrayDyn<'py, f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.lu.n();
+        let v = b.as_array();
+        let (nrhs, mut x): (usize, Vec<f64>) = match v.shape() {
+            [rows] if *rows == n => (1, v.iter().copied().collect()),
+            // column-major: each right-hand side contiguous
+            [rows, k] if *rows == n => (*k, v.t().iter().copied().collect()),
+            s => return Err(PyValueError::new_err(format!("b: expected shape ({n},) or ({n}, k), got {s:?}"))),
+        };
+        let lu = &self.lu;
+        py.detach(|| lu.solve_in_place(&mut x, nrhs)).map_err(to_py)?;
+        Ok(if v.ndim() == 1 {
+            Array1::from_vec(x).into_dyn().into_pyarray(py)
+        } else {
+            Array2::from_shape_vec((n, nrhs).f(), x).expect("shape matches").into_dyn().into_pyarray(py)
+        })
+    }
+
+    #[getter]
+    fn n(&self) -> usize {
+        self.lu.n()
+    }
+    #[getter]
+    fn ordering(&self) -> &'static str {
+        match self.lu.ordering() {
+            Ordering::Colamd => "colamd",
+            Ordering::Amd => "amd",
+        }
+    }
+    /// Nonzeros of L and U (exact, or faer's supernodal bound: see nnz_exact).
+    #[getter]
+    fn nnz_factors(&self) -> usize {
+        self.lu.nnz_factors()
+    }
+    #[getter]
+    fn nnz_exact(&self) -> bool {
+        self.lu.nnz_exact()
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Core>()?;
+    m.add_class::<SparseLU>()?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("DYNAMICS_DT_FRACTION", granstab_core::integrate::DYNAMICS_DT_FRACTION)?;
     m.add("FIRE_DT_FRACTION", granstab_core::integrate::FIRE_DT_FRACTION)?;
