@@ -34,8 +34,8 @@ ORDERINGS = {
 class Factorization:
     """LU factors of a square sparse matrix. `solve(b)` takes b of shape (n,)
     or (n, k) and returns x of the same shape with A x = b; `nnz` counts the
-    nonzeros of L and U (for faer's supernodal kernel an upper bound, see
-    `nnz_exact`)."""
+    nonzeros of L and U (for faer "colamd" an upper bound: faer keeps its
+    supernodal storage private; `nnz_exact` says which)."""
 
     def __init__(self, method: str, ordering: str, n: int, solver, nnz: int, nnz_exact: bool):
         self.method, self.ordering, self.n = method, ordering, n

@@ -223,8 +223,9 @@ impl SparseLu {
         self.ordering
     }
 
-    /// Nonzeros of L and U: exact for the simplicial kernel (`nnz_exact`),
-    /// else the static bound that faer's supernodal storage is laid out from.
+    /// Nonzeros of L and U: exact for `Amd` (`nnz_exact`); for `Colamd` the
+    /// static bound that faer's supernodal storage is laid out from (faer
+    /// keeps the storage of its factors private).
     pub fn nnz_factors(&self) -> usize {
         self.nnz_factors
     }

@@ -415,7 +415,7 @@ impl SparseLU {
             Ordering::Amd => "amd",
         }
     }
-    /// Nonzeros of L and U (exact, or faer's supernodal bound: see nnz_exact).
+    /// Nonzeros of L and U: exact for 'amd', an upper bound for 'colamd' (see nnz_exact).
     #[getter]
     fn nnz_factors(&self) -> usize {
         self.lu.nnz_factors()
