@@ -23,7 +23,8 @@ from . import _core
 
 #: Fill-reducing orderings of each method; the first is the default.
 #: faer: "colamd" (faer's own; supernodal kernel for large fill) or "amd" (AMD
-#: on A + A^T with faer's simplicial kernel: the least fill, slower to factor).
+#: on A + A^T with faer's simplicial kernel: the least fill and the fastest
+#: solves up to 3N ~ 3e4, but 36x slower to factor than colamd at 3N = 3e5).
 #: superlu: scipy's permc_spec; MMD_AT_PLUS_A suits structurally symmetric A.
 ORDERINGS = {
     "faer": ("colamd", "amd"),
