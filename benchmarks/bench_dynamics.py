@@ -20,7 +20,8 @@
 3. The amplitude trade at the default dt: kicks of 1e-6 ... 1e-9. A contact
    close to its Coulomb threshold (analysis.contact_margins) ends the
    linear regime once the motion reaches its slip margin, long before
-   contacts break, and biases the fitted growth low.
+   contacts break, and biases the fitted growth low; dynamics.linear_horizon
+   predicts when (10 % of the smallest margin).
 
 Every figure is one run (best of --repeat for the timings) on a shared,
 noisy 2-core machine. Results go to benchmarks/results/bench_dynamics.json.
@@ -37,7 +38,7 @@ import numpy as np
 
 import granstab as gs
 from granstab.analysis import contact_margins, damped_growth, fit_growth, undamped_growth
-from granstab.dynamics import dominant_pair, follow, kick, kick_direction
+from granstab.dynamics import dominant_pair, follow, kick, kick_direction, linear_horizon
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -155,11 +156,13 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitu
         fit = fit_growth(tr.t, tr.msd)
         pred_i, pred_r = damped_growth(lam, eta or 0.0)
         vi, vr = verlet_growth(lam, dt) if eta is None else (float("nan"), float("nan"))
+        horizon = linear_horizon(p0, lam, u, amp)
         changed = np.flatnonzero(tr.births + tr.breaks)
         slid = np.flatnonzero(tr.sliding != tr.sliding[0])
         row = {"fraction": f, "fraction_of_exact_limit": dt / true_limit, "dt": dt, "eta": eta, "amplitude": amp,
                "first_contact_change": float(tr.t[changed[0]]) if changed.size else None,
                "first_threshold_change": float(tr.t[slid[0]]) if slid.size else None,
+               "linear_horizon_t": horizon.t, "linear_horizon_M": horizon.M, "linear_horizon_kind": horizon.kind,
                "omega_i": fit.omega_i, "omega_i_err": fit.omega_i_err, "predicted_omega_i": pred_i,
                "rel_error_omega_i": fit.omega_i / pred_i - 1, "verlet_omega_i": vi,
                "omega_r": fit.omega_r, "predicted_omega_r": pred_r, "rel_error_omega_r": fit.omega_r / pred_r - 1,
@@ -170,8 +173,9 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitu
         print(f"  dt {label:30s} = {dt:.4f} ({dt / true_limit:.3f} of exact limit): omega_i {fit.omega_i:.6e} "
               f"+- {fit.omega_i_err:.1e} vs {pred_i:.6e} ({row['rel_error_omega_i']:+.3%}; Verlet's own "
               f"{(vi / pred_i - 1) if eta is None else float('nan'):+.1e}), omega_r {row['rel_error_omega_r']:+.3%}, "
-              f"{fit.points} maxima, window {fit.window[0]:.0f}..{fit.window[1]:.0f}, first sliding change "
-              f"{row['first_threshold_change']}, {1e3 * seconds / t_end:.3f} ms / unit", flush=True)
+              f"{fit.points} maxima, window {fit.window[0]:.0f}..{fit.window[1]:.0f}, linear horizon "
+              f"{horizon.t:.0f} ({horizon.kind}), first threshold change {row['first_threshold_change']}, "
+              f"{1e3 * seconds / t_end:.3f} ms / unit", flush=True)
     return {"n": n, "margins": margins, "lambda": [lam.real, lam.imag], "omega": [omega.real, omega.imag],
             "limit_gershgorin": limit, "limit_exact": true_limit, "time_units": t_end, "rows": rows}
 

@@ -22,7 +22,7 @@ from granstab.analysis import (contact_margins, contact_number_distribution, con
                                fit_growth,
                                growth_phases, particle_pressures, pressure_by_z, undamped_growth)
 from granstab.dynamics import (Trajectory, canonical_eigenvector, dominant_pair, follow, kick, kick_direction,
-                               spectrum_dense, spectrum_near)
+                               linear_horizon, spectrum_dense, spectrum_near)
 
 C = 0.52                                    # > 1/2: a complex pair
 LAM = 1.5 + 0.5j * np.sqrt(2 * C - 1)       # closed form of the 2 x 2 block's eigenvalue
@@ -225,6 +225,34 @@ def test_kicked_packing_grows_at_im_sqrt_lambda(unstable32):
     assert fit_growth(tr.t, tr.asd).omega_i == pytest.approx(omega.imag, rel=0.03)
     dp = np.abs(tr.pressure - tr.pressure[0])
     assert fit_growth(tr.t, dp, power=1).omega_i == pytest.approx(omega.imag, rel=0.03)
+
+
+def test_linear_horizon_bounds_the_contacts_motion(unstable32):
+    """The overlaps and tangential displacements of a kicked pair change by
+    at most R(0) e^{omega_i t} sqrt(X_r^2 + X_i^2) while the motion is linear."""
+    p = unstable32.copy()
+    lam, u = dominant_pair(p)
+    h = linear_horizon(p, lam, u, 1e-6)
+    c0 = p.contact_table()
+    assert h.sliding == np.count_nonzero(c0["sliding"]) and 0 < h.t < np.inf and h.M > 0
+    assert h.kind in ("overlap", "slip") and np.nanargmax(h.ratios) == h.contact
+    kick(p, kick_direction(p, lam, u), 1e-6)
+    worst = []
+
+    def frame(pk, t):
+        c = pk.contact_table()
+        if c["i"].size == c0["i"].size and np.array_equal(c["i"], c0["i"]) and np.array_equal(c["j"], c0["j"]):
+            margin = c0["tstar"] - np.abs(c0["tau"])
+            ratio = np.fmax(np.abs(c["delta"] - c0["delta"]) / c0["delta"],
+                            np.where(c0["sliding"], np.nan, np.abs(c["tau"] - c0["tau"]) / margin))
+            worst.append((t, np.nanmax(ratio)))
+
+    follow(p, min(h.t, 4.0 / h.rate), record_every=1.0, on_frame=frame)
+    t, measured = np.array(worst).T
+    bound = np.nanmax(h.ratios) * h.scale * np.exp(h.rate * t)
+    assert np.all(measured <= 1.05 * bound + 1e-12)
+    print(f"linear horizon t = {h.t:.0f} ({h.kind}), measured / bound at most {np.max(measured / bound):.2f}")
+    assert np.max(measured / bound) > 0.2, "the bound should not be vacuous"
 
 
 def test_abrupt_law_has_no_pair_where_the_smooth_law_has_one():
