@@ -255,6 +255,16 @@ def test_linear_horizon_bounds_the_contacts_motion(unstable32):
     assert np.max(measured / bound) > 0.2, "the bound should not be vacuous"
 
 
+def all_eigenvalues(p):
+    """Every eigenvalue of D: granstab.spectrum's dense solver when there is
+    one (the reduced problem, rattlers' exact zeros added back), else numpy."""
+    try:
+        from granstab.spectrum import dense_spectrum
+    except ImportError:
+        return np.linalg.eigvals(p.dynamical_matrix().toarray())
+    return dense_spectrum(p, max_force=0.0).eigenvalues
+
+
 def test_abrupt_law_has_no_pair_where_the_smooth_law_has_one():
     """Paper §VIII: harmonic normal force, constant k_t. With the smooth law
     D has complex pairs; with the abrupt (Cundall-Strack) law on the same
@@ -263,11 +273,11 @@ def test_abrupt_law_has_no_pair_where_the_smooth_law_has_one():
     abrupt = gs.Model(normal="harmonic", tangential_stiffness="constant", mu=0.5, tangential="abrupt")
     for seed in range(3):
         p = first_pair(32, smooth, seeds=[seed])
-        lam = np.linalg.eigvals(p.dynamical_matrix().toarray())
-        assert np.any(np.abs(lam.imag) > 1e-9 * np.abs(lam).max())
+        lam = all_eigenvalues(p)
+        assert lam.size == 3 * p.n and np.any(np.abs(lam.imag) > 1e-9 * np.abs(lam).max())
         q = gs.Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
         assert np.array_equal(q.contacts[2], p.contacts[2])
-        lam_a = np.linalg.eigvals(q.dynamical_matrix().toarray())
+        lam_a = all_eigenvalues(q)
         assert np.all(np.abs(lam_a.imag) <= 1e-9 * np.abs(lam_a).max()), f"seed {seed}: abrupt law has a pair"
 
 
@@ -280,7 +290,7 @@ def test_abrupt_hertz_mindlin_can_still_have_pairs():
     for seed in range(4):
         p = first_pair(32, gs.Model(mu=10.0), seeds=[seed])
         q = gs.Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
-        lam = np.linalg.eigvals(q.dynamical_matrix().toarray())
+        lam = all_eigenvalues(q)
         found = np.any(np.abs(lam.imag) > 1e-6 * np.abs(lam).max())
         if found:
             break
