@@ -12,9 +12,15 @@ import granstab as gs
 from granstab import spectrum as S
 
 
+_REF = {}
+
+
 def full_dense(p):
-    """Eigenvalues and right vectors of the whole 3N x 3N D, numpy only."""
-    return np.linalg.eig(p.dynamical_matrix().toarray())
+    """Eigenvalues of the whole (unreduced) 3N x 3N D, numpy only (cached per packing)."""
+    key = id(p)
+    if key not in _REF:
+        _REF[key] = (p, np.linalg.eigvals(p.dynamical_matrix().toarray()))
+    return _REF[key][1]
 
 
 def match(a, b):
@@ -79,7 +85,7 @@ def test_reduce_problem_drops_rattler_and_frictionless_spins(rattler_packing):
     # the spectrum: removed zeros plus the reduced problem = numpy's eigenvalues of the full D
     spec = S.dense_spectrum(p)
     assert spec.zero_modes == red.zero_modes
-    assert match(spec.eigenvalues, full_dense(p)[0]) < 1e-10
+    assert match(spec.eigenvalues, full_dense(p)) < 1e-10
 
 
 def test_mass_vector_is_the_documented_diagonal():
@@ -119,7 +125,7 @@ def test_frictionless_has_no_pairs_and_frictional_sheared_has(sheared200):
     pairs = spec.pairs()
     assert pairs.size > 0
     # each pair member has its conjugate in the list (numpy's independent eig)
-    ref = full_dense(sheared200)[0]
+    ref = full_dense(sheared200)
     for lam in pairs:
         assert np.min(np.abs(ref - np.conj(lam))) < 1e-10
     # the genuine pairs are well separated from the threshold
@@ -134,13 +140,13 @@ def test_dense_matches_numpy_on_full_matrix(sheared64):
     spec = S.dense_spectrum(sheared64)
     assert len(spec) == 3 * sheared64.n
     assert spec.band == (-np.inf, np.inf)
-    assert match(spec.eigenvalues, full_dense(sheared64)[0]) < 1e-10
+    assert match(spec.eigenvalues, full_dense(sheared64)) < 1e-10
 
 
 @pytest.mark.parametrize("sigma", [0.05, 0.4, 1.0])
 def test_eigs_near_agrees_with_dense(sheared200, sigma):
     p = sheared200
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     K, m = p.stiffness_matrix(), S.mass_vector(p)
     k = 12
     lam, vec, used = S.eigs_near(K, m, sigma, k=k)
@@ -159,7 +165,7 @@ def test_eigs_near_agrees_with_dense(sheared200, sigma):
 def test_eigs_near_zero_finds_translations_and_removed(rattler_packing):
     p = rattler_packing
     K, m = p.stiffness_matrix(), S.mass_vector(p)
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     nzero = int(np.sum(np.abs(ref) < 1e-10))
     assert nzero >= 5  # 2 translations + 3 rattler DOFs
     lam, vec, used = S.eigs_near(K, m, 0.0, k=nzero + 3)
@@ -227,7 +233,7 @@ def test_eigenvector_of_a_complex_pair(sheared200):
 def test_eigenvector_of_a_real_eigenvalue(sheared64):
     p = sheared64
     D = p.dynamical_matrix()
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     real = np.sort(ref[(np.abs(ref.imag) == 0) & (ref.real > 0.1)].real)
     lam = real[len(real) // 2]
     ep = S.eigenvector(p.stiffness_matrix(), S.mass_vector(p), lam)
@@ -251,7 +257,7 @@ def test_scalar_product_and_overlap():
 # ------------------------------------------------------------ slicing
 def test_slice_spectrum_equals_dense(sheared200):
     p = sheared200
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     spec = S.slice_spectrum(p, k=40, strict=True)
     assert spec.complete and spec.band == (-np.inf, np.inf)
     assert spec.info["slices"] > 3
@@ -262,14 +268,14 @@ def test_slice_spectrum_equals_dense(sheared200):
 
 
 def test_slice_spectrum_arpack_inner_solver(sheared64):
-    ref = full_dense(sheared64)[0]
+    ref = full_dense(sheared64)
     spec = S.slice_spectrum(sheared64, k=20, solver="arpack", strict=True)
     assert match(spec.eigenvalues, ref) < 1e-9 * np.abs(ref).max()
 
 
 def test_slice_spectrum_band(sheared200):
     p = sheared200
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     lo, hi = 0.3, 0.5
     spec = S.slice_spectrum(p, band=(lo, hi), k=30)
     want = ref[(ref.real >= lo) & (ref.real <= hi)]
@@ -279,7 +285,7 @@ def test_slice_spectrum_band(sheared200):
 
 def test_slice_spectrum_frictionless_with_rattler(rattler_packing):
     p = rattler_packing.with_model(gs.Model(mu=0.0))
-    ref = full_dense(p)[0]
+    ref = full_dense(p)
     spec = S.slice_spectrum(p, k=16, strict=True)
     assert spec.pairs().size == 0
     assert match(spec.eigenvalues, ref) < 1e-9

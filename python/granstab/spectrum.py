@@ -679,7 +679,8 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
     by a reordered real Schur form, LAPACK trsen). A Ritz pair (theta, x)
     counts as converged when its estimated eigenvalue error
     ||T x - theta x|| / |theta|^2 <= tol_abs. Returns (lambda, converged mask,
-    restarts), lambda sorted by distance to sigma."""
+    restarts) for every Ritz value of the final basis, nearest sigma first (the
+    converged prefix often reaches well beyond nev)."""
     b = block
     m_max = basis
     V = np.empty((n, m_max + b), order="F")
@@ -695,12 +696,15 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
             c = m + b
             Y = op(V[:, m:c])
             Vc = V[:, :c]
+            y0 = np.linalg.norm(Y, axis=0)
             h = Vc.T @ Y
             Y -= Vc @ h
-            h2 = Vc.T @ Y
-            Y -= Vc @ h2
-            h += h2
             ynorm = np.linalg.norm(Y, axis=0)
+            if np.any(ynorm < 0.7 * y0):   # DGKS: a second pass only when cancellation was large
+                h2 = Vc.T @ Y
+                Y -= Vc @ h2
+                h += h2
+                ynorm = np.linalg.norm(Y, axis=0)
             Q, R = np.linalg.qr(Y)
             small = np.abs(np.diag(R)) <= 1e-10 * max(float(np.abs(h).max()), float(ynorm.max()), 1e-300)
             if small.any():  # (near) invariant subspace: continue with fresh random directions
@@ -721,15 +725,15 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
         Yr /= np.linalg.norm(Yr, axis=0)
         resid = np.linalg.norm(E @ Yr, axis=0)
         absth = np.abs(theta)
-        err = resid / np.maximum(absth, 1e-300) ** 2
+        err = resid / np.maximum(absth**2, 1e-300)
         order = np.lexsort((theta.imag, theta.real, -absth))
         top = order[:nev]
         conv = err <= tol_abs
         if conv[top].all() or restarts >= max_restarts:
-            lam = sigma + 1.0 / theta[top]
-            ok = conv[top]
-            o = np.argsort(np.abs(lam - sigma), kind="stable")
-            return lam[o], ok[o], restarts
+            # every Ritz value, nearest first: the converged prefix may reach beyond nev
+            o = order[absth[order] > 0]
+            lam = sigma + 1.0 / theta[o]
+            return lam, conv[o], restarts
         restarts += 1
         # thick restart: keep the p wanted Schur vectors, conjugate pairs together
         p = min(m - b, nev + max((m_max - nev) // 2, b))
@@ -794,7 +798,17 @@ def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
 #: (the disc is at least sqrt(1 - ALPHA^2) rho = 0.6 rho high there).
 ALPHA = 0.8
 #: the next shift goes GAMMA * rho beyond the first uncovered point (overlap (ALPHA - GAMMA) rho).
-GAMMA = 0.5
+GAMMA = 0.65
+
+
+def _next_radius(s: "_Slice") -> float:
+    """Predicted trust radius of the next slice to the right: the same number
+    of eigenvalues at the density of the right half of this disc (the spectrum
+    of a packing is far from uniform; a good guess saves fill-in shifts)."""
+    right = int(np.sum(s.lam.real > s.sigma))
+    if s.lam.size < 8 or right == 0:
+        return s.radius
+    return float(s.radius * np.clip(0.5 * s.lam.size / right, 0.5, 2.0))
 
 
 def _default_k(n_free: int) -> int:
@@ -802,15 +816,20 @@ def _default_k(n_free: int) -> int:
 
 
 def _largest_gap_boundary(values: np.ndarray, L: float, R: float) -> float:
-    v = np.sort(values[(values >= L - (R - L)) & (values <= R + (R - L))])
+    """The point of [L, R] farthest from every value (values: Re lambda of
+    both neighbouring slices, so an eigenvalue and its copy from the other
+    slice always fall on the same side)."""
+    v = np.sort(values)
+    cand = [L, R]
     if v.size >= 2:
         mids = 0.5 * (v[1:] + v[:-1])
-        gaps = np.diff(v)
-        ok = (mids >= L) & (mids <= R)
-        if ok.any():
-            j = np.flatnonzero(ok)[np.argmax(gaps[ok])]
-            return float(mids[j])
-    return 0.5 * (L + R)
+        cand.extend(mids[(mids > L) & (mids < R)])
+    cand = np.array(cand)
+    if v.size == 0:
+        return 0.5 * (L + R)
+    j = np.clip(np.searchsorted(v, cand), 1, v.size - 1) if v.size > 1 else np.zeros(cand.size, int)
+    dist = np.minimum(np.abs(cand - v[j]), np.abs(cand - v[np.maximum(j - 1, 0)]))
+    return float(cand[np.argmax(dist)])
 
 
 def _merge(slices: list, lo: float, hi: float, match_tol: float):
@@ -880,7 +899,7 @@ def _merge(slices: list, lo: float, hi: float, match_tol: float):
 
 
 def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, factorize: Callable | None = None, *,
-                   tol: float = 1e-12, seed: int = 0, solver: str = "krylov", block: int = 8,
+                   tol: float = 1e-12, seed: int = 0, solver: str = "krylov", block: int = 1,
                    basis: int | None = None, max_force: float | None = None, force_scale: float | None = None,
                    strict: bool = False, max_slices: int = 100_000, progress: Callable | None = None) -> Spectrum:
     """Eigenvalues of D with Re lambda in `band` (default: the whole spectrum)
@@ -940,7 +959,6 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ValueError(f"band: expected finite lo < hi, got {band!r}")
     k = _default_k(n_free) if k is None else _count("k", k)
-    k = min(k, max(n_free - 2 - block, 1)) if k is None else k
     if k > n_free - 2 - (block if solver == "krylov" else 0):
         raise ValueError(f"k: {k} is too large for the {n_free}-dimensional reduced problem "
                          f"(at most {max(n_free - 2 - block, 0)}); use dense_spectrum")
@@ -1008,7 +1026,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
     if whole:
         s0 = run(0.0, k_cur)
         lo, hi = s0.sigma - ALPHA * s0.radius, g_hi
-    rho_est = slices[-1].radius if slices else None
+    rho_est = _next_radius(slices[-1]) if slices else None
     extended = False
     repaired = 0
     while True:
@@ -1038,7 +1056,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         else:
             sig = x0 + GAMMA * rho_est
         s = run(sig, k_cur)
-        rho_est = s.radius
+        rho_est = _next_radius(s)
         if whole and s.sigma + ALPHA * s.radius > 0.5 * (g_hi + s0.sigma):
             lam, end, mism = _merge(slices, lo, hi, match_tol)
             if lam.size == expected and uncovered(lo, end) is None:
