@@ -10,6 +10,9 @@ from .model import Model
 from .packing import ConvergenceError, Packing, RelaxResult, SimulationError
 from . import io, linalg, prepare
 from .prepare import random_packing
+from . import analysis, dynamics, spectrum, tracking
+from .aqs import AQSRun, Protocol, Scene
 
-__all__ = ["Model", "Packing", "RelaxResult", "ConvergenceError", "SimulationError", "random_packing"]
+__all__ = ["Model", "Packing", "RelaxResult", "ConvergenceError", "SimulationError", "random_packing",
+           "AQSRun", "Protocol", "Scene"]
 __version__ = "0.1.0"
