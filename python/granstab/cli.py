@@ -72,6 +72,16 @@ def _positive_int(text):
     return v
 
 
+def add_scene_options(parser, n: int, mu: float):
+    """The scene: size, density, friction and force laws."""
+    parser.add_argument("--n", type=_positive_int, default=n, help=f"number of disks (default {n})")
+    parser.add_argument("--phi", type=_positive_float, default=0.88, help="packing fraction (default 0.88)")
+    parser.add_argument("--mu", type=_nonneg_float, default=mu, help=f"friction coefficient (default {mu:g})")
+    parser.add_argument("--normal", default="hertz", choices=["hertz", "harmonic"])
+    parser.add_argument("--tangential", default="smooth", choices=["smooth", "abrupt", "none"])
+    parser.add_argument("--stiffness", default="mindlin", choices=["mindlin", "constant"])
+
+
 def aqs(args) -> int:
     from .aqs import AQSRun, Protocol, Scene
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
@@ -142,12 +152,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="granstab", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="prepare a jammed packing and shear it by AQS")
-    r.add_argument("--n", type=int, default=128, help="number of disks (default 128)")
-    r.add_argument("--phi", type=float, default=0.88, help="packing fraction (default 0.88)")
-    r.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
-    r.add_argument("--normal", default="hertz", choices=["hertz", "harmonic"])
-    r.add_argument("--tangential", default="smooth", choices=["smooth", "abrupt", "none"])
-    r.add_argument("--stiffness", default="mindlin", choices=["mindlin", "constant"])
+    add_scene_options(r, n=128, mu=0.5)
     r.add_argument("--steps", type=int, default=20, help="AQS steps (default 20)")
     r.add_argument("--dgamma", type=float, default=1e-4, help="strain step (default 1e-4)")
     r.add_argument("--relax", default="fire", choices=["fire", "damped"], help="relaxation method")
@@ -159,12 +164,7 @@ def main(argv=None) -> int:
                        description="The paper's AQS experiment (§V). Running it again with the same options "
                        "and file resumes from the last checkpoint.")
     a.add_argument("--out", required=True, help="HDF5 run file (resumed if it exists)")
-    a.add_argument("--n", type=_positive_int, default=500, help="number of disks (default 500)")
-    a.add_argument("--phi", type=_positive_float, default=0.88, help="packing fraction (default 0.88)")
-    a.add_argument("--mu", type=_nonneg_float, default=10.0, help="friction coefficient (default 10)")
-    a.add_argument("--normal", default="hertz", choices=["hertz", "harmonic"])
-    a.add_argument("--tangential", default="smooth", choices=["smooth", "abrupt", "none"])
-    a.add_argument("--stiffness", default="mindlin", choices=["mindlin", "constant"])
+    add_scene_options(a, n=500, mu=10.0)
     a.add_argument("--seed", type=int, default=0)
     a.add_argument("--prepare-relax", default="fire", choices=["fire", "damped", "newton"],
                    help="relaxation of the frictionless preparation")
