@@ -3,6 +3,8 @@
 import pathlib
 import re
 
+import pytest
+
 import granstab.cli
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
@@ -22,5 +24,7 @@ def test_cli_main_job_runs_on_a_small_scene(capsys):
 
 
 def test_cli_reports_bad_input_without_a_traceback(capsys):
-    assert granstab.cli.main(["run", "--n", "32", "--mu", "-1"]) == 2
-    assert "mu" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        granstab.cli.main(["run", "--n", "32", "--mu", "-1"])
+    assert exit_.value.code == 2
+    assert "--mu: must be a number >= 0" in capsys.readouterr().err
