@@ -187,8 +187,13 @@ def main(argv=None) -> int:
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
+    from .reproduce import configure_parser
+    configure_parser(sub.add_parser("reproduce", help="regenerate the paper's Figs. 1-12 (PNG) and a Markdown report"))
     args = ap.parse_args(argv)
     try:
+        if args.command == "reproduce":
+            from .reproduce import run_command
+            return run_command(args)
         if args.command == "aqs":
             return aqs(args)
         if args.command == "inspect":

@@ -1,0 +1,967 @@
+"""granstab reproduce: the paper's Figs. 1-12 and a Markdown report from one command.
+
+The pipeline has two halves:
+
+* computation (stages): AQS runs with bracketed events (granstab.aqs), a dense
+  N = 10 scan with full eigenvectors (Fig. 2), a fine strain scan across one
+  pair's life (Fig. 3), Newtonian and damped dynamics after a kick along the
+  dominant pair (Figs. 5-11), and AQS with the three contact laws (Fig. 12).
+  Every stage writes its results into the output directory (AQS run files,
+  trajectory HDF5 files, scan HDF5 files);
+* measurement and drawing: every number of the report and every PNG is made
+  from those files only, so `--from-existing` redraws everything (and
+  recomputes only what is missing).
+
+Presets: "quick" (N = 10-32, minutes), "full" (the paper's N = 500, mu = 10
+and 0.5, long dynamics), and "tiny" (the test suite's, N <= 24, seconds).
+Seeds and every parameter are fixed by the preset: the same command gives the
+same report numbers (timings aside).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import Model
+
+FULL_TIME_ESTIMATE = "about 1.5 to 2.5 hours on 2 cores"
+
+HELP = f"""Regenerate the paper's Figs. 1-12 as PNG files plus DIR/report.md (what the
+paper shows, what this run measured, the figure embedded). Intermediate data
+(AQS run files aqs_*.h5, trajectories traj_*.h5, scans scan_*.h5, spiral.extxyz
+for OVITO) are written into DIR so the figures can be redrawn with
+--from-existing. --quick: small scenes (N = 10-32), a few minutes (measured
+2-4 min on 2 shared cores). Default (full): the paper's N = 500 (mu = 10 and
+0.5), long Newtonian dynamics, {FULL_TIME_ESTIMATE} (dominated by dense
+1500 x 1500 spectra, ~5 s each; estimated from measured per-step costs, see
+the report of a --quick run for the estimate on your machine)."""
+
+
+# ============================================================== parameters
+@dataclass(frozen=True)
+class SceneSpec:
+    """One AQS scene and its strain grid."""
+    n: int
+    phi: float
+    seed: int
+    mu: float
+    dgamma: float
+    gamma_max: float
+    normal: str = "hertz"
+    stiffness: str = "mindlin"
+    tangential: str = "smooth"
+
+    def model(self, **changes) -> Model:
+        kw = dict(normal=self.normal, tangential=self.tangential, mu=self.mu, tangential_stiffness=self.stiffness)
+        kw.update(changes)
+        return Model(**kw)
+
+    def label(self) -> str:
+        law = "" if (self.normal, self.stiffness, self.tangential) == ("hertz", "mindlin", "smooth") else \
+            f", {self.normal} + {self.stiffness} + {self.tangential}"
+        return f"N = {self.n}, phi = {self.phi}, mu = {self.mu:g}, seed = {self.seed}{law}"
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.gamma_max / self.dgamma))
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    main: SceneSpec                 # mu = 10: Figs. 3, 4, the dynamics of Figs. 5-11, law 1 of Fig. 12
+    second: SceneSpec               # mu = 0.5: Figs. 1, 4
+    fig2: SceneSpec                 # N = 10, dense eigenvectors
+    fig3_points: int = 120          # strain points across the pair's life (Fig. 3)
+    kick_amplitude: float = 1e-8    # max |q'| of the kick
+    record_every: float = 0.5
+    t_long_factor: float = 100.0    # Newtonian run: t_long_factor / omega_i ...
+    t_long_min: float = 2000.0      # ... clipped to [t_long_min, t_long_max]
+    t_long_max: float = 2e5
+    spectra: int = 120              # dense spectra along the Newtonian run (Fig. 8)
+    damping_factors: tuple = (0.0, 0.25, 0.5, 0.75, 1.25)   # eta / eta_c (Fig. 11)
+    eta_paper: float = 2.2e-2       # the paper's eta0, run as well
+    spiral_periods: float = 6.0
+    frames_per_period: int = 24
+    max_ratio: float = 0.05         # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
+    bench_n: int = 0                # > 0: measure per-step costs at this N for the full-run estimate
+    laws_follow_factor: float = 40.0
+    laws_scene: SceneSpec | None = None   # Fig. 12's scene (default: the main one)
+
+    @property
+    def laws(self) -> SceneSpec:
+        """Fig. 12: the main scene (or laws_scene) with harmonic normal force and constant k_t."""
+        return dataclasses.replace(self.laws_scene or self.main, normal="harmonic", stiffness="constant")
+
+    def record_interval(self, omega_r: float) -> float:
+        """Time between records: at most 1/12 of the period pi / omega_r of M's oscillation."""
+        return float(min(self.record_every, math.pi / omega_r / 12.0))
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+PRESETS = {
+    "tiny": Preset(
+        name="tiny",
+        main=SceneSpec(n=24, phi=0.86, seed=2, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
+        laws_scene=SceneSpec(n=24, phi=0.86, seed=1, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
+        second=SceneSpec(n=16, phi=0.86, seed=1, mu=0.5, dgamma=2e-4, gamma_max=6e-3),
+        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=5e-5, gamma_max=8e-3),
+        fig3_points=40, t_long_factor=40.0, t_long_min=1000.0, t_long_max=4000.0, spectra=30,
+        damping_factors=(0.0, 0.5, 1.25), spiral_periods=4.0, frames_per_period=16, laws_follow_factor=25.0),
+    "quick": Preset(
+        name="quick",
+        main=SceneSpec(n=32, phi=0.86, seed=0, mu=10.0, dgamma=2e-4, gamma_max=1e-2),
+        second=SceneSpec(n=32, phi=0.86, seed=0, mu=0.5, dgamma=2e-4, gamma_max=1e-2),
+        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=2e-5, gamma_max=1e-2),
+        fig3_points=120, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, spectra=120, bench_n=500),
+    "full": Preset(
+        name="full",
+        main=SceneSpec(n=500, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
+        second=SceneSpec(n=500, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
+        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=2e-5, gamma_max=1e-2),
+        fig3_points=150, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5, spectra=120),
+}
+
+TOL = 5e-14            # equilibrium tolerance of every relaxation (the paper's)
+RELAX = "fire"
+
+FILES = {
+    "aqs_main": "aqs_main.h5", "aqs_second": "aqs_second.h5", "scan2": "scan_fig02_n10.h5",
+    "scan3": "scan_fig03_pair.h5", "dynamics": "dynamics.h5", "newton": "traj_newton.h5",
+    "laws": "laws.h5", "harmonic": "traj_harmonic.h5", "spiral_xyz": "spiral.extxyz", "bench": "bench.json",
+    "manifest": "manifest.json", "report": "report.md",
+}
+
+FIGURES = {
+    1: ("fig01_bifurcation.png", "Birth of a complex pair"),
+    2: ("fig02_scalar_products_n10.png", "Scalar products of eigenvectors, N = 10"),
+    3: ("fig03_complex_pair.png", "The two colliding modes across their life"),
+    4: ("fig04_square_root.png", "Square-root collisions"),
+    5: ("fig05_spiral.png", "Spiral trajectories of the kicked mode"),
+    6: ("fig06_growth.png", "Exponential growth of M(t) and A(t)"),
+    7: ("fig07_long_time.png", "Long-time M, P and sigma_xy"),
+    8: ("fig08_spectrum.png", "Spectrum along the trajectory"),
+    9: ("fig09_contacts.png", "Contact numbers"),
+    10: ("fig10_pressures.png", "Pressure distributions"),
+    11: ("fig11_damping.png", "Damping"),
+    12: ("fig12_laws.png", "Contact laws"),
+}
+
+
+def damping_file(k: int) -> str:
+    return f"traj_damped_{k:02d}.h5"
+
+
+# ============================================================== progress
+class Progress:
+    def __init__(self, stream=None):
+        self.t0 = time.perf_counter()
+        self.stream = stream if stream is not None else sys.stdout
+        self.stages: dict = {}
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def say(self, msg: str):
+        print(f"[{self.elapsed():7.1f} s] {msg}", file=self.stream, flush=True)
+
+    def stage(self, name: str):
+        prog = self
+
+        class _Stage:
+            def __enter__(self):
+                self.t = time.perf_counter()
+                prog.say(f"{name} ...")
+                return self
+
+            def __exit__(self, *exc):
+                dt = time.perf_counter() - self.t
+                prog.stages[name] = prog.stages.get(name, 0.0) + dt
+                if exc[0] is None:
+                    prog.say(f"{name}: done in {dt:.1f} s")
+                return False
+
+        return _Stage()
+
+
+# ============================================================== small helpers
+def _h5():
+    import h5py
+    return h5py
+
+
+def _write_state(group, state: dict):
+    for k, v in state.items():
+        if np.ndim(v) == 0:
+            group.attrs[k] = v
+        else:
+            group.create_dataset(k, data=np.asarray(v))
+
+
+def _read_state(group) -> dict:
+    out = {k: group[k][()] for k in group.keys()}
+    for k, v in group.attrs.items():
+        out[k] = v.item() if isinstance(v, np.generic) else v
+    return out
+
+
+def _complex_threshold_dense(lam) -> float:
+    lam = np.asarray(lam)
+    return 1e-9 * max(float(np.abs(lam).max()) if lam.size else 1.0, 1e-300)
+
+
+def _norm1(K, mdiag) -> float:
+    return float((abs(K).T @ (1.0 / mdiag)).max()) if K.nnz else 0.0
+
+
+def _force_scale(p) -> float:
+    fn = p.contact_table()["fn"]
+    fn = fn[fn > 0]
+    return float(np.median(fn)) if fn.size else 1.0
+
+
+def _orth(a: np.ndarray) -> np.ndarray:
+    q, _ = np.linalg.qr(np.asarray(a, float))
+    return q
+
+
+def _subspace_score(qa: np.ndarray, qb: np.ndarray) -> float:
+    """Mean squared cosine of the principal angles of two orthonormal bases (1: same plane)."""
+    return float(np.sum((qa.T @ qb) ** 2) / max(qa.shape[1], qb.shape[1]))
+
+
+def replay(run_path: str, step: int):
+    """The packing of an AQS run at `step`, recomputed exactly as AQSRun did
+    (each step from a packing rebuilt from the previous state). Returns
+    (packing, identical) where identical says sigma_xy and P equal the
+    records bit for bit."""
+    from .aqs import Scene
+    from .storage import RunFile, packing_from_state, packing_state
+    rf = RunFile(run_path)
+    d = rf.read()
+    model = Scene.model_from_attrs(d["scene"])
+    pr = d["protocol"]
+    p = packing_from_state(rf.read_named_state("initial"), model)
+    for _ in range(step):
+        before = packing_from_state(packing_state(p), model)
+        p = before.copy()
+        p.shear(float(pr["dgamma"]))
+        p.relax(pr["relax"], tol=float(pr["tol"]))
+    rec = d["records"]
+    same = bool(p.shear_stress() == rec["sigma_xy"][step] and p.pressure() == rec["pressure"][step])
+    return p, same
+
+
+# ============================================================== stage: AQS
+def stage_aqs(spec: SceneSpec, path: str, prog: Progress):
+    from .aqs import AQSRun, Protocol, Scene
+    scene = Scene(n=spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
+    proto = Protocol(dgamma=spec.dgamma, gamma_max=spec.gamma_max, relax=RELAX, tol=TOL, spectrum="dense",
+                     bracket=True, checkpoint_seconds=120.0)
+    d = AQSRun(path, scene, proto, progress=False).run()
+    ev = d["events"]
+    nb = int(np.sum(ev["kind"] == 0)) if ev else 0
+    nd = int(np.sum(ev["kind"] == 1)) if ev else 0
+    prog.say(f"  {os.path.basename(path)}: {spec.label()}, {spec.steps} steps, {nb} births, {nd} deaths, "
+             f"largest omega_i {np.max(d['records']['max_omega_i']):.3e}")
+
+
+# ============================================================== stage: Fig. 2 (N = 10)
+def stage_fig2(spec: SceneSpec, path: str, prog: Progress):
+    """Dense eigenvectors of D at every strain of an N = 10 AQS scan; a mode
+    of the first collision is followed by Hermitian overlap, and its scalar
+    products with all other modes are stored."""
+    from .prepare import random_packing
+    from .spectrum import scalar_product
+    p = random_packing(spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
+    p.relax(RELAX, tol=TOL)
+    nsteps = spec.steps
+    dim = 3 * spec.n
+    gam = np.zeros(nsteps + 1)
+    lams = np.zeros((nsteps + 1, dim), complex)
+    vecs = np.zeros((nsteps + 1, dim, dim), complex)
+    for s in range(nsteps + 1):
+        if s:
+            p.shear(spec.dgamma)
+            p.relax(RELAX, tol=TOL)
+        lam, v = np.linalg.eig(p.dynamical_matrix().toarray())
+        order = np.lexsort((lam.imag, lam.real))
+        v = v[:, order] / np.linalg.norm(v[:, order], axis=0)
+        gam[s], lams[s], vecs[s] = p.gamma, lam[order], v
+    ncx = np.array([np.count_nonzero(l.imag > _complex_threshold_dense(l)) for l in lams])
+    up = np.flatnonzero(np.diff(ncx) > 0)
+    if up.size == 0:
+        raise ValueError(f"Fig. 2: no complex pair is born in the N = {spec.n} scan ({spec.label()}); "
+                         "choose another seed or a longer strain range")
+    sb = int(up[0] + 1)
+    # the newborn pair at sb: the Im > 0 eigenvalue least like the pairs of sb - 1
+    l_b, v_b = lams[sb], vecs[sb]
+    thr = _complex_threshold_dense(l_b)
+    old = [vecs[sb - 1][:, j] for j in np.flatnonzero(lams[sb - 1].imag > _complex_threshold_dense(lams[sb - 1]))]
+    cands = np.flatnonzero(l_b.imag > thr)
+    score = [max([abs(np.vdot(o, v_b[:, j])) for o in old], default=0.0) for j in cands]
+    jb = int(cands[int(np.argmin(score))])
+    qb = _orth(np.column_stack([v_b[:, jb].real, v_b[:, jb].imag]))
+    # the two real modes of sb - 1 that span the newborn pair's plane
+    prev = lams[sb - 1]
+    real = np.flatnonzero(np.abs(prev.imag) <= _complex_threshold_dense(prev))
+    proj = np.array([np.linalg.norm(qb.T @ vecs[sb - 1][:, j].real) / np.linalg.norm(vecs[sb - 1][:, j].real)
+                     for j in real])
+    two = real[np.argsort(-proj)[:2]]
+    m0 = int(min(two, key=lambda j: prev[j].real))        # the lower branch is the fixed mode
+    partner0 = int(max(two, key=lambda j: prev[j].real))
+    # follow the fixed mode through the scan by Hermitian overlap
+    def follow_mode(start):
+        tr = np.zeros(nsteps + 1, int)
+        tr[sb - 1] = start
+        for s in range(sb, nsteps + 1):
+            tr[s] = int(np.argmax(np.abs(vecs[s].conj().T @ vecs[s - 1][:, tr[s - 1]])))
+        for s in range(sb - 2, -1, -1):
+            tr[s] = int(np.argmax(np.abs(vecs[s].conj().T @ vecs[s + 1][:, tr[s + 1]])))
+        return tr
+
+    track = follow_mode(m0)
+    partner = follow_mode(partner0)
+    # on the complex side both follow the pair; the partner is the conjugate of the fixed mode there
+    for s in range(nsteps + 1):
+        if partner[s] == track[s]:
+            lam_s = lams[s][track[s]]
+            partner[s] = int(np.argmin(np.abs(lams[s] - np.conj(lam_s)) + (np.arange(dim) == track[s])))
+    sp = np.full((nsteps + 1, dim), np.nan)
+    for s in range(nsteps + 1):
+        u = vecs[s][:, track[s]]
+        for j in range(dim):
+            if j != track[s]:
+                sp[s, j] = scalar_product(u, vecs[s][:, j])
+    cx = np.array([lams[s][track[s]].imag != 0 and abs(lams[s][track[s]].imag) > _complex_threshold_dense(lams[s])
+                   for s in range(nsteps + 1)])
+    after = np.flatnonzero(~cx[sb:])
+    sd = int(sb + after[0]) if after.size else -1
+    with _h5().File(path, "w") as f:
+        f.attrs.update(dict(n=spec.n, phi=spec.phi, seed=spec.seed, mu=spec.mu, dgamma=spec.dgamma,
+                            birth_step=sb, death_step=sd, fixed_mode_rank=m0 + 1, partner_rank=partner0 + 1))
+        f["gamma"], f["eigenvalues"], f["scalar_products"], f["track"], f["partner"] = gam, lams, sp, track, partner
+        f["n_complex"], f["fixed_complex"] = ncx, cx
+    prog.say(f"  N = {spec.n} scan: {nsteps + 1} strains, fixed mode m = {m0 + 1} (of {dim}), pair born at "
+             f"gamma = {gam[sb]:.5f}" + (f", dies at {gam[sd]:.5f}" if sd >= 0 else ", alive at the end"))
+
+
+# ============================================================== event helpers
+def _events_table(d) -> list[dict]:
+    ev = d["events"]
+    if not ev:
+        return []
+    cols = list(ev.keys())
+    return [{c: ev[c][k].item() if hasattr(ev[c][k], "item") else ev[c][k] for c in cols} for k in range(len(ev["kind"]))]
+
+
+def _good_exponent(x) -> bool:
+    return bool(np.isfinite(x) and abs(x - 0.5) < 0.15)
+
+
+def choose_pair_track(d) -> dict:
+    """Fig. 3: a pair born and dead inside the run, both collisions square-root
+    like (exponents within 0.15 of 1/2 where fitted), the longest-lived."""
+    rows = _events_table(d)
+    births = {r["track"]: r for r in rows if r["kind"] == 0}
+    deaths = {r["track"]: r for r in rows if r["kind"] == 1}
+    cands = []
+    for t, b in births.items():
+        if t not in deaths:
+            continue
+        de = deaths[t]
+        xs = [b["x_real"], b["x_complex"], de["x_real"], de["x_complex"]]
+        clean = all(_good_exponent(x) for x in xs if np.isfinite(x)) and sum(np.isfinite(xs)) >= 2
+        cands.append((clean, de["gamma_c"] - b["gamma_c"], t, b, de))
+    if not cands:
+        raise ValueError("Fig. 3: no pair is both born and dead within the main AQS run; raise gamma_max")
+    clean, life, t, b, de = max(cands, key=lambda c: (c[0], c[1]))
+    return {"track": int(t), "birth": b, "death": de, "clean": bool(clean)}
+
+
+# ============================================================== stage: Fig. 3
+def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
+    """A fine AQS scan across one pair's life (gamma_c1 - margin .. gamma_c2 +
+    margin) from the replayed run; at each strain the 8 eigenvalues of D
+    nearest the pair's real part with right eigenvectors (ARPACK
+    shift-invert). The two colliding modes are followed as the 2-D invariant
+    subspace best overlapping the previous one (a complex pair, or two real
+    modes), outward from the middle of the life."""
+    from . import spectrum as spec
+    from .newton import mass_diagonal
+    from .storage import RunFile
+    d = RunFile(main_path).read()
+    pr = d["protocol"]
+    dg = float(pr["dgamma"])
+    ch = choose_pair_track(d)
+    b, de = ch["birth"], ch["death"]
+    g1, g2 = float(b["gamma_c"]), float(de["gamma_c"])
+    margin = 0.3 * (g2 - g1)
+    s0 = int(math.floor(max(g1 - margin, 0.0) / dg + 1e-9))
+    s0 = min(s0, int(b["step"]) - 1)
+    p, same = replay(main_path, s0)
+    g_start, g_stop = p.gamma, g2 + margin
+    h = (g_stop - g_start) / npoints
+    pairs = d["pairs"]
+    sel = pairs["track"] == ch["track"]
+    tg = np.concatenate([[g1], pairs["gamma"][sel], [g2]])
+    tre = np.concatenate([[b["lam_c"]], pairs["re"][sel], [de["lam_c"]]])
+    tim = np.concatenate([[0.0], pairs["im"][sel], [0.0]])
+    k = 8
+    gam, vals, vecs, thrs = [], [], [], []
+    for i in range(npoints + 1):
+        if i:
+            p.shear(h)
+            p.relax(RELAX, tol=TOL)
+        K, m = p.stiffness_matrix(), mass_diagonal(p)
+        sigma = float(np.interp(p.gamma, tg, tre))
+        res = spec.eigs_near(K, m, sigma, k=min(k, 3 * p.n - 8))
+        gam.append(p.gamma)
+        vals.append(res.eigenvalues)
+        vecs.append(res.vectors)
+        thrs.append(spec.complex_threshold(_norm1(K, m), p.max_force(), _force_scale(p)))
+    gam = np.array(gam)
+    # start in the middle of the life: the complex eigenvalue nearest the tracked one
+    imid = int(np.argmin(np.abs(gam - 0.5 * (g1 + g2))))
+    lam_mid = complex(np.interp(gam[imid], tg, tre), np.interp(gam[imid], tg, tim))
+    cx = np.flatnonzero(vals[imid].imag > thrs[imid])
+    if cx.size == 0:
+        raise ValueError("Fig. 3: the pair is not complex in the middle of its life on the scan's path")
+    j = int(cx[np.argmin(np.abs(vals[imid][cx] - lam_mid))])
+    n_pts = gam.size
+    lam1 = np.zeros(n_pts, complex)
+    lam2 = np.zeros(n_pts, complex)
+    sp = np.zeros(n_pts)
+    is_cx = np.zeros(n_pts, bool)
+    score = np.zeros(n_pts)
+
+    def options(i):
+        lam, v, thr = vals[i], vecs[i], thrs[i]
+        out = []
+        for a in np.flatnonzero(lam.imag > thr):
+            out.append((_orth(np.column_stack([v[:, a].real, v[:, a].imag])), lam[a], np.conj(lam[a]),
+                        spec.scalar_product(v[:, a], np.conj(v[:, a])), True))
+        real = np.flatnonzero(np.abs(lam.imag) <= thr)
+        for x in range(real.size):
+            for y in range(x + 1, real.size):
+                a, c = real[x], real[y]
+                if lam[a] == 0 or lam[c] == 0:
+                    continue
+                la, lc = sorted([lam[a].real, lam[c].real])
+                out.append((_orth(np.column_stack([v[:, a].real, v[:, c].real])), complex(la), complex(lc),
+                            spec.scalar_product(v[:, a].real, v[:, c].real), False))
+        return out
+
+    q_mid = _orth(np.column_stack([vecs[imid][:, j].real, vecs[imid][:, j].imag]))
+    for direction in (range(imid, n_pts), range(imid, -1, -1)):
+        q = q_mid
+        for i in direction:
+            opts = options(i)
+            scores = [_subspace_score(q, o[0]) for o in opts]
+            best = int(np.argmax(scores))
+            qn, l1, l2, s_, c_ = opts[best]
+            lam1[i], lam2[i], sp[i], is_cx[i], score[i] = l1, l2, s_, c_, scores[best]
+            q = qn
+    on = np.flatnonzero(is_cx)
+    with _h5().File(path, "w") as f:
+        f.attrs.update(dict(track=ch["track"], clean=ch["clean"], gamma_c1=g1, gamma_c2=g2,
+                            gamma_c1_err=0.5 * (b["gamma_hi"] - b["gamma_lo"]),
+                            gamma_c2_err=0.5 * (de["gamma_hi"] - de["gamma_lo"]), step_size=h, replay_identical=same,
+                            start_step=s0, scan_birth=float(gam[on[0]]) if on.size else np.nan,
+                            scan_death=float(gam[on[-1]]) if on.size else np.nan, n=int(d["scene"]["n"]),
+                            mu=float(d["scene"]["mu"])))
+        f["gamma"], f["lam1"], f["lam2"], f["scalar_product"], f["complex"], f["match"] = gam, lam1, lam2, sp, is_cx, score
+        f["track_gamma"], f["track_re"], f["track_im"] = tg, tre, tim
+    prog.say(f"  pair {ch['track']}: gamma_c1 = {g1:.6f}, gamma_c2 = {g2:.6f}; scan of {n_pts} strains (step {h:.2e}), "
+             f"complex on the scan from {gam[on[0]]:.6f} to {gam[on[-1]]:.6f}" if on.size else "  no complex point")
+
+
+# ============================================================== stage: dynamics
+def choose_kick_step(d, max_ratio: float) -> tuple[int, str]:
+    """The AQS step whose dominant pair has the largest omega_i among those
+    with omega_i / omega_r <= max_ratio (a slow spiral, as in the paper) and
+    clearly dominant (next pair's omega_i <= 0.8 of it); else the largest."""
+    pairs, rec = d["pairs"], d["records"]
+    if not len(pairs.get("step", [])):
+        raise ValueError("dynamics: the main AQS run has no complex pair at any step")
+    best, best_any = None, None
+    for s in np.unique(pairs["step"]):
+        m = pairs["step"] == s
+        w = np.sqrt(pairs["re"][m] + 1j * pairs["im"][m])
+        k = int(np.argmax(w.imag))
+        om = float(w[k].imag)
+        rest = np.sort(w.imag)[::-1]
+        second = float(rest[1]) if rest.size > 1 else 0.0
+        if best_any is None or om > best_any[0]:
+            best_any = (om, int(s))
+        if om / w[k].real <= max_ratio and second <= 0.8 * om and (best is None or om > best[0]):
+            best = (om, int(s))
+    if best is not None:
+        return best[1], f"largest omega_i with omega_i/omega_r <= {max_ratio} and a clearly dominant pair"
+    return best_any[1], "largest omega_i (no step met the ratio and dominance criteria)"
+
+
+class _SpectrumSchedule:
+    """on_frame callback: dense spectra of D at log- and linearly spaced times."""
+
+    def __init__(self, t_end: float, count: int, t_first: float):
+        from .dynamics import spectrum_dense
+        half = max(count // 2, 2)
+        lin = np.linspace(0.0, t_end, half)
+        log = np.geomspace(max(t_first, 1e-3), t_end, count - half)
+        self.times = np.unique(np.concatenate([lin, log]))
+        self.k = 0
+        self.t, self.values = [], []
+        self.fn = spectrum_dense
+
+    def __call__(self, packing, t):
+        if self.k < self.times.size and t >= self.times[self.k] - 1e-9:
+            self.t.append(t)
+            self.values.append(self.fn(packing))
+            while self.k < self.times.size and self.times[self.k] <= t + 1e-9:
+                self.k += 1
+
+
+def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
+    from . import spectrum as spec
+    from .analysis import damped_growth, growth_phases
+    from .dynamics import follow, kick, kick_direction
+    from .io import write_extxyz
+    from .newton import mass_diagonal
+    from .storage import RunFile, packing_state
+    d = RunFile(main_path).read()
+    step, why = choose_kick_step(d, preset.max_ratio)
+    p0, same = replay(main_path, step)
+    S = spec.dense_spectrum(p0)
+    pairs = S.pairs()
+    lam_guess = pairs[int(np.argmax(S.growth_rates()))]
+    ep = spec.eigenvector(p0.stiffness_matrix(), mass_diagonal(p0), lam_guess)
+    lam, u = ep.value, ep.right
+    omega = np.sqrt(lam)
+    w = kick_direction(p0, lam, u)
+    amp = preset.kick_amplitude
+    t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
+    prog.say(f"  state: step {step} (gamma = {p0.gamma:.5f}; {why}), {pairs.size} pairs, kicked pair "
+             f"lambda = {lam.real:.6f} + {lam.imag:.6f}i, omega = {omega.real:.5f} + {omega.imag:.3e}i; "
+             f"Newtonian run of {t_long:.0f} time units")
+    # the long Newtonian run, with dense spectra along it
+    q = p0.copy()
+    kick(q, w, amp)
+    sched = _SpectrumSchedule(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
+    rec_dt = preset.record_interval(omega.real)
+    tr = follow(q, t_long, record_every=rec_dt, on_frame=sched)
+    tr.spectrum_t, tr.spectrum = np.asarray(sched.t, float), sched.values
+    tr.save(os.path.join(out, FILES["newton"]))
+    prog.say(f"  Newtonian run: {tr.meta['seconds']:.1f} s ({len(sched.t)} spectra), dt = {tr.meta['dt']:.4g}")
+    try:
+        ph = growth_phases(tr.t, tr.msd)
+        t_end = ph.t_end
+    except ValueError:
+        t_end = min(t_long, 10.0 / omega.imag)
+    # spiral frames: a few periods inside the linear regime, the same kick again
+    period = 2 * np.pi / omega.real
+    ts1 = max(t_end - 1.0 / omega.imag, 0.5 * t_end)
+    ts0 = max(ts1 - preset.spiral_periods * period, 0.0)
+    frames_t, frames_x, frames_a = [], [], []
+    xyz = os.path.join(out, FILES["spiral_xyz"])
+    if os.path.exists(xyz):
+        os.remove(xyz)
+    every = max(1, int(round(period / preset.frames_per_period / rec_dt)))
+
+    def grab(pk, t):
+        if t >= ts0 - 1e-9:
+            frames_t.append(t)
+            frames_x.append(pk.positions.copy())
+            frames_a.append(pk.angles.copy())
+            write_extxyz(pk, xyz, append=True, time=f"{t:.6g}")
+
+    q2 = p0.copy()
+    kick(q2, w, amp)
+    follow(q2, ts1, record_every=rec_dt, on_frame=grab, frame_every=every, full_every=10**9)
+    # damping
+    eta_c = lam.imag / math.sqrt(lam.real)
+    etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
+    damped = []
+    for k, eta in enumerate(etas):
+        s_pred = damped_growth(lam, eta)[0]
+        if s_pred > 0.05 * omega.imag:
+            T = min(t_long, 0.95 * t_end * omega.imag / s_pred)
+        else:
+            T = max(t_end, 5.0 / omega.imag)
+        q3 = p0.copy()
+        kick(q3, w, amp)
+        trd = follow(q3, T, eta=eta if eta > 0 else None, record_every=rec_dt, full_every=20)
+        trd.meta["eta_value"] = eta
+        trd.meta["eta_over_eta_c"] = eta / eta_c
+        trd.save(os.path.join(out, damping_file(k)))
+        damped.append((eta, s_pred, T))
+    prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{e:.3g}" for e, _, _ in damped))
+    with _h5().File(os.path.join(out, FILES["dynamics"]), "w") as f:
+        f.attrs.update(dict(step=step, why=why, gamma=p0.gamma, replay_identical=same, lam_re=lam.real,
+                            lam_im=lam.imag, n_pairs=int(pairs.size), amplitude=amp, t_long=t_long,
+                            eigen_residual=ep.residual, t_end_estimate=t_end, spiral_t0=ts0, spiral_t1=ts1,
+                            eta_c=eta_c, n_damped=len(damped), dt=tr.meta["dt"]))
+        f["pairs"] = pairs
+        f["u"] = u
+        f["kick"] = w
+        _write_state(f.create_group("initial"), packing_state(p0))
+        _write_state(f.create_group("final"), packing_state(q))
+        g = f.create_group("spiral")
+        g["t"], g["positions"], g["angles"] = np.array(frames_t), np.array(frames_x), np.array(frames_a)
+        f["damping"] = np.array(damped)
+
+
+# ============================================================== stage: laws (Fig. 12)
+def stage_laws(preset: Preset, prog: Progress, out: str):
+    """AQS of the harmonic model with the smooth law and with the abrupt law
+    (own paths), and the abrupt law on the smooth law's states (same
+    positions and histories); a kick of the harmonic model's dominant pair."""
+    from . import spectrum as spec
+    from .dynamics import follow, kick, kick_direction
+    from .newton import mass_diagonal
+    from .packing import Packing
+    from .prepare import random_packing
+    from .storage import packing_state
+    sc = preset.laws
+    smooth = sc.model()
+    abrupt = sc.model(tangential="abrupt")
+    res = {}
+    best = None
+    runs = [("harmonic_smooth", smooth), ("harmonic_abrupt", abrupt)]
+    base = dataclasses.replace(sc, normal=preset.main.normal, stiffness=preset.main.stiffness)
+    if base != preset.main:                 # the paper's law on this scene too (else: the main AQS run)
+        runs.insert(0, ("hertz_smooth", base.model()))
+    for name, model in runs:
+        p = random_packing(sc.n, phi=sc.phi, seed=sc.seed, model=model)
+        p.relax(RELAX, tol=TOL)
+        counts, on_same, im_rel, omax, gam = [], [], [], [], []
+        for s in range(sc.steps + 1):
+            if s:
+                p.shear(sc.dgamma)
+                p.relax(RELAX, tol=TOL)
+            S = spec.dense_spectrum(p)
+            pr = S.pairs()
+            counts.append(pr.size)
+            gr = S.growth_rates()
+            omax.append(float(gr.max()) if gr.size else 0.0)
+            gam.append(p.gamma)
+            if name == "harmonic_smooth":
+                qa = Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
+                Sa = spec.dense_spectrum(qa, max_force=0.0)
+                on_same.append(Sa.pairs().size)
+                im_rel.append(float(np.abs(Sa.eigenvalues.imag).max() / np.abs(Sa.eigenvalues).max()))
+                if pr.size:
+                    w = np.sqrt(pr)
+                    kk = int(np.argmax(w.imag))
+                    ok = w[kk].imag / w[kk].real <= preset.max_ratio
+                    key = (ok, float(w[kk].imag))
+                    if best is None or key > best[0]:
+                        best = (key, s, packing_state(p))
+            elif name == "harmonic_abrupt":
+                im_rel.append(float(np.abs(S.eigenvalues.imag).max() / np.abs(S.eigenvalues).max()))
+        res[name] = dict(gamma=np.array(gam), counts=np.array(counts), max_omega_i=np.array(omax),
+                         im_rel=np.array(im_rel), on_same=np.array(on_same))
+        prog.say(f"  {name}: pairs at {np.count_nonzero(counts)} of {len(counts)} strains, max {max(counts)}")
+    with _h5().File(os.path.join(out, FILES["laws"]), "w") as f:
+        f.attrs.update({k: v for k, v in dataclasses.asdict(sc).items()})
+        for name, r in res.items():
+            g = f.create_group(name)
+            for k, v in r.items():
+                g[k] = v
+        if best is not None:
+            from .storage import packing_from_state
+            p = packing_from_state(best[2], smooth)
+            S = spec.dense_spectrum(p)
+            lam0 = S.pairs()[int(np.argmax(S.growth_rates()))]
+            ep = spec.eigenvector(p.stiffness_matrix(), mass_diagonal(p), lam0)
+            om = np.sqrt(ep.value)
+            q = p.copy()
+            kick(q, kick_direction(p, ep.value, ep.right), preset.kick_amplitude)
+            T = float(np.clip(preset.laws_follow_factor / om.imag, 200.0, preset.t_long_max))
+            tr = follow(q, T, record_every=preset.record_interval(om.real), full_every=10)
+            tr.save(os.path.join(out, FILES["harmonic"]))
+            f.attrs.update(dict(kick_step=best[1], kick_gamma=p.gamma, lam_re=ep.value.real, lam_im=ep.value.imag))
+            prog.say(f"  harmonic kick at step {best[1]}: omega_i = {om.imag:.4e}, followed for {T:.0f}")
+
+
+# ============================================================== stage: benchmark
+def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
+    """Per-step costs at the full run's N, for its time estimate."""
+    from . import spectrum as spec
+    from .dynamics import follow, kick, kick_direction, spectrum_dense
+    from .newton import mass_diagonal
+    from .prepare import random_packing
+    out = {"n": n}
+    t = time.perf_counter()
+    p = random_packing(n, phi=spec_full.phi, seed=spec_full.seed, model=spec_full.model())
+    p.relax(RELAX, tol=TOL)
+    out["prepare"] = time.perf_counter() - t
+    relax, dense = [], []
+    for _ in range(2):
+        t = time.perf_counter()
+        p.shear(spec_full.dgamma)
+        p.relax(RELAX, tol=TOL)
+        relax.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        S = spec.dense_spectrum(p)
+        dense.append(time.perf_counter() - t)
+    out["relax_step"], out["dense_spectrum"] = float(np.mean(relax)), float(np.mean(dense))
+    t = time.perf_counter()
+    spec.eigs_near(p.stiffness_matrix(), mass_diagonal(p), 0.3, k=8)
+    out["eigs_near"] = time.perf_counter() - t
+    t = time.perf_counter()
+    spectrum_dense(p)
+    out["spectrum_dense_moving"] = time.perf_counter() - t
+    q = p.copy()
+    kick(q, kick_direction(q, mode="random", seed=0), 1e-8)
+    tr = follow(q, 100.0, record_every=0.5)
+    out["follow_per_time"] = tr.meta["seconds"] / 100.0
+    tr = follow(q, 100.0, record_every=0.5, full_every=20)
+    out["follow_per_time_light"] = tr.meta["seconds"] / 100.0
+    out["pairs"] = int(S.pairs().size)
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=1)
+    prog.say(f"  N = {n}: relax step {out['relax_step']:.3f} s, dense spectrum {out['dense_spectrum']:.2f} s, "
+             f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit")
+
+
+def estimate_full(bench: dict, quick_main_records: dict | None, quick_events: int, quick_steps: int,
+                  quick_n: int) -> dict:
+    """Time of the full preset from measured per-step costs at its N.
+    AQS: steps x (relax + dense spectrum) per run, plus bracketing (probes:
+    a relaxed sub-step and a few solves of one LU each, ~30 per event; events
+    per step scaled from the quick run by N); Fig. 12: two AQS loops without
+    bracketing, three dense spectra per step; Fig. 3: scan points x (relax +
+    eigs_near); dynamics: the Newtonian run at its upper bound t_long_max
+    with dense spectra along it, the spiral run (~t_long / 10), the damped
+    runs (~6 x t_end, t_end ~ t_long / 10 taken as t_long / 4 for safety)."""
+    full = PRESETS["full"]
+    steps = full.main.steps
+    relax, dense = bench["relax_step"], bench["dense_spectrum"]
+    ev_per_step = (quick_events / max(quick_steps, 1)) * (full.main.n / max(quick_n, 1))
+    bracket = ev_per_step * steps * 30 * (relax + 0.1 * dense / 5)
+    aqs = 2 * (steps * (relax + dense) + bracket)
+    laws = steps * (2 * relax + 3 * dense)
+    fig3 = full.fig3_points * (relax + bench["eigs_near"])
+    t_long = full.t_long_max
+    dyn = (t_long * bench["follow_per_time"] + full.spectra * bench["spectrum_dense_moving"]
+           + 0.1 * t_long * bench["follow_per_time_light"] + 6 * 0.25 * t_long * bench["follow_per_time_light"])
+    harm = full.t_long_max * 0.2 * bench["follow_per_time_light"]
+    total = aqs + laws + fig3 + dyn + harm + 60.0
+    return dict(aqs=aqs, laws=laws, fig3=fig3, dynamics=dyn + harm, total=total, events_per_step=ev_per_step)
+
+
+# ============================================================== orchestration
+def _outputs(preset: Preset, out: str) -> dict:
+    j = lambda k: os.path.join(out, FILES[k])  # noqa: E731
+    return {
+        "aqs_main": [j("aqs_main")], "aqs_second": [j("aqs_second")], "fig2": [j("scan2")], "fig3": [j("scan3")],
+        "dynamics": [j("dynamics"), j("newton")], "laws": [j("laws")],
+        "bench": [j("bench")] if preset.bench_n else [],
+    }
+
+
+def _aqs_finished(path: str) -> bool:
+    from .storage import RunFile
+    try:
+        ck = RunFile(path).read()["checkpoint"]
+    except (OSError, ValueError, KeyError):
+        return False
+    return bool(ck and ck.get("finished"))
+
+
+def compute(preset: Preset, out: str, prog: Progress, from_existing: bool = False):
+    os.makedirs(out, exist_ok=True)
+    man_path = os.path.join(out, FILES["manifest"])
+    if from_existing and os.path.exists(man_path):
+        with open(man_path) as fh:
+            old = json.load(fh)
+        if old.get("preset") != json.loads(json.dumps(preset.as_dict())):
+            raise ValueError(f"{out}: its files were made with the preset {old.get('preset', {}).get('name')!r} and "
+                             f"other parameters; use another --out or drop --from-existing")
+    outs = _outputs(preset, out)
+    if not from_existing:
+        for paths in outs.values():
+            for pth in paths:
+                if os.path.exists(pth):
+                    os.remove(pth)
+    with open(man_path, "w") as fh:
+        json.dump({"preset": preset.as_dict()}, fh, indent=1)
+
+    def need(name):
+        if not from_existing:
+            return True
+        if name.startswith("aqs"):
+            return not _aqs_finished(outs[name][0])
+        missing = [p for p in outs[name] if not os.path.exists(p)]
+        if name == "dynamics" and not missing:
+            with _h5().File(outs[name][0], "r") as f:
+                nd = int(f.attrs["n_damped"])
+            missing = [k for k in range(nd) if not os.path.exists(os.path.join(out, damping_file(k)))]
+        if name == "laws" and not missing:
+            with _h5().File(outs[name][0], "r") as f:
+                if "kick_step" in f.attrs and not os.path.exists(os.path.join(out, FILES["harmonic"])):
+                    missing = [FILES["harmonic"]]
+        if not missing:
+            prog.say(f"{name}: using existing files")
+        return bool(missing)
+
+    if need("aqs_main"):
+        with prog.stage(f"AQS, main scene ({preset.main.label()}) [Figs. 3, 4, 12]"):
+            stage_aqs(preset.main, outs["aqs_main"][0], prog)
+    if need("aqs_second"):
+        with prog.stage(f"AQS, second scene ({preset.second.label()}) [Figs. 1, 4]"):
+            stage_aqs(preset.second, outs["aqs_second"][0], prog)
+    if need("fig2"):
+        with prog.stage(f"Fig. 2: N = {preset.fig2.n} scan with dense eigenvectors"):
+            stage_fig2(preset.fig2, outs["fig2"][0], prog)
+    if need("fig3"):
+        with prog.stage("Fig. 3: strain scan across one pair's life"):
+            stage_fig3(outs["aqs_main"][0], preset.fig3_points, outs["fig3"][0], prog)
+    if need("dynamics"):
+        with prog.stage("Figs. 5-11: kick, Newtonian and damped dynamics"):
+            stage_dynamics(outs["aqs_main"][0], preset, out, prog)
+    if need("laws"):
+        with prog.stage("Fig. 12: harmonic model, smooth and abrupt laws"):
+            stage_laws(preset, prog, out)
+    if preset.bench_n and need("bench"):
+        with prog.stage(f"per-step costs at N = {preset.bench_n} (full-run estimate)"):
+            stage_bench(preset.bench_n, outs["bench"][0], prog, PRESETS["full"].main)
+
+
+def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = False, stream=None) -> dict:
+    """Compute (or reuse) the data, draw every figure, write DIR/report.md.
+    Returns the measured numbers (a dict per figure)."""
+    preset = PRESETS[preset] if isinstance(preset, str) else preset
+    prog = Progress(stream)
+    prog.say(f"granstab reproduce: preset {preset.name!r}, output {out}")
+    compute(preset, out, prog, from_existing)
+    with prog.stage("figures and report"):
+        results = write_report(preset, out, prog)
+    prog.say(f"finished in {prog.elapsed():.1f} s: {os.path.join(out, FILES['report'])}")
+    return results
+
+
+# ============================================================== report
+def _scene_rows(preset: Preset) -> list[str]:
+    rows = ["| role | scene | strain grid |", "|---|---|---|"]
+    for role, sc in (("main AQS run (Figs. 3, 4, 5-11, 12)", preset.main), ("second AQS run (Figs. 1, 4)", preset.second),
+                     ("dense N = 10 scan (Fig. 2)", preset.fig2), ("contact laws (Fig. 12)", preset.laws)):
+        rows.append(f"| {role} | {sc.label()} | dγ = {sc.dgamma:g} to {sc.gamma_max:g} ({sc.steps} steps) |")
+    return rows
+
+
+def write_report(preset: Preset, out: str, prog: Progress) -> dict:
+    from . import figures
+    results = []
+    for fn in figures.ALL:
+        number = int(fn.__name__[3:])
+        prog.say(f"Fig. {number}: {FIGURES[number][1]}")
+        results.append(fn(out, preset))
+    L = [f"# granstab reproduce: preset `{preset.name}`", "",
+         "Chattoraj, Gendelman, Pica Ciamarra, Procaccia, *Noise Amplification in Frictional Systems: "
+         "Oscillatory Instabilities*, Figs. 1-12, regenerated by `granstab reproduce"
+         + (" --quick" if preset.name == "quick" else "") + "`. Every number below is measured from the files "
+         "in this directory (AQS runs `aqs_*.h5`, trajectories `traj_*.h5`, scans `scan_*.h5`, `dynamics.h5`, "
+         "`laws.h5`); `--from-existing` redraws from them. Seeds are fixed: the same command gives the same numbers "
+         "(the timings at the end aside). Conventions: /work/shared/SPEC.md (λ eigenvalues of D = M⁻¹K, "
+         "ω = √λ, growth rate ω_i = Im √λ).", "", "## Scenes", ""]
+    L += _scene_rows(preset)
+    L += ["", f"All relaxations: {RELAX.upper()} to max|f| < {TOL:g}; spectra: dense LAPACK of the reduced D "
+          "(threshold for a complex pair from rounding and the residual force, granstab.spectrum); events bracketed "
+          "by bisection to 1e-9 in strain.", ""]
+    k6 = next(r for r in results if r.number == 6).numbers
+    k7 = next(r for r in results if r.number == 7).numbers
+    k3 = next(r for r in results if r.number == 3).numbers
+    k1 = next(r for r in results if r.number == 1).numbers
+    k4 = next(r for r in results if r.number == 4).numbers
+    L += ["## Key numbers", "", "| quantity | value |", "|---|---|",
+          f"| γ_c1 of the Fig. 1 birth | {k1['gamma_c1']:.9f} ± {k1['gamma_c1_err']:.0e} |",
+          f"| γ_c1, γ_c2 of the Fig. 3 pair | {k3['gamma_c1']:.9f}, {k3['gamma_c2']:.9f} |",
+          f"| square-root exponent, median over all fitted events (real / complex side) | "
+          f"{k4['all_real_median']:.3f} / {k4['all_complex_median']:.3f} |",
+          f"| kicked pair: Im √λ | {k6['omega_i']:.6e} |",
+          f"| growth rate fitted to M(t) | {k6['fit_M']:.6e} ± {k6['fit_M_err']:.1e} ({100 * k6['rel_M']:+.3f} %) |",
+          f"| growth rate fitted to A(t) | {k6['fit_A']:.6e} ± {k6['fit_A_err']:.1e} ({100 * k6['rel_A']:+.3f} %) |",
+          f"| end of growth t_end, M(t_end) | {k7['t_end']:.0f}, {k7['M_end']:.3e} |",
+          f"| second instability onset | {k7['t_second']:.0f} |" if np.isfinite(k7["t_second"]) else
+          "| second instability onset | none within the run |",
+          f"| σ_xy before → end | {k7['sxy0']:.4e} → {k7['sxy_end']:.4e} |", ""]
+    for r in results:
+        L += [f"## Figure {r.number}: {r.title}", "", f"**Paper.** {r.paper}", "", "**This run.**", ""]
+        for line in r.measured:
+            L.append(line if (line.startswith("|") or line == "") else f"- {line}")
+        L += ["", f"![Figure {r.number}]({os.path.basename(r.png)})", ""]
+    L += ["## What does not match the paper, and why", ""]
+    diffs = [d for r in results for d in r.differences]
+    if preset.name != "full":
+        diffs.insert(0, f"Scene sizes: this is the `{preset.name}` preset (N = {preset.main.n} and {preset.second.n} "
+                     f"for the AQS runs instead of 500); small packings have fewer, faster pairs "
+                     f"(ω_i ~ 1e-3 to 1e-2 instead of the paper's 2.3e-5), so growth, plateau and second instability "
+                     "come within 1e4 time units.")
+    diffs.append("Relaxation: FIRE 2.0 instead of the paper's overdamped dynamics (both reach max|f| < 5e-14 but "
+                 "follow different paths, so frictional histories, and hence exact strains, differ).")
+    L += [f"- {d}" for d in diffs]
+    L += ["", "## Timings (these vary with the machine and its load)", ""]
+    for name, sec in prog.stages.items():
+        L.append(f"- {name}: {sec:.1f} s")
+    L.append(f"- wall time so far (all stages, before writing this report): {prog.elapsed():.1f} s")
+    L += ["", "## The full run", ""]
+    bench_path = os.path.join(out, FILES["bench"])
+    if os.path.exists(bench_path):
+        with open(bench_path) as fh:
+            b = json.load(fh)
+        from .storage import RunFile
+        dm = RunFile(os.path.join(out, FILES["aqs_main"])).read()
+        nev = len(dm["events"].get("kind", [])) if dm["events"] else 0
+        est = estimate_full(b, dm["records"], nev, preset.main.steps, preset.main.n)
+        fp = PRESETS["full"]
+        L += [f"`granstab reproduce` (no --quick) runs N = {fp.main.n} (μ = {fp.main.mu:g} and {fp.second.mu:g}), "
+              f"{fp.main.steps} AQS steps each, Newtonian runs up to {fp.t_long_max:g} time units. Measured on this "
+              f"machine at N = {b['n']}: relaxation per AQS step {b['relax_step']:.3f} s, dense spectrum "
+              f"{b['dense_spectrum']:.2f} s, eigs_near {b['eigs_near']:.3f} s, dynamics "
+              f"{1e3 * b['follow_per_time']:.2f} ms per time unit ({1e3 * b['follow_per_time_light']:.2f} ms with "
+              "sparse contact records).", "",
+              f"Estimate: AQS runs {est['aqs'] / 60:.0f} min (incl. bracketing of ~{est['events_per_step']:.1f} "
+              f"events per step), contact laws {est['laws'] / 60:.0f} min, Fig. 3 scan {est['fig3'] / 60:.1f} min, "
+              f"dynamics (upper bound) {est['dynamics'] / 60:.0f} min: **about {est['total'] / 3600:.1f} h** in total "
+              f"(the help text says {FULL_TIME_ESTIMATE}).", ""]
+    elif preset.name == "full":
+        L += [f"This is the full run: {prog.elapsed() / 3600:.2f} h.", ""]
+    else:
+        L += [f"Not measured by the `{preset.name}` preset (the --quick run measures per-step costs at N = 500 and "
+              f"writes the estimate here); expected {FULL_TIME_ESTIMATE}.", ""]
+    with open(os.path.join(out, FILES["report"]), "w") as fh:
+        fh.write("\n".join(L))
+    summary = {r.number: r.numbers for r in results}
+    with open(os.path.join(out, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=1, default=float)
+    return summary
+
+
+# ============================================================== command line
+def configure_parser(parser):
+    parser.description = HELP
+    parser.add_argument("--quick", action="store_true",
+                        help="small scenes (N = 10-32): a few minutes instead of the full run "
+                        f"(N = 500, {FULL_TIME_ESTIMATE})")
+    parser.add_argument("--out", default="granstab-reproduce", help="output directory (default ./granstab-reproduce)")
+    parser.add_argument("--from-existing", action="store_true",
+                        help="reuse the run files already in --out (compute only what is missing), then redraw")
+    return parser
+
+
+def run_command(args) -> int:
+    reproduce(args.out, "quick" if args.quick else "full", from_existing=args.from_existing)
+    return 0

@@ -1,0 +1,138 @@
+"""`granstab reproduce` end to end on the internal "tiny" preset (N <= 24,
+short dynamics; ~15 s): every figure and the report are written, each figure's
+section quotes measured numbers, the measured growth agrees with Im sqrt(lambda),
+the numbers do not depend on the run (seeds fixed), and --from-existing redraws
+without recomputing."""
+
+import re
+import time
+
+import numpy as np
+import pytest
+
+from granstab.cli import main
+from granstab.reproduce import FIGURES, FILES, PRESETS, reproduce
+
+# The kicked pair's growth rate fitted to M(t) (Fig. 6) must agree with
+# omega_i = Im sqrt(lambda) of the dominant pair to this relative tolerance.
+# (Measured: a few 1e-4; the fit's systematic error is set by the transient and
+# the end of the linear regime, both outside its window.)
+GROWTH_TOLERANCE = 0.02
+# A(t) (rotations) and the damped runs (Fig. 11) against s^2 + eta s + lambda = 0.
+GROWTH_TOLERANCE_A = 0.03
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro") / "tiny"
+    t = time.perf_counter()
+    numbers = reproduce(str(out), "tiny", stream=open("/dev/null", "w"))
+    return out, numbers, time.perf_counter() - t
+
+
+def sections(report: str) -> dict:
+    """Figure number -> the text of its '## Figure k' section."""
+    parts = re.split(r"^## Figure (\d+):", report, flags=re.M)
+    out = {}
+    for k in range(1, len(parts) - 1, 2):
+        body = parts[k + 1].split("\n## ")[0]
+        out[int(parts[k])] = body
+    return out
+
+
+def measured_part(section: str) -> str:
+    return section.split("**This run.**", 1)[1].split("![Figure", 1)[0]
+
+
+def test_every_figure_and_the_report_exist(tiny):
+    out, _, seconds = tiny
+    for number, (png, _) in FIGURES.items():
+        path = out / png
+        assert path.exists(), png
+        data = path.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, f"{png}: not a (non-trivial) PNG"
+    report = out / FILES["report"]
+    assert report.exists() and report.stat().st_size > 2000
+    for key in ("aqs_main", "aqs_second", "scan2", "scan3", "dynamics", "newton", "laws", "spiral_xyz"):
+        assert (out / FILES[key]).stat().st_size > 0, key
+    assert seconds < 90, f"the tiny preset should take seconds, took {seconds:.0f} s"
+
+
+def test_report_quotes_measured_numbers_for_every_figure(tiny):
+    out, numbers, _ = tiny
+    text = (out / FILES["report"]).read_text()
+    secs = sections(text)
+    assert sorted(secs) == list(range(1, 13))
+    number = re.compile(r"\d\.\d+|\d+e[-+]?\d+")
+    for k, body in secs.items():
+        assert "**Paper.**" in body, k
+        meas = measured_part(body)
+        assert len(number.findall(meas)) >= 3, f"Figure {k}: no measured numbers in\n{meas}"
+        assert f"![Figure {k}]({FIGURES[k][0]})" in body
+    assert set(numbers) == set(range(1, 13))
+    assert "## What does not match the paper" in text
+
+
+def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
+    out, numbers, _ = tiny
+    text = (out / FILES["report"]).read_text()
+    m = re.search(r"growth rate from M\(t\): omega_i = ([-0-9.e+]+) ± ([0-9.e+-]+); Im sqrt\(lambda\) = ([0-9.e+-]+)",
+                  text)
+    assert m, "the report must state the fitted growth rate and Im sqrt(lambda)"
+    fit, err, theory = (float(x) for x in m.groups())
+    assert theory > 0 and err < 0.01 * theory
+    assert abs(fit / theory - 1) < GROWTH_TOLERANCE, (fit, theory)
+    a = re.search(r"growth rate from A\(t\): omega_i = ([-0-9.e+]+)", text)
+    assert a and abs(float(a.group(1)) / theory - 1) < GROWTH_TOLERANCE_A
+    # the same numbers as returned
+    assert numbers[6]["fit_M"] == pytest.approx(fit, rel=1e-5)
+    # damping: every run with a clear rate follows the root of s^2 + eta s + lambda = 0
+    for eta, _, predicted, measured, _ in numbers[11]["rows"]:
+        if abs(predicted) > 0.05 * theory:
+            assert measured == pytest.approx(predicted, rel=GROWTH_TOLERANCE_A), eta
+
+
+def test_square_root_law_and_pair_scalar_product(tiny):
+    _, numbers, _ = tiny
+    assert numbers[4]["all_real_median"] == pytest.approx(0.5, abs=0.05)
+    assert numbers[4]["all_complex_median"] == pytest.approx(0.5, abs=0.05)
+    assert numbers[3]["sp_complex_min"] == pytest.approx(1.0, abs=1e-9)
+    assert numbers[3]["sp_before"] < 1.0 and numbers[3]["gamma_c1"] < numbers[3]["gamma_c2"]
+    assert numbers[2]["sp_inside_min"] == pytest.approx(1.0, abs=1e-9)
+    assert numbers[2]["sp_before"] > numbers[2]["others_max"]
+    # the abrupt law shows no pair on the states where the smooth law has them
+    assert numbers[12]["same_steps"] == 0 and numbers[12]["harmonic_steps"] > 0
+
+
+def strip_timings(text: str) -> str:
+    return text.split("## Timings")[0]
+
+
+def test_same_command_same_numbers_and_from_existing(tiny, tmp_path):
+    out, numbers, _ = tiny
+    first = (out / FILES["report"]).read_text()
+    # redraw from the files: nothing recomputed, the same report
+    t = time.perf_counter()
+    again = reproduce(str(out), "tiny", from_existing=True, stream=open("/dev/null", "w"))
+    assert time.perf_counter() - t < 30
+    assert strip_timings((out / FILES["report"]).read_text()) == strip_timings(first)
+    assert again[6]["fit_M"] == numbers[6]["fit_M"]
+    # a fresh run elsewhere: the same numbers (seeds fixed)
+    other = tmp_path / "again"
+    reproduce(str(other), "tiny", stream=open("/dev/null", "w"))
+    assert strip_timings((other / FILES["report"]).read_text()) == strip_timings(first)
+
+
+def test_from_existing_refuses_another_preset(tiny):
+    out, _, _ = tiny
+    with pytest.raises(ValueError, match="preset"):
+        reproduce(str(out), "quick", from_existing=True, stream=open("/dev/null", "w"))
+
+
+def test_command_line_help(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    assert "--quick" in text and "--from-existing" in text and "--out" in text and "hours" in text
+    assert PRESETS["quick"].main.n <= 64 and PRESETS["full"].main.n == 500
