@@ -26,7 +26,7 @@ from granstab.aqs import Protocol, bracket_event, take_census
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
 
-CENSUS_FOR_SIZE = {500: "dense", 2000: "dense", 10_000: "slicing", 100_000: "shift-invert"}
+CENSUS_FOR_SIZE = {500: "dense", 2000: "dense", 10_000: "shift-invert", 100_000: "shift-invert"}
 
 
 def prepared(n: int, mu: float, seed: int = 1):
@@ -87,7 +87,7 @@ def bench_steps(sizes, methods, repeat, mu):
                 print(f"  N = {n} damped: skipped (~1e5 steps of 1e5 particles; use newton = damped to 1e-9 + Newton)")
                 continue
             row = time_step(p, method, census, k, repeat if n <= 2000 else 1)
-            row.update(n=n, method=method, census=census, dense_eigvals=ref)
+            row.update(n=n, method=method, census_method=census, dense_eigvals=ref)
             rows.append(row)
             ratio = row["total"] / ref if np.isfinite(ref) else float("nan")
             print(f"  N = {n:6d} {method:6s} {census:12s} shear {row['shear']:.2e}  relax {row['relax']:8.3f} s "
