@@ -104,6 +104,8 @@ def _dyn(out):
         init = packing_from_state(_read_group_state(f["initial"]), model)
         final = packing_from_state(_read_group_state(f["final"]), model)
         spiral = {k: f["spiral"][k][()] for k in f["spiral"].keys()}
+        spiral["u"] = f["u"][()]
+        spiral["late"] = {k: f["late"][k][()] for k in f["late"].keys()} if "late" in f else {}
         damping = f["damping"][()]
         pairs = f["pairs"][()]
     lam = complex(a["lam_re"], a["lam_im"])
@@ -371,7 +373,7 @@ def fig4(out, preset: Preset) -> FigureResult:
     fig, ax = _new(1, 2, size=(11.0, 5.0))
     table, allx = [], {"real": [], "complex": []}
     per_run = {}
-    color = 0
+    color = [0, 0]
     for key, marker in runs:
         d = _run(out, key)
         ev, probes = d["events"], d["probes"]
@@ -391,8 +393,8 @@ def fig4(out, preset: Preset) -> FigureResult:
             cand.sort(key=lambda k: (-int(ev["probes"][k]), float(ev["gamma_c"][k])))
             for k in sorted(cand[:4], key=lambda k: float(ev["gamma_c"][k])):
                 x, y, c = _event_points(probes, ev, k)
-                col = f"C{color % 10}"
-                color += 1
+                col = f"C{color[panel] % 10}"
+                color[panel] += 1
                 lab = f"N={n}, μ={mu:g}, γc={float(ev['gamma_c'][k]):.5f}"
                 ax[0, panel].loglog(x[~c], y[~c], marker, color=col, ms=4, label=lab)
                 ax[0, panel].loglog(x[c], y[c], marker, mfc="none", color=col, ms=4)
@@ -476,9 +478,8 @@ def fig5(out, preset: Preset) -> FigureResult:
     amp = 10 ** math.floor(math.log10(amp)) * math.floor(amp / 10 ** math.floor(math.log10(amp)))
     base = _wrap(x0, init.box, init.gamma)
     L = init.box
-    fig, ax = _new(2, 2, size=(10.0, 10.0))
+    fig, ax = _new(1, 3, size=(16.5, 5.6))
     period = 2 * np.pi / omega.real
-    times = [t[-1] - 0.5 * period, t[-1] - 0.25 * period, t[-1]]
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle, Polygon
 
@@ -505,12 +506,32 @@ def fig5(out, preset: Preset) -> FigureResult:
     a0.add_collection(lc)
     fig.colorbar(lc, ax=a0, shrink=0.7, label="time t")
     a0.set_title(f"(a) traced paths r_i(0) + A Δr_i(t), A = {amp:.0e}", fontsize=10)
-    for axx, tt, lab in zip([ax[0, 1], ax[1, 0], ax[1, 1]], times, "bcd"):
-        frame(axx)
-        k = int(np.argmin(np.abs(t - tt)))
-        axx.quiver(base[:, 0], base[:, 1], amp * disp[k, :, 0], amp * disp[k, :, 1], angles="xy", scale_units="xy",
-                   scale=1.0, color="C3", width=0.004)
-        axx.set_title(f"({lab}) A Δr_i at t = {t[k]:.1f} ({(t[k] - t[-1]) / period:+.2f} periods)", fontsize=10)
+    a1 = ax[0, 1]
+    frame(a1)
+    a1.quiver(base[:, 0], base[:, 1], amp * disp[-1, :, 0], amp * disp[-1, :, 1], angles="xy", scale_units="xy",
+              scale=1.0, color="C3", width=0.004)
+    a1.set_title(f"(b) A Δr_i at t = {t[-1]:.1f}", fontsize=10)
+    # the generalized displacement projected on the pair's plane span(Re u, Im u): a growing spiral
+    u = spiral["u"]
+    q = np.concatenate([disp, (init.radii[None, :] * (spiral["angles"] - init.angles[None, :]))[:, :, None]],
+                       axis=2).reshape(t.size, -1)
+    basis, _ = np.linalg.qr(np.column_stack([u.real, u.imag]))
+    c = q @ basis
+    inplane = float(np.median(np.linalg.norm(c, axis=1) / np.maximum(np.linalg.norm(q, axis=1), 1e-300)))
+    a2 = ax[0, 2]
+    pts = np.stack([c[:-1], c[1:]], axis=1)
+    lc2 = LineCollection(pts, array=t[1:], cmap="viridis", linewidths=1.0)
+    a2.add_collection(lc2)
+    lim = 1.1 * np.abs(c).max()
+    a2.set_xlim(-lim, lim)
+    a2.set_ylim(-lim, lim)
+    a2.set_aspect("equal")
+    a2.axhline(0, color="0.8", lw=0.5)
+    a2.axvline(0, color="0.8", lw=0.5)
+    a2.ticklabel_format(style="sci", scilimits=(-2, 2))
+    a2.set_xlabel("q · e₁ (e₁, e₂: orthonormal basis of the plane)")
+    a2.set_ylabel("q · e₂")
+    a2.set_title("(c) q(t) projected on the pair's plane span{Re u, Im u}", fontsize=10)
     png = _save(fig, out, 5)
     # spiral frequency: the unwrapped angle of the largest movers' displacements
     big = np.argsort(-np.abs(disp[-1]).sum(axis=1))[:max(3, init.n // 5)]
@@ -530,6 +551,7 @@ def fig5(out, preset: Preset) -> FigureResult:
                        "A typical image of the spiral trajectories of 500 disks in the linear response regime; the "
                        "particle displacements are amplified by a factor 10⁶.")
     res.numbers = dict(amplification=amp, t0=float(t[0]), t1=float(t[-1]), periods=float((t[-1] - t[0]) / period),
+                       in_plane=inplane,
                        spiral_rate=w_meas, omega_r=float(omega.real), sense=sense, growth=growth, growth_pred=pred)
     res.measured = [
         f"{init.n} disks, kicked along the dominant pair (ω = {_e(omega.real, 6)} + {_e(omega.imag, 4)} i), "
@@ -542,6 +564,8 @@ def fig5(out, preset: Preset) -> FigureResult:
         "ellipse; the sense is set by the phase between the x and y components of its eigenvector entries).",
         f"The rms displacement grows by {growth:.3f} from the first to the last period of the window "
         f"(exp(ω_i Δt) = {pred:.3f}).",
+        f"Projected on the pair's plane span(Re u, Im u) the generalized displacement (x, y, σθ) is a spiral "
+        f"(panel c); the plane holds {inplane:.1%} of its norm (median over the frames).",
         f"The frames are in spiral.extxyz (OVITO; actual positions, displacements of order {_e(amax, 2)}).",
     ]
     return res
@@ -602,17 +626,29 @@ def fig6(out, preset: Preset) -> FigureResult:
         f"{100 * _rel(fa.omega_i, omega.imag):+.3f} %.",
         f"Frequency from the spacing of the maxima of M: ω_r = {_pm(fm.omega_r, fm.omega_r_err, 6)} "
         f"(Re √λ = {_e(omega.real, 6)}, {_rel(fm.omega_r, omega.real):+.3%}).",
-        f"End of the exponential growth: t_end = {ph.t_end:.0f}, M = {_e(ph.M_end, 3)} (paper: M ~ 1e-7 for N = 500).",
+        f"End of the exponential growth (the log-envelope leaves its straight line by > 1 %): t_end = {ph.t_end:.0f}, "
+        f"M = {_e(ph.M_end, 3)}; M then saturates at the plateau M ≈ {_e(ph.M_plateau, 3)} (from t = "
+        f"{_e(ph.t_plateau, 4)}; paper: growth stops at M ~ 1e-7).",
     ]
-    if ph.M_end < 1e-8 or ph.M_end > 1e-6:
+    if not 1e-8 <= ph.M_plateau <= 1e-6:
         res.differences.append(
-            f"Fig. 6: the growth ends at M = {_e(ph.M_end, 2)}, not ~1e-7: where it ends is set by the first contact "
-            "to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this small, "
-            "loosely compressed (φ = 0.86) packing; M_end is a property of the packing, not of the mechanism.")
+            f"Fig. 6: the growth saturates at M ≈ {_e(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "
+            "contacts to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this "
+            "small packing; the level is a property of the packing, not of the mechanism.")
     return res
 
 
 # ================================================================ Fig. 7
+def _running_mean(t, y, width):
+    """Mean of y over [t - width/2, t + width/2] (NaNs skipped)."""
+    ok = np.isfinite(y)
+    c = np.concatenate([[0.0], np.cumsum(np.where(ok, y, 0.0))])
+    n = np.concatenate([[0], np.cumsum(ok)])
+    lo = np.searchsorted(t, t - width / 2, side="left")
+    hi = np.searchsorted(t, t + width / 2, side="right")
+    return (c[hi] - c[lo]) / np.maximum(n[hi] - n[lo], 1)
+
+
 def fig7(out, preset: Preset) -> FigureResult:
     from .analysis import fit_growth
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
@@ -635,9 +671,15 @@ def fig7(out, preset: Preset) -> FigureResult:
         ax[0, 0].axhline(ph.M_plateau, color="C2", ls=":", lw=1, label=f"plateau level {ph.M_plateau:.2g}")
         ax[0, 0].legend(fontsize=8, loc="upper left")
     ax[1, 0].semilogx(t[pos], tr.pressure[pos], "-", lw=0.5, color="C1")
+    ax[1, 0].semilogx(t[pos], _running_mean(t, tr.pressure, 40 * np.pi / omega.real)[pos], "-", lw=1.2, color="k",
+                      label="running mean over 20 periods")
+    ax[1, 0].legend(fontsize=7, loc="lower left")
     ax[1, 0].set_ylabel("P")
     ax[1, 0].set_title("(b) pressure (contact part)", fontsize=10)
     ax[2, 0].semilogx(t[pos], tr.shear_stress[pos], "-", lw=0.5, color="C4")
+    ax[2, 0].semilogx(t[pos], _running_mean(t, tr.shear_stress, 40 * np.pi / omega.real)[pos], "-", lw=1.2,
+                      color="k", label="running mean over 20 periods")
+    ax[2, 0].legend(fontsize=7, loc="lower left")
     ax[2, 0].set_ylabel(r"$\sigma_{xy}$")
     ax[2, 0].set_xlabel("t")
     ax[2, 0].set_title(r"(c) shear stress $\sigma_{xy}$", fontsize=10)
@@ -698,7 +740,11 @@ def fig7(out, preset: Preset) -> FigureResult:
 def _track_pair(tr, lam0):
     """Im of the spectrum's eigenvalue that continues the kicked pair (nan once gone)."""
     out = []
+    lost = False
     for s in tr.spectrum:
+        if lost:
+            out.append(np.nan)
+            continue
         s = np.asarray(s)
         thr = 1e-9 * np.abs(s).max()
         c = s[s.imag > thr]
@@ -706,8 +752,10 @@ def _track_pair(tr, lam0):
             j = int(np.argmin(np.abs(c - lam0)))
             ok = abs(c[j] - lam0) < max(0.5 * lam0.imag, 1e-3 * abs(lam0))
             out.append(c[j].imag if ok else np.nan)
+            lost = not ok
         else:
             out.append(np.nan)
+            lost = True
     return np.array(out)
 
 
@@ -783,21 +831,25 @@ def fig9(out, preset: Preset) -> FigureResult:
     ins.semilogx(t[pos], tr.sliding[pos], "-", lw=0.6, color="C3")
     ins.tick_params(labelsize=6)
     ins.set_title("sliding contacts", fontsize=7)
+    late = spiral["late"]
     z0, f0 = contact_number_distribution(init)
-    z1, f1 = contact_number_distribution(final)
+    zl = late["z"].ravel() if late else final.contact_numbers()
+    z1, f1 = contact_number_distribution(zl)
+    after_label = (f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late
+                   else f"t = {t[-1]:.0f} (end)")
     zz = np.arange(max(z0.max(), z1.max()) + 1)
     F0 = np.zeros(zz.size)
     F1 = np.zeros(zz.size)
     F0[z0] = f0
     F1[z1] = f1
     ax[0, 1].bar(zz - 0.2, F0, width=0.4, color="C0", label="t = 0")
-    ax[0, 1].bar(zz + 0.2, F1, width=0.4, color="C3", label=f"t = {t[-1]:.0f} (end)")
+    ax[0, 1].bar(zz + 0.2, F1, width=0.4, color="C3", label=after_label)
     ax[0, 1].set_xlabel("contacts per disk z_i")
     ax[0, 1].set_ylabel("P(z_i)")
     ax[0, 1].set_title("(b) distribution of contact numbers, before and after", fontsize=10)
     ax[0, 1].legend(fontsize=8)
     png = _save(fig, out, 9)
-    zi0, zi1 = init.contact_numbers(), final.contact_numbers()
+    zi0, zi1 = init.contact_numbers(), zl
     if np.isfinite(ph.t_plateau) and np.isfinite(ph.t_second):
         plat = (t >= ph.t_plateau) & (t < ph.t_second)
     else:
@@ -815,7 +867,8 @@ def fig9(out, preset: Preset) -> FigureResult:
         f"{_e(tr.z_mean[-1], 4)} at the end (minimum {_e(np.nanmin(tr.z_mean), 4)}).",
         f"Contacts at the Coulomb threshold: at most {int(np.max(tr.sliding[lin]))} during the exponential growth, "
         f"at most {int(np.max(tr.sliding))} over the run.",
-        f"Disks with z_i ≤ 2: {np.mean(zi0 <= 2):.1%} before, {np.mean(zi1 <= 2):.1%} after; P(z_i) before: "
+        f"Disks with z_i ≤ 2: {np.mean(zi0 <= 2):.1%} before, {np.mean(zi1 <= 2):.1%} after ({after_label}); "
+        "P(z_i) before: "
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F0) if f > 0) + "; after: "
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F1) if f > 0) + ".",
     ]
@@ -826,7 +879,11 @@ def fig9(out, preset: Preset) -> FigureResult:
 def fig10(out, preset: Preset) -> FigureResult:
     from .analysis import contact_pressures, pdf, pressure_by_z
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
-    p0, p1 = contact_pressures(init), contact_pressures(final)
+    late = spiral["late"]
+    p0 = contact_pressures(init)
+    p1 = late["pij"] if late else contact_pressures(final)
+    after_label = (f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late
+                   else "end of the run")
     lo = min(p0.min(), p1.min())
     hi = max(p0.max(), p1.max())
     bins = max(8, min(40, int(np.sqrt(min(p0.size, p1.size)) * 2)))
@@ -834,15 +891,21 @@ def fig10(out, preset: Preset) -> FigureResult:
     x1, h1 = pdf(p1, bins=bins, log=True, range=(lo, hi))
     fig, ax = _new(1, 2, size=(11.0, 4.8))
     ax[0, 0].loglog(x0[h0 > 0], h0[h0 > 0], "o-", color="C0", ms=4, label="t = 0")
-    ax[0, 0].loglog(x1[h1 > 0], h1[h1 > 0], "s-", color="C3", ms=4, label="end of the run")
+    ax[0, 0].loglog(x1[h1 > 0], h1[h1 > 0], "s-", color="C3", ms=4, label=after_label)
     ax[0, 0].set_xlabel(r"$P_{ij} = r_{ij}\cdot F_{ij}$")
     ax[0, 0].set_ylabel("probability density")
     ax[0, 0].set_title("(a) distribution of the contact virials P_ij", fontsize=10)
     ax[0, 0].legend(fontsize=8)
     z0, m0, c0 = pressure_by_z(init)
-    z1, m1, c1 = pressure_by_z(final)
+    if late:
+        zl, pl = late["z"].ravel().astype(int), late["pi"].ravel()
+        z1 = np.unique(zl)
+        m1 = np.array([pl[zl == k].mean() for k in z1])
+    else:
+        z1, m1, _ = pressure_by_z(final)
     ax[0, 1].plot(z0, m0, "o-", color="C0", label="t = 0")
-    ax[0, 1].plot(z1, m1, "s-", color="C3", label="end of the run")
+    ax[0, 1].plot(z1, m1, "s-", color="C3", label=after_label)
+    ax[0, 1].xaxis.get_major_locator().set_params(integer=True)
     ax[0, 1].set_xlabel("contacts z of the disk")
     ax[0, 1].set_ylabel(r"mean $P_i$")
     ax[0, 1].set_title("(b) mean particle pressure per z", fontsize=10)
@@ -860,7 +923,7 @@ def fig10(out, preset: Preset) -> FigureResult:
     res.measured = [
         f"P_ij: mean {_e(p0.mean(), 4)} → {_e(p1.mean(), 4)} ({_rel(p1.mean(), p0.mean()):+.1%}), 99th percentile "
         f"{_e(np.quantile(p0, 0.99), 4)} → {_e(np.quantile(p1, 0.99), 4)}, largest {_e(p0.max(), 4)} → "
-        f"{_e(p1.max(), 4)} ({p0.size} → {p1.size} contacts).",
+        f"{_e(p1.max(), 4)} ({p0.size} contacts at t = 0; {p1.size} pooled from the {after_label}).",
         "Mean P_i per z (before → after): " + "; ".join(
             f"z={z}: {_e(m0[list(z0).index(z)], 3)} → {_e(m1[list(z1).index(z)], 3)}" for z in common) + ".",
         f"Higher after for {len(higher)} of {len(common)} contact numbers.",

@@ -91,7 +91,7 @@ class Preset:
     damping_factors: tuple = (0.0, 0.25, 0.5, 0.75, 1.25)   # eta / eta_c (Fig. 11)
     eta_paper: float = 2.2e-2       # the paper's eta0, run as well
     spiral_periods: float = 6.0
-    frames_per_period: int = 24
+    frames_per_period: int = 40
     max_ratio: float = 0.05         # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
     bench_n: int = 0                # > 0: measure per-step costs at this N for the full-run estimate
     laws_follow_factor: float = 40.0
@@ -116,20 +116,20 @@ PRESETS = {
         main=SceneSpec(n=24, phi=0.86, seed=2, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
         laws_scene=SceneSpec(n=24, phi=0.86, seed=1, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
         second=SceneSpec(n=16, phi=0.86, seed=1, mu=0.5, dgamma=2e-4, gamma_max=6e-3),
-        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=5e-5, gamma_max=8e-3),
+        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=4e-5, gamma_max=5e-3),
         fig3_points=40, t_long_factor=40.0, t_long_min=1000.0, t_long_max=4000.0, spectra=30,
-        damping_factors=(0.0, 0.5, 1.25), spiral_periods=4.0, frames_per_period=16, laws_follow_factor=25.0),
+        damping_factors=(0.0, 0.5, 1.25), spiral_periods=4.0, frames_per_period=24, laws_follow_factor=25.0),
     "quick": Preset(
         name="quick",
         main=SceneSpec(n=32, phi=0.86, seed=0, mu=10.0, dgamma=2e-4, gamma_max=1e-2),
         second=SceneSpec(n=32, phi=0.86, seed=0, mu=0.5, dgamma=2e-4, gamma_max=1e-2),
-        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=2e-5, gamma_max=1e-2),
+        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
         fig3_points=120, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, spectra=120, bench_n=500),
     "full": Preset(
         name="full",
         main=SceneSpec(n=500, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
         second=SceneSpec(n=500, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
-        fig2=SceneSpec(n=10, phi=0.86, seed=0, mu=10.0, dgamma=2e-5, gamma_max=1e-2),
+        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
         fig3_points=150, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5, spectra=120),
 }
 
@@ -193,6 +193,59 @@ class Progress:
                 return False
 
         return _Stage()
+
+
+# ============================================================== BLAS threads
+class single_threaded_blas:
+    """Context manager: the OpenBLAS libraries loaded by numpy and scipy run on
+    one thread inside it (restored on exit). Dense spectra are then both
+    deterministic and far faster on a shared machine (measured: 1.7 s instead
+    of 37-62 s for a 1500 x 1500 eigenvalue problem with three other jobs on 2
+    cores, whose BLAS threads otherwise spin against each other). A no-op
+    where no OpenBLAS with a thread-count API is found."""
+
+    NAMES = (("openblas_set_num_threads", "openblas_get_num_threads"),
+             ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
+             ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"))
+
+    def __init__(self):
+        self.libs = []
+
+    def _find(self):
+        import ctypes
+        import scipy.linalg  # noqa: F401  (loads scipy's BLAS)
+        try:
+            with open("/proc/self/maps") as fh:
+                paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.split()[-1].startswith("/")})
+        except OSError:
+            return []
+        out = []
+        for path in paths:
+            try:
+                lib = ctypes.CDLL(path)
+            except OSError:
+                continue
+            for set_name, get_name in self.NAMES:
+                if hasattr(lib, set_name) and hasattr(lib, get_name):
+                    out.append((getattr(lib, set_name), getattr(lib, get_name)))
+                    break
+        return out
+
+    def __enter__(self):
+        for set_fn, get_fn in self._find():
+            try:
+                before = int(get_fn())
+                set_fn(1)
+                self.libs.append((set_fn, before))
+            except Exception:  # noqa: BLE001 - a foreign BLAS: leave it alone
+                continue
+        return self
+
+    def __exit__(self, *exc):
+        for set_fn, before in self.libs:
+            set_fn(before)
+        self.libs = []
+        return False
 
 
 # ============================================================== small helpers
@@ -512,10 +565,12 @@ def choose_kick_step(d, max_ratio: float) -> tuple[int, str]:
     return best_any[1], "largest omega_i (no step met the ratio and dominance criteria)"
 
 
-class _SpectrumSchedule:
-    """on_frame callback: dense spectra of D at log- and linearly spaced times."""
+class _Observer:
+    """on_frame callback of the long Newtonian run: dense spectra of D at log-
+    and linearly spaced times (Fig. 8), and contact statistics (z_i, P_i,
+    P_ij) at `late` evenly spaced times over the last 30 % (Figs. 9, 10)."""
 
-    def __init__(self, t_end: float, count: int, t_first: float):
+    def __init__(self, t_end: float, count: int, t_first: float, late: int = 20):
         from .dynamics import spectrum_dense
         half = max(count // 2, 2)
         lin = np.linspace(0.0, t_end, half)
@@ -524,13 +579,33 @@ class _SpectrumSchedule:
         self.k = 0
         self.t, self.values = [], []
         self.fn = spectrum_dense
+        self.late_times = np.linspace(0.7 * t_end, t_end, late)
+        self.j = 0
+        self.late = {"t": [], "z": [], "pi": [], "pij": [], "pij_snapshot": []}
 
     def __call__(self, packing, t):
+        from .analysis import contact_pressures
         if self.k < self.times.size and t >= self.times[self.k] - 1e-9:
             self.t.append(t)
             self.values.append(self.fn(packing))
             while self.k < self.times.size and self.times[self.k] <= t + 1e-9:
                 self.k += 1
+        if self.j < self.late_times.size and t >= self.late_times[self.j] - 1e-9:
+            pij = contact_pressures(packing)
+            self.late["pij_snapshot"].append(np.full(pij.size, len(self.late["t"])))
+            self.late["t"].append(t)
+            self.late["z"].append(packing.contact_numbers())
+            self.late["pi"].append(packing.particle_pressure())
+            self.late["pij"].append(pij)
+            while self.j < self.late_times.size and self.late_times[self.j] <= t + 1e-9:
+                self.j += 1
+
+    def late_arrays(self) -> dict:
+        L = self.late
+        if not L["t"]:
+            return {}
+        return {"t": np.array(L["t"]), "z": np.array(L["z"]), "pi": np.array(L["pi"]),
+                "pij": np.concatenate(L["pij"]), "pij_snapshot": np.concatenate(L["pij_snapshot"])}
 
 
 def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
@@ -558,7 +633,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
     # the long Newtonian run, with dense spectra along it
     q = p0.copy()
     kick(q, w, amp)
-    sched = _SpectrumSchedule(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
+    sched = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
     rec_dt = preset.record_interval(omega.real)
     tr = follow(q, t_long, record_every=rec_dt, on_frame=sched)
     tr.spectrum_t, tr.spectrum = np.asarray(sched.t, float), sched.values
@@ -577,18 +652,20 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
     xyz = os.path.join(out, FILES["spiral_xyz"])
     if os.path.exists(xyz):
         os.remove(xyz)
-    every = max(1, int(round(period / preset.frames_per_period / rec_dt)))
+    frame_dt = period / preset.frames_per_period
+    xyz_every = max(1, int(math.ceil(preset.spiral_periods * preset.frames_per_period / 120)))
 
     def grab(pk, t):
         if t >= ts0 - 1e-9:
+            if len(frames_t) % xyz_every == 0:
+                write_extxyz(pk, xyz, append=True, time=f"{t:.6g}")
             frames_t.append(t)
             frames_x.append(pk.positions.copy())
             frames_a.append(pk.angles.copy())
-            write_extxyz(pk, xyz, append=True, time=f"{t:.6g}")
 
     q2 = p0.copy()
     kick(q2, w, amp)
-    follow(q2, ts1, record_every=rec_dt, on_frame=grab, frame_every=every, full_every=10**9)
+    follow(q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
     # damping
     eta_c = lam.imag / math.sqrt(lam.real)
     etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
@@ -619,6 +696,9 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
         _write_state(f.create_group("final"), packing_state(q))
         g = f.create_group("spiral")
         g["t"], g["positions"], g["angles"] = np.array(frames_t), np.array(frames_x), np.array(frames_a)
+        g = f.create_group("late")
+        for k, v in sched.late_arrays().items():
+            g[k] = v
         f["damping"] = np.array(damped)
 
 
@@ -697,69 +777,84 @@ def stage_laws(preset: Preset, prog: Progress, out: str):
 
 # ============================================================== stage: benchmark
 def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
-    """Per-step costs at the full run's N, for its time estimate."""
+    """Per-step costs at the full run's N, for its time estimate: a prepared
+    packing, two AQS steps (relaxation), one dense spectrum, one inverse-
+    iteration eigenvector (the census does one per pair), one bracketing probe
+    (aqs._probe: a sparse LU and a few solves), one eigs_near, and 2 x 100 time
+    units of dynamics (full and sparse contact records)."""
     from . import spectrum as spec
-    from .dynamics import follow, kick, kick_direction, spectrum_dense
+    from .aqs import _probe
+    from .dynamics import follow, kick, kick_direction
     from .newton import mass_diagonal
     from .prepare import random_packing
-    out = {"n": n}
+    out = {"n": n, "load_before": list(os.getloadavg())}
     t = time.perf_counter()
     p = random_packing(n, phi=spec_full.phi, seed=spec_full.seed, model=spec_full.model())
     p.relax(RELAX, tol=TOL)
     out["prepare"] = time.perf_counter() - t
-    relax, dense = [], []
-    for _ in range(2):
+    relax = []
+    for _ in range(3):
         t = time.perf_counter()
         p.shear(spec_full.dgamma)
         p.relax(RELAX, tol=TOL)
         relax.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        S = spec.dense_spectrum(p)
-        dense.append(time.perf_counter() - t)
-    out["relax_step"], out["dense_spectrum"] = float(np.mean(relax)), float(np.mean(dense))
+    out["relax_step"] = float(np.mean(relax))
     t = time.perf_counter()
-    spec.eigs_near(p.stiffness_matrix(), mass_diagonal(p), 0.3, k=8)
+    S = spec.dense_spectrum(p)
+    out["dense_spectrum"] = time.perf_counter() - t
+    K, m = p.stiffness_matrix(), mass_diagonal(p)
+    pairs = S.pairs()
+    lam = complex(pairs[0]) if pairs.size else complex(S.eigenvalues.real[S.eigenvalues.size // 2])
+    t = time.perf_counter()
+    ep = spec.eigenvector(K, m, lam, left=False)
+    out["eigenvector"] = time.perf_counter() - t
+    t = time.perf_counter()
+    _probe(p, lam, ep.right)
+    out["probe"] = time.perf_counter() - t
+    t = time.perf_counter()
+    spec.eigs_near(K, m, lam.real, k=8)
     out["eigs_near"] = time.perf_counter() - t
-    t = time.perf_counter()
-    spectrum_dense(p)
-    out["spectrum_dense_moving"] = time.perf_counter() - t
     q = p.copy()
     kick(q, kick_direction(q, mode="random", seed=0), 1e-8)
     tr = follow(q, 100.0, record_every=0.5)
     out["follow_per_time"] = tr.meta["seconds"] / 100.0
     tr = follow(q, 100.0, record_every=0.5, full_every=20)
     out["follow_per_time_light"] = tr.meta["seconds"] / 100.0
-    out["pairs"] = int(S.pairs().size)
+    out["pairs"] = int(pairs.size)
+    out["load_after"] = list(os.getloadavg())
     with open(path, "w") as fh:
         json.dump(out, fh, indent=1)
     prog.say(f"  N = {n}: relax step {out['relax_step']:.3f} s, dense spectrum {out['dense_spectrum']:.2f} s, "
-             f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit")
+             f"eigenvector {out['eigenvector']:.3f} s, probe {out['probe']:.3f} s, "
+             f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit (load average {out['load_before'][0]:.1f})")
 
 
-def estimate_full(bench: dict, quick_main_records: dict | None, quick_events: int, quick_steps: int,
-                  quick_n: int) -> dict:
-    """Time of the full preset from measured per-step costs at its N.
-    AQS: steps x (relax + dense spectrum) per run, plus bracketing (probes:
-    a relaxed sub-step and a few solves of one LU each, ~30 per event; events
-    per step scaled from the quick run by N); Fig. 12: two AQS loops without
-    bracketing, three dense spectra per step; Fig. 3: scan points x (relax +
-    eigs_near); dynamics: the Newtonian run at its upper bound t_long_max
-    with dense spectra along it, the spiral run (~t_long / 10), the damped
-    runs (~6 x t_end, t_end ~ t_long / 10 taken as t_long / 4 for safety)."""
+def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_step: float, quick_n: int) -> dict:
+    """Seconds of the full preset from the per-step costs measured at its N
+    (stage_bench), with the numbers of pairs and events per AQS step scaled
+    from the quick run by N:
+      AQS (2 runs): steps x (relax + dense spectrum + pairs x eigenvector
+        + events x 17 probes x (probe + relax / 2)) [17 = log2(dgamma /
+        bracket precision) bisection probes per event];
+      Fig. 12: steps x (2 relaxations + 3 dense spectra);
+      Fig. 3: points x (relax + eigs_near);
+      dynamics: t_long_max x (follow + 1.5 x follow with sparse records, for
+        the spiral, damped and harmonic runs) + spectra x dense spectrum."""
     full = PRESETS["full"]
     steps = full.main.steps
+    scale = full.main.n / max(quick_n, 1)
+    pairs, events = quick_pairs_per_step * scale, quick_events_per_step * scale
     relax, dense = bench["relax_step"], bench["dense_spectrum"]
-    ev_per_step = (quick_events / max(quick_steps, 1)) * (full.main.n / max(quick_n, 1))
-    bracket = ev_per_step * steps * 30 * (relax + 0.1 * dense / 5)
-    aqs = 2 * (steps * (relax + dense) + bracket)
+    probes = math.log2(full.main.dgamma / 1e-9)
+    step = relax + dense + pairs * bench["eigenvector"]
+    bracket = events * probes * (bench["probe"] + 0.5 * relax)
+    aqs = 2 * steps * (step + bracket)
     laws = steps * (2 * relax + 3 * dense)
     fig3 = full.fig3_points * (relax + bench["eigs_near"])
-    t_long = full.t_long_max
-    dyn = (t_long * bench["follow_per_time"] + full.spectra * bench["spectrum_dense_moving"]
-           + 0.1 * t_long * bench["follow_per_time_light"] + 6 * 0.25 * t_long * bench["follow_per_time_light"])
-    harm = full.t_long_max * 0.2 * bench["follow_per_time_light"]
-    total = aqs + laws + fig3 + dyn + harm + 60.0
-    return dict(aqs=aqs, laws=laws, fig3=fig3, dynamics=dyn + harm, total=total, events_per_step=ev_per_step)
+    dyn = full.t_long_max * (bench["follow_per_time"] + 1.5 * bench["follow_per_time_light"]) + full.spectra * dense
+    total = aqs + laws + fig3 + dyn + 60.0
+    return dict(aqs=aqs, laws=laws, fig3=fig3, dynamics=dyn, total=total, pairs_per_step=pairs,
+                events_per_step=events, bracket_per_step=bracket, step=step)
 
 
 # ============================================================== orchestration
@@ -846,9 +941,10 @@ def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = Fa
     preset = PRESETS[preset] if isinstance(preset, str) else preset
     prog = Progress(stream)
     prog.say(f"granstab reproduce: preset {preset.name!r}, output {out}")
-    compute(preset, out, prog, from_existing)
-    with prog.stage("figures and report"):
-        results = write_report(preset, out, prog)
+    with single_threaded_blas():
+        compute(preset, out, prog, from_existing)
+        with prog.stage("figures and report"):
+            results = write_report(preset, out, prog)
     prog.say(f"finished in {prog.elapsed():.1f} s: {os.path.join(out, FILES['report'])}")
     return results
 
@@ -925,18 +1021,24 @@ def write_report(preset: Preset, out: str, prog: Progress) -> dict:
         from .storage import RunFile
         dm = RunFile(os.path.join(out, FILES["aqs_main"])).read()
         nev = len(dm["events"].get("kind", [])) if dm["events"] else 0
-        est = estimate_full(b, dm["records"], nev, preset.main.steps, preset.main.n)
+        rec = dm["records"]
+        est = estimate_full(b, float(np.mean(rec["n_pairs"])), nev / preset.main.steps, preset.main.n)
         fp = PRESETS["full"]
         L += [f"`granstab reproduce` (no --quick) runs N = {fp.main.n} (μ = {fp.main.mu:g} and {fp.second.mu:g}), "
-              f"{fp.main.steps} AQS steps each, Newtonian runs up to {fp.t_long_max:g} time units. Measured on this "
-              f"machine at N = {b['n']}: relaxation per AQS step {b['relax_step']:.3f} s, dense spectrum "
-              f"{b['dense_spectrum']:.2f} s, eigs_near {b['eigs_near']:.3f} s, dynamics "
-              f"{1e3 * b['follow_per_time']:.2f} ms per time unit ({1e3 * b['follow_per_time_light']:.2f} ms with "
-              "sparse contact records).", "",
-              f"Estimate: AQS runs {est['aqs'] / 60:.0f} min (incl. bracketing of ~{est['events_per_step']:.1f} "
-              f"events per step), contact laws {est['laws'] / 60:.0f} min, Fig. 3 scan {est['fig3'] / 60:.1f} min, "
-              f"dynamics (upper bound) {est['dynamics'] / 60:.0f} min: **about {est['total'] / 3600:.1f} h** in total "
-              f"(the help text says {FULL_TIME_ESTIMATE}).", ""]
+              f"{fp.main.steps} AQS steps each with dense spectra and bracketing, the three contact laws on "
+              f"{fp.laws.steps} steps, Newtonian runs up to {fp.t_long_max:g} time units. Measured here at "
+              f"N = {b['n']} (load average {b['load_before'][0]:.1f} on {os.cpu_count()} cores): relaxation per AQS "
+              f"step {b['relax_step']:.3f} s, dense spectrum {b['dense_spectrum']:.2f} s, inverse-iteration "
+              f"eigenvector {b['eigenvector']:.3f} s, bracketing probe {b['probe']:.3f} s, eigs_near "
+              f"{b['eigs_near']:.3f} s, dynamics {1e3 * b['follow_per_time']:.2f} ms per time unit "
+              f"({1e3 * b['follow_per_time_light']:.2f} ms with sparse contact records).", "",
+              f"Scaling the quick run's {np.mean(rec['n_pairs']):.1f} pairs and {nev / preset.main.steps:.2f} events "
+              f"per step by N gives ~{est['pairs_per_step']:.0f} pairs and ~{est['events_per_step']:.0f} events per "
+              f"step at N = {fp.main.n}: {est['step']:.1f} s per AQS step plus {est['bracket_per_step']:.1f} s of "
+              f"bracketing. Estimate: AQS runs {est['aqs'] / 60:.0f} min, contact laws {est['laws'] / 60:.0f} min, "
+              f"Fig. 3 scan {est['fig3'] / 60:.1f} min, dynamics (upper bound) {est['dynamics'] / 60:.0f} min: "
+              f"**about {est['total'] / 3600:.1f} h** in total (the help text, from an idle machine: "
+              f"{FULL_TIME_ESTIMATE}). The dense spectra dominate; on a shared machine they slow down most.", ""]
     elif preset.name == "full":
         L += [f"This is the full run: {prog.elapsed() / 3600:.2f} h.", ""]
     else:
