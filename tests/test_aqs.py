@@ -80,13 +80,21 @@ def test_bracketed_collisions_follow_the_square_root_law(reference):
 def test_killed_run_resumes_to_identical_results(reference, tmp_path):
     out = tmp_path / "killed.h5"
     cmd = [sys.executable, "-m", "granstab.cli", "aqs", "--out", str(out), *SCENE, *PROTO]
-    for kill_after in (1.5, 1.0):
+    def kill_when(ready):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(kill_after)
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and time.monotonic() < deadline:
+            if os.path.exists(out) and ready(RunFile(out).read()):
+                break
+            time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-        if os.path.exists(out):
-            RunFile(out).read()                 # never left unreadable
+        RunFile(out).read()                     # never left unreadable
+
+    # right after the first checkpoint (step 0), then somewhere in the middle
+    kill_when(lambda d: d["checkpoint"] is not None)
+    kill_when(lambda d: d["checkpoint"] is not None and d["checkpoint"]["step"] >= 20)
+    assert RunFile(out).read()["checkpoint"]["finished"] == False   # noqa: E712 - really interrupted
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     same_results(reference, out)

@@ -369,14 +369,16 @@ class AQSRun:
             p = packing_from_state(self.file.read_named_state(ck["state"]), model, self.scene.threads)
             tracker = PairTracker.from_state(data["tracker"], proto.min_overlap)
             step, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
+            fresh = False
             if ck.get("finished"):
                 return self.file.read()
         else:                 # new, or killed before its first checkpoint
             p = self._start()
             step, births, n_events = 0, 0, 0
             tracker = PairTracker(proto.min_overlap)
+            fresh = True
         pending = _Pending()
-        if step == 0:
+        if fresh:
             # step 0: the prepared state, relaxed (friction just switched on)
             t = time.perf_counter()
             r = self._relax(p)

@@ -99,7 +99,12 @@ def aqs(args) -> int:
                          "(cubic cost); use --spectrum slicing or shift-invert")
     resumed = __import__("os").path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
-    AQSRun(args.out, scene, proto, progress=not args.no_progress).run()
+    from threadpoolctl import threadpool_limits
+    # One BLAS thread by default: LAPACK results are then the same bits on
+    # every run (resuming relies on it), and BLAS threads do not fight the
+    # force kernels or other jobs for the cores.
+    with threadpool_limits(limits=args.blas_threads, user_api="blas"):
+        AQSRun(args.out, scene, proto, progress=not args.no_progress).run()
     print(inspect_text(args.out))
     return 0
 
@@ -183,7 +188,9 @@ def main(argv=None) -> int:
     a.add_argument("--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)")
     a.add_argument("--births", type=int, default=0, help="stop after this many births (default 0: run to gamma-max)")
     a.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)")
-    a.add_argument("--threads", type=_positive_int, default=1)
+    a.add_argument("--threads", type=_positive_int, default=1, help="threads of the force kernels")
+    a.add_argument("--blas-threads", type=_positive_int, default=1,
+                   help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)")
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
