@@ -134,5 +134,5 @@ def test_command_line_help(capsys):
         main(["reproduce", "--help"])
     assert exc.value.code == 0
     text = capsys.readouterr().out
-    assert "--quick" in text and "--from-existing" in text and "--out" in text and "hours" in text
+    assert "--quick" in text and "--from-existing" in text and "--out" in text and "hour" in text
     assert PRESETS["quick"].main.n <= 64 and PRESETS["full"].main.n == 500

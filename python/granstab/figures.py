@@ -7,6 +7,7 @@ Agg canvas; pyplot and the global backend are not touched) and returns a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -118,8 +119,16 @@ def _traj(out, name):
 
 
 def _phases(tr):
-    from .analysis import growth_phases
-    return growth_phases(tr.t, tr.msd)
+    from .reproduce import phases
+    ph = phases(tr.t, tr.msd)
+    # the plateau level: median M between the plateau's start and the second instability's onset (or over
+    # 3 / omega_i of the fit when there is none); growth_phases' median runs to the rise
+    if np.isfinite(ph.t_plateau):
+        stop = ph.t_second if np.isfinite(ph.t_second) else ph.t_plateau + 3.0 / abs(ph.growth.omega_i)
+        w = (tr.t >= ph.t_plateau) & (tr.t <= stop)
+        if w.any():
+            ph = dataclasses.replace(ph, M_plateau=float(np.median(tr.msd[w])))
+    return ph
 
 
 def _vlines(ax, ts, labels=None):
@@ -615,8 +624,9 @@ def fig6(out, preset: Preset) -> FigureResult:
                        fit_A=fa.omega_i, fit_A_err=fa.omega_i_err, rel_M=_rel(fm.omega_i, omega.imag),
                        rel_A=_rel(fa.omega_i, omega.imag), fit_omega_r=fm.omega_r, t_end=ph.t_end, M_end=ph.M_end)
     res.measured = [
-        f"Kicked state: step {a['step']} of the main AQS run (γ = {_e(a['gamma'], 5)}, {a['n_pairs']} complex pairs; "
-        f"{a['why']}); replayed bit-identically: {bool(a['replay_identical'])}. Pair λ = {_e(lam.real, 6)} + "
+        f"Kicked state (primary, see Fig. 7): step {a['step']} of the main AQS run (γ = {_e(a['gamma'], 5)}, "
+        f"{a['n_pairs']} complex pairs, {a['efolds']:.1f} e-folds of linear regime predicted by linear_horizon); "
+        f"replayed bit-identically: {bool(a['replay_identical'])}. Pair λ = {_e(lam.real, 6)} + "
         f"{_e(lam.imag, 5)} i (inverse iteration, residual {_e(a['eigen_residual'], 2)}); kick amplitude "
         f"max|q'| = {a['amplitude']:g}; Newtonian, dt = {_e(a['dt'], 4)}.",
         f"growth rate from M(t): omega_i = {fm.omega_i:.6e} ± {fm.omega_i_err:.1e}; Im sqrt(lambda) = "
@@ -651,88 +661,118 @@ def _running_mean(t, y, width):
 
 def fig7(out, preset: Preset) -> FigureResult:
     from .analysis import fit_growth
+    from .reproduce import newton_file
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     omega = np.sqrt(lam)
-    tr = _traj(out, FILES["newton"])
-    ph = _phases(tr)
+    with _h5(os.path.join(out, FILES["dynamics"])) as f:
+        k_steps, k_lams = f["kicks_step"][()], f["kicks_lam"][()]
+        k_efolds = f["kicks_efolds"][()]
+    runs = []
+    for k in range(int(a["n_kicks"])):
+        tr = _traj(out, newton_file(k))
+        try:
+            ph = _phases(tr)
+        except ValueError:
+            ph = None
+        runs.append((tr, ph, complex(k_lams[k]), int(k_steps[k]), float(k_efolds[k])))
+    tr, ph = runs[0][0], runs[0][1]
     t = tr.t
-    pos = t > 0
     dp = np.abs(tr.pressure - tr.pressure[0])
     try:
         fp = fit_growth(t, dp, power=1)
     except ValueError:
         fp = None
-    fig, ax = _new(3, 1, size=(7.5, 9.5), sharex=True)
-    ax[0, 0].loglog(t[pos], tr.msd[pos], "-", lw=0.6, color="C0")
+    fig, ax = _new(3, 1, size=(8.0, 10.0), sharex=True)
+    rows = []
+    for k, (trk, phk, lk, sk, ek) in enumerate(runs):
+        om = np.sqrt(lk)
+        col = f"C{k}"
+        pos = trk.t > 0
+        lab = f"step {sk}: ω_i = {om.imag:.3g}" + (" (primary)" if k == 0 else "")
+        ax[0, 0].loglog(trk.t[pos], trk.msd[pos], "-", lw=0.6, color=col, label=lab)
+        width = 40 * np.pi / om.real
+        for r, (y, name) in enumerate([(trk.pressure, "P"), (trk.shear_stress, "sxy")], start=1):
+            ax[r, 0].semilogx(trk.t[pos], y[pos], "-", lw=0.4, color=col, alpha=0.35)
+            ax[r, 0].semilogx(trk.t[pos], _running_mean(trk.t, y, width)[pos], "-", lw=1.4, color=col, label=lab)
+        if phk is not None:
+            for r in range(3):
+                _vlines(ax[r, 0], [phk.t_end, phk.t_second])
+                for line in ax[r, 0].lines[-2:]:
+                    line.set_color(col)
+        n = trk.t.size
+        tail = slice(int(0.8 * n), n)
+        rows.append(dict(step=sk, omega_i=float(om.imag), ratio=float(om.imag / om.real), efolds=ek,
+                         t_end=phk.t_end if phk else np.nan, M_end=phk.M_end if phk else np.nan,
+                         t_plateau=phk.t_plateau if phk else np.nan, M_plateau=phk.M_plateau if phk else np.nan,
+                         t_second=phk.t_second if phk else np.nan, t_rise=phk.t_rise if phk else np.nan,
+                         P0=float(trk.pressure[0]), P_end=float(np.nanmean(trk.pressure[tail])),
+                         sxy0=float(trk.shear_stress[0]), sxy_end=float(np.nanmean(trk.shear_stress[tail])),
+                         z0=float(trk.z_mean[0]), z_end=float(np.nanmean(trk.z_mean[tail])),
+                         M_final=float(np.median(trk.msd[tail])), t_run=float(trk.t[-1])))
     ax[0, 0].set_ylabel("M(t)")
-    ax[0, 0].set_title(f"(a) mean square displacement; {init.n} disks, μ = {init.model.mu:g}, ω_i = {omega.imag:.3g}",
-                       fontsize=10)
-    if np.isfinite(ph.M_plateau):
-        ax[0, 0].axhline(ph.M_plateau, color="C2", ls=":", lw=1, label=f"plateau level {ph.M_plateau:.2g}")
-        ax[0, 0].legend(fontsize=8, loc="upper left")
-    ax[1, 0].semilogx(t[pos], tr.pressure[pos], "-", lw=0.5, color="C1")
-    ax[1, 0].semilogx(t[pos], _running_mean(t, tr.pressure, 40 * np.pi / omega.real)[pos], "-", lw=1.2, color="k",
-                      label="running mean over 20 periods")
-    ax[1, 0].legend(fontsize=7, loc="lower left")
+    ax[0, 0].set_title(f"(a) mean square displacement; {init.n} disks, μ = {init.model.mu:g}; dashed: end of the "
+                       "growth, onset of the second instability", fontsize=9)
+    for h in ax[0, 0].legend(fontsize=7, loc="upper left").get_lines():
+        h.set_linewidth(2.0)
     ax[1, 0].set_ylabel("P")
-    ax[1, 0].set_title("(b) pressure (contact part)", fontsize=10)
-    ax[2, 0].semilogx(t[pos], tr.shear_stress[pos], "-", lw=0.5, color="C4")
-    ax[2, 0].semilogx(t[pos], _running_mean(t, tr.shear_stress, 40 * np.pi / omega.real)[pos], "-", lw=1.2,
-                      color="k", label="running mean over 20 periods")
-    ax[2, 0].legend(fontsize=7, loc="lower left")
+    ax[1, 0].set_title("(b) pressure (contact part); thick: running mean over 20 periods", fontsize=9)
     ax[2, 0].set_ylabel(r"$\sigma_{xy}$")
     ax[2, 0].set_xlabel("t")
-    ax[2, 0].set_title(r"(c) shear stress $\sigma_{xy}$", fontsize=10)
-    for r in range(3):
-        _vlines(ax[r, 0], [ph.t_end, ph.t_second])
+    ax[2, 0].set_title(r"(c) shear stress $\sigma_{xy}$; thick: running mean over 20 periods", fontsize=9)
+    ax[2, 0].legend(fontsize=7, loc="lower left")
     for r in range(1, 3):
         ax[r, 0].ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
-    ins = ax[1, 0].inset_axes([0.06, 0.52, 0.42, 0.42])
-    lin = t <= ph.t_end
-    ins.plot(t[lin], tr.pressure[lin] - tr.pressure[0], "-", lw=0.5, color="C1")
+    ins = ax[1, 0].inset_axes([0.06, 0.5, 0.42, 0.42])
+    lin = t <= (ph.t_end if ph else t[-1])
+    ins.plot(t[lin], tr.pressure[lin] - tr.pressure[0], "-", lw=0.5, color="C0")
     if fp is not None:
         tt = t[lin]
         env = np.exp(fp.intercept + omega.imag * tt)
         ins.plot(tt, env, "--", color="k", lw=0.8)
         ins.plot(tt, -env, "--", color="k", lw=0.8)
-    ins.set_title("P − P(0), linear regime; ± exp(ω_i t)", fontsize=7)
+    ins.set_title("primary: P − P(0), linear regime; ± exp(ω_i t)", fontsize=7)
     ins.tick_params(labelsize=6)
     ins.yaxis.get_offset_text().set_fontsize(6)
     ins.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     png = _save(fig, out, 7)
-    n = t.size
-    tail = slice(int(0.8 * n), n)
-    p0, s0 = tr.pressure[0], tr.shear_stress[0]
-    p_end, s_end = float(np.nanmean(tr.pressure[tail])), float(np.nanmean(tr.shear_stress[tail]))
-    m_end = float(np.median(tr.msd[tail]))
     res = FigureResult(7, FIGURES[7][1], png,
-                       "Long-time fate of the instability under Newtonian dynamics (N = 500, μ = 10): exponential "
-                       "growth of M, interrupted at M ~ 10⁻⁷ at a time ∝ 1/ω_i, a plateau, then a second instability "
-                       "with a fast growth of M, a sharp increase of P and a dramatic drop of σ_xy; inset: "
-                       "P − P(0) ~ ±exp(ω_i t).")
-    res.numbers = dict(t_end=ph.t_end, M_end=ph.M_end, t_plateau=ph.t_plateau, M_plateau=ph.M_plateau,
-                       t_second=ph.t_second, t_rise=ph.t_rise, M_final=m_end, P0=p0, P_end=p_end, sxy0=s0,
-                       sxy_end=s_end, fit_P=fp.omega_i if fp else float("nan"))
-    res.measured = [
-        f"Newtonian run of {t[-1]:.0f} time units ({t[-1] * omega.imag:.0f}/ω_i), {n} records.",
-        f"Exponential growth ends at t_end = {ph.t_end:.0f} (ω_i t_end = {ph.t_end * omega.imag:.1f}), M = {_e(ph.M_end, 3)}; "
-        f"plateau from t = {_e(ph.t_plateau, 4)} at M ≈ {_e(ph.M_plateau, 3)}.",
-        (f"Second instability: onset t = {ph.t_second:.0f}, M passes 100 × the plateau at t = {ph.t_rise:.0f}; "
-         f"M at the end ≈ {_e(m_end, 3)}." if np.isfinite(ph.t_second) else
-         f"No second instability within the run (M at the end ≈ {_e(m_end, 3)})."),
-        f"P: {_e(p0, 5)} at t = 0, {_e(p_end, 5)} over the last 20 % ({_rel(p_end, p0):+.2%}); σ_xy: {_e(s0, 4)} → "
-        f"{_e(s_end, 4)} ({_rel(s_end, s0):+.1%}).",
-        (f"Growth of |P − P(0)| in the linear regime: ω_i = {_pm(fp.omega_i, fp.omega_i_err, 5)} (power 1; Im √λ = {_e(omega.imag, 5)}, "
-         f"{_rel(fp.omega_i, omega.imag):+.2%})." if fp else "Growth of |P − P(0)|: no fit."),
-    ]
-    if np.isfinite(ph.t_second) and p_end <= p0 * 1.01:
+                       "Long-time fate of the instability under Newtonian dynamics (N = 500, μ = 10; one line per "
+                       "initial configuration): exponential growth of M, interrupted at M ~ 10⁻⁷ at a time ∝ 1/ω_i, a "
+                       "plateau, then a second instability with a fast growth of M, a sharp increase of P and a "
+                       "dramatic drop of σ_xy; inset: P − P(0) ~ ±exp(ω_i t).")
+    p = rows[0]
+    res.numbers = dict(p, fit_P=fp.omega_i if fp else float("nan"), lines=rows)
+    lines = [f"{len(rows)} kicked states of the main run ({a['why']}); the primary one (first line, used in Figs. 5, 6, "
+             "8-11) is the first in rank that shows a second instability.", "",
+             "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | second instability "
+             "onset | σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r_ in rows:
+        lines.append(
+            f"| step {r_['step']} | {r_['omega_i']:.4e} | {r_['ratio']:.3f} | {r_['efolds']:.1f} | "
+            f"{r_['t_end']:.0f}, {r_['M_end']:.2e} | {_e(r_['M_plateau'], 3)} | "
+            + (f"{r_['t_second']:.0f} (M × 10 at {r_['t_rise']:.0f})" if np.isfinite(r_['t_second']) else
+               f"none by t = {r_['t_run']:.0f}")
+            + f" | {_e(r_['sxy0'], 3)} → {_e(r_['sxy_end'], 3)} ({_rel(r_['sxy_end'], r_['sxy0']):+.0%}) | "
+            f"{_e(r_['P0'], 4)} → {_e(r_['P_end'], 4)} ({_rel(r_['P_end'], r_['P0']):+.1%}) | "
+            f"{r_['z0']:.3f} → {r_['z_end']:.3f} |")
+    lines.append("")
+    lines.append(
+        (f"Primary state: growth of |P − P(0)| in the linear regime at ω_i = {_pm(fp.omega_i, fp.omega_i_err, 5)} "
+         f"(power 1; Im √λ = {_e(omega.imag, 5)}, {_rel(fp.omega_i, omega.imag):+.2%}); ω_i t_end = "
+         f"{p['t_end'] * omega.imag:.1f}." if fp else "Growth of |P − P(0)|: no fit."))
+    res.measured = lines
+    second = [r_ for r_ in rows if np.isfinite(r_["t_second"])]
+    if second and all(r_["P_end"] <= r_["P0"] * 1.02 for r_ in second):
         res.differences.append(
-            f"Fig. 7: after the second instability σ_xy drops ({_rel(s_end, s0):+.0%}) as in the paper, but P does not "
-            f"increase ({_rel(p_end, p0):+.1%}). Our P is the contact (virial) pressure at fixed volume; the "
-            "kinetic part, which a fluidized state adds, is not included, and a small loosely compressed packing "
-            "(φ = 0.86) that loses contacts loses contact pressure.")
-    if not np.isfinite(ph.t_second):
-        res.differences.append("Fig. 7: no second instability within this run's time.")
+            "Fig. 7: after the second instability σ_xy drops as in the paper ("
+            + ", ".join(f"{_rel(r_['sxy_end'], r_['sxy0']):+.0%}" for r_ in second) + "), but P does not increase "
+            "sharply (" + ", ".join(f"{_rel(r_['P_end'], r_['P0']):+.1%}" for r_ in second) + "). P here is the "
+            "contact (virial) pressure at fixed volume, without the kinetic part that a fluidized state adds; a "
+            "small, loosely compressed packing (φ = 0.86) that loses contacts does not gain contact pressure.")
+    if not second:
+        res.differences.append("Fig. 7: none of the kicked states shows a second instability within its run "
+                               "(the paper's N = 500 does; small packings have fewer unstable modes to trigger).")
     return res
 
 
@@ -959,7 +999,8 @@ def fig11(out, preset: Preset) -> FigureResult:
     ax[0, 0].set_xlabel("t")
     ax[0, 0].set_ylabel("M(t)")
     ax[0, 0].set_title("(a) M(t) after the same kick, damping −mη v, −Iη ω", fontsize=10)
-    ax[0, 0].legend(fontsize=7, loc="lower right")
+    for h in ax[0, 0].legend(fontsize=7, loc="lower right").get_lines():
+        h.set_linewidth(2.0)
     allm = np.concatenate([_traj(out, damping_file(k)).msd for k in range(int(a["n_damped"]))])
     allm = allm[allm > 0]
     ax[0, 0].set_ylim(np.quantile(allm, 0.01) * 0.1, allm.max() * 10)

@@ -33,17 +33,20 @@ import numpy as np
 
 from .model import Model
 
-FULL_TIME_ESTIMATE = "about 1.5 to 2.5 hours on 2 cores"
+FULL_TIME_ESTIMATE = "about 1 hour on 2 cores"
 
 HELP = f"""Regenerate the paper's Figs. 1-12 as PNG files plus DIR/report.md (what the
 paper shows, what this run measured, the figure embedded). Intermediate data
-(AQS run files aqs_*.h5, trajectories traj_*.h5, scans scan_*.h5, spiral.extxyz
-for OVITO) are written into DIR so the figures can be redrawn with
---from-existing. --quick: small scenes (N = 10-32), a few minutes (measured
-2-4 min on 2 shared cores). Default (full): the paper's N = 500 (mu = 10 and
-0.5), long Newtonian dynamics, {FULL_TIME_ESTIMATE} (dominated by dense
-1500 x 1500 spectra, ~5 s each; estimated from measured per-step costs, see
-the report of a --quick run for the estimate on your machine)."""
+(AQS run files aqs_*.h5, trajectories traj_*.h5, scans scan_*.h5,
+dynamics.h5, laws.h5, spiral.extxyz for OVITO) are written into DIR, so that
+--from-existing redraws the figures without recomputing. --quick: small
+scenes (N = 10-64), 1-2 minutes (80 s measured on 2 cores shared with other
+jobs). Default (full): the paper's N = 500 (mu = 10 and 0.5), 100 AQS steps
+each, long Newtonian dynamics: {FULL_TIME_ESTIMATE} (0.9 h estimated from the
+per-step costs measured at N = 500: a dense 1500 x 1500 spectrum 1.2-1.7 s,
+bracketing, dynamics 0.4-0.6 ms per time unit; a --quick run measures them
+again and writes the estimate into its report). Seeds are fixed: the same
+command gives the same numbers."""
 
 
 # ============================================================== parameters
@@ -95,6 +98,7 @@ class Preset:
     max_ratio: float = 0.05         # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
     bench_n: int = 0                # > 0: measure per-step costs at this N for the full-run estimate
     laws_follow_factor: float = 40.0
+    kicks: int = 3                  # kicked states followed for long times (Fig. 7 shows each)
     laws_scene: SceneSpec | None = None   # Fig. 12's scene (default: the main one)
 
     @property
@@ -121,10 +125,10 @@ PRESETS = {
         damping_factors=(0.0, 0.5, 1.25), spiral_periods=4.0, frames_per_period=24, laws_follow_factor=25.0),
     "quick": Preset(
         name="quick",
-        main=SceneSpec(n=32, phi=0.86, seed=0, mu=10.0, dgamma=2e-4, gamma_max=1e-2),
-        second=SceneSpec(n=32, phi=0.86, seed=0, mu=0.5, dgamma=2e-4, gamma_max=1e-2),
+        main=SceneSpec(n=64, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
+        second=SceneSpec(n=64, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
         fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
-        fig3_points=120, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, spectra=120, bench_n=500),
+        fig3_points=150, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, spectra=120, bench_n=500),
     "full": Preset(
         name="full",
         main=SceneSpec(n=500, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
@@ -134,6 +138,7 @@ PRESETS = {
 }
 
 TOL = 5e-14            # equilibrium tolerance of every relaxation (the paper's)
+PHASE_RISE = 10.0      # second instability: smoothed M stays above this many times the plateau level
 RELAX = "fire"
 
 FILES = {
@@ -425,8 +430,12 @@ def _good_exponent(x) -> bool:
 
 def choose_pair_track(d) -> dict:
     """Fig. 3: a pair born and dead inside the run, both collisions square-root
-    like (exponents within 0.15 of 1/2 where fitted), the longest-lived."""
+    like (the fitted exponents within 0.15 of 1/2), living at least 6 grid
+    steps, whose eigenvalue moves most smoothly from step to step (the largest
+    step-to-step change of lambda relative to its largest Im lambda: jumps
+    come from contacts opening or closing); else the longest-lived pair."""
     rows = _events_table(d)
+    pairs = d["pairs"]
     births = {r["track"]: r for r in rows if r["kind"] == 0}
     deaths = {r["track"]: r for r in rows if r["kind"] == 1}
     cands = []
@@ -435,12 +444,18 @@ def choose_pair_track(d) -> dict:
             continue
         de = deaths[t]
         xs = [b["x_real"], b["x_complex"], de["x_real"], de["x_complex"]]
-        clean = all(_good_exponent(x) for x in xs if np.isfinite(x)) and sum(np.isfinite(xs)) >= 2
-        cands.append((clean, de["gamma_c"] - b["gamma_c"], t, b, de))
+        clean = all(_good_exponent(x) for x in xs if np.isfinite(x)) and sum(np.isfinite(xs)) >= 3
+        sel = pairs["track"] == t
+        lam = pairs["re"][sel] + 1j * pairs["im"][sel]
+        jump = float(np.max(np.abs(np.diff(lam))) / np.max(lam.imag)) if lam.size >= 2 else np.inf
+        cands.append(dict(clean=clean, life=de["gamma_c"] - b["gamma_c"], steps=int(lam.size), jump=jump,
+                          track=int(t), birth=b, death=de))
     if not cands:
         raise ValueError("Fig. 3: no pair is both born and dead within the main AQS run; raise gamma_max")
-    clean, life, t, b, de = max(cands, key=lambda c: (c[0], c[1]))
-    return {"track": int(t), "birth": b, "death": de, "clean": bool(clean)}
+    good = [c for c in cands if c["clean"] and c["steps"] >= 6]
+    c = min(good, key=lambda c: (c["jump"], -c["life"])) if good else max(cands, key=lambda c: (c["clean"], c["life"]))
+    return {"track": c["track"], "birth": c["birth"], "death": c["death"], "clean": bool(c["clean"]),
+            "jump": c["jump"]}
 
 
 # ============================================================== stage: Fig. 3
@@ -541,28 +556,77 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
 
 
 # ============================================================== stage: dynamics
-def choose_kick_step(d, max_ratio: float) -> tuple[int, str]:
-    """The AQS step whose dominant pair has the largest omega_i among those
-    with omega_i / omega_r <= max_ratio (a slow spiral, as in the paper) and
-    clearly dominant (next pair's omega_i <= 0.8 of it); else the largest."""
-    pairs, rec = d["pairs"], d["records"]
+def rank_kick_states(run_path: str, preset: Preset, prog: Progress | None = None) -> list[dict]:
+    """Candidate states for the kick, from a replay of the AQS run: the steps
+    whose dominant pair (largest omega_i) is a slow spiral (omega_i / omega_r
+    <= preset.max_ratio; the paper's is 6e-5) and clearly dominant (the next
+    pair's omega_i <= 0.8 of it), ranked by the number of e-folds omega_i t_h
+    of its linear regime, t_h from dynamics.linear_horizon (the time at which
+    a contact's overlap or slip margin has changed by 10 %, for the preset's
+    kick amplitude). Up to `kicks` candidates with distinct omega_i (20 %
+    apart) are returned, best first; if no step qualifies, the step with the
+    largest omega_i."""
+    from . import spectrum as spec
+    from .aqs import Scene
+    from .dynamics import linear_horizon
+    from .newton import mass_diagonal
+    from .storage import RunFile, packing_from_state, packing_state
+    rf = RunFile(run_path)
+    d = rf.read()
+    pairs, rec, pr = d["pairs"], d["records"], d["protocol"]
     if not len(pairs.get("step", [])):
         raise ValueError("dynamics: the main AQS run has no complex pair at any step")
-    best, best_any = None, None
-    for s in np.unique(pairs["step"]):
-        m = pairs["step"] == s
-        w = np.sqrt(pairs["re"][m] + 1j * pairs["im"][m])
+    model = Scene.model_from_attrs(d["scene"])
+    p = packing_from_state(rf.read_named_state("initial"), model)
+    found, best_any = [], None
+    identical = True
+    for step in range(len(rec["gamma"])):
+        if step:
+            before = packing_from_state(packing_state(p), model)
+            p = before.copy()
+            p.shear(float(pr["dgamma"]))
+            p.relax(pr["relax"], tol=float(pr["tol"]))
+        identical &= bool(p.shear_stress() == rec["sigma_xy"][step] and p.pressure() == rec["pressure"][step])
+        m = pairs["step"] == step
+        if not m.any():
+            continue
+        lam = pairs["re"][m] + 1j * pairs["im"][m]
+        w = np.sqrt(lam)
         k = int(np.argmax(w.imag))
-        om = float(w[k].imag)
         rest = np.sort(w.imag)[::-1]
         second = float(rest[1]) if rest.size > 1 else 0.0
-        if best_any is None or om > best_any[0]:
-            best_any = (om, int(s))
-        if om / w[k].real <= max_ratio and second <= 0.8 * om and (best is None or om > best[0]):
-            best = (om, int(s))
-    if best is not None:
-        return best[1], f"largest omega_i with omega_i/omega_r <= {max_ratio} and a clearly dominant pair"
-    return best_any[1], "largest omega_i (no step met the ratio and dominance criteria)"
+        om = w[k]
+        entry = dict(step=step, lam_table=complex(lam[k]), omega_i=float(om.imag), ratio=float(om.imag / om.real),
+                     second=second / float(om.imag), n_pairs=int(m.sum()), state=packing_state(p),
+                     identical=identical)
+        if best_any is None or om.imag > best_any["omega_i"]:
+            best_any = entry
+        if entry["ratio"] > preset.max_ratio or entry["second"] > 0.8:
+            continue
+        ep = spec.eigenvector(p.stiffness_matrix(), mass_diagonal(p), lam[k])
+        h = linear_horizon(p, ep.value, ep.right, preset.kick_amplitude)
+        entry.update(efolds=float(h.t * om.imag), horizon=h)
+        found.append(entry)
+    # the linear regime must end well inside the longest run, with enough e-folds to fit
+    fits = [e for e in found if e["efolds"] >= 4.0 and e["efolds"] / e["omega_i"] <= 0.25 * preset.t_long_max]
+    found = fits or found
+    found.sort(key=lambda e: (-e["efolds"], e["step"]))
+    chosen = []
+    for e in found:
+        if all(abs(math.log(e["omega_i"] / c["omega_i"])) > 0.2 for c in chosen):
+            chosen.append(e)
+        if len(chosen) == preset.kicks:
+            break
+    if not chosen:
+        best_any.update(efolds=float("nan"))
+        chosen = [best_any]
+    why = (f"{len(found)} steps with ω_i/ω_r <= {preset.max_ratio}, a clearly dominant pair and a linear regime "
+           f"(linear_horizon) of at least 4 e-folds ending before t = {0.25 * preset.t_long_max:g}; ranked by its "
+           f"e-folds, up to {preset.kicks} with distinct ω_i") if found else \
+        "largest omega_i (no step met the ratio and dominance criteria)"
+    for c in chosen:
+        c["why"] = why
+    return chosen
 
 
 class _Observer:
@@ -608,42 +672,76 @@ class _Observer:
                 "pij": np.concatenate(L["pij"]), "pij_snapshot": np.concatenate(L["pij_snapshot"])}
 
 
+def phases(t, M):
+    """analysis.growth_phases with the second instability counted when M stays
+    above PHASE_RISE (10) times its plateau level (the default 100 is for
+    large packings; a small one's second rise is one or two decades)."""
+    from .analysis import growth_phases
+    return growth_phases(t, M, rise=PHASE_RISE)
+
+
+def newton_file(k: int) -> str:
+    """Long Newtonian runs: the primary one (Figs. 5-11) is traj_newton.h5."""
+    return FILES["newton"] if k == 0 else f"traj_newton_alt{k}.h5"
+
+
 def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
+    """Kicks along the dominant pair of up to `preset.kicks` states of the
+    main run (rank_kick_states), a long Newtonian run of each (dense spectra
+    and late contact statistics along it); the primary state is the first in
+    rank whose run shows a second instability (else the first). From the
+    primary state: the spiral frames (the same kick again, a few periods in
+    the linear regime) and the damped runs."""
     from . import spectrum as spec
-    from .analysis import damped_growth, growth_phases
+    from .analysis import damped_growth
     from .dynamics import follow, kick, kick_direction
     from .io import write_extxyz
     from .newton import mass_diagonal
-    from .storage import RunFile, packing_state
-    d = RunFile(main_path).read()
-    step, why = choose_kick_step(d, preset.max_ratio)
-    p0, same = replay(main_path, step)
-    S = spec.dense_spectrum(p0)
-    pairs = S.pairs()
-    lam_guess = pairs[int(np.argmax(S.growth_rates()))]
-    ep = spec.eigenvector(p0.stiffness_matrix(), mass_diagonal(p0), lam_guess)
-    lam, u = ep.value, ep.right
-    omega = np.sqrt(lam)
-    w = kick_direction(p0, lam, u)
+    from .storage import packing_from_state, packing_state
+    from .aqs import Scene
+    from .storage import RunFile
+    model = Scene.model_from_attrs(RunFile(main_path).read()["scene"])
+    cands = rank_kick_states(main_path, preset, prog)
     amp = preset.kick_amplitude
-    t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
-    prog.say(f"  state: step {step} (gamma = {p0.gamma:.5f}; {why}), {pairs.size} pairs, kicked pair "
-             f"lambda = {lam.real:.6f} + {lam.imag:.6f}i, omega = {omega.real:.5f} + {omega.imag:.3e}i; "
-             f"Newtonian run of {t_long:.0f} time units")
-    # the long Newtonian run, with dense spectra along it
-    q = p0.copy()
-    kick(q, w, amp)
-    sched = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
-    rec_dt = preset.record_interval(omega.real)
-    tr = follow(q, t_long, record_every=rec_dt, on_frame=sched)
-    tr.spectrum_t, tr.spectrum = np.asarray(sched.t, float), sched.values
-    tr.save(os.path.join(out, FILES["newton"]))
-    prog.say(f"  Newtonian run: {tr.meta['seconds']:.1f} s ({len(sched.t)} spectra), dt = {tr.meta['dt']:.4g}")
-    try:
-        ph = growth_phases(tr.t, tr.msd)
-        t_end = ph.t_end
-    except ValueError:
-        t_end = min(t_long, 10.0 / omega.imag)
+    runs = []
+    for k, c in enumerate(cands):
+        p0 = packing_from_state(c["state"], model)
+        S = spec.dense_spectrum(p0)
+        pairs = S.pairs()
+        ep = spec.eigenvector(p0.stiffness_matrix(), mass_diagonal(p0), pairs[int(np.argmax(S.growth_rates()))])
+        lam, u = ep.value, ep.right
+        omega = np.sqrt(lam)
+        w = kick_direction(p0, lam, u)
+        t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
+        q = p0.copy()
+        kick(q, w, amp)
+        obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
+        rec_dt = preset.record_interval(omega.real)
+        tr = follow(q, t_long, record_every=rec_dt, on_frame=obs)
+        tr.spectrum_t, tr.spectrum = np.asarray(obs.t, float), obs.values
+        tr.meta.update(step=c["step"], efolds=c["efolds"], lam_re=lam.real, lam_im=lam.imag)
+        tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
+        tr.save(tmp)
+        try:
+            ph = phases(tr.t, tr.msd)
+            t_end, t_second = ph.t_end, ph.t_second
+        except ValueError:
+            t_end, t_second = min(t_long, 10.0 / omega.imag), float("nan")
+        prog.say(f"  kick {k + 1}/{len(cands)}: step {c['step']} (gamma = {p0.gamma:.5f}, {pairs.size} pairs, "
+                 f"{c['efolds']:.1f} e-folds of linear regime), lambda = {lam.real:.6f} + {lam.imag:.3e}i, "
+                 f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s: growth ends "
+                 f"at t = {t_end:.0f}" + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second)
+                                          else ", no second instability"))
+        runs.append(dict(c=c, p0=p0, final=q, lam=lam, u=u, w=w, pairs=pairs, ep=ep, t_long=t_long, t_end=t_end,
+                         t_second=t_second, tmp=tmp, obs=obs, dt=tr.meta["dt"], rec_dt=rec_dt))
+    primary = next((k for k, r in enumerate(runs) if np.isfinite(r["t_second"])), 0)
+    order = [primary] + [k for k in range(len(runs)) if k != primary]
+    for slot, k in enumerate(order):
+        os.replace(runs[k]["tmp"], os.path.join(out, newton_file(slot)))
+    r = runs[primary]
+    p0, lam, u, w, t_end, t_long, rec_dt = r["p0"], r["lam"], r["u"], r["w"], r["t_end"], r["t_long"], r["rec_dt"]
+    omega = np.sqrt(lam)
+    prog.say(f"  primary state (Figs. 5, 6, 8-11): step {r['c']['step']}")
     # spiral frames: a few periods inside the linear regime, the same kick again
     period = 2 * np.pi / omega.real
     ts1 = max(t_end - 1.0 / omega.imag, 0.5 * t_end)
@@ -684,22 +782,27 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
         trd.save(os.path.join(out, damping_file(k)))
         damped.append((eta, s_pred, T))
     prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{e:.3g}" for e, _, _ in damped))
+    c = r["c"]
     with _h5().File(os.path.join(out, FILES["dynamics"]), "w") as f:
-        f.attrs.update(dict(step=step, why=why, gamma=p0.gamma, replay_identical=same, lam_re=lam.real,
-                            lam_im=lam.imag, n_pairs=int(pairs.size), amplitude=amp, t_long=t_long,
-                            eigen_residual=ep.residual, t_end_estimate=t_end, spiral_t0=ts0, spiral_t1=ts1,
-                            eta_c=eta_c, n_damped=len(damped), dt=tr.meta["dt"]))
-        f["pairs"] = pairs
+        f.attrs.update(dict(step=c["step"], why=c["why"], gamma=p0.gamma, lam_re=lam.real, lam_im=lam.imag,
+                            n_pairs=int(r["pairs"].size), amplitude=amp, t_long=t_long, efolds=c["efolds"],
+                            eigen_residual=r["ep"].residual, t_end_estimate=t_end, spiral_t0=ts0, spiral_t1=ts1,
+                            eta_c=eta_c, n_damped=len(damped), dt=r["dt"], n_kicks=len(runs),
+                            replay_identical=bool(c["identical"])))
+        f["pairs"] = r["pairs"]
         f["u"] = u
         f["kick"] = w
         _write_state(f.create_group("initial"), packing_state(p0))
-        _write_state(f.create_group("final"), packing_state(q))
+        _write_state(f.create_group("final"), packing_state(r["final"]))
         g = f.create_group("spiral")
         g["t"], g["positions"], g["angles"] = np.array(frames_t), np.array(frames_x), np.array(frames_a)
         g = f.create_group("late")
-        for k, v in sched.late_arrays().items():
+        for k, v in r["obs"].late_arrays().items():
             g[k] = v
         f["damping"] = np.array(damped)
+        f["kicks_step"] = np.array([runs[k]["c"]["step"] for k in order])
+        f["kicks_lam"] = np.array([runs[k]["lam"] for k in order])
+        f["kicks_efolds"] = np.array([runs[k]["c"]["efolds"] for k in order])
 
 
 # ============================================================== stage: laws (Fig. 12)
@@ -838,8 +941,9 @@ def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_ste
         bracket precision) bisection probes per event];
       Fig. 12: steps x (2 relaxations + 3 dense spectra);
       Fig. 3: points x (relax + eigs_near);
-      dynamics: t_long_max x (follow + 1.5 x follow with sparse records, for
-        the spiral, damped and harmonic runs) + spectra x dense spectrum."""
+      dynamics: kicks x (t_long_max x follow + spectra x dense spectrum) +
+        1.5 x t_long_max x follow with sparse records (spiral, damped and
+        harmonic runs)."""
     full = PRESETS["full"]
     steps = full.main.steps
     scale = full.main.n / max(quick_n, 1)
@@ -851,7 +955,8 @@ def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_ste
     aqs = 2 * steps * (step + bracket)
     laws = steps * (2 * relax + 3 * dense)
     fig3 = full.fig3_points * (relax + bench["eigs_near"])
-    dyn = full.t_long_max * (bench["follow_per_time"] + 1.5 * bench["follow_per_time_light"]) + full.spectra * dense
+    dyn = (full.kicks * (full.t_long_max * bench["follow_per_time"] + full.spectra * dense)
+           + 1.5 * full.t_long_max * bench["follow_per_time_light"])
     total = aqs + laws + fig3 + dyn + 60.0
     return dict(aqs=aqs, laws=laws, fig3=fig3, dynamics=dyn, total=total, pairs_per_step=pairs,
                 events_per_step=events, bracket_per_step=bracket, step=step)
@@ -991,8 +1096,8 @@ def write_report(preset: Preset, out: str, prog: Progress) -> dict:
           f"| growth rate fitted to M(t) | {k6['fit_M']:.6e} ± {k6['fit_M_err']:.1e} ({100 * k6['rel_M']:+.3f} %) |",
           f"| growth rate fitted to A(t) | {k6['fit_A']:.6e} ± {k6['fit_A_err']:.1e} ({100 * k6['rel_A']:+.3f} %) |",
           f"| end of growth t_end, M(t_end) | {k7['t_end']:.0f}, {k7['M_end']:.3e} |",
-          f"| second instability onset | {k7['t_second']:.0f} |" if np.isfinite(k7["t_second"]) else
-          "| second instability onset | none within the run |",
+          f"| second instability onset (primary state) | {k7['t_second']:.0f} |" if np.isfinite(k7["t_second"]) else
+          "| second instability onset (primary state) | none within the run |",
           f"| σ_xy before → end | {k7['sxy0']:.4e} → {k7['sxy_end']:.4e} |", ""]
     for r in results:
         L += [f"## Figure {r.number}: {r.title}", "", f"**Paper.** {r.paper}", "", "**This run.**", ""]
@@ -1056,7 +1161,7 @@ def write_report(preset: Preset, out: str, prog: Progress) -> dict:
 def configure_parser(parser):
     parser.description = HELP
     parser.add_argument("--quick", action="store_true",
-                        help="small scenes (N = 10-32): a few minutes instead of the full run "
+                        help="small scenes (N = 10-64), 1-2 minutes, instead of the full run "
                         f"(N = 500, {FULL_TIME_ESTIMATE})")
     parser.add_argument("--out", default="granstab-reproduce", help="output directory (default ./granstab-reproduce)")
     parser.add_argument("--from-existing", action="store_true",
