@@ -291,6 +291,22 @@ def test_slice_spectrum_frictionless_with_rattler(rattler_packing):
     assert match(spec.eigenvalues, ref) < 1e-9
 
 
+def test_slice_spectrum_reports_a_missing_eigenvalue(sheared64, monkeypatch):
+    """The completeness check must notice one eigenvalue lost in the merge."""
+    real_merge = S._merge
+
+    def lossy(*args, **kwargs):
+        lam, end, mism = real_merge(*args, **kwargs)
+        return lam[1:], end, mism
+
+    monkeypatch.setattr(S, "_merge", lossy)
+    with pytest.warns(S.SliceIncompleteWarning, match="found"):
+        spec = S.slice_spectrum(sheared64, k=20)
+    assert not spec.complete and spec.band != (-np.inf, np.inf)
+    with pytest.raises(ValueError, match="found"):
+        S.slice_spectrum(sheared64, k=20, strict=True)
+
+
 # ------------------------------------------------------------ bad input
 def test_bad_input_names_the_problem(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)

@@ -343,17 +343,25 @@ def dense_spectrum(packing_or_matrices, *, max_force: float | None = None, force
 
 
 # ---------------------------------------------------------------- factorization
-def superlu(A, diag_pivot_thresh: float = 1e-6):
+def superlu(A, diag_pivot_thresh: float = 0.0):
     """Default sparse LU: SuperLU with the minimum-degree ordering of A^T + A,
-    symmetric mode and a small diagonal-pivot threshold. The structure of
-    K - sigma M is symmetric, so this keeps the fill of a symmetric
-    factorization (about 8 nnz(A) at 3N = 3e4, against 25 for COLAMD); plain
-    `splu(A, permc_spec="MMD_AT_PLUS_A")` pivots by rows (threshold 1) and
-    wrecks the ordering (minutes and GBs at 3N = 3e4). Accuracy is checked by
-    a probe after factorization (iterative refinement when needed, see
-    _ShiftInvert). Works for real and complex A."""
+    symmetric mode and diagonal pivots. The structure of K - sigma M is
+    symmetric, so this keeps the fill of a symmetric factorization (8 nnz(A)
+    at 3N = 3e4 and 12 at 3e5, against 25 for COLAMD at 3e4). Row pivoting
+    wrecks that ordering: plain `splu(A, permc_spec="MMD_AT_PLUS_A")`
+    (threshold 1) ran for more than 14 minutes and 1.6 GB at 3N = 3e4, and
+    even a threshold of 1e-6 took 17 GB at 3N = 3e5. Without pivoting the
+    backward error is ~1e-12 instead of 1e-16: _ShiftInvert measures it with
+    a probe and adds iterative refinement (or falls back to `superlu_pivoting`)
+    when needed. Works for real and complex A."""
     return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=diag_pivot_thresh,
                      options=dict(SymmetricMode=True))
+
+
+def superlu_pivoting(A):
+    """SuperLU with COLAMD and partial pivoting: robust, 3x the fill; the
+    fallback of the default when its probe shows a poor backward error."""
+    return spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
 
 
 def _is_singular_error(exc: Exception) -> bool:
@@ -401,10 +409,20 @@ class _ShiftInvert:
                 last = exc
                 continue
             self.shift, self.C, self.fac, self.attempts = s, C, fac, attempt
-            r = probe - C @ x
             anorm = float(abs(C).sum(axis=1).max())
-            self.backward_error = float(np.abs(r).max() / (anorm * np.abs(x).max() + np.abs(probe).max()))
+
+            def backward(x_):
+                r = probe - C @ x_
+                return float(np.abs(r).max() / (anorm * np.abs(x_).max() + np.abs(probe).max()))
+
+            self.backward_error = backward(x)
             self.refine = self.backward_error > REFINE_ABOVE
+            if self.refine:
+                refined = backward(x + fac.solve(probe - C @ x))
+                if refined > 1e3 * REFINE_ABOVE and self.factorize is superlu:
+                    self.fac = superlu_pivoting(C)   # tiny pivots: pivot by rows after all
+                    self.backward_error = backward(self.fac.solve(probe.astype(C.dtype)))
+                    self.refine = self.backward_error > REFINE_ABOVE
             self.solves = 0
             return
         raise np.linalg.LinAlgError(f"K - sigma M is singular at sigma = {shift!r} and after 3 nudges: {last}")
@@ -925,7 +943,15 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
 
     K may be a Packing (then mass_diagonal is None; its max_force and median
     contact force enter the threshold). tol: target accuracy of each
-    eigenvalue relative to ||D|| (it also enters the threshold)."""
+    eigenvalue relative to ||D|| (it also enters the threshold). k: wanted
+    eigenvalues per shift (default 1.2 sqrt(dim), clipped to [24, 256]): the
+    discs must stay higher than the largest |Im lambda| (about 2e-3 ||D|| in
+    sheared packings, independent of N), which sets a floor on k ~ N.
+    block / basis: block size and basis of the Krylov-Schur solver (default
+    1 and 2k: one cycle usually converges k + 15 % eigenvalues with 2k
+    solves; OpenBLAS's skinny GEMM makes blocks of 2 to 8 no cheaper than
+    single vectors). progress: called with each slice (sigma, radius, lam,
+    solves, restarts, seconds) as it is done."""
     if _is_packing(K):
         p = K
         if mass_diagonal is not None:
@@ -1037,7 +1063,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
                 if lam.size < expected and not extended and lo > g_lo:
                     lo, extended = g_lo, True      # something below the first disc: sweep down
                     continue
-                if lam.size != expected and repaired < 3:
+                if lam.size < expected and repaired < 3:
                     # redo the slices whose discs are not much higher than the largest |Im| found
                     hmax = float(np.abs(lam.imag).max()) if lam.size else 0.0
                     low = [s for s in slices if s.radius < 2.5 * hmax]
