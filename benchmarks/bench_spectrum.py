@@ -104,6 +104,8 @@ def main(argv=None) -> int:
     ap.add_argument("--big", type=int, default=10_000, help="N for slicing against extrapolated dense (0: skip)")
     ap.add_argument("--near", type=int, default=100_000, help="N for the 50 nearest eigenvalues (0: skip)")
     ap.add_argument("--k", type=int, default=None, help="eigenvalues per slice (default: slice_spectrum's)")
+    ap.add_argument("--factorize", choices=["superlu", "faer"], default="superlu",
+                    help="sparse LU: spectrum.superlu (default) or granstab.linalg.factorize(method='faer')")
     ap.add_argument("--out", default=os.path.join(RESULTS, "bench_spectrum"))
     args = ap.parse_args(argv)
     os.makedirs(RESULTS, exist_ok=True)
@@ -113,9 +115,14 @@ def main(argv=None) -> int:
         print(s, flush=True)
         lines.append(s)
 
+    factorize = None
+    if args.factorize == "faer":
+        from granstab import linalg
+
+        factorize = lambda A: linalg.factorize(A, method="faer")  # noqa: E731
     rows: dict = {"dense": {}, "slice": {}, "near": {}}
     dense_lam = {}
-    log("# granstab spectrum benchmark (1 BLAS thread; shared machine: read the ratios)")
+    log(f"# granstab spectrum benchmark (1 BLAS thread, LU: {args.factorize}; shared machine: read the ratios)")
     for n in sorted(set(args.dense)):
         p = packing(n, log)
         spec, t = timed(lambda: S.dense_spectrum(p))
@@ -133,7 +140,15 @@ def main(argv=None) -> int:
 
     def slice_row(n, check: bool):
         p = packing(n, log)
-        (spec, t) = timed(lambda: S.slice_spectrum(p, k=args.k))
+        done = []
+
+        def progress(sl):
+            done.append(sl)
+            if len(done) % 20 == 0:
+                print(f"#   {len(done)} shifts, sigma = {sl.sigma:.4f}, radius {sl.radius:.2e}, "
+                      f"{sum(x.seconds for x in done):.0f} s", flush=True)
+
+        (spec, t) = timed(lambda: S.slice_spectrum(p, k=args.k, factorize=factorize, progress=progress))
         info = spec.info
         row = dict(n=n, dim=3 * n, seconds=t, slices=info["slices"], k=info["k"], solves=info["solves"],
                    factor_s=info["factor_s"], solve_s=info["solve_s"], complete=spec.complete,
@@ -170,7 +185,7 @@ def main(argv=None) -> int:
         K, m = p.stiffness_matrix(), S.mass_vector(p)
         d = p.dynamical_matrix().diagonal()
         sigma = float(np.median(d[d != 0]))
-        res, t = timed(lambda: S.eigs_near(K, m, sigma, k=50))
+        res, t = timed(lambda: S.eigs_near(K, m, sigma, k=50, factorize=factorize))
         D = p.dynamical_matrix()
         resid = float(np.abs(D @ res.vectors - res.vectors * res.eigenvalues).max())
         lam = res.eigenvalues

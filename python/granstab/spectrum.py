@@ -574,8 +574,10 @@ def eigenvector(K, mass_diagonal, lam, factorize: Callable | None = None, *, tol
                 maxiter: int = 30, seed: int = 0, left: bool = True) -> EigenPair:
     """Right (and left) eigenvector of the isolated eigenvalue of D nearest lam,
     by inverse iteration with the fixed complex shift lam (one complex sparse
-    LU; a real factorization when lam is real). The left vector reuses the same
-    LU (solve with trans='T'; skipped if the factorization has no such option).
+    LU; a real factorization when lam is real: a plugged-in `factorize` must
+    accept complex matrices for complex lam, which the default SuperLU does).
+    The left vector reuses the same LU (solve with trans='T'; skipped if the
+    factorization has no such option).
     Stops when ||D u - lambda u|| <= tol * ||D||. lam must be closer to the
     wanted eigenvalue than to any other (take it from a spectrum: the rate of
     convergence is |lambda - lam| / |lambda' - lam| per step)."""
