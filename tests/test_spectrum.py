@@ -338,3 +338,14 @@ def test_bad_input_names_the_problem(sheared64):
         S.eigenvector(K, m, complex("nan"))
     with pytest.raises(ValueError, match="packing_or_matrices"):
         S.dense_spectrum(K)
+
+
+def test_large_problems_use_faer_and_agree(monkeypatch, sheared64):
+    """From FAER_FROM DOFs on, shift-invert factors with faer; the eigenvalues
+    must be the same as with SuperLU."""
+    K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
+    ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
+    monkeypatch.setattr(S, "FAER_FROM", 1)
+    assert S.default_factorize(10) is not S.superlu
+    got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
+    assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)

@@ -364,6 +364,20 @@ def superlu_pivoting(A):
     return spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
 
 
+FAER_FROM = 100_000
+"""Reduced dimension from which real shifts are factored by faer (COLAMD)
+instead of SuperLU: at 3N = 3e5 faer takes 13 s against 325 s for SuperLU in
+symmetric mode; at 3e4 the two are even (benchmarks/bench_lu.py)."""
+
+
+def default_factorize(n: int) -> Callable:
+    """The sparse LU for an n x n shifted matrix (real shifts)."""
+    if n >= FAER_FROM:
+        from .linalg import factorize
+        return lambda a: factorize(a, method="faer")
+    return superlu
+
+
 def _is_singular_error(exc: Exception) -> bool:
     return isinstance(exc, (ZeroDivisionError, FloatingPointError)) or "singular" in str(exc).lower()
 
@@ -386,7 +400,7 @@ class _ShiftInvert:
         self.sq = np.sqrt(red.mass)
         self.n = self.K.shape[0]
         self.W = W if W is not None and W.shape[1] else None
-        self.factorize = superlu if factorize is None else factorize
+        self.factorize = default_factorize(self.n) if factorize is None else factorize
         scale = norm if norm > 0 else 1.0
         if shift == 0:
             shift = -ZERO_SHIFT * scale
