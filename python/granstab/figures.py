@@ -483,7 +483,9 @@ def fig5(out, preset: Preset) -> FigureResult:
     x0 = init.positions
     disp = X - x0[None]
     amax = np.abs(disp).max()
-    amp = 0.45 / amax
+    # amplified so that 90 % of the disks move at most 0.45 (a localized mode's few large movers move more)
+    aref = float(np.percentile(np.linalg.norm(disp, axis=2).max(axis=0), 90))
+    amp = 0.45 / aref
     amp = 10 ** math.floor(math.log10(amp)) * math.floor(amp / 10 ** math.floor(math.log10(amp)))
     base = _wrap(x0, init.box, init.gamma)
     L = init.box
@@ -566,7 +568,7 @@ def fig5(out, preset: Preset) -> FigureResult:
         f"{init.n} disks, kicked along the dominant pair (ω = {_e(omega.real, 6)} + {_e(omega.imag, 4)} i), "
         f"frames from t = {t[0]:.1f} to {t[-1]:.1f} ({(t[-1] - t[0]) / period:.1f} periods 2π/ω_r), "
         f"before the end of the exponential growth (t ≈ {a['t_end_estimate']:.0f}); displacements amplified by "
-        f"A = {amp:.0e} (largest |Δr| = {_e(amax, 3)}).",
+        f"A = {amp:.0e} (90 % of the disks move less than {_e(aref, 2)}; the largest |Δr| is {_e(amax, 3)}).",
         f"The displacement vectors turn at {_e(w_meas, 5)} rad per time unit (median over the {big.size} largest "
         f"movers; Re √λ = {_e(omega.real, 5)}, relative difference {_rel(w_meas, omega.real):+.2%}); "
         f"{sense:.0%} of them turn counter-clockwise, the others clockwise (each disk traces its own growing "
