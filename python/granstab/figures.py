@@ -864,7 +864,10 @@ def fig9(out, preset: Preset) -> FigureResult:
     ph = _phases(tr)
     t, pos = tr.t, tr.t > 0
     fig, ax = _new(1, 2, size=(11.0, 4.8))
-    ax[0, 0].semilogx(t[pos], tr.z_mean[pos], "-", lw=0.6, color="C0")
+    ax[0, 0].semilogx(t[pos], tr.z_mean[pos], "-", lw=0.5, color="C0", alpha=0.5, label="z(t)")
+    ax[0, 0].semilogx(t[pos], _running_mean(t, tr.z_mean, 40 * np.pi / np.sqrt(lam).real)[pos], "-", lw=1.4,
+                      color="k", label="running mean over 20 periods")
+    ax[0, 0].legend(fontsize=7, loc="upper right")
     ax[0, 0].set_xlabel("t")
     ax[0, 0].set_ylabel("mean contact number z")
     ax[0, 0].set_title("(a) z(t); inset: contacts at the Coulomb threshold", fontsize=10)
@@ -900,13 +903,16 @@ def fig9(out, preset: Preset) -> FigureResult:
     res = FigureResult(9, FIGURES[9][1], png,
                        "(a) The mean contact number z drops sharply at the second instability (inset: contacts at the "
                        "Coulomb threshold); (b) P(z) before and after the drop: particles with few contacts appear.")
+    tail = slice(int(0.8 * t.size), t.size)
+    z_tail = float(np.nanmean(tr.z_mean[tail]))
     res.numbers = dict(z0=float(tr.z_mean[0]), z_plateau=float(np.nanmean(tr.z_mean[plat])) if plat.any() else np.nan,
-                       z_end=float(tr.z_mean[-1]), z_min=float(np.nanmin(tr.z_mean)),
+                       z_end=z_tail, z_min=float(np.nanmin(tr.z_mean)),
                        sliding_linear=int(np.max(tr.sliding[lin])), sliding_max=int(np.max(tr.sliding)),
                        few0=float(np.mean(zi0 <= 2)), few1=float(np.mean(zi1 <= 2)))
     res.measured = [
         f"z = {_e(tr.z_mean[0], 4)} at t = 0, {_e(res.numbers['z_plateau'], 4)} on average over the plateau, "
-        f"{_e(tr.z_mean[-1], 4)} at the end (minimum {_e(np.nanmin(tr.z_mean), 4)}).",
+        f"{_e(z_tail, 4)} on average over the last 20 % ({_rel(z_tail, tr.z_mean[0]):+.1%}; single records range "
+        f"down to {_e(np.nanmin(tr.z_mean), 4)}: one contact changes z by {2 / init.n:.3f}).",
         f"Contacts at the Coulomb threshold: at most {int(np.max(tr.sliding[lin]))} during the exponential growth, "
         f"at most {int(np.max(tr.sliding))} over the run.",
         f"Disks with z_i ≤ 2: {np.mean(zi0 <= 2):.1%} before, {np.mean(zi1 <= 2):.1%} after ({after_label}); "
@@ -914,6 +920,11 @@ def fig9(out, preset: Preset) -> FigureResult:
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F0) if f > 0) + "; after: "
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F1) if f > 0) + ".",
     ]
+    if np.isfinite(ph.t_second) and _rel(z_tail, tr.z_mean[0]) > -0.05:
+        res.differences.append(
+            f"Fig. 9: z drops by {-_rel(z_tail, tr.z_mean[0]):.1%} after the second instability, not sharply; P(z_i) "
+            "gains only a few disks with z_i <= 2. The small packing rearranges (σ_xy drops, Fig. 7) without "
+            "fluidizing, which is also why P does not rise.")
     return res
 
 

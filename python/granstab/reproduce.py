@@ -1157,8 +1157,10 @@ def write_report(preset: Preset, out: str, prog: Progress) -> dict:
               f"step at N = {fp.main.n}: {est['step']:.1f} s per AQS step plus {est['bracket_per_step']:.1f} s of "
               f"bracketing. Estimate: AQS runs {est['aqs'] / 60:.0f} min, contact laws {est['laws'] / 60:.0f} min, "
               f"Fig. 3 scan {est['fig3'] / 60:.1f} min, dynamics (upper bound) {est['dynamics'] / 60:.0f} min: "
-              f"**about {est['total'] / 3600:.1f} h** in total (the help text, from an idle machine: "
-              f"{FULL_TIME_ESTIMATE}). The dense spectra dominate; on a shared machine they slow down most.", ""]
+              f"**about {est['total'] / 3600:.1f} h** in total (the help text says {FULL_TIME_ESTIMATE}). The "
+              "bracketing of the many events of an N = 500 run and the dense spectra dominate; the pipeline runs "
+              "BLAS on one thread (see single_threaded_blas), without which a shared machine makes each dense "
+              "spectrum 20-40 times slower.", ""]
     elif preset.name == "full":
         L += [f"This is the full run: {prog.elapsed() / 3600:.2f} h.", ""]
     else:
