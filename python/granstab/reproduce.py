@@ -1005,7 +1005,10 @@ def compute(preset: Preset, out: str, prog: Progress, from_existing: bool = Fals
         if not from_existing:
             return True
         if name.startswith("aqs"):
-            return not _aqs_finished(outs[name][0])
+            if _aqs_finished(outs[name][0]):
+                prog.say(f"{name}: using the finished run file")
+                return False
+            return True                    # missing, or resumed from its last checkpoint
         missing = [p for p in outs[name] if not os.path.exists(p)]
         if name == "dynamics" and not missing:
             with _h5().File(outs[name][0], "r") as f:
