@@ -201,56 +201,13 @@ class Progress:
 
 
 # ============================================================== BLAS threads
-class single_threaded_blas:
-    """Context manager: the OpenBLAS libraries loaded by numpy and scipy run on
-    one thread inside it (restored on exit). Dense spectra are then both
-    deterministic and far faster on a shared machine (measured: 1.7 s instead
-    of 37-62 s for a 1500 x 1500 eigenvalue problem with three other jobs on 2
-    cores, whose BLAS threads otherwise spin against each other). A no-op
-    where no OpenBLAS with a thread-count API is found."""
-
-    NAMES = (("openblas_set_num_threads", "openblas_get_num_threads"),
-             ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
-             ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"))
-
-    def __init__(self):
-        self.libs = []
-
-    def _find(self):
-        import ctypes
-        import scipy.linalg  # noqa: F401  (loads scipy's BLAS)
-        try:
-            with open("/proc/self/maps") as fh:
-                paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.split()[-1].startswith("/")})
-        except OSError:
-            return []
-        out = []
-        for path in paths:
-            try:
-                lib = ctypes.CDLL(path)
-            except OSError:
-                continue
-            for set_name, get_name in self.NAMES:
-                if hasattr(lib, set_name) and hasattr(lib, get_name):
-                    out.append((getattr(lib, set_name), getattr(lib, get_name)))
-                    break
-        return out
-
-    def __enter__(self):
-        for set_fn, get_fn in self._find():
-            try:
-                before = int(get_fn())
-                set_fn(1)
-                self.libs.append((set_fn, before))
-            except Exception:  # noqa: BLE001 - a foreign BLAS: leave it alone
-                continue
-        return self
-
-    def __exit__(self, *exc):
-        for set_fn, before in self.libs:
-            set_fn(before)
-        self.libs = []
-        return False
+def single_threaded_blas():
+    """Context manager: numpy's and scipy's BLAS on one thread inside it
+    (threadpoolctl; restored on exit). Dense spectra are then the same bits
+    on every run, and a shared 2-core machine does not make BLAS threads spin
+    against each other (37-62 s instead of 1.7 s per N = 500 spectrum)."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 # ============================================================== small helpers
