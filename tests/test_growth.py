@@ -445,3 +445,26 @@ def test_contact_margins(sheared64):
     dq[j, 2] = -1.01 * m["min_slip"] * np.sign(c["tau"][k]) / 2
     p.displace(dq)
     assert p.contact_table()["sliding"][k]
+
+
+def test_ready_made_scenes_of_section_viii():
+    """The §VIII scenes: the harmonic model with the smooth law has complex
+    pairs after some shear; the same packing under the abrupt law has none."""
+    smooth = gs.Model.scene("harmonic", mu=10.0)
+    abrupt = gs.Model.scene("harmonic-abrupt", mu=10.0)
+    assert (smooth.normal, smooth.tangential, smooth.tangential_stiffness) == ("harmonic", "smooth", "constant")
+    assert abrupt.tangential == "abrupt" and gs.Model.scene("paper") == gs.Model(mu=10.0)
+    with pytest.raises(ValueError, match="scene"):
+        gs.Model.scene("nope")
+    from granstab import spectrum as S
+    p = gs.random_packing(32, phi=0.86, seed=2, model=smooth)
+    found = False
+    for _ in range(40):
+        p.shear(2e-4)
+        p.relax("fire", tol=1e-13)
+        if S.dense_spectrum(p).pairs().size:
+            found = True
+            break
+    assert found, "the harmonic smooth scene should develop a complex pair"
+    q = p.with_model(abrupt, keep_history=True)
+    assert S.dense_spectrum(q).pairs().size == 0

@@ -75,3 +75,21 @@ class Model:
     def frictionless(self) -> "Model":
         """The same scene with friction switched off (for preparation, SPEC §6)."""
         return Model(self.normal, "none", 0.0, self.kn, self.kt, self.I0, self.tangential_stiffness, self.truncate_history)
+
+    @classmethod
+    def scene(cls, name: str, mu: float = 10.0) -> "Model":
+        """Ready-made contact models (paper §IV, §VIII):
+        "paper": Hertz + Mindlin + the smooth law (complex pairs);
+        "harmonic": harmonic normal + constant k_t + the smooth law (complex
+            pairs still appear, §VIII);
+        "harmonic-abrupt": the same with the abrupt Coulomb cap (no complex
+            pairs, §VIII). Hertz + Mindlin with the abrupt cap is not pair-free."""
+        laws = {
+            "paper": dict(normal="hertz", tangential="smooth", tangential_stiffness="mindlin"),
+            "harmonic": dict(normal="harmonic", tangential="smooth", tangential_stiffness="constant"),
+            "harmonic-abrupt": dict(normal="harmonic", tangential="abrupt", tangential_stiffness="constant"),
+        }
+        if name not in laws:
+            raise ValueError(f"scene: unknown {name!r}; expected one of {sorted(laws)}")
+        return cls(mu=mu, **laws[name])
+
