@@ -18,14 +18,14 @@ from .model import Model
 from .prepare import random_packing
 
 
-def complex_pairs(packing, rel_tol: float = 1e-9):
+def complex_pairs(packing):
     """Number of complex-conjugate pairs of D and the largest growth rate
-    omega_i = Im sqrt(lambda) (dense eigenvalues: small packings only)."""
-    lam = np.linalg.eigvals(packing.dynamical_matrix().toarray())
-    scale = np.abs(lam).max()
-    cplx = lam[lam.imag > rel_tol * scale]
-    growth = float(np.max(np.abs(np.sqrt(cplx.astype(complex)).imag))) if cplx.size else 0.0
-    return int(cplx.size), growth
+    omega_i = Im sqrt(lambda) (dense eigenvalues, granstab.spectrum's
+    threshold: small packings only)."""
+    from .spectrum import dense_spectrum
+    s = dense_spectrum(packing)
+    rates = s.growth_rates()
+    return int(rates.size), float(rates.max()) if rates.size else 0.0
 
 
 def run(args) -> int:
