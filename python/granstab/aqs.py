@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from .model import Model
 from .newton import mass_diagonal
+from .spectrum import dynamical_norm1 as _norm1, force_scale as _force_scale
 from .storage import RunFile, packing_from_state, packing_state
 from .tracking import PairTracker, fit_square_root, growth_rate, pair_overlap
 
@@ -85,9 +86,6 @@ class Census:
     seconds_spectrum: float = 0.0
 
 
-def _force_scale(p) -> float:
-    fn = p.contact_table()["fn"]
-    return float(np.median(fn)) if fn.size else 1.0
 
 
 def take_census(p, proto: Protocol, tracked=()) -> Census:
@@ -120,9 +118,6 @@ def take_census(p, proto: Protocol, tracked=()) -> Census:
     t2 = time.perf_counter()
     return Census(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1)
 
-
-def _norm1(k, mdiag) -> float:
-    return float((abs(k).T @ (1.0 / mdiag)).max()) if k.nnz else 0.0
 
 
 def _dedupe(lams, thr):

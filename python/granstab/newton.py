@@ -41,10 +41,7 @@ class NewtonReport:
     reason: str
 
 
-def mass_diagonal(packing) -> np.ndarray:
-    """Diagonal of M in particle order: (m, m, I0 m) per particle (SPEC §4)."""
-    m = packing.masses
-    return np.column_stack([m, m, packing.model.I0 * m]).ravel()
+from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, SPEC §4
 
 
 def _default_factorize(a):

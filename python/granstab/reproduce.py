@@ -236,14 +236,7 @@ def _complex_threshold_dense(lam) -> float:
     return 1e-9 * max(float(np.abs(lam).max()) if lam.size else 1.0, 1e-300)
 
 
-def _norm1(K, mdiag) -> float:
-    return float((abs(K).T @ (1.0 / mdiag)).max()) if K.nnz else 0.0
 
-
-def _force_scale(p) -> float:
-    fn = p.contact_table()["fn"]
-    fn = fn[fn > 0]
-    return float(np.median(fn)) if fn.size else 1.0
 
 
 def _orth(a: np.ndarray) -> np.ndarray:
@@ -455,7 +448,7 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
         gam.append(p.gamma)
         vals.append(res.eigenvalues)
         vecs.append(res.vectors)
-        thrs.append(spec.complex_threshold(_norm1(K, m), p.max_force(), _force_scale(p)))
+        thrs.append(spec.complex_threshold(spec.dynamical_norm1(K, m), p.max_force(), spec.force_scale(p)))
     gam = np.array(gam)
     # start in the middle of the life: the complex eigenvalue nearest the tracked one
     imid = int(np.argmin(np.abs(gam - 0.5 * (g1 + g2))))

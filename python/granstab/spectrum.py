@@ -132,10 +132,21 @@ def _is_packing(obj) -> bool:
     return isinstance(obj, Packing)
 
 
-def _force_scale(packing) -> float:
+def force_scale(packing) -> float:
+    """Typical contact force (median |F_n| of touching contacts): the scale a
+    residual force is measured against in complex_threshold."""
     fn = packing.contact_table()["fn"]
     fn = fn[fn > 0]
     return float(np.median(fn)) if fn.size else 1.0
+
+
+_force_scale = force_scale
+
+
+def dynamical_norm1(K, mass_diagonal) -> float:
+    """||M^-1 K||_1 (largest column sum), the cheap norm of D used for the
+    complex-pair threshold of partial spectra."""
+    return float((abs(K).T @ (1.0 / np.asarray(mass_diagonal))).max()) if K.nnz else 0.0
 
 
 # --------------------------------------------------------------- the reduction
