@@ -21,7 +21,8 @@ import numpy as np
 import scipy.linalg as sla
 
 import granstab as gs
-from granstab.aqs import Protocol, bracket_event, take_census
+from granstab.aqs import Protocol, take_census
+from granstab.bracketing import bracket_event
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -103,7 +104,7 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
     p = prepared(n, mu)
     proto = Protocol(dgamma=coarse, gamma_max=1.0, spectrum="dense" if n <= 2000 else "shift-invert")
     relax = lambda q: q.relax("fire", tol=5e-14)
-    from granstab.aqs import _probe
+    from granstab.bracketing import _probe
     from granstab.tracking import PairTracker
     tr = PairTracker()
     c = take_census(p, proto)
@@ -117,7 +118,7 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
         if m.born:
             idx = m.born[0]
             t = time.perf_counter()
-            lo, hi, probes, _ = bracket_event(before, p.gamma, proto, relax, c.pairs[idx], c.vectors[idx], birth=True)
+            lo, hi, probes, _ = bracket_event(before, p.gamma, proto.bracket_precision, relax, c.pairs[idx], c.vectors[idx], birth=True)
             t_bracket = time.perf_counter() - t
             gc = 0.5 * (lo + hi)
             # uniform fine steps over the same coarse step

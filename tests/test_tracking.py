@@ -5,7 +5,7 @@ families with known collisions (the two-degree-of-freedom model of paper
 import numpy as np
 import pytest
 
-from granstab.aqs import Probe, bisect_event
+from granstab.bracketing import Probe, bisect_event
 from granstab.tracking import PairTracker, fit_square_root, pair_overlap
 
 RNG = np.random.default_rng(7)

@@ -835,10 +835,10 @@ def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
     """Per-step costs at the full run's N, for its time estimate: a prepared
     packing, two AQS steps (relaxation), one dense spectrum, one inverse-
     iteration eigenvector (the census does one per pair), one bracketing probe
-    (aqs._probe: a sparse LU and a few solves), one eigs_near, and 2 x 100 time
+    (bracketing._probe: a sparse LU and a few solves), one eigs_near, and 2 x 100 time
     units of dynamics (full and sparse contact records)."""
     from . import spectrum as spec
-    from .aqs import _probe
+    from .bracketing import _probe
     from .dynamics import follow, kick, kick_direction
     from .newton import mass_diagonal
     from .prepare import random_packing
