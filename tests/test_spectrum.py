@@ -299,7 +299,7 @@ def test_slice_spectrum_reports_a_missing_eigenvalue(sheared64, monkeypatch):
         lam, end, mism = real_merge(*args, **kwargs)
         return lam[1:], end, mism
 
-    monkeypatch.setattr(S, "_merge", lossy)
+    monkeypatch.setattr(S.slicing, "_merge", lossy)
     with pytest.warns(S.SliceIncompleteWarning, match="found"):
         spec = S.slice_spectrum(sheared64, k=20)
     assert not spec.complete and spec.band != (-np.inf, np.inf)
@@ -345,7 +345,7 @@ def test_large_problems_use_faer_and_agree(monkeypatch, sheared64):
     must be the same as with SuperLU."""
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
-    monkeypatch.setattr(S, "FAER_FROM", 1)
+    monkeypatch.setattr(S.factor, "FAER_FROM", 1)
     assert S.default_factorize(10) is not S.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)

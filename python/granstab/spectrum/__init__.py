@@ -1,0 +1,46 @@
+"""Spectrum of the stability matrix D = M^-1 K (docs/physics.md; paper §III, §V.B).
+
+D is real and, with friction, non-symmetric: its eigenvalues lambda are real or
+come in complex-conjugate pairs, and a pair lambda_r +- i lambda_i is an
+oscillatory instability growing at omega_i = Im sqrt(lambda).
+
+One entry point, `census(packing, band=None, near=None, k=None)`, answers
+every question granstab asks of the spectrum (the whole of it, the k lowest,
+the k nearest a shift, or a band of Re lambda) and says whether the answer is
+complete. It works on one `StabilityProblem`: the reduced problem (degrees of
+freedom whose row and column of K are both empty, rattlers and the free spins
+of a frictionless scene, are exact zero modes and are dropped), its symmetric
+scaling A = M^-1/2 K M^-1/2 = M^1/2 D M^-1/2 (the same eigenvalues; right
+vectors u = M^-1/2 w; A is symmetric when K is), a bound of ||D||, the exact
+null vectors of the two translations, and the complex-pair threshold, each
+computed once.
+
+Modules (one job each):
+  problem    the reduced, scaled problem (StabilityProblem)
+  threshold  the complex-pair threshold
+  dense      LAPACK eigenvalues of the whole reduced D (small N)
+  factor     sparse LU of K - sigma M and the shift-invert operator
+  krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
+  slicing    spectrum slicing: every eigenvalue in a band of Re lambda
+  census     the entry point
+  vectors    normalization and the paper's scalar product
+"""
+
+from .census import Census, census
+from .checks import _count, _real
+from .dense import dense_spectrum
+from .factor import (FAER_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
+                     superlu_pivoting)
+from .krylov import EigenPair, NearResult, eigenvector, eigs_near
+from .problem import (ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector,
+                      reduce_problem)
+from .result import Spectrum
+from .slicing import ALPHA, GAMMA, SliceIncompleteWarning, _merge, slice_spectrum
+from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold
+from .vectors import overlap, scalar_product
+
+__all__ = ["census", "Census", "StabilityProblem", "Spectrum", "complex_threshold", "dense_spectrum", "eigs_near",
+           "eigenvector", "slice_spectrum", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
+           "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
+           "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",
+           "SINGULAR_NUDGE", "REFINE_ABOVE", "FAER_FROM", "ALPHA", "GAMMA", "_count", "_real", "_merge"]

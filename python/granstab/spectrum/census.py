@@ -1,0 +1,257 @@
+"""census: the one entry point to the spectrum of D.
+
+    census(packing)                    every eigenvalue
+    census(packing, k=20)              the 20 lowest by Re lambda, exact zero modes aside
+    census(packing, near=0.3, k=50)    the 50 nearest 0.3
+    census(packing, band=(0.1, 0.2))   every eigenvalue with 0.1 <= Re lambda <= 0.2
+
+The result says which of them are complex pairs (Im lambda above the state's
+threshold) and whether the list is complete: `complete` is True only where
+no member of the requested set can be missing (dense LAPACK always; slicing
+when the trusted discs of its shifts cover the request and the counts
+agree; shift-invert when the k nearest lie inside the disc the solver
+certifies). The exact zeros (dropped DOFs, deflated translations) are known
+without solving and are part of the spectrum where a request includes them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .checks import _count, _real
+from .dense import dense_eigenvalues
+from .krylov import eigenvector
+from .problem import StabilityProblem
+from .result import _sorted
+from .slicing import SliceIncompleteWarning, slice_spectrum, solve_slice
+
+METHODS = ("auto", "dense", "slicing", "shift-invert")
+#: reduced dimension up to which "auto" answers every request by dense LAPACK
+#: (it is exact and, at these sizes, not slower than many shift-invert solves).
+DENSE_UP_TO = 3000
+#: reduced dimension above which dense LAPACK is refused (memory and hours).
+DENSE_LIMIT = 40_000
+#: relative accuracy asked of the iterative solvers (it enters the threshold).
+ITERATIVE_TOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Census:
+    """What census() found.
+
+    eigenvalues: the requested eigenvalues of D, sorted by (Re, Im);
+    pairs: the member with Im > threshold of each complex pair, sorted by Re;
+    vectors: their right eigenvectors (3N x len(pairs), unit 2-norm) when asked for;
+    complete: True only where nothing in the requested set can be missing;
+    method: the solver used; request: what was asked; timings: seconds per phase;
+    problem: the StabilityProblem solved (reduction, norm, threshold inputs)."""
+
+    eigenvalues: np.ndarray
+    threshold: float
+    complete: bool
+    method: str
+    request: dict
+    problem: StabilityProblem
+    vectors: np.ndarray | None = None
+    timings: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+    @property
+    def pairs(self) -> np.ndarray:
+        lam = self.eigenvalues
+        c = lam[lam.imag > self.threshold]
+        return c[np.lexsort((c.imag, c.real))]
+
+    @property
+    def growth_rates(self) -> np.ndarray:
+        """omega_i = Im sqrt(lambda) of each pair (the order of `pairs`)."""
+        return growth_rate(self.pairs)
+
+    def __len__(self) -> int:
+        return int(self.eigenvalues.size)
+
+
+def growth_rate(lam):
+    """omega_i = Im sqrt(lambda): the growth rate of the mode of a pair lambda
+    (paper §III.B); 0 for a real lambda >= 0."""
+    return np.sqrt(np.asarray(lam, dtype=complex)).imag
+
+
+def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool = False,
+           per_shift: int | None = None, tol: float = ITERATIVE_TOL, seed: int = 0) -> Census:
+    """Eigenvalues of D = M^-1 K of `packing` (a packing, a StabilityProblem or
+    (K, mass_diagonal)): the whole spectrum (no band, near or k), the k lowest
+    by Re lambda with the exact zero modes aside (k alone), the k nearest the
+    real shift `near` (near and k), or every eigenvalue with Re lambda in
+    `band` = (lo, hi).
+
+    method: "auto" (dense LAPACK up to DENSE_UP_TO reduced DOFs, else the
+    sparse methods), "dense", "slicing" (shift-invert at many real shifts,
+    for the whole spectrum, a band or the k lowest) or "shift-invert" (one
+    shift, for near and k). vectors: also the right eigenvectors of the pairs
+    (inverse iteration, one complex LU per pair). per_shift: eigenvalues per
+    shift of the slicing (default: its own choice). tol: relative accuracy of
+    the iterative solvers. Returns a Census."""
+    mode = _check_request(band, near, k, method)
+    t0 = time.perf_counter()
+    prob = StabilityProblem.of(packing, name="packing")
+    t1 = time.perf_counter()
+    if per_shift is not None:
+        per_shift = _count("per_shift", per_shift, 2)
+    if mode == "near":
+        near = _real("near", near)
+    if k is not None and k > prob.n_full:
+        raise ValueError(f"k: {k} exceeds the number of eigenvalues ({prob.n_full} degrees of freedom)")
+    use = _choose(prob, mode, k, method)
+    tol = _real("tol", tol)
+    if not 0 < tol < 1:
+        raise ValueError(f"tol: must be in (0, 1), got {tol}")
+    if use == "dense":
+        lam, complete, info, accuracy = _dense(prob, mode, band, near, k), True, {}, 0.0
+    elif use == "shift-invert":
+        lam, complete, info = _nearest(prob, near, k, tol, seed)
+        accuracy = tol
+    else:
+        lam, complete, info = _sliced(prob, mode, band, k, per_shift, tol, seed)
+        accuracy = tol
+    t2 = time.perf_counter()
+    thr = prob.threshold(accuracy=accuracy)
+    request = dict(band=None if band is None else (float(band[0]), float(band[1])), near=near, k=k)
+    out = Census(_sorted(lam), thr, bool(complete), use, request, prob, None, {}, info)
+    vec = pair_vectors(prob, out.pairs) if vectors else None
+    t3 = time.perf_counter()
+    timings = dict(problem=t1 - t0, eigenvalues=t2 - t1, vectors=t3 - t2, total=t3 - t0)
+    return Census(out.eigenvalues, thr, out.complete, use, request, prob, vec, timings, info)
+
+
+def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
+    """Right eigenvectors (3N x len(pairs)) of the given eigenvalues of D."""
+    cols = [eigenvector(prob, lam, left=False).right for lam in np.asarray(pairs, complex)]
+    return np.column_stack(cols) if cols else np.zeros((prob.n_full, 0), complex)
+
+
+# ------------------------------------------------------------ the request
+def _check_request(band, near, k, method) -> str:
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+    if k is not None:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+            raise ValueError(f"k: expected a positive integer, got {k!r}")
+    if band is not None:
+        if near is not None or k is not None:
+            raise ValueError("band: cannot be combined with near or k (a band asks for every eigenvalue in it)")
+        try:
+            lo, hi = float(band[0]), float(band[1])
+            if len(band) != 2:
+                raise ValueError
+        except (TypeError, ValueError, IndexError):
+            raise ValueError(f"band: expected (lo, hi), got {band!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"band: expected finite lo < hi, got {band!r}")
+        return "band"
+    if near is not None:
+        if k is None:
+            raise ValueError("near: needs k (the number of eigenvalues nearest the shift)")
+        return "near"
+    return "lowest" if k is not None else "whole"
+
+
+def _choose(prob: StabilityProblem, mode: str, k, method: str) -> str:
+    n = prob.n_reduced
+    if method == "dense" and n > DENSE_LIMIT:
+        raise ValueError(f"method: 'dense' refused for {n} reduced degrees of freedom (more than {DENSE_LIMIT}); "
+                         "use 'slicing' or 'shift-invert'")
+    if method == "shift-invert" and mode != "near":
+        raise ValueError("method: 'shift-invert' answers near + k only; use 'slicing' for a band, "
+                         "the k lowest or the whole spectrum")
+    if method == "slicing" and mode == "near":
+        raise ValueError("method: 'slicing' does not answer near + k; use 'shift-invert'")
+    if method != "auto":
+        return method
+    if n <= DENSE_UP_TO or n < 8:
+        return "dense"
+    return "shift-invert" if mode == "near" else "slicing"
+
+
+# -------------------------------------------------------------- dense
+def _dense(prob: StabilityProblem, mode: str, band, near, k) -> np.ndarray:
+    lam = dense_eigenvalues(prob)
+    zeros = np.zeros(prob.reduced.zero_modes, complex)
+    if mode == "lowest":
+        lam = _sorted(_without_translations(prob, lam))[:k]
+        return lam
+    lam = np.concatenate([lam, zeros])
+    if mode == "band":
+        return lam[(lam.real >= band[0]) & (lam.real <= band[1])]
+    if mode == "near":
+        order = np.lexsort((lam.imag, lam.real, np.abs(lam - near)))
+        return lam[order[:k]]
+    return lam
+
+
+def _without_translations(prob: StabilityProblem, lam: np.ndarray) -> np.ndarray:
+    """Drop the eigenvalues of the t deflatable translations (the t nearest 0:
+    they are exact zeros of A, computed to rounding)."""
+    t = prob.translations.shape[1]
+    if t == 0:
+        return lam
+    return np.delete(lam, np.argsort(np.abs(lam), kind="stable")[:t])
+
+
+# ------------------------------------------------------------ iterative
+def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int):
+    """The k nearest `near`: one slice; complete when the k-th nearest lies
+    inside the certified disc (else the slice is redone with more vectors)."""
+    exact = np.zeros(prob.exact_zeros, complex)
+    nev = min(k + max(4, k // 4), prob.n_free - 3)
+    if nev < 1:
+        raise ValueError(f"k: the reduced problem has only {prob.n_free} free degrees of freedom; use method='dense'")
+    for attempt in range(3):
+        s, _ = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt)
+        lam = np.concatenate([s.lam, exact])
+        d = np.abs(lam - s.sigma)
+        order = np.lexsort((lam.imag, lam.real, d))[:k]
+        inside = d[order] < s.radius
+        if order.size == k and inside.all():
+            return lam[order], True, dict(sigma=s.sigma, radius=s.radius, solves=s.solves, attempts=attempt + 1)
+        if nev >= prob.n_free - 3:
+            break
+        nev = min(2 * nev, prob.n_free - 3)
+    return lam[order], False, dict(sigma=s.sigma, radius=s.radius, solves=s.solves, attempts=attempt + 1)
+
+
+def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, seed: int):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SliceIncompleteWarning)   # reported through `complete`
+        if mode != "lowest":
+            s = slice_spectrum(prob, band=band, k=per_shift, tol=tol, seed=seed)
+            return s.eigenvalues, s.complete, s.info
+        return _lowest_by_slicing(prob, k, per_shift, tol, seed)
+
+
+def _lowest_by_slicing(prob: StabilityProblem, k: int, per_shift, tol: float, seed: int):
+    """The k lowest by Re lambda, exact zeros aside: slice bands [lo, hi),
+    each next band as wide again as the last, until k are found."""
+    lo = min(prob.gershgorin[0], -1e-8 * prob.norm)
+    width = max(prob.norm * k / max(prob.n_free, 1), 1e-12)
+    found, complete, info = [], True, {"bands": []}
+    hi = max(lo + width, 0.0) + width
+    while True:
+        s = slice_spectrum(prob, band=(lo, hi), k=per_shift, tol=tol, seed=seed + len(info["bands"]))
+        lam = s.eigenvalues
+        lam = lam[lam != 0] if prob.exact_zeros else lam      # exact zeros are appended as 0.0
+        lam = lam[lam.real < hi] if hi < prob.gershgorin[1] else lam
+        found.append(lam)
+        complete &= s.complete
+        info["bands"].append((lo, hi))
+        total = sum(a.size for a in found)
+        if total >= k or hi >= prob.gershgorin[1]:
+            break
+        lo, hi = hi, hi + 2.0 * (hi - lo)
+    lam = _sorted(np.concatenate(found))[:k]
+    return lam, complete and lam.size == k, info

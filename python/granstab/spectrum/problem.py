@@ -1,0 +1,181 @@
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import scipy.sparse as sp
+
+from .checks import _check_problem, _real
+from .threshold import SAFETY, complex_threshold
+
+
+def mass_vector(packing) -> np.ndarray:
+    """Diagonal of M in the particle-interleaved order: (m_i, m_i, I0 m_i) (docs/physics.md)."""
+    m = packing.masses
+    return np.column_stack([m, m, packing.model.I0 * m]).ravel()
+
+
+def _is_packing(obj) -> bool:
+    """A packing-like object (duck-typed, so this package never imports packing)."""
+    return hasattr(obj, "stiffness_matrix") and hasattr(obj, "masses") and hasattr(obj, "max_force")
+
+
+def force_scale(packing) -> float:
+    """Typical contact force (median |F_n| of touching contacts): the scale a
+    residual force is measured against in complex_threshold."""
+    fn = packing.contact_table()["fn"]
+    fn = fn[fn > 0]
+    return float(np.median(fn)) if fn.size else 1.0
+
+
+_force_scale = force_scale
+
+
+def dynamical_norm1(K, mass_diagonal) -> float:
+    """||M^-1 K||_1 (largest column sum), the cheap norm of D used for the
+    complex-pair threshold of partial spectra."""
+    return float((abs(K).T @ (1.0 / np.asarray(mass_diagonal))).max()) if K.nnz else 0.0
+
+
+# --------------------------------------------------------------- the reduction
+class ReducedProblem(NamedTuple):
+    K: sp.csr_matrix          # K restricted to the kept DOFs
+    mass: np.ndarray          # M diagonal of the kept DOFs
+    kept: np.ndarray          # indices (into 3N) of the kept DOFs
+    zero_modes: int           # number of DOFs dropped (each an exact zero mode)
+
+
+def reduce_problem(K, mass_diagonal) -> ReducedProblem:
+    """Drop every DOF whose row and column of K are both empty (no nonzero
+    entry): rattlers and frictionless rotations. Each such DOF j is an exact
+    eigenvector e_j of D with eigenvalue 0, decoupled from the rest, so the
+    spectrum of D is that of the reduced D plus `zero_modes` zeros.
+    Returns (K_reduced, mass_reduced, kept, zero_modes)."""
+    K, m = _check_problem(K, mass_diagonal)
+    K = K.copy()
+    K.eliminate_zeros()
+    n = K.shape[0]
+    rows = np.diff(K.indptr) > 0
+    cols = np.bincount(K.indices, minlength=n) > 0
+    keep = rows | cols
+    kept = np.flatnonzero(keep)
+    Kr = K[kept][:, kept].tocsr() if kept.size < n else K
+    return ReducedProblem(Kr, m[kept], kept, int(n - kept.size))
+
+
+def _scaled(red: ReducedProblem):
+    """A = S K S with S = M^-1/2 (sparse), and s = diag(S)."""
+    s = 1.0 / np.sqrt(red.mass)
+    A = sp.diags(s) @ red.K @ sp.diags(s)
+    return A.tocsr(), s
+
+
+def _bounds(A: sp.csr_matrix):
+    """(2-norm bound sqrt(||A||_1 ||A||_inf), Gershgorin interval of Re lambda)."""
+    absA = abs(A)
+    rows = np.asarray(absA.sum(axis=1)).ravel()
+    cols = np.asarray(absA.sum(axis=0)).ravel()
+    d = A.diagonal()
+    radius = rows - np.abs(d)
+    norm = math.sqrt(float(rows.max()) * float(cols.max())) if A.nnz else 0.0
+    if A.shape[0] == 0:
+        return norm, 0.0, 0.0
+    return norm, float(np.min(d - radius)), float(np.max(d + radius))
+
+
+def _translations(red: ReducedProblem, n_full: int) -> np.ndarray:
+    """Orthonormal null vectors of A from the uniform translations (x and y
+    columns of the particle-interleaved order), kept only when K annihilates
+    them from both sides (to rounding). Shape (n_reduced, t), t <= 2."""
+    if n_full % 3 or red.K.shape[0] == 0:
+        return np.zeros((red.K.shape[0], 0))
+    scale = float(abs(red.K).sum(axis=1).max()) or 1.0
+    out = []
+    for a in (0, 1):
+        t = (red.kept % 3 == a).astype(float)
+        if not t.any():
+            continue
+        if (np.abs(red.K @ t).max() <= 1e-10 * scale and np.abs(red.K.T @ t).max() <= 1e-10 * scale):
+            w = np.sqrt(red.mass) * t
+            out.append(w / np.linalg.norm(w))
+    return np.column_stack(out) if out else np.zeros((red.K.shape[0], 0))
+
+
+# ------------------------------------------------------------ the problem
+@dataclass(frozen=True, eq=False)
+class StabilityProblem:
+    """D = M^-1 K of one state, prepared once for every eigen-solve of it:
+    the reduced problem, its scaling A = S K_r S (S = M_r^-1/2), a bound of
+    ||D||_2 and the Gershgorin interval of Re lambda (both from A), the
+    translation null vectors, and what the complex-pair threshold needs (the
+    state's residual force and typical contact force).
+
+    Build it with `StabilityProblem.of(packing)` or `.of((K, mass_diagonal))`;
+    every solver of this package accepts one in place of a packing."""
+
+    K: sp.csr_matrix              # the full 3N x 3N stiffness matrix
+    mass: np.ndarray              # diag M, full
+    reduced: ReducedProblem
+    A: sp.csr_matrix              # the scaled reduced matrix, similar to the reduced D
+    scale: np.ndarray             # diag S
+    norm: float                   # sqrt(||A||_1 ||A||_inf) >= ||D||_2 (similarity aside)
+    gershgorin: tuple             # (lo, hi) containing Re lambda of every eigenvalue
+    translations: np.ndarray      # (n_reduced, t) orthonormal null vectors of A, t <= 2
+    max_force: float = 0.0        # max_i |f_i| of the state (0: ignore)
+    force_scale: float | None = None   # median contact force (required when max_force > 0)
+
+    @classmethod
+    def of(cls, source, mass_diagonal=None, *, max_force: float | None = None,
+           force_scale: float | None = None, name: str = "source") -> "StabilityProblem":
+        """From a StabilityProblem (returned as is), a packing, a pair
+        (K, mass_diagonal) or K with mass_diagonal. `name` is the caller's
+        name of `source`, for the error message."""
+        if isinstance(source, StabilityProblem):
+            if mass_diagonal is not None:
+                raise ValueError("mass_diagonal: must be None when a StabilityProblem is given")
+            return source
+        if _is_packing(source):
+            if mass_diagonal is not None:
+                raise ValueError("mass_diagonal: must be None when a packing is given")
+            K, m = source.stiffness_matrix(), mass_vector(source)
+            max_force = source.max_force() if max_force is None else max_force
+            force_scale = _force_scale(source) if force_scale is None else force_scale
+        elif mass_diagonal is None:
+            try:
+                K, m = source
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal)") from None
+        else:
+            K, m = source, mass_diagonal
+        K, m = _check_problem(K, m)
+        max_force = 0.0 if max_force is None else _real("max_force", max_force)
+        red = reduce_problem(K, m)
+        A, s = _scaled(red)
+        norm, lo, hi = _bounds(A)
+        W = _translations(red, K.shape[0])
+        return cls(K, m, red, A, s, norm, (lo, hi), W, max_force, force_scale)
+
+    @property
+    def n_full(self) -> int:
+        return int(self.K.shape[0])
+
+    @property
+    def n_reduced(self) -> int:
+        return int(self.reduced.K.shape[0])
+
+    @property
+    def n_free(self) -> int:
+        """Dimension left once the translations are deflated."""
+        return self.n_reduced - int(self.translations.shape[1])
+
+    @property
+    def exact_zeros(self) -> int:
+        """Zero eigenvalues known exactly: dropped DOFs and deflated translations."""
+        return int(self.reduced.zero_modes + self.translations.shape[1])
+
+    def threshold(self, accuracy: float = 0.0, safety: float = SAFETY) -> float:
+        """The complex-pair threshold of this state for a solver of relative
+        eigenvalue accuracy `accuracy` (threshold.complex_threshold)."""
+        return complex_threshold(self.norm, self.max_force, self.force_scale, accuracy=accuracy, safety=safety)

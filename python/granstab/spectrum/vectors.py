@@ -1,0 +1,60 @@
+from __future__ import annotations
+
+import numpy as np
+
+from .problem import ReducedProblem
+
+def _normalize_columns(U: np.ndarray) -> np.ndarray:
+    """Unit 2-norm, phase: the largest-magnitude entry real and positive."""
+    U = np.asarray(U, dtype=complex)
+    single = U.ndim == 1
+    U = U[:, None] if single else U
+    idx = np.argmax(np.abs(U), axis=0)
+    ph = U[idx, np.arange(U.shape[1])]
+    ph = np.where(np.abs(ph) > 0, ph / np.abs(ph), 1.0)
+    U = U / ph
+    U = U / np.linalg.norm(U, axis=0)
+    return U[:, 0] if single else U
+
+
+def _full(red: ReducedProblem, n_full: int, W_red: np.ndarray) -> np.ndarray:
+    """Reduced vectors (scaled space) -> unit vectors of D in the full 3N space."""
+    U = np.zeros((n_full,) + W_red.shape[1:], dtype=complex)
+    s = 1.0 / np.sqrt(red.mass)
+    U[red.kept] = (s[:, None] * W_red) if W_red.ndim == 2 else s * W_red
+    return _normalize_columns(U)
+
+
+# ---------------------------------------------------------------- products
+def _vector(name: str, v) -> np.ndarray:
+    v = np.asarray(v)
+    if v.ndim != 1:
+        raise ValueError(f"{name}: expected a 1-D vector, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: contains NaN or infinite entries")
+    return v.astype(complex)
+
+
+def scalar_product(u, v) -> float:
+    """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, SPEC §6, paper
+    §V.B) of unit vectors (divided by |u| |v|, so any normalization gives the
+    same). For the two members of a complex pair (u and conj u) it is 1; it
+    tends to 1 as two real modes approach their collision at gamma_c."""
+    u, v = _vector("u", u), _vector("v", v)
+    if u.shape != v.shape:
+        raise ValueError(f"scalar_product: u and v have different shapes {u.shape} and {v.shape}")
+    den = np.linalg.norm(u) * np.linalg.norm(v)
+    if den == 0:
+        raise ValueError("scalar_product: zero vector")
+    return float(abs(np.sum(u * v)) / den)
+
+
+def overlap(u, v) -> float:
+    """|u^H v| / (|u| |v|): the Hermitian overlap, to follow one mode from strain to strain."""
+    u, v = _vector("u", u), _vector("v", v)
+    if u.shape != v.shape:
+        raise ValueError(f"overlap: u and v have different shapes {u.shape} and {v.shape}")
+    den = np.linalg.norm(u) * np.linalg.norm(v)
+    if den == 0:
+        raise ValueError("overlap: zero vector")
+    return float(abs(np.vdot(u, v)) / den)
