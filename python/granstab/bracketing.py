@@ -1,23 +1,84 @@
 """Bracketing of the birth or death of a complex pair inside one AQS step
 (paper §III.C, §V.B).
 
-From the saved state before the step, the strain where the pair appears or
-disappears is located by probes, each one AQS sub-step from a relaxed state
-at a lower strain, followed by the pair's two eigenvalues (`probe`). The
-probes on both sides of gamma_c sample |lambda_1 - lambda_2|, to which the
-square-root law is fitted (`summarize_event`).
+The function. For a strain g in the step (g0, g1], the probe state q(g) is
+one AQS sub-step from the saved state `before` (strain g0) to g, relaxed:
+q(g1) is the main run's state after the step and q(g0) is `before`. On q(g)
+the colliding pair spans a two-dimensional invariant subspace of D (a
+complex pair's Re u, Im u; the two colliding real modes), well conditioned
+even where the eigenvectors are not; its 2 x 2 Rayleigh-Ritz matrix h gives
+the signed squared gap
+
+    Delta(g) = (lambda_1 - lambda_2)^2 = (h11 - h22)^2 + 4 h12 h21,
+
+> 0 on the real side (the real splitting squared), < 0 on the complex side
+(-(2 Im lambda)^2), smooth through the collision and to first order linear
+in g - gamma_c (the square-root law). Each probe also classifies the pair
+(complex iff |Im lambda| exceeds granstab.spectrum.complex_threshold, i.e.
+Delta < -4 tau^2): the classification, not the value of Delta, decides on
+which side of the event a probe lies.
+
+The root-find (`find_event`). Brent-Dekker on F = +-Delta (the sign chosen
+so that F > 0 before the event, F <= 0 after it): inverse quadratic or
+secant interpolation, each step accepted only if it at least halves the
+step before last, otherwise bisection; a step shorter than the tolerance is
+lengthened to it, so once the interpolation has converged the next probe
+lands just past the root and closes the bracket. The bracket only ever
+shrinks to the sub-interval whose ends are classified on opposite sides,
+exactly as bisection does, so (lo, hi] is always a valid bracket whatever
+Delta does (noise, a kink at a contact change, a jump of the relaxed state);
+a non-smooth Delta only costs probes. `method="bisect"` is plain bisection
+on the same probes, the reference of the tests and benchmarks.
+
+Why every probe starts from `before`. A start nearer the probed strain
+relaxes faster (FIRE converges in fewer iterations after a smaller shear),
+but then a probe depends on the order of the probes before it: frictional
+contacts remember the path (slip truncates their history), so the states
+of one event sampled different branches and Delta was not one function
+(the earlier dyadic sub-step tree had events "located" exactly at its
+midpoints, where the path changed). From `before`, Delta(g) is one
+function, the two step ends need no relaxation, states are shared between
+the events of a step by their strain (`StepStates`), and the events are
+independent of each other (`bracket_events` may run them in parallel). A
+resumed run reproduces every probe bit for bit: each depends only on
+`before`, on g and on the event's own deterministic sequence of probes.
+
+Exponent fits. The root-find leaves its probes within the precision of
+gamma_c and at the step ends, too near or too far for the square-root law,
+so `fit_probes` more per side are placed at geometrically spaced distances
+FIT_NEAR .. FIT_FAR from the root (role "fit"), and `summarize_event` fits
+only the probes within that window (beyond it the pair's path curves, or the
+pair meets its own death or another pair). An event where Delta does not go
+to zero at the bracket (the pair appears or vanishes through a jump of the
+relaxed state, not a collision) has no square-root law: its exponents are
+left out (nan).
 """
 
 from __future__ import annotations
 
+import math
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from .newton import mass_diagonal
-from .spectrum import dynamical_norm1 as _norm1, force_scale as _force_scale
+from .spectrum import complex_threshold, dynamical_norm1 as _norm1, eigs_near, force_scale as _force_scale, superlu
 from .tracking import fit_square_root, pair_overlap
+
+FIT_NEAR = 1e-8
+"""Nearest distance |g - gamma_c| of the fit probes: 10x the default
+precision, so that the error of gamma_c is negligible in log |g - gamma_c|."""
+FIT_FAR = 1e-6
+"""Farthest fit distance: at N = 500 the splitting of a pair follows the
+square root within 1 % up to ~1e-6 and curves beyond ~1e-5 (the pair's
+other collision or a neighbouring mode is that near)."""
+JUMP_RATIO = 30.0
+"""An event is a jump, not a collision, when |Delta| at the bracket ends
+exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
+
 
 @dataclass
 class Probe:
@@ -25,14 +86,23 @@ class Probe:
     complex_: bool
     lam: complex       # the pair's eigenvalue (complex side) or the midpoint (real side)
     delta: float       # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
+    gap2: float = float("nan")   # signed squared gap Delta: delta^2 on the real side, -delta^2 on the complex side
+    role: str = "root"           # "end" (a step end), "root" (the root-find), "fit" (added for the exponent fits)
+
+
+def _classified(gamma, mean, gap2, thr) -> Probe:
+    """A Probe from the pair's mean eigenvalue and its Delta."""
+    delta = math.sqrt(abs(gap2))
+    if gap2 < -4.0 * thr * thr:
+        return Probe(gamma, True, complex(mean, 0.5 * delta), delta, gap2)
+    return Probe(gamma, False, complex(mean), delta, gap2)
 
 
 def _probe_eigs(p, lam_ref: complex, u_ref: np.ndarray, thr: float):
     """Fallback probe: the eigenvalues of D nearest Re lam_ref by ARPACK
     shift-invert; the pair is the complex one that overlaps u_ref best."""
-    from . import spectrum as spec
     k = p.stiffness_matrix()
-    lam, vec, _ = spec.eigs_near(k, mass_diagonal(p), lam_ref.real, min(8, k.shape[0] - 2))
+    lam, vec, _ = eigs_near(k, mass_diagonal(p), lam_ref.real, min(8, k.shape[0] - 2))
     best, score = None, 0.0
     for a in range(lam.size):
         if lam[a].imag > thr:
@@ -40,36 +110,34 @@ def _probe_eigs(p, lam_ref: complex, u_ref: np.ndarray, thr: float):
             if s_ > score:
                 best, score = a, s_
     if best is not None and score > 0.3:
-        return Probe(p.gamma, True, complex(lam[best]), 2.0 * lam[best].imag), vec[:, best]
+        return _classified(p.gamma, lam[best].real, -(2.0 * lam[best].imag) ** 2, thr), vec[:, best]
     real = lam[np.abs(lam.imag) <= thr].real
     if real.size < 2:
         return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), u_ref
     two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
-    return Probe(p.gamma, False, complex(two.mean()), float(abs(two[0] - two[1]))), u_ref
+    return _classified(p.gamma, two.mean(), (two[0] - two[1]) ** 2, thr), u_ref
 
 
-def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 8, tol: float = 1e-10):
-    """Is the pair complex at this state? The pair spans a two-dimensional
-    invariant subspace of D on both sides of gamma_c (a complex pair's Re u,
-    Im u; the two colliding real modes), well conditioned even where the
-    eigenvectors themselves are not. Subspace iteration with (D - sigma)^-1,
-    sigma = Re lam_ref, from the previous probe's subspace converges in a few
+def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12):
+    """The pair at this state. Subspace iteration with (D - sigma)^-1,
+    sigma = Re lam_ref, from the nearest probe's subspace converges in a few
     solves of one real LU (the pair is much nearer sigma than any other
-    eigenvalue), and the 2 x 2 Rayleigh-Ritz matrix gives both eigenvalues of
-    the pair. Falls back to ARPACK (_probe_eigs) if the subspace does not
+    eigenvalue), and the 2 x 2 Rayleigh-Ritz matrix gives Delta. The
+    residual must be small because Delta's error is of its order times the
+    pair's scale, and near gamma_c Delta itself is ~ precision times its
+    slope. Falls back to ARPACK (_probe_eigs) if the subspace does not
     converge. Returns (Probe, basis as a complex vector u_r + i u_i)."""
-    from . import spectrum as spec
     k = p.stiffness_matrix().tocsr()
     mdiag = mass_diagonal(p)
     norm = _norm1(k, mdiag)
-    thr = spec.complex_threshold(norm, p.max_force(), _force_scale(p))
+    thr = complex_threshold(norm, p.max_force(), _force_scale(p))
     live = np.flatnonzero(np.diff(k.indptr) > 0)
     kr, m = k[live][:, live], mdiag[live]
     sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
     b = np.column_stack([basis.real, basis.imag])[live] if np.iscomplexobj(basis) else basis[live]
     x, _ = np.linalg.qr(b)
     try:
-        lu = spec.superlu((kr - sigma * sp.diags(m)).tocsc())
+        lu = superlu((kr - sigma * sp.diags(m)).tocsc())
     except RuntimeError:
         return _probe_eigs(p, lam_ref, basis, thr)
     res = np.inf
@@ -80,23 +148,141 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 8, tol: flo
         res = np.linalg.norm(dx - x @ h) / max(np.linalg.norm(h), 1e-300)
         if res < tol:
             break
-    if not res < 1e-7:
+    if not res < 1e-9:
         return _probe_eigs(p, lam_ref, basis, thr)
-    mu = np.linalg.eigvals(h)
     full = np.zeros((k.shape[0], 2))
     full[live] = x
-    u = full[:, 0] + 1j * full[:, 1]
-    if abs(mu[0].imag) > thr:
-        top = mu[0] if mu[0].imag > 0 else mu[1]
-        return Probe(p.gamma, True, complex(top), float(2.0 * abs(top.imag))), u
-    return Probe(p.gamma, False, complex(mu.real.mean()), float(abs(mu[0].real - mu[1].real))), u
+    gap2 = (h[0, 0] - h[1, 1]) ** 2 + 4.0 * h[0, 1] * h[1, 0]
+    return _classified(p.gamma, 0.5 * (h[0, 0] + h[1, 1]), float(gap2), thr), full[:, 0] + 1j * full[:, 1]
+
+
+# ------------------------------------------------------------ root-finding
+def _happened(pr: Probe, birth: bool) -> bool:
+    return pr.complex_ == birth
+
+
+def _value(pr: Probe, birth: bool) -> float:
+    """F = +-Delta, > 0 before the event and <= 0 after it; its sign always
+    follows the classification (Delta within 4 tau^2 of 0, or nan, is set
+    to the smallest value of the right sign)."""
+    f = pr.gap2 if birth else -pr.gap2
+    if not math.isfinite(f):
+        return f
+    if _happened(pr, birth):
+        return min(f, 0.0)
+    return max(f, 5e-324)
+
+
+def _bisect(lo, hi, evaluate, birth, precision, probes):
+    while hi - lo > precision:
+        mid = 0.5 * (lo + hi)
+        pr = evaluate(mid)
+        probes.append(pr)
+        if _happened(pr, birth):
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
+
+
+def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
+    """Brent-Dekker zeroin on F from a (F > 0) to b (F <= 0). b is the best
+    point, c the contrapoint, the event lies in between; the bracket ends
+    when |c - b| <= precision. Returns (lo, hi) or None after max_probes."""
+    c, fc = a, fa
+    d = e = b - a
+    tol1 = 0.49 * precision
+    for _ in range(max_probes):
+        if (fb > 0) == (fc > 0):
+            c, fc = a, fa
+            d = e = b - a
+        if abs(fc) < abs(fb):
+            a, b, c = b, c, b
+            fa, fb, fc = fb, fc, fb
+        if abs(c - b) <= precision:
+            return (b, c) if b < c else (c, b)
+        m = 0.5 * (c - b)
+        if abs(e) < tol1 or not abs(fa) > abs(fb) or not all(map(math.isfinite, (fa, fb, fc))):
+            d = e = m                                   # bisection
+        else:
+            s = fb / fa
+            if a == c:                                  # secant
+                p, q = 2.0 * m * s, 1.0 - s
+            else:                                       # inverse quadratic interpolation
+                q, r = fa / fc, fb / fc
+                p = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0))
+                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
+            if p > 0:
+                q = -q
+            p = abs(p)
+            if 2.0 * p < min(3.0 * m * q - abs(tol1 * q), abs(e * q)):
+                e, d = d, p / q
+            else:
+                d = e = m
+        a, fa = b, fb
+        b = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
+        pr = evaluate(b)
+        probes.append(pr)
+        fb = _value(pr, birth)
+        if not math.isfinite(fb):                       # no Delta: the sign from the classification
+            fb = -math.inf if _happened(pr, birth) else math.inf
+    return None
+
+
+def find_event(lo: float, hi: float, evaluate, birth: bool, precision: float, method: str = "brent",
+               ends: tuple | None = None, max_probes: int = 60):
+    """Bracket (lo, hi] for the strain where a pair appears (birth) or
+    disappears (death). evaluate(gamma) -> Probe. ends: the Probes at lo
+    and hi if known (they are evaluated otherwise, and counted); each is
+    taken on the side the step assigns it (lo before the event, hi after)
+    even if its own classification disagrees. Returns (lo, hi, probes,
+    gamma_root), probes in the order made; gamma_root is the secant root of
+    F on the final bracket (the best estimate of gamma_c, within (lo, hi])."""
+    if method not in ("brent", "bisect"):
+        raise ValueError(f"method: expected 'brent' or 'bisect', got {method!r}")
+    if not hi - lo > 0:
+        raise ValueError(f"empty bracket: lo = {lo!r}, hi = {hi!r}")
+    probes = []
+    if ends is None:
+        ends = (evaluate(lo), evaluate(hi))
+        probes += ends
+    f_lo, f_hi = (_value(pr, birth) for pr in ends)
+    f_lo = f_lo if f_lo > 0 else math.inf             # a contradicting end (or nan) forces bisection
+    f_hi = f_hi if f_hi <= 0 else -math.inf
+    out = None
+    if method == "brent":
+        out = _brent(lo, f_lo, hi, f_hi, evaluate, birth, precision, probes, max_probes)
+    if out is None:
+        lo_b, hi_b = (lo, hi) if method == "bisect" else _last_bracket(lo, hi, probes, birth)
+        out = _bisect(lo_b, hi_b, evaluate, birth, precision, probes)
+    return out[0], out[1], probes, _secant_root(out[0], out[1], list(ends) + probes, birth)
+
+
+def _last_bracket(lo, hi, probes, birth):
+    """The tightest (lo, hi] the probes so far certify."""
+    for pr in probes:
+        if lo < pr.gamma < hi:
+            if _happened(pr, birth):
+                hi = pr.gamma
+            else:
+                lo = pr.gamma
+    return lo, hi
+
+
+def _secant_root(lo, hi, probes, birth) -> float:
+    at = {pr.gamma: _value(pr, birth) for pr in probes}
+    f_lo, f_hi = at.get(lo, math.nan), at.get(hi, math.nan)
+    if math.isfinite(f_lo - f_hi) and f_lo > 0 >= f_hi:
+        return min(hi, lo + (hi - lo) * f_lo / (f_lo - f_hi)) if f_lo - f_hi > 0 else hi
+    return 0.5 * (lo + hi)
 
 
 def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
     """Bisect (lo, hi] for the strain where a pair appears (birth) or
     disappears (death). evaluate(left, gamma) -> (Probe, vector, state) probes
     the system at gamma starting from the state `left` at the bracket's lower
-    end (an AQS sub-step for a packing). Returns (lo, hi, probes, state at hi)."""
+    end. Returns (lo, hi, probes, state at hi). (The path-dependent scheme of
+    earlier versions; `find_event` is the one used.)"""
     probes, state_hi = [], None
     while hi - lo > precision:
         mid = 0.5 * (lo + hi)
@@ -109,57 +295,145 @@ def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: f
     return lo, hi, probes, (state_hi if state_hi is not None else left)
 
 
-class SubStepTree:
-    """Relaxed states at the dyadic strains of one AQS step, each reached by
-    one sub-step from the state at the lower end of its dyadic interval. Every
-    event of the step bisects on this same tree, so their probes share the
-    relaxations (a state is a deterministic function of its parent)."""
+# ------------------------------------------------------- states and events
+class StepStates:
+    """Relaxed states of one AQS step keyed by strain, each one sub-step
+    from `before` (a deterministic function of its strain), shared by all
+    the events of the step. `after`, if given, is the main run's state at
+    the end of the step (saves its relaxation). Safe to use from threads:
+    a state asked for twice at once is computed once."""
 
-    def __init__(self, before, relax, max_particles: float = 2e8):
-        self.relax = relax
+    def __init__(self, before, relax, after=None, max_particles: float = 2e8):
+        self.before, self.relax = before, relax
         self.states = {before.gamma: before}
-        self.capacity = max(1, int(max_particles // before.n))
+        if after is not None:
+            self.states[after.gamma] = after
+        self.capacity = max(2, int(max_particles // before.n))
+        self._lock = threading.Lock()
+        self._busy: dict[float, threading.Event] = {}
 
-    def at(self, left, gamma):
-        q = self.states.get(gamma)
-        if q is None:
-            q = left.copy()
-            q.shear(gamma - left.gamma)
-            self.relax(q)
+    def at(self, gamma: float):
+        with self._lock:
+            q = self.states.get(gamma)
+            wait = self._busy.get(gamma) if q is None else None
+            if q is None and wait is None:
+                self._busy[gamma] = threading.Event()
+        if q is not None:
+            return q
+        if wait is not None:
+            wait.wait()
+            q = self.states.get(gamma)
+            return q if q is not None else self.at(gamma)
+        q = self.before.copy()
+        q.shear(gamma - self.before.gamma)
+        self.relax(q)
+        with self._lock:
             if len(self.states) < self.capacity:
                 self.states[gamma] = q
+            self._busy.pop(gamma).set()
         return q
 
 
+SubStepTree = StepStates
+"""Former name (aqs.py builds one per step)."""
+
+
+class _Follower:
+    """One event's probes of the pair: each new probe starts its subspace
+    iteration from the probe nearest in strain (deterministic)."""
+
+    def __init__(self, states: StepStates, gamma: float, lam_ref: complex, u_ref):
+        self.states = states
+        self.known = [(gamma, complex(lam_ref), u_ref)]
+
+    def __call__(self, gamma: float, role: str = "root") -> Probe:
+        _, lam, u = min(self.known, key=lambda k: (abs(k[0] - gamma), k[0]))
+        pr, u_new = _probe(self.states.at(gamma), lam, u)
+        pr.role = role
+        self.known.append((gamma, pr.lam, u_new))
+        return pr
+
+
+def fit_distances(n: int, near: float = FIT_NEAR, far: float = FIT_FAR) -> np.ndarray:
+    """n geometrically spaced distances from gamma_c for the fit probes."""
+    return np.geomspace(near, far, n) if n > 1 else np.array([math.sqrt(near * far)])[:n]
+
+
 def bracket_event(before, gamma_after: float, precision: float, relax, lam_ref: complex, u_ref, birth: bool,
-                  tree: SubStepTree | None = None):
-    """bisect_event for a packing: each probe is one AQS sub-step from the
-    bracket's lower end, relaxed (shared through `tree`), then the pair's two
-    eigenvalues by subspace iteration from the previous probe's subspace."""
-    tree = SubStepTree(before, relax) if tree is None else tree
-    ref = {"lam": complex(lam_ref), "u": u_ref}
+                  tree: StepStates | None = None, *, method: str = "brent", fit_probes: int = 3, after=None):
+    """find_event for a packing: probes are states of `tree` (one sub-step
+    from `before`, relaxed), the pair followed from (lam_ref, u_ref) given at
+    the step end where it is complex (after a birth, before a death). Then
+    `fit_probes` probes per side at fit_distances for the exponent fits.
+    Returns (lo, hi, probes, state at hi); probes carry their role."""
+    states = tree if tree is not None else StepStates(before, relax, after)
+    g0, g1 = before.gamma, gamma_after
+    follow = _Follower(states, g1 if birth else g0, lam_ref, u_ref)
+    first, second = (g1, g0) if birth else (g0, g1)
+    ends = {g: follow(g, "end") for g in (first, second)}
+    lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
+    probes = [ends[g0], ends[g1]] + probes
+    for s in fit_distances(fit_probes):
+        for g in (root - s, root + s):
+            if g0 < g < g1:
+                probes.append(follow(g, "fit"))
+    return lo, hi, probes, states.at(hi)
 
-    def evaluate(left, gamma):
-        q = tree.at(left, gamma)
-        pr, u = _probe(q, ref["lam"], ref["u"])
-        ref["lam"], ref["u"] = pr.lam, u
-        return pr, u, q
 
-    return bisect_event(before.gamma, gamma_after, before, evaluate, birth, precision)
+def bracket_events(before, gamma_after: float, precision: float, relax, events, *, after=None, workers: int = 1,
+                   method: str = "brent", fit_probes: int = 3):
+    """bracket_event for every event of one step, events = [(lam_ref, u_ref,
+    birth), ...], sharing the step's states; `workers` threads run events
+    side by side (the relaxation and the LU release the GIL; see
+    benchmarks/bench_bracketing.py for what that buys). Results in the
+    order of `events`, identical for any number of workers."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    states = StepStates(before, relax, after)
+    if after is None and events:
+        states.at(gamma_after)                       # shared by every event: compute it once
+
+    def one(ev):
+        lam, u, birth = ev
+        return bracket_event(before, gamma_after, precision, relax, lam, u, birth, states, method=method,
+                             fit_probes=fit_probes)
+
+    if workers == 1 or len(events) < 2:
+        return [one(ev) for ev in events]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, events))
 
 
 EVENT_BIRTH, EVENT_DEATH = 0, 1
 
 
+def _jump(probes, lo, hi, fits) -> bool:
+    """Delta does not vanish at the bracket: at both of its ends |Delta| is
+    far above what the linear law fitted on that end's side predicts."""
+    at = {pr.gamma: pr for pr in probes}
+    ratios = []
+    for g in (lo, hi):
+        pr = at.get(g)
+        f = None if pr is None else fits.get("complex" if pr.complex_ else "real")
+        if f is not None and math.isfinite(pr.gap2) and f.alpha > 0:
+            ratios.append(abs(pr.gap2) / (f.alpha * (hi - lo)))
+    return bool(ratios) and min(ratios) > JUMP_RATIO
+
+
 def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, probes: list, g_step: tuple):
     """One row of the events table, with square-root fits on both sides."""
     gc = 0.5 * (lo + hi)
+    birth = kind == EVENT_BIRTH
+    root = _secant_root(lo, hi, probes, birth) if probes and math.isfinite(probes[0].gap2) else gc
     g = np.array([pr.gamma for pr in probes])
     d = np.array([pr.delta for pr in probes])
     c = np.array([pr.complex_ for pr in probes], bool)
+    window = np.abs(g - root) <= 2.0 * FIT_FAR
     fits = {}
     for side, mask in (("complex", c), ("real", ~c)):
-        fits[side] = fit_square_root(g[mask], d[mask], gc, min_distance=2.0 * (hi - lo))
+        fits[side] = fit_square_root(g[mask & window], d[mask & window], root, min_distance=2.0 * (hi - lo))
+    if _jump(probes, lo, hi, fits):
+        fits = {"complex": None, "real": None}
     cplx = [pr for pr in probes if pr.complex_]
     nearest = min(cplx, key=lambda pr: abs(pr.gamma - gc)) if cplx else None
     row = {

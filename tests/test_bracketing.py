@@ -1,0 +1,170 @@
+"""The event root-find against bisection: analytic families with known
+gamma_c (a straight and a curved Delta, a non-smooth and a flat one), and one
+AQS step of a small frictional packing with a birth."""
+
+import math
+
+import numpy as np
+import pytest
+
+import granstab as gs
+from granstab.aqs import Protocol, take_census
+from granstab.bracketing import (FIT_FAR, FIT_NEAR, Probe, StepStates, bracket_event, bracket_events, find_event,
+                                 fit_distances, summarize_event, EVENT_BIRTH, EVENT_DEATH)
+from granstab.tracking import PairTracker, fit_square_root
+
+PRECISION = 1e-9
+GAMMA_C1 = 0.5 - np.sqrt(2) / 4
+GAMMA_C2 = 0.5 + np.sqrt(2) / 4
+THR = 1e-12
+
+
+def eigen_probe(matrix):
+    """Probe from the two eigenvalues of a 2 x 2 matrix (numpy's, not the
+    discriminant formula of the code)."""
+    def evaluate(g):
+        mu = np.linalg.eigvals(matrix(g))
+        gap2 = ((mu[0] - mu[1]) ** 2).real
+        cplx = abs(mu[0].imag) > THR
+        delta = abs(mu[0] - mu[1])
+        lam = complex(mu.real.mean(), 0.5 * delta if cplx else 0.0)
+        return Probe(g, cplx, lam, delta, gap2)
+    return evaluate
+
+
+def two_dof(g):
+    """Paper §III.C: c11 = 2, c22 = 1, c12 = 1/2, c21 = -4 g (1 - g): Delta =
+    1 - 8 g (1 - g), zero at g = 1/2 -+ sqrt(2)/4."""
+    return np.array([[2.0, 0.5], [-4.0 * g * (1.0 - g), 1.0]])
+
+
+def curved(g):
+    """Delta = (1 - 8 g (1 - g)) exp(6 g): curved on the scale of the
+    bracket, the same roots."""
+    d = (1.0 - 8.0 * g * (1.0 - g)) * math.exp(6.0 * g)
+    return np.array([[1.0, 1.0], [0.25 * d, 1.0]])
+
+
+# (family, birth, step, exact gamma_c, most probes inside the step)
+CASES = [(two_dof, True, (0.08, 0.18), GAMMA_C1, 6), (two_dof, False, (0.8, 0.9), GAMMA_C2, 6),
+         (curved, True, (0.0, 0.3), GAMMA_C1, 8), (curved, False, (0.7, 0.95), GAMMA_C2, 8)]
+
+
+@pytest.mark.parametrize("matrix, birth, step, exact, most", CASES)
+def test_root_find_agrees_with_bisection_in_fewer_probes(matrix, birth, step, exact, most):
+    ev = eigen_probe(matrix)
+    lo, hi, probes, root = find_event(*step, ev, birth, PRECISION)
+    blo, bhi, bprobes, _ = find_event(*step, ev, birth, PRECISION, method="bisect")
+    for a, b in ((lo, hi), (blo, bhi)):
+        assert b - a <= PRECISION and a < exact <= b
+    assert abs(0.5 * (lo + hi) - 0.5 * (blo + bhi)) <= PRECISION
+    assert lo < root <= hi and abs(root - exact) < 1e-12
+    inside = [p for p in probes if step[0] < p.gamma < step[1]]
+    assert len(inside) <= most and len(bprobes) - 2 >= math.log2((step[1] - step[0]) / PRECISION) - 1
+    assert all(p.complex_ == (GAMMA_C1 < p.gamma < GAMMA_C2) for p in probes if abs(p.gamma - exact) > 1e-12)
+
+
+def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
+    g_c = 0.3141592653
+
+    def step_like(g):          # a jump at g_c: |Delta| never small, no root to interpolate
+        return Probe(g, g >= g_c, complex(1.0, 0.1 if g >= g_c else 0.0), 0.2, -0.04 if g >= g_c else 5.0)
+
+    def flat_then_kink(g):     # constant on one side, steep on the other: secant steps stall
+        gap2 = 1e-3 if g < g_c else -1e6 * (g - g_c) - 1e-30
+        return Probe(g, gap2 < 0, complex(1.0), math.sqrt(abs(gap2)), gap2)
+
+    for ev in (step_like, flat_then_kink):
+        lo, hi, probes, _ = find_event(0.0, 1.0, ev, True, PRECISION)
+        assert hi - lo <= PRECISION and lo < g_c <= hi
+        assert len(probes) <= 2 + 3 * math.ceil(math.log2(1.0 / PRECISION))
+
+
+def test_contradicting_ends_and_missing_delta_still_bracket():
+    ev = eigen_probe(two_dof)
+
+    def noisy(g):              # Delta unavailable at every other probe (a failed solve)
+        pr = ev(g)
+        if int(g * 1e12) % 2:
+            pr.gap2 = float("nan")
+        return pr
+
+    lo, hi, _, _ = find_event(0.08, 0.18, noisy, True, PRECISION)
+    assert hi - lo <= PRECISION and lo < GAMMA_C1 <= hi
+    # the end at lo claims "complex" (wrong): the step's verdict wins
+    bad = Probe(0.08, True, complex(1.5, 0.1), 0.2, -0.04)
+    lo, hi, _, _ = find_event(0.08, 0.18, ev, True, PRECISION, ends=(bad, ev(0.18)))
+    assert hi - lo <= PRECISION and lo < GAMMA_C1 <= hi
+    with pytest.raises(ValueError, match="method"):
+        find_event(0.0, 1.0, ev, True, PRECISION, method="newton")
+
+
+@pytest.mark.parametrize("birth", [True, False])
+def test_fit_probes_give_the_square_root_law_on_both_sides(birth):
+    ev = eigen_probe(two_dof)
+    step, exact = ((0.08, 0.18), GAMMA_C1) if birth else ((0.8, 0.9), GAMMA_C2)
+    lo, hi, probes, root = find_event(*step, ev, birth, PRECISION)
+    probes = list(probes)
+    for s in fit_distances(3):
+        probes += [ev(root - s), ev(root + s)]
+    row = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step)
+    for side in ("complex", "real"):
+        assert abs(row[f"x_{side}"] - 0.5) < 0.05, row
+        assert row[f"x_{side}_err"] < 0.05
+        assert abs(row[f"gamma_c_fit_{side}"] - exact) < 1e-9
+
+
+def test_fit_distances_span_the_window():
+    d = fit_distances(3)
+    assert d[0] == pytest.approx(FIT_NEAR) and d[-1] == pytest.approx(FIT_FAR) and np.all(np.diff(d) > 0)
+    assert fit_square_root(d, np.sqrt(d), 0.0).exponent == pytest.approx(0.5)
+
+
+@pytest.fixture(scope="module")
+def birth_step():
+    """The first AQS step of a small frictional packing in which a pair is born."""
+    p = gs.random_packing(24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+    relax = lambda q: q.relax("fire", tol=5e-14)
+    relax(p)
+    proto = Protocol(dgamma=2e-4, gamma_max=1.0)
+    tr = PairTracker()
+    c = take_census(p, proto)
+    tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
+    for _ in range(80):
+        before = p.copy()
+        p.shear(proto.dgamma)
+        relax(p)
+        c = take_census(p, proto)
+        m = tr.match(c.pairs, c.vectors)
+        if m.born:
+            return before, p, relax, c.pairs[m.born[0]], c.vectors[m.born[0]]
+        tr.apply(m, c.pairs, c.vectors, [p.gamma] * c.pairs.size)
+    pytest.fail("no birth within 80 steps")
+
+
+def test_packing_root_find_agrees_with_bisection(birth_step):
+    before, after, relax, lam, u = birth_step
+    states = StepStates(before, relax, after)
+    lo, hi, probes, q = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states)
+    blo, bhi, bprobes, _ = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states,
+                                         method="bisect", fit_probes=0)
+    assert hi - lo <= PRECISION and bhi - blo <= PRECISION
+    assert abs(0.5 * (lo + hi) - 0.5 * (blo + bhi)) <= PRECISION
+    root = [p for p in probes if p.role == "root"]
+    assert len(root) <= 8 and len(root) < len([p for p in bprobes if p.role == "root"]) - 6
+    assert q.gamma == hi
+    at = {p.gamma: p for p in probes}
+    assert not at[lo].complex_ and at[hi].complex_
+    row = summarize_event(EVENT_BIRTH, 0, 1, lo, hi, probes, (before.gamma, after.gamma))
+    assert row["gamma_lo"] == lo and row["probes"] == len(probes)
+
+
+def test_bracket_events_is_the_same_for_any_number_of_workers(birth_step):
+    before, after, relax, lam, u = birth_step
+    events = [(lam, u, True)] * 2
+    one = bracket_events(before, after.gamma, PRECISION, relax, events, after=after)
+    two = bracket_events(before, after.gamma, PRECISION, relax, events, after=after, workers=2)
+    for a, b in zip(one, two):
+        assert a[:2] == b[:2] and [p.gap2 for p in a[2]] == [p.gap2 for p in b[2]]
+    with pytest.raises(ValueError, match="workers"):
+        bracket_events(before, after.gamma, PRECISION, relax, events, workers=0)
