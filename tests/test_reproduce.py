@@ -4,10 +4,10 @@ section quotes measured numbers, the measured growth agrees with Im sqrt(lambda)
 the numbers do not depend on the run (seeds fixed), and --from-existing redraws
 without recomputing."""
 
+import io
 import re
 import time
 
-import numpy as np
 import pytest
 
 from granstab.cli import main
@@ -25,9 +25,10 @@ GROWTH_TOLERANCE_A = 0.03
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "tiny"
+    log = io.StringIO()
     t = time.perf_counter()
-    numbers = reproduce(str(out), "tiny", stream=open("/dev/null", "w"))
-    return out, numbers, time.perf_counter() - t
+    numbers = reproduce(str(out), "tiny", stream=log)
+    return out, numbers, time.perf_counter() - t, log.getvalue()
 
 
 def sections(report: str) -> dict:
@@ -45,7 +46,7 @@ def measured_part(section: str) -> str:
 
 
 def test_every_figure_and_the_report_exist(tiny):
-    out, _, seconds = tiny
+    out, _, seconds, _ = tiny
     for number, (png, _) in FIGURES.items():
         path = out / png
         assert path.exists(), png
@@ -59,7 +60,7 @@ def test_every_figure_and_the_report_exist(tiny):
 
 
 def test_report_quotes_measured_numbers_for_every_figure(tiny):
-    out, numbers, _ = tiny
+    out, numbers, _, _ = tiny
     text = (out / FILES["report"]).read_text()
     secs = sections(text)
     assert sorted(secs) == list(range(1, 13))
@@ -74,7 +75,7 @@ def test_report_quotes_measured_numbers_for_every_figure(tiny):
 
 
 def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
-    out, numbers, _ = tiny
+    out, numbers, _, _ = tiny
     text = (out / FILES["report"]).read_text()
     m = re.search(r"growth rate from M\(t\): omega_i = ([-0-9.e+]+) ± ([0-9.e+-]+); Im sqrt\(lambda\) = ([0-9.e+-]+)",
                   text)
@@ -93,7 +94,7 @@ def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
 
 
 def test_square_root_law_and_pair_scalar_product(tiny):
-    _, numbers, _ = tiny
+    _, numbers, _, _ = tiny
     assert numbers[4]["all_real_median"] == pytest.approx(0.5, abs=0.05)
     assert numbers[4]["all_complex_median"] == pytest.approx(0.5, abs=0.05)
     assert numbers[3]["sp_complex_min"] == pytest.approx(1.0, abs=1e-9)
@@ -104,27 +105,49 @@ def test_square_root_law_and_pair_scalar_product(tiny):
     assert numbers[12]["same_steps"] == 0 and numbers[12]["harmonic_steps"] > 0
 
 
+def test_every_stage_shows_its_progress(tiny):
+    """Each stage is announced as stage i/n with its estimate, closes with a
+    done line, and (the benchmark aside, which the tiny preset skips) shows
+    at least one bar's final line: done/total at 100 %."""
+    _, _, _, log = tiny
+    starts = re.findall(r"^\[ *[0-9.]+ s\] stage (\d+)/(\d+): (.+) \.\.\. \(estimated .+; all stages ~.+ left\)$", log, re.M)
+    n = int(starts[0][1])
+    assert [int(i) for i, _, _ in starts] == list(range(1, n + 1)) and n == 7, starts
+    for i, _, title in starts:
+        assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} done in .+: {re.escape(title)}$", log, re.M), title
+        assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} .+: [a-z ]+ [0-9.]+/[0-9.]+ \(100 %\) in ", log, re.M), \
+            f"stage {i} ({title}): no progress line"
+    # the AQS stages count their steps
+    assert re.search(rf"stage 1/{n} AQS: step 30/30 \(100 %\)", log)
+    assert "stage 7/7 figures: figure 12/12 (100 %)" in log
+
+
 def strip_timings(text: str) -> str:
     return text.split("## Timings")[0]
 
 
 def test_same_command_same_numbers_and_from_existing(tiny, tmp_path):
-    out, numbers, _ = tiny
+    out, numbers, _, _ = tiny
     first = (out / FILES["report"]).read_text()
     # redraw from the files: nothing recomputed, the same report
     t = time.perf_counter()
-    again = reproduce(str(out), "tiny", from_existing=True, stream=open("/dev/null", "w"))
+    log = io.StringIO()
+    again = reproduce(str(out), "tiny", from_existing=True, stream=log)
     assert time.perf_counter() - t < 30
+    assert "aqs_main: using the finished run file" in log.getvalue()
+    assert "stage 1/1: figures and report" in log.getvalue()
     assert strip_timings((out / FILES["report"]).read_text()) == strip_timings(first)
     assert again[6]["fit_M"] == numbers[6]["fit_M"]
     # a fresh run elsewhere: the same numbers (seeds fixed)
     other = tmp_path / "again"
-    reproduce(str(other), "tiny", stream=open("/dev/null", "w"))
+    quiet = io.StringIO()
+    reproduce(str(other), "tiny", stream=quiet, progress=False)
+    assert quiet.getvalue() == ""
     assert strip_timings((other / FILES["report"]).read_text()) == strip_timings(first)
 
 
 def test_from_existing_refuses_another_preset(tiny):
-    out, _, _ = tiny
+    out, _, _, _ = tiny
     with pytest.raises(ValueError, match="preset"):
         reproduce(str(out), "quick", from_existing=True, stream=open("/dev/null", "w"))
 

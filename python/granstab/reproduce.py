@@ -24,14 +24,14 @@ import dataclasses
 import json
 import math
 import os
-import shutil
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .model import Model
+from .progress import Stages, format_seconds, progress_bar
 
 FULL_TIME_ESTIMATE = "about 1 hour on 2 cores"
 
@@ -168,38 +168,6 @@ def damping_file(k: int) -> str:
     return f"traj_damped_{k:02d}.h5"
 
 
-# ============================================================== progress
-class Progress:
-    def __init__(self, stream=None):
-        self.t0 = time.perf_counter()
-        self.stream = stream if stream is not None else sys.stdout
-        self.stages: dict = {}
-
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.t0
-
-    def say(self, msg: str):
-        print(f"[{self.elapsed():7.1f} s] {msg}", file=self.stream, flush=True)
-
-    def stage(self, name: str):
-        prog = self
-
-        class _Stage:
-            def __enter__(self):
-                self.t = time.perf_counter()
-                prog.say(f"{name} ...")
-                return self
-
-            def __exit__(self, *exc):
-                dt = time.perf_counter() - self.t
-                prog.stages[name] = prog.stages.get(name, 0.0) + dt
-                if exc[0] is None:
-                    prog.say(f"{name}: done in {dt:.1f} s")
-                return False
-
-        return _Stage()
-
-
 # ============================================================== BLAS threads
 def single_threaded_blas():
     """Context manager: numpy's and scipy's BLAS on one thread inside it
@@ -272,12 +240,22 @@ def replay(run_path: str, step: int):
 
 
 # ============================================================== stage: AQS
-def stage_aqs(spec: SceneSpec, path: str, prog: Progress):
+def _staged_run(base):
+    """AQSRun whose per-step bar is one of the reproduce stage's (progress=
+    a Stages). To be dropped when AQSRun._bar itself calls progress_bar."""
+    class StagedRun(base):
+        def _bar(self, step, gamma):
+            total = int(round(self.proto.gamma_max / self.proto.dgamma))
+            return progress_bar(self.progress, total, "AQS", unit="step", initial=step)
+    return StagedRun
+
+
+def stage_aqs(spec: SceneSpec, path: str, prog: Stages):
     from .aqs import AQSRun, Protocol, Scene
     scene = Scene(n=spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
     proto = Protocol(dgamma=spec.dgamma, gamma_max=spec.gamma_max, relax=RELAX, tol=TOL, spectrum="dense",
                      bracket=True, checkpoint_seconds=120.0)
-    d = AQSRun(path, scene, proto, progress=False).run()
+    d = _staged_run(AQSRun)(path, scene, proto, progress=prog).run()
     ev = d["events"]
     nb = int(np.sum(ev["kind"] == 0)) if ev else 0
     nd = int(np.sum(ev["kind"] == 1)) if ev else 0
@@ -286,7 +264,7 @@ def stage_aqs(spec: SceneSpec, path: str, prog: Progress):
 
 
 # ============================================================== stage: Fig. 2 (N = 10)
-def stage_fig2(spec: SceneSpec, path: str, prog: Progress):
+def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     """Dense eigenvectors of D at every strain of an N = 10 AQS scan; a mode
     of the first collision is followed by Hermitian overlap, and its scalar
     products with all other modes are stored."""
@@ -299,14 +277,16 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Progress):
     gam = np.zeros(nsteps + 1)
     lams = np.zeros((nsteps + 1, dim), complex)
     vecs = np.zeros((nsteps + 1, dim, dim), complex)
-    for s in range(nsteps + 1):
-        if s:
-            p.shear(spec.dgamma)
-            p.relax(RELAX, tol=TOL)
-        lam, v = np.linalg.eig(p.dynamical_matrix().toarray())
-        order = np.lexsort((lam.imag, lam.real))
-        v = v[:, order] / np.linalg.norm(v[:, order], axis=0)
-        gam[s], lams[s], vecs[s] = p.gamma, lam[order], v
+    with prog.bar(nsteps + 1, f"N = {spec.n} scan", unit="strain") as bar:
+        for s in range(nsteps + 1):
+            if s:
+                p.shear(spec.dgamma)
+                p.relax(RELAX, tol=TOL)
+            lam, v = np.linalg.eig(p.dynamical_matrix().toarray())
+            order = np.lexsort((lam.imag, lam.real))
+            v = v[:, order] / np.linalg.norm(v[:, order], axis=0)
+            gam[s], lams[s], vecs[s] = p.gamma, lam[order], v
+            bar.update(1, postfix=f"gamma={p.gamma:.5f}")
     ncx = np.array([np.count_nonzero(l.imag > _complex_threshold_dense(l)) for l in lams])
     up = np.flatnonzero(np.diff(ncx) > 0)
     if up.size == 0:
@@ -409,7 +389,7 @@ def choose_pair_track(d) -> dict:
 
 
 # ============================================================== stage: Fig. 3
-def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
+def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
     """A fine AQS scan across one pair's life (gamma_c1 - margin .. gamma_c2 +
     margin) from the replayed run; at each strain the 8 eigenvalues of D
     nearest the pair's real part with right eigenvectors (ARPACK
@@ -438,17 +418,19 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
     tim = np.concatenate([[0.0], pairs["im"][sel], [0.0]])
     k = 8
     gam, vals, vecs, thrs = [], [], [], []
-    for i in range(npoints + 1):
-        if i:
-            p.shear(h)
-            p.relax(RELAX, tol=TOL)
-        K, m = p.stiffness_matrix(), mass_diagonal(p)
-        sigma = float(np.interp(p.gamma, tg, tre))
-        res = spec.eigs_near(K, m, sigma, k=min(k, 3 * p.n - 8))
-        gam.append(p.gamma)
-        vals.append(res.eigenvalues)
-        vecs.append(res.vectors)
-        thrs.append(spec.complex_threshold(spec.dynamical_norm1(K, m), p.max_force(), spec.force_scale(p)))
+    with prog.bar(npoints + 1, "pair scan", unit="strain") as bar:
+        for i in range(npoints + 1):
+            if i:
+                p.shear(h)
+                p.relax(RELAX, tol=TOL)
+            K, m = p.stiffness_matrix(), mass_diagonal(p)
+            sigma = float(np.interp(p.gamma, tg, tre))
+            res = spec.eigs_near(K, m, sigma, k=min(k, 3 * p.n - 8))
+            gam.append(p.gamma)
+            vals.append(res.eigenvalues)
+            vecs.append(res.vectors)
+            thrs.append(spec.complex_threshold(spec.dynamical_norm1(K, m), p.max_force(), spec.force_scale(p)))
+            bar.update(1, postfix=f"gamma={p.gamma:.6f}")
     gam = np.array(gam)
     # start in the middle of the life: the complex eigenvalue nearest the tracked one
     imid = int(np.argmin(np.abs(gam - 0.5 * (g1 + g2))))
@@ -506,7 +488,7 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Progress):
 
 
 # ============================================================== stage: dynamics
-def rank_kick_states(run_path: str, preset: Preset, prog: Progress | None = None) -> list[dict]:
+def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) -> list[dict]:
     """Candidate states for the kick, from a replay of the AQS run: the steps
     whose dominant pair (largest omega_i) is a slow spiral (omega_i / omega_r
     <= preset.max_ratio; the paper's is 6e-5) and clearly dominant (the next
@@ -530,7 +512,10 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Progress | None = None
     p = packing_from_state(rf.read_named_state("initial"), model)
     found, best_any = [], None
     identical = True
+    bar = (prog if prog is not None else Stages(enabled=False)).bar(len(rec["gamma"]), "replay for the kick states",
+                                                                    whole=False)
     for step in range(len(rec["gamma"])):
+        bar.update(1 if step else 0)            # the step before this one is done
         if step:
             before = packing_from_state(packing_state(p), model)
             p = before.copy()
@@ -557,6 +542,8 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Progress | None = None
         h = linear_horizon(p, ep.value, ep.right, preset.kick_amplitude)
         entry.update(efolds=float(h.t * om.imag), horizon=h)
         found.append(entry)
+    bar.update(1)
+    bar.close()
     # the linear regime must end well inside the longest run, with enough e-folds to fit
     fits = [e for e in found if e["efolds"] >= 4.0 and e["efolds"] / e["omega_i"] <= 0.25 * preset.t_long_max]
     if fits:
@@ -632,12 +619,28 @@ def phases(t, M):
     return growth_phases(t, M, rise=PHASE_RISE)
 
 
+def _follow(prog: Stages, desc: str, packing, time: float, on_frame=None, **kw):
+    """dynamics.follow with a bar of its time units in the current stage
+    (on_frame, if given, is called as by follow)."""
+    from .dynamics import follow
+    with prog.bar(time, desc, unit="time unit", whole=False) as bar:
+        now = [0.0]
+
+        def frame(pk, t):
+            if on_frame is not None:
+                on_frame(pk, t)
+            bar.update(t - now[0])
+            now[0] = t
+
+        return follow(packing, time, on_frame=frame, **kw)
+
+
 def newton_file(k: int) -> str:
     """Long Newtonian runs: the primary one (Figs. 5-11) is traj_newton.h5."""
     return FILES["newton"] if k == 0 else f"traj_newton_alt{k}.h5"
 
 
-def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
+def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
     """Kicks along the dominant pair of up to `preset.kicks` states of the
     main run (rank_kick_states), a long Newtonian run of each (dense spectra
     and late contact statistics along it); the primary state is the first in
@@ -646,7 +649,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
     the linear regime) and the damped runs."""
     from . import spectrum as spec
     from .analysis import damped_growth
-    from .dynamics import follow, kick, kick_direction
+    from .dynamics import kick, kick_direction
     from .io import write_extxyz
     from .newton import mass_diagonal
     from .storage import packing_from_state, packing_state
@@ -669,7 +672,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
         kick(q, w, amp)
         obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
         rec_dt = preset.record_interval(omega.real)
-        tr = follow(q, t_long, record_every=rec_dt, on_frame=obs)
+        tr = _follow(prog, f"kick {k + 1}/{len(cands)}: Newtonian run", q, t_long, record_every=rec_dt, on_frame=obs)
         tr.spectrum_t, tr.spectrum = np.asarray(obs.t, float), obs.values
         tr.meta.update(step=c["step"], efolds=c["efolds"], lam_re=lam.real, lam_im=lam.imag)
         tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
@@ -715,7 +718,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
 
     q2 = p0.copy()
     kick(q2, w, amp)
-    follow(q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
+    _follow(prog, "spiral frames", q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
     # damping
     eta_c = lam.imag / math.sqrt(lam.real)
     etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
@@ -728,7 +731,8 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
             T = min(max(t_end, 5.0 / omega.imag), t_long)
         q3 = p0.copy()
         kick(q3, w, amp)
-        trd = follow(q3, T, eta=eta if eta > 0 else None, record_every=rec_dt, full_every=20)
+        trd = _follow(prog, f"damped run {k + 1}/{len(etas)} (eta = {eta:.3g})", q3, T, eta=eta if eta > 0 else None,
+                      record_every=rec_dt, full_every=20)
         trd.meta["eta_value"] = eta
         trd.meta["eta_over_eta_c"] = eta / eta_c
         trd.save(os.path.join(out, damping_file(k)))
@@ -758,25 +762,34 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Progress):
 
 
 # ============================================================== stage: laws (Fig. 12)
-def stage_laws(preset: Preset, prog: Progress, out: str):
+def law_runs(preset: Preset) -> list:
+    """(name, model) of the AQS scans of Fig. 12: the harmonic model with the
+    smooth and the abrupt law, after the paper's law on the same scene when
+    that scene is not the main AQS run's."""
+    sc = preset.laws
+    runs = [("harmonic_smooth", sc.model()), ("harmonic_abrupt", sc.model(tangential="abrupt"))]
+    base = dataclasses.replace(sc, normal=preset.main.normal, stiffness=preset.main.stiffness)
+    if base != preset.main:
+        runs.insert(0, ("hertz_smooth", base.model()))
+    return runs
+
+
+def stage_laws(preset: Preset, prog: Stages, out: str):
     """AQS of the harmonic model with the smooth law and with the abrupt law
     (own paths), and the abrupt law on the smooth law's states (same
     positions and histories); a kick of the harmonic model's dominant pair."""
     from . import spectrum as spec
-    from .dynamics import follow, kick, kick_direction
+    from .dynamics import kick, kick_direction
     from .newton import mass_diagonal
     from .packing import Packing
     from .prepare import random_packing
     from .storage import packing_state
     sc = preset.laws
-    smooth = sc.model()
-    abrupt = sc.model(tangential="abrupt")
+    runs = law_runs(preset)
+    smooth, abrupt = dict(runs)["harmonic_smooth"], dict(runs)["harmonic_abrupt"]
     res = {}
     best = None
-    runs = [("harmonic_smooth", smooth), ("harmonic_abrupt", abrupt)]
-    base = dataclasses.replace(sc, normal=preset.main.normal, stiffness=preset.main.stiffness)
-    if base != preset.main:                 # the paper's law on this scene too (else: the main AQS run)
-        runs.insert(0, ("hertz_smooth", base.model()))
+    bar = prog.bar(len(runs) * (sc.steps + 1), "scans of the contact laws", unit="strain", whole=False)
     for name, model in runs:
         p = random_packing(sc.n, phi=sc.phi, seed=sc.seed, model=model)
         p.relax(RELAX, tol=TOL)
@@ -805,9 +818,11 @@ def stage_laws(preset: Preset, prog: Progress, out: str):
                         best = (key, s, packing_state(p))
             elif name == "harmonic_abrupt":
                 im_rel.append(float(np.abs(S.eigenvalues.imag).max() / np.abs(S.eigenvalues).max()))
+            bar.update(1, postfix=f"{name} gamma={p.gamma:.5f}")
         res[name] = dict(gamma=np.array(gam), counts=np.array(counts), max_omega_i=np.array(omax),
                          im_rel=np.array(im_rel), on_same=np.array(on_same))
         prog.say(f"  {name}: pairs at {np.count_nonzero(counts)} of {len(counts)} strains, max {max(counts)}")
+    bar.close()
     with _h5().File(os.path.join(out, FILES["laws"]), "w") as f:
         f.attrs.update({k: v for k, v in dataclasses.asdict(sc).items()})
         for name, r in res.items():
@@ -824,14 +839,14 @@ def stage_laws(preset: Preset, prog: Progress, out: str):
             q = p.copy()
             kick(q, kick_direction(p, ep.value, ep.right), preset.kick_amplitude)
             T = float(np.clip(preset.laws_follow_factor / om.imag, 200.0, preset.t_long_max))
-            tr = follow(q, T, record_every=preset.record_interval(om.real), full_every=10)
+            tr = _follow(prog, "harmonic kick", q, T, record_every=preset.record_interval(om.real), full_every=10)
             tr.save(os.path.join(out, FILES["harmonic"]))
             f.attrs.update(dict(kick_step=best[1], kick_gamma=p.gamma, lam_re=ep.value.real, lam_im=ep.value.imag))
             prog.say(f"  harmonic kick at step {best[1]}: omega_i = {om.imag:.4e}, followed for {T:.0f}")
 
 
 # ============================================================== stage: benchmark
-def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
+def stage_bench(n: int, path: str, prog: Stages, spec_full: SceneSpec):
     """Per-step costs at the full run's N, for its time estimate: a prepared
     packing, two AQS steps (relaxation), one dense spectrum, one inverse-
     iteration eigenvector (the census does one per pair), one bracketing probe
@@ -843,10 +858,12 @@ def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
     from .newton import mass_diagonal
     from .prepare import random_packing
     out = {"n": n, "load_before": list(os.getloadavg())}
+    bar = prog.bar(7, "measurements", unit="measurement")          # updated between the timed parts
     t = time.perf_counter()
     p = random_packing(n, phi=spec_full.phi, seed=spec_full.seed, model=spec_full.model())
     p.relax(RELAX, tol=TOL)
     out["prepare"] = time.perf_counter() - t
+    bar.update(1, postfix="prepared")
     relax = []
     for _ in range(3):
         t = time.perf_counter()
@@ -854,27 +871,34 @@ def stage_bench(n: int, path: str, prog: Progress, spec_full: SceneSpec):
         p.relax(RELAX, tol=TOL)
         relax.append(time.perf_counter() - t)
     out["relax_step"] = float(np.mean(relax))
+    bar.update(1, postfix="relaxation")
     t = time.perf_counter()
     S = spec.dense_spectrum(p)
     out["dense_spectrum"] = time.perf_counter() - t
+    bar.update(1, postfix="dense spectrum")
     K, m = p.stiffness_matrix(), mass_diagonal(p)
     pairs = S.pairs()
     lam = complex(pairs[0]) if pairs.size else complex(S.eigenvalues.real[S.eigenvalues.size // 2])
     t = time.perf_counter()
     ep = spec.eigenvector(K, m, lam, left=False)
     out["eigenvector"] = time.perf_counter() - t
+    bar.update(1, postfix="eigenvector")
     t = time.perf_counter()
     _probe(p, lam, ep.right)
     out["probe"] = time.perf_counter() - t
+    bar.update(1, postfix="bracketing probe")
     t = time.perf_counter()
     spec.eigs_near(K, m, lam.real, k=8)
     out["eigs_near"] = time.perf_counter() - t
+    bar.update(1, postfix="eigs_near")
     q = p.copy()
     kick(q, kick_direction(q, mode="random", seed=0), 1e-8)
     tr = follow(q, 100.0, record_every=0.5)
     out["follow_per_time"] = tr.meta["seconds"] / 100.0
     tr = follow(q, 100.0, record_every=0.5, full_every=20)
     out["follow_per_time_light"] = tr.meta["seconds"] / 100.0
+    bar.update(1, postfix="dynamics")
+    bar.close()
     out["pairs"] = int(pairs.size)
     out["load_after"] = list(os.getloadavg())
     with open(path, "w") as fh:
@@ -914,6 +938,48 @@ def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_ste
                 events_per_step=events, bracket_per_step=bracket, step=step)
 
 
+# ============================================================== plan of the stages
+# Seconds of each kind of work on a 2-core machine with one BLAS thread, power
+# laws through the tiny, quick and full runs. They only weigh the stages for
+# the overall time left; each stage's own time left is measured by its bar.
+def _aqs_step_s(n):            # relaxation, census and bracketing of one AQS step
+    return 0.38 * (n / 64) ** 2.2
+
+
+def _relax_s(n):
+    return 0.05 * (n / 500) ** 1.5
+
+
+def _dense_s(dim):
+    return 2e-3 + 1.5 * (dim / 1500) ** 2.2
+
+
+def _eigs_near_s(n):
+    return 0.01 + 0.1 * (n / 500) ** 1.2
+
+
+def _follow_s(n):              # per time unit
+    return 1.5e-4 + 1.2e-6 * n
+
+
+def stage_estimates(preset: Preset) -> dict:
+    """Estimated seconds of each stage (the keys of _outputs, and "report")."""
+    m, f2, lw, nb = preset.main, preset.fig2, preset.laws, preset.bench_n
+    laws = len(law_runs(preset))
+    kick = preset.t_long_max * _follow_s(m.n) + preset.spectra * _dense_s(3 * m.n)
+    return {
+        "aqs_main": m.steps * _aqs_step_s(m.n),
+        "aqs_second": preset.second.steps * _aqs_step_s(preset.second.n),
+        "fig2": (f2.steps + 1) * (_relax_s(f2.n) + _dense_s(3 * f2.n)),
+        "fig3": m.steps / 2 * _relax_s(m.n) + (preset.fig3_points + 1) * (_relax_s(m.n) + _eigs_near_s(m.n)),
+        # replay, kicked runs at their longest, and a quarter more for the spiral and damped runs
+        "dynamics": m.steps * _relax_s(m.n) + 1.25 * preset.kicks * kick,
+        "laws": (lw.steps + 1) * (laws * _relax_s(lw.n) + (laws + 1) * _dense_s(3 * lw.n)),
+        "bench": 1.0 + 20 * _relax_s(nb) + _dense_s(3 * nb) + 200 * _follow_s(nb) if nb else 0.0,
+        "report": 10.0 + 0.1 * m.n,
+    }
+
+
 # ============================================================== orchestration
 def _outputs(preset: Preset, out: str) -> dict:
     j = lambda k: os.path.join(out, FILES[k])  # noqa: E731
@@ -933,7 +999,7 @@ def _aqs_finished(path: str) -> bool:
     return bool(ck and ck.get("finished"))
 
 
-def compute(preset: Preset, out: str, prog: Progress, from_existing: bool = False):
+def compute(preset: Preset, out: str, prog: Stages, from_existing: bool = False):
     os.makedirs(out, exist_ok=True)
     man_path = os.path.join(out, FILES["manifest"])
     if from_existing and os.path.exists(man_path):
@@ -972,40 +1038,48 @@ def compute(preset: Preset, out: str, prog: Progress, from_existing: bool = Fals
             prog.say(f"{name}: using existing files")
         return bool(missing)
 
-    if need("aqs_main"):
-        with prog.stage(f"AQS, main scene ({preset.main.label()}) [Figs. 3, 4, 12]"):
-            stage_aqs(preset.main, outs["aqs_main"][0], prog)
-    if need("aqs_second"):
-        with prog.stage(f"AQS, second scene ({preset.second.label()}) [Figs. 1, 4]"):
-            stage_aqs(preset.second, outs["aqs_second"][0], prog)
-    if need("fig2"):
-        with prog.stage(f"Fig. 2: N = {preset.fig2.n} scan with dense eigenvectors"):
-            stage_fig2(preset.fig2, outs["fig2"][0], prog)
-    if need("fig3"):
-        with prog.stage("Fig. 3: strain scan across one pair's life"):
-            stage_fig3(outs["aqs_main"][0], preset.fig3_points, outs["fig3"][0], prog)
-    if need("dynamics"):
-        with prog.stage("Figs. 5-11: kick, Newtonian and damped dynamics"):
-            stage_dynamics(outs["aqs_main"][0], preset, out, prog)
-    if need("laws"):
-        with prog.stage("Fig. 12: harmonic model, smooth and abrupt laws"):
-            stage_laws(preset, prog, out)
-    if preset.bench_n and need("bench"):
-        with prog.stage(f"per-step costs at N = {preset.bench_n} (full-run estimate)"):
-            stage_bench(preset.bench_n, outs["bench"][0], prog, PRESETS["full"].main)
+    j = outs
+    todo = [
+        ("aqs_main", f"AQS, main scene ({preset.main.label()}) [Figs. 3, 4, 12]",
+         lambda: stage_aqs(preset.main, j["aqs_main"][0], prog)),
+        ("aqs_second", f"AQS, second scene ({preset.second.label()}) [Figs. 1, 4]",
+         lambda: stage_aqs(preset.second, j["aqs_second"][0], prog)),
+        ("fig2", f"Fig. 2: N = {preset.fig2.n} scan with dense eigenvectors",
+         lambda: stage_fig2(preset.fig2, j["fig2"][0], prog)),
+        ("fig3", "Fig. 3: strain scan across one pair's life",
+         lambda: stage_fig3(j["aqs_main"][0], preset.fig3_points, j["fig3"][0], prog)),
+        ("dynamics", "Figs. 5-11: kick, Newtonian and damped dynamics",
+         lambda: stage_dynamics(j["aqs_main"][0], preset, out, prog)),
+        ("laws", "Fig. 12: harmonic model, smooth and abrupt laws", lambda: stage_laws(preset, prog, out)),
+        ("bench", f"per-step costs at N = {preset.bench_n} (full-run estimate)",
+         lambda: stage_bench(preset.bench_n, j["bench"][0], prog, PRESETS["full"].main)),
+    ]
+    todo = [t for t in todo if (t[0] != "bench" or preset.bench_n) and need(t[0])]
+    est = stage_estimates(preset)
+    # the plan ends with the report stage, which reproduce() runs after these
+    prog.plan([(title, est[key]) for key, title, _ in todo] + [(REPORT_STAGE, est["report"])])
+    for _, title, run in todo:
+        with prog.stage(title):
+            run()
 
 
-def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = False, stream=None) -> dict:
+REPORT_STAGE = "figures and report"
+
+
+def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = False, stream=None,
+              progress: bool = True) -> dict:
     """Compute (or reuse) the data, draw every figure, write DIR/report.md.
-    Returns the measured numbers (a dict per figure)."""
+    Returns the measured numbers (a dict per figure). Every stage shows its
+    progress and time left on `stream` (default stdout; a bar on a terminal,
+    a line every 30 s otherwise); progress=False: no output."""
     preset = PRESETS[preset] if isinstance(preset, str) else preset
-    prog = Progress(stream)
+    prog = Stages(stream=stream, enabled=progress)
     prog.say(f"granstab reproduce: preset {preset.name!r}, output {out}")
     with single_threaded_blas():
         compute(preset, out, prog, from_existing)
-        with prog.stage("figures and report"):
+        with prog.stage(REPORT_STAGE):
             results = write_report(preset, out, prog)
-    prog.say(f"finished in {prog.elapsed():.1f} s: {os.path.join(out, FILES['report'])}")
+    prog.say(f"finished in {format_seconds(prog.elapsed())}: {os.path.join(out, FILES['report'])}")
     return results
 
 
@@ -1018,22 +1092,24 @@ def _scene_rows(preset: Preset) -> list[str]:
     return rows
 
 
-def write_report(preset: Preset, out: str, prog: Progress) -> dict:
+def write_report(preset: Preset, out: str, prog: Stages) -> dict:
     from . import figures
     results = []
     failed = []
+    bar = prog.bar(len(figures.ALL), "figures", unit="figure")
     for fn in figures.ALL:
         number = int(fn.__name__[3:])
-        prog.say(f"Fig. {number}: {FIGURES[number][1]}")
+        bar.set_postfix_str(f"Fig. {number}: {FIGURES[number][1]}")
         try:
             results.append(fn(out, preset))
         except Exception as exc:  # noqa: BLE001 - one figure's failure is reported, the others are drawn
             import traceback
-            prog.say(f"Fig. {number} FAILED: {type(exc).__name__}: {exc}")
-            traceback.print_exc(file=prog.stream)
+            prog.say(f"Fig. {number} FAILED: {type(exc).__name__}: {exc}\n{traceback.format_exc().rstrip()}")
             failed.append(number)
             results.append(figures.FigureResult(number, FIGURES[number][1], os.path.join(out, FIGURES[number][0]),
                                                 "(see the paper)", [f"FAILED: {type(exc).__name__}: {exc}"]))
+        bar.update(1)
+    bar.close()
     L = [f"# granstab reproduce: preset `{preset.name}`", "",
          "Chattoraj, Gendelman, Pica Ciamarra, Procaccia, *Noise Amplification in Frictional Systems: "
          "Oscillatory Instabilities*, Figs. 1-12, regenerated by `granstab reproduce"
@@ -1083,7 +1159,7 @@ def write_report(preset: Preset, out: str, prog: Progress) -> dict:
                  "follow different paths, so frictional histories, and hence exact strains, differ).")
     L += [f"- {d}" for d in diffs]
     L += ["", "## Timings (these vary with the machine and its load)", ""]
-    for name, sec in prog.stages.items():
+    for name, sec in prog.seconds.items():
         L.append(f"- {name}: {sec:.1f} s")
     L.append(f"- wall time so far (all stages, before writing this report): {prog.elapsed():.1f} s")
     L += ["", "## The full run", ""]
