@@ -11,8 +11,9 @@ from .packing import ConvergenceError, Packing, RelaxResult, SimulationError
 from . import io, linalg, prepare
 from .prepare import random_packing
 from . import analysis, dynamics, spectrum, tracking
+from .spectrum import census
 from .aqs import AQSRun, Protocol, Scene
 
 __all__ = ["Model", "Packing", "RelaxResult", "ConvergenceError", "SimulationError", "random_packing",
-           "AQSRun", "Protocol", "Scene"]
+           "census", "AQSRun", "Protocol", "Scene"]
 __version__ = "0.1.0"

@@ -26,8 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .model import Model
-from .newton import mass_diagonal
-from .spectrum import dynamical_norm1 as _norm1, force_scale as _force_scale
+from .spectrum import StabilityProblem, census, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
 from .bracketing import EVENT_BIRTH, EVENT_DEATH, SubStepTree, bracket_event, summarize_event
 from .tracking import PairTracker, growth_rate
@@ -76,48 +75,37 @@ class Protocol:
 
 
 # ------------------------------------------------------------------ census
-@dataclass
-class Census:
+@dataclass(frozen=True)
+class StepCensus:
+    """The complex pairs of one AQS state, as the tracker needs them."""
     pairs: np.ndarray                 # eigenvalues (Im > 0 member) of the complex pairs found
     vectors: list                     # their right eigenvectors (3N, complex, unit)
     threshold: float
     eigenvalues: np.ndarray | None    # the whole list found (dense / slicing)
     seconds_assembly: float = 0.0
     seconds_spectrum: float = 0.0
+    complete: bool = False
 
 
-
-
-def take_census(p, proto: Protocol, tracked=()) -> Census:
-    """Complex pairs of D at the packing's state, with their eigenvectors."""
-    from . import spectrum as spec
+def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
+    """Complex pairs of D at the packing's state, with their eigenvectors
+    (granstab.census; `tracked`: the eigenvalues of the live tracks)."""
     t0 = time.perf_counter()
-    k = p.stiffness_matrix()
-    mdiag = mass_diagonal(p)
+    prob = StabilityProblem.of(p)
     t1 = time.perf_counter()
-    fscale = _force_scale(p)
-    if proto.spectrum == "dense":
-        s = spec.dense_spectrum((k, mdiag), max_force=p.max_force(), force_scale=fscale)
-        lams, allv = s.pairs(), s.eigenvalues
-        thr = s.threshold
-    elif proto.spectrum == "slicing":
-        s = spec.slice_spectrum(k, mdiag, band=proto.band, k=proto.k, max_force=p.max_force(), force_scale=fscale)
-        lams, allv = s.pairs(), s.eigenvalues
-        thr = s.threshold
+    if proto.spectrum in ("dense", "slicing"):
+        c = census(prob, band=proto.band if proto.spectrum == "slicing" else None, method=proto.spectrum,
+                   vectors=True, expected_pairs=len(tracked), per_shift=proto.k if proto.spectrum == "slicing" else None)
+        lams, vectors, thr, allv, complete = c.pairs, list(c.vectors.T), c.threshold, c.eigenvalues, c.complete
     else:
-        targets = list(proto.targets) or [0.0]
-        targets += [t.real for t in tracked]
-        found = []
-        for sigma in targets:
-            found.append(spec.eigs_near(k, mdiag, sigma, proto.k).eigenvalues)
-        allv = np.unique(np.concatenate(found)) if found else np.zeros(0, complex)
-        thr = spec.complex_threshold(_norm1(k, mdiag), p.max_force(), fscale)
-        lams = np.sort_complex(allv[allv.imag > thr])
-        lams = _dedupe(lams, thr)
-    vectors = [spec.eigenvector(k, mdiag, lam, left=False).right for lam in lams]
+        targets = (list(proto.targets) or [0.0]) + [t.real for t in tracked]
+        found = [census(prob, near=sigma, k=proto.k, method="shift-invert") for sigma in targets]
+        allv = np.unique(np.concatenate([c.eigenvalues for c in found]))
+        thr = max(c.threshold for c in found)
+        lams = _dedupe(np.sort_complex(allv[allv.imag > thr]), thr)
+        vectors, complete = list(pair_vectors(prob, lams).T), False
     t2 = time.perf_counter()
-    return Census(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1)
-
+    return StepCensus(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1, complete)
 
 
 def _dedupe(lams, thr):
@@ -281,9 +269,9 @@ class AQSRun:
         return self.file.read()
 
     # -------------------------------------------------------------- helpers
-    def _census(self, p, tracker) -> Census:
+    def _census(self, p, tracker) -> StepCensus:
         if self.proto.spectrum == "none":
-            return Census(np.zeros(0, complex), [], 0.0, None)
+            return StepCensus(np.zeros(0, complex), [], 0.0, None)
         return take_census(p, self.proto, [t.lam for t in tracker.tracks])
 
     def _bar(self, step, gamma):

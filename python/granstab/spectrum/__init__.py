@@ -26,7 +26,7 @@ Modules (one job each):
   vectors    normalization and the paper's scalar product
 """
 
-from .census import Census, census
+from .census import Census, census, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
 from .factor import (FAER_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
@@ -39,7 +39,7 @@ from .slicing import ALPHA, GAMMA, SliceIncompleteWarning, _merge, slice_spectru
 from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold
 from .vectors import overlap, scalar_product
 
-__all__ = ["census", "Census", "StabilityProblem", "Spectrum", "complex_threshold", "dense_spectrum", "eigs_near",
+__all__ = ["census", "Census", "pair_vectors", "StabilityProblem", "Spectrum", "complex_threshold", "dense_spectrum", "eigs_near",
            "eigenvector", "slice_spectrum", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
            "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
            "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",

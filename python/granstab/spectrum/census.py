@@ -24,10 +24,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .checks import _count, _real
-from .dense import dense_eigenvalues
+from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import StabilityProblem
 from .result import _sorted
+from .vectors import _full
 from .slicing import SliceIncompleteWarning, slice_spectrum, solve_slice
 
 METHODS = ("auto", "dense", "slicing", "shift-invert")
@@ -36,6 +37,11 @@ METHODS = ("auto", "dense", "slicing", "shift-invert")
 DENSE_UP_TO = 3000
 #: reduced dimension above which dense LAPACK is refused (memory and hours).
 DENSE_LIMIT = 40_000
+#: pair vectors come from LAPACK's full eigendecomposition instead of one
+#: sparse inverse iteration per pair from DENSE_VECTORS_FROM * n^1.5 expected
+#: pairs on (n reduced DOFs): the extra cost of LAPACK's vectors grows as n^3,
+#: a sparse complex LU in 2D as n^1.5 (benchmarks/bench_census.py).
+DENSE_VECTORS_FROM = 1.6e-3
 #: relative accuracy asked of the iterative solvers (it enters the threshold).
 ITERATIVE_TOL = 1e-12
 
@@ -83,7 +89,8 @@ def growth_rate(lam):
 
 
 def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool = False,
-           per_shift: int | None = None, tol: float = ITERATIVE_TOL, seed: int = 0) -> Census:
+           expected_pairs: int | None = None, per_shift: int | None = None, tol: float = ITERATIVE_TOL,
+           seed: int = 0) -> Census:
     """Eigenvalues of D = M^-1 K of `packing` (a packing, a StabilityProblem or
     (K, mass_diagonal)): the whole spectrum (no band, near or k), the k lowest
     by Re lambda with the exact zero modes aside (k alone), the k nearest the
@@ -94,7 +101,9 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     sparse methods), "dense", "slicing" (shift-invert at many real shifts,
     for the whole spectrum, a band or the k lowest) or "shift-invert" (one
     shift, for near and k). vectors: also the right eigenvectors of the pairs
-    (inverse iteration, one complex LU per pair). per_shift: eigenvalues per
+    (one sparse inverse iteration per pair, or LAPACK's eigendecomposition
+    with the dense method when `expected_pairs`, e.g. the pairs of the last
+    AQS step, makes that cheaper; None: LAPACK's). per_shift: eigenvalues per
     shift of the slicing (default: its own choice). tol: relative accuracy of
     the iterative solvers. Returns a Census."""
     mode = _check_request(band, near, k, method)
@@ -111,7 +120,12 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     tol = _real("tol", tol)
     if not 0 < tol < 1:
         raise ValueError(f"tol: must be in (0, 1), got {tol}")
-    if use == "dense":
+    dense_vectors = vectors and use == "dense" and mode == "whole" and (
+        expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced ** 1.5)
+    vec = None
+    if dense_vectors:
+        lam, vec, complete, info, accuracy = *_dense_with_vectors(prob), True, {}, 0.0
+    elif use == "dense":
         lam, complete, info, accuracy = _dense(prob, mode, band, near, k), True, {}, 0.0
     elif use == "shift-invert":
         lam, complete, info = _nearest(prob, near, k, tol, seed)
@@ -122,8 +136,12 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     t2 = time.perf_counter()
     thr = prob.threshold(accuracy=accuracy)
     request = dict(band=None if band is None else (float(band[0]), float(band[1])), near=near, k=k)
-    out = Census(_sorted(lam), thr, bool(complete), use, request, prob, None, {}, info)
-    vec = pair_vectors(prob, out.pairs) if vectors else None
+    order = np.lexsort((lam.imag, lam.real))
+    out = Census(lam[order], thr, bool(complete), use, request, prob, None, {}, info)
+    if vec is not None:
+        vec = vec[:, order][:, out.eigenvalues.imag > thr]     # the pairs, sorted by (Re, Im) as `pairs`
+    elif vectors:
+        vec = pair_vectors(prob, out.pairs)
     t3 = time.perf_counter()
     timings = dict(problem=t1 - t0, eigenvalues=t2 - t1, vectors=t3 - t2, total=t3 - t0)
     return Census(out.eigenvalues, thr, out.complete, use, request, prob, vec, timings, info)
@@ -131,7 +149,7 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
 
 def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
     """Right eigenvectors (3N x len(pairs)) of the given eigenvalues of D."""
-    cols = [eigenvector(prob, lam, left=False).right for lam in np.asarray(pairs, complex)]
+    cols = [eigenvector(prob, None, lam, left=False).right for lam in np.asarray(pairs, complex)]
     return np.column_stack(cols) if cols else np.zeros((prob.n_full, 0), complex)
 
 
@@ -192,6 +210,18 @@ def _dense(prob: StabilityProblem, mode: str, band, near, k) -> np.ndarray:
         order = np.lexsort((lam.imag, lam.real, np.abs(lam - near)))
         return lam[order[:k]]
     return lam
+
+
+def _dense_with_vectors(prob: StabilityProblem):
+    """Every eigenvalue (exact zeros included) and the unit right vectors of D
+    in the full space, columns in the order of the eigenvalues."""
+    lam, w = dense_eigenpairs(prob)
+    z = prob.reduced.zero_modes
+    u = np.zeros((prob.n_full, lam.size + z), complex)
+    u[:, :lam.size] = _full(prob.reduced, prob.n_full, w)
+    removed = np.setdiff1d(np.arange(prob.n_full), prob.reduced.kept)
+    u[removed, lam.size + np.arange(z)] = 1.0
+    return np.concatenate([lam, np.zeros(z, complex)]), u
 
 
 def _without_translations(prob: StabilityProblem, lam: np.ndarray) -> np.ndarray:

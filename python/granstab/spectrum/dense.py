@@ -20,6 +20,14 @@ def dense_eigenvalues(problem: StabilityProblem) -> np.ndarray:
     return sla.eigvals(problem.A.toarray(), check_finite=False, overwrite_a=True)
 
 
+def dense_eigenpairs(problem: StabilityProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of the reduced D and its right eigenvectors in the
+    reduced scaled space (columns w, D-vector u = S w), by LAPACK."""
+    if problem.n_reduced == 0:
+        return np.zeros(0, complex), np.zeros((0, 0), complex)
+    return sla.eig(problem.A.toarray(), check_finite=False, overwrite_a=True)
+
+
 def dense_spectrum(packing_or_matrices, *, max_force: float | None = None, force_scale: float | None = None,
                    safety: float = SAFETY) -> Spectrum:
     """All eigenvalues of D by LAPACK (no eigenvectors): the reduced problem's
