@@ -24,6 +24,7 @@ the work of the run before it).
 from __future__ import annotations
 
 import math
+import numbers
 import sys
 import time
 
@@ -57,8 +58,8 @@ def _is_terminal(stream) -> bool:
 
 def _amount(x) -> str:
     """A count or a rate: whole numbers from 100 on, else 3 significant digits."""
-    if isinstance(x, int):
-        return str(x)
+    if isinstance(x, numbers.Integral):
+        return str(int(x))
     return f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
 
 
@@ -66,11 +67,11 @@ def _amount_arg(name: str, value, none: bool = False):
     """A count of units (int, or float for e.g. time units) >= 0; None allowed if `none`."""
     if value is None and none:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: expected a number{' or None' if none else ''}, got {type(value).__name__}")
     if not math.isfinite(value) or value < 0:
         raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
-    return value
+    return int(value) if isinstance(value, numbers.Integral) else float(value)
 
 
 def _every(every) -> float:
@@ -109,7 +110,7 @@ class Progress:
         if self.enabled and _is_terminal(self.stream):
             from tqdm import tqdm
             self._tqdm = tqdm(total=self.total, initial=self.initial, desc=self._label(), unit=unit,
-                              file=self.stream, dynamic_ncols=True, leave=True)
+                              file=self.stream, dynamic_ncols=True, leave=True, smoothing=0)   # mean rate, as below
 
     # ---------------------------------------------------------- estimates
     def elapsed(self) -> float:

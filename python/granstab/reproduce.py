@@ -46,7 +46,9 @@ each, long Newtonian dynamics: {FULL_TIME_ESTIMATE} (0.9 h estimated from the
 per-step costs measured at N = 500: a dense 1500 x 1500 spectrum 1.2-1.7 s,
 bracketing, dynamics 0.4-0.6 ms per time unit; a --quick run measures them
 again and writes the estimate into its report). Seeds are fixed: the same
-command gives the same numbers."""
+command gives the same numbers. Every stage shows its progress and time left
+(stage i/n, with the time left of all stages): a bar on a terminal, a line
+every 30 s when the output goes to a file."""
 
 
 # ============================================================== parameters
