@@ -13,6 +13,9 @@ from .problem import ReducedProblem
 ZERO_SHIFT = 1e-8
 #: a factorization reported singular is retried at sigma - SINGULAR_NUDGE * 10^a * ||D||, a = 0, 1, 2.
 SINGULAR_NUDGE = 1e-8
+#: ||C^-1 b|| ||C|| / ||b|| of a random probe b above which C = K - sigma M counts
+#: as singular (a condition number ~1e12: the shift is on an eigenvalue).
+MAX_GROWTH = 1e12
 #: relative backward error of a sparse solve above which one step of iterative refinement is added.
 REFINE_ABOVE = 1e-10
 
@@ -62,7 +65,8 @@ class _ShiftInvert:
     out the translation null space W (P = 1 - W W^T commutes with A).
 
     shift = 0 is moved to -ZERO_SHIFT * norm; a factorization reported
-    singular (or one whose probe solve is not finite) is retried at
+    singular (or one whose probe solve is not finite, or grows by more than
+    MAX_GROWTH: a shift on an eigenvalue) is retried at
     shift - SINGULAR_NUDGE * 10^a * norm, a = 0, 1, 2. After factorization a
     random probe measures the backward error; above REFINE_ABOVE every solve
     gets one step of iterative refinement."""
@@ -91,6 +95,10 @@ class _ShiftInvert:
                     x = fac.solve(probe.astype(C.dtype))
                 if not np.all(np.isfinite(x)):
                     raise ZeroDivisionError("factorization has a zero pivot (non-finite solve)")
+                growth = float(np.abs(x).max() * abs(C).sum(axis=1).max() / np.abs(probe).max())
+                if growth > MAX_GROWTH:
+                    # the shift sits on an eigenvalue: the operator would drown every other one in rounding
+                    raise ZeroDivisionError(f"nearly singular (probe growth {growth:.1e})")
             except Exception as exc:  # noqa: BLE001 - only singularity is retried
                 if not _is_singular_error(exc):
                     raise
