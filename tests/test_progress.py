@@ -215,12 +215,11 @@ def test_aqs_run_steps_through_a_stage_bar(tmp_path):
     """The bar is a drop-in for AQSRun's (update(1), set_postfix_str, close):
     per-step lines in the stage's stream, the last one at the end."""
     from granstab.aqs import AQSRun, Protocol, Scene
-    from granstab.reproduce import _staged_run
     out = io.StringIO()
     st = Stages([("aqs", 1.0)], stream=out, every=1e-9)
     proto = Protocol(dgamma=1e-4, gamma_max=5e-4, spectrum="dense", bracket=False)
     with st.stage("aqs"):
-        _staged_run(AQSRun)(tmp_path / "r.h5", Scene(n=16, phi=0.86, seed=1), proto, progress=st).run()
+        AQSRun(tmp_path / "r.h5", Scene(n=16, phi=0.86, seed=1), proto, progress=st).run()
     steps = [ln for ln in lines(out) if "stage 1/1 AQS: step" in ln]
     assert [re.search(r"step (\d)/5", ln).group(1) for ln in steps] == ["1", "2", "3", "4", "5", "5"]
     assert "(100 %) in" in steps[-1] and "gamma=0.000500" in steps[-1]

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .model import Model
+from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
 from .bracketing import EVENT_BIRTH, EVENT_DEATH, SubStepTree, bracket_event, summarize_event
@@ -145,9 +146,12 @@ RECORD_COLUMNS = ("step", "gamma", "sigma_xy", "pressure", "z", "sliding", "cont
 
 
 class AQSRun:
-    """An AQS run bound to its HDF5 file. `run()` starts it or resumes it."""
+    """An AQS run bound to its HDF5 file. `run()` starts it or resumes it.
+    progress: True, a bar on stderr (tqdm on a terminal, a line every 30 s
+    otherwise); a granstab.progress.Stages, a bar of its current stage;
+    False, silent."""
 
-    def __init__(self, path, scene: Scene | None = None, protocol: Protocol | None = None, progress: bool = True,
+    def __init__(self, path, scene: Scene | None = None, protocol: Protocol | None = None, progress: "bool | Stages" = True,
                  packing=None):
         self.file = RunFile(path)
         self.scene = scene or Scene()
@@ -257,8 +261,8 @@ class AQSRun:
                 t4 = time.perf_counter()
                 pending.add_step(step, p, r, census, tracker, t1 - t0, t2 - t1, t4 - t3)
                 if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix_str(f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}")
+                    bar.update(1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} "
+                                          f"born={births}")
                 if time.perf_counter() - last_ck > proto.checkpoint_seconds:
                     self._checkpoint(pending, p, tracker, step, births, n_events)
                     last_ck = time.perf_counter()
@@ -275,11 +279,8 @@ class AQSRun:
         return take_census(p, self.proto, [t.lam for t in tracker.tracks])
 
     def _bar(self, step, gamma):
-        if not self.progress:
-            return None
-        from tqdm import tqdm
         total = int(round(self.proto.gamma_max / self.proto.dgamma))
-        return tqdm(total=total, initial=step, unit="step", desc="AQS", dynamic_ncols=True)
+        return progress_bar(self.progress, total, "AQS", unit="step", initial=step)
 
     def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
         name = f"checkpoint_{step:08d}"

@@ -40,6 +40,8 @@ import scipy.sparse as sp
 
 from ._arrays import count, float_array, real_number
 from .packing import Packing, SimulationError
+from .progress import progress_bar
+from .spectrum import census
 
 __all__ = ["canonical_eigenvector", "dominant_pair", "kick_direction", "kick", "follow", "Trajectory",
            "spectrum_dense", "spectrum_near", "linear_horizon", "LinearHorizon"]
@@ -78,19 +80,23 @@ def canonical_eigenvector(u) -> np.ndarray:
     return u
 
 
-def _complex_threshold(lam: np.ndarray) -> float:
-    scale = float(np.abs(lam).max()) if lam.size else 1.0
-    return 1e-9 * max(scale, np.finfo(float).tiny)
+def _all_eigenpairs(d_or_packing):
+    """Every eigenvalue of D (sorted by Re, then Im), its unit right vectors and
+    the complex-pair threshold, by granstab.census (dense LAPACK)."""
+    source = d_or_packing if isinstance(d_or_packing, Packing) else (_dense_d(d_or_packing), None)
+    if not isinstance(source, Packing):
+        source = (source[0], np.ones(source[0].shape[0]))      # D itself: M = 1
+    c = census(source, method="dense", vectors="all")
+    return c.eigenvalues, c.vectors, c.threshold
 
 
 def dominant_pair(d_or_packing, threshold: float | None = None):
     """The complex pair of D with the largest omega_i = Im sqrt(lambda), by
     dense eigendecomposition: (lambda with Im > 0, canonical eigenvector u).
-    Eigenvalues with |Im lambda| <= threshold (default 1e-9 max|lambda|) count
-    as real. ValueError if D has no complex pair."""
-    d = _dense_d(d_or_packing)
-    lam, vecs = np.linalg.eig(d)
-    thr = _complex_threshold(lam) if threshold is None else real_number("threshold", threshold)
+    Eigenvalues with |Im lambda| <= threshold (default: the census's
+    complex-pair threshold of the state) count as real. ValueError if D has no complex pair."""
+    lam, vecs, thr = _all_eigenpairs(d_or_packing)
+    thr = thr if threshold is None else real_number("threshold", threshold)
     cand = np.flatnonzero(lam.imag > thr)
     if cand.size == 0:
         raise ValueError(f"D_or_packing: D has no complex pair (|Im lambda| <= {thr:.3g} for all eigenvalues)")
@@ -140,13 +146,12 @@ def kick_direction(d_or_packing, lam=None, u=None, *, mode: str | int | np.ndarr
             raise ValueError("mode: the direction must be non-zero")
         return w / nrm
     if isinstance(mode, numbers.Integral) and not isinstance(mode, bool):
-        d = _dense_d(d_or_packing)
-        lam_all, vecs = np.linalg.eig(d)
+        lam_all, vecs, thr = _all_eigenpairs(d_or_packing)
         order = np.argsort(lam_all.real, kind="stable")
         if not 0 <= mode < order.size:
             raise ValueError(f"mode: index {mode} outside 0..{order.size - 1}")
         k = order[mode]
-        if abs(lam_all[k].imag) > _complex_threshold(lam_all):
+        if abs(lam_all[k].imag) > thr:
             raise ValueError(f"mode: eigenvalue {mode} ({lam_all[k]:.6g}) is complex; use mode='pair'")
         w = vecs[:, k].real
         w = w / np.linalg.norm(w)
@@ -331,23 +336,20 @@ def spectrum_dense(packing: Packing) -> np.ndarray:
     """Every eigenvalue of D at the packing's current (moving, not
     equilibrium) state, dense LAPACK, sorted by real part: a `spectrum`
     callable for follow() at small N (N = 500: seconds per call)."""
-    lam = np.linalg.eigvals(packing.dynamical_matrix().toarray())
+    lam = census(packing, method="dense").eigenvalues
     return lam[np.argsort(lam.real, kind="stable")]
 
 
 def spectrum_near(sigma: float, k: int = 8):
     """A `spectrum` callable for follow(): the k eigenvalues of D nearest
-    the real shift sigma (e.g. Re lambda of the kicked pair), by ARPACK
-    shift-invert on the sparse D, sorted by real part. sigma must be real:
-    scipy's eigs returns zeros for a complex shift of a real matrix, and
-    a real shift finds both members of a pair alike."""
+    the real shift sigma (e.g. Re lambda of the kicked pair), by sparse
+    shift-invert (granstab.census), sorted by real part. A real shift finds
+    both members of a pair alike."""
     sigma = real_number("sigma", sigma)
     k = count("k", k, minimum=1)
 
     def spectrum(packing: Packing) -> np.ndarray:
-        import scipy.sparse.linalg as sla
-        d = packing.dynamical_matrix().tocsc()
-        lam = sla.eigs(d, k=min(k, d.shape[0] - 2), sigma=sigma, return_eigenvectors=False)
+        lam = census(packing, near=sigma, k=min(k, 3 * packing.n - 8), method="shift-invert").eigenvalues
         return lam[np.argsort(lam.real, kind="stable")]
 
     return spectrum
@@ -498,7 +500,7 @@ class _Recorder:
 def follow(packing: Packing, time: float, dt: float | None = None, eta: float | None = None,
            eta_rot: float | None = None, record_every: float = 1.0, full_every: int = 1,
            spectrum_every: int | None = None, spectrum=None, on_frame=None, frame_every: int = 1, stop=None,
-           progress: bool = False) -> Trajectory:
+           progress=False) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
     units and record the observables of SPEC §6 (see Trajectory).
@@ -523,7 +525,8 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
       included), e.g. to write extended-XYZ frames with granstab.io.
     stop: callable(packing, row) -> bool with row the latest record (a dict
       of the Trajectory's fields); True ends the run after that record.
-    progress: a tqdm progress bar.
+    progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
+      otherwise) or a granstab.progress.Stages (a bar of its current stage).
 
     A SimulationError of the integrator (e.g. an unstable dt) is re-raised
     with the time it happened; its `trajectory` attribute holds the records
@@ -566,10 +569,7 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
 
     rec = _Recorder(packing, nrec + 1)
     spec_t, spec = [], []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=nrec, unit="rec", desc="follow")
+    bar = progress_bar(progress, nrec, "follow", unit="record")
     meta = {"n": packing.n, "dt": dt, "eta": eta, "eta_rot": eta_rot, "record_steps": k, "full_every": full_every,
             "steps": 0,
             "box": packing.box, "gamma": packing.gamma, "model": repr(packing.model), "time": time,

@@ -242,22 +242,12 @@ def replay(run_path: str, step: int):
 
 
 # ============================================================== stage: AQS
-def _staged_run(base):
-    """AQSRun whose per-step bar is one of the reproduce stage's (progress=
-    a Stages). To be dropped when AQSRun._bar itself calls progress_bar."""
-    class StagedRun(base):
-        def _bar(self, step, gamma):
-            total = int(round(self.proto.gamma_max / self.proto.dgamma))
-            return progress_bar(self.progress, total, "AQS", unit="step", initial=step)
-    return StagedRun
-
-
 def stage_aqs(spec: SceneSpec, path: str, prog: Stages):
     from .aqs import AQSRun, Protocol, Scene
     scene = Scene(n=spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
     proto = Protocol(dgamma=spec.dgamma, gamma_max=spec.gamma_max, relax=RELAX, tol=TOL, spectrum="dense",
                      bracket=True, checkpoint_seconds=120.0)
-    d = _staged_run(AQSRun)(path, scene, proto, progress=prog).run()
+    d = AQSRun(path, scene, proto, progress=prog).run()
     ev = d["events"]
     nb = int(np.sum(ev["kind"] == 0)) if ev else 0
     nd = int(np.sum(ev["kind"] == 1)) if ev else 0

@@ -52,7 +52,8 @@ class Census:
 
     eigenvalues: the requested eigenvalues of D, sorted by (Re, Im);
     pairs: the member with Im > threshold of each complex pair, sorted by Re;
-    vectors: their right eigenvectors (3N x len(pairs), unit 2-norm) when asked for;
+    vectors: their right eigenvectors (3N x len(pairs), unit 2-norm) when asked
+      for (vectors=True), or those of every eigenvalue (vectors="all");
     complete: True only where nothing in the requested set can be missing;
     method: the solver used; request: what was asked; timings: seconds per phase;
     problem: the StabilityProblem solved (reduction, norm, threshold inputs)."""
@@ -88,7 +89,7 @@ def growth_rate(lam):
     return np.sqrt(np.asarray(lam, dtype=complex)).imag
 
 
-def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool = False,
+def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool | str = False,
            expected_pairs: int | None = None, per_shift: int | None = None, tol: float = ITERATIVE_TOL,
            seed: int = 0) -> Census:
     """Eigenvalues of D = M^-1 K of `packing` (a packing, a StabilityProblem or
@@ -103,10 +104,16 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     shift, for near and k). vectors: also the right eigenvectors of the pairs
     (one sparse inverse iteration per pair, or LAPACK's eigendecomposition
     with the dense method when `expected_pairs`, e.g. the pairs of the last
-    AQS step, makes that cheaper; None: LAPACK's). per_shift: eigenvalues per
+    AQS step, makes that cheaper; None: LAPACK's); vectors="all": the right
+    eigenvectors of every eigenvalue (the whole spectrum by dense LAPACK
+    only). per_shift: eigenvalues per
     shift of the slicing (default: its own choice). tol: relative accuracy of
     the iterative solvers. Returns a Census."""
     mode = _check_request(band, near, k, method)
+    if vectors not in (True, False, "all"):
+        raise ValueError(f"vectors: expected True, False or 'all', got {vectors!r}")
+    if vectors == "all" and (mode != "whole" or method not in ("auto", "dense")):
+        raise ValueError("vectors: 'all' needs the whole spectrum by the dense method")
     t0 = time.perf_counter()
     prob = StabilityProblem.of(packing, name="packing")
     t1 = time.perf_counter()
@@ -120,8 +127,11 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     tol = _real("tol", tol)
     if not 0 < tol < 1:
         raise ValueError(f"tol: must be in (0, 1), got {tol}")
-    dense_vectors = vectors and use == "dense" and mode == "whole" and (
-        expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced ** 1.5)
+    if vectors == "all" and use != "dense":
+        raise ValueError(f"vectors: 'all' needs the dense method ({prob.n_reduced} reduced DOFs is above "
+                         f"DENSE_UP_TO = {DENSE_UP_TO}; pass method='dense')")
+    dense_vectors = vectors == "all" or (vectors and use == "dense" and mode == "whole" and (
+        expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced ** 1.5))
     vec = None
     if dense_vectors:
         lam, vec, complete, info, accuracy = *_dense_with_vectors(prob), True, {}, 0.0
@@ -139,7 +149,9 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     order = np.lexsort((lam.imag, lam.real))
     out = Census(lam[order], thr, bool(complete), use, request, prob, None, {}, info)
     if vec is not None:
-        vec = vec[:, order][:, out.eigenvalues.imag > thr]     # the pairs, sorted by (Re, Im) as `pairs`
+        vec = vec[:, order]
+        if vectors != "all":
+            vec = vec[:, out.eigenvalues.imag > thr]     # the pairs, sorted by (Re, Im) as `pairs`
     elif vectors:
         vec = pair_vectors(prob, out.pairs)
     t3 = time.perf_counter()
