@@ -1,6 +1,9 @@
 """Sparse LU of A = K - sigma M on jammed packings: faer (granstab.linalg,
 each ordering) against scipy's SuperLU (COLAMD, MMD_AT_PLUS_A, and
-MMD_AT_PLUS_A in SuperLU's symmetric mode), factor + one solve, best of 3.
+MMD_AT_PLUS_A in SuperLU's symmetric mode) and SuperLU with a METIS nested
+dissection order and static pivots (granstab.linalg orderings "metis" on the
+graph of particles, "metis-dofs" on the graph of DOFs; the time includes
+the ordering and the probe), factor + one solve, best of 3.
 
     python benchmarks/bench_lu.py                      # N = 1e3, 1e4, 1e5 (3N = 3e3 .. 3e5)
     python benchmarks/bench_lu.py --sizes 1000 10000   # a quick look
@@ -33,7 +36,8 @@ SIGMA = 1e-3
 # (label, method, ordering); "sym" = SuperLU symmetric mode, no row pivoting preference
 CASES = [("faer colamd", "faer", "colamd"), ("faer amd", "faer", "amd"),
          ("superlu COLAMD", "superlu", "COLAMD"), ("superlu MMD_AT_PLUS_A", "superlu", "MMD_AT_PLUS_A"),
-         ("superlu MMD_AT_PLUS_A sym", "superlu-sym", "MMD_AT_PLUS_A")]
+         ("superlu MMD_AT_PLUS_A sym", "superlu-sym", "MMD_AT_PLUS_A"),
+         ("superlu metis", "superlu", "metis"), ("superlu metis-dofs", "superlu", "metis-dofs")]
 
 
 def matrix_path(cache: str, n: int) -> str:

@@ -1,5 +1,6 @@
-"""granstab.linalg: sparse LU solves (faer, SuperLU) and the shift-invert
-operator for eigs, on K - sigma M of real packings."""
+"""granstab.linalg: sparse LU solves (faer, SuperLU, SuperLU on a METIS
+order with static pivots) and the shift-invert operator for eigs, on
+K - sigma M of real packings."""
 
 import numpy as np
 import pytest
@@ -7,7 +8,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 import granstab as gs
-from granstab.linalg import ORDERINGS, factorize, shift_invert_operator
+from granstab import linalg
+from granstab.linalg import ORDERINGS, factorize, metis_order, shift_invert_operator
 
 CASES = [(method, ordering) for method, orderings in ORDERINGS.items() for ordering in orderings
          if ordering != "NATURAL"]
@@ -120,6 +122,8 @@ def test_bad_input_raises():
         factorize(A, "umfpack")
     with pytest.raises(ValueError, match="ordering"):
         factorize(A, "faer", "MMD_AT_PLUS_A")
+    with pytest.raises(ValueError, match="ordering"):
+        factorize(A, "superlu", "nested")
     with pytest.raises(ValueError, match="mass_diagonal"):
         shift_invert_operator(A, np.ones(3), 0.1)
     with pytest.raises(ValueError, match="mass_diagonal"):
@@ -135,3 +139,96 @@ def test_core_refuses_malformed_csr():
         gs._core.SparseLU(np.ones(2), np.array([1, 0]), np.array([0, 2, 2]), 2)
     with pytest.raises(ValueError, match="ordering"):
         gs._core.SparseLU(np.ones(1), np.array([0]), np.array([0, 1]), 1, "metis")
+
+
+# ------------------------------------------------ METIS order, static pivots
+@pytest.fixture(scope="module")
+def sheared1000():
+    p = gs.random_packing(1000, phi=0.88, seed=1)
+    p.shear(1e-3)
+    p.relax("fire", tol=1e-10)
+    return p
+
+
+def test_metis_order_is_a_permutation_keeping_particles_together(sheared200):
+    K = sheared200.stiffness_matrix()
+    for merge in (True, False):
+        p = metis_order(K - 1e-3 * sp.diags(mass_diagonal(sheared200)), merge_rows=merge)
+        assert np.array_equal(np.sort(p), np.arange(K.shape[0]))
+    # with merged rows the 3 DOFs of each particle in contact (their rows
+    # share a pattern) are consecutive, in order; a rattler's rows do not
+    where = np.empty(K.shape[0], dtype=int)
+    where[metis_order(K + sp.identity(K.shape[0]))] = np.arange(K.shape[0])
+    touching = np.flatnonzero(sheared200.contact_numbers() > 0)
+    assert touching.size > 0.8 * sheared200.n
+    first = where[3 * touching]
+    assert np.array_equal(where[3 * touching + 1], first + 1) and np.array_equal(where[3 * touching + 2], first + 2)
+
+
+@pytest.mark.parametrize("ordering", ["metis", "metis-dofs"])
+def test_static_pivoting_solves_inside_the_spectrum_like_superlu(sheared1000, ordering):
+    """Shifts at the bottom and in the middle of the spectrum (K - sigma M
+    indefinite) and K itself plus a tiny shift: small residuals, the same
+    solution as SuperLU's default (COLAMD, partial pivoting)."""
+    K, m = sheared1000.stiffness_matrix(), mass_diagonal(sheared1000)
+    b = np.random.default_rng(2).standard_normal((K.shape[0], 2))
+    for sigma in (-1e-6, 1e-3, 0.3, 1.0):
+        A = (K - sigma * sp.diags(m)).tocsc()
+        lu = factorize(A, "superlu", ordering)
+        x = lu.solve(b)
+        ref = sla.splu(A).solve(b)
+        scale = sla.norm(A, np.inf) * np.max(np.abs(x))
+        assert np.max(np.abs(A @ x - b)) <= 1e-11 * scale, sigma
+        assert lu.backward_error <= 1e3 * linalg.REFINE_ABOVE
+        assert np.max(np.abs(x - ref)) <= 1e-7 * np.max(np.abs(ref)), sigma
+        # nested dissection keeps the fill of a symmetric order
+        assert lu.nnz <= 1.5 * sla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                        options=dict(SymmetricMode=True)).L.nnz * 2
+
+
+def test_static_pivoting_falls_back_to_partial_pivoting(sheared200, monkeypatch):
+    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    A = K - 0.1 * sp.diags(m)
+    monkeypatch.setattr(linalg, "REFINE_ABOVE", 1e-40)  # every probe is now "poor"
+    lu = factorize(A, "superlu", "metis")
+    assert (lu.method, lu.ordering) == ("faer", "colamd")
+    b = np.ones(A.shape[0])
+    assert np.max(np.abs(A @ lu.solve(b) - b)) < 1e-10
+    monkeypatch.setattr(linalg, "REFINE_ABOVE", 1.0)
+    assert not factorize(A, "superlu", "metis").refined
+
+
+def test_static_pivoting_refuses_singular_and_bad_input(frictionless200):
+    K = frictionless200.stiffness_matrix()
+    for ordering in ("metis", "metis-dofs"):
+        with pytest.raises(ValueError, match="singular"):
+            factorize(K, "superlu", ordering)  # the empty rotational rows
+        with pytest.raises(ValueError, match="singular"):
+            factorize(sp.csr_matrix(np.array([[1.0, 2.0], [2.0, 4.0]])), "superlu", ordering)
+        with pytest.raises(ValueError, match="A: expected a square"):
+            factorize(sp.csr_matrix(np.ones((3, 2))), "superlu", ordering)
+        bad = sp.csr_matrix(np.array([[1.0, np.nan], [0.0, 1.0]]))
+        with pytest.raises(ValueError, match="A: values must be finite"):
+            factorize(bad, "superlu", ordering)
+    with pytest.raises(ValueError, match="A: expected a square"):
+        metis_order(sp.csr_matrix(np.ones((3, 2))))
+    one = factorize(sp.csr_matrix(np.array([[4.0]])), "superlu", "metis")
+    assert one.solve(np.array([2.0])) == pytest.approx([0.5])
+
+
+def test_eigenvalues_through_metis_agree_with_scipy_default_eigs(sheared1000):
+    """k = 20 nearest 0.3 at 3N = 3e3: the METIS / static-pivot operator in
+    ARPACK against scipy's own shift-invert (SuperLU COLAMD, partial pivoting)."""
+    K, m = sheared1000.stiffness_matrix(), mass_diagonal(sheared1000)
+    D = (sp.diags(1.0 / m) @ K).tocsr()
+    k, sigma = 20, 0.3
+    op = shift_invert_operator(K, m, sigma, method="superlu", ordering="metis")
+    v0 = np.random.default_rng(0).standard_normal(K.shape[0])
+    found = sla.eigs(D, k=k, sigma=sigma, OPinv=op, v0=v0, tol=1e-12, return_eigenvectors=False)
+    assert op.solves >= k
+    ref = sla.eigs(D, k=k + 2, sigma=sigma, return_eigenvectors=False)
+    ref = ref[np.argsort(np.abs(ref - sigma))]
+    assert np.abs(ref[k] - sigma) > np.abs(ref[k - 1] - sigma) * (1 + 1e-6), "ambiguous k-th neighbour"
+    for z in found:
+        assert np.min(np.abs(ref[:k] - z)) <= 1e-10 * abs(z), z
+    assert sorted(np.abs(found - sigma)) == pytest.approx(np.abs(ref[:k] - sigma), rel=1e-9)

@@ -7,8 +7,27 @@ Newton relaxation steps and shift-invert eigensolves of D = M^-1 K.
     True
 
 Two back ends: "faer" (granstab's Rust core, sequential, bit-reproducible)
-and "superlu" (scipy.sparse.linalg.splu). `benchmarks/bench_lu.py` compares
-their speed, fill and memory on jammed packings.
+and "superlu" (scipy.sparse.linalg.splu).
+
+Large N: `factorize(A, method="superlu", ordering="metis")` orders the
+pattern of A + A^T by nested dissection (METIS, through pymetis) and factors
+the symmetrically permuted matrix with SuperLU in symmetric mode with static
+pivoting (pivots kept on the diagonal: diag_pivot_thresh = 0). K - sigma M
+of a packing is structurally symmetric, so this keeps the fill of a
+symmetric factorization; partial pivoting would wreck the order. Rows with
+the same pattern (the 3 DOFs of a particle) are merged into one graph node
+before METIS runs, so the graph it orders is the particle contact graph;
+"metis-dofs" orders the DOF graph itself (the same fill, slower to order).
+Without pivoting the backward error is not guaranteed: a random probe
+measures it after the factorization (`Factorization.backward_error`); above
+REFINE_ABOVE every solve gets one step of iterative refinement, and if that
+is still poor the matrix is factored by faer's COLAMD with partial pivoting
+instead (the returned Factorization then says method "faer").
+
+`benchmarks/bench_lu.py` compares speed, fill and memory of every method and
+ordering on jammed packings; `benchmarks/bench_large.py` runs k = 50
+shift-invert eigensolves at 3N = 3e4 and 3e5 through them against scipy's
+default `eigs`.
 """
 
 from __future__ import annotations
@@ -16,6 +35,7 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
+import pymetis
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
@@ -25,22 +45,34 @@ from . import _core
 #: faer: "colamd" (faer's own; supernodal kernel for large fill) or "amd" (AMD
 #: on A + A^T with faer's simplicial kernel: the least fill and the fastest
 #: solves up to 3N ~ 3e4, but 36x slower to factor than colamd at 3N = 3e5).
-#: superlu: scipy's permc_spec; MMD_AT_PLUS_A suits structurally symmetric A.
+#: superlu: scipy's permc_spec (MMD_AT_PLUS_A suits structurally symmetric
+#: A), or "metis" / "metis-dofs": nested dissection with static pivoting
+#: (module docstring).
 ORDERINGS = {
     "faer": ("colamd", "amd"),
-    "superlu": ("MMD_AT_PLUS_A", "COLAMD", "MMD_ATA", "NATURAL"),
+    "superlu": ("MMD_AT_PLUS_A", "COLAMD", "MMD_ATA", "NATURAL", "metis", "metis-dofs"),
 }
+
+#: Backward error of the probe solve above which static-pivoting factors get
+#: one step of iterative refinement per solve; 1e3 times it after refinement
+#: sends the matrix to faer's partial pivoting.
+REFINE_ABOVE = 1e-10
 
 
 class Factorization:
     """LU factors of a square sparse matrix. `solve(b)` takes b of shape (n,)
     or (n, k) and returns x of the same shape with A x = b; `nnz` counts the
     nonzeros of L and U (for faer "colamd" an upper bound: faer keeps its
-    supernodal storage private; `nnz_exact` says which)."""
+    supernodal storage private; `nnz_exact` says which). For the static
+    pivoting orderings ("metis", "metis-dofs") `backward_error` is the
+    probe's backward error of a solve as `solve` does it (with refinement
+    when `refined`); None for the others."""
 
-    def __init__(self, method: str, ordering: str, n: int, solver, nnz: int, nnz_exact: bool):
+    def __init__(self, method: str, ordering: str, n: int, solver, nnz: int, nnz_exact: bool,
+                 backward_error: float | None = None, refined: bool = False):
         self.method, self.ordering, self.n = method, ordering, n
         self.nnz, self.nnz_exact = nnz, nnz_exact
+        self.backward_error, self.refined = backward_error, refined
         self._solver = solver
 
     def solve(self, b) -> np.ndarray:
@@ -54,6 +86,82 @@ class Factorization:
 
     def __repr__(self) -> str:
         return f"Factorization(method={self.method!r}, ordering={self.ordering!r}, n={self.n}, nnz={self.nnz})"
+
+
+class _StaticLU:
+    """SuperLU factors of A[p][:, p] with the pivots on the diagonal
+    (symmetric mode, diag_pivot_thresh = 0, no column reordering): solves
+    A x = b, with one step of iterative refinement when `refine` is set."""
+
+    def __init__(self, A: sp.csr_matrix, perm: np.ndarray):
+        self.A, self.perm = A, perm
+        self.inv = np.empty_like(perm)
+        self.inv[perm] = np.arange(perm.size)
+        self.lu = sla.splu(A[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                           options=dict(SymmetricMode=True))
+        self.refine = False
+
+    def _solve(self, b):
+        return self.lu.solve(b[self.perm])[self.inv]
+
+    def solve(self, b):
+        x = self._solve(b)
+        if self.refine:
+            x = x + self._solve(b - self.A @ x)
+        return x
+
+    def backward_error(self, b) -> float:
+        """max|b - A x| / (||A||_inf max|x| + max|b|) of x = solve(b); inf if x is not finite."""
+        with np.errstate(all="ignore"):
+            x = self.solve(b)
+            if not np.all(np.isfinite(x)):
+                return np.inf
+            anorm = float(abs(self.A).sum(axis=1).max())
+            return float(np.abs(b - self.A @ x).max() / (anorm * np.abs(x).max() + np.abs(b).max()))
+
+
+def _node_groups(S: sp.csr_matrix) -> np.ndarray:
+    """Group index of each row of the pattern S (with its diagonal): rows
+    with the same columns share a group (the 3 DOFs of a particle). Rows are
+    compared by a random 64-bit hash of their columns: a collision would only
+    merge two unrelated rows into one node, a poorer order but a valid one."""
+    n = S.shape[0]
+    weights = np.random.default_rng(12345).integers(1, 2**63, size=n, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        key = np.add.reduceat(weights[S.indices], S.indptr[:-1]) + np.diff(S.indptr).astype(np.uint64)
+    return np.unique(key, return_inverse=True)[1].ravel()
+
+
+def metis_order(A, merge_rows: bool = True) -> np.ndarray:
+    """Nested-dissection order p of the pattern of A + A^T (METIS NodeND):
+    A[p][:, p] has a small Cholesky-like fill. merge_rows: order the graph
+    of groups of rows with identical patterns (see _node_groups) and keep
+    each group together; otherwise the graph of the rows themselves."""
+    return _metis_order(_square_matrix("A", A), merge_rows)
+
+
+def _metis_order(A: sp.csr_matrix, merge_rows: bool) -> np.ndarray:
+    n = A.shape[0]
+    S = A.copy()
+    S.data[:] = 1.0
+    S = (S + S.T + sp.identity(n, format="csr")).tocsr()
+    group = _node_groups(S) if merge_rows else np.arange(n)
+    ngroups = int(group.max()) + 1
+    C = sp.csr_matrix((np.ones(n), (group, np.arange(n))), shape=(ngroups, n))
+    G = (C @ S @ C.T).tocsr()
+    G.setdiag(0)
+    G.eliminate_zeros()
+    G.sort_indices()
+    if G.nnz == 0:  # no edges: any order is fill-free
+        node_perm = np.arange(ngroups)
+    else:
+        opts = pymetis.Options()
+        opts.seed = 1  # METIS is deterministic for a given seed
+        adjacency = pymetis.CSRAdjacency(G.indptr.astype(np.int32), G.indices.astype(np.int32))
+        node_perm = np.asarray(pymetis.nested_dissection(adjacency, options=opts)[0])
+    rank = np.empty(ngroups, dtype=np.int64)
+    rank[node_perm] = np.arange(ngroups)
+    return np.argsort(rank[group], kind="stable")
 
 
 def _right_hand_side(b, n: int) -> np.ndarray:
@@ -101,13 +209,17 @@ def _method_and_ordering(method, ordering) -> tuple[str, str]:
 def factorize(A, method: str = "faer", ordering: str | None = None) -> Factorization:
     """LU factors of the square sparse matrix A (any scipy.sparse format).
     method "faer" (orderings "colamd", "amd") or "superlu" (scipy permc_spec,
-    default "MMD_AT_PLUS_A"). Raises ValueError for a singular matrix."""
+    default "MMD_AT_PLUS_A"; or "metis" / "metis-dofs": nested dissection
+    with static pivoting, see the module docstring). Raises ValueError for a
+    singular matrix."""
     method, ordering = _method_and_ordering(method, ordering)
     A = _square_matrix("A", A)
     n = A.shape[0]
     if method == "faer":
         lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
         return Factorization(method, ordering, n, lu, lu.nnz_factors, lu.nnz_exact)
+    if ordering.startswith("metis"):
+        return _factorize_static(A, ordering)
     try:
         lu = sla.splu(A.tocsc(), permc_spec=ordering)
     except RuntimeError as exc:  # "Factor is exactly singular"
@@ -115,11 +227,32 @@ def factorize(A, method: str = "faer", ordering: str | None = None) -> Factoriza
     return Factorization(method, ordering, n, lu, lu.L.nnz + lu.U.nnz, True)
 
 
+def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
+    """SuperLU with a METIS order and static pivots, checked by a probe:
+    refined when its backward error is above REFINE_ABOVE, replaced by faer's
+    partial pivoting when refinement does not bring it below 1e3 times that."""
+    perm = _metis_order(A, merge_rows=ordering == "metis")
+    try:
+        lu = _StaticLU(A, perm)
+    except RuntimeError as exc:  # "Factor is exactly singular": a column without any pivot
+        raise ValueError(f"matrix: {exc}") from None
+    probe = np.random.default_rng(7919).standard_normal(A.shape[0])
+    error = lu.backward_error(probe)
+    if error > REFINE_ABOVE:
+        lu.refine = True
+        error = lu.backward_error(probe)
+        if error > 1e3 * REFINE_ABOVE:  # tiny pivots: pivot by rows after all
+            return factorize(A, "faer", "colamd")
+    nnz = lu.lu.L.nnz + lu.lu.U.nnz
+    return Factorization("superlu", ordering, A.shape[0], lu, nnz, True, backward_error=error, refined=lu.refine)
+
+
 def shift_invert_operator(K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None) -> sla.LinearOperator:
     """x -> (K - sigma M)^-1 M x for M = diag(mass_diagonal), which is
     (D - sigma I)^-1 x for D = M^-1 K: pass it as OPinv to
     scipy.sparse.linalg.eigs(D, sigma=sigma, OPinv=...). The factorization
-    is made once, here; `.factorization` holds it."""
+    is made once, here; `.factorization` holds it and `.solves` counts the
+    right-hand sides solved since (ARPACK's operator applications)."""
     K = _square_matrix("K", K)
     n = K.shape[0]
     try:
@@ -139,8 +272,9 @@ def shift_invert_operator(K, mass_diagonal, sigma, method: str = "faer", orderin
 
     def apply(x):
         x = np.asarray(x)
+        op.solves += 1 if x.ndim == 1 else x.shape[1]
         return lu.solve(m * x if x.ndim == 1 else m[:, None] * x)
 
     op = sla.LinearOperator((n, n), matvec=apply, matmat=apply, dtype=np.float64)
-    op.factorization = lu
+    op.factorization, op.solves = lu, 0
     return op
