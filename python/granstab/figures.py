@@ -17,6 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .reproduce import FIGURES, FILES, PRESETS, Preset, damping_file
+from .spectrum import stored_threshold
 
 DPI = 110
 
@@ -788,7 +789,7 @@ def _track_pair(tr, lam0):
             out.append(np.nan)
             continue
         s = np.asarray(s)
-        thr = 1e-9 * np.abs(s).max()
+        thr = stored_threshold(s)
         c = s[s.imag > thr]
         if c.size:
             j = int(np.argmin(np.abs(c - lam0)))
@@ -809,7 +810,7 @@ def fig8(out, preset: Preset) -> FigureResult:
     counts, pts_t, pts_im = [], [], []
     for t, s in zip(ts, tr.spectrum):
         s = np.asarray(s)
-        thr = 1e-9 * np.abs(s).max()
+        thr = stored_threshold(s)
         c = s[s.imag > thr]
         counts.append(c.size)
         pts_t.extend([t] * c.size)

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import Model
-from .progress import Stages, format_seconds, progress_bar
+from .progress import Stages, format_seconds
+from .spectrum import census
 
 FULL_TIME_ESTIMATE = "about 1 hour on 2 cores"
 
@@ -201,14 +202,6 @@ def _read_state(group) -> dict:
     return out
 
 
-def _complex_threshold_dense(lam) -> float:
-    lam = np.asarray(lam)
-    return 1e-9 * max(float(np.abs(lam).max()) if lam.size else 1.0, 1e-300)
-
-
-
-
-
 def _orth(a: np.ndarray) -> np.ndarray:
     q, _ = np.linalg.qr(np.asarray(a, float))
     return q
@@ -269,17 +262,16 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     gam = np.zeros(nsteps + 1)
     lams = np.zeros((nsteps + 1, dim), complex)
     vecs = np.zeros((nsteps + 1, dim, dim), complex)
+    thrs = np.zeros(nsteps + 1)
     with prog.bar(nsteps + 1, f"N = {spec.n} scan", unit="strain") as bar:
         for s in range(nsteps + 1):
             if s:
                 p.shear(spec.dgamma)
                 p.relax(RELAX, tol=TOL)
-            lam, v = np.linalg.eig(p.dynamical_matrix().toarray())
-            order = np.lexsort((lam.imag, lam.real))
-            v = v[:, order] / np.linalg.norm(v[:, order], axis=0)
-            gam[s], lams[s], vecs[s] = p.gamma, lam[order], v
+            c = census(p, method="dense", vectors="all")
+            gam[s], lams[s], vecs[s], thrs[s] = p.gamma, c.eigenvalues, c.vectors, c.threshold
             bar.update(1, postfix=f"gamma={p.gamma:.5f}")
-    ncx = np.array([np.count_nonzero(l.imag > _complex_threshold_dense(l)) for l in lams])
+    ncx = np.array([np.count_nonzero(l.imag > t) for l, t in zip(lams, thrs)])
     up = np.flatnonzero(np.diff(ncx) > 0)
     if up.size == 0:
         raise ValueError(f"Fig. 2: no complex pair is born in the N = {spec.n} scan ({spec.label()}); "
@@ -287,15 +279,15 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     sb = int(up[0] + 1)
     # the newborn pair at sb: the Im > 0 eigenvalue least like the pairs of sb - 1
     l_b, v_b = lams[sb], vecs[sb]
-    thr = _complex_threshold_dense(l_b)
-    old = [vecs[sb - 1][:, j] for j in np.flatnonzero(lams[sb - 1].imag > _complex_threshold_dense(lams[sb - 1]))]
+    thr = thrs[sb]
+    old = [vecs[sb - 1][:, j] for j in np.flatnonzero(lams[sb - 1].imag > thrs[sb - 1])]
     cands = np.flatnonzero(l_b.imag > thr)
     score = [max([abs(np.vdot(o, v_b[:, j])) for o in old], default=0.0) for j in cands]
     jb = int(cands[int(np.argmin(score))])
     qb = _orth(np.column_stack([v_b[:, jb].real, v_b[:, jb].imag]))
     # the two real modes of sb - 1 that span the newborn pair's plane
     prev = lams[sb - 1]
-    real = np.flatnonzero(np.abs(prev.imag) <= _complex_threshold_dense(prev))
+    real = np.flatnonzero(np.abs(prev.imag) <= thrs[sb - 1])
     proj = np.array([np.linalg.norm(qb.T @ vecs[sb - 1][:, j].real) / np.linalg.norm(vecs[sb - 1][:, j].real)
                      for j in real])
     two = real[np.argsort(-proj)[:2]]
@@ -324,8 +316,7 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
         for j in range(dim):
             if j != track[s]:
                 sp[s, j] = scalar_product(u, vecs[s][:, j])
-    cx = np.array([lams[s][track[s]].imag != 0 and abs(lams[s][track[s]].imag) > _complex_threshold_dense(lams[s])
-                   for s in range(nsteps + 1)])
+    cx = np.array([abs(lams[s][track[s]].imag) > thrs[s] for s in range(nsteps + 1)])
     after = np.flatnonzero(~cx[sb:])
     sd = int(sb + after[0]) if after.size else -1
     with _h5().File(path, "w") as f:
@@ -389,7 +380,6 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
     subspace best overlapping the previous one (a complex pair, or two real
     modes), outward from the middle of the life."""
     from . import spectrum as spec
-    from .newton import mass_diagonal
     from .storage import RunFile
     d = RunFile(main_path).read()
     pr = d["protocol"]
@@ -415,13 +405,13 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
             if i:
                 p.shear(h)
                 p.relax(RELAX, tol=TOL)
-            K, m = p.stiffness_matrix(), mass_diagonal(p)
+            prob = spec.StabilityProblem.of(p)
             sigma = float(np.interp(p.gamma, tg, tre))
-            res = spec.eigs_near(K, m, sigma, k=min(k, 3 * p.n - 8))
+            res = spec.eigs_near(prob, None, sigma, k=min(k, 3 * p.n - 8))
             gam.append(p.gamma)
             vals.append(res.eigenvalues)
             vecs.append(res.vectors)
-            thrs.append(spec.complex_threshold(spec.dynamical_norm1(K, m), p.max_force(), spec.force_scale(p)))
+            thrs.append(prob.threshold())
             bar.update(1, postfix=f"gamma={p.gamma:.6f}")
     gam = np.array(gam)
     # start in the middle of the life: the complex eigenvalue nearest the tracked one
@@ -493,7 +483,6 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
     from . import spectrum as spec
     from .aqs import Scene
     from .dynamics import linear_horizon
-    from .newton import mass_diagonal
     from .storage import RunFile, packing_from_state, packing_state
     rf = RunFile(run_path)
     d = rf.read()
@@ -530,7 +519,7 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
             best_any = entry
         if entry["ratio"] > preset.max_ratio or entry["second"] > 0.8:
             continue
-        ep = spec.eigenvector(p.stiffness_matrix(), mass_diagonal(p), lam[k])
+        ep = spec.eigenvector(p, None, lam[k])
         h = linear_horizon(p, ep.value, ep.right, preset.kick_amplitude)
         entry.update(efolds=float(h.t * om.imag), horizon=h)
         found.append(entry)
@@ -643,7 +632,6 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
     from .analysis import damped_growth
     from .dynamics import kick, kick_direction
     from .io import write_extxyz
-    from .newton import mass_diagonal
     from .storage import packing_from_state, packing_state
     from .aqs import Scene
     from .storage import RunFile
@@ -655,7 +643,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
         p0 = packing_from_state(c["state"], model)
         S = spec.dense_spectrum(p0)
         pairs = S.pairs()
-        ep = spec.eigenvector(p0.stiffness_matrix(), mass_diagonal(p0), pairs[int(np.argmax(S.growth_rates()))])
+        ep = spec.eigenvector(p0, None, pairs[int(np.argmax(S.growth_rates()))])
         lam, u = ep.value, ep.right
         omega = np.sqrt(lam)
         w = kick_direction(p0, lam, u)
@@ -772,7 +760,6 @@ def stage_laws(preset: Preset, prog: Stages, out: str):
     positions and histories); a kick of the harmonic model's dominant pair."""
     from . import spectrum as spec
     from .dynamics import kick, kick_direction
-    from .newton import mass_diagonal
     from .packing import Packing
     from .prepare import random_packing
     from .storage import packing_state
@@ -826,7 +813,7 @@ def stage_laws(preset: Preset, prog: Stages, out: str):
             p = packing_from_state(best[2], smooth)
             S = spec.dense_spectrum(p)
             lam0 = S.pairs()[int(np.argmax(S.growth_rates()))]
-            ep = spec.eigenvector(p.stiffness_matrix(), mass_diagonal(p), lam0)
+            ep = spec.eigenvector(p, None, lam0)
             om = np.sqrt(ep.value)
             q = p.copy()
             kick(q, kick_direction(p, ep.value, ep.right), preset.kick_amplitude)

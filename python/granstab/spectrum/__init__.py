@@ -36,10 +36,10 @@ from .problem import (ReducedProblem, StabilityProblem, dynamical_norm1, force_s
                       reduce_problem)
 from .result import Spectrum
 from .slicing import ALPHA, GAMMA, SliceIncompleteWarning, _merge, slice_spectrum
-from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold
+from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold, stored_threshold
 from .vectors import overlap, scalar_product
 
-__all__ = ["census", "Census", "pair_vectors", "StabilityProblem", "Spectrum", "complex_threshold", "dense_spectrum", "eigs_near",
+__all__ = ["census", "Census", "pair_vectors", "StabilityProblem", "Spectrum", "complex_threshold", "stored_threshold", "dense_spectrum", "eigs_near",
            "eigenvector", "slice_spectrum", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
            "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
            "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",

@@ -70,3 +70,16 @@ def complex_threshold(norm_D: float, max_force: float = 0.0, force_scale: float 
             raise ValueError(f"force_scale: must be positive, got {force_scale}")
         relative_force = max_force / force_scale
     return safety * norm_D * (max(rounding * EPS, accuracy) + relative_force)
+
+
+#: complex_threshold's relative size in equilibrium states of AQS runs (the
+#: residual-force term), used for spectra stored without their state.
+STORED_RELATIVE = 1e-9
+
+
+def stored_threshold(eigenvalues) -> float:
+    """The complex-pair threshold of a spectrum kept without its state (along a
+    trajectory, where no equilibrium residual applies): STORED_RELATIVE
+    max |lambda|."""
+    lam = np.asarray(eigenvalues)
+    return STORED_RELATIVE * max(float(np.abs(lam).max()) if lam.size else 1.0, 1e-300)
