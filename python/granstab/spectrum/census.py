@@ -41,7 +41,7 @@ DENSE_LIMIT = 40_000
 #: sparse inverse iteration per pair from DENSE_VECTORS_FROM * n^1.5 expected
 #: pairs on (n reduced DOFs): the extra cost of LAPACK's vectors grows as n^3,
 #: a sparse complex LU in 2D as n^1.5 (benchmarks/bench_census.py).
-DENSE_VECTORS_FROM = 1.6e-3
+DENSE_VECTORS_FROM = 1.0e-3
 #: relative accuracy asked of the iterative solvers (it enters the threshold).
 ITERATIVE_TOL = 1e-12
 
