@@ -4,7 +4,7 @@ saved by an AQS run (`granstab aqs`).
     python benchmarks/growth_check.py RUN.h5 [--state NAME] [--pairs 2]
 
 For the `--pairs` pairs of D with the largest omega_i at that state: kick
-along the pair (SPEC §6) with the largest amplitude whose linear horizon
+along the pair (docs/physics.md §6) with the largest amplitude whose linear horizon
 (granstab.dynamics.linear_horizon) exceeds `--efolds` e-foldings, follow
 Newtonian dynamics over that time and fit omega_i, omega_r from M(t).
 """

@@ -1,4 +1,4 @@
-"""Growth of a kicked complex pair (paper §III, §VI, §VII; SPEC §5, §6).
+"""Growth of a kicked complex pair (paper §III, §VI, §VII; docs/physics.md §5, §6).
 
 1. A linear system with a known pair: the two-DOF model of §III.C,
    [[2, 1/2], [-c, 1]] with c > 1/2, whose eigenvalues 3/2 +- i sqrt(2c - 1)/2
@@ -76,7 +76,7 @@ def test_known_pair_is_found_and_the_kick_lies_in_its_plane():
     assert np.linalg.norm(u) == pytest.approx(1.0)
     assert abs(np.sum(u * u).imag) < 1e-12 and np.sum(u * u).real >= 0
     w = kick_direction(d, lam, u)
-    # SPEC §6: D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]] and w ~ (lr - li) u_r + (lr + li) u_i
+    # docs/physics.md §6: D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]] and w ~ (lr - li) u_r + (lr + li) u_i
     ur, ui = u.real, u.imag
     assert np.allclose(d @ np.column_stack([ur, ui]),
                        np.column_stack([ur, ui]) @ np.array([[lam.real, lam.imag], [-lam.imag, lam.real]]), atol=1e-10)

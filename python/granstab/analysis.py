@@ -1,5 +1,5 @@
 """Growth rates, phases of the instability and contact statistics of the
-dynamics that follows a kick (paper §VI, §VII; SPEC §6).
+dynamics that follows a kick (paper §VI, §VII; docs/physics.md §6).
 
 Which signal has which form. In the linear regime every coordinate moves
 as q(t) = e^{omega_i t} (a cos omega_r t + b sin omega_r t) + (decaying

@@ -1,7 +1,7 @@
 """Kicks along complex modes of D and the dynamics that follows (paper §VI,
-§VII; SPEC §5, §6).
+§VII; docs/physics.md §5, §6).
 
-The kick (SPEC §6). For a complex pair lambda = lr +- i li of D = M^-1 K with
+The kick (docs/physics.md §6). For a complex pair lambda = lr +- i li of D = M^-1 K with
 right eigenvector u = u_r + i u_i of the member with li > 0,
 
     D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]],
@@ -12,19 +12,19 @@ sigma omega) along
 
     w = (lr - li) u_r + (lr + li) u_i
 
-(the SPEC's formula; the paper's sum of the columns of [u_r u_i] B,
+(granstab's default; the paper's sum of the columns of [u_r u_i] B,
 (lr + li) u_r + (lr - li) u_i = D (u_r + u_i), lies in the same plane).
 Any velocity in the plane excites the growing mode: started from q = 0 the
 plane's motion is c(t) = sin(sqrt(B) t) sqrt(B)^-1 c'(0), a growing and a
 decaying spiral of equal weight, so the growth shows after a transient of a
 few 1/omega_i. Because u is only defined up to a complex factor, the formula
 needs a fixed normalization: `canonical_eigenvector` scales u to unit 2-norm
-(sum |u_j|^2 = 1, SPEC §6) and turns its phase so that u^T u (no conjugate) is
+(sum |u_j|^2 = 1, docs/physics.md §6) and turns its phase so that u^T u (no conjugate) is
 real and >= 0, i.e. u_r is orthogonal to u_i and |u_r| >= |u_i|, with the
 largest |component| of u_r positive.
 
 `follow` runs Newtonian or damped dynamics in chunks of `Packing.run` and
-records the observables of SPEC §6 in a `Trajectory`, which saves to and
+records the observables of docs/physics.md §6 in a `Trajectory`, which saves to and
 loads from HDF5.
 """
 
@@ -110,7 +110,7 @@ def kick_direction(d_or_packing, lam=None, u=None, *, mode: str | int | np.ndarr
     """A real unit-2-norm direction of the 3N generalized velocities
     (particle order, DOF 3 i + a).
 
-    mode "pair" (default): the kick of SPEC §6, (lr - li) u_r + (lr + li) u_i,
+    mode "pair" (default): the kick of docs/physics.md §6, (lr - li) u_r + (lr + li) u_i,
       from `lam` and its complex eigenvector `u` (given a member with
       Im lam < 0, its conjugate pair is used); if both are None, the pair of D
       with the largest omega_i (dominant_pair). With canonical=True (default)
@@ -256,7 +256,7 @@ class LinearHorizon:
 
 
 def _contact_geometry(packing: Packing, c: dict):
-    """Unit normals n (from j to i) of the contacts, minimum image (SPEC §2)."""
+    """Unit normals n (from j to i) of the contacts, minimum image (docs/physics.md §2)."""
     x = packing.positions
     L, g = packing.box, packing.gamma
     d = x[c["i"]] - x[c["j"]]
@@ -503,7 +503,7 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
            progress=False) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
-    units and record the observables of SPEC §6 (see Trajectory).
+    units and record the observables of docs/physics.md §6 (see Trajectory).
 
     dt: time step (default: packing.default_dt() at the start, a fixed
       fraction 0.05 of the stability limit 2 / omega_max), kept for the run.

@@ -1149,7 +1149,7 @@ def fig12(out, preset: Preset) -> FigureResult:
     if nums["abrupt_steps"] or nums["same_steps"]:
         res.differences.append(
             "Fig. 12: the abrupt law shows complex pairs at some strains. With the exact turning of the tangent "
-            "(SPEC §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the paper's "
+            "(docs/physics.md §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the paper's "
             "linearization.")
     return res
 

@@ -1,4 +1,4 @@
-"""The scene's physics: which force laws, which constants (SPEC §1, §3)."""
+"""The scene's physics: which force laws, which constants (docs/physics.md §1, §3)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ class Model:
         is the frictionless scene: no history is stored, no torque computed.
     tangential_stiffness: "mindlin" (h = kt delta^1/2, default) or "constant" (h = kt).
     kt: None means 2 kn / 7.  I0: I_i = I0 m_i sigma_i^2.
-    truncate_history: while sliding keep |tau| = t* (SPEC §3 default).
+    truncate_history: while sliding keep |tau| = t* (docs/physics.md §3 default).
     """
 
     normal: str = "hertz"
@@ -73,7 +73,7 @@ class Model:
         return self.tangential != "none" and self.mu > 0
 
     def frictionless(self) -> "Model":
-        """The same scene with friction switched off (for preparation, SPEC §6)."""
+        """The same scene with friction switched off (for preparation, docs/physics.md §6)."""
         return Model(self.normal, "none", 0.0, self.kn, self.kt, self.I0, self.tangential_stiffness, self.truncate_history)
 
     @classmethod

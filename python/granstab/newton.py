@@ -41,7 +41,7 @@ class NewtonReport:
     reason: str
 
 
-from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, SPEC §4
+from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
 
 
 def _default_factorize(a):

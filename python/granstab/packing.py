@@ -2,7 +2,7 @@
 Python face of the Rust core (forces, history, integrators, stability matrix).
 
 Generalized coordinates are q_i = (x_i, y_i, sigma_i theta_i) and forces
-f_i = (F_x, F_y, T_i / sigma_i) (SPEC §4). Matrices come in the
+f_i = (F_x, F_y, T_i / sigma_i) (docs/physics.md §4). Matrices come in the
 particle-interleaved order (3 i + a) or the paper's order (a N + i).
 """
 
@@ -174,7 +174,7 @@ class Packing:
     # -------------------------------------------------------------- contacts
     @property
     def contacts(self):
-        """(i, j, tau) of every overlapping pair, i < j (SPEC §3 sign)."""
+        """(i, j, tau) of every overlapping pair, i < j (docs/physics.md §3 sign)."""
         c = self._core.contacts()
         return c["i"], c["j"], c["tau"]
 
@@ -231,7 +231,7 @@ class Packing:
     # ------------------------------------------------------------ protocols
     def shear(self, dgamma: float) -> None:
         """Affine step x_i += dgamma y_i, gamma += dgamma, histories advanced by
-        the affine relative displacements (SPEC §6)."""
+        the affine relative displacements (docs/physics.md §6)."""
         self._core.shear(real_number("dgamma", dgamma))
 
     def displace(self, dq, dgamma: float = 0.0) -> None:
@@ -324,5 +324,5 @@ class Packing:
         return self._matrix(order, False)
 
     def dynamical_matrix(self, order: str = "particle") -> sp.csr_matrix:
-        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (SPEC §4)."""
+        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (docs/physics.md §4)."""
         return self._matrix(order, True)

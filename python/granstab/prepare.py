@@ -1,4 +1,4 @@
-"""Preparation of jammed packings (SPEC §6, paper §V.A): random positions,
+"""Preparation of jammed packings (docs/physics.md §6, paper §V.A): random positions,
 frictionless relaxation to equilibrium, then friction switched on."""
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def random_packing(n: int, phi: float = 0.88, seed: int = 0, model: Model | None
                    radii=(0.5, 0.7), tol: float = 5e-14, max_iter: int = 2_000_000,
                    threads: int = 1, spatial_sort: bool = True, relax: str = "fire") -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
-    (SPEC §6): uniform random positions from `seed`, relaxation of the
+    (docs/physics.md §6): uniform random positions from `seed`, relaxation of the
     frictionless scene to max|f| < tol (default 5e-14, the paper's) by
     `relax` ("fire", "damped" or "newton"), then `model` (default: the
     paper's frictional model) with every history at zero. The same

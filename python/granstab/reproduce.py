@@ -1095,7 +1095,7 @@ def write_report(preset: Preset, out: str, prog: Stages) -> dict:
          + (" --quick" if preset.name == "quick" else "") + "`. Every number below is measured from the files "
          "in this directory (AQS runs `aqs_*.h5`, trajectories `traj_*.h5`, scans `scan_*.h5`, `dynamics.h5`, "
          "`laws.h5`); `--from-existing` redraws from them. Seeds are fixed: the same command gives the same numbers "
-         "(the timings at the end aside). Conventions: /work/shared/SPEC.md (λ eigenvalues of D = M⁻¹K, "
+         "(the timings at the end aside). Conventions: docs/physics.md of granstab (λ eigenvalues of D = M⁻¹K, "
          "ω = √λ, growth rate ω_i = Im √λ).", "", "## Scenes", ""]
     L += _scene_rows(preset)
     L += ["", f"All relaxations: {RELAX.upper()} to max|f| < {TOL:g}; spectra: dense LAPACK of the reduced D "

@@ -36,7 +36,7 @@ def _vector(name: str, v) -> np.ndarray:
 
 
 def scalar_product(u, v) -> float:
-    """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, SPEC §6, paper
+    """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, docs/physics.md §6, paper
     §V.B) of unit vectors (divided by |u| |v|, so any normalization gives the
     same). For the two members of a complex pair (u and conj u) it is 1; it
     tends to 1 as two real modes approach their collision at gamma_c."""

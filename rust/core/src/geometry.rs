@@ -53,7 +53,7 @@ pub struct Metric {
 }
 
 impl Metric {
-    /// Minimum image of the raw difference (dx, dy) = r_i - r_j (SPEC §2):
+    /// Minimum image of the raw difference (dx, dy) = r_i - r_j (docs/physics.md §2):
     /// returns the image vector and the row index `ny` of the image used
     /// (needed to turn a change of strain into a relative displacement).
     #[inline(always)]

@@ -13,7 +13,7 @@ pub const FIRE_DT_FRACTION: f64 = 0.1;
 /// radius means the time step is far too large: stop before NaNs appear.
 const BLOWUP_DISPLACEMENT: f64 = 0.25;
 
-/// Damping rates of the damped dynamics, -m eta v and -I eta_rot omega (SPEC §5).
+/// Damping rates of the damped dynamics, -m eta v and -I eta_rot omega (docs/physics.md §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Damping {
     pub translation: f64,

@@ -1,4 +1,4 @@
-//! The exact stability matrix K = -df/dq and D = M^-1 K (SPEC §4).
+//! The exact stability matrix K = -df/dq and D = M^-1 K (docs/physics.md §4).
 //!
 //! For a contact with d = r_i - r_j, the force on i is F = |F_n| n + ft e and
 //! the reduced torques are T~_i = T~_j = -ft. Under dq the history moves by

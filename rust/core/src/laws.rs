@@ -1,4 +1,4 @@
-//! Contact laws (SPEC §3), one trait per sub-model kind. The force kernel and
+//! Contact laws (docs/physics.md §3), one trait per sub-model kind. The force kernel and
 //! the Jacobian are generic over [`ContactLaw`], so every combination is
 //! compiled into its own loop: a frictionless scene carries a zero-sized
 //! history and never evaluates a tangential force or a torque.
@@ -155,7 +155,7 @@ pub struct Tangential {
 /// Per-contact history of a frictional contact.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Slip {
-    /// Tangential displacement of i relative to j at the contact point (SPEC §3).
+    /// Tangential displacement of i relative to j at the contact point (docs/physics.md §3).
     pub tau: f64,
     /// The pair was in contact at the last evaluation (so tau is advanced,
     /// not created).
@@ -235,7 +235,7 @@ pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> {
     pub stiffness: S,
     pub friction: F,
     pub mu: f64,
-    /// Truncate the history to |tau| = t* while sliding (SPEC §3 default).
+    /// Truncate the history to |tau| = t* while sliding (docs/physics.md §3 default).
     pub truncate: bool,
 }
 

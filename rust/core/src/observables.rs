@@ -1,4 +1,4 @@
-//! Measurements on the current state (SPEC §6).
+//! Measurements on the current state (docs/physics.md §6).
 
 use crate::laws::ContactLaw;
 use crate::system::System;

@@ -1,5 +1,5 @@
 //! The mechanical state of the disks, in generalized coordinates
-//! q_i = (x_i, y_i, thetatilde_i = sigma_i theta_i) (SPEC §4).
+//! q_i = (x_i, y_i, thetatilde_i = sigma_i theta_i) (docs/physics.md §4).
 
 use crate::error::{CoreError, Result};
 use crate::geometry::LeBox;

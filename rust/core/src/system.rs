@@ -488,7 +488,7 @@ impl<L: ContactLaw> System<L> {
         self.evaluate(Some(motion))
     }
 
-    /// Affine shear step: x_i += dgamma * y_i, gamma += dgamma (SPEC §6).
+    /// Affine shear step: x_i += dgamma * y_i, gamma += dgamma (docs/physics.md §6).
     pub fn shear(&mut self, dgamma: f64) -> Result<()> {
         if !dgamma.is_finite() {
             return Err(CoreError::invalid("dgamma", "must be finite"));

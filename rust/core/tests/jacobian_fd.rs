@@ -1,5 +1,5 @@
 //! The stability matrix against central differences of the code's own
-//! forces + history update, for every model, at the extremes (SPEC §4).
+//! forces + history update, for every model, at the extremes (docs/physics.md §4).
 //!
 //! Tolerance. A central difference with step eps errs by about
 //! eps^2 |f'''| / 6 (truncation) + u |f| / eps (rounding, u = 1.1e-16).
@@ -208,7 +208,7 @@ fn frictionless_stiffness_is_symmetric_and_friction_breaks_symmetry() {
 
 /// Harmonic + constant stiffness + abrupt law below the cap: the only
 /// non-symmetric piece is the turning of the tangent, -(ft/r) n e^T per
-/// contact (SPEC §4): K - K^T equals exactly that, and vanishes with tau.
+/// contact (docs/physics.md §4): K - K^T equals exactly that, and vanishes with tau.
 #[test]
 fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     use granstab_core::NormalKind;
