@@ -1,3 +1,21 @@
+"""Spectrum slicing: every eigenvalue in a band of Re lambda, or the k lowest,
+by shift-invert at many real shifts, with completeness checks.
+
+Two checks say whether a slicing can have missed something:
+- the discs: slice s finds every eigenvalue with |lambda - sigma_s| < r_s
+  (_trust_radius) and is trusted for Re lambda within ALPHA r_s of sigma_s;
+- the determinant sign: for real K and M, det(K - sigma M) = det(M)
+  prod(lambda_i - sigma), and a complex pair contributes |lambda - sigma|^2 > 0,
+  so sign det(K - sigma M) = (-1)^(number of REAL eigenvalues below sigma).
+  The LU of each shift gives that sign for free (determinant_sign); the real
+  eigenvalues the slices found below each shift must have its parity
+  (parity_checks). Complex pairs escape it: for them only the discs speak.
+For the k lowest (lowest_by_slicing) a floor is proven as well: every Re lambda
+is at least the lowest eigenvalue of the symmetric pencil (K + K^T) / 2 - a M
+(Bendixson: Re x*Kx = x*(K + K^T)/2 x), whose inertia an LDL^T factorization
+counts exactly (symmetric_inertia).
+"""
+
 from __future__ import annotations
 
 import math
@@ -6,13 +24,17 @@ import warnings
 from typing import Callable, NamedTuple
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
 
+from .. import linalg
 from .checks import _count, _real
 from .factor import _ShiftInvert
 from .krylov import _block_krylov_schur
 from .problem import StabilityProblem, _is_packing
 from .result import Spectrum, _sorted
+
 
 class SliceIncompleteWarning(RuntimeWarning):
     """slice_spectrum could not verify that it found every eigenvalue."""
@@ -25,6 +47,80 @@ class _Slice(NamedTuple):
     solves: int
     restarts: int
     seconds: float
+    sign: int | None = None     # sign det(K_r - sigma M_r) (determinant_sign), None if unknown
+    solve_s: float = 0.0        # seconds in the solves (the rest of seconds - factor: orthogonalization)
+    nev: int = 0                # eigenvalues asked of the solver
+
+
+# --------------------------------------------------------- determinant sign
+def _permutation_parity(p: np.ndarray) -> int:
+    """0 for an even permutation, 1 for an odd one: n - (number of cycles), mod 2."""
+    n = int(p.size)
+    if n == 0:
+        return 0
+    g = sp.csr_matrix((np.ones(n), (np.arange(n), np.asarray(p))), shape=(n, n))
+    cycles = connected_components(g, directed=True, connection="weak")[0]
+    return (n - cycles) % 2
+
+
+def _superlu_of(fac):
+    """The scipy SuperLU object whose determinant equals that of the factored
+    matrix (through granstab.linalg.Factorization and its symmetric METIS
+    permutation, which leaves the determinant unchanged), or None."""
+    for _ in range(3):
+        if isinstance(fac, spla.SuperLU):
+            return fac
+        if hasattr(fac, "lu") and hasattr(fac, "perm"):       # linalg._StaticLU: A[p][:, p]
+            fac = fac.lu
+        elif hasattr(fac, "_solver"):                          # linalg.Factorization
+            fac = fac._solver
+        else:
+            return None
+    return fac if isinstance(fac, spla.SuperLU) else None
+
+
+def determinant_sign(factorization) -> int | None:
+    """sign det(C) (+1 or -1; 0 for a zero pivot) of a matrix C from its sparse
+    LU: a _ShiftInvert (then C = K_r - shift M_r), a scipy SuperLU, a
+    granstab.linalg.Factorization on SuperLU, or anything with a
+    `determinant_sign()` method. SuperLU factors Pr C Pc = L U with L unit
+    lower triangular, so sign det C = sign(perm_r) sign(perm_c) prod sign U_ii.
+    None when the factorization does not expose its factors (faer)."""
+    fac = getattr(factorization, "fac", factorization)
+    if hasattr(fac, "determinant_sign"):
+        return int(fac.determinant_sign())
+    lu = _superlu_of(fac)
+    if lu is None:
+        return None
+    d = lu.U.diagonal()
+    if np.iscomplexobj(d):
+        raise ValueError("factorization: the determinant sign is defined for real matrices only")
+    if not np.all(np.isfinite(d)) or np.any(d == 0):
+        return 0
+    odd = int(np.count_nonzero(d < 0)) + _permutation_parity(lu.perm_r) + _permutation_parity(lu.perm_c)
+    return -1 if odd % 2 else 1
+
+
+def symmetric_inertia(prob: StabilityProblem, a: float) -> int | None:
+    """Number of eigenvalues below `a` of the symmetric pencil ((K_r + K_r^T)/2,
+    M_r), by Sylvester's law of inertia on an LDL^T (SuperLU in symmetric mode
+    with diagonal pivots, row and column orders equal, so U = D L^T). When it
+    is 0 no eigenvalue of D has Re lambda < a (Bendixson). None when SuperLU
+    had to leave the diagonal (the count would not be an inertia)."""
+    K = prob.reduced.K
+    H = (0.5 * (K + K.T) - a * sp.diags(prob.reduced.mass)).tocsr()
+    p = linalg.metis_order(H)
+    try:
+        lu = spla.splu(H[p][:, p].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+    except RuntimeError:          # exactly singular: a is an eigenvalue of the pencil
+        return None
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return None
+    d = lu.U.diagonal()
+    if not np.all(np.isfinite(d)):
+        return None
+    return int(np.count_nonzero(d < 0))
 
 
 def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
@@ -49,40 +145,59 @@ def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
     return float(rho), lam[: i + 1]
 
 
+class _TimedOperator:
+    """The shift-invert operator, timing its solves (the profile of a slicing)."""
+
+    def __init__(self, si: _ShiftInvert):
+        self.si, self.seconds = si, 0.0
+
+    def __call__(self, X):
+        t = time.perf_counter()
+        Y = self.si(X)
+        self.seconds += time.perf_counter() - t
+        return Y
+
+
 def solve_slice(prob: StabilityProblem, sigma: float, nev: int, *, index: int = 0, seed: int = 0,
                 factorize: Callable | None = None, solver: str = "krylov", block: int = 1,
-                basis: int | None = None, tol: float = 1e-12) -> tuple[_Slice, float]:
+                basis: int | None = None, tol: float = 1e-12, sign: bool = False) -> tuple[_Slice, float]:
     """One slice: the nev eigenvalues nearest the real shift sigma by
     shift-invert (one sparse LU of K - sigma M), and the radius of the disc
     around sigma in which that list is complete (_trust_radius). `index`
     numbers the slices of one slicing (it seeds the start vectors, so a
-    slicing is reproducible). Returns (slice, seconds spent factoring)."""
+    slicing is reproducible). sign: also the sign of det(K_r - sigma M_r) at
+    the shift actually used (determinant_sign). Returns (slice, seconds spent
+    factoring)."""
     W = prob.translations if prob.translations.shape[1] else None
     tol_abs = tol * (prob.norm if prob.norm > 0 else 1.0)
     t0 = time.perf_counter()
     si = _ShiftInvert(prob.reduced, sigma, prob.norm, factorize, W, seed + index)
+    det_sign = determinant_sign(si) if sign else None
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, index])
+    op = _TimedOperator(si)
     if solver == "krylov":
         bas = min(prob.n_free - 1, max(2 * nev, nev + 2 * block) if basis is None else basis)
         bas = max(bas, nev + block)
-        lam, ok, restarts = _block_krylov_schur(si, si.n, nev, si.shift, block=block, basis=bas,
+        lam, ok, restarts = _block_krylov_schur(op, si.n, nev, si.shift, block=block, basis=bas,
                                                 tol_abs=tol_abs, rng=rng, W=W)
     else:
         v0 = rng.standard_normal(si.n)
         if W is not None:
             v0 -= W @ (W.T @ v0)
         ident = spla.LinearOperator((si.n, si.n), matvec=lambda x: x, dtype=float)
-        op = spla.LinearOperator((si.n, si.n), matvec=si, dtype=float)
+        lin = spla.LinearOperator((si.n, si.n), matvec=op, dtype=float)
         try:
-            lam = spla.eigs(ident, k=nev, sigma=si.shift, OPinv=op, v0=v0, tol=tol,
+            lam = spla.eigs(ident, k=nev, sigma=si.shift, OPinv=lin, v0=v0, tol=tol,
                             ncv=min(prob.n_free - 1, 2 * nev + 1), return_eigenvectors=False)
         except spla.ArpackNoConvergence as exc:
             lam = np.asarray(exc.eigenvalues)
         ok = np.ones(np.size(lam), bool)
         restarts = 0
     rho, inside = _trust_radius(np.asarray(lam, complex), si.shift, np.asarray(ok, bool))
-    return _Slice(float(si.shift), rho, inside, si.solves, restarts, time.perf_counter() - t0), t1 - t0
+    out = _Slice(float(si.shift), rho, inside, si.solves, restarts, time.perf_counter() - t0, det_sign,
+                 op.seconds, int(nev))
+    return out, t1 - t0
 
 
 #: a slice with trust radius rho certifies Re lambda in [sigma - ALPHA rho, sigma + ALPHA rho]
@@ -347,3 +462,285 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         warnings.warn(msg, SliceIncompleteWarning, stacklevel=2)
     tau = prob.threshold(accuracy=tol)
     return Spectrum(_sorted(lam), tau, "slice", band_out, red.zero_modes, info)
+
+
+# ------------------------------------------------------------ parity checks
+#: a real eigenvalue nearer a shift than this (relative to ||D||) makes its sign check inconclusive.
+AMBIGUOUS = 1e-9
+
+
+def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float = 1.0) -> list[dict]:
+    """The determinant-sign checks of a slicing whose list `lam` holds every
+    eigenvalue below the highest shift checked (the translations aside: they
+    are exact zeros of K_r, counted below a positive shift). For each
+    neighbouring pair of shifts a < b with known signs: the number of real
+    eigenvalues found in (a, b) must have the parity of sign det(K_r - a M_r)
+    * sign det(K_r - b M_r); the lowest shift is checked against the count
+    below it (-1 to the count is the sign). Each check is a dict (a, b, found,
+    sign, ok); ok is None when a real eigenvalue lies within AMBIGUOUS ||D||
+    of a shift (its side is then a rounding question) or a sign is 0."""
+    real = np.sort(np.asarray(lam).real[np.asarray(lam).imag == 0])
+    shifts = sorted((s for s in slices if s.sign is not None), key=lambda s: s.sigma)
+    uniq = []
+    for s in shifts:                      # a repaired slice repeats its shift (and its sign)
+        if not uniq or s.sigma != uniq[-1].sigma:
+            uniq.append(s)
+
+    def below(x):
+        return int(np.searchsorted(real, x)) + (translations if x > 0 else 0)
+
+    def unclear(x):
+        return real.size > 0 and float(np.min(np.abs(real - x))) < AMBIGUOUS * scale
+
+    out = []
+    prev = None
+    for s in uniq:
+        a, sign_a = (-math.inf, 1) if prev is None else (prev.sigma, prev.sign)
+        found = below(s.sigma) - (0 if prev is None else below(prev.sigma))
+        sign = sign_a * s.sign
+        ok = None if (sign == 0 or unclear(s.sigma) or (prev is not None and unclear(a))) else \
+            ((-1) ** found == sign)
+        out.append(dict(a=a, b=s.sigma, found=found, sign=sign, ok=ok))
+        prev = s
+    return out
+
+
+# ------------------------------------------------------------ the k lowest
+#: eigenvalues asked per shift by lowest_by_slicing, block size and basis / nev of its Krylov-Schur
+#: (benchmarks/bench_slicing.py: at 3N = 3e4 the factorization is cheap against the orthogonalization
+#: of a large basis, so many moderate slices beat a few large ones).
+LOWEST_PER_SHIFT = 120
+LOWEST_BLOCK = 8
+LOWEST_BASIS = 2.5
+#: a slice is redone with twice the vectors when its disc, at the edge of its trusted interval
+#: (height sqrt(1 - ALPHA^2) r), is lower than HEIGHT_MARGIN times the largest |Im| found near it.
+HEIGHT_MARGIN = 1.5
+
+
+class Lowest(NamedTuple):
+    """What lowest_by_slicing found: the k lowest eigenvalues by Re lambda
+    (exact zeros aside, sorted by Re then Im), whether nothing lower can be
+    missing, and the details (info: shifts, radii, checks, profile)."""
+
+    eigenvalues: np.ndarray
+    complete: bool
+    info: dict
+
+
+def _lowest_factorize(n: int) -> Callable:
+    """SuperLU on a METIS nested-dissection order (granstab.linalg): less fill
+    and faster solves than the minimum degree order of the default."""
+    return lambda a: linalg.factorize(a, method="superlu", ordering="metis")
+
+
+class _Slicer:
+    """The slices of one slicing and their cost."""
+
+    def __init__(self, prob: StabilityProblem, nev: int, block: int, basis: float, tol: float, seed: int,
+                 factorize: Callable, progress: Callable | None):
+        self.prob, self.nev, self.block, self.basis, self.tol, self.seed = prob, nev, block, basis, tol, seed
+        self.factorize, self.progress = factorize, progress
+        self.slices: list[_Slice] = []
+        self.runs = 0
+        self.stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
+
+    def run(self, sigma: float, nev: int | None = None, replace: _Slice | None = None) -> _Slice:
+        nev = min(self.nev if nev is None else nev, self.prob.n_free - 2 - self.block)
+        basis = min(self.prob.n_free - 1, int(math.ceil(self.basis * nev)))
+        s, factor_s = solve_slice(self.prob, sigma, nev, index=self.runs, seed=self.seed, factorize=self.factorize,
+                                  block=self.block, basis=basis, tol=self.tol, sign=True)
+        self.runs += 1
+        st = self.stats
+        st["solves"] += s.solves
+        st["restarts"] += s.restarts
+        st["factor_s"] += factor_s
+        st["solve_s"] += s.solve_s
+        st["other_s"] += s.seconds - factor_s - s.solve_s
+        if replace is not None:                 # by identity: slices hold arrays
+            self.slices = [x for x in self.slices if x is not replace]
+        self.slices.append(s)
+        if self.progress is not None:
+            self.progress(s)
+        if s.radius <= 1e-14 * (self.prob.norm or 1.0):
+            raise RuntimeError(f"lowest_by_slicing: no converged disc at sigma = {s.sigma:.6g} (nev = {nev})")
+        return s
+
+    def uncovered(self, lo: float, hi: float):
+        """The lowest gap of [lo, hi] left by the trusted intervals, or None."""
+        x = lo
+        for a, b in sorted((s.sigma - ALPHA * s.radius, s.sigma + ALPHA * s.radius) for s in self.slices):
+            if a > x:
+                return (x, min(a, hi)) if x < hi else None
+            x = max(x, b)
+        return (x, hi) if x < hi else None
+
+    def merged(self, lo: float):
+        scale = self.prob.norm or 1.0
+        match_tol = max(1e3 * self.tol * scale, 1e-9 * scale)
+        return _merge(self.slices, lo, self.prob.gershgorin[1], match_tol)
+
+
+def _next_shift(gap, rho_est: float | None) -> float:
+    """Where the next shift goes in the uncovered interval `gap`: GAMMA rho
+    beyond its start (rho: the predicted trust radius), or its middle when it
+    is narrow; its start when nothing is predicted yet."""
+    x0, x1 = gap
+    if rho_est is None:
+        return x0
+    if x1 - x0 <= 2 * GAMMA * rho_est:
+        return 0.5 * (x0 + x1)
+    return x0 + GAMMA * rho_est
+
+
+def _plan_of(plan) -> list:
+    """(sigma, radius, nev) of each slice of a previous slicing, ascending:
+    from its info dict (shifts, radii, per_shift) or a sequence of shifts
+    (radius unknown: 0; nev: the default)."""
+    if plan is None:
+        return []
+    try:
+        if isinstance(plan, dict):
+            shifts, radii = np.asarray(plan["shifts"], float), np.asarray(plan["radii"], float)
+            nev = np.asarray(plan.get("per_shift", np.zeros(shifts.size)), int)
+        else:
+            shifts = np.asarray(plan, float).ravel()
+            radii, nev = np.zeros_like(shifts), np.zeros(shifts.size, int)
+        ok = shifts.size > 0 and np.all(np.isfinite(shifts)) and shifts.shape == radii.shape == nev.shape
+    except (TypeError, ValueError, KeyError):
+        ok = False
+    if not ok:
+        raise ValueError(f"plan: expected a slicing's info (shifts, radii) or finite shifts, got {plan!r}")
+    o = np.argsort(shifts)
+    return [(float(a), float(r), int(m) or None) for a, r, m in zip(shifts[o], radii[o], nev[o])]
+
+
+def _cover(sl: _Slicer, lo: float, k: int, pending: list):
+    """Add slices (the pending planned shifts first, then adaptive ones) until
+    the k lowest eigenvalues above lo lie inside one chain of trusted
+    intervals. Returns (merged eigenvalues sorted, end of the chain, overlap
+    mismatches, whether the k lowest are covered)."""
+    g_hi = sl.prob.gershgorin[1]
+    rho = _next_radius(sl.slices[-1]) if sl.slices else None
+    while True:
+        lam, end, mism = sl.merged(lo)
+        lam = _sorted(lam)
+        gap = sl.uncovered(lo, g_hi)
+        if lam.size >= k and lam[k - 1].real < end and (gap is None or gap[0] >= end):
+            return lam, end, mism, True
+        if gap is None:
+            return lam, end, mism, lam.size >= k
+        while pending and pending[0][0] + ALPHA * pending[0][1] <= gap[0]:
+            pending.pop(0)                      # planned interval already covered
+        if pending and pending[0][0] < gap[1]:
+            sig, _, nev = pending.pop(0)
+        else:
+            sig, nev = _next_shift(gap, rho), None
+        rho = _next_radius(sl.run(sig, nev))
+
+
+def _to_repair(sl: _Slicer, lam: np.ndarray, checks: list, end: float) -> list:
+    """Slices to redo with more vectors: both ends of every failed parity check,
+    and every slice whose disc is not HEIGHT_MARGIN times higher, at the edge
+    of its trusted interval, than the largest |Im| found near it."""
+    bad = {}
+    for c in checks:
+        if c["ok"] is False:
+            bad.update((id(s), s) for s in sl.slices if s.sigma in (c["a"], c["b"]))
+    edge = math.sqrt(1.0 - ALPHA**2)
+    for s in sl.slices:
+        if s.sigma >= end:
+            continue
+        near = lam[np.abs(lam.real - s.sigma) < 2.0 * s.radius]
+        hmax = float(np.abs(near.imag).max()) if near.size else 0.0
+        if edge * s.radius < HEIGHT_MARGIN * hmax:
+            bad[id(s)] = s
+    return sorted(bad.values(), key=lambda s: s.sigma)
+
+
+def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
+    """Cover the k lowest above lo, then prove that nothing lies below lo
+    (symmetric_inertia is 0 there, or lo is at the Gershgorin bound), sweeping
+    lo down while it is not. Returns (lo, merged, end, mismatches, covered,
+    floor record)."""
+    g_lo = sl.prob.gershgorin[0]
+    step = 2.0 * max(sl.slices[0].radius, 1e-12 * (sl.prob.norm or 1.0))
+    while True:
+        lam, end, mism, covered = _cover(sl, lo, k, pending)
+        if lo <= g_lo:
+            return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="gershgorin")
+        if not floor:
+            return lo, lam, end, mism, covered, dict(a=lo, below=None, proven=False, by=None)
+        below = symmetric_inertia(sl.prob, lo)
+        if below == 0:
+            return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="inertia")
+        if below is None:
+            return lo, lam, end, mism, covered, dict(a=lo, below=None, proven=False, by="inertia")
+        lo, step = max(lo - step, g_lo), 4.0 * step
+
+
+def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int = LOWEST_BLOCK,
+                      basis: float = LOWEST_BASIS, tol: float = 1e-12, seed: int = 0,
+                      factorize: Callable | None = None, plan=None, floor: bool = True, max_repairs: int = 3,
+                      progress: Callable | None = None) -> Lowest:
+    """The k lowest eigenvalues of D by Re lambda, the exact zeros (dropped
+    DOFs, deflated translations) aside, by spectrum slicing from just below 0
+    upwards: shift-invert block Krylov-Schur at real shifts (per_shift
+    eigenvalues each, default LOWEST_PER_SHIFT; block size `block`, basis
+    `basis` * per_shift), until the k lowest lie inside one chain of trusted
+    intervals (slice_spectrum's rules, ALPHA and GAMMA).
+
+    Completeness is checked three ways: the floor (nothing below the chain:
+    the symmetric pencil has no eigenvalue there, symmetric_inertia, else
+    the chain is extended down; floor=False skips that factorization); the
+    determinant-sign parity at every shift (parity_checks); the height of
+    each disc against the |Im| found near it. A failed parity or height
+    check redoes the slices concerned with twice the vectors (up to
+    max_repairs rounds); `complete` is True only when every check passes
+    and the overlaps of neighbouring slices agree.
+
+    plan: a previous state's info (its shifts and radii, e.g. the last AQS
+    step's): those shifts are used first instead of the adaptive search (a
+    warm start; the result does not depend on it). factorize: the sparse LU
+    of K_r - sigma M_r (default: SuperLU on a METIS order). progress: called
+    with each slice. prob: a StabilityProblem, a packing or (K, mass)."""
+    prob = StabilityProblem.of(prob, name="prob")
+    k = _count("k", k)
+    block = _count("block", block)
+    tol = _real("tol", tol)
+    if not 0 < tol < 1:
+        raise ValueError(f"tol: must be in (0, 1), got {tol}")
+    basis = _real("basis", basis)
+    if basis < 1.2:
+        raise ValueError(f"basis: must be at least 1.2 (basis / per_shift of the Krylov-Schur), got {basis}")
+    if k > prob.n_free:
+        raise ValueError(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
+    nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else _count("per_shift", per_shift, 2)
+    if nev > prob.n_free - 2 - block:
+        raise ValueError(f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
+                         f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum")
+    pending = _plan_of(plan)
+    fac = _lowest_factorize(prob.n_reduced) if factorize is None else factorize
+    sl = _Slicer(prob, nev, block, basis, tol, seed, fac, progress)
+    s0 = sl.run(*pending.pop(0)[::2]) if pending else sl.run(0.0)
+    lo = s0.sigma - ALPHA * s0.radius
+    scale, t = prob.norm or 1.0, int(prob.translations.shape[1])
+    repaired = 0
+    while True:
+        lo, lam, end, mism, covered, flo = _prove_floor(sl, lo, k, pending, floor)
+        checks = parity_checks([s for s in sl.slices if s.sigma < end], lam, t, scale)
+        redo = _to_repair(sl, lam, checks, end) if repaired < max_repairs else []
+        if not redo:
+            break
+        repaired += 1
+        for s in redo:
+            sl.run(s.sigma, min(2 * s.nev, prob.n_free - 2 - block), replace=s)
+    heights_ok = not _to_repair(sl, lam, [], end)
+    parity_ok = all(c["ok"] is not False for c in checks)
+    complete = bool(covered and flo["proven"] and parity_ok and heights_ok and mism == 0)
+    order = sorted(sl.slices, key=lambda s: s.sigma)
+    info = dict(shifts=np.array([s.sigma for s in order]), radii=np.array([s.radius for s in order]),
+                per_shift=np.array([s.nev for s in order]), slices=len(order), runs=sl.runs, repaired=repaired,
+                parity=checks, parity_ok=parity_ok, floor=flo, heights_ok=heights_ok, overlap_mismatches=mism,
+                covered=(lo, end), planned=0 if plan is None else len(_plan_of(plan)), complete=complete,
+                **sl.stats)
+    return Lowest(lam[:k], complete, info)

@@ -1,0 +1,178 @@
+"""Banded census: the lowest 3000 eigenvalues of D at 3N = 3e4 by spectrum slicing.
+
+    python benchmarks/bench_slicing.py                  # N = 1e4 slicing against a dense eigvals at N = 1e3
+    python benchmarks/bench_slicing.py --n 2000 --k 600 --dense-n 500   # a quick look
+
+1. scipy.linalg.eigvals of the reduced D of an N = --dense-n packing (the peer:
+   what a user would otherwise run, at a tenth of the size);
+2. lowest_by_slicing: the --k lowest eigenvalues of an N = --n packing, with
+   the determinant-sign parity checks, the number of complex pairs found and
+   the profile (factorizations, solves, orthogonalization, shifts, k per shift);
+3. the next AQS state (shear 1e-4, FIRE to 1e-12): the same k lowest cold and
+   warm-started from the first state's plan (its shifts and radii).
+
+Packings: random_packing(N, phi = 0.88, seed = 1, Model(mu = 10)), STEPS AQS
+steps of 1e-4 relaxed by FIRE to 1e-10 (so that pairs exist), cached in
+benchmarks/results/slicing/ (gitignored). One BLAS thread. The machine is
+shared and noisy: compare the ratios measured in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import granstab as gs  # noqa: E402
+from granstab import spectrum as S  # noqa: E402
+from granstab.spectrum.result import _sorted  # noqa: E402
+from granstab.spectrum.slicing import lowest_by_slicing  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RESULTS = os.path.join(HERE, "results", "slicing")
+MU = 10.0
+STEPS = 5
+DGAMMA = 1e-4
+PREP_TOL = 1e-10
+NEXT_TOL = 1e-12
+
+
+def _save(p: gs.Packing, path: str) -> None:
+    c = p.contacts
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    np.savez(path, pos=p.positions, r=p.radii, box=p.box, gamma=p.gamma, ci=c[0], cj=c[1], tau=c[2],
+             angles=p.angles)
+
+
+def _load(path: str) -> gs.Packing:
+    d = np.load(path)
+    return gs.Packing(d["pos"], d["r"], float(d["box"]), float(d["gamma"]), gs.Model(mu=MU), angles=d["angles"],
+                      contacts=(d["ci"], d["cj"], d["tau"]))
+
+
+def state(n: int, which: int = 0, log=print) -> gs.Packing:
+    """The benchmark's packing of n disks: which = 0 after STEPS AQS steps,
+    which = 1 one more step (DGAMMA, FIRE to NEXT_TOL) later. Cached."""
+    path = os.path.join(RESULTS, f"state{n}_{which}.npz")
+    if os.path.exists(path):
+        return _load(path)
+    t = time.perf_counter()
+    if which == 0:
+        p = gs.random_packing(n, phi=0.88, seed=1, model=gs.Model(mu=MU), tol=PREP_TOL)
+        for _ in range(STEPS):
+            p.shear(DGAMMA)
+            p.relax("fire", tol=PREP_TOL)
+    else:
+        p = state(n, 0, log)
+        p.shear(DGAMMA)
+        p.relax("fire", tol=NEXT_TOL)
+    _save(p, path)
+    log(f"# prepared N = {n} state {which} in {time.perf_counter() - t:.0f} s (max|f| = {p.max_force():.1e})")
+    return p
+
+
+def dense_eigvals(n: int) -> dict:
+    """The peer: scipy.linalg.eigvals of the reduced D of the n-disk state."""
+    import scipy.linalg as sla
+
+    prob = S.StabilityProblem.of(state(n, 0))
+    D = (prob.reduced.K.multiply(1.0 / prob.reduced.mass[:, None])).toarray()
+    t = time.perf_counter()
+    lam = sla.eigvals(D)
+    seconds = time.perf_counter() - t
+    return dict(n=n, dim=D.shape[0], seconds=seconds, pairs=int(np.sum(lam.imag > prob.threshold())))
+
+
+def summary(prob, res, seconds: float) -> dict:
+    """What one lowest_by_slicing run found and what it cost."""
+    info = res.info
+    checks = info["parity"]
+    lam = res.eigenvalues
+    return dict(seconds=seconds, complete=res.complete, found=int(lam.size),
+                pairs=int(np.sum(lam.imag > prob.threshold(accuracy=1e-12))),
+                top=float(lam.real.max()), slices=info["slices"], runs=info["runs"], repaired=info["repaired"],
+                per_shift=sorted(set(int(m) for m in info["per_shift"])), solves=info["solves"],
+                restarts=info["restarts"], factor_s=info["factor_s"], solve_s=info["solve_s"],
+                other_s=info["other_s"], checks=len(checks), checks_ok=sum(c["ok"] is True for c in checks),
+                checks_inconclusive=sum(c["ok"] is None for c in checks),
+                checks_failed=sum(c["ok"] is False for c in checks), floor=info["floor"],
+                heights_ok=info["heights_ok"], overlap_mismatches=info["overlap_mismatches"])
+
+
+def run_lowest(prob, k: int, per_shift, log, plan=None):
+    t0 = time.perf_counter()
+
+    def progress(s):
+        log(f"    {time.perf_counter() - t0:7.1f} s  sigma {s.sigma:.5f}  r {s.radius:.5f}  found {s.lam.size}  "
+            f"solves {s.solves}  restarts {s.restarts}  {s.seconds:.1f} s")
+
+    res = lowest_by_slicing(prob, k, per_shift=per_shift, plan=plan, progress=progress)
+    return res, summary(prob, res, time.perf_counter() - t0)
+
+
+def _row(name: str, s: dict, dense_s: float) -> str:
+    return (f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense_s:7.1f} {s['slices']:4d}/{s['runs']:<4d} "
+            f"{s['solves']:6d} {s['factor_s']:7.1f} {s['solve_s']:7.1f} {s['other_s']:7.1f} "
+            f"{s['checks_ok']:3d}/{s['checks']:<3d} {s['checks_failed']:3d} {str(s['floor']['proven']):>5} "
+            f"{s['pairs']:5d} {str(s['complete']):>5}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10_000, help="disks of the sliced packing")
+    ap.add_argument("--k", type=int, default=3000, help="lowest eigenvalues wanted")
+    ap.add_argument("--dense-n", type=int, default=1000, help="disks of the dense peer")
+    ap.add_argument("--per-shift", type=int, default=None, help="eigenvalues per shift (default: the solver's)")
+    ap.add_argument("--no-warm", action="store_true", help="skip the second state (cold and warm)")
+    args = ap.parse_args(argv)
+    lines = []
+
+    def log(msg):
+        print(msg, flush=True)
+        lines.append(msg)
+
+    dense = dense_eigvals(args.dense_n)
+    log(f"# dense scipy.linalg.eigvals, N = {args.dense_n} (reduced dim {dense['dim']}): {dense['seconds']:.1f} s, "
+        f"{dense['pairs']} pairs")
+    out = dict(dense=dense, n=args.n, k=args.k)
+    prob0 = S.StabilityProblem.of(state(args.n, 0, log))
+    log(f"# lowest {args.k} of N = {args.n} (reduced dim {prob0.n_reduced}), state 0")
+    res0, out["cold0"] = run_lowest(prob0, args.k, args.per_shift, log)
+    rows = [("state 0 cold", out["cold0"])]
+    if not args.no_warm:
+        prob1 = S.StabilityProblem.of(state(args.n, 1, log))
+        log("# state 1 (one more AQS step), cold")
+        res1, out["cold1"] = run_lowest(prob1, args.k, args.per_shift, log)
+        log("# state 1, warm: the plan of state 0")
+        resw, out["warm1"] = run_lowest(prob1, args.k, args.per_shift, log, plan=res0.info)
+        d = np.abs(_sorted(res1.eigenvalues) - _sorted(resw.eigenvalues)).max() if res1.eigenvalues.size == \
+            resw.eigenvalues.size else np.inf
+        out["warm_vs_cold_max_diff"] = float(d)
+        rows += [("state 1 cold", out["cold1"]), ("state 1 warm (plan 0)", out["warm1"])]
+    log("")
+    log(f"lowest {args.k} eigenvalues at N = {args.n} (3N = {3 * args.n}) against one dense eigvals at "
+        f"N = {args.dense_n} ({dense['seconds']:.1f} s); 1 BLAS thread")
+    log("run                     total s  x dense slices/runs solves factor  solves  orth+  parity  bad floor "
+        "pairs complete")
+    for name, s in rows:
+        log(_row(name, s, dense["seconds"]))
+    if "warm_vs_cold_max_diff" in out:
+        log(f"warm vs cold, state 1: max |lambda_warm - lambda_cold| = {out['warm_vs_cold_max_diff']:.1e}")
+    os.makedirs(RESULTS, exist_ok=True)
+    with open(os.path.join(RESULTS, "bench_slicing.json"), "w") as f:
+        json.dump(out, f, indent=1, default=float)
+    with open(os.path.join(RESULTS, "bench_slicing.txt"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
