@@ -35,26 +35,27 @@ def _vector(name: str, v) -> np.ndarray:
     return v.astype(complex)
 
 
-def scalar_product(u, v) -> float:
-    """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, docs/physics.md §6, paper
-    §V.B) of unit vectors (divided by |u| |v|, so any normalization gives the
-    same). For the two members of a complex pair (u and conj u) it is 1; it
-    tends to 1 as two real modes approach their collision at gamma_c."""
+def _checked_pair(caller: str, u, v):
+    """u, v as complex 1-D vectors of one shape, and |u| |v| > 0."""
     u, v = _vector("u", u), _vector("v", v)
     if u.shape != v.shape:
-        raise ValueError(f"scalar_product: u and v have different shapes {u.shape} and {v.shape}")
+        raise ValueError(f"{caller}: u and v have different shapes {u.shape} and {v.shape}")
     den = np.linalg.norm(u) * np.linalg.norm(v)
     if den == 0:
-        raise ValueError("scalar_product: zero vector")
+        raise ValueError(f"{caller}: zero vector")
+    return u, v, den
+
+
+def scalar_product(u, v) -> float:
+    """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, docs/physics.md
+    §6, paper §V.B) of unit vectors (divided by |u| |v|, so any normalization
+    gives the same). For the two members of a complex pair (u and conj u) it
+    is 1; it tends to 1 as two real modes approach their collision at gamma_c."""
+    u, v, den = _checked_pair("scalar_product", u, v)
     return float(abs(np.sum(u * v)) / den)
 
 
 def overlap(u, v) -> float:
     """|u^H v| / (|u| |v|): the Hermitian overlap, to follow one mode from strain to strain."""
-    u, v = _vector("u", u), _vector("v", v)
-    if u.shape != v.shape:
-        raise ValueError(f"overlap: u and v have different shapes {u.shape} and {v.shape}")
-    den = np.linalg.norm(u) * np.linalg.norm(v)
-    if den == 0:
-        raise ValueError("overlap: zero vector")
+    u, v, den = _checked_pair("overlap", u, v)
     return float(abs(np.vdot(u, v)) / den)
