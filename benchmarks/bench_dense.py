@@ -19,8 +19,11 @@ dhseqr and dtrevc are not in scipy.linalg.lapack; they are called through
 scipy.linalg.cython_lapack's exported function pointers. Checks: every route's
 eigenvalues match eigvals' one-to-one, with the same number of pairs, and the
 selected vectors have relative residuals below 1e-10. With --threads 1 2,
-eigvals is also timed on two OpenBLAS threads. The machine is shared: read the
-ratios (time / eigvals' in the same run), not the times.
+eigvals is also timed on two OpenBLAS threads. Each route reports its best wall
+and CPU time and their ratios to eigvals' in the same run. The machine is
+shared: on one thread the CPU time is the steadier measure (time-sharing with
+other jobs inflates the wall time); with threads the wall time is what counts
+(CPU time then sums the threads, busy-waiting included).
 """
 
 from __future__ import annotations
@@ -161,19 +164,19 @@ def measure(A: np.ndarray, reps: int, threads: list[int]) -> dict:
     checks: list = []
     todo = {name: (fn, 1) for name, fn in routes(A, checks).items()}
     todo.update({f"eigvals {t} threads": (lambda: sla.eigvals(A), t) for t in threads if t != 1})
-    best, lam = {}, {}
+    wall, cpu, lam = {}, {}, {}
     names = list(todo)
     for r in range(reps):
         for name in names if r % 2 == 0 else names[::-1]:
             fn, nt = todo[name]
             with threadpool_limits(nt):
-                t0 = time.perf_counter()
+                w0, c0 = time.perf_counter(), time.process_time()
                 lam[name] = fn()
-                dt = time.perf_counter() - t0
-            best[name] = min(best.get(name, np.inf), dt)
+                w, c = time.perf_counter() - w0, time.process_time() - c0
+            wall[name], cpu[name] = min(wall.get(name, np.inf), w), min(cpu.get(name, np.inf), c)
     mu, VL, VR = checks[-1]
     worst = max(residual(A, mu, VR, left=False), residual(A, mu, VL, left=True))
-    return dict(best=best, lam=lam, residual=worst, selected=mu.size)
+    return dict(wall=wall, cpu=cpu, lam=lam, residual=worst, selected=mu.size)
 
 
 def main(argv=None) -> int:
@@ -188,16 +191,17 @@ def main(argv=None) -> int:
         for n in args.sizes:
             A = scaled_matrix(n, args.steps)
             out = measure(A, args.reps, args.threads)
-            ref, lam0 = out["best"]["eigvals"], out["lam"]["eigvals"]
+            wall, cpu, lam0 = out["wall"], out["cpu"], out["lam"]["eigvals"]
             scale = np.abs(lam0).max()
             print(f"N = {n}, n = {A.shape[0]}, {pair_count(lam0, scale)} pairs (Im > {PAIR_IM:g} max|lambda|), "
                   f"best of {args.reps}:", flush=True)
-            for name, t in out["best"].items():
+            for name in wall:
                 lam = out["lam"][name]
                 err = matched(lam, lam0) / scale
                 same = pair_count(lam, scale) == pair_count(lam0, scale)
                 flag = "" if err < 1e-10 and same else "  MISMATCH"
-                print(f"  {name:22s} {t:8.2f} s  {t / ref:5.2f}x eigvals   match {err:.1e}{flag}", flush=True)
+                print(f"  {name:22s} wall {wall[name]:7.2f} s ({wall[name] / wall['eigvals']:5.2f}x)   "
+                      f"cpu {cpu[name]:7.2f} s ({cpu[name] / cpu['eigvals']:5.2f}x)   match {err:.1e}{flag}", flush=True)
             flag = "" if out["residual"] < 1e-10 else "  TOO LARGE"
             print(f"  selected: {out['selected']} left and right vectors, relative residual "
                   f"{out['residual']:.1e}{flag}", flush=True)
