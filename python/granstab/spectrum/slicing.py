@@ -207,14 +207,16 @@ ALPHA = 0.8
 GAMMA = 0.65
 
 
-def _next_radius(s: "_Slice") -> float:
-    """Predicted trust radius of the next slice to the right: the same number
-    of eigenvalues at the density of the right half of this disc (the spectrum
-    of a packing is far from uniform; a good guess saves fill-in shifts)."""
+def _next_radius(s: "_Slice", count: int | None = None) -> float:
+    """Predicted trust radius of the next slice to the right: `count`
+    eigenvalues (default: as many as this slice found) at the density of the
+    right half of this disc (the spectrum of a packing is far from uniform; a
+    good guess saves fill-in shifts)."""
     right = int(np.sum(s.lam.real > s.sigma))
     if s.lam.size < 8 or right == 0:
         return s.radius
-    return float(s.radius * np.clip(0.5 * s.lam.size / right, 0.5, 2.0))
+    count = s.lam.size if count is None else count
+    return float(s.radius * np.clip(0.5 * count / right, 0.5, 2.0))
 
 
 def _default_k(n_free: int) -> int:
@@ -511,7 +513,7 @@ def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float =
 #: of a large basis, so many moderate slices beat a few large ones).
 LOWEST_PER_SHIFT = 120
 LOWEST_BLOCK = 8
-LOWEST_BASIS = 2.5
+LOWEST_BASIS = 3.0
 #: a slice is redone with twice the vectors when its disc, at the edge of its trusted interval
 #: (height sqrt(1 - ALPHA^2) r), is lower than HEIGHT_MARGIN times the largest |Im| found near it.
 HEIGHT_MARGIN = 1.5
@@ -541,6 +543,7 @@ class _Slicer:
         self.prob, self.nev, self.block, self.basis, self.tol, self.seed = prob, nev, block, basis, tol, seed
         self.factorize, self.progress = factorize, progress
         self.slices: list[_Slice] = []
+        self.inertia: dict = {}       # floor a -> symmetric_inertia(prob, a)
         self.runs = 0
         self.stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
 
@@ -592,6 +595,39 @@ def _next_shift(gap, rho_est: float | None) -> float:
     return x0 + GAMMA * rho_est
 
 
+def _lowest_radius(s: _Slice) -> float:
+    """The next radius as predicted for the nev eigenvalues a slice is sure to
+    converge (one that converged more is followed by a smaller disc: a
+    prediction from its own count leaves gaps that cost fill-in shifts)."""
+    return _next_radius(s, min(s.nev, s.lam.size) if s.nev else None)
+
+
+#: overlap of neighbouring trusted intervals, in units of the radius, of a plan made from a previous slicing.
+PLAN_OVERLAP = 0.1
+
+
+def _replan(plan: list) -> list:
+    """Shifts for a new state from a previous slicing's (sigma, radius, nev):
+    the radius as a function of sigma (interpolated) places each shift so that
+    its trusted interval overlaps the last one by PLAN_OVERLAP radii, without
+    the previous run's fill-in shifts. A plan without radii is kept as is."""
+    sig = np.array([p[0] for p in plan])
+    rad = np.array([p[1] for p in plan])
+    if np.any(rad <= 0) or sig.size < 2:
+        return plan
+    nev = [p[2] for p in plan]
+    out = [plan[0]]
+    top = sig[0] + ALPHA * rad[0]
+    while top < sig[-1] + ALPHA * rad[-1]:
+        x = top + (ALPHA - PLAN_OVERLAP) * float(np.interp(top, sig, rad))
+        for _ in range(3):           # x - (ALPHA - PLAN_OVERLAP) r(x) = top
+            x = top + (ALPHA - PLAN_OVERLAP) * float(np.interp(x, sig, rad))
+        r = float(np.interp(x, sig, rad))
+        out.append((x, r, nev[int(np.argmin(np.abs(sig - x)))]))
+        top = x + ALPHA * r
+    return out
+
+
 def _plan_of(plan) -> list:
     """(sigma, radius, nev) of each slice of a previous slicing, ascending:
     from its info dict (shifts, radii, per_shift) or a sequence of shifts
@@ -620,7 +656,7 @@ def _cover(sl: _Slicer, lo: float, k: int, pending: list):
     intervals. Returns (merged eigenvalues sorted, end of the chain, overlap
     mismatches, whether the k lowest are covered)."""
     g_hi = sl.prob.gershgorin[1]
-    rho = _next_radius(sl.slices[-1]) if sl.slices else None
+    rho = _lowest_radius(sl.slices[-1]) if sl.slices else None
     while True:
         lam, end, mism = sl.merged(lo)
         lam = _sorted(lam)
@@ -635,7 +671,7 @@ def _cover(sl: _Slicer, lo: float, k: int, pending: list):
             sig, _, nev = pending.pop(0)
         else:
             sig, nev = _next_shift(gap, rho), None
-        rho = _next_radius(sl.run(sig, nev))
+        rho = _lowest_radius(sl.run(sig, nev))
 
 
 def _to_repair(sl: _Slicer, lam: np.ndarray, checks: list, end: float) -> list:
@@ -670,7 +706,9 @@ def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
             return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="gershgorin")
         if not floor:
             return lo, lam, end, mism, covered, dict(a=lo, below=None, proven=False, by=None)
-        below = symmetric_inertia(sl.prob, lo)
+        if lo not in sl.inertia:            # a repair round re-proves the same floor: factor once
+            sl.inertia[lo] = symmetric_inertia(sl.prob, lo)
+        below = sl.inertia[lo]
         if below == 0:
             return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="inertia")
         if below is None:
@@ -718,7 +756,8 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     if nev > prob.n_free - 2 - block:
         raise ValueError(f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
                          f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum")
-    pending = _plan_of(plan)
+    pending = _replan(_plan_of(plan))
+    planned = len(pending)
     fac = _lowest_factorize(prob.n_reduced) if factorize is None else factorize
     sl = _Slicer(prob, nev, block, basis, tol, seed, fac, progress)
     s0 = sl.run(*pending.pop(0)[::2]) if pending else sl.run(0.0)
@@ -741,6 +780,6 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     info = dict(shifts=np.array([s.sigma for s in order]), radii=np.array([s.radius for s in order]),
                 per_shift=np.array([s.nev for s in order]), slices=len(order), runs=sl.runs, repaired=repaired,
                 parity=checks, parity_ok=parity_ok, floor=flo, heights_ok=heights_ok, overlap_mismatches=mism,
-                covered=(lo, end), planned=0 if plan is None else len(_plan_of(plan)), complete=complete,
+                covered=(lo, end), planned=planned, complete=complete,
                 **sl.stats)
     return Lowest(lam[:k], complete, info)

@@ -1,0 +1,160 @@
+"""Spectrum slicing's completeness checks and the k lowest eigenvalues.
+
+References are independent: numpy's slogdet for determinant signs, dense
+LAPACK (numpy.linalg.eigvals / eigvalsh) for eigenvalue counts and lists."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.optimize import linear_sum_assignment
+
+import granstab as gs
+from granstab import linalg
+from granstab import spectrum as S
+from granstab.spectrum import factor as F
+from granstab.spectrum import slicing as SL
+
+#: solver accuracy (relative to ||D||) of the comparisons: 1e-13 ||D|| keeps the
+#: smallest eigenvalues (~2e-3 ||D||) within 1e-10 of their own size.
+TOL = 1e-13
+
+
+@pytest.fixture(scope="module")
+def states():
+    """Two consecutive AQS states of 300 frictional disks (mu = 10, sheared
+    3 x 1e-3, then one more step of 1e-4 with FIRE to 1e-12): pairs exist,
+    one of them with |Im| ~ 1e-2 ||D||."""
+    p = gs.random_packing(300, phi=0.88, seed=5, model=gs.Model(mu=10))
+    for _ in range(3):
+        p.shear(1e-3)
+        p.relax("fire", tol=1e-12)
+    q = p.copy()
+    q.shear(1e-4)
+    q.relax("fire", tol=1e-12)
+    return S.StabilityProblem.of(p), S.StabilityProblem.of(q)
+
+
+def dense_reduced(prob):
+    """Every eigenvalue of the reduced D (numpy), the translations included."""
+    return np.linalg.eigvals(prob.A.toarray())
+
+
+def lowest_dense(prob, k):
+    lam = dense_reduced(prob)
+    lam = np.delete(lam, np.argsort(np.abs(lam))[:prob.translations.shape[1]])
+    return lam[np.lexsort((lam.imag, lam.real))][:k]
+
+
+def match(a, b):
+    """Largest relative distance of the optimal one-to-one matching."""
+    assert a.size == b.size, (a.size, b.size)
+    cost = np.abs(a[:, None] - b[None, :]) / np.maximum(np.abs(b[None, :]), 1e-300)
+    r, c = linear_sum_assignment(cost)
+    return cost[r, c].max()
+
+
+# ------------------------------------------------------------ determinant sign
+def test_determinant_sign_matches_slogdet():
+    rng = np.random.default_rng(1)
+    checked = 0
+    for _ in range(60):
+        n = int(rng.integers(3, 40))
+        A = (sp.random(n, n, density=0.25, random_state=rng) + sp.diags(rng.standard_normal(n))).tocsc()
+        ref = np.linalg.slogdet(A.toarray())[0]
+        if ref == 0:
+            continue
+        facs = [spla.splu(A, permc_spec="COLAMD"), S.superlu(A), spla.splu(A, permc_spec="NATURAL")]
+        try:
+            facs.append(linalg.factorize(A, method="superlu", ordering="metis"))
+        except ValueError:          # a zero static pivot: that back end refuses the matrix
+            pass
+        for fac in facs:
+            assert SL.determinant_sign(fac) == ref
+            checked += 1
+    assert checked > 150
+    assert SL.determinant_sign(linalg.factorize(sp.identity(3, format="csr"), method="faer")) is None
+
+
+def test_parity_matches_dense_count_between_random_shifts(states):
+    """sign det(K_r - a M_r) sign det(K_r - b M_r) = (-1)^(real eigenvalues in (a, b))."""
+    prob = states[0]
+    lam = dense_reduced(prob)
+    real = np.sort(lam.real[lam.imag == 0])
+    rng = np.random.default_rng(2)
+    shifts = np.sort(rng.uniform(-0.01, 0.3, 8) * prob.norm)
+    signs = [SL.determinant_sign(F._ShiftInvert(prob.reduced, a, prob.norm)) for a in shifts]
+    counts = np.searchsorted(real, shifts)
+    assert np.all(np.diff(counts) > 0) and len(set(np.diff(counts) % 2)) == 2    # both parities occur
+    for i in range(len(shifts)):
+        assert signs[i] == (-1) ** counts[i]          # nothing below the Gershgorin bound: sign +
+        for j in range(i + 1, len(shifts)):
+            assert signs[i] * signs[j] == (-1) ** (counts[j] - counts[i])
+
+
+def test_symmetric_inertia_counts_the_symmetric_pencil(states):
+    prob = states[0]
+    s = prob.scale
+    H = s[:, None] * (0.5 * (prob.reduced.K + prob.reduced.K.T)).toarray() * s[None, :]
+    h = np.linalg.eigvalsh(H)
+    for a in (-1e-3, 0.5 * (h[2] + h[3]), 0.05, 0.2):
+        assert SL.symmetric_inertia(prob, a) == np.count_nonzero(h < a)
+    lam = dense_reduced(prob)
+    assert lam.real.min() >= h[0] - 1e-12        # Bendixson, the floor's argument
+
+
+# ------------------------------------------------------------ the k lowest
+def test_lowest_equals_dense_with_pairs(states):
+    prob = states[0]
+    k = 300
+    ref = lowest_dense(prob, k)
+    res = SL.lowest_by_slicing(prob, k, tol=TOL)
+    assert res.complete and res.info["parity_ok"] and res.info["floor"]["proven"]
+    assert res.eigenvalues.size == k
+    assert match(res.eigenvalues, ref) < 1e-10
+    tau = prob.threshold(accuracy=TOL)
+    pairs = ref[ref.imag > tau]
+    assert pairs.size >= 10 and np.abs(pairs.imag).max() > 5e-3 * prob.norm
+    assert match(res.eigenvalues[res.eigenvalues.imag > tau], pairs) < 1e-10
+    checks = res.info["parity"]
+    assert len(checks) == res.info["slices"] and all(c["ok"] for c in checks)
+
+
+def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
+    prob = states[0]
+    real_merge = SL._merge
+
+    def lossy(*args, **kwargs):
+        lam, end, mism = real_merge(*args, **kwargs)
+        drop = np.flatnonzero((lam.imag == 0) & (lam.real > 0.02 * prob.norm))
+        return (np.delete(lam, drop[0]) if drop.size else lam), end, mism
+
+    monkeypatch.setattr(SL, "_merge", lossy)
+    res = SL.lowest_by_slicing(prob, 150, per_shift=40, max_repairs=1)
+    assert not res.complete and not res.info["parity_ok"]
+    assert sum(c["ok"] is False for c in res.info["parity"]) >= 1
+    assert res.info["repaired"] == 1      # the slices around the failed check were redone
+
+
+def test_warm_start_equals_cold(states):
+    p0, p1 = states
+    first = SL.lowest_by_slicing(p0, 100, per_shift=40, tol=TOL)
+    cold = SL.lowest_by_slicing(p1, 100, per_shift=40, tol=TOL)
+    warm = SL.lowest_by_slicing(p1, 100, plan=first.info, tol=TOL)
+    assert cold.complete and warm.complete
+    assert match(warm.eigenvalues, cold.eigenvalues) < 1e-10
+    assert warm.info["planned"] >= 2 and np.isin(first.info["shifts"][0], warm.info["shifts"])   # the plan was used
+    with pytest.raises(ValueError, match="plan"):
+        SL.lowest_by_slicing(p1, 10, plan={"shifts": [np.nan], "radii": [1.0]})
+
+
+def test_lowest_bad_input(states):
+    prob = states[0]
+    with pytest.raises(ValueError, match="k: must be"):
+        SL.lowest_by_slicing(prob, 0)
+    with pytest.raises(ValueError, match="k: .* exceeds"):
+        SL.lowest_by_slicing(prob, prob.n_full)
+    with pytest.raises(ValueError, match="per_shift: .* too large"):
+        SL.lowest_by_slicing(prob, 10, per_shift=prob.n_free)
+    with pytest.raises(ValueError, match="basis"):
+        SL.lowest_by_slicing(prob, 10, basis=1.0)
