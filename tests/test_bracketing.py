@@ -9,7 +9,7 @@ import pytest
 
 import granstab as gs
 from granstab.aqs import Protocol, take_census
-from granstab.bracketing import (FIT_FAR, FIT_NEAR, Probe, StepStates, bracket_event, bracket_events, find_event,
+from granstab.bracketing import (FIT_WINDOW, Probe, StepStates, bracket_event, bracket_events, find_event,
                                  fit_distances, summarize_event, EVENT_BIRTH, EVENT_DEATH)
 from granstab.tracking import PairTracker, fit_square_root
 
@@ -105,9 +105,13 @@ def test_fit_probes_give_the_square_root_law_on_both_sides(birth):
     step, exact = ((0.08, 0.18), GAMMA_C1) if birth else ((0.8, 0.9), GAMMA_C2)
     lo, hi, probes, root = find_event(*step, ev, birth, PRECISION)
     probes = list(probes)
-    for s in fit_distances(3):
+    for s in fit_distances(3, PRECISION):
         probes += [ev(root - s), ev(root + s)]
-    row = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step)
+    row = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step, precision=PRECISION)
+    for p in probes[-6:]:
+        p.role = "fit"
+    again = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step)
+    assert np.allclose(list(again.values())[8:], list(row.values())[8:], rtol=0, atol=0)
     for side in ("complex", "real"):
         assert abs(row[f"x_{side}"] - 0.5) < 0.05, row
         assert row[f"x_{side}_err"] < 0.05
@@ -115,8 +119,9 @@ def test_fit_probes_give_the_square_root_law_on_both_sides(birth):
 
 
 def test_fit_distances_span_the_window():
-    d = fit_distances(3)
-    assert d[0] == pytest.approx(FIT_NEAR) and d[-1] == pytest.approx(FIT_FAR) and np.all(np.diff(d) > 0)
+    d = fit_distances(3, PRECISION)
+    assert d[0] == pytest.approx(FIT_WINDOW[0] * PRECISION) and d[-1] == pytest.approx(FIT_WINDOW[1] * PRECISION)
+    assert np.all(np.diff(d) > 0)
     assert fit_square_root(d, np.sqrt(d), 0.0).exponent == pytest.approx(0.5)
 
 
@@ -168,3 +173,27 @@ def test_bracket_events_is_the_same_for_any_number_of_workers(birth_step):
         assert a[:2] == b[:2] and [p.gap2 for p in a[2]] == [p.gap2 for p in b[2]]
     with pytest.raises(ValueError, match="workers"):
         bracket_events(before, after.gamma, PRECISION, relax, events, workers=0)
+
+
+@pytest.mark.parametrize("eps", [1e-2, 1e-14, -1e-14])
+def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(eps):
+    """A block with the pair 1 +- sqrt(eps) (a Jordan block as eps -> 0) and
+    a third eigenvalue 1.001 nearer the pair's mean than its members when
+    eps = 1e-2: the pair's invariant subspace is the one nearest the
+    reference, and it is found to 1e-7 even where its two eigenvectors
+    become parallel."""
+    from granstab.bracketing import _match
+    rng = np.random.default_rng(1)
+    s = np.eye(6) + 0.2 * rng.standard_normal((6, 6))
+    block = np.zeros((6, 6))
+    block[:2, :2] = [[1.0, 1.0], [eps, 1.0]]
+    block[2:, 2:] = np.diag([1.001, 3.0, 4.0, 5.0])
+    h = s @ block @ np.linalg.inv(s)
+    q, _ = np.linalg.qr(s)
+    pair, _ = np.linalg.qr(s[:, :2])
+    ref, _ = np.linalg.qr(pair + 0.05 * rng.standard_normal((6, 2)))
+    c = _match(h, ref)
+    assert np.linalg.norm(c - pair @ (pair.T @ c)) < 1e-7        # c spans the pair's subspace
+    hc = c.T @ h @ c
+    gap2 = (hc[0, 0] - hc[1, 1]) ** 2 + 4 * hc[0, 1] * hc[1, 0]
+    assert abs(gap2 - 4 * eps) < 1e-9 * abs(eps) + 1e-13       # rounding floor ~ machine eps ||h||^2

@@ -45,10 +45,11 @@ resumed run reproduces every probe bit for bit: each depends only on
 
 Exponent fits. The root-find leaves its probes within the precision of
 gamma_c and at the step ends, too near or too far for the square-root law,
-so `fit_probes` more per side are placed at geometrically spaced distances
-FIT_NEAR .. FIT_FAR from the root (role "fit"), and `summarize_event` fits
-only the probes within that window (beyond it the pair's path curves, or the
-pair meets its own death or another pair). An event where Delta does not go
+so up to `fit_probes` more per side are placed at geometrically spaced
+distances across FIT_WINDOW from the root (role "fit"; fewer where
+root-find probes already lie there), and `summarize_event` fits only the
+probes within that window (beyond it the pair's path curves: the pair meets
+its own death, another mode or a contact change). An event where Delta does not go
 to zero at the bracket (the pair appears or vanishes through a jump of the
 relaxed state, not a collision) has no square-root law: its exponents are
 left out (nan).
@@ -68,13 +69,13 @@ from .newton import mass_diagonal
 from .spectrum import complex_threshold, dynamical_norm1 as _norm1, eigs_near, force_scale as _force_scale, superlu
 from .tracking import fit_square_root, pair_overlap
 
-FIT_NEAR = 1e-8
-"""Nearest distance |g - gamma_c| of the fit probes: 10x the default
-precision, so that the error of gamma_c is negligible in log |g - gamma_c|."""
-FIT_FAR = 1e-6
-"""Farthest fit distance: at N = 500 the splitting of a pair follows the
-square root within 1 % up to ~1e-6 and curves beyond ~1e-5 (the pair's
-other collision or a neighbouring mode is that near)."""
+FIT_WINDOW = (1.0, 100.0)
+"""Distances |g - gamma_c| of the exponent fits, in units of the bracket
+precision (1e-9 .. 1e-7 by default). At N = 500 the splitting of a pair
+follows the square root from the rounding floor up to 1e-7 .. 1e-5 and
+then curves (the pair's own death, a neighbouring mode or a contact change
+is that near); beyond the window the local slope drifts from 1/2 to 0.3 or
+0.7 (benchmarks/bench_bracketing.py)."""
 JUMP_RATIO = 30.0
 """An event is a jump, not a collision, when |Delta| at the bracket ends
 exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
@@ -118,15 +119,49 @@ def _probe_eigs(p, lam_ref: complex, u_ref: np.ndarray, thr: float):
     return _classified(p.gamma, two.mean(), (two[0] - two[1]) ** 2, thr), u_ref
 
 
-def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12):
-    """The pair at this state. Subspace iteration with (D - sigma)^-1,
-    sigma = Re lam_ref, from the nearest probe's subspace converges in a few
-    solves of one real LU (the pair is much nearer sigma than any other
-    eigenvalue), and the 2 x 2 Rayleigh-Ritz matrix gives Delta. The
-    residual must be small because Delta's error is of its order times the
-    pair's scale, and near gamma_c Delta itself is ~ precision times its
-    slope. Falls back to ARPACK (_probe_eigs) if the subspace does not
-    converge. Returns (Probe, basis as a complex vector u_r + i u_i)."""
+def _match(h_block: np.ndarray, ref: np.ndarray):
+    """The pair among the Ritz values of the block: the two-dimensional
+    invariant subspace of h_block (of a complex-conjugate pair, or of two
+    real Ritz values) nearest the reference subspace `ref` (block
+    coordinates). Each candidate is the null space of the real quadratic
+    (h - w_a)(h - w_b), which stays well conditioned where the pair's two
+    eigenvectors coalesce (at gamma_c) and eigenvectors would not. Returns
+    its orthonormal basis C in block coordinates."""
+    w = np.linalg.eigvals(h_block)
+    pairs = [(2.0 * w[a].real, abs(w[a]) ** 2) for a in range(w.size) if w[a].imag > 0]
+    real = sorted(w[a].real for a in range(w.size) if w[a].imag == 0)
+    pairs += [(x + y, x * y) for i, x in enumerate(real) for y in real[i + 1:]]
+    eye = np.eye(h_block.shape[0])
+    h2 = h_block @ h_block
+    best, score = None, -1.0
+    for trace, det in pairs:
+        c = np.linalg.svd(h2 - trace * h_block + det * eye)[2][-2:].T
+        s_ = float(np.sum((c.T @ ref) ** 2))
+        if s_ > score:
+            best, score = c, s_
+    return best
+
+
+def _solve(lu, b: np.ndarray) -> np.ndarray:
+    """lu.solve by blocks of 4 columns: scipy's SuperLU solve takes ~50x
+    longer per call from 6 right-hand sides on (0.4 ms for 5, 24 ms for 6 at
+    3N = 1500)."""
+    return np.column_stack([lu.solve(np.asfortranarray(b[:, j:j + 4])) for j in range(0, b.shape[1], 4)])
+
+
+def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12, block: int = 6):
+    """The pair at this state. Block subspace iteration with (D - sigma)^-1,
+    sigma = Re lam_ref, from the nearest probe's pair subspace `basis` (and
+    `block - 2` fixed pseudo-random vectors) converges in a few solves of one
+    real LU to the `block` eigenvalues nearest sigma; the pair is the
+    two-dimensional invariant subspace among them nearest `basis` (in a
+    crowded spectrum a third eigenvalue is often nearer sigma than one of the
+    two colliding ones: the two nearest are then the wrong pair). Its 2 x 2
+    Rayleigh-Ritz matrix gives Delta. The residual must be small because
+    Delta's error is of its order times the pair's scale, and near gamma_c
+    Delta itself is ~ precision times its slope. Falls back to ARPACK
+    (_probe_eigs) if the pair does not converge. Returns (Probe, basis as a
+    complex vector u_r + i u_i)."""
     k = p.stiffness_matrix().tocsr()
     mdiag = mass_diagonal(p)
     norm = _norm1(k, mdiag)
@@ -135,23 +170,28 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
     kr, m = k[live][:, live], mdiag[live]
     sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
     b = np.column_stack([basis.real, basis.imag])[live] if np.iscomplexobj(basis) else basis[live]
-    x, _ = np.linalg.qr(b)
+    ref, _ = np.linalg.qr(b)
+    extra = np.random.default_rng(0).standard_normal((live.size, max(0, min(block, live.size) - 2)))
+    x, _ = np.linalg.qr(np.column_stack([ref, extra]))
     try:
         lu = superlu((kr - sigma * sp.diags(m)).tocsc())
     except RuntimeError:
         return _probe_eigs(p, lam_ref, basis, thr)
     res = np.inf
     for _ in range(iterations):
-        x, _ = np.linalg.qr(lu.solve(m[:, None] * x))
+        x, _ = np.linalg.qr(_solve(lu, m[:, None] * x))
         dx = (kr @ x) / m[:, None]
-        h = x.T @ dx
-        res = np.linalg.norm(dx - x @ h) / max(np.linalg.norm(h), 1e-300)
+        c = _match(x.T @ dx, x.T @ ref)
+        if c is None:
+            break
+        h = c.T @ (x.T @ dx) @ c
+        res = np.linalg.norm(dx @ c - x @ (c @ h)) / max(np.linalg.norm(h), 1e-300)
         if res < tol:
             break
     if not res < 1e-9:
         return _probe_eigs(p, lam_ref, basis, thr)
     full = np.zeros((k.shape[0], 2))
-    full[live] = x
+    full[live] = x @ c
     gap2 = (h[0, 0] - h[1, 1]) ** 2 + 4.0 * h[0, 1] * h[1, 0]
     return _classified(p.gamma, 0.5 * (h[0, 0] + h[1, 1]), float(gap2), thr), full[:, 0] + 1j * full[:, 1]
 
@@ -339,24 +379,45 @@ SubStepTree = StepStates
 
 
 class _Follower:
-    """One event's probes of the pair: each new probe starts its subspace
-    iteration from the probe nearest in strain (deterministic)."""
+    """One event's probes of the pair. Each new probe starts its subspace
+    iteration from the complex probe nearest in strain (the census vector
+    before any): complex pairs are few and unambiguous, so the pair's
+    identity is carried from the census along the complex side and across
+    gamma_c, where the pair's subspace is continuous. A real-side reference
+    would not do: two real modes that are not the pair can be matched at the
+    far end of the step (a third eigenvalue nearer than the partner), and
+    every probe started from there would follow them. Deterministic."""
 
     def __init__(self, states: StepStates, gamma: float, lam_ref: complex, u_ref):
         self.states = states
-        self.known = [(gamma, complex(lam_ref), u_ref)]
+        self.known = [(gamma, True, complex(lam_ref), u_ref)]
 
     def __call__(self, gamma: float, role: str = "root") -> Probe:
-        _, lam, u = min(self.known, key=lambda k: (abs(k[0] - gamma), k[0]))
+        pool = [k for k in self.known if k[1]] or self.known
+        _, _, lam, u = min(pool, key=lambda k: (abs(k[0] - gamma), k[0]))
         pr, u_new = _probe(self.states.at(gamma), lam, u)
         pr.role = role
-        self.known.append((gamma, pr.lam, u_new))
+        self.known.append((gamma, pr.complex_, pr.lam, u_new))
         return pr
 
 
-def fit_distances(n: int, near: float = FIT_NEAR, far: float = FIT_FAR) -> np.ndarray:
-    """n geometrically spaced distances from gamma_c for the fit probes."""
+def fit_distances(n: int, precision: float) -> np.ndarray:
+    """n geometrically spaced distances from gamma_c across FIT_WINDOW."""
+    near, far = FIT_WINDOW[0] * precision, FIT_WINDOW[1] * precision
     return np.geomspace(near, far, n) if n > 1 else np.array([math.sqrt(near * far)])[:n]
+
+
+def _fit_probes(probes, root, g0, g1, n, precision, follow):
+    """Probes on each side at fit_distances, except where a probe of that
+    side already lies within a factor 1.5 of the distance."""
+    out = []
+    for sign in (-1.0, 1.0):
+        have = [abs(p.gamma - root) for p in probes if (p.gamma - root) * sign > 0]
+        for s in fit_distances(n, precision):
+            g = root + sign * s
+            if g0 < g < g1 and not any(abs(math.log(h / s)) < math.log(1.5) for h in have if h > 0):
+                out.append(follow(g, "fit"))
+    return out
 
 
 def bracket_event(before, gamma_after: float, precision: float, relax, lam_ref: complex, u_ref, birth: bool,
@@ -373,10 +434,7 @@ def bracket_event(before, gamma_after: float, precision: float, relax, lam_ref: 
     ends = {g: follow(g, "end") for g in (first, second)}
     lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
     probes = [ends[g0], ends[g1]] + probes
-    for s in fit_distances(fit_probes):
-        for g in (root - s, root + s):
-            if g0 < g < g1:
-                probes.append(follow(g, "fit"))
+    probes += _fit_probes(probes, root, g0, g1, fit_probes, precision, follow)
     return lo, hi, probes, states.at(hi)
 
 
@@ -420,18 +478,24 @@ def _jump(probes, lo, hi, fits) -> bool:
     return bool(ratios) and min(ratios) > JUMP_RATIO
 
 
-def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, probes: list, g_step: tuple):
-    """One row of the events table, with square-root fits on both sides."""
+def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, probes: list, g_step: tuple,
+                    precision: float | None = None):
+    """One row of the events table, with square-root fits on both sides over
+    FIT_WINDOW (in units of `precision`; by default up to the farthest fit
+    probe, or the bracket's width), about the secant root of Delta on the
+    bracket."""
     gc = 0.5 * (lo + hi)
     birth = kind == EVENT_BIRTH
     root = _secant_root(lo, hi, probes, birth) if probes and math.isfinite(probes[0].gap2) else gc
     g = np.array([pr.gamma for pr in probes])
     d = np.array([pr.delta for pr in probes])
     c = np.array([pr.complex_ for pr in probes], bool)
-    window = np.abs(g - root) <= 2.0 * FIT_FAR
+    fit_far = [abs(pr.gamma - root) for pr in probes if pr.role == "fit"]
+    far = FIT_WINDOW[1] * precision if precision else max(fit_far, default=FIT_WINDOW[1] * (hi - lo))
+    window = np.abs(g - root) <= 1.5 * far
     fits = {}
     for side, mask in (("complex", c), ("real", ~c)):
-        fits[side] = fit_square_root(g[mask & window], d[mask & window], root, min_distance=2.0 * (hi - lo))
+        fits[side] = fit_square_root(g[mask & window], d[mask & window], root, min_distance=0.5 * (hi - lo))
     if _jump(probes, lo, hi, fits):
         fits = {"complex": None, "real": None}
     cplx = [pr for pr in probes if pr.complex_]

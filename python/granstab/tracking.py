@@ -149,7 +149,7 @@ def fit_square_root(gamma, delta, gamma_c: float, min_distance: float = 0.0) -> 
     (slope, _), cov = np.polyfit(x, y, 1, cov=True)
     # Delta^2 is linear in gamma near gamma_c: use the points nearest to it.
     near = np.argsort(np.abs(g - gamma_c))[: max(3, g.size // 2)]
-    (a, b), cov2 = np.polyfit(g[near], d[near] ** 2, 1, cov=True) if near.size > 3 else (np.polyfit(g[near], d[near] ** 2, 1), np.full((2, 2), np.nan))
+    (a, b), cov2 = np.polyfit(g[near], d[near] ** 2, 1, cov=True)
     gc = -b / a
     # error propagation of -b/a
     ja = b / a**2
