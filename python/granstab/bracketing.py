@@ -31,17 +31,25 @@ a non-smooth Delta only costs probes. `method="bisect"` is plain bisection
 on the same probes, the reference of the tests and benchmarks.
 
 Why every probe starts from `before`. A start nearer the probed strain
-relaxes faster (FIRE converges in fewer iterations after a smaller shear),
-but then a probe depends on the order of the probes before it: frictional
-contacts remember the path (slip truncates their history), so the states
-of one event sampled different branches and Delta was not one function
-(the earlier dyadic sub-step tree had events "located" exactly at its
-midpoints, where the path changed). From `before`, Delta(g) is one
-function, the two step ends need no relaxation, states are shared between
-the events of a step by their strain (`StepStates`), and the events are
-independent of each other (`bracket_events` may run them in parallel). A
-resumed run reproduces every probe bit for bit: each depends only on
-`before`, on g and on the event's own deterministic sequence of probes.
+relaxes in fewer FIRE iterations, but then a probe depends on the order of
+the probes before it, and frictional contacts remember the path (slip
+during the relaxation truncates their history): the states of one event
+sampled different branches and Delta was not one function. The earlier
+dyadic sub-step tree (each probe one sub-step from the bracket's lower end)
+put 20 of 387 events of an N = 500 run exactly on its dyadic points, with
+exponents near 0. From `before`, Delta(g) is one function, the two step
+ends need no relaxation, states are shared between the events of a step by
+their strain (`StepStates`), and the events are independent of each other
+(`bracket_events` may run them in parallel). A resumed run reproduces
+every probe bit for bit: each depends only on `before`, on g and on the
+event's own deterministic sequence of probes.
+
+Following the pair. In a crowded spectrum (hundreds of pairs at N = 500) a
+third eigenvalue is often nearer the pair's mean than one of its members,
+so the pair is not "the two eigenvalues nearest the shift": each probe
+iterates a block of six and keeps the two-dimensional invariant subspace
+nearest the reference (`_match`), the reference being the nearest probe on
+the complex side (`_Follower`).
 
 Exponent fits. The root-find leaves its probes within the precision of
 gamma_c and at the step ends, too near or too far for the square-root law,
@@ -69,9 +77,11 @@ from .newton import mass_diagonal
 from .spectrum import complex_threshold, dynamical_norm1 as _norm1, eigs_near, force_scale as _force_scale, superlu
 from .tracking import fit_square_root, pair_overlap
 
-FIT_WINDOW = (1.0, 100.0)
+FIT_WINDOW = (0.5, 100.0)
 """Distances |g - gamma_c| of the exponent fits, in units of the bracket
-precision (1e-9 .. 1e-7 by default). At N = 500 the splitting of a pair
+precision (5e-10 .. 1e-7 by default; the root-find's last probes usually
+serve as the nearest ones, gamma_c being known far better than the
+precision where Delta is linear). At N = 500 the splitting of a pair
 follows the square root from the rounding floor up to 1e-7 .. 1e-5 and
 then curves (the pair's own death, a neighbouring mode or a contact change
 is that near); beyond the window the local slope drifts from 1/2 to 0.3 or
@@ -495,7 +505,7 @@ def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, p
     window = np.abs(g - root) <= 1.5 * far
     fits = {}
     for side, mask in (("complex", c), ("real", ~c)):
-        fits[side] = fit_square_root(g[mask & window], d[mask & window], root, min_distance=0.5 * (hi - lo))
+        fits[side] = fit_square_root(g[mask & window], d[mask & window], root, min_distance=0.2 * (hi - lo))
     if _jump(probes, lo, hi, fits):
         fits = {"complex": None, "real": None}
     cplx = [pr for pr in probes if pr.complex_]

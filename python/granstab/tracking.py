@@ -147,10 +147,12 @@ def fit_square_root(gamma, delta, gamma_c: float, min_distance: float = 0.0) -> 
     x = np.log(np.abs(g - gamma_c))
     y = np.log(d)
     (slope, _), cov = np.polyfit(x, y, 1, cov=True)
-    # Delta^2 is linear in gamma near gamma_c: use the points nearest to it.
+    # Delta^2 is linear in gamma near gamma_c: use the points nearest to it,
+    # in gamma - gamma_c (gamma itself makes the normal equations singular
+    # when the points lie within 1e-9 of a strain of order 1).
     near = np.argsort(np.abs(g - gamma_c))[: max(3, g.size // 2)]
-    (a, b), cov2 = np.polyfit(g[near], d[near] ** 2, 1, cov=True)
-    gc = -b / a
+    (a, b), cov2 = np.polyfit(g[near] - gamma_c, d[near] ** 2, 1, cov=True)
+    gc = gamma_c - b / a
     # error propagation of -b/a
     ja = b / a**2
     jb = -1.0 / a
