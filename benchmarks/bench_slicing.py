@@ -4,7 +4,8 @@
     python benchmarks/bench_slicing.py --n 2000 --k 600 --dense-n 500   # a quick look
 
 1. scipy.linalg.eigvals of the reduced D of an N = --dense-n packing (the peer:
-   what a user would otherwise run, at a tenth of the size);
+   what a user would otherwise run, at a tenth of the size), before and after
+   the rest (the load of a shared machine drifts); wall and CPU seconds;
 2. lowest_by_slicing: the --k lowest eigenvalues of an N = --n packing, with
    the determinant-sign parity checks, the number of complex pairs found and
    the profile (factorizations, solves, orthogonalization, shifts, k per shift);
@@ -85,22 +86,22 @@ def dense_eigvals(n: int) -> dict:
 
     prob = S.StabilityProblem.of(state(n, 0))
     D = (prob.reduced.K.multiply(1.0 / prob.reduced.mass[:, None])).toarray()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     lam = sla.eigvals(D)
-    seconds = time.perf_counter() - t
-    return dict(n=n, dim=D.shape[0], seconds=seconds, pairs=int(np.sum(lam.imag > prob.threshold())))
+    seconds, cpu = time.perf_counter() - t, time.process_time() - c
+    return dict(n=n, dim=D.shape[0], seconds=seconds, cpu=cpu, pairs=int(np.sum(lam.imag > prob.threshold())))
 
 
-def summary(prob, res, seconds: float) -> dict:
+def summary(prob, res, seconds: float, cpu: float) -> dict:
     """What one lowest_by_slicing run found and what it cost."""
     info = res.info
     checks = info["parity"]
     lam = res.eigenvalues
-    return dict(seconds=seconds, complete=res.complete, found=int(lam.size),
+    return dict(seconds=seconds, cpu=cpu, complete=res.complete, found=int(lam.size),
                 pairs=int(np.sum(lam.imag > prob.threshold(accuracy=1e-12))),
                 top=float(lam.real.max()), slices=info["slices"], runs=info["runs"], repaired=info["repaired"],
                 per_shift=sorted(set(int(m) for m in info["per_shift"])), solves=info["solves"],
-                restarts=info["restarts"], factor_s=info["factor_s"], solve_s=info["solve_s"],
+                restarts=info["restarts"], factor_s=info["factor_s"], floor_s=info["floor_s"], solve_s=info["solve_s"],
                 other_s=info["other_s"], checks=len(checks), checks_ok=sum(c["ok"] is True for c in checks),
                 checks_inconclusive=sum(c["ok"] is None for c in checks),
                 checks_failed=sum(c["ok"] is False for c in checks), floor=info["floor"],
@@ -108,18 +109,19 @@ def summary(prob, res, seconds: float) -> dict:
 
 
 def run_lowest(prob, k: int, per_shift, log, plan=None):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
 
     def progress(s):
         log(f"    {time.perf_counter() - t0:7.1f} s  sigma {s.sigma:.5f}  r {s.radius:.5f}  found {s.lam.size}  "
             f"solves {s.solves}  restarts {s.restarts}  {s.seconds:.1f} s")
 
     res = lowest_by_slicing(prob, k, per_shift=per_shift, plan=plan, progress=progress)
-    return res, summary(prob, res, time.perf_counter() - t0)
+    return res, summary(prob, res, time.perf_counter() - t0, time.process_time() - c0)
 
 
-def _row(name: str, s: dict, dense_s: float) -> str:
-    return (f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense_s:7.1f} {s['slices']:4d}/{s['runs']:<4d} "
+def _row(name: str, s: dict, dense: dict) -> str:
+    return (f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense['seconds']:7.1f} {s['cpu'] / dense['cpu']:6.1f} "
+            f"{s['slices']:4d}/{s['runs']:<4d} "
             f"{s['solves']:6d} {s['factor_s']:7.1f} {s['solve_s']:7.1f} {s['other_s']:7.1f} "
             f"{s['checks_ok']:3d}/{s['checks']:<3d} {s['checks_failed']:3d} {str(s['floor']['proven']):>5} "
             f"{s['pairs']:5d} {str(s['complete']):>5}")
@@ -140,8 +142,8 @@ def main(argv=None) -> int:
         lines.append(msg)
 
     dense = dense_eigvals(args.dense_n)
-    log(f"# dense scipy.linalg.eigvals, N = {args.dense_n} (reduced dim {dense['dim']}): {dense['seconds']:.1f} s, "
-        f"{dense['pairs']} pairs")
+    log(f"# dense scipy.linalg.eigvals, N = {args.dense_n} (reduced dim {dense['dim']}): {dense['seconds']:.1f} s "
+        f"(cpu {dense['cpu']:.1f} s), {dense['pairs']} pairs")
     out = dict(dense=dense, n=args.n, k=args.k)
     prob0 = S.StabilityProblem.of(state(args.n, 0, log))
     log(f"# lowest {args.k} of N = {args.n} (reduced dim {prob0.n_reduced}), state 0")
@@ -158,12 +160,16 @@ def main(argv=None) -> int:
         out["warm_vs_cold_max_diff"] = float(d)
         rows += [("state 1 cold", out["cold1"]), ("state 1 warm (plan 0)", out["warm1"])]
     log("")
+    after = dense_eigvals(args.dense_n)     # the machine's load drifts: the peer before and after
+    out["dense_after"] = after
+    dense = dict(seconds=0.5 * (dense["seconds"] + after["seconds"]), cpu=0.5 * (dense["cpu"] + after["cpu"]))
     log(f"lowest {args.k} eigenvalues at N = {args.n} (3N = {3 * args.n}) against one dense eigvals at "
-        f"N = {args.dense_n} ({dense['seconds']:.1f} s); 1 BLAS thread")
-    log("run                     total s  x dense slices/runs solves factor  solves  orth+  parity  bad floor "
+        f"N = {args.dense_n} ({out['dense']['seconds']:.1f} s before, {after['seconds']:.1f} s after; cpu "
+        f"{out['dense']['cpu']:.1f} s, {after['cpu']:.1f} s); ratios to the means; 1 BLAS thread")
+    log("run                     total s  x dense  x cpu slices/runs solves factor  solves  orth+  parity  bad floor "
         "pairs complete")
     for name, s in rows:
-        log(_row(name, s, dense["seconds"]))
+        log(_row(name, s, dense))
     if "warm_vs_cold_max_diff" in out:
         log(f"warm vs cold, state 1: max |lambda_warm - lambda_cold| = {out['warm_vs_cold_max_diff']:.1e}")
     os.makedirs(RESULTS, exist_ok=True)

@@ -545,7 +545,7 @@ class _Slicer:
         self.slices: list[_Slice] = []
         self.inertia: dict = {}       # floor a -> symmetric_inertia(prob, a)
         self.runs = 0
-        self.stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
+        self.stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0, floor_s=0.0)
 
     def run(self, sigma: float, nev: int | None = None, replace: _Slice | None = None) -> _Slice:
         nev = min(self.nev if nev is None else nev, self.prob.n_free - 2 - self.block)
@@ -707,7 +707,9 @@ def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
         if not floor:
             return lo, lam, end, mism, covered, dict(a=lo, below=None, proven=False, by=None)
         if lo not in sl.inertia:            # a repair round re-proves the same floor: factor once
+            t = time.perf_counter()
             sl.inertia[lo] = symmetric_inertia(sl.prob, lo)
+            sl.stats["floor_s"] += time.perf_counter() - t
         below = sl.inertia[lo]
         if below == 0:
             return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="inertia")
