@@ -136,6 +136,28 @@ def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
     assert res.info["repaired"] == 1      # the slices around the failed check were redone
 
 
+def test_band_parity_flags_a_missing_real_eigenvalue(states, monkeypatch):
+    prob = states[0]
+    band = (0.01 * prob.norm, 0.04 * prob.norm)
+    good = S.slice_spectrum(prob, band=band, k=30)
+    assert good.complete and good.info["parity_ok"] and len(good.info["parity"]) >= 2
+    ref = dense_reduced(prob)
+    ref = ref[(ref.real >= band[0]) & (ref.real <= band[1])]
+    assert match(good.eigenvalues, ref) < 1e-9
+    real_merge = SL._merge
+    mid = 0.5 * (band[0] + band[1])
+
+    def lossy(*args, **kwargs):
+        lam, end, mism = real_merge(*args, **kwargs)
+        drop = np.flatnonzero((lam.imag == 0) & (lam.real > mid))
+        return (np.delete(lam, drop[0]) if drop.size else lam), end, mism
+
+    monkeypatch.setattr(SL, "_merge", lossy)
+    with pytest.warns(S.SliceIncompleteWarning, match="parity"):
+        bad = S.slice_spectrum(prob, band=band, k=30)
+    assert not bad.complete and bad.info["repaired"] >= 1
+
+
 def test_warm_start_equals_cold(states):
     p0, p1 = states
     first = SL.lowest_by_slicing(p0, 100, per_shift=40, tol=TOL)

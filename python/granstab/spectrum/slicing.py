@@ -329,7 +329,11 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
     larger than every disc above its Re), slices whose discs are not much
     higher than the largest |Im| found are redone with 2k, and if the count
     is still wrong a SliceIncompleteWarning is issued (ValueError if strict)
-    and info["complete"] is False.
+    and info["complete"] is False. A band is checked by the determinant
+    sign at its shifts as well (parity_checks, in info["parity"]): a failed
+    check redoes the slices on both sides with 2k once, and if it still
+    fails the band is incomplete. The whole spectrum records those checks;
+    its exact count is the stronger test.
 
     K may be a Packing (then mass_diagonal is None; its max_force and median
     contact force enter the threshold). tol: target accuracy of each
@@ -374,7 +378,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         if len(slices) >= max_slices:
             raise RuntimeError(f"slice_spectrum: more than max_slices = {max_slices} shifts")
         s, factor_s = solve_slice(prob, sigma, kk, index=len(slices), seed=seed, factorize=factorize,
-                                  solver=solver, block=block, basis=basis, tol=tol)
+                                  solver=solver, block=block, basis=basis, tol=tol, sign=True)
         stats["solves"] += s.solves
         stats["restarts"] += s.restarts
         stats["factor_s"] += factor_s
@@ -438,15 +442,23 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
             if lam.size == expected and uncovered(lo, end) is None:
                 break
     lam, end, mism = _merge(slices, lo, hi, match_tol)
+    checks = parity_checks([s for s in slices if lo <= s.sigma < end], lam, W.shape[1], scale, bottom=whole)
+    failed = [s for s in slices if any(c["ok"] is False and s.sigma in (c["a"], c["b"]) for c in checks)]
+    if failed and not whole:            # a band: redo the slices around a failed check once, with 2k
+        repaired += 1
+        for s in failed:
+            run(s.sigma, min(2 * s.nev, max(n_free - 2 - block, 1)))
+        lam, end, mism = _merge(slices, lo, hi, match_tol)
+        checks = parity_checks([s for s in slices if lo <= s.sigma < end], lam, W.shape[1], scale, bottom=False)
+    parity_ok = all(c["ok"] is not False for c in checks)
     found = int(lam.size)
-    complete = True
-    if whole:
+    if whole:                            # the count is exact; the parity checks are recorded
         complete = found == expected
         band_out = (-math.inf, math.inf) if complete else (lo, end)
     else:
         lam = lam[(lam.real >= lo) & (lam.real <= hi)]
         band_out = (lo, hi)
-        complete = end >= hi
+        complete = end >= hi and parity_ok
     zeros = np.zeros(W.shape[1] + red.zero_modes)
     if not whole:
         zeros = zeros if lo <= 0.0 <= hi else zeros[:0]
@@ -455,10 +467,11 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
                 translations=int(W.shape[1]), slices=len(slices), k=k, k_final=k_cur, repaired=repaired,
                 shifts=np.array([s.sigma for s in slices]), radii=np.array([s.radius for s in slices]),
                 found=found, expected=expected if whole else None, complete=complete,
-                overlap_mismatches=mism, solver=solver, **stats)
+                overlap_mismatches=mism, solver=solver, parity=checks, parity_ok=parity_ok, **stats)
     if not complete:
         msg = (f"slice_spectrum: found {found} of {expected} eigenvalues" if whole
-               else f"slice_spectrum: band covered only up to Re lambda = {end:.6g} < {hi:.6g}")
+               else f"slice_spectrum: band covered only up to Re lambda = {end:.6g} < {hi:.6g}" if end < hi
+               else "slice_spectrum: a determinant-sign parity check failed (a real eigenvalue is missing)")
         if strict:
             raise ValueError(msg)
         warnings.warn(msg, SliceIncompleteWarning, stacklevel=2)
@@ -471,7 +484,8 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
 AMBIGUOUS = 1e-9
 
 
-def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float = 1.0) -> list[dict]:
+def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float = 1.0,
+                  bottom: bool = True) -> list[dict]:
     """The determinant-sign checks of a slicing whose list `lam` holds every
     eigenvalue below the highest shift checked (the translations aside: they
     are exact zeros of K_r, counted below a positive shift). For each
@@ -480,7 +494,9 @@ def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float =
     * sign det(K_r - b M_r); the lowest shift is checked against the count
     below it (-1 to the count is the sign). Each check is a dict (a, b, found,
     sign, ok); ok is None when a real eigenvalue lies within AMBIGUOUS ||D||
-    of a shift (its side is then a rounding question) or a sign is 0."""
+    of a shift (its side is then a rounding question) or a sign is 0.
+    bottom=False: `lam` starts at some Re lambda = lo below the lowest shift
+    (a band), so only neighbouring shifts are compared."""
     real = np.sort(np.asarray(lam).real[np.asarray(lam).imag == 0])
     shifts = sorted((s for s in slices if s.sign is not None), key=lambda s: s.sigma)
     uniq = []
@@ -497,6 +513,9 @@ def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float =
     out = []
     prev = None
     for s in uniq:
+        if prev is None and not bottom:
+            prev = s
+            continue
         a, sign_a = (-math.inf, 1) if prev is None else (prev.sigma, prev.sign)
         found = below(s.sigma) - (0 if prev is None else below(prev.sigma))
         sign = sign_a * s.sign
