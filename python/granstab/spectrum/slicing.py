@@ -294,14 +294,14 @@ def _merge(slices: list, lo: float, hi: float, match_tol: float):
         if lam.size == 0:
             continue
         cell = np.clip(np.searchsorted(cut_arr, lam.real, side="right") - 1, 0, len(chain) - 1)
-        for l, c in zip(lam, cell):
+        for x, c in zip(lam, cell):
             owner = owners[c][2]
-            if owner is not s and abs(l - owner.sigma) >= owner.radius:
-                orphans.append(l)
+            if owner is not s and abs(x - owner.sigma) >= owner.radius:
+                orphans.append(x)
     kept = []
-    for l in orphans:
-        if all(abs(l - q) > match_tol for q in kept):
-            kept.append(l)
+    for x in orphans:
+        if all(abs(x - q) > match_tol for q in kept):
+            kept.append(x)
     lam = np.concatenate(out + [np.array(kept, complex)])
     return lam, end, mismatches
 
@@ -757,14 +757,17 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     max_repairs rounds); `complete` is True only when every check passes
     and the overlaps of neighbouring slices agree.
 
-    plan: a previous state's info (its shifts and radii, e.g. the last AQS
-    step's): those shifts are used first instead of the adaptive search (a
-    warm start; the result does not depend on it). factorize: the sparse LU
+    plan: a previous state's info (its shifts, radii and per_shift, e.g. the
+    last AQS step's): the shifts are placed from those radii (_replan)
+    instead of by the adaptive search, which then only fills what is left (a
+    warm start; the result is the same to the solver's accuracy).
+    factorize: the sparse LU
     of K_r - sigma M_r (default: SuperLU on a METIS order). progress: called
     with each slice. prob: a StabilityProblem, a packing or (K, mass)."""
     prob = StabilityProblem.of(prob, name="prob")
     k = _count("k", k)
     block = _count("block", block)
+    max_repairs = _count("max_repairs", max_repairs, 0)
     tol = _real("tol", tol)
     if not 0 < tol < 1:
         raise ValueError(f"tol: must be in (0, 1), got {tol}")
