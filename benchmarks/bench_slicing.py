@@ -9,7 +9,9 @@
 2. lowest_by_slicing: the --k lowest eigenvalues of an N = --n packing, with
    the determinant-sign parity checks, the number of complex pairs found and
    the profile (factorizations, solves, orthogonalization, shifts, k per shift);
-3. the next AQS state (shear 1e-4, FIRE to 1e-12): the same k lowest cold and
+3. an independent check: ARPACK (eigs_near, k = 50) at two shifts inside the
+   covered range finds nothing the slicing missed;
+4. the next AQS state (shear 1e-4, FIRE to 1e-12): the same k lowest cold and
    warm-started from the first state's plan (its shifts and radii).
 
 Packings: random_packing(N, phi = 0.88, seed = 1, Model(mu = 10)), STEPS AQS
@@ -119,6 +121,22 @@ def run_lowest(prob, k: int, per_shift, log, plan=None):
     return res, summary(prob, res, time.perf_counter() - t0, time.process_time() - c0)
 
 
+def independent_check(prob, lam: np.ndarray, shifts=(0.03, 0.07), k: int = 50) -> list:
+    """ARPACK (eigs_near: SuperLU MMD, its own start vectors) at a few shifts:
+    the largest distance from each of its eigenvalues inside the covered range
+    to the nearest of lowest_by_slicing's (0 when every one is there)."""
+    out = []
+    top = float(lam.real.max())
+    for sigma in shifts:
+        if sigma >= top:
+            continue
+        ref = S.eigs_near(prob, None, sigma, k=k, tol=1e-12).eigenvalues
+        ref = ref[(ref.real > 1e-9) & (ref.real < top)]
+        d = np.abs(ref[:, None] - lam[None, :]).min(axis=1)
+        out.append(dict(sigma=sigma, compared=int(ref.size), max_distance=float(d.max()) if d.size else 0.0))
+    return out
+
+
 def _row(name: str, s: dict, dense: dict) -> str:
     return (f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense['seconds']:7.1f} {s['cpu'] / dense['cpu']:6.1f} "
             f"{s['slices']:4d}/{s['runs']:<4d} "
@@ -148,6 +166,11 @@ def main(argv=None) -> int:
     prob0 = S.StabilityProblem.of(state(args.n, 0, log))
     log(f"# lowest {args.k} of N = {args.n} (reduced dim {prob0.n_reduced}), state 0")
     res0, out["cold0"] = run_lowest(prob0, args.k, args.per_shift, log)
+    np.save(os.path.join(RESULTS, f"lowest{args.n}_{args.k}.npy"), res0.eigenvalues)
+    out["arpack_check"] = independent_check(prob0, res0.eigenvalues)
+    for c in out["arpack_check"]:
+        log(f"# ARPACK k = 50 at sigma = {c['sigma']}: {c['compared']} eigenvalues, each within "
+            f"{c['max_distance']:.1e} of one found by slicing")
     rows = [("state 0 cold", out["cold0"])]
     if not args.no_warm:
         prob1 = S.StabilityProblem.of(state(args.n, 1, log))
