@@ -76,9 +76,11 @@ def test_determinant_sign_matches_slogdet():
     assert SL.determinant_sign(linalg.factorize(sp.identity(3, format="csr"), method="faer")) is None
 
 
-def test_parity_matches_dense_count_between_random_shifts(states):
+@pytest.mark.parametrize("which", ["sheared64", "states"])
+def test_parity_matches_dense_count_between_random_shifts(which, request):
     """sign det(K_r - a M_r) sign det(K_r - b M_r) = (-1)^(real eigenvalues in (a, b))."""
-    prob = states[0]
+    fixture = request.getfixturevalue(which)
+    prob = S.StabilityProblem.of(fixture) if which == "sheared64" else fixture[0]
     lam = dense_reduced(prob)
     real = np.sort(lam.real[lam.imag == 0])
     rng = np.random.default_rng(2)
