@@ -1,8 +1,10 @@
 """Event bracketing on the recorded events of a real AQS run: probes and
 seconds per event, and the square-root exponents fitted from the probes, for
 
-  previous   dyadic bisection, each probe one sub-step from the bracket's
-             lower end (the scheme of earlier versions), fits on all probes;
+  previous   the scheme of earlier versions: dyadic bisection, each probe one
+             sub-step from the bracket's lower end, the pair taken as the
+             two eigenvalues nearest the shift (a block of 2, 8 iterations to
+             1e-10), fits on all probes about the bracket's midpoint;
   bisect     bisection on the new probes (one sub-step from the state before
              the step), no fit probes;
   brent      the Brent-Dekker root-find on the same probes plus the fit
@@ -31,11 +33,13 @@ import threading
 import time
 
 import numpy as np
+import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from granstab.aqs import AQSRun, Protocol, Scene, take_census
-from granstab.bracketing import Probe, _probe, bisect_event, bracket_events, summarize_event, EVENT_BIRTH, EVENT_DEATH
+from granstab.bracketing import _probe, bisect_event, bracket_events, summarize_event, EVENT_BIRTH, EVENT_DEATH
 from granstab.model import Model
+from granstab.newton import mass_diagonal
 from granstab.spectrum import superlu
 from granstab.storage import RunFile, packing_from_state
 from granstab.tracking import PairTracker, fit_square_root
@@ -87,7 +91,7 @@ def previous_scheme(before, gamma_after, relax, lam, u, birth):
             q.shear(gamma - left.gamma)
             relax(q)
             states[gamma] = q
-        pr, v = _probe(q, ref["lam"], ref["u"])
+        pr, v = _probe(q, ref["lam"], ref["u"], iterations=8, tol=1e-10, block=2)
         ref["lam"], ref["u"] = pr.lam, v
         return pr, v, q
 
@@ -107,27 +111,31 @@ def previous_fits(lo, hi, probes):
 
 
 def bench_step(before, after, events, relax, workers):
+    """{method: (wall s, cpu s, [(lo, hi, probes, exponents)])} for one step."""
     rows = {}
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     prev = [previous_scheme(before, after.gamma, relax, lam, u, b) for lam, u, b in events]
-    rows["previous"] = (time.perf_counter() - t, [(lo, hi, pr, previous_fits(lo, hi, pr)) for lo, hi, pr in prev])
+    rows["previous"] = (time.perf_counter() - t, time.process_time() - c,
+                        [(lo, hi, pr, previous_fits(lo, hi, pr)) for lo, hi, pr in prev])
     for name, method, fit, w in [("bisect", "bisect", 0, 1)] + [(f"brent/{w}", "brent", 3, w) for w in workers]:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = bracket_events(before, after.gamma, PRECISION, relax, events, after=after, workers=w, method=method,
                              fit_probes=fit)
-        sec = time.perf_counter() - t
+        sec, cpu = time.perf_counter() - t, time.process_time() - c
         out = []
         for (lo, hi, pr, _), (_, _, b) in zip(res, events):
             row = summarize_event(EVENT_BIRTH if b else EVENT_DEATH, 0, 0, lo, hi, pr, (before.gamma, after.gamma))
             out.append((lo, hi, pr, {"complex": row["x_complex"], "real": row["x_real"]}))
-        rows[name] = (sec, out)
+        rows[name] = (sec, cpu, out)
     return rows
 
 
 def thread_overlap(p, repeat: int = 4) -> dict:
     """Seconds of `repeat` relaxations (and SuperLU factorizations) in one
     thread against the same work split over two threads."""
-    k = p.stiffness_matrix().tocsc()
+    k = p.stiffness_matrix().tocsr()
+    live = np.flatnonzero(np.diff(k.indptr) > 0)
+    k = (k[live][:, live] - 0.05 * sp.diags(mass_diagonal(p)[live])).tocsc()
 
     def relax_work(n):
         for _ in range(n):
@@ -162,27 +170,31 @@ def exponent_stats(x) -> str:
 
 
 def report(all_rows, n_events):
-    print(f"\n# {n_events} events; per event: probes by role, seconds (ratio to previous)")
-    base = sum(s for s, _ in all_rows["previous"]) / n_events
+    """Per method: probes by role, wall and CPU seconds per event (CPU time
+    is what the load of other jobs on a shared machine does not change; the
+    gain of worker threads shows in wall time only)."""
+    print(f"\n# {n_events} events; per event: probes by role, wall s, CPU s (CPU ratio to previous)")
+    base = sum(c for _, c, _ in all_rows["previous"]) / n_events
     summary = {}
     for name, steps in all_rows.items():
-        sec = sum(s for s, _ in steps) / n_events
-        evs = [e for _, out in steps for e in out]
+        wall, cpu = (sum(r[k] for r in steps) / n_events for k in (0, 1))
+        evs = [e for _, _, out in steps for e in out]
         roles = {}
         for _, _, probes, _ in evs:
             for p in probes:
                 roles[p.role] = roles.get(p.role, 0) + 1
         counts = ", ".join(f"{r} {c / n_events:.1f}" for r, c in sorted(roles.items()))
-        print(f"  {name:9s} probes {sum(roles.values()) / n_events:5.1f} ({counts})  {sec:6.3f} s  "
-              f"({sec / base:.2f} x previous)")
-        summary[name] = {"seconds_per_event": sec, "probes_per_event": {r: c / n_events for r, c in roles.items()}}
+        print(f"  {name:9s} probes {sum(roles.values()) / n_events:5.1f} ({counts})  wall {wall:6.3f} s  "
+              f"CPU {cpu:6.3f} s ({cpu / base:.2f} x previous)")
+        summary[name] = {"wall_per_event": wall, "cpu_per_event": cpu,
+                         "probes_per_event": {r: c / n_events for r, c in roles.items()}}
         for side in ("complex", "real"):
             st = exponent_stats([fits[side] for _, _, _, fits in evs])
             print(f"            x_{side:7s} {st}")
             summary[name][f"x_{side}"] = st
-    gb = np.array([0.5 * (lo + hi) for _, out in all_rows["bisect"] for lo, hi, _, _ in out])
+    gb = np.array([0.5 * (lo + hi) for _, _, out in all_rows["bisect"] for lo, hi, _, _ in out])
     for name in [k for k in all_rows if k.startswith("brent")] + ["previous"]:
-        g = np.array([0.5 * (lo + hi) for _, out in all_rows[name] for lo, hi, _, _ in out])
+        g = np.array([0.5 * (lo + hi) for _, _, out in all_rows[name] for lo, hi, _, _ in out])
         d = np.abs(g - gb)
         print(f"  gamma_c {name} vs bisect: {np.mean(d <= PRECISION):.1%} within {PRECISION:g}, median |diff| "
               f"{np.median(d):.1e}, max {d.max():.1e}")
@@ -221,7 +233,8 @@ def main():
         for k, v in rows.items():
             all_rows.setdefault(k, []).append(v)
         print(f"  step {step} (gamma {after.gamma:.4f}): {len(events)} events, "
-              + ", ".join(f"{k} {v[0]:.1f} s" for k, v in rows.items()) + f" [{time.perf_counter() - t:.0f} s]",
+              + ", ".join(f"{k} {v[0]:.1f} s ({v[1]:.1f} CPU)" for k, v in rows.items())
+              + f" [{time.perf_counter() - t:.0f} s]",
               flush=True)
     summary = report(all_rows, n_events)
     ov = thread_overlap(after)

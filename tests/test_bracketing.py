@@ -75,9 +75,14 @@ def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
         return Probe(g, gap2 < 0, complex(1.0), math.sqrt(abs(gap2)), gap2)
 
     for ev in (step_like, flat_then_kink):
-        lo, hi, probes, _ = find_event(0.0, 1.0, ev, True, PRECISION)
+        lo, hi, probes, root = find_event(0.0, 1.0, ev, True, PRECISION)
         assert hi - lo <= PRECISION and lo < g_c <= hi
         assert len(probes) <= 2 + 3 * math.ceil(math.log2(1.0 / PRECISION))
+    # a jump has no square-root law: no exponents (a fit would give ~0)
+    lo, hi, probes, root = find_event(0.0, 1.0, step_like, True, PRECISION)
+    probes = list(probes) + [step_like(root + k * s) for s in fit_distances(3, PRECISION) for k in (-1, 1)]
+    row = summarize_event(EVENT_BIRTH, 0, 1, lo, hi, probes, (0.0, 1.0), precision=PRECISION)
+    assert math.isnan(row["x_complex"]) and math.isnan(row["x_real"])
 
 
 def test_contradicting_ends_and_missing_delta_still_bracket():

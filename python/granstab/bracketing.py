@@ -235,6 +235,15 @@ def _bisect(lo, hi, evaluate, birth, precision, probes):
     return lo, hi
 
 
+CONVERGED = 200.0
+"""An interpolation step shorter than CONVERGED x precision means the next
+estimate is good to far better than the precision (superlinear
+convergence): the probe is then placed just past it (by half the
+precision), so that the next one, just before it, closes the bracket;
+both lie where the exponent fits want them, and no probe is spent on the
+root itself."""
+
+
 def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
     """Brent-Dekker zeroin on F from a (F > 0) to b (F <= 0). b is the best
     point, c the contrapoint, the event lies in between; the bracket ends
@@ -270,7 +279,10 @@ def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
             else:
                 d = e = m
         a, fa = b, fb
-        b = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
+        if abs(d) < CONVERGED * precision and abs(d) + tol1 < abs(2.0 * m):
+            b = b + d + math.copysign(tol1, m)          # converging: land just past the estimate
+        else:
+            b = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
         pr = evaluate(b)
         probes.append(pr)
         fb = _value(pr, birth)
@@ -483,8 +495,9 @@ def _jump(probes, lo, hi, fits) -> bool:
     for g in (lo, hi):
         pr = at.get(g)
         f = None if pr is None else fits.get("complex" if pr.complex_ else "real")
-        if f is not None and math.isfinite(pr.gap2) and f.alpha > 0:
-            ratios.append(abs(pr.gap2) / (f.alpha * (hi - lo)))
+        if f is not None and math.isfinite(pr.gap2):
+            scale = f.alpha * (hi - lo)
+            ratios.append(abs(pr.gap2) / scale if scale > 0 else math.inf)
     return bool(ratios) and min(ratios) > JUMP_RATIO
 
 

@@ -152,11 +152,12 @@ def fit_square_root(gamma, delta, gamma_c: float, min_distance: float = 0.0) -> 
     # when the points lie within 1e-9 of a strain of order 1).
     near = np.argsort(np.abs(g - gamma_c))[: max(3, g.size // 2)]
     (a, b), cov2 = np.polyfit(g[near] - gamma_c, d[near] ** 2, 1, cov=True)
-    gc = gamma_c - b / a
+    gc = gamma_c - b / a if a != 0 else float("nan")
     # error propagation of -b/a
-    ja = b / a**2
-    jb = -1.0 / a
-    var = ja**2 * cov2[0, 0] + jb**2 * cov2[1, 1] + 2 * ja * jb * cov2[0, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ja = b / a**2
+        jb = -1.0 / a
+        var = ja**2 * cov2[0, 0] + jb**2 * cov2[1, 1] + 2 * ja * jb * cov2[0, 1]
     return SquareRootFit(float(slope), float(np.sqrt(max(cov[0, 0], 0.0))), float(gc),
                          float(np.sqrt(max(var, 0.0))) if np.isfinite(var) else float("nan"),
                          float(abs(a)), int(g.size))
