@@ -3,8 +3,9 @@ seconds per event, and the square-root exponents fitted from the probes, for
 
   previous   the scheme of earlier versions: dyadic bisection, each probe one
              sub-step from the bracket's lower end, the pair taken as the
-             two eigenvalues nearest the shift (a block of 2, 8 iterations to
-             1e-10), fits on all probes about the bracket's midpoint;
+             two eigenvalues nearest the shift (today's probe with a block
+             of 2, 8 iterations to 1e-10), fits on all probes about the
+             bracket's midpoint;
   bisect     bisection on the new probes (one sub-step from the state before
              the step), no fit probes;
   brent      the Brent-Dekker root-find on the same probes plus the fit
@@ -12,8 +13,11 @@ seconds per event, and the square-root exponents fitted from the probes, for
 
 all three in the same run on the same steps, plus `brent` with 2 worker
 threads, and whether threads overlap the relaxation and SuperLU at all.
+Compare CPU seconds between the one-thread methods (the load of other jobs
+on a shared machine changes wall times by 2x from one step to the next);
+the gain of worker threads shows in wall time only.
 
-    python benchmarks/bench_bracketing.py                      # N = 500, mu = 10, a no-bracket run to 0.003
+    python benchmarks/bench_bracketing.py                      # N = 500, mu = 10, a no-bracket run to 0.003, 2 steps
     python benchmarks/bench_bracketing.py --run my_run.h5 --steps 20 21 22
     python benchmarks/bench_bracketing.py --gamma-max 0.004 --max-steps 6 --workers 1 2
 
@@ -210,7 +214,7 @@ def main():
     ap.add_argument("--dgamma", type=float, default=1e-4)
     ap.add_argument("--gamma-max", type=float, default=3e-3)
     ap.add_argument("--steps", type=int, nargs="*", help="steps to bracket (default: the last --max-steps with events)")
-    ap.add_argument("--max-steps", type=int, default=4)
+    ap.add_argument("--max-steps", type=int, default=2)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
     threadpool_limits(1)

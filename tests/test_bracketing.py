@@ -202,3 +202,10 @@ def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(
     hc = c.T @ h @ c
     gap2 = (hc[0, 0] - hc[1, 1]) ** 2 + 4 * hc[0, 1] * hc[1, 0]
     assert abs(gap2 - 4 * eps) < 1e-9 * abs(eps) + 1e-13       # rounding floor ~ machine eps ||h||^2
+
+
+def test_precision_below_float_spacing_ends():
+    ev = eigen_probe(two_dof)
+    for method in ("brent", "bisect"):
+        lo, hi, probes, _ = find_event(0.08, 0.18, ev, True, 1e-30, method=method)
+        assert hi - lo < 1e-15 and abs(lo - GAMMA_C1) < 1e-15 and len(probes) < 70

@@ -51,6 +51,14 @@ iterates a block of six and keeps the two-dimensional invariant subspace
 nearest the reference (`_match`), the reference being the nearest probe on
 the complex side (`_Follower`).
 
+Cost. The root-find needs about 6 probes inside the step where bisection
+needs 17, but not the 2-3 the straight-line picture promises: at N = 500
+Delta is linear only within ~1e-7 .. 1e-5 of gamma_c and bends, kinks or
+turns over beyond, so the first probes are mostly bisection steps into that
+window. A relaxation from `before` costs more FIRE iterations than one
+from a nearby state, so with the fit probes an event costs about what the
+earlier bisection did (benchmarks/bench_bracketing.py gives the ratios).
+
 Exponent fits. The root-find leaves its probes within the precision of
 gamma_c and at the step ends, too near or too far for the square-root law,
 so up to `fit_probes` more per side are placed at geometrically spaced
@@ -226,6 +234,8 @@ def _value(pr: Probe, birth: bool) -> float:
 def _bisect(lo, hi, evaluate, birth, precision, probes):
     while hi - lo > precision:
         mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:                # precision below the spacing of floats
+            break
         pr = evaluate(mid)
         probes.append(pr)
         if _happened(pr, birth):
@@ -235,6 +245,7 @@ def _bisect(lo, hi, evaluate, birth, precision, probes):
     return lo, hi
 
 
+EPS = float(np.finfo(float).eps)
 CONVERGED = 200.0
 """An interpolation step shorter than CONVERGED x precision means the next
 estimate is good to far better than the precision (superlinear
@@ -250,7 +261,6 @@ def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
     when |c - b| <= precision. Returns (lo, hi) or None after max_probes."""
     c, fc = a, fa
     d = e = b - a
-    tol1 = 0.49 * precision
     for _ in range(max_probes):
         if (fb > 0) == (fc > 0):
             c, fc = a, fa
@@ -258,8 +268,10 @@ def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
         if abs(fc) < abs(fb):
             a, b, c = b, c, b
             fa, fb, fc = fb, fc, fb
-        if abs(c - b) <= precision:
+        floor = 4.0 * EPS * max(abs(b), abs(c))        # below this a step no longer moves b
+        if abs(c - b) <= max(precision, floor):
             return (b, c) if b < c else (c, b)
+        tol1 = max(0.49 * precision, floor)
         m = 0.5 * (c - b)
         if abs(e) < tol1 or not abs(fa) > abs(fb) or not all(map(math.isfinite, (fa, fb, fc))):
             d = e = m                                   # bisection
@@ -464,9 +476,11 @@ def bracket_events(before, gamma_after: float, precision: float, relax, events, 
                    method: str = "brent", fit_probes: int = 3):
     """bracket_event for every event of one step, events = [(lam_ref, u_ref,
     birth), ...], sharing the step's states; `workers` threads run events
-    side by side (the relaxation and the LU release the GIL; see
-    benchmarks/bench_bracketing.py for what that buys). Results in the
-    order of `events`, identical for any number of workers."""
+    side by side. The relaxation (Rust, the GIL released) overlaps; SuperLU
+    and the small dense algebra of a probe mostly do not, so two threads
+    gain about 1.5x in wall time on two free cores and nothing on a busy
+    machine (benchmarks/bench_bracketing.py); hence the default of 1.
+    Results in the order of `events`, identical for any number of workers."""
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     states = StepStates(before, relax, after)
