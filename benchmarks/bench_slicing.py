@@ -110,14 +110,15 @@ def summary(prob, res, seconds: float, cpu: float) -> dict:
                 heights_ok=info["heights_ok"], overlap_mismatches=info["overlap_mismatches"])
 
 
-def run_lowest(prob, k: int, per_shift, log, plan=None):
+def run_lowest(prob, k: int, per_shift, log, plan=None, alpha_max=None):
     t0, c0 = time.perf_counter(), time.process_time()
 
     def progress(s):
         log(f"    {time.perf_counter() - t0:7.1f} s  sigma {s.sigma:.5f}  r {s.radius:.5f}  found {s.lam.size}  "
             f"solves {s.solves}  restarts {s.restarts}  {s.seconds:.1f} s")
 
-    res = lowest_by_slicing(prob, k, per_shift=per_shift, plan=plan, progress=progress)
+    extra = {} if alpha_max is None else dict(alpha_max=alpha_max)
+    res = lowest_by_slicing(prob, k, per_shift=per_shift, plan=plan, progress=progress, **extra)
     return res, summary(prob, res, time.perf_counter() - t0, time.process_time() - c0)
 
 
@@ -152,6 +153,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dense-n", type=int, default=1000, help="disks of the dense peer")
     ap.add_argument("--per-shift", type=int, default=None, help="eigenvalues per shift (default: the solver's)")
     ap.add_argument("--no-warm", action="store_true", help="skip the second state (cold and warm)")
+    ap.add_argument("--alpha-max", type=float, default=None,
+                    help="also state 0 with discs trusted up to this fraction of their radius")
     args = ap.parse_args(argv)
     lines = []
 
@@ -172,6 +175,11 @@ def main(argv=None) -> int:
         log(f"# ARPACK k = 50 at sigma = {c['sigma']}: {c['compared']} eigenvalues, each within "
             f"{c['max_distance']:.1e} of one found by slicing")
     rows = [("state 0 cold", out["cold0"])]
+    if args.alpha_max is not None:
+        log(f"# state 0, discs trusted up to {args.alpha_max} of their radius")
+        resa, out["alpha0"] = run_lowest(prob0, args.k, args.per_shift, log, alpha_max=args.alpha_max)
+        out["alpha_vs_cold_max_diff"] = float(np.abs(_sorted(resa.eigenvalues) - _sorted(res0.eigenvalues)).max())
+        rows.append((f"state 0 alpha {args.alpha_max}", out["alpha0"]))
     if not args.no_warm:
         prob1 = S.StabilityProblem.of(state(args.n, 1, log))
         log("# state 1 (one more AQS step), cold")
@@ -193,6 +201,8 @@ def main(argv=None) -> int:
         "pairs complete")
     for name, s in rows:
         log(_row(name, s, dense))
+    if "alpha_vs_cold_max_diff" in out:
+        log(f"alpha_max vs default, state 0: max |difference| = {out['alpha_vs_cold_max_diff']:.1e}")
     if "warm_vs_cold_max_diff" in out:
         log(f"warm vs cold, state 1: max |lambda_warm - lambda_cold| = {out['warm_vs_cold_max_diff']:.1e}")
     os.makedirs(RESULTS, exist_ok=True)

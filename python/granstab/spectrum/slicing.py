@@ -40,6 +40,13 @@ class SliceIncompleteWarning(RuntimeWarning):
     """slice_spectrum could not verify that it found every eigenvalue."""
 
 
+#: a slice with trust radius rho certifies Re lambda in [sigma - ALPHA rho, sigma + ALPHA rho]
+#: (the disc is at least sqrt(1 - ALPHA^2) rho = 0.6 rho high there).
+ALPHA = 0.8
+#: the next shift goes GAMMA * rho beyond the first uncovered point (overlap (ALPHA - GAMMA) rho).
+GAMMA = 0.65
+
+
 class _Slice(NamedTuple):
     sigma: float
     radius: float        # every eigenvalue with |lambda - sigma| < radius is in lam
@@ -50,6 +57,7 @@ class _Slice(NamedTuple):
     sign: int | None = None     # sign det(K_r - sigma M_r) (determinant_sign), None if unknown
     solve_s: float = 0.0        # seconds in the solves (the rest of seconds - factor: orthogonalization)
     nev: int = 0                # eigenvalues asked of the solver
+    alpha: float = ALPHA        # trusted for Re lambda within alpha * radius of sigma
 
 
 # --------------------------------------------------------- determinant sign
@@ -200,11 +208,6 @@ def solve_slice(prob: StabilityProblem, sigma: float, nev: int, *, index: int = 
     return out, t1 - t0
 
 
-#: a slice with trust radius rho certifies Re lambda in [sigma - ALPHA rho, sigma + ALPHA rho]
-#: (the disc is at least sqrt(1 - ALPHA^2) rho = 0.6 rho high there).
-ALPHA = 0.8
-#: the next shift goes GAMMA * rho beyond the first uncovered point (overlap (ALPHA - GAMMA) rho).
-GAMMA = 0.65
 
 
 def _next_radius(s: "_Slice", count: int | None = None) -> float:
@@ -250,8 +253,8 @@ def _merge(slices: list, lo: float, hi: float, match_tol: float):
     value). Returns (eigenvalues, end of the covered chain, overlap mismatches)."""
     if not slices:
         return np.zeros(0, complex), lo, 0
-    a = np.array([s.sigma - ALPHA * s.radius for s in slices])
-    bnd = np.array([s.sigma + ALPHA * s.radius for s in slices])
+    a = np.array([s.sigma - s.alpha * s.radius for s in slices])
+    bnd = np.array([s.sigma + s.alpha * s.radius for s in slices])
     chain = []
     x = lo
     cand = np.flatnonzero(a <= x)
@@ -558,9 +561,9 @@ class _Slicer:
     """The slices of one slicing and their cost."""
 
     def __init__(self, prob: StabilityProblem, nev: int, block: int, basis: float, tol: float, seed: int,
-                 factorize: Callable, progress: Callable | None):
+                 factorize: Callable, progress: Callable | None, alpha_max: float = ALPHA):
         self.prob, self.nev, self.block, self.basis, self.tol, self.seed = prob, nev, block, basis, tol, seed
-        self.factorize, self.progress = factorize, progress
+        self.factorize, self.progress, self.alpha_max = factorize, progress, alpha_max
         self.slices: list[_Slice] = []
         self.inertia: dict = {}       # floor a -> symmetric_inertia(prob, a)
         self.runs = 0
@@ -578,6 +581,8 @@ class _Slicer:
         st["factor_s"] += factor_s
         st["solve_s"] += s.solve_s
         st["other_s"] += s.seconds - factor_s - s.solve_s
+        if self.alpha_max > ALPHA:
+            s = s._replace(alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
         if replace is not None:                 # by identity: slices hold arrays
             self.slices = [x for x in self.slices if x is not replace]
         self.slices.append(s)
@@ -587,10 +592,14 @@ class _Slicer:
             raise RuntimeError(f"lowest_by_slicing: no converged disc at sigma = {s.sigma:.6g} (nev = {nev})")
         return s
 
+    def distrust(self, s: _Slice) -> None:
+        """Trust s for ALPHA of its radius only (its disc is too low for more)."""
+        self.slices = [x._replace(alpha=ALPHA) if x is s else x for x in self.slices]
+
     def uncovered(self, lo: float, hi: float):
         """The lowest gap of [lo, hi] left by the trusted intervals, or None."""
         x = lo
-        for a, b in sorted((s.sigma - ALPHA * s.radius, s.sigma + ALPHA * s.radius) for s in self.slices):
+        for a, b in sorted((s.sigma - s.alpha * s.radius, s.sigma + s.alpha * s.radius) for s in self.slices):
             if a > x:
                 return (x, min(a, hi)) if x < hi else None
             x = max(x, b)
@@ -602,16 +611,16 @@ class _Slicer:
         return _merge(self.slices, lo, self.prob.gershgorin[1], match_tol)
 
 
-def _next_shift(gap, rho_est: float | None) -> float:
-    """Where the next shift goes in the uncovered interval `gap`: GAMMA rho
+def _next_shift(gap, rho_est: float | None, gamma: float = GAMMA) -> float:
+    """Where the next shift goes in the uncovered interval `gap`: gamma rho
     beyond its start (rho: the predicted trust radius), or its middle when it
     is narrow; its start when nothing is predicted yet."""
     x0, x1 = gap
     if rho_est is None:
         return x0
-    if x1 - x0 <= 2 * GAMMA * rho_est:
+    if x1 - x0 <= 2 * gamma * rho_est:
         return 0.5 * (x0 + x1)
-    return x0 + GAMMA * rho_est
+    return x0 + gamma * rho_est
 
 
 def _lowest_radius(s: _Slice) -> float:
@@ -625,25 +634,37 @@ def _lowest_radius(s: _Slice) -> float:
 PLAN_OVERLAP = 0.1
 
 
-def _replan(plan: list) -> list:
+def _height(lam: np.ndarray) -> float:
+    return float(np.abs(lam.imag).max()) if lam.size else 0.0
+
+
+def _trust_fraction(radius: float, height: float, alpha_max: float) -> float:
+    """The largest fraction alpha <= alpha_max (and >= ALPHA) of a disc's radius
+    at which the disc is still HEIGHT_MARGIN times higher than `height`."""
+    x = HEIGHT_MARGIN * height / radius if radius > 0 else 1.0
+    return float(np.clip(math.sqrt(max(0.0, 1.0 - x * x)), ALPHA, alpha_max))
+
+
+def _replan(plan: list, alpha: float = ALPHA) -> list:
     """Shifts for a new state from a previous slicing's (sigma, radius, nev):
     the radius as a function of sigma (interpolated) places each shift so that
-    its trusted interval overlaps the last one by PLAN_OVERLAP radii, without
-    the previous run's fill-in shifts. A plan without radii is kept as is."""
+    its trusted interval (alpha of its radius) overlaps the last one by
+    PLAN_OVERLAP radii, without the previous run's fill-in shifts. A plan
+    without radii is kept as is."""
     sig = np.array([p[0] for p in plan])
     rad = np.array([p[1] for p in plan])
     if np.any(rad <= 0) or sig.size < 2:
         return plan
     nev = [p[2] for p in plan]
     out = [plan[0]]
-    top = sig[0] + ALPHA * rad[0]
-    while top < sig[-1] + ALPHA * rad[-1]:
-        x = top + (ALPHA - PLAN_OVERLAP) * float(np.interp(top, sig, rad))
-        for _ in range(3):           # x - (ALPHA - PLAN_OVERLAP) r(x) = top
-            x = top + (ALPHA - PLAN_OVERLAP) * float(np.interp(x, sig, rad))
+    top = sig[0] + alpha * rad[0]
+    while top < sig[-1] + alpha * rad[-1]:
+        x = top + (alpha - PLAN_OVERLAP) * float(np.interp(top, sig, rad))
+        for _ in range(3):           # x - (alpha - PLAN_OVERLAP) r(x) = top
+            x = top + (alpha - PLAN_OVERLAP) * float(np.interp(x, sig, rad))
         r = float(np.interp(x, sig, rad))
         out.append((x, r, nev[int(np.argmin(np.abs(sig - x)))]))
-        top = x + ALPHA * r
+        top = x + alpha * r
     return out
 
 
@@ -684,32 +705,37 @@ def _cover(sl: _Slicer, lo: float, k: int, pending: list):
             return lam, end, mism, True
         if gap is None:
             return lam, end, mism, lam.size >= k
-        while pending and pending[0][0] + ALPHA * pending[0][1] <= gap[0]:
+        while pending and pending[0][0] + sl.alpha_max * pending[0][1] <= gap[0]:
             pending.pop(0)                      # planned interval already covered
         if pending and pending[0][0] < gap[1]:
             sig, _, nev = pending.pop(0)
-        else:
-            sig, nev = _next_shift(gap, rho), None
+        else:   # the same overlap margin as slice_spectrum's, at the last slice's trusted fraction
+            sig, nev = _next_shift(gap, rho, sl.slices[-1].alpha - (ALPHA - GAMMA)), None
         rho = _lowest_radius(sl.run(sig, nev))
 
 
-def _to_repair(sl: _Slicer, lam: np.ndarray, checks: list, end: float) -> list:
-    """Slices to redo with more vectors: both ends of every failed parity check,
-    and every slice whose disc is not HEIGHT_MARGIN times higher, at the edge
-    of its trusted interval, than the largest |Im| found near it."""
+def _to_repair(sl: _Slicer, lam: np.ndarray, checks: list, end: float):
+    """(slices to redo with more vectors, slices to trust for ALPHA of their
+    radius only): both ends of every failed parity check are redone, and so
+    is every slice whose disc is not HEIGHT_MARGIN times higher, at the edge
+    of its trusted interval, than the largest |Im| found near it, unless
+    trusting it for ALPHA only is enough."""
     bad = {}
     for c in checks:
         if c["ok"] is False:
             bad.update((id(s), s) for s in sl.slices if s.sigma in (c["a"], c["b"]))
-    edge = math.sqrt(1.0 - ALPHA**2)
+    lower = []
     for s in sl.slices:
-        if s.sigma >= end:
+        if s.sigma >= end or id(s) in bad:
             continue
-        near = lam[np.abs(lam.real - s.sigma) < 2.0 * s.radius]
-        hmax = float(np.abs(near.imag).max()) if near.size else 0.0
-        if edge * s.radius < HEIGHT_MARGIN * hmax:
+        need = HEIGHT_MARGIN * _height(lam[np.abs(lam.real - s.sigma) < 2.0 * s.radius])
+        if math.sqrt(1.0 - s.alpha**2) * s.radius >= need:
+            continue
+        if s.alpha > ALPHA and math.sqrt(1.0 - ALPHA**2) * s.radius >= need:
+            lower.append(s)
+        else:
             bad[id(s)] = s
-    return sorted(bad.values(), key=lambda s: s.sigma)
+    return sorted(bad.values(), key=lambda s: s.sigma), lower
 
 
 def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
@@ -740,7 +766,7 @@ def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
 def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int = LOWEST_BLOCK,
                       basis: float = LOWEST_BASIS, tol: float = 1e-12, seed: int = 0,
                       factorize: Callable | None = None, plan=None, floor: bool = True, max_repairs: int = 3,
-                      progress: Callable | None = None) -> Lowest:
+                      alpha_max: float = ALPHA, progress: Callable | None = None) -> Lowest:
     """The k lowest eigenvalues of D by Re lambda, the exact zeros (dropped
     DOFs, deflated translations) aside, by spectrum slicing from just below 0
     upwards: shift-invert block Krylov-Schur at real shifts (per_shift
@@ -755,7 +781,16 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     each disc against the |Im| found near it. A failed parity or height
     check redoes the slices concerned with twice the vectors (up to
     max_repairs rounds); `complete` is True only when every check passes
-    and the overlaps of neighbouring slices agree.
+    and the overlaps of neighbouring slices agree. What no check sees: a
+    complex pair higher than every disc over its Re (|Im| above
+    info["height"], the lowest edge of the trusted discs, and far above the
+    |Im| found near it); the parity ignores pairs and the height check only
+    knows what was found.
+
+    alpha_max > ALPHA trusts each disc for up to alpha_max of its radius
+    where it is HEIGHT_MARGIN times higher there than the largest |Im| it
+    found (fewer shifts; a pair much higher than its neighbours near the
+    edge of a disc is then more easily missed than at ALPHA).
 
     plan: a previous state's info (its shifts, radii and per_shift, e.g. the
     last AQS step's): the shifts are placed from those radii (_replan)
@@ -780,30 +815,40 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     if nev > prob.n_free - 2 - block:
         raise ValueError(f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
                          f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum")
-    pending = _replan(_plan_of(plan))
+    alpha_max = _real("alpha_max", alpha_max)
+    if not ALPHA <= alpha_max < 1:
+        raise ValueError(f"alpha_max: must be in [ALPHA = {ALPHA}, 1), got {alpha_max}")
+    alpha_plan = float(np.min(plan["alphas"])) if isinstance(plan, dict) and "alphas" in plan else ALPHA
+    pending = _replan(_plan_of(plan), min(alpha_plan, alpha_max))
     planned = len(pending)
     fac = _lowest_factorize(prob.n_reduced) if factorize is None else factorize
-    sl = _Slicer(prob, nev, block, basis, tol, seed, fac, progress)
+    sl = _Slicer(prob, nev, block, basis, tol, seed, fac, progress, alpha_max)
     s0 = sl.run(*pending.pop(0)[::2]) if pending else sl.run(0.0)
-    lo = s0.sigma - ALPHA * s0.radius
+    lo = s0.sigma - s0.alpha * s0.radius
     scale, t = prob.norm or 1.0, int(prob.translations.shape[1])
     repaired = 0
     while True:
         lo, lam, end, mism, covered, flo = _prove_floor(sl, lo, k, pending, floor)
         checks = parity_checks([s for s in sl.slices if s.sigma < end], lam, t, scale)
-        redo = _to_repair(sl, lam, checks, end) if repaired < max_repairs else []
-        if not redo:
+        redo, lower = _to_repair(sl, lam, checks, end)
+        for s in lower:                 # free: the next round covers what it no longer does
+            sl.distrust(s)
+        redo = redo if repaired < max_repairs else []
+        if redo:
+            repaired += 1
+        elif not lower:
             break
-        repaired += 1
         for s in redo:
             sl.run(s.sigma, min(2 * s.nev, prob.n_free - 2 - block), replace=s)
-    heights_ok = not _to_repair(sl, lam, [], end)
+    heights_ok = not any(_to_repair(sl, lam, [], end))
+    height = min((math.sqrt(1.0 - s.alpha**2) * s.radius for s in sl.slices if s.sigma < end), default=0.0)
     parity_ok = all(c["ok"] is not False for c in checks)
     complete = bool(covered and flo["proven"] and parity_ok and heights_ok and mism == 0)
     order = sorted(sl.slices, key=lambda s: s.sigma)
     info = dict(shifts=np.array([s.sigma for s in order]), radii=np.array([s.radius for s in order]),
+                alphas=np.array([s.alpha for s in order]),
                 per_shift=np.array([s.nev for s in order]), slices=len(order), runs=sl.runs, repaired=repaired,
                 parity=checks, parity_ok=parity_ok, floor=flo, heights_ok=heights_ok, overlap_mismatches=mism,
-                covered=(lo, end), planned=planned, complete=complete,
+                covered=(lo, end), height=height, planned=planned, complete=complete,
                 **sl.stats)
     return Lowest(lam[:k], complete, info)
