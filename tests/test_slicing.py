@@ -120,6 +120,20 @@ def test_lowest_equals_dense_with_pairs(states):
     assert match(res.eigenvalues[res.eigenvalues.imag > tau], pairs) < 1e-10
     checks = res.info["parity"]
     assert len(checks) == res.info["slices"] and all(c["ok"] for c in checks)
+    wide = SL.lowest_by_slicing(prob, k, tol=TOL, alpha_max=0.95)      # discs trusted further out
+    assert wide.complete and match(wide.eigenvalues, ref) < 1e-10 and wide.info["alphas"].max() > 0.9
+
+
+def test_a_pair_above_every_disc_is_what_no_check_sees(states):
+    """The documented blind spot: with small discs (40 per shift) the pair
+    with |Im| ~ 1e-2 ||D|| lies above them; no check fires, and
+    info["height"] says up to which |Im| the list was covered."""
+    prob = states[0]
+    res = SL.lowest_by_slicing(prob, 150, per_shift=40, tol=TOL)
+    ref = lowest_dense(prob, 150)
+    missing = ref[np.abs(ref[:, None] - res.eigenvalues[None, :]).min(axis=1) > 1e-8]
+    assert missing.size == 2 and np.all(np.abs(missing.imag) > res.info["height"])
+    assert res.complete      # what the checks cannot know
 
 
 def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
