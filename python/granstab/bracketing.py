@@ -161,9 +161,9 @@ def _match(h_block: np.ndarray, ref: np.ndarray):
 
 
 def _solve(lu, b: np.ndarray) -> np.ndarray:
-    """lu.solve by blocks of 4 columns: scipy's SuperLU solve takes ~50x
-    longer per call from 6 right-hand sides on (0.4 ms for 5, 24 ms for 6 at
-    3N = 1500)."""
+    """lu.solve by blocks of 4 columns: scipy's SuperLU solve with 6 or more
+    right-hand sides was erratic and up to ~50x slower per call than with 5
+    (scipy 1.17, 3N = 1500 and 15000)."""
     return np.column_stack([lu.solve(np.asfortranarray(b[:, j:j + 4])) for j in range(0, b.shape[1], 4)])
 
 
