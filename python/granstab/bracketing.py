@@ -65,10 +65,10 @@ so up to `fit_probes` more per side are placed at geometrically spaced
 distances across FIT_WINDOW from the root (role "fit"; fewer where
 root-find probes already lie there), and `summarize_event` fits only the
 probes within that window (beyond it the pair's path curves: the pair meets
-its own death, another mode or a contact change). An event where Delta does not go
-to zero at the bracket (the pair appears or vanishes through a jump of the
-relaxed state, not a collision) has no square-root law: its exponents are
-left out (nan).
+its own death or another mode). An event where Delta does not go to zero
+at the bracket (the pair appears or vanishes through a jump of the relaxed
+state, not a collision) has no square-root law: its exponents are left out
+(nan).
 """
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ precision (5e-10 .. 1e-7 by default; the root-find's last probes usually
 serve as the nearest ones, gamma_c being known far better than the
 precision where Delta is linear). At N = 500 the splitting of a pair
 follows the square root from the rounding floor up to 1e-7 .. 1e-5 and
-then curves (the pair's own death, a neighbouring mode or a contact change
-is that near); beyond the window the local slope drifts from 1/2 to 0.3 or
-0.7 (benchmarks/bench_bracketing.py)."""
+then curves (the pair's own death or a neighbouring mode is that near):
+over 1e-5 .. 1e-4 the median local slope of the earlier probes was 0.42 on
+the complex side and 0.55 on the real side."""
 JUMP_RATIO = 30.0
 """An event is a jump, not a collision, when |Delta| at the bracket ends
 exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
