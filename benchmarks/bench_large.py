@@ -15,7 +15,8 @@
 
 Packings: `granstab.random_packing(N, phi=0.88, seed=1, tol=1e-9)` (the
 contact network is what the LU sees; 1e-13 equilibrium is not needed), one
-shear step of 1e-3 to load the friction, FIRE to max|f| < 1e-9. The state is
+shear step of 1e-3 to load the friction, FIRE to max|f| < 1e-9; with
+--max-iter every FIRE stops after that many iterations. The state is
 cached in benchmarks/results/ (git-ignored) and reused. Each solver runs in a
 subprocess of its own with one BLAS thread, so its peak RSS (ru_maxrss) is its
 own. Times are CPU times of the case's process (time.process_time: one
@@ -41,9 +42,9 @@ import time
 import numpy as np
 
 SIGMA, K_EIG = 0.3, 50
-NCV, TOL = 101, 1e-10
+NCV, TOL = 70, 1e-10
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
-SOLVERS = ("granstab", "eigs_near", "scipy")
+SOLVERS = ("granstab", "scipy", "eigs_near")
 
 
 def state_path(n: int) -> str:
@@ -54,14 +55,28 @@ def eig_path(n: int, solver: str) -> str:
     return os.path.join(RESULTS, f"large_eigs_{n}_{solver}.npy")
 
 
-def prepare(n: int) -> None:
+def prepare(n: int, max_iter: int | None) -> None:
+    """random_packing(n, phi=0.88, seed=1) relaxed to 1e-9, one shear step of
+    1e-3, FIRE again. With max_iter, each FIRE stops there: the same initial
+    positions, the contact network of a nearly jammed state (at N = 1e5 the
+    full relaxation from random positions takes about 25 CPU minutes)."""
     import granstab as gs
     from granstab.storage import packing_state
 
     t0 = time.perf_counter()
-    p = gs.random_packing(n, phi=0.88, seed=1, tol=1e-9, threads=2)
+    if max_iter is None:
+        p = gs.random_packing(n, phi=0.88, seed=1, tol=1e-9, threads=2)
+    else:
+        rng = np.random.default_rng(1)  # random_packing's positions
+        r = np.where(np.arange(n) % 2 == 0, 0.5, 0.7)
+        side = gs.prepare.box_side(r, 0.88)
+        xy = rng.uniform(0.0, side, size=(n, 2))
+        order = gs.prepare.spatial_order(xy, side)
+        p = gs.Packing(xy[order], r[order], box=side, model=gs.Model().frictionless(), threads=2)
+        p.relax("fire", tol=1e-9, max_iter=max_iter, check=False)
+        p = p.with_model(gs.Model())
     p.shear(1e-3)
-    res = p.relax("fire", tol=1e-9, check=False)
+    res = p.relax("fire", tol=1e-9, max_iter=max_iter or 2_000_000, check=False)
     np.savez(state_path(n), **packing_state(p))
     print(f"# N = {n}: prepared in {time.perf_counter() - t0:.0f} s, max|f| = {res.max_force:.1e}, "
           f"{p.sliding_contacts()} sliding contacts", file=sys.stderr, flush=True)
@@ -86,12 +101,16 @@ def progress(**fields) -> None:
 
 
 def counted(apply, tally: dict):
+    """apply, counting its right-hand sides and its CPU time in tally."""
     def wrapped(x):
+        t0 = time.process_time()
+        y = apply(x)
+        tally["solve_s"] = tally.get("solve_s", 0.0) + time.process_time() - t0
         tally["applications"] += 1 if np.ndim(x) == 1 else np.shape(x)[1]
         if tally["applications"] % 50 == 0:
             progress(applications=tally["applications"], elapsed_s=time.process_time() - tally["t0"],
                      factor_s=tally.get("factor_s"))
-        return apply(x)
+        return y
     return wrapped
 
 
@@ -204,11 +223,13 @@ def _ratio(ref: dict, c: dict, key: str, bound_key: str) -> str:
 
 def table(rows: list[dict]) -> str:
     lines = [f"k = {K_EIG} eigenvalues of D nearest {SIGMA}; CPU s of factorization, ARPACK (with its solves) and "
-             "the total, wall s of the total; ratio = scipy default / this case (CPU, wall);",
-             "RSS = peak RSS of the case's process (MB) and its part above the loaded problem; resid = max "
-             "||D v - lambda v|| / ||v||; vs scipy = largest relative distance between the two eigenvalue lists",
+             "the total, wall s of the total; ms per operator application (CPU, inside OPinv);",
+             "ratio = scipy default / this case (CPU, wall); "
+             "RSS = peak RSS of the case's process (MB) and its part above the loaded problem;",
+             "resid = max ||D v - lambda v|| / ||v||; vs scipy = largest relative distance between the two "
+             "eigenvalue lists",
              f"{'3N':>7} {'solver':<10} {'factor':>7} {'arpack':>7} {'total':>7} {'wall':>7} {'ratio':>6} {'wall':>6} "
-             f"{'OPinv':>6} {'peak RSS':>8} {'above':>6} {'resid':>8} {'vs scipy':>8}"]
+             f"{'OPinv':>6} {'ms/op':>6} {'peak RSS':>8} {'above':>6} {'resid':>8} {'vs scipy':>8}"]
     for r in rows:
         ref = r["cases"].get("scipy", {})
         for solver, c in r["cases"].items():
@@ -225,7 +246,7 @@ def table(rows: list[dict]) -> str:
                 agree = r["agreement"].get(solver)
                 lines.append(f"{head} {c['factor_s']:>7.2f} {c['arpack_s']:>7.2f} {c['total_s']:>7.2f} {c['wall_s']:>7.1f} "
                              f"{_ratio(ref, c, 'total_s', 'elapsed_s'):>6} {_ratio(ref, c, 'wall_s', 'stopped_s'):>6} "
-                             f"{c['applications']:>6d} {c['peak_rss_mb']:>8.0f} {c['peak_rss_mb'] - c['base_rss_mb']:>6.0f} "
+                             f"{c['applications']:>6d} {1e3 * c['solve_s'] / c['applications']:>6.0f} {c['peak_rss_mb']:>8.0f} {c['peak_rss_mb'] - c['base_rss_mb']:>6.0f} "
                              f"{c['max_residual']:>8.1e} {'-' if agree is None else format(agree, '.1e'):>8}")
     return "\n".join(lines)
 
@@ -237,6 +258,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ncv", type=int, default=NCV, help="ARPACK basis size of the granstab case")
     ap.add_argument("--tol", type=float, default=TOL, help="ARPACK tolerance of the granstab case")
     ap.add_argument("--timeout", type=float, default=2400.0, help="seconds after which a case is stopped")
+    ap.add_argument("--max-iter", type=int, help="FIRE iterations per relaxation of a new packing (default: to 1e-9)")
     ap.add_argument("--json", help="also write the raw figures to this file")
     ap.add_argument("--case", nargs=2, metavar=("N", "SOLVER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -247,7 +269,7 @@ def main(argv=None) -> int:
     rows = []
     for n in args.sizes:
         if not os.path.exists(state_path(n)):
-            prepare(n)
+            prepare(n, args.max_iter)
         row = dict(n=n, dofs=3 * n, cases={}, agreement={})
         for solver in args.solvers:
             print(f"# 3N = {3 * n:.0e}: {solver} ...", file=sys.stderr, flush=True)
