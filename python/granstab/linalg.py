@@ -17,7 +17,8 @@ of a packing is structurally symmetric, so this keeps the fill of a
 symmetric factorization; partial pivoting would wreck the order. Rows with
 the same pattern (the 3 DOFs of a particle) are merged into one graph node
 before METIS runs, so the graph it orders is the particle contact graph;
-"metis-dofs" orders the DOF graph itself (the same fill, slower to order).
+"metis-dofs" orders the DOF graph itself (the same fill, slower to order);
+`metis_order(A)` returns the order alone.
 Without pivoting the backward error is not guaranteed: a random probe
 measures it after the factorization (`Factorization.backward_error`); above
 REFINE_ABOVE every solve gets one step of iterative refinement, and if that
