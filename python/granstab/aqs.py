@@ -2,13 +2,13 @@
 
 Each step: affine shear by dgamma, relaxation to max|f| < tol, records
 (strain, stresses, z, sliding contacts, residual, timings), a census of the
-complex pairs of D, their tracking by eigenvector overlap, and, when the set
-of pairs changes within the step, bracketing of the event: from the saved
-state before the step, bisect the step (one AQS sub-step from the left end of
-the bracket each time) until gamma_c is known to `bracket_precision`. The
-probes of the bisection sample |lambda_1 - lambda_2| on both sides of
-gamma_c, which the square-root law is fitted to. Bracketing is a side
-computation: the main run stays on its uniform grid of strains.
+complex pairs of D (granstab.census), their tracking by eigenvector
+overlap, and, when the set of pairs changes within the step, bracketing of
+each event (granstab.bracketing): a root-find on the pair's signed squared
+gap over probes that are each one AQS sub-step from the saved state before
+the step, until gamma_c is known to `bracket_precision`, plus probes at
+fixed distances on both sides for the square-root law. Bracketing is a
+side computation: the main run stays on its uniform grid of strains.
 
 Reproducibility: every step starts from a Packing rebuilt from the previous
 step's state (positions, angles, velocities, contact histories), so the run
@@ -29,7 +29,7 @@ from .model import Model
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
-from .bracketing import EVENT_BIRTH, EVENT_DEATH, SubStepTree, bracket_event, summarize_event
+from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
 from .tracking import PairTracker, growth_rate
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
@@ -48,6 +48,7 @@ class Protocol:
     band: tuple | None = None            # Re-lambda band of the slicing census (None: all)
     bracket: bool = True
     bracket_precision: float = 1e-9
+    bracket_workers: int = 1             # threads for the events of one step (results identical for any number)
     stop_after_births: int = 0           # 0: run to gamma_max
     checkpoint_seconds: float = 60.0
     min_overlap: float = 0.5
@@ -65,11 +66,15 @@ class Protocol:
             raise ValueError(f"k: must be an integer >= 2, got {self.k!r}")
         if self.bracket_precision >= self.dgamma:
             raise ValueError(f"bracket_precision ({self.bracket_precision}) must be finer than dgamma ({self.dgamma})")
+        if isinstance(self.bracket_workers, bool) or not isinstance(self.bracket_workers, int) \
+                or self.bracket_workers < 1:
+            raise ValueError(f"bracket_workers: must be an integer >= 1, got {self.bracket_workers!r}")
         if not 0 < self.min_overlap < 1:
             raise ValueError(f"min_overlap: must be in (0, 1), got {self.min_overlap}")
 
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)
+        d.pop("bracket_workers")          # how the work is spread, not what is computed
         d["targets"] = np.asarray(self.targets, float)
         d["band"] = np.asarray(self.band if self.band is not None else [], float)
         return d
@@ -233,29 +238,7 @@ class AQSRun:
                 m = tracker.match(census.pairs, census.vectors)
                 born_at = [p.gamma] * len(census.pairs)
                 t3 = time.perf_counter()
-                if proto.bracket and (m.born or m.died):
-                    tree = SubStepTree(before, self._relax)
-                    for idx in m.born:
-                        lo, hi, probes, st = bracket_event(before, p.gamma, proto.bracket_precision, self._relax, census.pairs[idx],
-                                                           census.vectors[idx], birth=True, tree=tree)
-                        born_at[idx] = 0.5 * (lo + hi)
-                        pending.add_event(EVENT_BIRTH, tracker.next_id + m.born.index(idx), step, lo, hi, probes,
-                                          (before.gamma, p.gamma), st, n_events)
-                        n_events += 1
-                    for t in m.died:
-                        lo, hi, probes, st = bracket_event(before, p.gamma, proto.bracket_precision, self._relax, t.lam, t.vector,
-                                                           birth=False, tree=tree)
-                        pending.add_event(EVENT_DEATH, t.id, step, lo, hi, probes, (before.gamma, p.gamma), st, n_events)
-                        n_events += 1
-                else:
-                    for idx in m.born:
-                        pending.add_event(EVENT_BIRTH, tracker.next_id + m.born.index(idx), step, before.gamma,
-                                          p.gamma, [], (before.gamma, p.gamma), None, n_events)
-                        n_events += 1
-                    for t in m.died:
-                        pending.add_event(EVENT_DEATH, t.id, step, before.gamma, p.gamma, [],
-                                          (before.gamma, p.gamma), None, n_events)
-                        n_events += 1
+                n_events = self._events(step, before, p, m, census, born_at, pending, n_events, tracker.next_id)
                 births += len(m.born)
                 tracker.apply(m, census.pairs, census.vectors, born_at)
                 t4 = time.perf_counter()
@@ -273,6 +256,30 @@ class AQSRun:
         return self.file.read()
 
     # -------------------------------------------------------------- helpers
+    def _events(self, step, before, p, m, census, born_at, pending, n_events, next_id) -> int:
+        """Rows for the births and deaths of one step, each bracketed (when the
+        protocol says so) from the state `before` the step; born_at is
+        updated with the bracketed strains; new tracks are numbered from
+        next_id on. Returns the next event index."""
+        proto, g_step = self.proto, (before.gamma, p.gamma)
+        requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
+        requests += [(t.lam, t.vector, False) for t in m.died]
+        if proto.bracket and requests:
+            found = bracket_events(before, p.gamma, proto.bracket_precision, self._relax, requests, after=p,
+                                   workers=proto.bracket_workers)
+        else:
+            found = [(before.gamma, p.gamma, [], None)] * len(requests)
+        for k, (lo, hi, probes, state) in enumerate(found):
+            if k < len(m.born):
+                kind, track = EVENT_BIRTH, next_id + k
+                if probes:
+                    born_at[m.born[k]] = 0.5 * (lo + hi)
+            else:
+                kind, track = EVENT_DEATH, m.died[k - len(m.born)].id
+            pending.add_event(kind, track, step, lo, hi, probes, g_step, state, n_events, proto.bracket_precision)
+            n_events += 1
+        return n_events
+
     def _census(self, p, tracker) -> StepCensus:
         if self.proto.spectrum == "none":
             return StepCensus(np.zeros(0, complex), [], 0.0, None)
@@ -335,8 +342,8 @@ class _Pending:
             self.pairs["im"].append(lam.imag)
             self.pairs["omega_i"].append(growth_rate(lam))
 
-    def add_event(self, kind, track_id, step, lo, hi, probes, g_step, state, index):
-        row = summarize_event(kind, track_id, step, lo, hi, probes, g_step)
+    def add_event(self, kind, track_id, step, lo, hi, probes, g_step, state, index, precision=None):
+        row = summarize_event(kind, track_id, step, lo, hi, probes, g_step, precision=precision)
         row["index"] = index
         lam_c = row.pop("lam_c")
         row["lam_c"] = lam_c.real

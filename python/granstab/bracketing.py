@@ -408,10 +408,6 @@ class StepStates:
         return q
 
 
-SubStepTree = StepStates
-"""Former name (aqs.py builds one per step)."""
-
-
 class _Follower:
     """One event's probes of the pair. Each new probe starts its subspace
     iteration from the complex probe nearest in strain (the census vector

@@ -93,7 +93,7 @@ def aqs(args) -> int:
     proto = Protocol(dgamma=args.dgamma, gamma_max=args.gamma_max, relax=args.relax, tol=args.tol,
                      spectrum=args.spectrum, k=args.k, targets=tuple(args.target or ()), band=band,
                      bracket=not args.no_bracket, bracket_precision=args.bracket_precision,
-                     stop_after_births=args.births, checkpoint_seconds=args.checkpoint_seconds)
+                     bracket_workers=args.bracket_workers, stop_after_births=args.births, checkpoint_seconds=args.checkpoint_seconds)
     if args.spectrum == "dense" and args.n > 3000:
         raise ValueError(f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
                          "(cubic cost); use --spectrum slicing or shift-invert")
@@ -184,8 +184,10 @@ def main(argv=None) -> int:
     a.add_argument("--k", type=_positive_int, default=20, help="eigenvalues per shift (default 20)")
     a.add_argument("--target", type=float, action="append", help="shift-invert target (repeatable; default 0)")
     a.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
-    a.add_argument("--no-bracket", action="store_true", help="do not bisect steps in which pairs are born or die")
+    a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
     a.add_argument("--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)")
+    a.add_argument("--bracket-workers", type=_positive_int, default=1,
+                   help="threads bracketing the events of a step (default 1; results are the same for any number)")
     a.add_argument("--births", type=int, default=0, help="stop after this many births (default 0: run to gamma-max)")
     a.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)")
     a.add_argument("--threads", type=_positive_int, default=1, help="threads of the force kernels")
