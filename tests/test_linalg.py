@@ -183,7 +183,7 @@ def test_static_pivoting_solves_inside_the_spectrum_like_superlu(sheared1000, or
         assert np.max(np.abs(x - ref)) <= 1e-7 * np.max(np.abs(ref)), sigma
     # nested dissection keeps the fill of a symmetric order (MMD on A + A^T, no row pivoting)
     mmd = sla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
-    assert lu.nnz <= 1.2 * (mmd.L.nnz + mmd.U.nnz)
+    assert lu.nnz <= 1.2 * mmd.nnz  # both SuperLU's supernodal storage
 
 
 def test_static_pivoting_falls_back_to_partial_pivoting(sheared200, monkeypatch):

@@ -64,7 +64,9 @@ class Factorization:
     """LU factors of a square sparse matrix. `solve(b)` takes b of shape (n,)
     or (n, k) and returns x of the same shape with A x = b; `nnz` counts the
     nonzeros of L and U (for faer "colamd" an upper bound: faer keeps its
-    supernodal storage private; `nnz_exact` says which). For the static
+    supernodal storage private; for "metis" and "metis-dofs" SuperLU's
+    supernodal storage, padding included: extracting the exact count copies
+    the factors; `nnz_exact` says which). For the static
     pivoting orderings ("metis", "metis-dofs") `backward_error` is the
     probe's backward error of a solve as `solve` does it (with refinement
     when `refined`); None for the others."""
@@ -244,8 +246,7 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
         error = lu.backward_error(probe)
         if error > 1e3 * REFINE_ABOVE:  # tiny pivots: pivot by rows after all
             return factorize(A, "faer", "colamd")
-    nnz = lu.lu.L.nnz + lu.lu.U.nnz
-    return Factorization("superlu", ordering, A.shape[0], lu, nnz, True, backward_error=error, refined=lu.refine)
+    return Factorization("superlu", ordering, A.shape[0], lu, lu.lu.nnz, False, backward_error=error, refined=lu.refine)
 
 
 def shift_invert_operator(K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None) -> sla.LinearOperator:
