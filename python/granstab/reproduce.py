@@ -235,11 +235,16 @@ def replay(run_path: str, step: int):
 
 
 # ============================================================== stage: AQS
+#: threads bracketing the events of a step: the cores there are, up to 2
+#: (the results are the same for any number; more contend for memory).
+BRACKET_WORKERS = max(1, min(2, os.cpu_count() or 1))
+
+
 def stage_aqs(spec: SceneSpec, path: str, prog: Stages):
     from .aqs import AQSRun, Protocol, Scene
     scene = Scene(n=spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
     proto = Protocol(dgamma=spec.dgamma, gamma_max=spec.gamma_max, relax=RELAX, tol=TOL, spectrum="dense",
-                     bracket=True, checkpoint_seconds=120.0)
+                     bracket=True, checkpoint_seconds=120.0, bracket_workers=BRACKET_WORKERS)
     d = AQSRun(path, scene, proto, progress=prog).run()
     ev = d["events"]
     nb = int(np.sum(ev["kind"] == 0)) if ev else 0
@@ -887,13 +892,19 @@ def stage_bench(n: int, path: str, prog: Stages, spec_full: SceneSpec):
              f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit (load average {out['load_before'][0]:.1f})")
 
 
+#: relaxed probes per bracketed event at N = 500 (root-find ~6.4 + fit ~3.5,
+#: benchmarks/bench_bracketing.py)
+PROBES_PER_EVENT = 10
+
+
 def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_step: float, quick_n: int) -> dict:
     """Seconds of the full preset from the per-step costs measured at its N
     (stage_bench), with the numbers of pairs and events per AQS step scaled
     from the quick run by N:
       AQS (2 runs): steps x (relax + dense spectrum + pairs x eigenvector
-        + events x 17 probes x (probe + relax / 2)) [17 = log2(dgamma /
-        bracket precision) bisection probes per event];
+        + events x (PROBES_PER_EVENT x (probe + relax) + 2 probes)) [the
+        root-find's and the fit's probes each relax one sub-step from the
+        state before the step; the two step ends need no relaxation];
       Fig. 12: steps x (2 relaxations + 3 dense spectra);
       Fig. 3: points x (relax + eigs_near);
       dynamics: kicks x (t_long_max x follow + spectra x dense spectrum) +
@@ -904,9 +915,8 @@ def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_ste
     scale = full.main.n / max(quick_n, 1)
     pairs, events = quick_pairs_per_step * scale, quick_events_per_step * scale
     relax, dense = bench["relax_step"], bench["dense_spectrum"]
-    probes = math.log2(full.main.dgamma / 1e-9)
     step = relax + dense + pairs * bench["eigenvector"]
-    bracket = events * probes * (bench["probe"] + 0.5 * relax)
+    bracket = events * (PROBES_PER_EVENT * (bench["probe"] + relax) + 2 * bench["probe"])
     aqs = 2 * steps * (step + bracket)
     laws = steps * (2 * relax + 3 * dense)
     fig3 = full.fig3_points * (relax + bench["eigs_near"])
