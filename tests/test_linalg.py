@@ -232,3 +232,22 @@ def test_eigenvalues_through_metis_agree_with_scipy_default_eigs(sheared1000):
     for z in found:
         assert np.min(np.abs(ref[:k] - z)) <= 1e-10 * abs(z), z
     assert sorted(np.abs(found - sigma)) == pytest.approx(np.abs(ref[:k] - sigma), rel=1e-9)
+
+
+def test_transposed_solves(sheared200, monkeypatch):
+    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    A = (K - 0.3 * sp.diags(m)).tocsc()
+    b = np.random.default_rng(3).standard_normal(A.shape[0])
+    ref = sla.spsolve(A.T.tocsc(), b)
+    for ordering in ("MMD_AT_PLUS_A", "metis"):
+        x = factorize(A, "superlu", ordering).solve(b, trans="T")
+        assert np.max(np.abs(x - ref)) <= 1e-9 * np.max(np.abs(ref)), ordering
+    # a threshold just under this probe's backward error turns refinement on
+    monkeypatch.setattr(linalg, "REFINE_ABOVE", 0.5 * factorize(A, "superlu", "metis").backward_error)
+    lu = factorize(A, "superlu", "metis")
+    assert lu.refined and lu.method == "superlu"
+    assert np.max(np.abs(lu.solve(b, trans="T") - ref)) <= 1e-9 * np.max(np.abs(ref))
+    with pytest.raises(TypeError, match="trans"):
+        factorize(A, "faer").solve(b, trans="T")
+    with pytest.raises(ValueError, match="trans"):
+        lu.solve(b, trans="H")

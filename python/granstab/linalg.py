@@ -78,11 +78,17 @@ class Factorization:
         self.backward_error, self.refined = backward_error, refined
         self._solver = solver
 
-    def solve(self, b) -> np.ndarray:
+    def solve(self, b, trans: str = "N") -> np.ndarray:
+        """x with A x = b, or A^T x = b for trans="T" (SuperLU factors only:
+        faer's raise TypeError, which callers take as "no transposed solve")."""
+        if trans not in ("N", "T"):
+            raise ValueError(f"trans: expected 'N' or 'T', got {trans!r}")
         b = _right_hand_side(b, self.n)
         if self.method == "faer":
+            if trans != "N":
+                raise TypeError("trans: faer factorizations solve A x = b only")
             return self._solver.solve(b)
-        x = self._solver.solve(b)
+        x = self._solver.solve(b, trans=trans)
         if not np.all(np.isfinite(x)):
             raise ValueError("matrix: numerically singular: the solution overflowed to inf or NaN")
         return x
@@ -94,7 +100,8 @@ class Factorization:
 class _StaticLU:
     """SuperLU factors of A[p][:, p] with the pivots on the diagonal
     (symmetric mode, diag_pivot_thresh = 0, no column reordering): solves
-    A x = b, with one step of iterative refinement when `refine` is set."""
+    A x = b (or A^T x = b), with one step of iterative refinement when
+    `refine` is set."""
 
     def __init__(self, A: sp.csr_matrix, perm: np.ndarray):
         self.A, self.perm = A, perm
@@ -104,13 +111,14 @@ class _StaticLU:
                            options=dict(SymmetricMode=True))
         self.refine = False
 
-    def _solve(self, b):
-        return self.lu.solve(b[self.perm])[self.inv]
+    def _solve(self, b, trans):
+        # A = P^T A[p][:, p] P, so A^T x = b is A[p][:, p]^T (P x) = P b as well
+        return self.lu.solve(b[self.perm], trans=trans)[self.inv]
 
-    def solve(self, b):
-        x = self._solve(b)
+    def solve(self, b, trans: str = "N"):
+        x = self._solve(b, trans)
         if self.refine:
-            x = x + self._solve(b - self.A @ x)
+            x = x + self._solve(b - (self.A @ x if trans == "N" else self.A.T @ x), trans)
         return x
 
     def backward_error(self, b) -> float:
