@@ -196,3 +196,18 @@ def test_lowest_bad_input(states):
         SL.lowest_by_slicing(prob, 10, per_shift=prob.n_free)
     with pytest.raises(ValueError, match="basis"):
         SL.lowest_by_slicing(prob, 10, basis=1.0)
+
+
+def test_the_census_flags_the_blind_spot(states):
+    """Through granstab.census the same request is not claimed complete: its
+    discs are lower than Bendixson's bound of |Im lambda|, above which the
+    missed pair could sit. Whenever the census does claim completeness, its
+    list is the dense one (tests/test_census.py has states where it does)."""
+    prob = states[0]
+    low = gs.census(prob, k=150, per_shift=40, method="slicing")
+    assert not low.complete and low.info["trusted_height"] < low.info["pair_height_bound"]
+    ref = np.linalg.eigvals(prob.A.toarray())
+    assert np.abs(ref.imag).max() <= low.info["pair_height_bound"]      # the bound holds
+    high = gs.census(prob, k=150, method="slicing")
+    assert high.complete == (high.info["trusted_height"] > high.info["pair_height_bound"] and high.info["complete"])
+    assert not high.complete or match(high.eigenvalues, lowest_dense(prob, 150)) < 1e-9

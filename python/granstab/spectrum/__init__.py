@@ -35,12 +35,13 @@ from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import (ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector,
                       reduce_problem)
 from .result import Spectrum
-from .slicing import ALPHA, GAMMA, SliceIncompleteWarning, _merge, slice_spectrum
+from .slicing import (ALPHA, GAMMA, Lowest, SliceIncompleteWarning, _merge, determinant_sign, lowest_by_slicing,
+                      parity_checks, slice_spectrum, symmetric_inertia)
 from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold, stored_threshold
 from .vectors import overlap, scalar_product
 
 __all__ = ["census", "Census", "pair_vectors", "StabilityProblem", "Spectrum", "complex_threshold", "stored_threshold", "dense_spectrum", "eigs_near",
-           "eigenvector", "slice_spectrum", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
+           "eigenvector", "slice_spectrum", "lowest_by_slicing", "Lowest", "determinant_sign", "parity_checks", "symmetric_inertia", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
            "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
            "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",
            "SINGULAR_NUDGE", "REFINE_ABOVE", "FAER_FROM", "ALPHA", "GAMMA", "_count", "_real", "_merge"]

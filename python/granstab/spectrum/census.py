@@ -29,7 +29,7 @@ from .krylov import eigenvector
 from .problem import StabilityProblem
 from .result import _sorted
 from .vectors import _full
-from .slicing import SliceIncompleteWarning, slice_spectrum, solve_slice
+from .slicing import ALPHA, SliceIncompleteWarning, lowest_by_slicing, slice_spectrum, solve_slice
 
 METHODS = ("auto", "dense", "slicing", "shift-invert")
 #: reduced dimension up to which "auto" answers every request by dense LAPACK
@@ -42,6 +42,9 @@ DENSE_LIMIT = 40_000
 #: pairs on (n reduced DOFs): the extra cost of LAPACK's vectors grows as n^3,
 #: a sparse complex LU in 2D as n^1.5 (benchmarks/bench_census.py).
 DENSE_VECTORS_FROM = 1.0e-3
+#: times a band's slicing is redone with twice the eigenvalues per shift when
+#: its discs are not higher than the bound of |Im lambda|
+MAX_HEIGHT_RETRIES = 2
 #: relative accuracy asked of the iterative solvers (it enters the threshold).
 ITERATIVE_TOL = 1e-12
 
@@ -270,30 +273,32 @@ def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int)
 def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, seed: int):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SliceIncompleteWarning)   # reported through `complete`
-        if mode != "lowest":
-            s = slice_spectrum(prob, band=band, k=per_shift, tol=tol, seed=seed)
-            return s.eigenvalues, s.complete, s.info
-        return _lowest_by_slicing(prob, k, per_shift, tol, seed)
+        if mode == "lowest":
+            res = lowest_by_slicing(prob, k, per_shift=per_shift, tol=tol, seed=seed)
+            lam, complete, info = res.eigenvalues, res.complete, res.info
+            height = float(info["height"])
+            bound = prob.pair_height_bound()
+        else:
+            bound = prob.pair_height_bound() if mode == "band" else 0.0
+            kk = per_shift
+            for _ in range(MAX_HEIGHT_RETRIES + 1):
+                s = slice_spectrum(prob, band=band, k=kk, tol=tol, seed=seed)
+                lam, complete, info = s.eigenvalues, s.complete, s.info
+                if mode == "whole":      # the count of all eigenvalues is checked: nothing can hide
+                    return lam, complete, info
+                height = _band_height(info, band)
+                if height > bound or info["k_final"] >= prob.n_free // 2:
+                    break
+                kk = 2 * info["k_final"]     # higher discs, until no pair can sit above them
+    # A pair higher than every disc over its Re would slip through the counts;
+    # Bendixson's bound |Im lambda| <= ||(A - A^T) / 2||_2 says when none can.
+    info = dict(info, pair_height_bound=bound, trusted_height=height)
+    return lam, complete and height > bound, info
 
 
-def _lowest_by_slicing(prob: StabilityProblem, k: int, per_shift, tol: float, seed: int):
-    """The k lowest by Re lambda, exact zeros aside: slice bands [lo, hi),
-    each next band as wide again as the last, until k are found."""
-    lo = min(prob.gershgorin[0], -1e-8 * prob.norm)
-    width = max(prob.norm * k / max(prob.n_free, 1), 1e-12)
-    found, complete, info = [], True, {"bands": []}
-    hi = max(lo + width, 0.0) + width
-    while True:
-        s = slice_spectrum(prob, band=(lo, hi), k=per_shift, tol=tol, seed=seed + len(info["bands"]))
-        lam = s.eigenvalues
-        lam = lam[lam != 0] if prob.exact_zeros else lam      # exact zeros are appended as 0.0
-        lam = lam[lam.real < hi] if hi < prob.gershgorin[1] else lam
-        found.append(lam)
-        complete &= s.complete
-        info["bands"].append((lo, hi))
-        total = sum(a.size for a in found)
-        if total >= k or hi >= prob.gershgorin[1]:
-            break
-        lo, hi = hi, hi + 2.0 * (hi - lo)
-    lam = _sorted(np.concatenate(found))[:k]
-    return lam, complete and lam.size == k, info
+def _band_height(info: dict, band) -> float:
+    """Lowest height of the trusted part of the discs that cover the band."""
+    sig, rad = np.asarray(info["shifts"]), np.asarray(info["radii"])
+    reach = ALPHA * rad
+    over = (sig + reach >= band[0]) & (sig - reach <= band[1])
+    return float(np.min(math.sqrt(1.0 - ALPHA**2) * rad[over])) if over.any() else 0.0

@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .checks import _check_problem, _real
 from .threshold import SAFETY, complex_threshold
@@ -174,6 +175,22 @@ class StabilityProblem:
     def exact_zeros(self) -> int:
         """Zero eigenvalues known exactly: dropped DOFs and deflated translations."""
         return int(self.reduced.zero_modes + self.translations.shape[1])
+
+    def pair_height_bound(self) -> float:
+        """A bound of max |Im lambda| (Bendixson: |Im lambda| <= ||(A - A^T) / 2||_2):
+        the smaller of the skew part's 1-norm (rigorous) and 1.05 x its
+        2-norm by Lanczos (the margin covers the iteration's error, which is
+        far smaller)."""
+        S = 0.5 * (self.A - self.A.T).tocsr()
+        S.eliminate_zeros()
+        if S.nnz == 0:
+            return 0.0
+        one = float(abs(S).sum(axis=0).max())
+        if min(S.shape) < 3:
+            return one
+        v0 = np.random.default_rng(0).standard_normal(S.shape[0])
+        two = float(spla.svds(S, k=1, v0=v0, tol=1e-8, return_singular_vectors=False)[0])
+        return min(one, 1.05 * two)
 
     def threshold(self, accuracy: float = 0.0, safety: float = SAFETY) -> float:
         """The complex-pair threshold of this state for a solver of relative
