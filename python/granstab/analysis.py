@@ -31,20 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .spectrum import growth_rate as undamped_growth  # omega_i = |Im sqrt(lambda)|, Newtonian
+
 __all__ = ["GrowthFit", "fit_growth", "find_maxima", "damped_growth", "undamped_growth", "Phases",
            "growth_phases", "contact_margins", "contact_number_distribution", "contact_pressures",
            "particle_pressures", "pressure_by_z", "pdf"]
 
 
 # ------------------------------------------------------------ predictions
-def undamped_growth(lam):
-    """omega_i = |Im sqrt(lambda)| (array or scalar): the Newtonian growth rate
-    of the pair lambda; omega_r = Re sqrt(lambda) is its frequency."""
-    lam = np.asarray(lam, dtype=complex)
-    out = np.abs(np.sqrt(lam).imag)
-    return float(out) if out.ndim == 0 else out
-
-
 def damped_growth(lam, eta: float):
     """Roots s of s^2 + eta s + lambda = 0 (the mode exp(s t) of
     q'' = -D q - eta q', damping eta on translations and rotations alike):

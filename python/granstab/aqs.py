@@ -27,10 +27,10 @@ import numpy as np
 
 from .model import Model
 from .progress import Stages, progress_bar
-from .spectrum import StabilityProblem, census, pair_vectors
+from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
 from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
-from .tracking import PairTracker, growth_rate
+from .tracking import PairTracker
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
 

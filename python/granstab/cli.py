@@ -111,7 +111,6 @@ def aqs(args) -> int:
 
 def inspect_text(path) -> str:
     from .storage import RunFile
-    from .tracking import growth_rate
     d = RunFile(path).read()
     sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
     ck = d["checkpoint"] or {}

@@ -14,16 +14,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .spectrum import growth_rate
 
-def overlap(u: np.ndarray, v: np.ndarray) -> float:
-    """|u^H v| / (|u| |v|), in [0, 1]: 1 for the same mode."""
-    return float(abs(np.vdot(u, v)) / (np.linalg.norm(u) * np.linalg.norm(v)))
+
+def pair_overlaps(U, V) -> np.ndarray:
+    """Overlaps of every pair of U (columns) with every pair of V: a pair's
+    modes are u and conj(u), so the better of |u^H v| and |u^H conj(v)| =
+    |u^T v| counts, of unit-normalized columns; in [0, 1], 1 for the same
+    pair. One matrix product each, so matching hundreds of pairs stays cheap."""
+    U, V = (np.asarray(X, complex) for X in (U, V))
+    U, V = (X[:, None] if X.ndim == 1 else X for X in (U, V))
+    U, V = U / np.linalg.norm(U, axis=0), V / np.linalg.norm(V, axis=0)
+    return np.maximum(np.abs(U.conj().T @ V), np.abs(U.T @ V))
 
 
 def pair_overlap(u: np.ndarray, v: np.ndarray) -> float:
-    """Overlap of two complex pairs: a pair's modes are u and conj(u), so the
-    better of the two pairings counts."""
-    return max(overlap(u, v), overlap(u, np.conj(v)))
+    """pair_overlaps of two single pairs."""
+    return float(pair_overlaps(u, v)[0, 0])
 
 
 @dataclass
@@ -56,7 +63,10 @@ class PairTracker:
         if not self.tracks:
             m.born = list(range(len(lams)))
             return m
-        scores = np.array([[pair_overlap(t.vector, v) for v in vectors] for t in self.tracks]).reshape(len(self.tracks), len(lams))
+        if len(lams) == 0:
+            m.died = list(self.tracks)
+            return m
+        scores = pair_overlaps(np.column_stack([t.vector for t in self.tracks]), np.column_stack(list(vectors)))
         used_t, used_p = set(), set()
         for flat in np.argsort(-scores, axis=None):
             t, p = np.unravel_index(flat, scores.shape)
@@ -109,11 +119,6 @@ class PairTracker:
                                    np.array(state["track_vector"][k]), float(state["track_born"][k]),
                                    float(state["track_max_omega_i"][k])))
         return tr
-
-
-def growth_rate(lam) -> float:
-    """omega_i = Im sqrt(lambda) >= 0 of the unstable member of the pair."""
-    return float(abs(np.sqrt(complex(lam)).imag))
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ Modules (one job each):
   vectors    normalization and the paper's scalar product
 """
 
-from .census import Census, census, pair_vectors
+from .census import Census, census, growth_rate, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
 from .factor import (FAER_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
@@ -40,7 +40,7 @@ from .slicing import (ALPHA, GAMMA, Lowest, SliceIncompleteWarning, _merge, dete
 from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold, stored_threshold
 from .vectors import overlap, scalar_product
 
-__all__ = ["census", "Census", "pair_vectors", "StabilityProblem", "Spectrum", "complex_threshold", "stored_threshold", "dense_spectrum", "eigs_near",
+__all__ = ["census", "Census", "pair_vectors", "growth_rate", "StabilityProblem", "Spectrum", "complex_threshold", "stored_threshold", "dense_spectrum", "eigs_near",
            "eigenvector", "slice_spectrum", "lowest_by_slicing", "Lowest", "determinant_sign", "parity_checks", "symmetric_inertia", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
            "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
            "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",

@@ -87,9 +87,11 @@ class Census:
 
 
 def growth_rate(lam):
-    """omega_i = Im sqrt(lambda): the growth rate of the mode of a pair lambda
-    (paper §III.B); 0 for a real lambda >= 0."""
-    return np.sqrt(np.asarray(lam, dtype=complex)).imag
+    """omega_i = |Im sqrt(lambda)|: the growth rate of the unstable mode of
+    the pair lambda (either member; paper §III.B), 0 for a real lambda >= 0;
+    a float for a scalar, an array for an array."""
+    out = np.abs(np.sqrt(np.asarray(lam, dtype=complex)).imag)
+    return float(out) if out.ndim == 0 else out
 
 
 def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool | str = False,
