@@ -340,12 +340,18 @@ def test_bad_input_names_the_problem(sheared64):
         S.dense_spectrum(K)
 
 
-def test_large_problems_use_faer_and_agree(monkeypatch, sheared64):
-    """From FAER_FROM DOFs on, shift-invert factors with faer; the eigenvalues
+def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
+    """From METIS_FROM DOFs on, shift-invert factors on a METIS order; the eigenvalues
     must be the same as with SuperLU."""
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
-    monkeypatch.setattr(S.factor, "FAER_FROM", 1)
+    monkeypatch.setattr(S.factor, "METIS_FROM", 1)
     assert S.default_factorize(10) is not S.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)
+    assert S.default_factorize(10, complex_shift=True) is S.superlu    # the METIS LU is real only
+    pairs = S.dense_spectrum(sheared64).pairs()
+    assert pairs.size      # a complex shift still factors (by SuperLU)
+    ep = S.eigenvector(K, m, pairs[0], left=False)
+    D = sheared64.dynamical_matrix()
+    assert np.linalg.norm(D @ ep.right - ep.value * ep.right) < 1e-9 * abs(ep.value)

@@ -29,7 +29,7 @@ Modules (one job each):
 from .census import Census, census, growth_rate, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
-from .factor import (FAER_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
+from .factor import (METIS_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
                      superlu_pivoting)
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import (ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector,
@@ -44,4 +44,4 @@ __all__ = ["census", "Census", "pair_vectors", "growth_rate", "StabilityProblem"
            "eigenvector", "slice_spectrum", "lowest_by_slicing", "Lowest", "determinant_sign", "parity_checks", "symmetric_inertia", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
            "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
            "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",
-           "SINGULAR_NUDGE", "REFINE_ABOVE", "FAER_FROM", "ALPHA", "GAMMA", "_count", "_real", "_merge"]
+           "SINGULAR_NUDGE", "REFINE_ABOVE", "METIS_FROM", "ALPHA", "GAMMA", "_count", "_real", "_merge"]

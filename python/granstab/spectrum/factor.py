@@ -42,16 +42,19 @@ def superlu_pivoting(A):
     return spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
 
 
-FAER_FROM = 100_000
-"""Reduced dimension from which real shifts are factored by faer (COLAMD)
-instead of SuperLU in symmetric mode, which fills in far more at that size
-(benchmarks/bench_lu.py measures the crossover)."""
+METIS_FROM = 10_000
+"""Dimension from which real shifts are factored by SuperLU on a METIS
+nested-dissection order with static pivots (granstab.linalg, ordering
+"metis") instead of SuperLU's minimum degree in symmetric mode: from ~1e4
+DOFs on it factors and solves faster with less fill and memory
+(benchmarks/bench_lu.py, bench_large.py)."""
 
 
-def default_factorize(n: int) -> Callable:
-    """The sparse LU for an n x n shifted matrix (real shifts)."""
-    if n >= FAER_FROM:
-        return lambda a: linalg.factorize(a, method="faer")
+def default_factorize(n: int, complex_shift: bool = False) -> Callable:
+    """The sparse LU for an n x n shifted matrix (granstab.linalg is real only:
+    complex shifts stay on SuperLU)."""
+    if n >= METIS_FROM and not complex_shift:
+        return lambda a: linalg.factorize(a, method="superlu", ordering="metis")
     return superlu
 
 
@@ -78,7 +81,7 @@ class _ShiftInvert:
         self.sq = np.sqrt(red.mass)
         self.n = self.K.shape[0]
         self.W = W if W is not None and W.shape[1] else None
-        self.factorize = default_factorize(self.n) if factorize is None else factorize
+        self.factorize = default_factorize(self.n, isinstance(shift, complex)) if factorize is None else factorize
         scale = norm if norm > 0 else 1.0
         if shift == 0:
             shift = -ZERO_SHIFT * scale

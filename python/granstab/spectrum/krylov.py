@@ -20,7 +20,15 @@ class NearResult(NamedTuple):
     sigma: float              # the shift actually used (0 moved below, nudged if singular)
 
 
-def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | None = None, tol: float = 0.0,
+#: ARPACK's basis per wanted eigenvalue and its relative tolerance: at k = 50
+#: they need 110-119 operator applications at 3N = 3e4-3e5 against 128 for
+#: ncv = 2k + 1 and tol = 0, with the same eigenvalues to 1e-14
+#: (benchmarks/bench_large.py).
+NCV_PER_K = 1.4
+ARPACK_TOL = 1e-10
+
+
+def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | None = None, tol: float = ARPACK_TOL,
               seed: int = 0, *, ncv: int | None = None, maxiter: int | None = None,
               include_removed: bool = True) -> NearResult:
     """The k eigenvalues of D nearest the real shift sigma, with right
@@ -53,7 +61,7 @@ def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | 
     v0 = rng.standard_normal(n)
     if W.shape[1]:
         v0 -= W @ (W.T @ v0)
-    ncv = min(n_free, max(2 * k + 1, 20)) if ncv is None else _count("ncv", ncv)
+    ncv = min(n_free, max(int(NCV_PER_K * k) + 1, 20)) if ncv is None else _count("ncv", ncv)
     ident = spla.LinearOperator((n, n), matvec=lambda x: x, dtype=float)
     op = spla.LinearOperator((n, n), matvec=si, dtype=float)
     kwargs = dict(k=k, sigma=si.shift, OPinv=op, v0=v0, tol=tol, which="LM", ncv=ncv, maxiter=maxiter)
@@ -72,7 +80,8 @@ def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | 
     for j in range(W.shape[1]):
         zeros.append(_full(red, n_full, W[:, j])[:, None])
     if include_removed and red.zero_modes:
-        removed = np.setdiff1d(np.arange(n_full), red.kept)
+        # all at 0, equal in distance: no more than k of them can be among the k nearest
+        removed = np.setdiff1d(np.arange(n_full), red.kept)[:k]
         E = np.zeros((n_full, removed.size), complex)
         E[removed, np.arange(removed.size)] = 1.0
         zeros.append(E)
