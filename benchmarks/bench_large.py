@@ -44,7 +44,7 @@ import numpy as np
 SIGMA, K_EIG = 0.3, 50
 NCV, TOL = 70, 1e-10
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
-SOLVERS = ("granstab", "scipy", "eigs_near")
+SOLVERS = ("granstab", "scipy", "eigs_near", "census")
 
 
 def state_path(n: int) -> str:
@@ -148,6 +148,19 @@ def solve_eigs_near(K, m, D, tally, ncv, tol):
     return res.eigenvalues, res.vectors
 
 
+def solve_census(K, m, D, tally, ncv, tol):
+    """granstab.census(near, k): one slice of block Krylov-Schur with its
+    completeness disc (the entry point users call)."""
+    import granstab as gs
+
+    t0 = time.process_time()
+    prob = gs.spectrum.StabilityProblem.of((K, m))
+    c = gs.census(prob, near=SIGMA, k=K_EIG)
+    tally.update(factor_s=float("nan"), solve_s=float("nan"), applications=int(c.info["solves"]), complete=bool(c.complete),
+                 problem_s=time.process_time() - t0 - c.timings["eigenvalues"])
+    return c.eigenvalues, None
+
+
 def solve_scipy(K, m, D, tally, ncv, tol):
     import scipy.sparse.linalg as sla
     from scipy.sparse.linalg._eigen.arpack import arpack
@@ -176,11 +189,14 @@ def run_case(n: int, solver: str, ncv: int, tol: float) -> dict:
     base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     wall = time.perf_counter()
     tally = dict(applications=0, t0=time.process_time())
-    lam, V = dict(granstab=solve_granstab, eigs_near=solve_eigs_near, scipy=solve_scipy)[solver](K, m, D, tally, ncv, tol)
+    lam, V = dict(granstab=solve_granstab, eigs_near=solve_eigs_near, scipy=solve_scipy,
+                  census=solve_census)[solver](K, m, D, tally, ncv, tol)
     total = time.process_time() - tally.pop("t0")
     wall = time.perf_counter() - wall
-    V = np.asarray(V)
-    resid = np.linalg.norm(D @ V - V * lam, axis=0) / np.linalg.norm(V, axis=0)
+    resid = np.full(1, np.nan)
+    if V is not None:      # the census returns no vectors for near + k
+        V = np.asarray(V)
+        resid = np.linalg.norm(D @ V - V * lam, axis=0) / np.linalg.norm(V, axis=0)
     np.save(eig_path(n, solver), lam)
     return dict(tally, total_s=total, arpack_s=total - tally["factor_s"], wall_s=wall, max_residual=float(resid.max()),
                 base_rss_mb=base_rss, peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
