@@ -42,6 +42,10 @@ DENSE_LIMIT = 40_000
 #: pairs on (n reduced DOFs): the extra cost of LAPACK's vectors grows as n^3,
 #: a sparse complex LU in 2D as n^1.5 (benchmarks/bench_census.py).
 DENSE_VECTORS_FROM = 1.0e-3
+#: Krylov-Schur basis per wanted eigenvalue of a near + k census: at k = 50,
+#: 3N = 3e4 it needs 119-122 solves against 155 with a basis of 2 (and a
+#: few more wanted), with the k nearest still inside the certified disc.
+BASIS_PER_NEV = 1.6
 #: times a band's slicing is redone with twice the eigenvalues per shift when
 #: its discs are not higher than the bound of |Im lambda|
 MAX_HEIGHT_RETRIES = 2
@@ -255,11 +259,12 @@ def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int)
     """The k nearest `near`: one slice; complete when the k-th nearest lies
     inside the certified disc (else the slice is redone with more vectors)."""
     exact = np.zeros(prob.exact_zeros, complex)
-    nev = min(k + max(4, k // 4), prob.n_free - 3)
+    nev = min(k + max(4, k // 10), prob.n_free - 3)
     if nev < 1:
         raise ValueError(f"k: the reduced problem has only {prob.n_free} free degrees of freedom; use method='dense'")
     for attempt in range(3):
-        s, _ = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt)
+        basis = min(prob.n_free - 1, max(int(BASIS_PER_NEV * nev), nev + 16))
+        s, _ = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt, basis=basis)
         lam = np.concatenate([s.lam, exact])
         d = np.abs(lam - s.sigma)
         order = np.lexsort((lam.imag, lam.real, d))[:k]
