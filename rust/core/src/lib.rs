@@ -1,5 +1,5 @@
 //! granstab-core: the physics of frictional disks in a Lees-Edwards box
-//! (see SPEC.md): contact laws, persistent contacts with tangential history,
+//! (see docs/physics.md): contact laws, persistent contacts with tangential history,
 //! forces and torques, velocity Verlet / damped / FIRE 2.0 integrators, and
 //! the exact sparse stability matrix, and its sparse LU (faer). No Python
 //! in here.
