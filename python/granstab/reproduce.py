@@ -34,7 +34,7 @@ from .model import Model
 from .progress import Stages, format_seconds
 from .spectrum import census
 
-FULL_TIME_ESTIMATE = "about 1 hour on 2 cores"
+FULL_TIME_ESTIMATE = "about 2 hours on 2 cores"
 
 HELP = f"""Regenerate the paper's Figs. 1-12 as PNG files plus DIR/report.md (what the
 paper shows, what this run measured, the figure embedded). Intermediate data
@@ -43,9 +43,8 @@ dynamics.h5, laws.h5, spiral.extxyz for OVITO) are written into DIR, so that
 --from-existing redraws the figures without recomputing. --quick: small
 scenes (N = 10-64), 1-2 minutes (80 s measured on 2 cores shared with other
 jobs). Default (full): the paper's N = 500 (mu = 10 and 0.5), 100 AQS steps
-each, long Newtonian dynamics: {FULL_TIME_ESTIMATE} (0.9 h estimated from the
-per-step costs measured at N = 500: a dense 1500 x 1500 spectrum 1.2-1.7 s,
-bracketing, dynamics 0.4-0.6 ms per time unit; a --quick run measures them
+each, long Newtonian dynamics: {FULL_TIME_ESTIMATE} (the main scene's AQS run
+alone, bracketing ~50 events per step, is about 1 h of it; a --quick run measures
 again and writes the estimate into its report). Seeds are fixed: the same
 command gives the same numbers. Every stage shows its progress and time left
 (stage i/n, with the time left of all stages): a bar on a terminal, a line
