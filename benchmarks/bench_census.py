@@ -39,24 +39,27 @@ def timed(fn):
 
 
 def measure(p, expected):
-    """(census seconds, eigvals seconds, eig seconds, pairs, census timings)."""
+    """(census seconds, eigvals seconds, eig seconds, the census, pairs of the
+    dense eigvals above the census's threshold)."""
     D = p.dynamical_matrix().toarray()
     t_census, c = timed(lambda: gs.census(p, vectors=True, expected_pairs=expected))
-    t_eigvals, _ = timed(lambda: sla.eigvals(D, check_finite=False))
+    t_eigvals, lam = timed(lambda: sla.eigvals(D, check_finite=False))
     t_eig, _ = timed(lambda: sla.eig(D, check_finite=False))
-    return t_census, t_eigvals, t_eig, c.pairs.size, c.timings
+    return t_census, t_eigvals, t_eig, c, int(np.sum(lam.imag > c.threshold))
 
 
 def run(n, steps, every):
     print(f"\nN = {n}: census (with pair vectors) vs dense LAPACK of the same D, every {every} steps")
-    print("step  pairs  census s  (eigenvalues, vectors)  eigvals s  eig s  census/eigvals  census/eig")
+    print("step  pairs (dense)  method, complete  census s  (eigenvalues, vectors)  eigvals s  eig s  "
+          "census/eigvals  census/eig")
     rows, expected = [], 0
     for step, p in states(n, steps, every):
-        tc, tv, te, npairs, tim = measure(p, expected)
-        expected = npairs
+        tc, tv, te, c, dense_pairs = measure(p, expected)
+        expected, tim = c.pairs.size, c.timings
         rows.append((tc, tv, te))
-        print(f"{step:4d}  {npairs:5d}  {tc:8.2f}  ({tim['eigenvalues']:.2f}, {tim['vectors']:.2f})  "
-              f"{tv:9.2f}  {te:5.2f}  {tc / tv:14.2f}  {tc / te:10.2f}", flush=True)
+        print(f"{step:4d}  {c.pairs.size:5d} ({dense_pairs:5d})  {c.method}, {c.complete}  {tc:8.2f}  "
+              f"({tim['eigenvalues']:.2f}, {tim['vectors']:.2f})  {tv:9.2f}  {te:5.2f}  {tc / tv:14.2f}  "
+              f"{tc / te:10.2f}", flush=True)
     r = np.array(rows)
     print(f"mean over {len(r)} states: census / eigvals = {r[:, 0].mean() / r[:, 1].mean():.2f}, "
           f"census / eig = {r[:, 0].mean() / r[:, 2].mean():.2f}")
