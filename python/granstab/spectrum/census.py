@@ -115,9 +115,9 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     with the dense method when `expected_pairs`, e.g. the pairs of the last
     AQS step, makes that cheaper; None: LAPACK's); vectors="all": the right
     eigenvectors of every eigenvalue (the whole spectrum by dense LAPACK
-    only). per_shift: eigenvalues per
-    shift of the slicing (default: its own choice). tol: relative accuracy of
-    the iterative solvers. Returns a Census."""
+    only). per_shift: eigenvalues per shift of the slicing (default: its own
+    choice). tol: relative accuracy of the iterative solvers. Returns a
+    Census."""
     mode = _check_request(band, near, k, method)
     if vectors not in (True, False, "all"):
         raise ValueError(f"vectors: expected True, False or 'all', got {vectors!r}")
