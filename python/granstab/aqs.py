@@ -90,7 +90,6 @@ class StepCensus:
     eigenvalues: np.ndarray | None    # the whole list found (dense / slicing)
     seconds_assembly: float = 0.0
     seconds_spectrum: float = 0.0
-    complete: bool = False
 
 
 def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
@@ -102,16 +101,16 @@ def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
     if proto.spectrum in ("dense", "slicing"):
         c = census(prob, band=proto.band if proto.spectrum == "slicing" else None, method=proto.spectrum,
                    vectors=True, expected_pairs=len(tracked), per_shift=proto.k if proto.spectrum == "slicing" else None)
-        lams, vectors, thr, allv, complete = c.pairs, list(c.vectors.T), c.threshold, c.eigenvalues, c.complete
+        lams, vectors, thr, allv = c.pairs, list(c.vectors.T), c.threshold, c.eigenvalues
     else:
         targets = (list(proto.targets) or [0.0]) + [t.real for t in tracked]
         found = [census(prob, near=sigma, k=proto.k, method="shift-invert") for sigma in targets]
         allv = np.unique(np.concatenate([c.eigenvalues for c in found]))
         thr = max(c.threshold for c in found)
         lams = _dedupe(np.sort_complex(allv[allv.imag > thr]), thr)
-        vectors, complete = list(pair_vectors(prob, lams).T), False
+        vectors = list(pair_vectors(prob, lams).T)
     t2 = time.perf_counter()
-    return StepCensus(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1, complete)
+    return StepCensus(np.asarray(lams, complex), vectors, thr, allv, t1 - t0, t2 - t1)
 
 
 def _dedupe(lams, thr):

@@ -81,8 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .newton import mass_diagonal
-from .spectrum import complex_threshold, dynamical_norm1 as _norm1, eigs_near, force_scale as _force_scale, superlu
+from .spectrum import StabilityProblem, eigs_near, superlu
 from .tracking import fit_square_root, pair_overlap
 
 FIT_WINDOW = (0.5, 100.0)
@@ -117,11 +116,10 @@ def _classified(gamma, mean, gap2, thr) -> Probe:
     return Probe(gamma, False, complex(mean), delta, gap2)
 
 
-def _probe_eigs(p, lam_ref: complex, u_ref: np.ndarray, thr: float):
+def _probe_eigs(p, prob: StabilityProblem, lam_ref: complex, u_ref: np.ndarray, thr: float):
     """Fallback probe: the eigenvalues of D nearest Re lam_ref by ARPACK
     shift-invert; the pair is the complex one that overlaps u_ref best."""
-    k = p.stiffness_matrix()
-    lam, vec, _ = eigs_near(k, mass_diagonal(p), lam_ref.real, min(8, k.shape[0] - 2))
+    lam, vec, _ = eigs_near(prob, None, lam_ref.real, min(8, prob.n_full - 2))
     best, score = None, 0.0
     for a in range(lam.size):
         if lam[a].imag > thr:
@@ -180,12 +178,9 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
     Delta itself is ~ precision times its slope. Falls back to ARPACK
     (_probe_eigs) if the pair does not converge. Returns (Probe, basis as a
     complex vector u_r + i u_i)."""
-    k = p.stiffness_matrix().tocsr()
-    mdiag = mass_diagonal(p)
-    norm = _norm1(k, mdiag)
-    thr = complex_threshold(norm, p.max_force(), _force_scale(p))
-    live = np.flatnonzero(np.diff(k.indptr) > 0)
-    kr, m = k[live][:, live], mdiag[live]
+    prob = StabilityProblem.of(p)           # the census's reduction and threshold
+    thr, norm = prob.threshold(), prob.norm
+    live, kr, m = prob.reduced.kept, prob.reduced.K, prob.reduced.mass
     sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
     b = np.column_stack([basis.real, basis.imag])[live] if np.iscomplexobj(basis) else basis[live]
     ref, _ = np.linalg.qr(b)
@@ -194,7 +189,7 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
     try:
         lu = superlu((kr - sigma * sp.diags(m)).tocsc())
     except RuntimeError:
-        return _probe_eigs(p, lam_ref, basis, thr)
+        return _probe_eigs(p, prob, lam_ref, basis, thr)
     res = np.inf
     for _ in range(iterations):
         x, _ = np.linalg.qr(_solve(lu, m[:, None] * x))
@@ -207,8 +202,8 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
         if res < tol:
             break
     if not res < 1e-9:
-        return _probe_eigs(p, lam_ref, basis, thr)
-    full = np.zeros((k.shape[0], 2))
+        return _probe_eigs(p, prob, lam_ref, basis, thr)
+    full = np.zeros((prob.n_full, 2))
     full[live] = x @ c
     gap2 = (h[0, 0] - h[1, 1]) ** 2 + 4.0 * h[0, 1] * h[1, 0]
     return _classified(p.gamma, 0.5 * (h[0, 0] + h[1, 1]), float(gap2), thr), full[:, 0] + 1j * full[:, 1]
