@@ -83,9 +83,11 @@ def canonical_eigenvector(u) -> np.ndarray:
 def _all_eigenpairs(d_or_packing):
     """Every eigenvalue of D (sorted by Re, then Im), its unit right vectors and
     the complex-pair threshold, by granstab.census (dense LAPACK)."""
-    source = d_or_packing if isinstance(d_or_packing, Packing) else (_dense_d(d_or_packing), None)
-    if not isinstance(source, Packing):
-        source = (source[0], np.ones(source[0].shape[0]))      # D itself: M = 1
+    if isinstance(d_or_packing, Packing):
+        source = d_or_packing
+    else:
+        d = _dense_d(d_or_packing)
+        source = (d, np.ones(d.shape[0]))      # D itself: M = 1
     c = census(source, method="dense", vectors="all")
     return c.eigenvalues, c.vectors, c.threshold
 
