@@ -38,8 +38,15 @@ def prepared(n: int, mu: float, seed: int = 1):
     model = gs.Model(mu=mu)
     if os.path.exists(path):
         d = np.load(path)
-        return gs.Packing(d["x"], d["r"], box=float(d["box"]), gamma=float(d["gamma"]), model=model,
-                          angles=d["a"], contacts=(d["ci"], d["cj"], d["ct"]))
+        return gs.Packing(
+            d["x"],
+            d["r"],
+            box=float(d["box"]),
+            gamma=float(d["gamma"]),
+            model=model,
+            angles=d["a"],
+            contacts=(d["ci"], d["cj"], d["ct"]),
+        )
     t = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=seed, model=model, tol=5e-14 if n <= 10_000 else 1e-10)
     for _ in range(5):
@@ -61,8 +68,15 @@ def time_step(p0, method: str, census: str, k: int, repeat: int):
         r = p.relax(method, tol=5e-14, max_iter=50_000_000)
         t2 = time.perf_counter()
         c = take_census(p, Protocol(spectrum=census, k=k, dgamma=1e-5, gamma_max=1e-5))
-        row = {"shear": t1 - t0, "relax": t2 - t1, "assembly": c.seconds_assembly, "census": c.seconds_spectrum,
-               "iterations": r.iterations, "residual": r.max_force, "pairs": int(c.pairs.size)}
+        row = {
+            "shear": t1 - t0,
+            "relax": t2 - t1,
+            "assembly": c.seconds_assembly,
+            "census": c.seconds_spectrum,
+            "iterations": r.iterations,
+            "residual": r.max_force,
+            "pairs": int(c.pairs.size),
+        }
         row["total"] = row["shear"] + row["relax"] + row["assembly"] + row["census"]
         if best is None or row["total"] < best["total"]:
             best = row
@@ -91,10 +105,12 @@ def bench_steps(sizes, methods, repeat, mu):
             row.update(n=n, method=method, census_method=census, dense_eigvals=ref)
             rows.append(row)
             ratio = row["total"] / ref if np.isfinite(ref) else float("nan")
-            print(f"  N = {n:6d} {method:6s} {census:12s} shear {row['shear']:.2e}  relax {row['relax']:8.3f} s "
-                  f"({row['iterations']} it)  assembly {row['assembly']:.3f}  census {row['census']:8.3f}  "
-                  f"total {row['total']:8.3f} s  / dense eigvals {ref:.3f} s = {ratio:.2f}  pairs {row['pairs']}",
-                  flush=True)
+            print(
+                f"  N = {n:6d} {method:6s} {census:12s} shear {row['shear']:.2e}  relax {row['relax']:8.3f} s "
+                f"({row['iterations']} it)  assembly {row['assembly']:.3f}  census {row['census']:8.3f}  "
+                f"total {row['total']:8.3f} s  / dense eigvals {ref:.3f} s = {ratio:.2f}  pairs {row['pairs']}",
+                flush=True,
+            )
     return rows
 
 
@@ -106,10 +122,11 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
     relax = lambda q: q.relax("fire", tol=5e-14)
     from granstab.bracketing import _probe
     from granstab.tracking import PairTracker
+
     tr = PairTracker()
     c = take_census(p, proto)
     tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
-    for step in range(max_steps):
+    for _step in range(max_steps):
         before = p.copy()
         p.shear(coarse)
         relax(p)
@@ -118,7 +135,9 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
         if m.born:
             idx = m.born[0]
             t = time.perf_counter()
-            lo, hi, probes, _ = bracket_event(before, p.gamma, proto.bracket_precision, relax, c.pairs[idx], c.vectors[idx], birth=True)
+            lo, hi, probes, _ = bracket_event(
+                before, p.gamma, proto.bracket_precision, relax, c.pairs[idx], c.vectors[idx], birth=True
+            )
             t_bracket = time.perf_counter() - t
             gc = 0.5 * (lo + hi)
             # uniform fine steps over the same coarse step
@@ -135,13 +154,26 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
                     g_fine = q.gamma
                     break
             t_fine = time.perf_counter() - t
-            out = {"n": n, "mu": mu, "coarse": coarse, "fine": fine, "gamma_c_bracket": gc,
-                   "bracket_width": hi - lo, "probes": len(probes), "t_bracket": t_bracket,
-                   "gamma_c_fine": g_fine, "t_fine": t_fine, "difference": gc - g_fine}
-            print(f"  N = {n} mu = {mu}: birth in step ({before.gamma:.6f}, {p.gamma:.6f}]; bracketing: gamma_c = {gc:.9f} "
-                  f"+- {(hi - lo) / 2:.1e} ({len(probes)} probes, {t_bracket:.2f} s); uniform steps of {fine:g}: first "
-                  f"complex at {g_fine:.9f} ({t_fine:.2f} s); difference {gc - g_fine:+.2e} (the fine grid resolves "
-                  f"{fine:g})", flush=True)
+            out = {
+                "n": n,
+                "mu": mu,
+                "coarse": coarse,
+                "fine": fine,
+                "gamma_c_bracket": gc,
+                "bracket_width": hi - lo,
+                "probes": len(probes),
+                "t_bracket": t_bracket,
+                "gamma_c_fine": g_fine,
+                "t_fine": t_fine,
+                "difference": gc - g_fine,
+            }
+            print(
+                f"  N = {n} mu = {mu}: birth in step ({before.gamma:.6f}, {p.gamma:.6f}]; bracketing: gamma_c = {gc:.9f} "
+                f"+- {(hi - lo) / 2:.1e} ({len(probes)} probes, {t_bracket:.2f} s); uniform steps of {fine:g}: first "
+                f"complex at {g_fine:.9f} ({t_fine:.2f} s); difference {gc - g_fine:+.2e} (the fine grid resolves "
+                f"{fine:g})",
+                flush=True,
+            )
             return out
         tr.apply(m, c.pairs, c.vectors, [p.gamma] * c.pairs.size)
     print(f"  N = {n}: no birth within {max_steps} steps")

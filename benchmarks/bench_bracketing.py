@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from granstab.aqs import AQSRun, Protocol, Scene, take_census
-from granstab.bracketing import _probe, bisect_event, bracket_events, summarize_event, EVENT_BIRTH, EVENT_DEATH
+from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, _probe, bisect_event, bracket_events, summarize_event
 from granstab.model import Model
 from granstab.newton import mass_diagonal
 from granstab.spectrum import superlu
@@ -119,12 +119,16 @@ def bench_step(before, after, events, relax, workers):
     rows = {}
     t, c = time.perf_counter(), time.process_time()
     prev = [previous_scheme(before, after.gamma, relax, lam, u, b) for lam, u, b in events]
-    rows["previous"] = (time.perf_counter() - t, time.process_time() - c,
-                        [(lo, hi, pr, previous_fits(lo, hi, pr)) for lo, hi, pr in prev])
+    rows["previous"] = (
+        time.perf_counter() - t,
+        time.process_time() - c,
+        [(lo, hi, pr, previous_fits(lo, hi, pr)) for lo, hi, pr in prev],
+    )
     for name, method, fit, w in [("bisect", "bisect", 0, 1)] + [(f"brent/{w}", "brent", 3, w) for w in workers]:
         t, c = time.perf_counter(), time.process_time()
-        res = bracket_events(before, after.gamma, PRECISION, relax, events, after=after, workers=w, method=method,
-                             fit_probes=fit)
+        res = bracket_events(
+            before, after.gamma, PRECISION, relax, events, after=after, workers=w, method=method, fit_probes=fit
+        )
         sec, cpu = time.perf_counter() - t, time.process_time() - c
         out = []
         for (lo, hi, pr, _), (_, _, b) in zip(res, events):
@@ -188,10 +192,15 @@ def report(all_rows, n_events):
             for p in probes:
                 roles[p.role] = roles.get(p.role, 0) + 1
         counts = ", ".join(f"{r} {c / n_events:.1f}" for r, c in sorted(roles.items()))
-        print(f"  {name:9s} probes {sum(roles.values()) / n_events:5.1f} ({counts})  wall {wall:6.3f} s  "
-              f"CPU {cpu:6.3f} s ({cpu / base:.2f} x previous)")
-        summary[name] = {"wall_per_event": wall, "cpu_per_event": cpu,
-                         "probes_per_event": {r: c / n_events for r, c in roles.items()}}
+        print(
+            f"  {name:9s} probes {sum(roles.values()) / n_events:5.1f} ({counts})  wall {wall:6.3f} s  "
+            f"CPU {cpu:6.3f} s ({cpu / base:.2f} x previous)"
+        )
+        summary[name] = {
+            "wall_per_event": wall,
+            "cpu_per_event": cpu,
+            "probes_per_event": {r: c / n_events for r, c in roles.items()},
+        }
         for side in ("complex", "real"):
             st = exponent_stats([fits[side] for _, _, _, fits in evs])
             print(f"            x_{side:7s} {st}")
@@ -200,8 +209,10 @@ def report(all_rows, n_events):
     for name in [k for k in all_rows if k.startswith("brent")] + ["previous"]:
         g = np.array([0.5 * (lo + hi) for _, _, out in all_rows[name] for lo, hi, _, _ in out])
         d = np.abs(g - gb)
-        print(f"  gamma_c {name} vs bisect: {np.mean(d <= PRECISION):.1%} within {PRECISION:g}, median |diff| "
-              f"{np.median(d):.1e}, max {d.max():.1e}")
+        print(
+            f"  gamma_c {name} vs bisect: {np.mean(d <= PRECISION):.1%} within {PRECISION:g}, median |diff| "
+            f"{np.median(d):.1e}, max {d.max():.1e}"
+        )
         summary[name]["gamma_c_within_precision_of_bisect"] = float(np.mean(d <= PRECISION))
     return summary
 
@@ -224,7 +235,7 @@ def main():
     steps = args.steps
     if not steps:
         ev_steps = sorted(set(int(s) for s in data["events"]["step"])) if data["events"] else []
-        steps = ev_steps[-args.max_steps:]
+        steps = ev_steps[-args.max_steps :]
     relax = lambda q: q.relax("fire", tol=5e-14)
     all_rows, n_events = {}, 0
     for step in steps:
@@ -236,19 +247,27 @@ def main():
         n_events += len(events)
         for k, v in rows.items():
             all_rows.setdefault(k, []).append(v)
-        print(f"  step {step} (gamma {after.gamma:.4f}): {len(events)} events, "
-              + ", ".join(f"{k} {v[0]:.1f} s ({v[1]:.1f} CPU)" for k, v in rows.items())
-              + f" [{time.perf_counter() - t:.0f} s]",
-              flush=True)
+        print(
+            f"  step {step} (gamma {after.gamma:.4f}): {len(events)} events, "
+            + ", ".join(f"{k} {v[0]:.1f} s ({v[1]:.1f} CPU)" for k, v in rows.items())
+            + f" [{time.perf_counter() - t:.0f} s]",
+            flush=True,
+        )
     summary = report(all_rows, n_events)
     ov = thread_overlap(after)
-    print("\n# two threads against one (same work): " + ", ".join(
-        f"{k} {one:.2f} s -> {two:.2f} s ({one / two:.2f}x)" for k, (one, two) in ov.items()))
+    print(
+        "\n# two threads against one (same work): "
+        + ", ".join(f"{k} {one:.2f} s -> {two:.2f} s ({one / two:.2f}x)" for k, (one, two) in ov.items())
+    )
     summary["threads"] = ov
     os.makedirs(RESULTS, exist_ok=True)
     with open(os.path.join(RESULTS, "bench_bracketing.json"), "w") as f:
-        json.dump({"run": os.path.basename(path), "steps": steps, "events": n_events, "summary": summary}, f,
-                  indent=1, default=str)
+        json.dump(
+            {"run": os.path.basename(path), "steps": steps, "events": n_events, "summary": summary},
+            f,
+            indent=1,
+            default=str,
+        )
 
 
 if __name__ == "__main__":

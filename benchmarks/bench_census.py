@@ -50,19 +50,26 @@ def measure(p, expected):
 
 def run(n, steps, every):
     print(f"\nN = {n}: census (with pair vectors) vs dense LAPACK of the same D, every {every} steps")
-    print("step  pairs (dense)  method, complete  census s  (eigenvalues, vectors)  eigvals s  eig s  "
-          "census/eigvals  census/eig")
+    print(
+        "step  pairs (dense)  method, complete  census s  (eigenvalues, vectors)  eigvals s  eig s  "
+        "census/eigvals  census/eig"
+    )
     rows, expected = [], 0
     for step, p in states(n, steps, every):
         tc, tv, te, c, dense_pairs = measure(p, expected)
         expected, tim = c.pairs.size, c.timings
         rows.append((tc, tv, te))
-        print(f"{step:4d}  {c.pairs.size:5d} ({dense_pairs:5d})  {c.method}, {c.complete}  {tc:8.2f}  "
-              f"({tim['eigenvalues']:.2f}, {tim['vectors']:.2f})  {tv:9.2f}  {te:5.2f}  {tc / tv:14.2f}  "
-              f"{tc / te:10.2f}", flush=True)
+        print(
+            f"{step:4d}  {c.pairs.size:5d} ({dense_pairs:5d})  {c.method}, {c.complete}  {tc:8.2f}  "
+            f"({tim['eigenvalues']:.2f}, {tim['vectors']:.2f})  {tv:9.2f}  {te:5.2f}  {tc / tv:14.2f}  "
+            f"{tc / te:10.2f}",
+            flush=True,
+        )
     r = np.array(rows)
-    print(f"mean over {len(r)} states: census / eigvals = {r[:, 0].mean() / r[:, 1].mean():.2f}, "
-          f"census / eig = {r[:, 0].mean() / r[:, 2].mean():.2f}")
+    print(
+        f"mean over {len(r)} states: census / eigvals = {r[:, 0].mean() / r[:, 1].mean():.2f}, "
+        f"census / eig = {r[:, 0].mean() / r[:, 2].mean():.2f}"
+    )
 
 
 def main():

@@ -41,8 +41,7 @@ def jammed_packing(n: int, seed: int = 0):
     p.relax("fire", tol=1e-6, max_iter=3000 if n < 500_000 else 1500, check=False)
     c = p.contact_table()
     tau = rng.uniform(-1.2, 1.2, c["i"].size) * (0.5 * 3.5 * c["delta"])  # t* = mu kn/kt delta
-    return gs.Packing(p.positions, p.radii, side, gamma=0.1, model=gs.Model(mu=0.5),
-                      contacts=(c["i"], c["j"], tau))
+    return gs.Packing(p.positions, p.radii, side, gamma=0.1, model=gs.Model(mu=0.5), contacts=(c["i"], c["j"], tau))
 
 
 def best_of(fn, repeats: int = 5) -> float:
@@ -59,20 +58,25 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
     base = jammed_packing(n)
     out = dict(n=n, prepare_s=time.perf_counter() - t0, contacts=int(base.contacts[0].size))
     reps = max(1, int(2e6 // n))
-    packings = {t: gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts,
-                              threads=t) for t in (1, 2)}
+    packings = {
+        t: gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts, threads=t)
+        for t in (1, 2)
+    }
     dt = packings[1].default_dt()
     nsteps = max(steps, reps)
 
     def time_granstab():
         for threads, p in packings.items():
+
             def verlet():
                 t = time.perf_counter()
                 p.run(nsteps, dt)
                 return (time.perf_counter() - t) / nsteps
 
-            for key, seconds in ((f"force_ns_t{threads}", best_of(lambda: p._core._time_forces(reps))),
-                                 (f"verlet_ns_t{threads}", best_of(verlet))):
+            for key, seconds in (
+                (f"force_ns_t{threads}", best_of(lambda: p._core._time_forces(reps))),
+                (f"verlet_ns_t{threads}", best_of(verlet)),
+            ):
                 out[key] = min(out.get(key, np.inf), 1e9 * seconds / n)
         k = best_of(lambda: packings[1]._core._time_stiffness(max(1, reps // 4)))
         out["stiffness_ns_t1"] = min(out.get("stiffness_ns_t1", np.inf), 1e9 * k / n)
@@ -87,9 +91,19 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
             lsteps = max(50, min(1000, int(2e7 // n)))
             for style in lammps_peer.STYLES:
                 for threads in (1, 2):
-                    r = lammps_peer.time_lammps(base.positions, base.radii, base.box, base.gamma, style,
-                                                nsteps=lsteps, dt=dt, threads=threads, mu=0.5,
-                                                skin=base._core.skin, repeats=3)
+                    r = lammps_peer.time_lammps(
+                        base.positions,
+                        base.radii,
+                        base.box,
+                        base.gamma,
+                        style,
+                        nsteps=lsteps,
+                        dt=dt,
+                        threads=threads,
+                        mu=0.5,
+                        skin=base._core.skin,
+                        repeats=3,
+                    )
                     out[f"lammps_{style}_ns_t{threads}"] = r["ns_per_particle_step"]
                     out["lammps_contacts"] = r["ncontacts"]
                     out["lammps_version"] = r.get("lammps_version")
@@ -100,13 +114,21 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    cols = [("N", "n", "{:>9.0e}"), ("contacts", "contacts", "{:>9d}"),
-            ("force t1", "force_ns_t1", "{:>9.1f}"), ("force t2", "force_ns_t2", "{:>9.1f}"),
-            ("verlet t1", "verlet_ns_t1", "{:>9.1f}"), ("verlet t2", "verlet_ns_t2", "{:>9.1f}"),
-            ("K t1", "stiffness_ns_t1", "{:>9.1f}"), ("K/force", None, "{:>9.2f}"),
-            ("RSS MB", "granstab_peak_rss_mb", "{:>9.0f}")]
-    lines = ["ns per particle (best of 5, before and after LAMMPS); K/force = K assembly over one force evaluation",
-             " ".join(f"{c[0]:>9}" for c in cols)]
+    cols = [
+        ("N", "n", "{:>9.0e}"),
+        ("contacts", "contacts", "{:>9d}"),
+        ("force t1", "force_ns_t1", "{:>9.1f}"),
+        ("force t2", "force_ns_t2", "{:>9.1f}"),
+        ("verlet t1", "verlet_ns_t1", "{:>9.1f}"),
+        ("verlet t2", "verlet_ns_t2", "{:>9.1f}"),
+        ("K t1", "stiffness_ns_t1", "{:>9.1f}"),
+        ("K/force", None, "{:>9.2f}"),
+        ("RSS MB", "granstab_peak_rss_mb", "{:>9.0f}"),
+    ]
+    lines = [
+        "ns per particle (best of 5, before and after LAMMPS); K/force = K assembly over one force evaluation",
+        " ".join(f"{c[0]:>9}" for c in cols),
+    ]
     for r in rows:
         vals = []
         for _, key, fmt in cols:
@@ -114,16 +136,21 @@ def table(rows: list[dict]) -> str:
             vals.append(fmt.format(v) if v is not None else f"{'-':>9}")
         lines.append(" ".join(vals))
     if any("lammps_granular_ns_t1" in r for r in rows):
-        lines += ["", "LAMMPS, ns per particle-step (same particles and contacts), and ratio LAMMPS / granstab Verlet",
-                  f"{'N':>9} {'granular t1':>12} {'hist t1':>9} {'granular t2':>12} {'hist t2':>9} "
-                  f"{'x gran t1':>10} {'x hist t1':>10} {'x hist t2':>10}"]
+        lines += [
+            "",
+            "LAMMPS, ns per particle-step (same particles and contacts), and ratio LAMMPS / granstab Verlet",
+            f"{'N':>9} {'granular t1':>12} {'hist t1':>9} {'granular t2':>12} {'hist t2':>9} "
+            f"{'x gran t1':>10} {'x hist t1':>10} {'x hist t2':>10}",
+        ]
         for r in rows:
             if "lammps_granular_ns_t1" not in r:
                 continue
             g1, h1 = r["lammps_granular_ns_t1"], r["lammps_gran/hertz/history_ns_t1"]
             g2, h2 = r["lammps_granular_ns_t2"], r["lammps_gran/hertz/history_ns_t2"]
-            lines.append(f"{r['n']:>9.0e} {g1:>12.1f} {h1:>9.1f} {g2:>12.1f} {h2:>9.1f} "
-                         f"{g1 / r['verlet_ns_t1']:>10.2f} {h1 / r['verlet_ns_t1']:>10.2f} {h2 / r['verlet_ns_t2']:>10.2f}")
+            lines.append(
+                f"{r['n']:>9.0e} {g1:>12.1f} {h1:>9.1f} {g2:>12.1f} {h2:>9.1f} "
+                f"{g1 / r['verlet_ns_t1']:>10.2f} {h1 / r['verlet_ns_t1']:>10.2f} {h2 / r['verlet_ns_t2']:>10.2f}"
+            )
     return "\n".join(lines)
 
 

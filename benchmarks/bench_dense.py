@@ -72,8 +72,9 @@ def _lapack_fn(name: str, nargs: int):
 def _call(name: str, *args) -> None:
     """Call a LAPACK routine by pointer: arrays (Fortran order) as they are,
     str as a character, int as an integer, ctypes objects by address."""
-    keep = [ctypes.c_char(a.encode()) if isinstance(a, str) else ctypes.c_int(a) if isinstance(a, int) else a
-            for a in args]  # alive until the call returns
+    keep = [
+        ctypes.c_char(a.encode()) if isinstance(a, str) else ctypes.c_int(a) if isinstance(a, int) else a for a in args
+    ]  # alive until the call returns
     ptrs = [a.ctypes.data if isinstance(a, np.ndarray) else ctypes.addressof(a) for a in keep]
     _lapack_fn(name, len(ptrs))(*ptrs)
 
@@ -193,18 +194,26 @@ def main(argv=None) -> int:
             out = measure(A, args.reps, args.threads)
             wall, cpu, lam0 = out["wall"], out["cpu"], out["lam"]["eigvals"]
             scale = np.abs(lam0).max()
-            print(f"N = {n}, n = {A.shape[0]}, {pair_count(lam0, scale)} pairs (Im > {PAIR_IM:g} max|lambda|), "
-                  f"best of {args.reps}:", flush=True)
+            print(
+                f"N = {n}, n = {A.shape[0]}, {pair_count(lam0, scale)} pairs (Im > {PAIR_IM:g} max|lambda|), "
+                f"best of {args.reps}:",
+                flush=True,
+            )
             for name in wall:
                 lam = out["lam"][name]
                 err = matched(lam, lam0) / scale
                 same = pair_count(lam, scale) == pair_count(lam0, scale)
                 flag = "" if err < 1e-10 and same else "  MISMATCH"
-                print(f"  {name:22s} wall {wall[name]:7.2f} s ({wall[name] / wall['eigvals']:5.2f}x)   "
-                      f"cpu {cpu[name]:7.2f} s ({cpu[name] / cpu['eigvals']:5.2f}x)   match {err:.1e}{flag}", flush=True)
+                print(
+                    f"  {name:22s} wall {wall[name]:7.2f} s ({wall[name] / wall['eigvals']:5.2f}x)   "
+                    f"cpu {cpu[name]:7.2f} s ({cpu[name] / cpu['eigvals']:5.2f}x)   match {err:.1e}{flag}",
+                    flush=True,
+                )
             flag = "" if out["residual"] < 1e-10 else "  TOO LARGE"
-            print(f"  selected: {out['selected']} left and right vectors, relative residual "
-                  f"{out['residual']:.1e}{flag}", flush=True)
+            print(
+                f"  selected: {out['selected']} left and right vectors, relative residual {out['residual']:.1e}{flag}",
+                flush=True,
+            )
     return 0
 
 

@@ -65,9 +65,14 @@ def bench_cost(sizes, repeat, time_units):
         dt = p0.default_dt()
         units = time_units.get(n, 2e6 / n)
         w = kick_direction(p0, mode="random", seed=0)
-        cases = [("bare run", None, None, 1), ("newtonian, record 1", None, 1.0, 1),
-                 ("newtonian, record 1/10", None, 1.0, 10), ("newtonian, record 10", None, 10.0, 1),
-                 ("damped, record 1", ETA0, 1.0, 1), ("damped, record 10", ETA0, 10.0, 1)]
+        cases = [
+            ("bare run", None, None, 1),
+            ("newtonian, record 1", None, 1.0, 1),
+            ("newtonian, record 1/10", None, 1.0, 10),
+            ("newtonian, record 10", None, 10.0, 1),
+            ("damped, record 1", ETA0, 1.0, 1),
+            ("damped, record 10", ETA0, 10.0, 1),
+        ]
         for label, eta, every, full in cases:
             best = np.inf
             for _ in range(repeat):
@@ -81,12 +86,22 @@ def bench_cost(sizes, repeat, time_units):
                     follow(p, units, dt=dt, eta=eta, record_every=every, full_every=full)
                 best = min(best, time.perf_counter() - t0)
             per_unit = best / units
-            row = {"n": n, "case": label, "dt": dt, "time_units": units, "seconds": best,
-                   "seconds_per_unit_time": per_unit, "us_per_step": 1e6 * best / steps,
-                   "hours_for_1e6": per_unit * 1e6 / 3600}
+            row = {
+                "n": n,
+                "case": label,
+                "dt": dt,
+                "time_units": units,
+                "seconds": best,
+                "seconds_per_unit_time": per_unit,
+                "us_per_step": 1e6 * best / steps,
+                "hours_for_1e6": per_unit * 1e6 / 3600,
+            }
             rows.append(row)
-            print(f"{n:6d}  {label:22s} dt {dt:.4f}  {1e3 * per_unit:8.3f} ms / unit  "
-                  f"{row['us_per_step']:7.1f} us / step  1e6 units: {row['hours_for_1e6'] * 60:7.1f} min", flush=True)
+            print(
+                f"{n:6d}  {label:22s} dt {dt:.4f}  {1e3 * per_unit:8.3f} ms / unit  "
+                f"{row['us_per_step']:7.1f} us / step  1e6 units: {row['hours_for_1e6'] * 60:7.1f} min",
+                flush=True,
+            )
         bare = next(r for r in rows if r["n"] == n and r["case"] == "bare run")["seconds_per_unit_time"]
         for r in rows:
             if r["n"] == n:
@@ -101,11 +116,18 @@ def unstable_packing(n: int, seed: int, min_growth: float, max_steps: int, dgamm
     model = gs.Model()
     if os.path.exists(path):
         d = np.load(path)
-        return gs.Packing(d["x"], d["r"], box=float(d["box"]), gamma=float(d["gamma"]), model=model, angles=d["a"],
-                          contacts=(d["ci"], d["cj"], d["ct"]))
+        return gs.Packing(
+            d["x"],
+            d["r"],
+            box=float(d["box"]),
+            gamma=float(d["gamma"]),
+            model=model,
+            angles=d["a"],
+            contacts=(d["ci"], d["cj"], d["ct"]),
+        )
     t0 = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=seed, model=model)
-    for step in range(max_steps):
+    for step in range(max_steps):  # noqa: B007 (reported after the loop)
         p.shear(dgamma)
         p.relax("fire", tol=5e-14, max_iter=10_000_000)
         try:
@@ -139,13 +161,22 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitu
     w = kick_direction(p0, lam, u)
     t_end = e_folds / omega.imag
     margins = contact_margins(p0)
-    print(f"N = {n}: lambda = {lam:.6g}, omega = {omega:.6g}; limit 2/omega_max: Gershgorin {limit:.4f}, "
-          f"exact {true_limit:.4f}; following {t_end:.0f} time units", flush=True)
-    print(f"  contact margins: smallest overlap {margins['min_overlap']:.2e}, smallest slip margin t* - |tau| "
-          f"{margins['min_slip']:.2e} (s = {margins['max_s']:.4f}), {margins['sliding']} sliding", flush=True)
+    print(
+        f"N = {n}: lambda = {lam:.6g}, omega = {omega:.6g}; limit 2/omega_max: Gershgorin {limit:.4f}, "
+        f"exact {true_limit:.4f}; following {t_end:.0f} time units",
+        flush=True,
+    )
+    print(
+        f"  contact margins: smallest overlap {margins['min_overlap']:.2e}, smallest slip margin t* - |tau| "
+        f"{margins['min_slip']:.2e} (s = {margins['max_s']:.4f}), {margins['sliding']} sliding",
+        flush=True,
+    )
     rows = []
-    runs = ([(f, None, amplitude) for f in fractions] + [(dt_fraction(), float(omega.imag), amplitude)]
-            + [(dt_fraction(), None, a) for a in amplitudes if a != amplitude])
+    runs = (
+        [(f, None, amplitude) for f in fractions]
+        + [(dt_fraction(), float(omega.imag), amplitude)]
+        + [(dt_fraction(), None, a) for a in amplitudes if a != amplitude]
+    )
     for f, eta, amp in runs:
         dt = f * limit
         p = p0.copy()
@@ -159,25 +190,51 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitu
         horizon = linear_horizon(p0, lam, u, amp)
         changed = np.flatnonzero(tr.births + tr.breaks)
         slid = np.flatnonzero(tr.sliding != tr.sliding[0])
-        row = {"fraction": f, "fraction_of_exact_limit": dt / true_limit, "dt": dt, "eta": eta, "amplitude": amp,
-               "first_contact_change": float(tr.t[changed[0]]) if changed.size else None,
-               "first_threshold_change": float(tr.t[slid[0]]) if slid.size else None,
-               "linear_horizon_t": horizon.t, "linear_horizon_M": horizon.M, "linear_horizon_kind": horizon.kind,
-               "omega_i": fit.omega_i, "omega_i_err": fit.omega_i_err, "predicted_omega_i": pred_i,
-               "rel_error_omega_i": fit.omega_i / pred_i - 1, "verlet_omega_i": vi,
-               "omega_r": fit.omega_r, "predicted_omega_r": pred_r, "rel_error_omega_r": fit.omega_r / pred_r - 1,
-               "window": list(fit.window), "maxima": fit.points, "seconds": seconds,
-               "seconds_per_unit_time": seconds / t_end}
+        row = {
+            "fraction": f,
+            "fraction_of_exact_limit": dt / true_limit,
+            "dt": dt,
+            "eta": eta,
+            "amplitude": amp,
+            "first_contact_change": float(tr.t[changed[0]]) if changed.size else None,
+            "first_threshold_change": float(tr.t[slid[0]]) if slid.size else None,
+            "linear_horizon_t": horizon.t,
+            "linear_horizon_M": horizon.M,
+            "linear_horizon_kind": horizon.kind,
+            "omega_i": fit.omega_i,
+            "omega_i_err": fit.omega_i_err,
+            "predicted_omega_i": pred_i,
+            "rel_error_omega_i": fit.omega_i / pred_i - 1,
+            "verlet_omega_i": vi,
+            "omega_r": fit.omega_r,
+            "predicted_omega_r": pred_r,
+            "rel_error_omega_r": fit.omega_r / pred_r - 1,
+            "window": list(fit.window),
+            "maxima": fit.points,
+            "seconds": seconds,
+            "seconds_per_unit_time": seconds / t_end,
+        }
         rows.append(row)
         label = f"{f:.3f} amp {amp:.0e}" + (f" eta={eta:.2e}" if eta else "")
-        print(f"  dt {label:30s} = {dt:.4f} ({dt / true_limit:.3f} of exact limit): omega_i {fit.omega_i:.6e} "
-              f"+- {fit.omega_i_err:.1e} vs {pred_i:.6e} ({row['rel_error_omega_i']:+.3%}; Verlet's own "
-              f"{(vi / pred_i - 1) if eta is None else float('nan'):+.1e}), omega_r {row['rel_error_omega_r']:+.3%}, "
-              f"{fit.points} maxima, window {fit.window[0]:.0f}..{fit.window[1]:.0f}, linear horizon "
-              f"{horizon.t:.0f} ({horizon.kind}), first threshold change {row['first_threshold_change']}, "
-              f"{1e3 * seconds / t_end:.3f} ms / unit", flush=True)
-    return {"n": n, "margins": margins, "lambda": [lam.real, lam.imag], "omega": [omega.real, omega.imag],
-            "limit_gershgorin": limit, "limit_exact": true_limit, "time_units": t_end, "rows": rows}
+        print(
+            f"  dt {label:30s} = {dt:.4f} ({dt / true_limit:.3f} of exact limit): omega_i {fit.omega_i:.6e} "
+            f"+- {fit.omega_i_err:.1e} vs {pred_i:.6e} ({row['rel_error_omega_i']:+.3%}; Verlet's own "
+            f"{(vi / pred_i - 1) if eta is None else float('nan'):+.1e}), omega_r {row['rel_error_omega_r']:+.3%}, "
+            f"{fit.points} maxima, window {fit.window[0]:.0f}..{fit.window[1]:.0f}, linear horizon "
+            f"{horizon.t:.0f} ({horizon.kind}), first threshold change {row['first_threshold_change']}, "
+            f"{1e3 * seconds / t_end:.3f} ms / unit",
+            flush=True,
+        )
+    return {
+        "n": n,
+        "margins": margins,
+        "lambda": [lam.real, lam.imag],
+        "omega": [omega.real, omega.imag],
+        "limit_gershgorin": limit,
+        "limit_exact": true_limit,
+        "time_units": t_end,
+        "rows": rows,
+    }
 
 
 def main():
@@ -191,20 +248,30 @@ def main():
     ap.add_argument("--e-folds", type=float, default=8.0, help="follow for this many 1/omega_i")
     ap.add_argument("--min-growth", type=float, default=1e-3, help="omega_i wanted of the dominant pair")
     ap.add_argument("--amplitude", type=float, default=1e-8, help="kick (max-norm) of the dt study")
-    ap.add_argument("--amplitudes", type=float, nargs="*", default=[1e-6, 1e-7, 1e-9],
-                    help="further kicks at the default dt")
+    ap.add_argument(
+        "--amplitudes", type=float, nargs="*", default=[1e-6, 1e-7, 1e-9], help="further kicks at the default dt"
+    )
     ap.add_argument("--quick", action="store_true", help="repeat 1, shorter cost runs")
     args = ap.parse_args()
     if args.quick:
         args.repeat = 1
     units = {n: (args.units or (2e5 if args.quick else 1e6) / n) for n in args.sizes}
     out = {"machine": os.uname().nodename, "date": time.strftime("%Y-%m-%d %H:%M"), "cost": [], "dt": None}
-    print("cost per unit time of follow() (best of %d)" % args.repeat)
+    print(f"cost per unit time of follow() (best of {args.repeat})")
     out["cost"] = bench_cost(args.sizes, args.repeat, units)
     if args.dt_n:
         print("\naccuracy of the growth rate against dt")
-        out["dt"] = bench_dt(args.dt_n, args.dt_seed, args.fractions, args.e_folds, args.min_growth,
-                             max_steps=40, dgamma=1e-4, amplitude=args.amplitude, amplitudes=args.amplitudes)
+        out["dt"] = bench_dt(
+            args.dt_n,
+            args.dt_seed,
+            args.fractions,
+            args.e_folds,
+            args.min_growth,
+            max_steps=40,
+            dgamma=1e-4,
+            amplitude=args.amplitude,
+            amplitudes=args.amplitudes,
+        )
     os.makedirs(RESULTS, exist_ok=True)
     path = os.path.join(RESULTS, "bench_dynamics.json")
     with open(path, "w") as fh:

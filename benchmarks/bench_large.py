@@ -78,8 +78,12 @@ def prepare(n: int, max_iter: int | None) -> None:
     p.shear(1e-3)
     res = p.relax("fire", tol=1e-9, max_iter=max_iter or 2_000_000, check=False)
     np.savez(state_path(n), **packing_state(p))
-    print(f"# N = {n}: prepared in {time.perf_counter() - t0:.0f} s, max|f| = {res.max_force:.1e}, "
-          f"{p.sliding_contacts()} sliding contacts", file=sys.stderr, flush=True)
+    print(
+        f"# N = {n}: prepared in {time.perf_counter() - t0:.0f} s, max|f| = {res.max_force:.1e}, "
+        f"{p.sliding_contacts()} sliding contacts",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def load_problem(n: int):
@@ -102,15 +106,20 @@ def progress(**fields) -> None:
 
 def counted(apply, tally: dict):
     """apply, counting its right-hand sides and its CPU time in tally."""
+
     def wrapped(x):
         t0 = time.process_time()
         y = apply(x)
         tally["solve_s"] = tally.get("solve_s", 0.0) + time.process_time() - t0
         tally["applications"] += 1 if np.ndim(x) == 1 else np.shape(x)[1]
         if tally["applications"] % 50 == 0:
-            progress(applications=tally["applications"], elapsed_s=time.process_time() - tally["t0"],
-                     factor_s=tally.get("factor_s"))
+            progress(
+                applications=tally["applications"],
+                elapsed_s=time.process_time() - tally["t0"],
+                factor_s=tally.get("factor_s"),
+            )
         return y
+
     return wrapped
 
 
@@ -121,8 +130,12 @@ def solve_granstab(K, m, D, tally, ncv, tol):
 
     op = shift_invert_operator(K, m, SIGMA, method="superlu", ordering="metis")
     tally["factor_s"] = time.process_time() - tally["t0"]
-    tally.update(nnz_factors=op.factorization.nnz, backward_error=op.factorization.backward_error,
-                 refined=op.factorization.refined, method=op.factorization.method)
+    tally.update(
+        nnz_factors=op.factorization.nnz,
+        backward_error=op.factorization.backward_error,
+        refined=op.factorization.refined,
+        method=op.factorization.method,
+    )
     progress(**tally)
     v0 = np.random.default_rng(0).standard_normal(K.shape[0])
     wrapped = sla.LinearOperator(op.shape, matvec=counted(op.matvec, tally), dtype=float)
@@ -156,8 +169,13 @@ def solve_census(K, m, D, tally, ncv, tol):
     t0 = time.process_time()
     prob = gs.spectrum.StabilityProblem.of((K, m))
     c = gs.census(prob, near=SIGMA, k=K_EIG)
-    tally.update(factor_s=float("nan"), solve_s=float("nan"), applications=int(c.info["solves"]), complete=bool(c.complete),
-                 problem_s=time.process_time() - t0 - c.timings["eigenvalues"])
+    tally.update(
+        factor_s=float("nan"),
+        solve_s=float("nan"),
+        applications=int(c.info["solves"]),
+        complete=bool(c.complete),
+        problem_s=time.process_time() - t0 - c.timings["eigenvalues"],
+    )
     return c.eigenvalues, None
 
 
@@ -189,22 +207,39 @@ def run_case(n: int, solver: str, ncv: int, tol: float) -> dict:
     base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     wall = time.perf_counter()
     tally = dict(applications=0, t0=time.process_time())
-    lam, V = dict(granstab=solve_granstab, eigs_near=solve_eigs_near, scipy=solve_scipy,
-                  census=solve_census)[solver](K, m, D, tally, ncv, tol)
+    lam, V = dict(granstab=solve_granstab, eigs_near=solve_eigs_near, scipy=solve_scipy, census=solve_census)[solver](
+        K, m, D, tally, ncv, tol
+    )
     total = time.process_time() - tally.pop("t0")
     wall = time.perf_counter() - wall
     resid = np.full(1, np.nan)
-    if V is not None:      # the census returns no vectors for near + k
+    if V is not None:  # the census returns no vectors for near + k
         V = np.asarray(V)
         resid = np.linalg.norm(D @ V - V * lam, axis=0) / np.linalg.norm(V, axis=0)
     np.save(eig_path(n, solver), lam)
-    return dict(tally, total_s=total, arpack_s=total - tally["factor_s"], wall_s=wall, max_residual=float(resid.max()),
-                base_rss_mb=base_rss, peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+    return dict(
+        tally,
+        total_s=total,
+        arpack_s=total - tally["factor_s"],
+        wall_s=wall,
+        max_residual=float(resid.max()),
+        base_rss_mb=base_rss,
+        peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    )
 
 
 def spawn(n: int, solver: str, args) -> dict:
-    cmd = [sys.executable, os.path.abspath(__file__), "--case", str(n), solver, "--ncv", str(args.ncv),
-           "--tol", str(args.tol)]
+    cmd = [
+        sys.executable,
+        os.path.abspath(__file__),
+        "--case",
+        str(n),
+        solver,
+        "--ncv",
+        str(args.ncv),
+        "--tol",
+        str(args.tol),
+    ]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(os.path.join(RESULTS, f"large_{n}_{solver}.log"), "w+") as log:
@@ -238,14 +273,15 @@ def _ratio(ref: dict, c: dict, key: str, bound_key: str) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    lines = [f"k = {K_EIG} eigenvalues of D nearest {SIGMA}; CPU s of factorization, ARPACK (with its solves) and "
-             "the total, wall s of the total; ms per operator application (CPU, inside OPinv);",
-             "ratio = scipy default / this case (CPU, wall); "
-             "RSS = peak RSS of the case's process (MB) and its part above the loaded problem;",
-             "resid = max ||D v - lambda v|| / ||v||; vs scipy = largest relative distance between the two "
-             "eigenvalue lists",
-             f"{'3N':>7} {'solver':<10} {'factor':>7} {'arpack':>7} {'total':>7} {'wall':>7} {'ratio':>6} {'wall':>6} "
-             f"{'OPinv':>6} {'ms/op':>6} {'peak RSS':>8} {'above':>6} {'resid':>8} {'vs scipy':>8}"]
+    lines = [
+        f"k = {K_EIG} eigenvalues of D nearest {SIGMA}; CPU s of factorization, ARPACK (with its solves) and "
+        "the total, wall s of the total; ms per operator application (CPU, inside OPinv);",
+        "ratio = scipy default / this case (CPU, wall); "
+        "RSS = peak RSS of the case's process (MB) and its part above the loaded problem;",
+        "resid = max ||D v - lambda v|| / ||v||; vs scipy = largest relative distance between the two eigenvalue lists",
+        f"{'3N':>7} {'solver':<10} {'factor':>7} {'arpack':>7} {'total':>7} {'wall':>7} {'ratio':>6} {'wall':>6} "
+        f"{'OPinv':>6} {'ms/op':>6} {'peak RSS':>8} {'above':>6} {'resid':>8} {'vs scipy':>8}",
+    ]
     for r in rows:
         ref = r["cases"].get("scipy", {})
         for solver, c in r["cases"].items():
@@ -255,15 +291,19 @@ def table(rows: list[dict]) -> str:
             elif "stopped_s" in c:
                 fac = c.get("factor_s")
                 cpu = ">" + format(c.get("elapsed_s", c.get("factor_s") or 0), ".0f")
-                lines.append(f"{head} {fac if fac is not None else float('nan'):>7.1f} {'':>7} {cpu:>7} "
-                             f"{'>' + format(c['stopped_s'], '.0f'):>7} {'':>13} {'>' + str(c.get('applications', 0)):>6} "
-                             f"(stopped after {c['stopped_s']:.0f} s wall)")
+                lines.append(
+                    f"{head} {fac if fac is not None else float('nan'):>7.1f} {'':>7} {cpu:>7} "
+                    f"{'>' + format(c['stopped_s'], '.0f'):>7} {'':>13} {'>' + str(c.get('applications', 0)):>6} "
+                    f"(stopped after {c['stopped_s']:.0f} s wall)"
+                )
             else:
                 agree = r["agreement"].get(solver)
-                lines.append(f"{head} {c['factor_s']:>7.2f} {c['arpack_s']:>7.2f} {c['total_s']:>7.2f} {c['wall_s']:>7.1f} "
-                             f"{_ratio(ref, c, 'total_s', 'elapsed_s'):>6} {_ratio(ref, c, 'wall_s', 'stopped_s'):>6} "
-                             f"{c['applications']:>6d} {1e3 * c['solve_s'] / c['applications']:>6.0f} {c['peak_rss_mb']:>8.0f} {c['peak_rss_mb'] - c['base_rss_mb']:>6.0f} "
-                             f"{c['max_residual']:>8.1e} {'-' if agree is None else format(agree, '.1e'):>8}")
+                lines.append(
+                    f"{head} {c['factor_s']:>7.2f} {c['arpack_s']:>7.2f} {c['total_s']:>7.2f} {c['wall_s']:>7.1f} "
+                    f"{_ratio(ref, c, 'total_s', 'elapsed_s'):>6} {_ratio(ref, c, 'wall_s', 'stopped_s'):>6} "
+                    f"{c['applications']:>6d} {1e3 * c['solve_s'] / c['applications']:>6.0f} {c['peak_rss_mb']:>8.0f} {c['peak_rss_mb'] - c['base_rss_mb']:>6.0f} "
+                    f"{c['max_residual']:>8.1e} {'-' if agree is None else format(agree, '.1e'):>8}"
+                )
     return "\n".join(lines)
 
 

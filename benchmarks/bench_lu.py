@@ -34,10 +34,15 @@ import numpy as np
 
 SIGMA = 1e-3
 # (label, method, ordering); "sym" = SuperLU symmetric mode, no row pivoting preference
-CASES = [("faer colamd", "faer", "colamd"), ("faer amd", "faer", "amd"),
-         ("superlu COLAMD", "superlu", "COLAMD"), ("superlu MMD_AT_PLUS_A", "superlu", "MMD_AT_PLUS_A"),
-         ("superlu MMD_AT_PLUS_A sym", "superlu-sym", "MMD_AT_PLUS_A"),
-         ("superlu metis", "superlu", "metis"), ("superlu metis-dofs", "superlu", "metis-dofs")]
+CASES = [
+    ("faer colamd", "faer", "colamd"),
+    ("faer amd", "faer", "amd"),
+    ("superlu COLAMD", "superlu", "COLAMD"),
+    ("superlu MMD_AT_PLUS_A", "superlu", "MMD_AT_PLUS_A"),
+    ("superlu MMD_AT_PLUS_A sym", "superlu-sym", "MMD_AT_PLUS_A"),
+    ("superlu metis", "superlu", "metis"),
+    ("superlu metis-dofs", "superlu", "metis-dofs"),
+]
 
 
 def matrix_path(cache: str, n: int) -> str:
@@ -66,8 +71,12 @@ def prepare(n: int, tol: float, max_iter: int, path: str) -> dict:
     A = (K - SIGMA * sp.diags(m)).tocsr()
     A.sort_indices()
     np.savez(path, data=A.data, indices=A.indices, indptr=A.indptr, n=A.shape[0])
-    return dict(n=n, prepare_s=time.perf_counter() - t0, max_force=[first.max_force, second.max_force],
-                contacts=int(p.contacts[0].size))
+    return dict(
+        n=n,
+        prepare_s=time.perf_counter() - t0,
+        max_force=[first.max_force, second.max_force],
+        contacts=int(p.contacts[0].size),
+    )
 
 
 def rss_mb() -> float:
@@ -104,15 +113,23 @@ def run_case(path: str, method: str, ordering: str, budget: float) -> dict:
         if time.perf_counter() - start > budget:
             break
     resid = np.max(np.abs(A @ x - b)) / (sla.norm(A, np.inf) * np.max(np.abs(x)))
-    return dict(best, nnz=int(nnz), resid=float(resid), base_rss_mb=base,
-                peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, nnz_exact=bool(exact))
+    return dict(
+        best,
+        nnz=int(nnz),
+        resid=float(resid),
+        base_rss_mb=base,
+        peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        nnz_exact=bool(exact),
+    )
 
 
 def table(rows: list[dict]) -> str:
-    lines = [f"A = K - {SIGMA:g} M, 3N x 3N; factor + one solve, best of up to 3; ratio = time / faer colamd's;",
-             "RSS = peak RSS of the case's process less its RSS before factoring; nnz* = faer's supernodal upper bound",
-             f"{'3N':>7} {'nnz(A)':>9} {'case':<26} {'factor s':>9} {'solve s':>8} {'total s':>8} {'ratio':>6} "
-             f"{'nnz(L+U)':>11} {'fill':>6} {'RSS MB':>7} {'resid':>8}"]
+    lines = [
+        f"A = K - {SIGMA:g} M, 3N x 3N; factor + one solve, best of up to 3; ratio = time / faer colamd's;",
+        "RSS = peak RSS of the case's process less its RSS before factoring; nnz* = faer's supernodal upper bound",
+        f"{'3N':>7} {'nnz(A)':>9} {'case':<26} {'factor s':>9} {'solve s':>8} {'total s':>8} {'ratio':>6} "
+        f"{'nnz(L+U)':>11} {'fill':>6} {'RSS MB':>7} {'resid':>8}",
+    ]
     for r in rows:
         ref = next((c for c in r["cases"] if c["label"] == "faer colamd" and "factor_s" in c), None)
         for c in r["cases"]:
@@ -123,9 +140,11 @@ def table(rows: list[dict]) -> str:
             total = c["factor_s"] + c["solve_s"]
             ratio = total / (ref["factor_s"] + ref["solve_s"]) if ref else float("nan")
             star = "" if c["nnz_exact"] else "*"
-            lines.append(f"{head} {c['factor_s']:>9.3f} {c['solve_s']:>8.4f} {total:>8.3f} {ratio:>6.2f} "
-                         f"{c['nnz']:>10d}{star:1} {c['nnz'] / r['nnz']:>6.1f} {c['peak_rss_mb'] - c['base_rss_mb']:>7.0f} "
-                         f"{c['resid']:>8.1e}")
+            lines.append(
+                f"{head} {c['factor_s']:>9.3f} {c['solve_s']:>8.4f} {total:>8.3f} {ratio:>6.2f} "
+                f"{c['nnz']:>10d}{star:1} {c['nnz'] / r['nnz']:>6.1f} {c['peak_rss_mb'] - c['base_rss_mb']:>7.0f} "
+                f"{c['resid']:>8.1e}"
+            )
     return "\n".join(lines)
 
 
@@ -134,8 +153,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000], help="numbers of disks N")
     ap.add_argument("--tol", type=float, default=1e-8, help="FIRE tolerance of the preparation")
     ap.add_argument("--max-iter", type=int, default=20_000, help="FIRE iterations of the preparation, per relaxation")
-    ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "granstab_bench_lu"),
-                    help="folder of the prepared matrices (reused when present)")
+    ap.add_argument(
+        "--cache",
+        default=os.path.join(tempfile.gettempdir(), "granstab_bench_lu"),
+        help="folder of the prepared matrices (reused when present)",
+    )
     ap.add_argument("--colamd-max", type=int, default=30_000, help="largest 3N for SuperLU COLAMD")
     ap.add_argument("--budget", type=float, default=60.0, help="seconds after which a case stops repeating")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds before a case is abandoned")
@@ -144,7 +166,10 @@ def main(argv=None) -> int:
     ap.add_argument("--case", nargs=3, metavar=("N", "METHOD", "ORDERING"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.prepare:
-        print(json.dumps(prepare(args.prepare, args.tol, args.max_iter, matrix_path(args.cache, args.prepare))), file=sys.stderr)
+        print(
+            json.dumps(prepare(args.prepare, args.tol, args.max_iter, matrix_path(args.cache, args.prepare))),
+            file=sys.stderr,
+        )
         return 0
     if args.case:
         n, method, ordering = args.case
@@ -156,9 +181,21 @@ def main(argv=None) -> int:
         path = matrix_path(args.cache, n)
         if not os.path.exists(path):
             print(f"# preparing N = {n:.0e} ...", file=sys.stderr, flush=True)
-            subprocess.run([sys.executable, __file__, "--prepare", str(n), "--tol", str(args.tol), "--max-iter",
-                            str(args.max_iter), "--cache", args.cache],
-                           check=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    __file__,
+                    "--prepare",
+                    str(n),
+                    "--tol",
+                    str(args.tol),
+                    "--max-iter",
+                    str(args.max_iter),
+                    "--cache",
+                    args.cache,
+                ],
+                check=True,
+            )
         z = np.load(path)
         row = dict(n=n, dofs=int(z["n"]), nnz=int(z["indptr"][-1]), cases=[])
         for label, method, ordering in CASES:
@@ -167,8 +204,18 @@ def main(argv=None) -> int:
                 case["skipped"] = f"skipped: 3N > {args.colamd_max} (about 4.4 GB and > 100 s at 3N = 3e5)"
             else:
                 print(f"# 3N = {row['dofs']:.0e}: {label} ...", file=sys.stderr, flush=True)
-                cmd = [sys.executable, __file__, "--case", str(n), method, ordering, "--cache", args.cache,
-                       "--budget", str(args.budget)]
+                cmd = [
+                    sys.executable,
+                    __file__,
+                    "--case",
+                    str(n),
+                    method,
+                    ordering,
+                    "--cache",
+                    args.cache,
+                    "--budget",
+                    str(args.budget),
+                ]
                 try:
                     res = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
                     if res.returncode == 0:

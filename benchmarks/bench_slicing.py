@@ -32,12 +32,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import granstab as gs  # noqa: E402
-from granstab import spectrum as S  # noqa: E402
-from granstab.spectrum.result import _sorted  # noqa: E402
-from granstab.spectrum.slicing import lowest_by_slicing  # noqa: E402
+import granstab as gs
+from granstab import spectrum as S
+from granstab.spectrum.result import _sorted
+from granstab.spectrum.slicing import lowest_by_slicing
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results", "slicing")
@@ -51,14 +51,20 @@ NEXT_TOL = 1e-12
 def _save(p: gs.Packing, path: str) -> None:
     c = p.contacts
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    np.savez(path, pos=p.positions, r=p.radii, box=p.box, gamma=p.gamma, ci=c[0], cj=c[1], tau=c[2],
-             angles=p.angles)
+    np.savez(path, pos=p.positions, r=p.radii, box=p.box, gamma=p.gamma, ci=c[0], cj=c[1], tau=c[2], angles=p.angles)
 
 
 def _load(path: str) -> gs.Packing:
     d = np.load(path)
-    return gs.Packing(d["pos"], d["r"], float(d["box"]), float(d["gamma"]), gs.Model(mu=MU), angles=d["angles"],
-                      contacts=(d["ci"], d["cj"], d["tau"]))
+    return gs.Packing(
+        d["pos"],
+        d["r"],
+        float(d["box"]),
+        float(d["gamma"]),
+        gs.Model(mu=MU),
+        angles=d["angles"],
+        contacts=(d["ci"], d["cj"], d["tau"]),
+    )
 
 
 def state(n: int, which: int = 0, log=print) -> gs.Packing:
@@ -99,23 +105,41 @@ def summary(prob, res, seconds: float, cpu: float) -> dict:
     info = res.info
     checks = info["parity"]
     lam = res.eigenvalues
-    return dict(seconds=seconds, cpu=cpu, complete=res.complete, found=int(lam.size),
-                pairs=int(np.sum(lam.imag > prob.threshold(accuracy=1e-12))),
-                top=float(lam.real.max()), slices=info["slices"], runs=info["runs"], repaired=info["repaired"],
-                per_shift=sorted(set(int(m) for m in info["per_shift"])), solves=info["solves"],
-                restarts=info["restarts"], factor_s=info["factor_s"], floor_s=info["floor_s"], solve_s=info["solve_s"],
-                other_s=info["other_s"], checks=len(checks), checks_ok=sum(c["ok"] is True for c in checks),
-                checks_inconclusive=sum(c["ok"] is None for c in checks),
-                checks_failed=sum(c["ok"] is False for c in checks), floor=info["floor"],
-                heights_ok=info["heights_ok"], overlap_mismatches=info["overlap_mismatches"])
+    return dict(
+        seconds=seconds,
+        cpu=cpu,
+        complete=res.complete,
+        found=int(lam.size),
+        pairs=int(np.sum(lam.imag > prob.threshold(accuracy=1e-12))),
+        top=float(lam.real.max()),
+        slices=info["slices"],
+        runs=info["runs"],
+        repaired=info["repaired"],
+        per_shift=sorted(set(int(m) for m in info["per_shift"])),
+        solves=info["solves"],
+        restarts=info["restarts"],
+        factor_s=info["factor_s"],
+        floor_s=info["floor_s"],
+        solve_s=info["solve_s"],
+        other_s=info["other_s"],
+        checks=len(checks),
+        checks_ok=sum(c["ok"] is True for c in checks),
+        checks_inconclusive=sum(c["ok"] is None for c in checks),
+        checks_failed=sum(c["ok"] is False for c in checks),
+        floor=info["floor"],
+        heights_ok=info["heights_ok"],
+        overlap_mismatches=info["overlap_mismatches"],
+    )
 
 
 def run_lowest(prob, k: int, per_shift, log, plan=None, alpha_max=None):
     t0, c0 = time.perf_counter(), time.process_time()
 
     def progress(s):
-        log(f"    {time.perf_counter() - t0:7.1f} s  sigma {s.sigma:.5f}  r {s.radius:.5f}  found {s.lam.size}  "
-            f"solves {s.solves}  restarts {s.restarts}  {s.seconds:.1f} s")
+        log(
+            f"    {time.perf_counter() - t0:7.1f} s  sigma {s.sigma:.5f}  r {s.radius:.5f}  found {s.lam.size}  "
+            f"solves {s.solves}  restarts {s.restarts}  {s.seconds:.1f} s"
+        )
 
     extra = {} if alpha_max is None else dict(alpha_max=alpha_max)
     res = lowest_by_slicing(prob, k, per_shift=per_shift, plan=plan, progress=progress, **extra)
@@ -139,11 +163,13 @@ def independent_check(prob, lam: np.ndarray, shifts=(0.03, 0.07), k: int = 50) -
 
 
 def _row(name: str, s: dict, dense: dict) -> str:
-    return (f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense['seconds']:7.1f} {s['cpu'] / dense['cpu']:6.1f} "
-            f"{s['slices']:4d}/{s['runs']:<4d} "
-            f"{s['solves']:6d} {s['factor_s']:7.1f} {s['solve_s']:7.1f} {s['other_s']:7.1f} "
-            f"{s['checks_ok']:3d}/{s['checks']:<3d} {s['checks_failed']:3d} {str(s['floor']['proven']):>5} "
-            f"{s['pairs']:5d} {str(s['complete']):>5}")
+    return (
+        f"{name:<22} {s['seconds']:8.1f} {s['seconds'] / dense['seconds']:7.1f} {s['cpu'] / dense['cpu']:6.1f} "
+        f"{s['slices']:4d}/{s['runs']:<4d} "
+        f"{s['solves']:6d} {s['factor_s']:7.1f} {s['solve_s']:7.1f} {s['other_s']:7.1f} "
+        f"{s['checks_ok']:3d}/{s['checks']:<3d} {s['checks_failed']:3d} {s['floor']['proven']!s:>5} "
+        f"{s['pairs']:5d} {s['complete']!s:>5}"
+    )
 
 
 def main(argv=None) -> int:
@@ -153,8 +179,12 @@ def main(argv=None) -> int:
     ap.add_argument("--dense-n", type=int, default=1000, help="disks of the dense peer")
     ap.add_argument("--per-shift", type=int, default=None, help="eigenvalues per shift (default: the solver's)")
     ap.add_argument("--no-warm", action="store_true", help="skip the second state (cold and warm)")
-    ap.add_argument("--alpha-max", type=float, default=None,
-                    help="also state 0 with discs trusted up to this fraction of their radius")
+    ap.add_argument(
+        "--alpha-max",
+        type=float,
+        default=None,
+        help="also state 0 with discs trusted up to this fraction of their radius",
+    )
     args = ap.parse_args(argv)
     lines = []
 
@@ -163,8 +193,10 @@ def main(argv=None) -> int:
         lines.append(msg)
 
     dense = dense_eigvals(args.dense_n)
-    log(f"# dense scipy.linalg.eigvals, N = {args.dense_n} (reduced dim {dense['dim']}): {dense['seconds']:.1f} s "
-        f"(cpu {dense['cpu']:.1f} s), {dense['pairs']} pairs")
+    log(
+        f"# dense scipy.linalg.eigvals, N = {args.dense_n} (reduced dim {dense['dim']}): {dense['seconds']:.1f} s "
+        f"(cpu {dense['cpu']:.1f} s), {dense['pairs']} pairs"
+    )
     out = dict(dense=dense, n=args.n, k=args.k)
     prob0 = S.StabilityProblem.of(state(args.n, 0, log))
     log(f"# lowest {args.k} of N = {args.n} (reduced dim {prob0.n_reduced}), state 0")
@@ -172,8 +204,10 @@ def main(argv=None) -> int:
     np.save(os.path.join(RESULTS, f"lowest{args.n}_{args.k}.npy"), res0.eigenvalues)
     out["arpack_check"] = independent_check(prob0, res0.eigenvalues)
     for c in out["arpack_check"]:
-        log(f"# ARPACK k = 50 at sigma = {c['sigma']}: {c['compared']} eigenvalues, each within "
-            f"{c['max_distance']:.1e} of one found by slicing")
+        log(
+            f"# ARPACK k = 50 at sigma = {c['sigma']}: {c['compared']} eigenvalues, each within "
+            f"{c['max_distance']:.1e} of one found by slicing"
+        )
     rows = [("state 0 cold", out["cold0"])]
     if args.alpha_max is not None:
         log(f"# state 0, discs trusted up to {args.alpha_max} of their radius")
@@ -186,19 +220,26 @@ def main(argv=None) -> int:
         res1, out["cold1"] = run_lowest(prob1, args.k, args.per_shift, log)
         log("# state 1, warm: the plan of state 0")
         resw, out["warm1"] = run_lowest(prob1, args.k, args.per_shift, log, plan=res0.info)
-        d = np.abs(_sorted(res1.eigenvalues) - _sorted(resw.eigenvalues)).max() if res1.eigenvalues.size == \
-            resw.eigenvalues.size else np.inf
+        d = (
+            np.abs(_sorted(res1.eigenvalues) - _sorted(resw.eigenvalues)).max()
+            if res1.eigenvalues.size == resw.eigenvalues.size
+            else np.inf
+        )
         out["warm_vs_cold_max_diff"] = float(d)
         rows += [("state 1 cold", out["cold1"]), ("state 1 warm (plan 0)", out["warm1"])]
     log("")
-    after = dense_eigvals(args.dense_n)     # the machine's load drifts: the peer before and after
+    after = dense_eigvals(args.dense_n)  # the machine's load drifts: the peer before and after
     out["dense_after"] = after
     dense = dict(seconds=0.5 * (dense["seconds"] + after["seconds"]), cpu=0.5 * (dense["cpu"] + after["cpu"]))
-    log(f"lowest {args.k} eigenvalues at N = {args.n} (3N = {3 * args.n}) against one dense eigvals at "
+    log(
+        f"lowest {args.k} eigenvalues at N = {args.n} (3N = {3 * args.n}) against one dense eigvals at "
         f"N = {args.dense_n} ({out['dense']['seconds']:.1f} s before, {after['seconds']:.1f} s after; cpu "
-        f"{out['dense']['cpu']:.1f} s, {after['cpu']:.1f} s); ratios to the means; 1 BLAS thread")
-    log("run                     total s  x dense  x cpu slices/runs solves factor  solves  orth+  parity  bad floor "
-        "pairs complete")
+        f"{out['dense']['cpu']:.1f} s, {after['cpu']:.1f} s); ratios to the means; 1 BLAS thread"
+    )
+    log(
+        "run                     total s  x dense  x cpu slices/runs solves factor  solves  orth+  parity  bad floor "
+        "pairs complete"
+    )
     for name, s in rows:
         log(_row(name, s, dense))
     if "alpha_vs_cold_max_diff" in out:

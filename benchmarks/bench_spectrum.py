@@ -34,10 +34,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import granstab as gs  # noqa: E402
-from granstab import spectrum as S  # noqa: E402
+import granstab as gs
+from granstab import spectrum as S
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
@@ -55,8 +55,15 @@ def packing(n: int, log=print) -> gs.Packing:
     path = os.path.join(RESULTS, "packings", f"p{n}.npz")
     if os.path.exists(path):
         d = np.load(path)
-        return gs.Packing(d["pos"], d["r"], float(d["box"]), float(d["gamma"]), gs.Model(), angles=d["angles"],
-                          contacts=(d["ci"], d["cj"], d["tau"]))
+        return gs.Packing(
+            d["pos"],
+            d["r"],
+            float(d["box"]),
+            float(d["gamma"]),
+            gs.Model(),
+            angles=d["angles"],
+            contacts=(d["ci"], d["cj"], d["tau"]),
+        )
     pr = protocol(n)
     t = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=1, tol=pr["tol"])
@@ -84,7 +91,7 @@ def match(a: np.ndarray, b: np.ndarray) -> float:
     a, b = a[np.argsort(a.real)], b[np.argsort(b.real)]
     worst, w = 0.0, 2000
     for i in range(0, a.size, w // 2):
-        A, B = a[i:i + w], b[i:i + w]
+        A, B = a[i : i + w], b[i : i + w]
         cost = np.abs(A[:, None] - B[None, :])
         r, c = linear_sum_assignment(cost)
         worst = max(worst, float(cost[r, c][: w // 2 + 1].max()))
@@ -104,8 +111,12 @@ def main(argv=None) -> int:
     ap.add_argument("--big", type=int, default=10_000, help="N for slicing against extrapolated dense (0: skip)")
     ap.add_argument("--near", type=int, default=100_000, help="N for the 50 nearest eigenvalues (0: skip)")
     ap.add_argument("--k", type=int, default=None, help="eigenvalues per slice (default: slice_spectrum's)")
-    ap.add_argument("--factorize", choices=["superlu", "faer"], default="superlu",
-                    help="sparse LU: spectrum.superlu (default) or granstab.linalg.factorize(method='faer')")
+    ap.add_argument(
+        "--factorize",
+        choices=["superlu", "faer"],
+        default="superlu",
+        help="sparse LU: spectrum.superlu (default) or granstab.linalg.factorize(method='faer')",
+    )
     ap.add_argument("--out", default=os.path.join(RESULTS, "bench_spectrum"))
     args = ap.parse_args(argv)
     os.makedirs(RESULTS, exist_ok=True)
@@ -119,7 +130,7 @@ def main(argv=None) -> int:
     if args.factorize == "faer":
         from granstab import linalg
 
-        factorize = lambda A: linalg.factorize(A, method="faer")  # noqa: E731
+        factorize = lambda A: linalg.factorize(A, method="faer")
     rows: dict = {"dense": {}, "slice": {}, "near": {}}
     dense_lam = {}
     log(f"# granstab spectrum benchmark (1 BLAS thread, LU: {args.factorize}; shared machine: read the ratios)")
@@ -145,35 +156,59 @@ def main(argv=None) -> int:
         def progress(sl):
             done.append(sl)
             if len(done) % 20 == 0:
-                print(f"#   {len(done)} shifts, sigma = {sl.sigma:.4f}, radius {sl.radius:.2e}, "
-                      f"{sum(x.seconds for x in done):.0f} s", flush=True)
+                print(
+                    f"#   {len(done)} shifts, sigma = {sl.sigma:.4f}, radius {sl.radius:.2e}, "
+                    f"{sum(x.seconds for x in done):.0f} s",
+                    flush=True,
+                )
 
         (spec, t) = timed(lambda: S.slice_spectrum(p, k=args.k, factorize=factorize, progress=progress))
         info = spec.info
-        row = dict(n=n, dim=3 * n, seconds=t, slices=info["slices"], k=info["k"], solves=info["solves"],
-                   factor_s=info["factor_s"], solve_s=info["solve_s"], complete=spec.complete,
-                   found=info["found"], expected=info["expected"], pairs=int(spec.pairs().size),
-                   overlap_mismatches=info["overlap_mismatches"], repaired=info["repaired"],
-                   peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+        row = dict(
+            n=n,
+            dim=3 * n,
+            seconds=t,
+            slices=info["slices"],
+            k=info["k"],
+            solves=info["solves"],
+            factor_s=info["factor_s"],
+            solve_s=info["solve_s"],
+            complete=spec.complete,
+            found=info["found"],
+            expected=info["expected"],
+            pairs=int(spec.pairs().size),
+            overlap_mismatches=info["overlap_mismatches"],
+            repaired=info["repaired"],
+            peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        )
         if check and n in dense_lam:
             d = dense_lam[n]
             row["dense_seconds"] = rows["dense"][n]["seconds"]
             row["max_mismatch"] = match(spec.eigenvalues, d.eigenvalues)
             dp, sp_ = d.pairs(), spec.pairs()
             row["dense_pairs"] = int(dp.size)
-            row["pairs_mismatch"] = float(np.abs(dp - sp_).max()) if dp.size == sp_.size and dp.size else (
-                0.0 if dp.size == sp_.size else float("inf"))
+            row["pairs_mismatch"] = (
+                float(np.abs(dp - sp_).max())
+                if dp.size == sp_.size and dp.size
+                else (0.0 if dp.size == sp_.size else float("inf"))
+            )
             row["dense_extrapolated"] = False
         else:
             row["dense_seconds"] = dense_estimate(n)
             row["dense_extrapolated"] = True
         row["speedup"] = row["dense_seconds"] / t
         rows["slice"][n] = row
-        log(f"slice   N = {n:6d} 3N = {3 * n:6d}: {t:8.1f} s ({info['slices']} shifts, k = {info['k']}, "
+        log(
+            f"slice   N = {n:6d} 3N = {3 * n:6d}: {t:8.1f} s ({info['slices']} shifts, k = {info['k']}, "
             f"{info['solves']} solves, LU {info['factor_s']:.0f} s), found {info['found']}/{info['expected']}, "
-            f"{spec.pairs().size} pairs" + (f", max |lambda - dense| = {row['max_mismatch']:.1e}, pairs "
-                                             f"{row['dense_pairs']} (max diff {row['pairs_mismatch']:.1e})"
-                                             if "max_mismatch" in row else ""))
+            f"{spec.pairs().size} pairs"
+            + (
+                f", max |lambda - dense| = {row['max_mismatch']:.1e}, pairs "
+                f"{row['dense_pairs']} (max diff {row['pairs_mismatch']:.1e})"
+                if "max_mismatch" in row
+                else ""
+            )
+        )
 
     for n in args.slice:
         slice_row(n, check=True)
@@ -189,13 +224,28 @@ def main(argv=None) -> int:
         D = p.dynamical_matrix()
         resid = float(np.abs(D @ res.vectors - res.vectors * res.eigenvalues).max())
         lam = res.eigenvalues
-        rows["near"][n] = dict(n=n, dim=3 * n, sigma=sigma, seconds=t, k=50, max_residual=resid,
-                               radius=float(np.abs(lam - res.sigma).max()),
-                               pairs=int(np.sum(lam.imag > S.complex_threshold(S._bounds(S._scaled(
-                                   S.reduce_problem(K, m))[0])[0], p.max_force(), S._force_scale(p)))),
-                               peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
-        log(f"near    N = {n:6d} 3N = {3 * n:6d}: 50 nearest sigma = {sigma:.4f} in {t:.1f} s, "
-            f"max ||D u - lambda u|| = {resid:.1e}")
+        rows["near"][n] = dict(
+            n=n,
+            dim=3 * n,
+            sigma=sigma,
+            seconds=t,
+            k=50,
+            max_residual=resid,
+            radius=float(np.abs(lam - res.sigma).max()),
+            pairs=int(
+                np.sum(
+                    lam.imag
+                    > S.complex_threshold(
+                        S._bounds(S._scaled(S.reduce_problem(K, m))[0])[0], p.max_force(), S._force_scale(p)
+                    )
+                )
+            ),
+            peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        )
+        log(
+            f"near    N = {n:6d} 3N = {3 * n:6d}: 50 nearest sigma = {sigma:.4f} in {t:.1f} s, "
+            f"max ||D u - lambda u|| = {resid:.1e}"
+        )
 
     log("")
     log("| N | 3N | dense s | slice s | speedup | shifts | k | found | pairs (slice/dense) | max mismatch |")
@@ -204,15 +254,22 @@ def main(argv=None) -> int:
         if n not in rows["slice"]:
             log(f"| {n} | {3 * n} | {r['seconds']:.1f} | - | - | - | - | - | -/{r['pairs']} | - |")
     for n, r in rows["slice"].items():
-        ds = f"{r['dense_seconds']:.0f} (extrapolated n^3 from N = {ref_n})" if r["dense_extrapolated"] else \
-            f"{r['dense_seconds']:.1f}"
+        ds = (
+            f"{r['dense_seconds']:.0f} (extrapolated n^3 from N = {ref_n})"
+            if r["dense_extrapolated"]
+            else f"{r['dense_seconds']:.1f}"
+        )
         mm = f"{r['max_mismatch']:.1e}" if "max_mismatch" in r else "-"
         dp = r.get("dense_pairs", "-")
-        log(f"| {n} | {3 * n} | {ds} | {r['seconds']:.1f} | {r['speedup']:.1f}x | {r['slices']} | {r['k']} | "
-            f"{r['found']}/{r['expected']} | {r['pairs']}/{dp} | {mm} |")
+        log(
+            f"| {n} | {3 * n} | {ds} | {r['seconds']:.1f} | {r['speedup']:.1f}x | {r['slices']} | {r['k']} | "
+            f"{r['found']}/{r['expected']} | {r['pairs']}/{dp} | {mm} |"
+        )
     for n, r in rows["near"].items():
-        log(f"| {n} | {3 * n} | - | eigs_near k=50: {r['seconds']:.1f} | goal < 60 s | - | 50 | - | "
-            f"{r['pairs']} in the window | residual {r['max_residual']:.1e} |")
+        log(
+            f"| {n} | {3 * n} | - | eigs_near k=50: {r['seconds']:.1f} | goal < 60 s | - | 50 | - | "
+            f"{r['pairs']} in the window | residual {r['max_residual']:.1e} |"
+        )
     with open(args.out + ".json", "w") as fh:
         json.dump(rows, fh, indent=1, default=float)
     with open(args.out + ".txt", "w") as fh:

@@ -29,11 +29,16 @@ def timed(fn):
 
 
 def relaxation_methods(base: gs.Packing, dgamma: float) -> str:
-    lines = ["1. relaxation after one AQS step dgamma = %.0e (tol 1e-12)" % dgamma,
-             f"{'method':>14} {'iters':>8} {'time s':>8} {'sigma_xy':>14} {'d sigma/sigma':>14} {'tau differ':>11} {'max |dx|':>10}"]
+    lines = [
+        f"1. relaxation after one AQS step dgamma = {dgamma:.0e} (tol 1e-12)",
+        f"{'method':>14} {'iters':>8} {'time s':>8} {'sigma_xy':>14} {'d sigma/sigma':>14} {'tau differ':>11} {'max |dx|':>10}",
+    ]
     ref = None
-    for name, kw in (("fire", dict(method="fire")), ("fire+abc", dict(method="fire", abc=True)),
-                     ("damped", dict(method="damped"))):
+    for name, kw in (
+        ("fire", dict(method="fire")),
+        ("fire+abc", dict(method="fire", abc=True)),
+        ("damped", dict(method="damped")),
+    ):
         p = base.copy()
         p.shear(dgamma)
         r, t = timed(lambda: p.relax(tol=1e-12, **kw))
@@ -41,16 +46,22 @@ def relaxation_methods(base: gs.Packing, dgamma: float) -> str:
         if ref is None:
             ref = (p.shear_stress(), dict(zip(zip(c["i"], c["j"]), c["tau"])), c["tstar"].mean(), p.positions)
         s0, tau0, tscale, x0 = ref
-        differ = np.mean([abs(tau0.get((i, j), 0.0) - t_) > 1e-6 * tscale for i, j, t_ in zip(c["i"], c["j"], c["tau"])])
-        lines.append(f"{name:>14} {r.iterations:>8d} {t:>8.3f} {p.shear_stress():>14.8e} "
-                     f"{abs(p.shear_stress() - s0) / abs(s0):>14.2e} {differ:>11.1%} {np.abs(p.positions - x0).max():>10.2e}")
+        differ = np.mean(
+            [abs(tau0.get((i, j), 0.0) - t_) > 1e-6 * tscale for i, j, t_ in zip(c["i"], c["j"], c["tau"])]
+        )
+        lines.append(
+            f"{name:>14} {r.iterations:>8d} {t:>8.3f} {p.shear_stress():>14.8e} "
+            f"{abs(p.shear_stress() - s0) / abs(s0):>14.2e} {differ:>11.1%} {np.abs(p.positions - x0).max():>10.2e}"
+        )
     lines.append("   (differences are relative to FIRE: the paths differ, so do the histories)")
     return "\n".join(lines)
 
 
 def tolerances(base: gs.Packing, dgamma: float) -> str:
-    lines = ["2. force tolerance after one AQS step (FIRE)",
-             f"{'tol':>8} {'iters':>8} {'time s':>8} {'d sigma_xy rel':>15} {'max |d lambda|/|lambda|max':>27}"]
+    lines = [
+        "2. force tolerance after one AQS step (FIRE)",
+        f"{'tol':>8} {'iters':>8} {'time s':>8} {'d sigma_xy rel':>15} {'max |d lambda|/|lambda|max':>27}",
+    ]
     runs = []
     for tol in (1e-6, 1e-8, 1e-10, 1e-12, 5e-14):
         p = base.copy()
@@ -70,8 +81,10 @@ def time_steps(base: gs.Packing) -> str:
     rng = np.random.default_rng(0)
     v = 1e-3 * rng.standard_normal((p0.n, 2))
     dt0 = p0.default_dt()
-    lines = ["3. Newtonian time step (mu = 0, t = 200): dt as a fraction of 2/omega_max (default 0.05)",
-             f"{'fraction':>9} {'dt':>9} {'s per unit t':>13} {'max |dE|/E':>11}"]
+    lines = [
+        "3. Newtonian time step (mu = 0, t = 200): dt as a fraction of 2/omega_max (default 0.05)",
+        f"{'fraction':>9} {'dt':>9} {'s per unit t':>13} {'max |dE|/E':>11}",
+    ]
     for frac in (0.2, 0.1, 0.05, 0.025):
         p = p0.copy()
         p.set_velocities(v - v.mean(0))
@@ -90,8 +103,10 @@ def time_steps(base: gs.Packing) -> str:
 def skins(base: gs.Packing) -> str:
     rng = np.random.default_rng(1)
     v = 2e-2 * rng.standard_normal((base.n, 2))
-    lines = ["4. Verlet skin, Newtonian dynamics with moving particles (2000 steps)",
-             f"{'skin':>6} {'ns/particle-step':>17} {'rebuilds':>9}"]
+    lines = [
+        "4. Verlet skin, Newtonian dynamics with moving particles (2000 steps)",
+        f"{'skin':>6} {'ns/particle-step':>17} {'rebuilds':>9}",
+    ]
     for skin in (0.05, 0.1, 0.2, 0.4):
         p = gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts, skin=skin)
         p.set_velocities(v)
@@ -108,13 +123,15 @@ def eigen_solvers(base: gs.Packing) -> str:
         p.relax("fire", tol=1e-12)
     d = p.dynamical_matrix()
     dense, t_dense = timed(lambda: np.linalg.eigvals(d.toarray()))
-    lines = ["5. eigen-solvers on D (%d x %d)" % d.shape,
-             f"{'solver':>26} {'time s':>8} {'max |lambda - dense|':>21}"]
+    lines = [
+        f"5. eigen-solvers on D ({d.shape[0]} x {d.shape[1]})",
+        f"{'solver':>26} {'time s':>8} {'max |lambda - dense|':>21}",
+    ]
     lines.append(f"{'dense LAPACK (all)':>26} {t_dense:>8.3f} {'-':>21}")
     for k in (6, 20):
         sparse, t = timed(lambda: spla.eigs(d.tocsc(), k=k, sigma=1e-3, return_eigenvectors=False))
         err = max(np.min(np.abs(dense - lam)) for lam in sparse)
-        lines.append(f"{'ARPACK shift-invert k=%d' % k:>26} {t:>8.3f} {err:>21.2e}")
+        lines.append(f"{f'ARPACK shift-invert k={k}':>26} {t:>8.3f} {err:>21.2e}")
     return "\n".join(lines)
 
 
@@ -127,8 +144,13 @@ def main(argv=None) -> int:
     for _ in range(3):  # give the contacts a history
         base.shear(1e-3)
         base.relax("fire", tol=1e-12)
-    for section in (relaxation_methods(base, args.dgamma), tolerances(base, args.dgamma), time_steps(base),
-                    skins(base), eigen_solvers(base)):
+    for section in (
+        relaxation_methods(base, args.dgamma),
+        tolerances(base, args.dgamma),
+        time_steps(base),
+        skins(base),
+        eigen_solvers(base),
+    ):
         print(section + "\n", flush=True)
     return 0
 

@@ -57,7 +57,9 @@ def main():
                     print(f"{step - 1:4d}  a rattler changed: skipped")
                     continue
                 mv, er, gp, f_err, f_mv = out
-                print(f"{step - 1:4d}  {prev.gamma:.5f}  {mv:11.2e}  {er:22.2e}  {gp:10.2e}  {f_err:13.1%}  {f_mv:12.1%}")
+                print(
+                    f"{step - 1:4d}  {prev.gamma:.5f}  {mv:11.2e}  {er:22.2e}  {gp:10.2e}  {f_err:13.1%}  {f_mv:12.1%}"
+                )
 
 
 if __name__ == "__main__":

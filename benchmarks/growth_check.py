@@ -40,8 +40,10 @@ def main():
     pairs = s.pairs()
     order = np.argsort(-s.growth_rates())[: args.pairs]
     k, m = p0.stiffness_matrix(), spectrum.mass_vector(p0)
-    print(f"# {args.run} state {name}: N = {p0.n}, mu = {model.mu}, gamma = {p0.gamma:.6g}, "
-          f"{pairs.size} pairs, max|f| = {p0.max_force():.1e}")
+    print(
+        f"# {args.run} state {name}: N = {p0.n}, mu = {model.mu}, gamma = {p0.gamma:.6g}, "
+        f"{pairs.size} pairs, max|f| = {p0.max_force():.1e}"
+    )
     rows = []
     for idx in order:
         lam = pairs[idx]
@@ -63,15 +65,28 @@ def main():
         wall = time.perf_counter() - t0
         fit = fit_growth(tr.t, tr.msd, power=2.0)
         err = fit.omega_i / predicted - 1.0
-        row = {"lam": [lam.real, lam.imag], "predicted": predicted, "measured": fit.omega_i,
-               "measured_err": fit.omega_i_err, "relative_error": err, "omega_r": fit.omega_r,
-               "omega_r_predicted": float(np.sqrt(complex(lam)).real), "amplitude": amp, "time": total,
-               "horizon": h.t, "wall_s": wall, "window": list(fit.window)}
+        row = {
+            "lam": [lam.real, lam.imag],
+            "predicted": predicted,
+            "measured": fit.omega_i,
+            "measured_err": fit.omega_i_err,
+            "relative_error": err,
+            "omega_r": fit.omega_r,
+            "omega_r_predicted": float(np.sqrt(complex(lam)).real),
+            "amplitude": amp,
+            "time": total,
+            "horizon": h.t,
+            "wall_s": wall,
+            "window": list(fit.window),
+        }
         rows.append(row)
-        print(f"  lambda = {lam.real:.6f} + {lam.imag:.3e} i: Im sqrt(lambda) = {predicted:.6e}, measured "
-              f"{fit.omega_i:.6e} +- {fit.omega_i_err:.1e} ({100 * err:+.3f} %), omega_r {fit.omega_r:.6f} vs "
-              f"{row['omega_r_predicted']:.6f}; kick {amp:.1e}, followed {total:.4g} time units "
-              f"(linear horizon {h.t:.4g}) in {wall:.1f} s", flush=True)
+        print(
+            f"  lambda = {lam.real:.6f} + {lam.imag:.3e} i: Im sqrt(lambda) = {predicted:.6e}, measured "
+            f"{fit.omega_i:.6e} +- {fit.omega_i_err:.1e} ({100 * err:+.3f} %), omega_r {fit.omega_r:.6f} vs "
+            f"{row['omega_r_predicted']:.6f}; kick {amp:.1e}, followed {total:.4g} time units "
+            f"(linear horizon {h.t:.4g}) in {wall:.1f} s",
+            flush=True,
+        )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

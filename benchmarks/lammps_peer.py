@@ -163,9 +163,7 @@ def _pair_commands(style, type_radii, mu):
             kt = (2.0 / 7.0) / np.sqrt(r_eff)
             # hertz k_n damping_coeff; mindlin k_t x_gamma_t mu. Zero damping
             # coefficients switch damping off in both directions.
-            cmds.append(
-                f"pair_coeff {i} {j} hertz {kn:.17g} 0.0 tangential mindlin {kt:.17g} 0.0 {mu:.17g}"
-            )
+            cmds.append(f"pair_coeff {i} {j} hertz {kn:.17g} 0.0 tangential mindlin {kt:.17g} 0.0 {mu:.17g}")
         return cmds
     if style == "gran/hertz/history":
         kn = _hertz_history_kn(type_radii)
@@ -194,7 +192,17 @@ def _write_data(path, pos, types, radii, box, xy, ntypes):
 
 
 def time_lammps(
-    positions, radii, box, gamma, style, nsteps=200, dt=0.01, threads=1, mu=0.5, masses=None, skin=0.2,
+    positions,
+    radii,
+    box,
+    gamma,
+    style,
+    nsteps=200,
+    dt=0.01,
+    threads=1,
+    mu=0.5,
+    masses=None,
+    skin=0.2,
     repeats=1,
 ) -> dict:
     """Wall-clock time per step of LAMMPS on a static 2D disk packing.
@@ -296,15 +304,12 @@ def main(argv=None):
         sys.exit("LAMMPS is not available (pip install 'lammps[mpi]')")
     positions, radii, box = random_packing(args.n)
     print(f"N={args.n} L={box:.3f} gamma={args.gamma} nsteps={args.nsteps}")
-    print(
-        f"{'style':<20} {'threads':>7} {'omp pair':>8} {'ns/(particle step)':>19} {'contacts':>9}"
-    )
+    print(f"{'style':<20} {'threads':>7} {'omp pair':>8} {'ns/(particle step)':>19} {'contacts':>9}")
     for style in STYLES:
         for threads in (1, 2):
             r = time_lammps(positions, radii, box, args.gamma, style, args.nsteps, threads=threads)
             print(
-                f"{style:<20} {threads:>7} {str(r['omp_pair']):>8} "
-                f"{r['ns_per_particle_step']:>19.1f} {r['ncontacts']:>9}"
+                f"{style:<20} {threads:>7} {r['omp_pair']!s:>8} {r['ns_per_particle_step']:>19.1f} {r['ncontacts']:>9}"
             )
     print(f"LAMMPS version {r['lammps_version']}")
 

@@ -11,8 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-import granstab as gs
-from granstab.aqs import AQSRun, Protocol, Scene
+from granstab.aqs import Protocol
 from granstab.cli import main
 from granstab.storage import RunFile
 
@@ -23,8 +22,12 @@ PROTO = ["--dgamma", "2e-4", "--gamma-max", "1.6e-2", "--checkpoint-seconds", "0
 
 
 def run_cli(out, extra=()):
-    return subprocess.run([sys.executable, "-m", "granstab.cli", "aqs", "--out", str(out), *SCENE, *PROTO, *extra],
-                          capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "granstab.cli", "aqs", "--out", str(out), *SCENE, *PROTO, *extra],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 def same_results(a, b):
@@ -63,7 +66,7 @@ def test_run_records_every_step_and_brackets_births(reference):
         # the number of pairs really went up at that step
         s = ev["step"][k]
         assert rec["n_pairs"][s] >= 1
-    with h5py.File(reference) as f:          # states at events and checkpoints
+    with h5py.File(reference) as f:  # states at events and checkpoints
         names = list(f["states"].keys())
     assert any(n.startswith("event_") for n in names) and any(n.startswith("checkpoint_") for n in names)
 
@@ -80,6 +83,7 @@ def test_bracketed_collisions_follow_the_square_root_law(reference):
 def test_killed_run_resumes_to_identical_results(reference, tmp_path):
     out = tmp_path / "killed.h5"
     cmd = [sys.executable, "-m", "granstab.cli", "aqs", "--out", str(out), *SCENE, *PROTO]
+
     def kill_when(ready):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         deadline = time.monotonic() + 120
@@ -89,12 +93,12 @@ def test_killed_run_resumes_to_identical_results(reference, tmp_path):
             time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-        RunFile(out).read()                     # never left unreadable
+        RunFile(out).read()  # never left unreadable
 
     # right after the first checkpoint (step 0), then somewhere in the middle
     kill_when(lambda d: d["checkpoint"] is not None)
     kill_when(lambda d: d["checkpoint"] is not None and d["checkpoint"]["step"] >= 20)
-    assert RunFile(out).read()["checkpoint"]["finished"] == False   # noqa: E712 - really interrupted
+    assert RunFile(out).read()["checkpoint"]["finished"] == False  # noqa: E712 - really interrupted
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     same_results(reference, out)
@@ -107,8 +111,23 @@ def test_inspect_summarizes_the_run(reference, capsys):
 
 
 def test_bad_options_are_clear_errors(tmp_path, capsys):
-    assert main(["aqs", "--out", str(tmp_path / "a.h5"), "--n", "600", "--spectrum", "dense", "--n", "5000",
-                 "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "aqs",
+                "--out",
+                str(tmp_path / "a.h5"),
+                "--n",
+                "600",
+                "--spectrum",
+                "dense",
+                "--n",
+                "5000",
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     assert "too large for dense" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["aqs", "--out", str(tmp_path / "b.h5"), "--dgamma", "0"])

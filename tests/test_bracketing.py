@@ -9,8 +9,18 @@ import pytest
 
 import granstab as gs
 from granstab.aqs import Protocol, take_census
-from granstab.bracketing import (FIT_WINDOW, Probe, StepStates, bracket_event, bracket_events, find_event,
-                                 fit_distances, summarize_event, EVENT_BIRTH, EVENT_DEATH)
+from granstab.bracketing import (
+    EVENT_BIRTH,
+    EVENT_DEATH,
+    FIT_WINDOW,
+    Probe,
+    StepStates,
+    bracket_event,
+    bracket_events,
+    find_event,
+    fit_distances,
+    summarize_event,
+)
 from granstab.tracking import PairTracker, fit_square_root
 
 PRECISION = 1e-9
@@ -22,6 +32,7 @@ THR = 1e-12
 def eigen_probe(matrix):
     """Probe from the two eigenvalues of a 2 x 2 matrix (numpy's, not the
     discriminant formula of the code)."""
+
     def evaluate(g):
         mu = np.linalg.eigvals(matrix(g))
         gap2 = ((mu[0] - mu[1]) ** 2).real
@@ -29,6 +40,7 @@ def eigen_probe(matrix):
         delta = abs(mu[0] - mu[1])
         lam = complex(mu.real.mean(), 0.5 * delta if cplx else 0.0)
         return Probe(g, cplx, lam, delta, gap2)
+
     return evaluate
 
 
@@ -46,8 +58,12 @@ def curved(g):
 
 
 # (family, birth, step, exact gamma_c, most probes inside the step)
-CASES = [(two_dof, True, (0.08, 0.18), GAMMA_C1, 6), (two_dof, False, (0.8, 0.9), GAMMA_C2, 6),
-         (curved, True, (0.0, 0.3), GAMMA_C1, 8), (curved, False, (0.7, 0.95), GAMMA_C2, 8)]
+CASES = [
+    (two_dof, True, (0.08, 0.18), GAMMA_C1, 6),
+    (two_dof, False, (0.8, 0.9), GAMMA_C2, 6),
+    (curved, True, (0.0, 0.3), GAMMA_C1, 8),
+    (curved, False, (0.7, 0.95), GAMMA_C2, 8),
+]
 
 
 @pytest.mark.parametrize("matrix, birth, step, exact, most", CASES)
@@ -67,10 +83,10 @@ def test_root_find_agrees_with_bisection_in_fewer_probes(matrix, birth, step, ex
 def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
     g_c = 0.3141592653
 
-    def step_like(g):          # a jump at g_c: |Delta| never small, no root to interpolate
+    def step_like(g):  # a jump at g_c: |Delta| never small, no root to interpolate
         return Probe(g, g >= g_c, complex(1.0, 0.1 if g >= g_c else 0.0), 0.2, -0.04 if g >= g_c else 5.0)
 
-    def flat_then_kink(g):     # constant on one side, steep on the other: secant steps stall
+    def flat_then_kink(g):  # constant on one side, steep on the other: secant steps stall
         gap2 = 1e-3 if g < g_c else -1e6 * (g - g_c) - 1e-30
         return Probe(g, gap2 < 0, complex(1.0), math.sqrt(abs(gap2)), gap2)
 
@@ -88,7 +104,7 @@ def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
 def test_contradicting_ends_and_missing_delta_still_bracket():
     ev = eigen_probe(two_dof)
 
-    def noisy(g):              # Delta unavailable at every other probe (a failed solve)
+    def noisy(g):  # Delta unavailable at every other probe (a failed solve)
         pr = ev(g)
         if int(g * 1e12) % 2:
             pr.gap2 = float("nan")
@@ -156,8 +172,9 @@ def test_packing_root_find_agrees_with_bisection(birth_step):
     before, after, relax, lam, u = birth_step
     states = StepStates(before, relax, after)
     lo, hi, probes, q = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states)
-    blo, bhi, bprobes, _ = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states,
-                                         method="bisect", fit_probes=0)
+    blo, bhi, bprobes, _ = bracket_event(
+        before, after.gamma, PRECISION, relax, lam, u, True, states, method="bisect", fit_probes=0
+    )
     assert hi - lo <= PRECISION and bhi - blo <= PRECISION
     assert abs(0.5 * (lo + hi) - 0.5 * (blo + bhi)) <= PRECISION
     root = [p for p in probes if p.role == "root"]
@@ -188,6 +205,7 @@ def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(
     reference, and it is found to 1e-7 even where its two eigenvectors
     become parallel."""
     from granstab.bracketing import _match
+
     rng = np.random.default_rng(1)
     s = np.eye(6) + 0.2 * rng.standard_normal((6, 6))
     block = np.zeros((6, 6))
@@ -198,10 +216,10 @@ def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(
     pair, _ = np.linalg.qr(s[:, :2])
     ref, _ = np.linalg.qr(pair + 0.05 * rng.standard_normal((6, 2)))
     c = _match(h, ref)
-    assert np.linalg.norm(c - pair @ (pair.T @ c)) < 1e-7        # c spans the pair's subspace
+    assert np.linalg.norm(c - pair @ (pair.T @ c)) < 1e-7  # c spans the pair's subspace
     hc = c.T @ h @ c
     gap2 = (hc[0, 0] - hc[1, 1]) ** 2 + 4 * hc[0, 1] * hc[1, 0]
-    assert abs(gap2 - 4 * eps) < 1e-9 * abs(eps) + 1e-13       # rounding floor ~ machine eps ||h||^2
+    assert abs(gap2 - 4 * eps) < 1e-9 * abs(eps) + 1e-13  # rounding floor ~ machine eps ||h||^2
 
 
 def test_precision_below_float_spacing_ends():

@@ -50,8 +50,10 @@ def aqs_states(n, steps, dgamma, skip=0):
             yield p
 
 
-@pytest.mark.parametrize("n, steps, dgamma, skip, method", [(64, 22, 1e-4, 9, "slicing"), (64, 22, 1e-4, 9, "auto"),
-                                                             (256, 4, 2e-4, 0, "slicing")])
+@pytest.mark.parametrize(
+    "n, steps, dgamma, skip, method",
+    [(64, 22, 1e-4, 9, "slicing"), (64, 22, 1e-4, 9, "auto"), (256, 4, 2e-4, 0, "slicing")],
+)
 def test_whole_census_equals_dense_lapack_at_every_step(n, steps, dgamma, skip, method):
     counts = []
     for p in aqs_states(n, steps, dgamma, skip):
@@ -74,7 +76,7 @@ def test_partial_requests_equal_dense(sheared):
     p = sheared
     ref = reference(p)
     scale = np.abs(ref).max()
-    exact = np.sort(np.abs(ref))[:2]                      # the two translations
+    exact = np.sort(np.abs(ref))[:2]  # the two translations
     assert exact.max() < 1e-10 * scale
     nonzero = ref[np.argsort(np.abs(ref))[2:]]
     lowest = nonzero[np.lexsort((nonzero.imag, nonzero.real))][:25]
@@ -95,7 +97,7 @@ def test_partial_requests_equal_dense(sheared):
 def test_pair_vectors_are_eigenvectors(sheared):
     p = sheared
     D = p.dynamical_matrix()
-    for expected in (0, None):          # inverse iteration, LAPACK's eigendecomposition
+    for expected in (0, None):  # inverse iteration, LAPACK's eigendecomposition
         c = gs.census(p, vectors=True, expected_pairs=expected)
         assert c.vectors.shape == (3 * p.n, c.pairs.size) and c.pairs.size > 0
         res = np.linalg.norm(D @ c.vectors - c.vectors * c.pairs, axis=0)
@@ -118,7 +120,7 @@ def test_singular_shifts_are_handled(sheared):
 def test_incomplete_where_something_can_be_missing(sheared, monkeypatch):
     real_merge = S.slicing._merge
 
-    def lossy(*args, **kwargs):           # a slicing that loses one eigenvalue
+    def lossy(*args, **kwargs):  # a slicing that loses one eigenvalue
         lam, end, mism = real_merge(*args, **kwargs)
         return lam[1:], end, mism
 
@@ -129,13 +131,26 @@ def test_incomplete_where_something_can_be_missing(sheared, monkeypatch):
 
 def test_bad_requests_name_the_problem(sheared, monkeypatch):
     p = sheared
-    cases = [(dict(band=(1.0, 0.5)), "band"), (dict(band=(float("nan"), 1.0)), "band"), (dict(band=(0.1,)), "band"),
-             (dict(band="ab"), "band"), (dict(near=0.3), "near: needs k"), (dict(near=float("nan"), k=3), "near"),
-             (dict(near=0.3 + 1j, k=3), "near"), (dict(k=0), "k"), (dict(k=-2), "k"), (dict(k=2.5), "k"),
-             (dict(k=True), "k"), (dict(k=10**6), "k: .* exceeds"), (dict(band=(0.1, 0.2), k=5), "band"),
-             (dict(method="lapack"), "method"), (dict(band=(0.1, 0.2), method="shift-invert"), "shift-invert"),
-             (dict(near=0.2, k=4, method="slicing"), "slicing"), (dict(per_shift=1), "per_shift"),
-             (dict(tol=0.0, method="slicing"), "tol")]
+    cases = [
+        (dict(band=(1.0, 0.5)), "band"),
+        (dict(band=(float("nan"), 1.0)), "band"),
+        (dict(band=(0.1,)), "band"),
+        (dict(band="ab"), "band"),
+        (dict(near=0.3), "near: needs k"),
+        (dict(near=float("nan"), k=3), "near"),
+        (dict(near=0.3 + 1j, k=3), "near"),
+        (dict(k=0), "k"),
+        (dict(k=-2), "k"),
+        (dict(k=2.5), "k"),
+        (dict(k=True), "k"),
+        (dict(k=10**6), "k: .* exceeds"),
+        (dict(band=(0.1, 0.2), k=5), "band"),
+        (dict(method="lapack"), "method"),
+        (dict(band=(0.1, 0.2), method="shift-invert"), "shift-invert"),
+        (dict(near=0.2, k=4, method="slicing"), "slicing"),
+        (dict(per_shift=1), "per_shift"),
+        (dict(tol=0.0, method="slicing"), "tol"),
+    ]
     for kwargs, message in cases:
         with pytest.raises(ValueError, match=message):
             gs.census(p, **kwargs)

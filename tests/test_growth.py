@@ -18,14 +18,31 @@ import pytest
 import scipy.linalg as sl
 
 import granstab as gs
-from granstab.analysis import (contact_margins, contact_number_distribution, contact_pressures, damped_growth,
-                               fit_growth,
-                               growth_phases, particle_pressures, pressure_by_z, undamped_growth)
-from granstab.dynamics import (Trajectory, canonical_eigenvector, dominant_pair, follow, kick, kick_direction,
-                               linear_horizon, spectrum_dense, spectrum_near)
+from granstab.analysis import (
+    contact_margins,
+    contact_number_distribution,
+    contact_pressures,
+    damped_growth,
+    fit_growth,
+    growth_phases,
+    particle_pressures,
+    pressure_by_z,
+    undamped_growth,
+)
+from granstab.dynamics import (
+    Trajectory,
+    canonical_eigenvector,
+    dominant_pair,
+    follow,
+    kick,
+    kick_direction,
+    linear_horizon,
+    spectrum_dense,
+    spectrum_near,
+)
 
-C = 0.52                                    # > 1/2: a complex pair
-LAM = 1.5 + 0.5j * np.sqrt(2 * C - 1)       # closed form of the 2 x 2 block's eigenvalue
+C = 0.52  # > 1/2: a complex pair
+LAM = 1.5 + 0.5j * np.sqrt(2 * C - 1)  # closed form of the 2 x 2 block's eigenvalue
 
 
 # --------------------------------------------------------------- helpers
@@ -78,8 +95,11 @@ def test_known_pair_is_found_and_the_kick_lies_in_its_plane():
     w = kick_direction(d, lam, u)
     # docs/physics.md §6: D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]] and w ~ (lr - li) u_r + (lr + li) u_i
     ur, ui = u.real, u.imag
-    assert np.allclose(d @ np.column_stack([ur, ui]),
-                       np.column_stack([ur, ui]) @ np.array([[lam.real, lam.imag], [-lam.imag, lam.real]]), atol=1e-10)
+    assert np.allclose(
+        d @ np.column_stack([ur, ui]),
+        np.column_stack([ur, ui]) @ np.array([[lam.real, lam.imag], [-lam.imag, lam.real]]),
+        atol=1e-10,
+    )
     expected = (lam.real - lam.imag) * ur + (lam.real + lam.imag) * ui
     assert np.allclose(w, expected / np.linalg.norm(expected))
     # the normalization makes the direction independent of the phase eig happens to return
@@ -158,7 +178,7 @@ def test_fit_window_override_and_monotone_fallback():
     t, q = integrate(d, 1e-3 * kick_direction(d), 400.0)
     m = msd(q)
     fit = fit_growth(t, m, window=(200.0, 380.0))
-    assert 200.0 <= fit.window[0] and fit.window[1] <= 380.0
+    assert fit.window[0] >= 200.0 and fit.window[1] <= 380.0
     assert fit.omega_i == pytest.approx(np.sqrt(LAM).imag, rel=0.01)
     # no oscillation: log y itself is fitted and omega_r is unknown
     tt = np.linspace(0, 50, 500)
@@ -217,9 +237,11 @@ def test_kicked_packing_grows_at_im_sqrt_lambda(unstable32):
     tr = follow(p, 6.0 / omega.imag, record_every=0.5)
     assert tr.msd[0] == 0.0 and tr.msd.max() > 1e3 * tr.msd[tr.t < 50].max()
     fit = fit_growth(tr.t, tr.msd)
-    print(f"N = {p.n}, mu = 0.5, omega = {omega:.6g}: M fit omega_i = {fit.omega_i:.6g} +- {fit.omega_i_err:.1g} "
-          f"({fit.omega_i / omega.imag - 1:+.2%}), omega_r = {fit.omega_r:.6g} ({fit.omega_r / omega.real - 1:+.2%}), "
-          f"window {fit.window[0]:.0f}..{fit.window[1]:.0f}")
+    print(
+        f"N = {p.n}, mu = 0.5, omega = {omega:.6g}: M fit omega_i = {fit.omega_i:.6g} +- {fit.omega_i_err:.1g} "
+        f"({fit.omega_i / omega.imag - 1:+.2%}), omega_r = {fit.omega_r:.6g} ({fit.omega_r / omega.real - 1:+.2%}), "
+        f"window {fit.window[0]:.0f}..{fit.window[1]:.0f}"
+    )
     assert fit.omega_i == pytest.approx(omega.imag, rel=0.02)
     assert fit.omega_r == pytest.approx(omega.real, rel=0.01)
     assert fit_growth(tr.t, tr.asd).omega_i == pytest.approx(omega.imag, rel=0.03)
@@ -243,8 +265,10 @@ def test_linear_horizon_bounds_the_contacts_motion(unstable32):
         c = pk.contact_table()
         if c["i"].size == c0["i"].size and np.array_equal(c["i"], c0["i"]) and np.array_equal(c["j"], c0["j"]):
             margin = c0["tstar"] - np.abs(c0["tau"])
-            ratio = np.fmax(np.abs(c["delta"] - c0["delta"]) / c0["delta"],
-                            np.where(c0["sliding"], np.nan, np.abs(c["tau"] - c0["tau"]) / margin))
+            ratio = np.fmax(
+                np.abs(c["delta"] - c0["delta"]) / c0["delta"],
+                np.where(c0["sliding"], np.nan, np.abs(c["tau"] - c0["tau"]) / margin),
+            )
             worst.append((t, np.nanmax(ratio)))
 
     follow(p, min(h.t, 4.0 / h.rate), record_every=1.0, on_frame=frame)
@@ -307,13 +331,28 @@ def shaken(unstable32):
 
     def frame(pk, t):
         i, j, _ = pk.contacts
-        seen.append(dict(t=t, pairs=set(zip(i.tolist(), j.tolist())), pressure=pk.pressure(),
-                         sliding=pk.sliding_contacts(), z=pk.contact_numbers().mean(),
-                         x=pk.positions.copy(), a=pk.angles.copy(), ke=pk.kinetic_energy()))
+        seen.append(
+            dict(
+                t=t,
+                pairs=set(zip(i.tolist(), j.tolist())),
+                pressure=pk.pressure(),
+                sliding=pk.sliding_contacts(),
+                z=pk.contact_numbers().mean(),
+                x=pk.positions.copy(),
+                a=pk.angles.copy(),
+                ke=pk.kinetic_energy(),
+            )
+        )
 
     x0, a0 = p.positions.copy(), p.angles.copy()
-    tr = follow(p, 300.0, record_every=2.0, on_frame=frame,
-                spectrum=lambda pk: np.linalg.eigvals(pk.dynamical_matrix().toarray()).imag, spectrum_every=10)
+    tr = follow(
+        p,
+        300.0,
+        record_every=2.0,
+        on_frame=frame,
+        spectrum=lambda pk: np.linalg.eigvals(pk.dynamical_matrix().toarray()).imag,
+        spectrum_every=10,
+    )
     return tr, seen, x0, a0
 
 
@@ -344,8 +383,22 @@ def test_trajectory_hdf5_round_trip(shaken, tmp_path):
     path = tmp_path / "traj.h5"
     tr.save(path)
     back = Trajectory.load(path)
-    for name in ("t", "msd", "asd", "pressure", "shear_stress", "z_mean", "contacts", "sliding", "births", "breaks",
-                 "kinetic", "spectrum_t", "positions0", "angles0"):
+    for name in (
+        "t",
+        "msd",
+        "asd",
+        "pressure",
+        "shear_stress",
+        "z_mean",
+        "contacts",
+        "sliding",
+        "births",
+        "breaks",
+        "kinetic",
+        "spectrum_t",
+        "positions0",
+        "angles0",
+    ):
         assert np.array_equal(getattr(back, name), getattr(tr, name)), name
     assert len(back.spectrum) == len(tr.spectrum)
     assert all(np.array_equal(a, b) for a, b in zip(back.spectrum, tr.spectrum))
@@ -356,8 +409,13 @@ def test_follow_full_records_every_third(unstable32):
     p = unstable32.copy()
     kick(p, kick_direction(p, mode="random", seed=4), 3e-3)
     counts, pressures = [], []
-    tr = follow(p, 60.0, record_every=1.0, full_every=3,
-                on_frame=lambda pk, t: (counts.append(len(pk.contacts[0])), pressures.append(pk.pressure())))
+    tr = follow(
+        p,
+        60.0,
+        record_every=1.0,
+        full_every=3,
+        on_frame=lambda pk, t: (counts.append(len(pk.contacts[0])), pressures.append(pk.pressure())),
+    )
     full = np.arange(len(tr)) % 3 == 0
     assert np.all(np.isfinite(tr.msd)) and np.all(np.isfinite(tr.kinetic))
     assert np.array_equal(tr.contacts[full], np.array(counts)[full]) and np.all(tr.contacts[~full] == -1)
@@ -457,6 +515,7 @@ def test_ready_made_scenes_of_section_viii():
     with pytest.raises(ValueError, match="scene"):
         gs.Model.scene("nope")
     from granstab import spectrum as S
+
     p = gs.random_packing(32, phi=0.86, seed=2, model=smooth)
     found = False
     for _ in range(40):

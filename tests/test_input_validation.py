@@ -11,27 +11,30 @@ def scene(n=8, seed=0):
     return dict(positions=rng.uniform(0, 6, (n, 2)), radii=np.full(n, 0.5), box=6.0)
 
 
-@pytest.mark.parametrize("field,value,err,match", [
-    ("positions", np.full((8, 2), np.nan), ValueError, "positions"),
-    ("positions", np.full((8, 2), np.inf), ValueError, "positions"),
-    ("positions", "abc", TypeError, "positions"),
-    ("positions", np.zeros((8, 3)), ValueError, "positions"),
-    ("radii", np.zeros(8), ValueError, "radii"),
-    ("radii", -np.ones(8), ValueError, "radii"),
-    ("radii", np.full(7, 0.5), ValueError, "radii"),
-    ("radii", np.full(8, np.nan), ValueError, "radii"),
-    ("masses", np.zeros(8), ValueError, "masses"),
-    ("masses", np.ones(9), ValueError, "masses"),
-    ("angles", np.ones(3), ValueError, "angles"),
-    ("velocities", np.ones((8, 2)) * np.nan, ValueError, "velocities"),
-    ("positions", np.zeros((8, 2)), ValueError, "on top of each other"),
-    ("box", 1.9, ValueError, "box"),
-    ("box", -6.0, ValueError, "box"),
-    ("box", float("nan"), ValueError, "box"),
-    ("box", "6", TypeError, "box"),
-    ("gamma", float("inf"), ValueError, "gamma"),
-    ("threads", 0, ValueError, "threads"),
-])
+@pytest.mark.parametrize(
+    "field,value,err,match",
+    [
+        ("positions", np.full((8, 2), np.nan), ValueError, "positions"),
+        ("positions", np.full((8, 2), np.inf), ValueError, "positions"),
+        ("positions", "abc", TypeError, "positions"),
+        ("positions", np.zeros((8, 3)), ValueError, "positions"),
+        ("radii", np.zeros(8), ValueError, "radii"),
+        ("radii", -np.ones(8), ValueError, "radii"),
+        ("radii", np.full(7, 0.5), ValueError, "radii"),
+        ("radii", np.full(8, np.nan), ValueError, "radii"),
+        ("masses", np.zeros(8), ValueError, "masses"),
+        ("masses", np.ones(9), ValueError, "masses"),
+        ("angles", np.ones(3), ValueError, "angles"),
+        ("velocities", np.ones((8, 2)) * np.nan, ValueError, "velocities"),
+        ("positions", np.zeros((8, 2)), ValueError, "on top of each other"),
+        ("box", 1.9, ValueError, "box"),
+        ("box", -6.0, ValueError, "box"),
+        ("box", float("nan"), ValueError, "box"),
+        ("box", "6", TypeError, "box"),
+        ("gamma", float("inf"), ValueError, "gamma"),
+        ("threads", 0, ValueError, "threads"),
+    ],
+)
 def test_bad_packing_input_names_the_field(field, value, err, match):
     kw = scene()
     kw[field] = value
@@ -39,18 +42,21 @@ def test_bad_packing_input_names_the_field(field, value, err, match):
         gs.Packing(**kw)
 
 
-@pytest.mark.parametrize("kw,err,match", [
-    (dict(mu=-0.1), ValueError, "mu"),
-    (dict(mu=float("nan")), ValueError, "mu"),
-    (dict(normal="hooke"), ValueError, "normal"),
-    (dict(tangential="coulomb"), ValueError, "tangential"),
-    (dict(tangential_stiffness="linear"), ValueError, "tangential_stiffness"),
-    (dict(kn=0.0), ValueError, "kn"),
-    (dict(kt=-1.0), ValueError, "kt"),
-    (dict(I0=0.0), ValueError, "I0"),
-    (dict(normal=3), TypeError, "normal"),
-    (dict(mu="0.5"), TypeError, "mu"),
-])
+@pytest.mark.parametrize(
+    "kw,err,match",
+    [
+        (dict(mu=-0.1), ValueError, "mu"),
+        (dict(mu=float("nan")), ValueError, "mu"),
+        (dict(normal="hooke"), ValueError, "normal"),
+        (dict(tangential="coulomb"), ValueError, "tangential"),
+        (dict(tangential_stiffness="linear"), ValueError, "tangential_stiffness"),
+        (dict(kn=0.0), ValueError, "kn"),
+        (dict(kt=-1.0), ValueError, "kt"),
+        (dict(I0=0.0), ValueError, "I0"),
+        (dict(normal=3), TypeError, "normal"),
+        (dict(mu="0.5"), TypeError, "mu"),
+    ],
+)
 def test_bad_model_names_the_field(kw, err, match):
     with pytest.raises(err, match=match):
         gs.Model(**kw)
@@ -75,16 +81,19 @@ def pair_scene():
     return dict(positions=[[1.0, 1.0], [1.9, 1.0], [4.0, 4.0]], radii=[0.5, 0.5, 0.5], box=8.0)
 
 
-@pytest.mark.parametrize("contacts,err,match", [
-    (([0], [5], [0.1]), ValueError, "outside"),
-    (([-1], [1], [0.1]), ValueError, "outside"),
-    (([0], [2], [0.1]), ValueError, "do not overlap"),
-    (([1], [0], [0.1]), ValueError, "i < j"),
-    (([0], [1], [np.nan]), ValueError, "tau"),
-    (([0, 1], [1], [0.1]), ValueError, "same length"),
-    (([0.5], [1], [0.1]), TypeError, "integer"),
-    ("nonsense", TypeError, "contacts"),
-])
+@pytest.mark.parametrize(
+    "contacts,err,match",
+    [
+        (([0], [5], [0.1]), ValueError, "outside"),
+        (([-1], [1], [0.1]), ValueError, "outside"),
+        (([0], [2], [0.1]), ValueError, "do not overlap"),
+        (([1], [0], [0.1]), ValueError, "i < j"),
+        (([0], [1], [np.nan]), ValueError, "tau"),
+        (([0, 1], [1], [0.1]), ValueError, "same length"),
+        (([0.5], [1], [0.1]), TypeError, "integer"),
+        ("nonsense", TypeError, "contacts"),
+    ],
+)
 def test_bad_contacts(contacts, err, match):
     with pytest.raises(err, match=match):
         gs.Packing(**pair_scene(), contacts=contacts)
@@ -123,7 +132,7 @@ def test_random_garbage_never_crashes():
     """Fuzz the constructor: only ValueError/TypeError may come out."""
     rng = np.random.default_rng(1)
     specials = [0.0, -1.0, np.nan, np.inf, -np.inf, 1e308, 1e-308, 5e-324]
-    for trial in range(300):
+    for _trial in range(300):
         n = int(rng.integers(1, 6))
         pos = rng.uniform(-10, 10, (n, 2))
         rad = rng.uniform(0.1, 1.0, n)

@@ -20,7 +20,8 @@ def test_extxyz_round_trip_rebuilds_the_same_packing(sheared64, tmp_path):
     np.testing.assert_allclose(f["lattice"][:2, :2], [[L, 0], [g * L, L]])
     assert float(f["info"]["gamma"]) == p.gamma
     # the frame rebuilds the same forces (positions are periodic images)
-    q = gs.Packing(f["positions"], f["radii"], L, float(f["info"]["gamma"]), p.model, angles=f["angles"],
-                   contacts=p.contacts)
+    q = gs.Packing(
+        f["positions"], f["radii"], L, float(f["info"]["gamma"]), p.model, angles=f["angles"], contacts=p.contacts
+    )
     np.testing.assert_allclose(q.forces(), p.forces(), atol=1e-15)
     np.testing.assert_allclose(f["forces"][:, :2], p.forces()[:, :2], atol=0)

@@ -11,8 +11,9 @@ import granstab as gs
 from granstab import linalg
 from granstab.linalg import ORDERINGS, factorize, metis_order, shift_invert_operator
 
-CASES = [(method, ordering) for method, orderings in ORDERINGS.items() for ordering in orderings
-         if ordering != "NATURAL"]
+CASES = [
+    (method, ordering) for method, orderings in ORDERINGS.items() for ordering in orderings if ordering != "NATURAL"
+]
 
 
 def mass_diagonal(p):

@@ -42,8 +42,8 @@ def test_kicked_complex_mode_follows_the_linear_prediction(unstable):
     dt = p.default_dt()
     chunk = 50
     a = np.zeros((6 * n, 6 * n))
-    a[:3 * n, 3 * n:] = np.eye(3 * n)
-    a[3 * n:, :3 * n] = -d
+    a[: 3 * n, 3 * n :] = np.eye(3 * n)
+    a[3 * n :, : 3 * n] = -d
     step = sl.expm(a * chunk * dt)
     y = np.concatenate([np.zeros(3 * n), v0.ravel()])
     t, measured, predicted = [], [], []
@@ -54,7 +54,7 @@ def test_kicked_complex_mode_follows_the_linear_prediction(unstable):
         q = np.column_stack([p.positions, p.radii * p.angles])
         t.append((i + 1) * chunk * dt)
         measured.append(np.linalg.norm(q - q0))
-        predicted.append(np.linalg.norm(y[:3 * n]))
+        predicted.append(np.linalg.norm(y[: 3 * n]))
     t, measured, predicted = map(np.array, (t, measured, predicted))
     assert measured[-1] > 8 * measured[0], "the mode must have grown"
     # the trajectory follows exp(A t) y0 ...
@@ -64,5 +64,7 @@ def test_kicked_complex_mode_follows_the_linear_prediction(unstable):
     late = t > t[-1] / 2
     rate = np.polyfit(t[late], np.log(measured[late]), 1)[0]
     assert rate == pytest.approx(growth, rel=0.1), f"growth {rate:.4e}, predicted {growth:.4e}"
-    print(f"omega_i = {growth:.4e}, fitted {rate:.4e}, growth x{measured[-1] / measured[0]:.1f}, "
-          f"max deviation from exp(At) {deviation:.1%}")
+    print(
+        f"omega_i = {growth:.4e}, fitted {rate:.4e}, growth x{measured[-1] / measured[0]:.1f}, "
+        f"max deviation from exp(At) {deviation:.1%}"
+    )

@@ -3,7 +3,6 @@ differences of the code's own forces + history update, orders, D = M^-1 K,
 zero modes, and dense vs sparse (shift-invert ARPACK) eigenvalues."""
 
 import numpy as np
-import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -73,7 +72,7 @@ def test_dense_and_shift_invert_eigenvalues_agree(sheared64):
 
 def test_translations_are_the_zero_modes_of_a_relaxed_packing(jammed64):
     p = jammed64.with_model(gs.Model(mu=0.0))
-    lam = np.linalg.eigvalsh(p.dynamical_matrix().toarray()[np.ix_(*[np.r_[0:3 * p.n]] * 2)])
+    lam = np.linalg.eigvalsh(p.dynamical_matrix().toarray()[np.ix_(*[np.r_[0 : 3 * p.n]] * 2)])
     # frictionless: rotations are free (n zeros), plus 2 translations and rattlers
     z = p.contact_numbers()
     rattlers = np.sum(z < 3)

@@ -56,10 +56,10 @@ def test_at_most_one_line_per_interval_for_fast_steps():
     clock, out = Clock(), io.StringIO()
     p = Progress(10_000, "fast", stream=out, every=30.0, clock=clock)
     for _ in range(10_000):
-        clock.t += 0.05                       # 500 s in all
+        clock.t += 0.05  # 500 s in all
         p.update()
     p.close()
-    p.close()                                 # idempotent: one final line
+    p.close()  # idempotent: one final line
     got = lines(out)
     assert 500 // 30 - 1 <= len(got) - 1 <= 500 // 30
     assert got[-1].startswith("fast: step 10000/10000 (100 %) in 8 min 20 s (20 step/s)")
@@ -68,7 +68,7 @@ def test_at_most_one_line_per_interval_for_fast_steps():
 def test_time_left_decreases_to_zero():
     clock = Clock()
     p = Progress(20, "w", stream=io.StringIO(), clock=clock)
-    assert p.remaining() != p.remaining()           # NaN before the first unit
+    assert p.remaining() != p.remaining()  # NaN before the first unit
     left = []
     for _ in range(20):
         clock.t += 3.0
@@ -106,11 +106,10 @@ def test_disabled_writes_nothing():
     clock, out = Clock(), io.StringIO()
     st = Stages([("a", 10.0)], stream=out, enabled=False, every=1.0, clock=clock)
     st.say("hello")
-    with st.stage("a"):
-        with st.bar(5, "x") as b:
-            for _ in range(5):
-                clock.t += 5.0
-                b.update(1, postfix="p")
+    with st.stage("a"), st.bar(5, "x") as b:
+        for _ in range(5):
+            clock.t += 5.0
+            b.update(1, postfix="p")
     with Progress(3, "y", stream=out, enabled=False, every=1.0, clock=clock) as p:
         clock.t += 5.0
         p.update(3)
@@ -140,14 +139,14 @@ def test_stages_numbering_and_overall_time_left():
     st = Stages([("first", 100.0), ("second", 50.0)], stream=out, every=1e9, clock=clock)
     assert st.remaining() == 150.0
     with st.stage("first"):
-        assert st.remaining() == 150.0                      # no bar yet: the plan
+        assert st.remaining() == 150.0  # no bar yet: the plan
         clock.t += 20.0
         assert st.remaining() == 130.0
         b = st.bar(10, "steps")
         for _ in range(4):
             clock.t += 5.0
             b.update()
-        assert st.remaining() == pytest.approx(6 * 5.0 + 50.0)   # the bar's own estimate, then the plan
+        assert st.remaining() == pytest.approx(6 * 5.0 + 50.0)  # the bar's own estimate, then the plan
         clock.t += 30.0
         b.update(6)
     with st.stage("second"):
@@ -156,7 +155,7 @@ def test_stages_numbering_and_overall_time_left():
         part.update()
         # a bar over part of the stage: at least what the stage's plan leaves
         assert st.remaining() == pytest.approx(49.0)
-    with st.stage("extra"):                                  # not planned: counted, not estimated
+    with st.stage("extra"):  # not planned: counted, not estimated
         assert st.remaining() == 0.0
     assert st.seconds == pytest.approx({"first": 70.0, "second": 1.0, "extra": 0.0})
     got = lines(out)
@@ -169,10 +168,9 @@ def test_stages_numbering_and_overall_time_left():
 def test_failed_stage_is_reported_and_raises():
     clock, out = Clock(), io.StringIO()
     st = Stages([("boom", 1.0)], stream=out, clock=clock)
-    with pytest.raises(RuntimeError, match="inside"):
-        with st.stage("boom"):
-            clock.t += 2.0
-            raise RuntimeError("inside")
+    with pytest.raises(RuntimeError, match="inside"), st.stage("boom"):
+        clock.t += 2.0
+        raise RuntimeError("inside")
     assert lines(out)[-1] == "[    2.0 s] stage 1/1 FAILED after 2.0 s: boom"
     assert st.seconds["boom"] == 2.0 and st.current is None
 
@@ -180,9 +178,10 @@ def test_failed_stage_is_reported_and_raises():
 def test_progress_bar_argument():
     assert progress_bar(False, 10, "x") is None and progress_bar(None, 10, "x") is None
     import sys
+
     b = progress_bar(True, 10, "x", initial=3)
     assert isinstance(b, Progress) and b.stream is sys.stderr and b.done == 3
-    b.enabled = False                     # nothing on the test's stderr
+    b.enabled = False  # nothing on the test's stderr
     st = Stages(stream=io.StringIO())
     b = progress_bar(st, 5, "AQS")
     assert b.stages is st and b.stream is st.stream
@@ -190,11 +189,17 @@ def test_progress_bar_argument():
         progress_bar("yes", 10, "x")
 
 
-@pytest.mark.parametrize("kw, exc, name", [
-    (dict(total=-1), ValueError, "total"), (dict(total=float("nan")), ValueError, "total"),
-    (dict(total="10"), TypeError, "total"), (dict(every=0.0), ValueError, "every"),
-    (dict(initial=-2), ValueError, "initial"), (dict(desc=3), TypeError, "desc"),
-])
+@pytest.mark.parametrize(
+    "kw, exc, name",
+    [
+        (dict(total=-1), ValueError, "total"),
+        (dict(total=float("nan")), ValueError, "total"),
+        (dict(total="10"), TypeError, "total"),
+        (dict(every=0.0), ValueError, "every"),
+        (dict(initial=-2), ValueError, "initial"),
+        (dict(desc=3), TypeError, "desc"),
+    ],
+)
 def test_bad_input(kw, exc, name):
     args = dict(total=10, desc="d")
     args.update(kw)
@@ -207,14 +212,21 @@ def test_bad_input(kw, exc, name):
 
 
 def test_format_seconds():
-    assert [format_seconds(x) for x in (0.04, 4.24, 12.4, 185, 7620, float("nan"))] == \
-        ["0.0 s", "4.2 s", "12 s", "3 min 05 s", "2 h 07 min", "?"]
+    assert [format_seconds(x) for x in (0.04, 4.24, 12.4, 185, 7620, float("nan"))] == [
+        "0.0 s",
+        "4.2 s",
+        "12 s",
+        "3 min 05 s",
+        "2 h 07 min",
+        "?",
+    ]
 
 
 def test_aqs_run_steps_through_a_stage_bar(tmp_path):
     """The bar is a drop-in for AQSRun's (update(1), set_postfix_str, close):
     per-step lines in the stage's stream, the last one at the end."""
     from granstab.aqs import AQSRun, Protocol, Scene
+
     out = io.StringIO()
     st = Stages([("aqs", 1.0)], stream=out, every=1e-9)
     proto = Protocol(dgamma=1e-4, gamma_max=5e-4, spectrum="dense", bracket=False)

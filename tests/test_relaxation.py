@@ -65,6 +65,6 @@ def test_preparation_is_reproducible_from_the_seed():
     c = gs.random_packing(64, phi=0.86, seed=12)
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.radii, b.radii)
     assert not np.allclose(a.positions, c.positions)
-    assert a.max_force() < 5e-14                      # the paper's tolerance, frictionless
-    assert a.model.frictional and np.all(a.contacts[2] == 0.0)   # friction on, zero history
-    assert a.contacts[0].size > 64                    # jammed: a contact network
+    assert a.max_force() < 5e-14  # the paper's tolerance, frictionless
+    assert a.model.frictional and np.all(a.contacts[2] == 0.0)  # friction on, zero history
+    assert a.contacts[0].size > 64  # jammed: a contact network

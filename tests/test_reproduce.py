@@ -5,6 +5,7 @@ the numbers do not depend on the run (seeds fixed), and --from-existing redraws
 without recomputing."""
 
 import io
+import os
 import re
 import time
 
@@ -47,7 +48,7 @@ def measured_part(section: str) -> str:
 
 def test_every_figure_and_the_report_exist(tiny):
     out, _, seconds, _ = tiny
-    for number, (png, _) in FIGURES.items():
+    for _number, (png, _) in FIGURES.items():
         path = out / png
         assert path.exists(), png
         data = path.read_bytes()
@@ -77,8 +78,9 @@ def test_report_quotes_measured_numbers_for_every_figure(tiny):
 def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
     out, numbers, _, _ = tiny
     text = (out / FILES["report"]).read_text()
-    m = re.search(r"growth rate from M\(t\): omega_i = ([-0-9.e+]+) ± ([0-9.e+-]+); Im sqrt\(lambda\) = ([0-9.e+-]+)",
-                  text)
+    m = re.search(
+        r"growth rate from M\(t\): omega_i = ([-0-9.e+]+) ± ([0-9.e+-]+); Im sqrt\(lambda\) = ([0-9.e+-]+)", text
+    )
     assert m, "the report must state the fitted growth rate and Im sqrt(lambda)"
     fit, err, theory = (float(x) for x in m.groups())
     assert theory > 0 and err < 0.01 * theory
@@ -110,13 +112,16 @@ def test_every_stage_shows_its_progress(tiny):
     done line, and (the benchmark aside, which the tiny preset skips) shows
     at least one bar's final line: done/total at 100 %."""
     _, _, _, log = tiny
-    starts = re.findall(r"^\[ *[0-9.]+ s\] stage (\d+)/(\d+): (.+) \.\.\. \(estimated .+; all stages ~.+ left\)$", log, re.M)
+    starts = re.findall(
+        r"^\[ *[0-9.]+ s\] stage (\d+)/(\d+): (.+) \.\.\. \(estimated .+; all stages ~.+ left\)$", log, re.M
+    )
     n = int(starts[0][1])
     assert [int(i) for i, _, _ in starts] == list(range(1, n + 1)) and n == 7, starts
     for i, _, title in starts:
         assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} done in .+: {re.escape(title)}$", log, re.M), title
-        assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} .+: [a-z ]+ [0-9.]+/[0-9.]+ \(100 %\) in ", log, re.M), \
+        assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} .+: [a-z ]+ [0-9.]+/[0-9.]+ \(100 %\) in ", log, re.M), (
             f"stage {i} ({title}): no progress line"
+        )
     # the AQS stages count their steps
     assert re.search(rf"stage 1/{n} AQS: step 30/30 \(100 %\)", log)
     assert "stage 7/7 figures: figure 12/12 (100 %)" in log
@@ -148,8 +153,8 @@ def test_same_command_same_numbers_and_from_existing(tiny, tmp_path):
 
 def test_from_existing_refuses_another_preset(tiny):
     out, _, _, _ = tiny
-    with pytest.raises(ValueError, match="preset"):
-        reproduce(str(out), "quick", from_existing=True, stream=open("/dev/null", "w"))
+    with pytest.raises(ValueError, match="preset"), open(os.devnull, "w") as devnull:
+        reproduce(str(out), "quick", from_existing=True, stream=devnull)
 
 
 def test_command_line_help(capsys):

@@ -3,6 +3,8 @@
 References are independent: numpy's slogdet for determinant signs, dense
 LAPACK (numpy.linalg.eigvals / eigvalsh) for eigenvalue counts and lists."""
 
+import contextlib
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -42,7 +44,7 @@ def dense_reduced(prob):
 
 def lowest_dense(prob, k):
     lam = dense_reduced(prob)
-    lam = np.delete(lam, np.argsort(np.abs(lam))[:prob.translations.shape[1]])
+    lam = np.delete(lam, np.argsort(np.abs(lam))[: prob.translations.shape[1]])
     return lam[np.lexsort((lam.imag, lam.real))][:k]
 
 
@@ -65,10 +67,8 @@ def test_determinant_sign_matches_slogdet():
         if ref == 0:
             continue
         facs = [spla.splu(A, permc_spec="COLAMD"), S.superlu(A), spla.splu(A, permc_spec="NATURAL")]
-        try:
+        with contextlib.suppress(ValueError):  # a zero static pivot: that back end refuses the matrix
             facs.append(linalg.factorize(A, method="superlu", ordering="metis"))
-        except ValueError:          # a zero static pivot: that back end refuses the matrix
-            pass
         for fac in facs:
             assert SL.determinant_sign(fac) == ref
             checked += 1
@@ -87,9 +87,9 @@ def test_parity_matches_dense_count_between_random_shifts(which, request):
     shifts = np.sort(rng.uniform(-0.01, 0.3, 8) * prob.norm)
     signs = [SL.determinant_sign(F._ShiftInvert(prob.reduced, a, prob.norm)) for a in shifts]
     counts = np.searchsorted(real, shifts)
-    assert np.all(np.diff(counts) > 0) and len(set(np.diff(counts) % 2)) == 2    # both parities occur
+    assert np.all(np.diff(counts) > 0) and len(set(np.diff(counts) % 2)) == 2  # both parities occur
     for i in range(len(shifts)):
-        assert signs[i] == (-1) ** counts[i]          # nothing below the Gershgorin bound: sign +
+        assert signs[i] == (-1) ** counts[i]  # nothing below the Gershgorin bound: sign +
         for j in range(i + 1, len(shifts)):
             assert signs[i] * signs[j] == (-1) ** (counts[j] - counts[i])
 
@@ -102,7 +102,7 @@ def test_symmetric_inertia_counts_the_symmetric_pencil(states):
     for a in (-1e-3, 0.5 * (h[2] + h[3]), 0.05, 0.2):
         assert SL.symmetric_inertia(prob, a) == np.count_nonzero(h < a)
     lam = dense_reduced(prob)
-    assert lam.real.min() >= h[0] - 1e-12        # Bendixson, the floor's argument
+    assert lam.real.min() >= h[0] - 1e-12  # Bendixson, the floor's argument
 
 
 # ------------------------------------------------------------ the k lowest
@@ -120,7 +120,7 @@ def test_lowest_equals_dense_with_pairs(states):
     assert match(res.eigenvalues[res.eigenvalues.imag > tau], pairs) < 1e-10
     checks = res.info["parity"]
     assert len(checks) == res.info["slices"] and all(c["ok"] for c in checks)
-    wide = SL.lowest_by_slicing(prob, k, tol=TOL, alpha_max=0.95)      # discs trusted further out
+    wide = SL.lowest_by_slicing(prob, k, tol=TOL, alpha_max=0.95)  # discs trusted further out
     assert wide.complete and match(wide.eigenvalues, ref) < 1e-10 and wide.info["alphas"].max() > 0.9
 
 
@@ -133,7 +133,7 @@ def test_a_pair_above_every_disc_is_what_no_check_sees(states):
     ref = lowest_dense(prob, 150)
     missing = ref[np.abs(ref[:, None] - res.eigenvalues[None, :]).min(axis=1) > 1e-8]
     assert missing.size == 2 and np.all(np.abs(missing.imag) > res.info["height"])
-    assert res.complete      # what the checks cannot know
+    assert res.complete  # what the checks cannot know
 
 
 def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
@@ -149,7 +149,7 @@ def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
     res = SL.lowest_by_slicing(prob, 150, per_shift=40, max_repairs=1)
     assert not res.complete and not res.info["parity_ok"]
     assert sum(c["ok"] is False for c in res.info["parity"]) >= 1
-    assert res.info["repaired"] == 1      # the slices around the failed check were redone
+    assert res.info["repaired"] == 1  # the slices around the failed check were redone
 
 
 def test_band_parity_flags_a_missing_real_eigenvalue(states, monkeypatch):
@@ -181,7 +181,7 @@ def test_warm_start_equals_cold(states):
     warm = SL.lowest_by_slicing(p1, 100, plan=first.info, tol=TOL)
     assert cold.complete and warm.complete
     assert match(warm.eigenvalues, cold.eigenvalues) < 1e-10
-    assert warm.info["planned"] >= 2 and np.isin(first.info["shifts"][0], warm.info["shifts"])   # the plan was used
+    assert warm.info["planned"] >= 2 and np.isin(first.info["shifts"][0], warm.info["shifts"])  # the plan was used
     with pytest.raises(ValueError, match="plan"):
         SL.lowest_by_slicing(p1, 10, plan={"shifts": [np.nan], "radii": [1.0]})
 
@@ -207,7 +207,7 @@ def test_the_census_flags_the_blind_spot(states):
     low = gs.census(prob, k=150, per_shift=40, method="slicing")
     assert not low.complete and low.info["trusted_height"] < low.info["pair_height_bound"]
     ref = np.linalg.eigvals(prob.A.toarray())
-    assert np.abs(ref.imag).max() <= low.info["pair_height_bound"]      # the bound holds
+    assert np.abs(ref.imag).max() <= low.info["pair_height_bound"]  # the bound holds
     high = gs.census(prob, k=150, method="slicing")
     assert high.complete == (high.info["trusted_height"] > high.info["pair_height_bound"] and high.info["complete"])
     assert not high.complete or match(high.eigenvalues, lowest_dense(prob, 150)) < 1e-9

@@ -11,7 +11,6 @@ import scipy.sparse as sp
 import granstab as gs
 from granstab import spectrum as S
 
-
 _REF = {}
 
 
@@ -171,7 +170,7 @@ def test_eigs_near_zero_finds_translations_and_removed(rattler_packing):
     lam, vec, used = S.eigs_near(K, m, 0.0, k=nzero + 3)
     assert used < 0  # moved below the spectrum
     assert np.sum(np.abs(lam) < 1e-10) == nzero
-    assert np.allclose(np.sort(np.abs(lam)), np.sort(np.abs(ref))[:nzero + 3], atol=1e-10)
+    assert np.allclose(np.sort(np.abs(lam)), np.sort(np.abs(ref))[: nzero + 3], atol=1e-10)
     D = p.dynamical_matrix()
     assert np.abs(D @ vec - vec * lam).max() < 1e-9
 
@@ -349,9 +348,9 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     assert S.default_factorize(10) is not S.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)
-    assert S.default_factorize(10, complex_shift=True) is S.superlu    # the METIS LU is real only
+    assert S.default_factorize(10, complex_shift=True) is S.superlu  # the METIS LU is real only
     pairs = S.dense_spectrum(sheared64).pairs()
-    assert pairs.size      # a complex shift still factors (by SuperLU)
+    assert pairs.size  # a complex shift still factors (by SuperLU)
     ep = S.eigenvector(K, m, pairs[0], left=False)
     D = sheared64.dynamical_matrix()
     assert np.linalg.norm(D @ ep.right - ep.value * ep.right) < 1e-9 * abs(ep.value)

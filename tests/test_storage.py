@@ -4,7 +4,6 @@ import h5py
 import numpy as np
 import pytest
 
-import granstab as gs
 from granstab.storage import RunFile, packing_from_state, packing_state
 
 
@@ -40,7 +39,7 @@ def test_commits_append_columns_and_replace_the_file(tmp_path):
     assert not (tmp_path / "run.h5.tmp").exists()
     with pytest.raises(ValueError, match="unequal length"):
         f.commit({"a": [1], "b": [1, 2]}, {}, {}, {}, {})
-    assert np.array_equal(f.read()["records"]["gamma"], [0.0, 1e-4, 2e-4])     # a failed commit changes nothing
+    assert np.array_equal(f.read()["records"]["gamma"], [0.0, 1e-4, 2e-4])  # a failed commit changes nothing
     with h5py.File(tmp_path / "other.h5", "w") as h:
         h.attrs["format"] = "something else"
     with pytest.raises(ValueError, match="not a granstab"):

@@ -9,7 +9,7 @@ from granstab.bracketing import Probe, bisect_event
 from granstab.tracking import PairTracker, fit_square_root, pair_overlap
 
 RNG = np.random.default_rng(7)
-S = np.eye(7) + 0.3 * RNG.standard_normal((7, 7))          # fixed, well conditioned mixing
+S = np.eye(7) + 0.3 * RNG.standard_normal((7, 7))  # fixed, well conditioned mixing
 S_INV = np.linalg.inv(S)
 DISTRACTORS = [0.3, 0.6, 2.5, 3.0, 3.6]
 
@@ -50,7 +50,7 @@ def test_tracker_sees_one_birth_and_one_death_at_the_right_strains():
     assert len(births) == 1 and len(deaths) == 1
     assert births[0][0] < GAMMA_C1 <= births[0][1]
     assert deaths[0][0] < GAMMA_C2 <= deaths[0][1]
-    assert deaths[0][2] == 0          # the pair that died is the one that was born
+    assert deaths[0][2] == 0  # the pair that died is the one that was born
 
 
 def test_tracking_follows_identity_when_real_parts_cross():
@@ -62,8 +62,8 @@ def test_tracking_follows_identity_when_real_parts_cross():
 
     def a(g):
         b = np.zeros((4, 4))
-        b[:2, :2] = [[1.0 + g, 0.3], [-0.3, 1.0 + g]]       # 1 + g +- 0.3 i
-        b[2:, 2:] = [[2.0 - g, 0.1], [-0.1, 2.0 - g]]       # 2 - g +- 0.1 i
+        b[:2, :2] = [[1.0 + g, 0.3], [-0.3, 1.0 + g]]  # 1 + g +- 0.3 i
+        b[2:, 2:] = [[2.0 - g, 0.1], [-0.1, 2.0 - g]]  # 2 - g +- 0.1 i
         return s @ b @ si
 
     tr = PairTracker()
@@ -87,6 +87,7 @@ def synthetic_probe(lam_ref):
         real = np.sort(lam.real)
         two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
         return Probe(g, False, complex(two.mean()), abs(two[0] - two[1])), None, g
+
     return evaluate
 
 

@@ -32,9 +32,11 @@ def index_array(name: str, value) -> np.ndarray:
         raise TypeError(f"{name}: expected an array of integers ({exc})") from None
     if arr.ndim != 1:
         raise ValueError(f"{name}: expected a 1-d array, got shape {arr.shape}")
-    if arr.size and not np.issubdtype(arr.dtype, np.integer):
-        if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
-            raise TypeError(f"{name}: expected integer particle indices, got dtype {arr.dtype}")
+    integral_floats = (
+        np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))
+    )
+    if arr.size and not np.issubdtype(arr.dtype, np.integer) and not integral_floats:
+        raise TypeError(f"{name}: expected integer particle indices, got dtype {arr.dtype}")
     return np.ascontiguousarray(arr, dtype=np.int64)
 
 

@@ -8,11 +8,30 @@ DYNAMICS_DT_FRACTION: float
 FIRE_DT_FRACTION: float
 
 class Core:
-    def __init__(self, normal: str, tangential: str, stiffness: str, mu: float, kn: float, kt: float,
-                 truncate: bool, positions: np.ndarray, angles: np.ndarray, velocities: np.ndarray,
-                 omegas: np.ndarray, radii: np.ndarray, masses: np.ndarray, inertia_factor: float,
-                 box_side: float, gamma: float, skin: float, threads: int, ci: np.ndarray, cj: np.ndarray,
-                 ctau: np.ndarray) -> None: ...
+    def __init__(
+        self,
+        normal: str,
+        tangential: str,
+        stiffness: str,
+        mu: float,
+        kn: float,
+        kt: float,
+        truncate: bool,
+        positions: np.ndarray,
+        angles: np.ndarray,
+        velocities: np.ndarray,
+        omegas: np.ndarray,
+        radii: np.ndarray,
+        masses: np.ndarray,
+        inertia_factor: float,
+        box_side: float,
+        gamma: float,
+        skin: float,
+        threads: int,
+        ci: np.ndarray,
+        cj: np.ndarray,
+        ctau: np.ndarray,
+    ) -> None: ...
     n: int
     gamma: float
     box_side: float
@@ -46,12 +65,13 @@ class Core:
     def default_dt(self, fraction: float) -> float: ...
     def _time_forces(self, repeats: int) -> float: ...
     def _time_stiffness(self, repeats: int) -> float: ...
-    def __copy__(self) -> "Core": ...
+    def __copy__(self) -> Core: ...
 
 class SparseLU:
     """LU factors (faer) of the n x n matrix with CSR arrays (data, indices, indptr)."""
-    def __init__(self, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int,
-                 ordering: str = "colamd") -> None: ...
+    def __init__(
+        self, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int, ordering: str = "colamd"
+    ) -> None: ...
     def solve(self, b: np.ndarray) -> np.ndarray: ...
     n: int
     ordering: str

@@ -33,9 +33,21 @@ import numpy as np
 
 from .spectrum import growth_rate as undamped_growth  # omega_i = |Im sqrt(lambda)|, Newtonian
 
-__all__ = ["GrowthFit", "fit_growth", "find_maxima", "damped_growth", "undamped_growth", "Phases",
-           "growth_phases", "contact_margins", "contact_number_distribution", "contact_pressures",
-           "particle_pressures", "pressure_by_z", "pdf"]
+__all__ = [
+    "GrowthFit",
+    "Phases",
+    "contact_margins",
+    "contact_number_distribution",
+    "contact_pressures",
+    "damped_growth",
+    "find_maxima",
+    "fit_growth",
+    "growth_phases",
+    "particle_pressures",
+    "pdf",
+    "pressure_by_z",
+    "undamped_growth",
+]
 
 
 # ------------------------------------------------------------ predictions
@@ -240,8 +252,16 @@ def _auto_window(tk, zk, tol, slack, min_points):
     return lo, hi
 
 
-def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float = 0.01, slack: float = 0.25,
-               min_points: int = 5, prominence: float | None = None) -> GrowthFit:
+def fit_growth(
+    t,
+    y,
+    power: float = 2.0,
+    window: tuple | None = None,
+    tol: float = 0.01,
+    slack: float = 0.25,
+    min_points: int = 5,
+    prominence: float | None = None,
+) -> GrowthFit:
     """Growth rate and frequency of an oscillating exponential y(t) >= 0.
 
     The model: y ~ e^{power omega_i t} g(t) with g of period pi / omega_r
@@ -288,8 +308,20 @@ def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float
         if np.count_nonzero(good) < 3:
             raise ValueError("y: too few positive samples to fit a growth rate")
         a, b, se, _ = _line(t[good], np.log(y[good]))
-        return GrowthFit(b / power, se / power, float("nan"), float("nan"), (float(t[good][0]), float(t[good][-1])),
-                         int(np.count_nonzero(good)), power, a, tk, yk, np.zeros(tk.size, bool), "samples")
+        return GrowthFit(
+            b / power,
+            se / power,
+            float("nan"),
+            float("nan"),
+            (float(t[good][0]), float(t[good][-1])),
+            int(np.count_nonzero(good)),
+            power,
+            a,
+            tk,
+            yk,
+            np.zeros(tk.size, bool),
+            "samples",
+        )
     zk = np.log(yk)
     if window is not None:
         sel = np.flatnonzero((tk >= t0) & (tk <= t1))
@@ -299,8 +331,10 @@ def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float
     else:
         lo, hi = _auto_window(tk, zk, tol, slack, min_points)
         if hi - lo < min_points:
-            raise ValueError(f"y: no straight stretch of at least {min_points} maxima in the log-envelope "
-                             f"(found {hi - lo}); pass window=(t0, t1)")
+            raise ValueError(
+                f"y: no straight stretch of at least {min_points} maxima in the log-envelope "
+                f"(found {hi - lo}); pass window=(t0, t1)"
+            )
     tw, zw = tk[lo:hi], zk[lo:hi]
     a, b, se, _ = _line(tw, zw)
     spacing = np.median(np.diff(tw))
@@ -313,8 +347,20 @@ def fit_growth(t, y, power: float = 2.0, window: tuple | None = None, tol: float
         omega_r = omega_r_err = float("nan")
     used = np.zeros(tk.size, bool)
     used[lo:hi] = True
-    return GrowthFit(b / power, se / power, float(omega_r), float(omega_r_err), (float(tw[0]), float(tw[-1])),
-                     int(hi - lo), power, float(a), tk, yk, used, "maxima")
+    return GrowthFit(
+        b / power,
+        se / power,
+        float(omega_r),
+        float(omega_r_err),
+        (float(tw[0]), float(tw[-1])),
+        int(hi - lo),
+        power,
+        float(a),
+        tk,
+        yk,
+        used,
+        "maxima",
+    )
 
 
 # ---------------------------------------------------------------- phases
@@ -348,9 +394,16 @@ def _running_log_mean(t, z, width):
     return (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
 
 
-def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = None,
-                  plateau_slope: float = 0.1, plateau_window: float | None = None, rise: float = 100.0,
-                  onset: float = 3.0) -> Phases:
+def growth_phases(
+    t,
+    M,
+    growth: GrowthFit | None = None,
+    smooth: float | None = None,
+    plateau_slope: float = 0.1,
+    plateau_window: float | None = None,
+    rise: float = 100.0,
+    onset: float = 3.0,
+) -> Phases:
     """The end of the exponential growth, the plateau and the onset of the
     second instability in M(t) (paper §VII.B, Fig. 7a).
 
@@ -384,8 +437,11 @@ def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = 
     period = np.pi / fit.omega_r if np.isfinite(fit.omega_r) and fit.omega_r > 0 else (t[-1] - t[0]) / 100
     smooth = 10 * period if smooth is None else float(smooth)
     rate = 2 * fit.omega_i
-    plateau_window = (3.0 / abs(fit.omega_i) if fit.omega_i != 0 else (t[-1] - t[0]) / 10) \
-        if plateau_window is None else float(plateau_window)
+    plateau_window = (
+        (3.0 / abs(fit.omega_i) if fit.omega_i != 0 else (t[-1] - t[0]) / 10)
+        if plateau_window is None
+        else float(plateau_window)
+    )
     good = M > 0
     tg, zg = t[good], np.log(M[good])
     zs = _running_log_mean(tg, zg, smooth)
@@ -402,7 +458,7 @@ def growth_phases(t, M, growth: GrowthFit | None = None, smooth: float | None = 
             i0 = flat[0]
             t_plat = float(ta[i0])
             # the rise: smoothed M above rise * level from some time to the end
-            level0 = np.median(za[i0:i0 + max(1, np.searchsorted(ta, ta[i0] + plateau_window) - i0)])
+            level0 = np.median(za[i0 : i0 + max(1, np.searchsorted(ta, ta[i0] + plateau_window) - i0)])
             high = za > level0 + np.log(rise)
             if high[-1]:
                 k = high.size - 1
@@ -443,9 +499,15 @@ def contact_margins(packing) -> dict:
     A kick whose motion reaches these displacements leaves the linear regime
     early, whatever M(t) is."""
     c = packing.contact_table()
-    out = {"contacts": int(c["i"].size), "sliding": int(np.count_nonzero(c["sliding"])),
-           "min_overlap": float("nan"), "min_overlap_contact": -1, "min_slip": float("nan"),
-           "min_slip_contact": -1, "max_s": float("nan")}
+    out = {
+        "contacts": int(c["i"].size),
+        "sliding": int(np.count_nonzero(c["sliding"])),
+        "min_overlap": float("nan"),
+        "min_overlap_contact": -1,
+        "min_slip": float("nan"),
+        "min_slip_contact": -1,
+        "max_s": float("nan"),
+    }
     if c["i"].size == 0:
         return out
     k = int(np.argmin(c["delta"]))
@@ -454,8 +516,11 @@ def contact_margins(packing) -> dict:
     if below.size:
         margin = c["tstar"][below] - np.abs(c["tau"][below])
         j = int(np.argmin(margin))
-        out.update(min_slip=float(margin[j]), min_slip_contact=int(below[j]),
-                   max_s=float(np.max(np.abs(c["tau"][below]) / c["tstar"][below])))
+        out.update(
+            min_slip=float(margin[j]),
+            min_slip_contact=int(below[j]),
+            max_s=float(np.max(np.abs(c["tau"][below]) / c["tstar"][below])),
+        )
     return out
 
 

@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
 from .model import Model
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
-from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
 from .tracking import PairTracker
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
@@ -38,18 +38,19 @@ SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
 @dataclass(frozen=True)
 class Protocol:
     """AQS options. Every speed/accuracy trade is here (benchmarks/bench_aqs.py)."""
+
     dgamma: float = 1e-4
     gamma_max: float = 1e-2
-    relax: str = "fire"                  # "fire" | "damped" | "newton"
+    relax: str = "fire"  # "fire" | "damped" | "newton"
     tol: float = 5e-14
-    spectrum: str = "dense"              # "dense" | "slicing" | "shift-invert" | "none"
-    k: int = 20                          # eigenvalues per shift (shift-invert, slicing)
-    targets: tuple = ()                  # shifts for "shift-invert" (default: 0 and the tracked pairs)
-    band: tuple | None = None            # Re-lambda band of the slicing census (None: all)
+    spectrum: str = "dense"  # "dense" | "slicing" | "shift-invert" | "none"
+    k: int = 20  # eigenvalues per shift (shift-invert, slicing)
+    targets: tuple = ()  # shifts for "shift-invert" (default: 0 and the tracked pairs)
+    band: tuple | None = None  # Re-lambda band of the slicing census (None: all)
     bracket: bool = True
     bracket_precision: float = 1e-9
-    bracket_workers: int = 1             # threads for the events of one step (results identical for any number)
-    stop_after_births: int = 0           # 0: run to gamma_max
+    bracket_workers: int = 1  # threads for the events of one step (results identical for any number)
+    stop_after_births: int = 0  # 0: run to gamma_max
     checkpoint_seconds: float = 60.0
     min_overlap: float = 0.5
 
@@ -66,15 +67,18 @@ class Protocol:
             raise ValueError(f"k: must be an integer >= 2, got {self.k!r}")
         if self.bracket_precision >= self.dgamma:
             raise ValueError(f"bracket_precision ({self.bracket_precision}) must be finer than dgamma ({self.dgamma})")
-        if isinstance(self.bracket_workers, bool) or not isinstance(self.bracket_workers, int) \
-                or self.bracket_workers < 1:
+        if (
+            isinstance(self.bracket_workers, bool)
+            or not isinstance(self.bracket_workers, int)
+            or self.bracket_workers < 1
+        ):
             raise ValueError(f"bracket_workers: must be an integer >= 1, got {self.bracket_workers!r}")
         if not 0 < self.min_overlap < 1:
             raise ValueError(f"min_overlap: must be in (0, 1), got {self.min_overlap}")
 
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)
-        d.pop("bracket_workers")          # how the work is spread, not what is computed
+        d.pop("bracket_workers")  # how the work is spread, not what is computed
         d["targets"] = np.asarray(self.targets, float)
         d["band"] = np.asarray(self.band if self.band is not None else [], float)
         return d
@@ -84,10 +88,11 @@ class Protocol:
 @dataclass(frozen=True)
 class StepCensus:
     """The complex pairs of one AQS state, as the tracker needs them."""
-    pairs: np.ndarray                 # eigenvalues (Im > 0 member) of the complex pairs found
-    vectors: list                     # their right eigenvectors (3N, complex, unit)
+
+    pairs: np.ndarray  # eigenvalues (Im > 0 member) of the complex pairs found
+    vectors: list  # their right eigenvectors (3N, complex, unit)
     threshold: float
-    eigenvalues: np.ndarray | None    # the whole list found (dense / slicing)
+    eigenvalues: np.ndarray | None  # the whole list found (dense / slicing)
     seconds_assembly: float = 0.0
     seconds_spectrum: float = 0.0
 
@@ -99,8 +104,14 @@ def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
     prob = StabilityProblem.of(p)
     t1 = time.perf_counter()
     if proto.spectrum in ("dense", "slicing"):
-        c = census(prob, band=proto.band if proto.spectrum == "slicing" else None, method=proto.spectrum,
-                   vectors=True, expected_pairs=len(tracked), per_shift=proto.k if proto.spectrum == "slicing" else None)
+        c = census(
+            prob,
+            band=proto.band if proto.spectrum == "slicing" else None,
+            method=proto.spectrum,
+            vectors=True,
+            expected_pairs=len(tracked),
+            per_shift=proto.k if proto.spectrum == "slicing" else None,
+        )
         lams, vectors, thr, allv = c.pairs, list(c.vectors.T), c.threshold, c.eigenvalues
     else:
         targets = (list(proto.targets) or [0.0]) + [t.real for t in tracked]
@@ -133,20 +144,53 @@ class Scene:
 
     def attrs(self) -> dict:
         m = self.model
-        return {"n": self.n, "phi": self.phi, "seed": self.seed, "prepare_relax": self.prepare_relax,
-                "normal": m.normal, "tangential": m.tangential, "mu": m.mu, "kn": m.kn,
-                "kt": m.tangential_stiffness_constant, "I0": m.I0, "tangential_stiffness": m.tangential_stiffness,
-                "truncate_history": m.truncate_history}
+        return {
+            "n": self.n,
+            "phi": self.phi,
+            "seed": self.seed,
+            "prepare_relax": self.prepare_relax,
+            "normal": m.normal,
+            "tangential": m.tangential,
+            "mu": m.mu,
+            "kn": m.kn,
+            "kt": m.tangential_stiffness_constant,
+            "I0": m.I0,
+            "tangential_stiffness": m.tangential_stiffness,
+            "truncate_history": m.truncate_history,
+        }
 
     @staticmethod
     def model_from_attrs(a: dict) -> Model:
-        return Model(normal=a["normal"], tangential=a["tangential"], mu=float(a["mu"]), kn=float(a["kn"]),
-                     kt=float(a["kt"]), I0=float(a["I0"]), tangential_stiffness=a["tangential_stiffness"],
-                     truncate_history=bool(a["truncate_history"]))
+        return Model(
+            normal=a["normal"],
+            tangential=a["tangential"],
+            mu=float(a["mu"]),
+            kn=float(a["kn"]),
+            kt=float(a["kt"]),
+            I0=float(a["I0"]),
+            tangential_stiffness=a["tangential_stiffness"],
+            truncate_history=bool(a["truncate_history"]),
+        )
 
 
-RECORD_COLUMNS = ("step", "gamma", "sigma_xy", "pressure", "z", "sliding", "contacts", "residual", "relax_iterations",
-                  "n_pairs", "max_omega_i", "t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
+RECORD_COLUMNS = (
+    "step",
+    "gamma",
+    "sigma_xy",
+    "pressure",
+    "z",
+    "sliding",
+    "contacts",
+    "residual",
+    "relax_iterations",
+    "n_pairs",
+    "max_omega_i",
+    "t_shear",
+    "t_relax",
+    "t_assembly",
+    "t_spectrum",
+    "t_bracket",
+)
 
 
 class AQSRun:
@@ -155,8 +199,14 @@ class AQSRun:
     otherwise); a granstab.progress.Stages, a bar of its current stage;
     False, silent."""
 
-    def __init__(self, path, scene: Scene | None = None, protocol: Protocol | None = None, progress: "bool | Stages" = True,
-                 packing=None):
+    def __init__(
+        self,
+        path,
+        scene: Scene | None = None,
+        protocol: Protocol | None = None,
+        progress: bool | Stages = True,
+        packing=None,
+    ):
         self.file = RunFile(path)
         self.scene = scene or Scene()
         self.proto = protocol or Protocol()
@@ -173,9 +223,13 @@ class AQSRun:
     def _start(self):
         from . import __version__
         from .prepare import random_packing
+
         s = self.scene
-        p = self._initial if self._initial is not None else random_packing(
-            s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
+        p = (
+            self._initial
+            if self._initial is not None
+            else random_packing(s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
+        )
         self.file.create(s.attrs(), self.proto.attrs(), p.radii, p.masses, __version__)
         return p
 
@@ -186,8 +240,10 @@ class AQSRun:
                 g = got.get(key)
                 same = np.array_equal(np.asarray(v), np.asarray(g)) if isinstance(v, np.ndarray) else v == g
                 if not same:
-                    raise ValueError(f"{self.file.path}: exists with {name} {key} = {g!r}, not {v!r}; "
-                                     "use another output file (or delete it) to start a new run")
+                    raise ValueError(
+                        f"{self.file.path}: exists with {name} {key} = {g!r}, not {v!r}; "
+                        "use another output file (or delete it) to start a new run"
+                    )
 
     def run(self) -> dict:
         proto = self.proto
@@ -203,7 +259,7 @@ class AQSRun:
             fresh = False
             if ck.get("finished"):
                 return self.file.read()
-        else:                 # new, or killed before its first checkpoint
+        else:  # new, or killed before its first checkpoint
             p = self._start()
             step, births, n_events = 0, 0, 0
             tracker = PairTracker(proto.min_overlap)
@@ -243,8 +299,9 @@ class AQSRun:
                 t4 = time.perf_counter()
                 pending.add_step(step, p, r, census, tracker, t1 - t0, t2 - t1, t4 - t3)
                 if bar is not None:
-                    bar.update(1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} "
-                                          f"born={births}")
+                    bar.update(
+                        1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}"
+                    )
                 if time.perf_counter() - last_ck > proto.checkpoint_seconds:
                     self._checkpoint(pending, p, tracker, step, births, n_events)
                     last_ck = time.perf_counter()
@@ -264,8 +321,9 @@ class AQSRun:
         requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
         requests += [(t.lam, t.vector, False) for t in m.died]
         if proto.bracket and requests:
-            found = bracket_events(before, p.gamma, proto.bracket_precision, self._relax, requests, after=p,
-                                   workers=proto.bracket_workers)
+            found = bracket_events(
+                before, p.gamma, proto.bracket_precision, self._relax, requests, after=p, workers=proto.bracket_workers
+            )
         else:
             found = [(before.gamma, p.gamma, [], None)] * len(requests)
         for k, (lo, hi, probes, state) in enumerate(found):
@@ -291,10 +349,23 @@ class AQSRun:
     def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
         name = f"checkpoint_{step:08d}"
         pending.states[name] = (packing_state(p), {"step": step})
-        ck = {"step": step, "state": name, "births": births, "events": n_events, "finished": bool(finished),
-              "gamma": p.gamma}
-        self.file.commit(pending.records, pending.pairs, pending.events, pending.probes, pending.states,
-                         checkpoint=ck, tracker=tracker.state())
+        ck = {
+            "step": step,
+            "state": name,
+            "births": births,
+            "events": n_events,
+            "finished": bool(finished),
+            "gamma": p.gamma,
+        }
+        self.file.commit(
+            pending.records,
+            pending.pairs,
+            pending.events,
+            pending.probes,
+            pending.states,
+            checkpoint=ck,
+            tracker=tracker.state(),
+        )
         pending.clear()
 
 

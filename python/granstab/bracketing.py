@@ -102,10 +102,10 @@ exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
 class Probe:
     gamma: float
     complex_: bool
-    lam: complex       # the pair's eigenvalue (complex side) or the midpoint (real side)
-    delta: float       # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
-    gap2: float = float("nan")   # signed squared gap Delta: delta^2 on the real side, -delta^2 on the complex side
-    role: str = "root"           # "end" (a step end), "root" (the root-find), "fit" (added for the exponent fits)
+    lam: complex  # the pair's eigenvalue (complex side) or the midpoint (real side)
+    delta: float  # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
+    gap2: float = float("nan")  # signed squared gap Delta: delta^2 on the real side, -delta^2 on the complex side
+    role: str = "root"  # "end" (a step end), "root" (the root-find), "fit" (added for the exponent fits)
 
 
 def _classified(gamma, mean, gap2, thr) -> Probe:
@@ -127,7 +127,7 @@ def _probe_eigs(p, prob: StabilityProblem, lam_ref: complex, u_ref: np.ndarray, 
             if s_ > score:
                 best, score = a, s_
     if best is not None and score > 0.3:
-        return _classified(p.gamma, lam[best].real, -(2.0 * lam[best].imag) ** 2, thr), vec[:, best]
+        return _classified(p.gamma, lam[best].real, -((2.0 * lam[best].imag) ** 2), thr), vec[:, best]
     real = lam[np.abs(lam.imag) <= thr].real
     if real.size < 2:
         return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), u_ref
@@ -146,7 +146,7 @@ def _match(h_block: np.ndarray, ref: np.ndarray):
     w = np.linalg.eigvals(h_block)
     pairs = [(2.0 * w[a].real, abs(w[a]) ** 2) for a in range(w.size) if w[a].imag > 0]
     real = sorted(w[a].real for a in range(w.size) if w[a].imag == 0)
-    pairs += [(x + y, x * y) for i, x in enumerate(real) for y in real[i + 1:]]
+    pairs += [(x + y, x * y) for i, x in enumerate(real) for y in real[i + 1 :]]
     eye = np.eye(h_block.shape[0])
     h2 = h_block @ h_block
     best, score = None, -1.0
@@ -162,7 +162,7 @@ def _solve(lu, b: np.ndarray) -> np.ndarray:
     """lu.solve by blocks of 4 columns: scipy's SuperLU solve with 6 or more
     right-hand sides was erratic and up to ~50x slower per call than with 5
     (scipy 1.17, 3N = 1500 and 15000)."""
-    return np.column_stack([lu.solve(np.asfortranarray(b[:, j:j + 4])) for j in range(0, b.shape[1], 4)])
+    return np.column_stack([lu.solve(np.asfortranarray(b[:, j : j + 4])) for j in range(0, b.shape[1], 4)])
 
 
 def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12, block: int = 6):
@@ -178,7 +178,7 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
     Delta itself is ~ precision times its slope. Falls back to ARPACK
     (_probe_eigs) if the pair does not converge. Returns (Probe, basis as a
     complex vector u_r + i u_i)."""
-    prob = StabilityProblem.of(p)           # the census's reduction and threshold
+    prob = StabilityProblem.of(p)  # the census's reduction and threshold
     thr, norm = prob.threshold(), prob.norm
     live, kr, m = prob.reduced.kept, prob.reduced.K, prob.reduced.mass
     sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
@@ -229,7 +229,7 @@ def _value(pr: Probe, birth: bool) -> float:
 def _bisect(lo, hi, evaluate, birth, precision, probes):
     while hi - lo > precision:
         mid = 0.5 * (lo + hi)
-        if not lo < mid < hi:                # precision below the spacing of floats
+        if not lo < mid < hi:  # precision below the spacing of floats
             break
         pr = evaluate(mid)
         probes.append(pr)
@@ -263,18 +263,18 @@ def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
         if abs(fc) < abs(fb):
             a, b, c = b, c, b
             fa, fb, fc = fb, fc, fb
-        floor = 4.0 * EPS * max(abs(b), abs(c))        # below this a step no longer moves b
+        floor = 4.0 * EPS * max(abs(b), abs(c))  # below this a step no longer moves b
         if abs(c - b) <= max(precision, floor):
             return (b, c) if b < c else (c, b)
         tol1 = max(0.49 * precision, floor)
         m = 0.5 * (c - b)
         if abs(e) < tol1 or not abs(fa) > abs(fb) or not all(map(math.isfinite, (fa, fb, fc))):
-            d = e = m                                   # bisection
+            d = e = m  # bisection
         else:
             s = fb / fa
-            if a == c:                                  # secant
+            if a == c:  # secant
                 p, q = 2.0 * m * s, 1.0 - s
-            else:                                       # inverse quadratic interpolation
+            else:  # inverse quadratic interpolation
                 q, r = fa / fc, fb / fc
                 p = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0))
                 q = (q - 1.0) * (r - 1.0) * (s - 1.0)
@@ -287,19 +287,27 @@ def _brent(a, fa, b, fb, evaluate, birth, precision, probes, max_probes):
                 d = e = m
         a, fa = b, fb
         if abs(d) < CONVERGED * precision and abs(d) + tol1 < abs(2.0 * m):
-            b = b + d + math.copysign(tol1, m)          # converging: land just past the estimate
+            b = b + d + math.copysign(tol1, m)  # converging: land just past the estimate
         else:
             b = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
         pr = evaluate(b)
         probes.append(pr)
         fb = _value(pr, birth)
-        if not math.isfinite(fb):                       # no Delta: the sign from the classification
+        if not math.isfinite(fb):  # no Delta: the sign from the classification
             fb = -math.inf if _happened(pr, birth) else math.inf
     return None
 
 
-def find_event(lo: float, hi: float, evaluate, birth: bool, precision: float, method: str = "brent",
-               ends: tuple | None = None, max_probes: int = 60):
+def find_event(
+    lo: float,
+    hi: float,
+    evaluate,
+    birth: bool,
+    precision: float,
+    method: str = "brent",
+    ends: tuple | None = None,
+    max_probes: int = 60,
+):
     """Bracket (lo, hi] for the strain where a pair appears (birth) or
     disappears (death). evaluate(gamma) -> Probe. ends: the Probes at lo
     and hi if known (they are evaluated otherwise, and counted); each is
@@ -316,7 +324,7 @@ def find_event(lo: float, hi: float, evaluate, birth: bool, precision: float, me
         ends = (evaluate(lo), evaluate(hi))
         probes += ends
     f_lo, f_hi = (_value(pr, birth) for pr in ends)
-    f_lo = f_lo if f_lo > 0 else math.inf             # a contradicting end (or nan) forces bisection
+    f_lo = f_lo if f_lo > 0 else math.inf  # a contradicting end (or nan) forces bisection
     f_hi = f_hi if f_hi <= 0 else -math.inf
     out = None
     if method == "brent":
@@ -357,7 +365,7 @@ def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: f
         mid = 0.5 * (lo + hi)
         pr, vec, state = evaluate(left, mid)
         probes.append(pr)
-        if pr.complex_ == birth:          # the event is at or before mid
+        if pr.complex_ == birth:  # the event is at or before mid
             hi, state_hi = mid, state
         else:
             lo, left = mid, state
@@ -445,8 +453,20 @@ def _fit_probes(probes, root, g0, g1, n, precision, follow):
     return out
 
 
-def bracket_event(before, gamma_after: float, precision: float, relax, lam_ref: complex, u_ref, birth: bool,
-                  tree: StepStates | None = None, *, method: str = "brent", fit_probes: int = 3, after=None):
+def bracket_event(
+    before,
+    gamma_after: float,
+    precision: float,
+    relax,
+    lam_ref: complex,
+    u_ref,
+    birth: bool,
+    tree: StepStates | None = None,
+    *,
+    method: str = "brent",
+    fit_probes: int = 3,
+    after=None,
+):
     """find_event for a packing: probes are states of `tree` (one sub-step
     from `before`, relaxed), the pair followed from (lam_ref, u_ref) given at
     the step end where it is complex (after a birth, before a death). Then
@@ -463,8 +483,18 @@ def bracket_event(before, gamma_after: float, precision: float, relax, lam_ref: 
     return lo, hi, probes, states.at(hi)
 
 
-def bracket_events(before, gamma_after: float, precision: float, relax, events, *, after=None, workers: int = 1,
-                   method: str = "brent", fit_probes: int = 3):
+def bracket_events(
+    before,
+    gamma_after: float,
+    precision: float,
+    relax,
+    events,
+    *,
+    after=None,
+    workers: int = 1,
+    method: str = "brent",
+    fit_probes: int = 3,
+):
     """bracket_event for every event of one step, events = [(lam_ref, u_ref,
     birth), ...], sharing the step's states; `workers` threads run events
     side by side. The relaxation (Rust, the GIL released) overlaps; SuperLU
@@ -476,12 +506,13 @@ def bracket_events(before, gamma_after: float, precision: float, relax, events, 
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     states = StepStates(before, relax, after)
     if after is None and events:
-        states.at(gamma_after)                       # shared by every event: compute it once
+        states.at(gamma_after)  # shared by every event: compute it once
 
     def one(ev):
         lam, u, birth = ev
-        return bracket_event(before, gamma_after, precision, relax, lam, u, birth, states, method=method,
-                             fit_probes=fit_probes)
+        return bracket_event(
+            before, gamma_after, precision, relax, lam, u, birth, states, method=method, fit_probes=fit_probes
+        )
 
     if workers == 1 or len(events) < 2:
         return [one(ev) for ev in events]
@@ -506,8 +537,16 @@ def _jump(probes, lo, hi, fits) -> bool:
     return bool(ratios) and min(ratios) > JUMP_RATIO
 
 
-def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, probes: list, g_step: tuple,
-                    precision: float | None = None):
+def summarize_event(
+    kind: int,
+    track_id: int,
+    step: int,
+    lo: float,
+    hi: float,
+    probes: list,
+    g_step: tuple,
+    precision: float | None = None,
+):
     """One row of the events table, with square-root fits on both sides over
     FIT_WINDOW (in units of `precision`; by default up to the farthest fit
     probe, or the bracket's width), about the secant root of Delta on the
@@ -529,8 +568,14 @@ def summarize_event(kind: int, track_id: int, step: int, lo: float, hi: float, p
     cplx = [pr for pr in probes if pr.complex_]
     nearest = min(cplx, key=lambda pr: abs(pr.gamma - gc)) if cplx else None
     row = {
-        "kind": kind, "track": track_id, "step": step, "gamma_step_lo": g_step[0], "gamma_step_hi": g_step[1],
-        "gamma_lo": lo, "gamma_hi": hi, "gamma_c": gc,
+        "kind": kind,
+        "track": track_id,
+        "step": step,
+        "gamma_step_lo": g_step[0],
+        "gamma_step_hi": g_step[1],
+        "gamma_lo": lo,
+        "gamma_hi": hi,
+        "gamma_c": gc,
         "lam_c": complex(nearest.lam.real) if nearest else complex("nan"),
         "probes": len(probes),
     }

@@ -9,6 +9,7 @@ granstab inspect  summary of an AQS run file (events, strains, growth rates)
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 
@@ -23,6 +24,7 @@ def complex_pairs(packing):
     omega_i = Im sqrt(lambda) (dense eigenvalues, granstab.spectrum's
     threshold: small packings only)."""
     from .spectrum import dense_spectrum
+
     s = dense_spectrum(packing)
     rates = s.growth_rates()
     return int(rates.size), float(rates.max()) if rates.size else 0.0
@@ -42,8 +44,10 @@ def run(args) -> int:
             p.shear(args.dgamma)
         r = p.relax(args.relax, tol=args.tol)
         z = p.contact_numbers().mean()
-        line = (f"{step:5d} {p.gamma:10.3e} {p.shear_stress():12.5e} {p.pressure():12.5e} {p.max_force():10.2e} "
-                f"{z:6.3f} {p.sliding_contacts():7d} {r.iterations:7d}")
+        line = (
+            f"{step:5d} {p.gamma:10.3e} {p.shear_stress():12.5e} {p.pressure():12.5e} {p.max_force():10.2e} "
+            f"{z:6.3f} {p.sliding_contacts():7d} {r.iterations:7d}"
+        )
         if spectrum:
             npairs, growth = complex_pairs(p)
             line += f" {npairs:5d} {growth:12.4e}"
@@ -84,22 +88,38 @@ def add_scene_options(parser, n: int, mu: float):
 
 def aqs(args) -> int:
     from .aqs import AQSRun, Protocol, Scene
+
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
-    scene = Scene(n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax,
-                  threads=args.threads)
+    scene = Scene(
+        n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
+    )
     band = None if args.band is None else tuple(args.band)
     if band is not None and not band[0] < band[1]:
         raise ValueError(f"--band: expected LOW < HIGH, got {band}")
-    proto = Protocol(dgamma=args.dgamma, gamma_max=args.gamma_max, relax=args.relax, tol=args.tol,
-                     spectrum=args.spectrum, k=args.k, targets=tuple(args.target or ()), band=band,
-                     bracket=not args.no_bracket, bracket_precision=args.bracket_precision,
-                     bracket_workers=args.bracket_workers, stop_after_births=args.births, checkpoint_seconds=args.checkpoint_seconds)
+    proto = Protocol(
+        dgamma=args.dgamma,
+        gamma_max=args.gamma_max,
+        relax=args.relax,
+        tol=args.tol,
+        spectrum=args.spectrum,
+        k=args.k,
+        targets=tuple(args.target or ()),
+        band=band,
+        bracket=not args.no_bracket,
+        bracket_precision=args.bracket_precision,
+        bracket_workers=args.bracket_workers,
+        stop_after_births=args.births,
+        checkpoint_seconds=args.checkpoint_seconds,
+    )
     if args.spectrum == "dense" and args.n > 3000:
-        raise ValueError(f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
-                         "(cubic cost); use --spectrum slicing or shift-invert")
+        raise ValueError(
+            f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
+            "(cubic cost); use --spectrum slicing or shift-invert"
+        )
     resumed = __import__("os").path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
     from threadpoolctl import threadpool_limits
+
     # One BLAS thread by default: LAPACK results are then the same bits on
     # every run (resuming relies on it), and BLAS threads do not fight the
     # force kernels or other jobs for the cores.
@@ -111,27 +131,36 @@ def aqs(args) -> int:
 
 def inspect_text(path) -> str:
     from .storage import RunFile
+
     d = RunFile(path).read()
     sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
     ck = d["checkpoint"] or {}
-    out = [f"run {path}",
-           f"  scene: N = {sc['n']}, phi = {sc['phi']}, seed = {sc['seed']}, {sc['normal']} + {sc['tangential']} "
-           f"({sc['tangential_stiffness']}), mu = {sc['mu']}",
-           f"  protocol: dgamma = {pr['dgamma']}, gamma_max = {pr['gamma_max']}, relax = {pr['relax']} to {pr['tol']}, "
-           f"spectrum = {pr['spectrum']}, bracketing = {bool(pr['bracket'])} to {pr['bracket_precision']}"]
+    out = [
+        f"run {path}",
+        f"  scene: N = {sc['n']}, phi = {sc['phi']}, seed = {sc['seed']}, {sc['normal']} + {sc['tangential']} "
+        f"({sc['tangential_stiffness']}), mu = {sc['mu']}",
+        f"  protocol: dgamma = {pr['dgamma']}, gamma_max = {pr['gamma_max']}, relax = {pr['relax']} to {pr['tol']}, "
+        f"spectrum = {pr['spectrum']}, bracketing = {bool(pr['bracket'])} to {pr['bracket_precision']}",
+    ]
     nrec = len(rec.get("gamma", []))
     if nrec:
-        out.append(f"  steps recorded: {nrec} (gamma {rec['gamma'][0]:.6g} .. {rec['gamma'][-1]:.6g}), "
-                   f"{'finished' if ck.get('finished') else 'not finished (resume with the same command)'}")
-        out.append(f"  max residual {np.max(rec['residual']):.2e}; complex pairs per step: max {int(np.max(rec['n_pairs']))}, "
-                   f"last {int(rec['n_pairs'][-1])}; largest omega_i {np.max(rec['max_omega_i']):.4e}")
+        out.append(
+            f"  steps recorded: {nrec} (gamma {rec['gamma'][0]:.6g} .. {rec['gamma'][-1]:.6g}), "
+            f"{'finished' if ck.get('finished') else 'not finished (resume with the same command)'}"
+        )
+        out.append(
+            f"  max residual {np.max(rec['residual']):.2e}; complex pairs per step: max {int(np.max(rec['n_pairs']))}, "
+            f"last {int(rec['n_pairs'][-1])}; largest omega_i {np.max(rec['max_omega_i']):.4e}"
+        )
         t = {k: float(np.mean(rec[k])) for k in ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")}
         out.append("  mean seconds per step: " + ", ".join(f"{k[2:]} {v:.3g}" for k, v in t.items()))
     nev = len(ev.get("kind", []))
     out.append(f"  events: {nev}")
     if nev:
-        out.append(f"  {'#':>3} {'kind':>5} {'track':>5} {'gamma_c':>14} {'+-':>8} {'Re lambda_c':>11} "
-                   f"{'x (real side)':>15} {'x (complex side)':>17} {'max omega_i':>11}")
+        out.append(
+            f"  {'#':>3} {'kind':>5} {'track':>5} {'gamma_c':>14} {'+-':>8} {'Re lambda_c':>11} "
+            f"{'x (real side)':>15} {'x (complex side)':>17} {'max omega_i':>11}"
+        )
         track_omega = {}
         if len(pairs.get("track", [])):
             for tid, om in zip(pairs["track"], pairs["omega_i"]):
@@ -142,14 +171,23 @@ def inspect_text(path) -> str:
             xr = f"{ev['x_real'][k]:.3f}+-{ev['x_real_err'][k]:.3f}" if np.isfinite(ev["x_real"][k]) else "-"
             xc = f"{ev['x_complex'][k]:.3f}+-{ev['x_complex_err'][k]:.3f}" if np.isfinite(ev["x_complex"][k]) else "-"
             om = track_omega.get(int(ev["track"][k]), float("nan"))
-            out.append(f"  {k:3d} {kind:>5} {int(ev['track'][k]):5d} {ev['gamma_c'][k]:14.9f} {err:8.1e} "
-                       f"{ev['lam_c'][k]:11.5f} {xr:>15} {xc:>17} {om:11.4e}")
+            out.append(
+                f"  {k:3d} {kind:>5} {int(ev['track'][k]):5d} {ev['gamma_c'][k]:14.9f} {err:8.1e} "
+                f"{ev['lam_c'][k]:11.5f} {xr:>15} {xc:>17} {om:11.4e}"
+            )
     return "\n".join(out)
 
 
 def inspect(args) -> int:
     print(inspect_text(args.file))
     return 0
+
+
+# Subcommands that live in their own module: name -> (module, help). Each
+# module has configure_parser(parser) and run_command(args) -> exit code.
+COMMANDS = {
+    "reproduce": ("granstab.reproduce", "regenerate the paper's Figs. 1-12 (PNG) and a Markdown report"),
+}
 
 
 def main(argv=None) -> int:
@@ -164,44 +202,70 @@ def main(argv=None) -> int:
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--threads", type=int, default=1)
     r.add_argument("--max-dense", type=int, default=600, help="largest N for which the spectrum is computed densely")
-    a = sub.add_parser("aqs", help="AQS shear with eigen-tracking of complex pairs, written to an HDF5 file",
-                       description="The paper's AQS experiment (§V). Running it again with the same options "
-                       "and file resumes from the last checkpoint.")
+    a = sub.add_parser(
+        "aqs",
+        help="AQS shear with eigen-tracking of complex pairs, written to an HDF5 file",
+        description="The paper's AQS experiment (§V). Running it again with the same options "
+        "and file resumes from the last checkpoint.",
+    )
     a.add_argument("--out", required=True, help="HDF5 run file (resumed if it exists)")
     add_scene_options(a, n=500, mu=10.0)
     a.add_argument("--seed", type=int, default=0)
-    a.add_argument("--prepare-relax", default="fire", choices=["fire", "damped", "newton"],
-                   help="relaxation of the frictionless preparation")
+    a.add_argument(
+        "--prepare-relax",
+        default="fire",
+        choices=["fire", "damped", "newton"],
+        help="relaxation of the frictionless preparation",
+    )
     a.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
     a.add_argument("--gamma-max", type=_positive_float, default=1e-2, help="final strain (default 1e-2)")
-    a.add_argument("--relax", default="fire", choices=["fire", "damped", "newton"],
-                   help="relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)")
+    a.add_argument(
+        "--relax",
+        default="fire",
+        choices=["fire", "damped", "newton"],
+        help="relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)",
+    )
     a.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
-    a.add_argument("--spectrum", default="dense", choices=["dense", "slicing", "shift-invert", "none"],
-                   help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
-                   "shift-invert (the --k eigenvalues nearest each --target)")
+    a.add_argument(
+        "--spectrum",
+        default="dense",
+        choices=["dense", "slicing", "shift-invert", "none"],
+        help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
+        "shift-invert (the --k eigenvalues nearest each --target)",
+    )
     a.add_argument("--k", type=_positive_int, default=20, help="eigenvalues per shift (default 20)")
     a.add_argument("--target", type=float, action="append", help="shift-invert target (repeatable; default 0)")
     a.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
     a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
-    a.add_argument("--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)")
-    a.add_argument("--bracket-workers", type=_positive_int, default=1,
-                   help="threads bracketing the events of a step (default 1; results are the same for any number)")
+    a.add_argument(
+        "--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)"
+    )
+    a.add_argument(
+        "--bracket-workers",
+        type=_positive_int,
+        default=1,
+        help="threads bracketing the events of a step (default 1; results are the same for any number)",
+    )
     a.add_argument("--births", type=int, default=0, help="stop after this many births (default 0: run to gamma-max)")
-    a.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)")
+    a.add_argument(
+        "--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)"
+    )
     a.add_argument("--threads", type=_positive_int, default=1, help="threads of the force kernels")
-    a.add_argument("--blas-threads", type=_positive_int, default=1,
-                   help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)")
+    a.add_argument(
+        "--blas-threads",
+        type=_positive_int,
+        default=1,
+        help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)",
+    )
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
-    from .reproduce import configure_parser
-    configure_parser(sub.add_parser("reproduce", help="regenerate the paper's Figs. 1-12 (PNG) and a Markdown report"))
+    for name, (module, help_text) in COMMANDS.items():
+        importlib.import_module(module).configure_parser(sub.add_parser(name, help=help_text))
     args = ap.parse_args(argv)
     try:
-        if args.command == "reproduce":
-            from .reproduce import run_command
-            return run_command(args)
+        if args.command in COMMANDS:
+            return importlib.import_module(COMMANDS[args.command][0]).run_command(args)
         if args.command == "aqs":
             return aqs(args)
         if args.command == "inspect":

@@ -43,8 +43,18 @@ from .packing import Packing, SimulationError
 from .progress import progress_bar
 from .spectrum import census
 
-__all__ = ["canonical_eigenvector", "dominant_pair", "kick_direction", "kick", "follow", "Trajectory",
-           "spectrum_dense", "spectrum_near", "linear_horizon", "LinearHorizon"]
+__all__ = [
+    "LinearHorizon",
+    "Trajectory",
+    "canonical_eigenvector",
+    "dominant_pair",
+    "follow",
+    "kick",
+    "kick_direction",
+    "linear_horizon",
+    "spectrum_dense",
+    "spectrum_near",
+]
 
 
 # ------------------------------------------------------------------ modes
@@ -87,7 +97,7 @@ def _all_eigenpairs(d_or_packing):
         source = d_or_packing
     else:
         d = _dense_d(d_or_packing)
-        source = (d, np.ones(d.shape[0]))      # D itself: M = 1
+        source = (d, np.ones(d.shape[0]))  # D itself: M = 1
     c = census(source, method="dense", vectors="all")
     return c.eigenvalues, c.vectors, c.threshold
 
@@ -107,8 +117,15 @@ def dominant_pair(d_or_packing, threshold: float | None = None):
     return complex(lam[k]), canonical_eigenvector(vecs[:, k])
 
 
-def kick_direction(d_or_packing, lam=None, u=None, *, mode: str | int | np.ndarray = "pair", seed: int | None = None,
-                   canonical: bool = True) -> np.ndarray:
+def kick_direction(
+    d_or_packing,
+    lam=None,
+    u=None,
+    *,
+    mode: str | int | np.ndarray = "pair",
+    seed: int | None = None,
+    canonical: bool = True,
+) -> np.ndarray:
     """A real unit-2-norm direction of the 3N generalized velocities
     (particle order, DOF 3 i + a).
 
@@ -269,8 +286,9 @@ def _contact_geometry(packing: Packing, c: dict):
     return d / np.linalg.norm(d, axis=1)[:, None]
 
 
-def linear_horizon(packing: Packing, lam, u, amplitude: float, direction=None, norm: str = "max",
-                   fraction: float = 0.1) -> LinearHorizon:
+def linear_horizon(
+    packing: Packing, lam, u, amplitude: float, direction=None, norm: str = "max", fraction: float = 0.1
+) -> LinearHorizon:
     """When the motion of a kick along the pair (lam, u) leaves the linear
     regime: the first time a contact's overlap delta or slip margin
     t* - |tau| (analysis.contact_margins) changes by `fraction` of itself.
@@ -358,8 +376,19 @@ def spectrum_near(sigma: float, k: int = 8):
 
 
 # ------------------------------------------------------------- trajectory
-_SERIES = ("t", "msd", "asd", "pressure", "shear_stress", "z_mean", "contacts", "sliding", "births", "breaks",
-           "kinetic")
+_SERIES = (
+    "t",
+    "msd",
+    "asd",
+    "pressure",
+    "shear_stress",
+    "z_mean",
+    "contacts",
+    "sliding",
+    "births",
+    "breaks",
+    "kinetic",
+)
 
 
 @dataclass
@@ -405,6 +434,7 @@ class Trajectory:
         /spectrum/<k> one dataset per spectrum result and /spectrum_t; the
         meta values as root attributes."""
         import h5py
+
         with h5py.File(path, "w") as f:
             f.attrs["format"] = "granstab-trajectory-1"
             for k, v in self.meta.items():
@@ -421,8 +451,9 @@ class Trajectory:
                 f.create_dataset("angles0", data=self.angles0)
 
     @classmethod
-    def load(cls, path) -> "Trajectory":
+    def load(cls, path) -> Trajectory:
         import h5py
+
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != "granstab-trajectory-1":
                 raise ValueError(f"path: {path} is not a granstab trajectory file")
@@ -436,9 +467,14 @@ class Trajectory:
                 meta[k] = None if k in none else v
             series = {name: f[name][()] for name in _SERIES}
             spec = [f["spectrum"][k][()] for k in sorted(f["spectrum"].keys())]
-            return cls(**series, spectrum_t=f["spectrum_t"][()], spectrum=spec, meta=meta,
-                       positions0=f["positions0"][()] if "positions0" in f else None,
-                       angles0=f["angles0"][()] if "angles0" in f else None)
+            return cls(
+                **series,
+                spectrum_t=f["spectrum_t"][()],
+                spectrum=spec,
+                meta=meta,
+                positions0=f["positions0"][()] if "positions0" in f else None,
+                angles0=f["angles0"][()] if "angles0" in f else None,
+            )
 
 
 class _Recorder:
@@ -496,13 +532,24 @@ class _Recorder:
         return {name: self.cols[name][k].item() for name in _SERIES}
 
     def arrays(self) -> dict:
-        return {name: col[:self.size].copy() for name, col in self.cols.items()}
+        return {name: col[: self.size].copy() for name, col in self.cols.items()}
 
 
-def follow(packing: Packing, time: float, dt: float | None = None, eta: float | None = None,
-           eta_rot: float | None = None, record_every: float = 1.0, full_every: int = 1,
-           spectrum_every: int | None = None, spectrum=None, on_frame=None, frame_every: int = 1, stop=None,
-           progress=False) -> Trajectory:
+def follow(
+    packing: Packing,
+    time: float,
+    dt: float | None = None,
+    eta: float | None = None,
+    eta_rot: float | None = None,
+    record_every: float = 1.0,
+    full_every: int = 1,
+    spectrum_every: int | None = None,
+    spectrum=None,
+    on_frame=None,
+    frame_every: int = 1,
+    stop=None,
+    progress=False,
+) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
     units and record the observables of docs/physics.md §6 (see Trajectory).
@@ -572,10 +619,22 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
     rec = _Recorder(packing, nrec + 1)
     spec_t, spec = [], []
     bar = progress_bar(progress, nrec, "follow", unit="record")
-    meta = {"n": packing.n, "dt": dt, "eta": eta, "eta_rot": eta_rot, "record_steps": k, "full_every": full_every,
-            "steps": 0,
-            "box": packing.box, "gamma": packing.gamma, "model": repr(packing.model), "time": time,
-            "seconds": 0.0, "seconds_per_unit_time": float("nan"), "stopped": False}
+    meta = {
+        "n": packing.n,
+        "dt": dt,
+        "eta": eta,
+        "eta_rot": eta_rot,
+        "record_steps": k,
+        "full_every": full_every,
+        "steps": 0,
+        "box": packing.box,
+        "gamma": packing.gamma,
+        "model": repr(packing.model),
+        "time": time,
+        "seconds": 0.0,
+        "seconds_per_unit_time": float("nan"),
+        "stopped": False,
+    }
 
     def observe(index: int, t: float) -> bool:
         k = rec.record(t, index % full_every == 0)
@@ -587,10 +646,20 @@ def follow(packing: Packing, time: float, dt: float | None = None, eta: float | 
         return bool(stop(packing, rec.row(k))) if stop is not None else False
 
     def result(steps: int, seconds: float, stopped: bool) -> Trajectory:
-        meta.update(steps=steps, seconds=seconds, stopped=stopped,
-                    seconds_per_unit_time=seconds / (steps * dt) if steps else float("nan"))
-        return Trajectory(**rec.arrays(), spectrum_t=np.asarray(spec_t, float), spectrum=spec, meta=dict(meta),
-                          positions0=rec.x0, angles0=rec.a0)
+        meta.update(
+            steps=steps,
+            seconds=seconds,
+            stopped=stopped,
+            seconds_per_unit_time=seconds / (steps * dt) if steps else float("nan"),
+        )
+        return Trajectory(
+            **rec.arrays(),
+            spectrum_t=np.asarray(spec_t, float),
+            spectrum=spec,
+            meta=dict(meta),
+            positions0=rec.x0,
+            angles0=rec.a0,
+        )
 
     start = _time.perf_counter()
     done = 0

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .reproduce import FIGURES, FILES, PRESETS, Preset, damping_file
+from .reproduce import FIGURES, FILES, Preset, damping_file
 from .spectrum import stored_threshold
 
 DPI = 110
@@ -28,7 +28,7 @@ class FigureResult:
     title: str
     png: str
     paper: str
-    measured: list = field(default_factory=list)    # Markdown lines
+    measured: list = field(default_factory=list)  # Markdown lines
     numbers: dict = field(default_factory=dict)
     differences: list = field(default_factory=list)  # what does not match the paper, and why
 
@@ -49,11 +49,13 @@ def _save(fig, out, number) -> str:
 
 def _run(out, key):
     from .storage import RunFile
+
     return RunFile(os.path.join(out, FILES[key])).read()
 
 
 def _h5(path):
     import h5py
+
     return h5py.File(path, "r")
 
 
@@ -86,6 +88,7 @@ def _rel(a, b) -> float:
 
 def _model_of_run(d):
     from .aqs import Scene
+
     return Scene.model_from_attrs(d["scene"])
 
 
@@ -99,6 +102,7 @@ def _read_group_state(g) -> dict:
 def _dyn(out):
     """The dynamics stage's file: attributes, states as packings, the pair."""
     from .storage import packing_from_state
+
     d = _run(out, "aqs_main")
     model = _model_of_run(d)
     with _h5(os.path.join(out, FILES["dynamics"])) as f:
@@ -116,11 +120,13 @@ def _dyn(out):
 
 def _traj(out, name):
     from .dynamics import Trajectory
+
     return Trajectory.load(os.path.join(out, name))
 
 
 def _phases(tr):
     from .reproduce import phases
+
     ph = phases(tr.t, tr.msd)
     # the plateau level: median M between the plateau's start and the second instability's onset (or over
     # 3 / omega_i of the fit when there is none); growth_phases' median runs to the rise
@@ -135,8 +141,7 @@ def _phases(tr):
 def _vlines(ax, ts, labels=None):
     for k, t in enumerate(ts):
         if t is not None and np.isfinite(t):
-            ax.axvline(t, color="k", ls="--", lw=0.9, alpha=0.8,
-                       label=None if labels is None else labels[k])
+            ax.axvline(t, color="k", ls="--", lw=0.9, alpha=0.8, label=None if labels is None else labels[k])
 
 
 # ================================================================ Fig. 1
@@ -182,15 +187,16 @@ def fig1(out, preset: Preset) -> FigureResult:
     prec = float(d["protocol"]["bracket_precision"])
     for col, (lo, hi) in enumerate([(g_lo, g_hi), (gc - 0.55 * dg, gc + 0.55 * dg)]):
         a_re, a_im = ax[0, col], ax[1, col]
-        x0 = 0.0 if col == 0 else gc          # the zoom is drawn against gamma - gamma_c1 (symmetric log)
+        x0 = 0.0 if col == 0 else gc  # the zoom is drawn against gamma - gamma_c1 (symmetric log)
         w = (tg >= lo) & (tg <= hi)
         a_re.plot(tg[w] - x0, tre[w], "o-", color="C0", ms=4, label="AQS steps (pairs table): Re λ₁ = Re λ₂")
         a_im.plot(tg[w] - x0, tim[w], "o-", color="C0", ms=4, label="AQS steps: ±Im λ")
         a_im.plot(tg[w] - x0, -tim[w], "o-", color="C0", ms=4)
         r = (~pcx) & (pg >= lo) & (pg <= hi)
         c = pcx & (pg >= lo) & (pg <= hi)
-        a_re.plot(pg[r] - x0, pre[r] + 0.5 * pdel[r], "v", color="C3", ms=4,
-                  label="bisection probes, real side: λ₁, λ₂")
+        a_re.plot(
+            pg[r] - x0, pre[r] + 0.5 * pdel[r], "v", color="C3", ms=4, label="bisection probes, real side: λ₁, λ₂"
+        )
         a_re.plot(pg[r] - x0, pre[r] - 0.5 * pdel[r], "^", color="C3", ms=4)
         a_re.plot(pg[c] - x0, pre[c], "s", mfc="none", color="C2", ms=4, label="bisection probes, complex side")
         a_im.plot(pg[r] - x0, 0 * pg[r], "v", color="C3", ms=4, label="probes, real side (Im = 0)")
@@ -205,27 +211,40 @@ def fig1(out, preset: Preset) -> FigureResult:
                 a.set_xscale("symlog", linthresh=4 * prec, linscale=0.5)
                 a.set_xlim(lo - gc, hi - gc)
                 top = int(math.floor(math.log10(0.55 * dg)))
-                dec = [10.0 ** e for e in range(top, int(math.log10(4 * prec)), -2)]
+                dec = [10.0**e for e in range(top, int(math.log10(4 * prec)), -2)]
                 a.set_xticks([-x for x in dec] + [0.0] + dec[::-1])
         a_re.set_ylabel("Re λ")
         a_im.set_ylabel("Im λ")
         a_im.set_xlabel("strain γ" if col == 0 else r"$\gamma - \gamma_{c1}$ (symmetric log scale)")
     ax[0, 0].set_title(f"(a) around γ_c1 (dashed); {d['scene']['n']} disks, μ = {d['scene']['mu']:g}", fontsize=10)
-    ax[0, 1].set_title(f"(b) bisection probes within one strain step", fontsize=10)
+    ax[0, 1].set_title("(b) bisection probes within one strain step", fontsize=10)
     ax[0, 0].legend(fontsize=7, loc="best")
     ax[1, 0].legend(fontsize=7, loc="best")
     png = _save(fig, out, 1)
     first = np.flatnonzero(tg > gc)
     im1 = float(tim[first[0]]) if first.size else float("nan")
     om = float(np.max(np.sqrt(tre + 1j * tim).imag)) if tg.size else float("nan")
-    res = FigureResult(1, FIGURES[1][1], png,
-                       "Upon increasing the strain two modes with real eigenvalues coalesce at γ_c1 and a pair of "
-                       "complex-conjugate modes is born; the panels show the real and imaginary parts "
-                       "(N = 500, μ = 0.5).")
-    res.numbers = dict(gamma_c1=gc, gamma_c1_err=err, lam_c=float(ev["lam_c"][k]), x_real=float(ev["x_real"][k]),
-                       x_real_err=float(ev["x_real_err"][k]), x_complex=float(ev["x_complex"][k]),
-                       x_complex_err=float(ev["x_complex_err"][k]), probes=int(ev["probes"][k]), gamma_c2=gc2,
-                       im_first_step=im1, max_omega_i=om)
+    res = FigureResult(
+        1,
+        FIGURES[1][1],
+        png,
+        "Upon increasing the strain two modes with real eigenvalues coalesce at γ_c1 and a pair of "
+        "complex-conjugate modes is born; the panels show the real and imaginary parts "
+        "(N = 500, μ = 0.5).",
+    )
+    res.numbers = dict(
+        gamma_c1=gc,
+        gamma_c1_err=err,
+        lam_c=float(ev["lam_c"][k]),
+        x_real=float(ev["x_real"][k]),
+        x_real_err=float(ev["x_real_err"][k]),
+        x_complex=float(ev["x_complex"][k]),
+        x_complex_err=float(ev["x_complex_err"][k]),
+        probes=int(ev["probes"][k]),
+        gamma_c2=gc2,
+        im_first_step=im1,
+        max_omega_i=om,
+    )
     res.measured = [
         f"Scene: {d['scene']['n']} disks, μ = {d['scene']['mu']:g}, φ = {d['scene']['phi']}, seed {d['scene']['seed']}; "
         f"birth of pair {track} (the first bracketed birth whose pair lives ≥ 3 steps).",
@@ -245,7 +264,9 @@ def fig1(out, preset: Preset) -> FigureResult:
 def fig2(out, preset: Preset) -> FigureResult:
     with _h5(os.path.join(out, FILES["scan2"])) as f:
         a = _attrs(f)
-        g, lam, sp, track, cx = (f[k][()] for k in ("gamma", "eigenvalues", "scalar_products", "track", "fixed_complex"))
+        g, lam, sp, track, cx = (
+            f[k][()] for k in ("gamma", "eigenvalues", "scalar_products", "track", "fixed_complex")
+        )
         partner = f["partner"][()]
     sb, sd = int(a["birth_step"]), int(a["death_step"])
     dg = float(a["dgamma"])
@@ -268,12 +289,16 @@ def fig2(out, preset: Preset) -> FigureResult:
     _vlines(a0, [g_b, g_d])
     a0.set_ylabel(r"$\langle u^m | u^n \rangle$")
     a0.set_ylim(-0.02, 1.05)
-    a0.set_title(f"fixed mode m = {a['fixed_mode_rank']} (rank by Re λ before the birth) against the other {dim - 1}; "
-                 f"N = {a['n']}, μ = {a['mu']:g}", fontsize=9)
+    a0.set_title(
+        f"fixed mode m = {a['fixed_mode_rank']} (rank by Re λ before the birth) against the other {dim - 1}; "
+        f"N = {a['n']}, μ = {a['mu']:g}",
+        fontsize=9,
+    )
     a0.legend(fontsize=8, loc="center left")
     a1.plot(np.repeat(g[w], dim), lam[w].real.ravel(), ".", color="0.6", ms=2)
-    a1.plot(g[w], lam[w][np.arange(np.count_nonzero(w)), track[w]].real, "-", color="C3", lw=1.5,
-            label="fixed mode m: Re λ")
+    a1.plot(
+        g[w], lam[w][np.arange(np.count_nonzero(w)), track[w]].real, "-", color="C3", lw=1.5, label="fixed mode m: Re λ"
+    )
     _vlines(a1, [g_b, g_d])
     fm = lam[w][np.arange(np.count_nonzero(w)), track[w]].real
     pad = 0.6 * (fm.max() - fm.min()) + 0.05 * abs(fm.mean())
@@ -286,13 +311,24 @@ def fig2(out, preset: Preset) -> FigureResult:
     after = sp_partner[sd] if sd > 0 else float("nan")
     inside = sp_partner[sb:sd] if sd > 0 else sp_partner[sb:]
     oth = others[w]
-    res = FigureResult(2, FIGURES[2][1], png,
-                       "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
-                       "eigenvectors over strain for a system of 10 disks; the product reaches 1 where the two "
-                       "modes collide and form a complex pair.")
-    res.numbers = dict(fixed_mode=int(a["fixed_mode_rank"]), gamma_c1=g_b, gamma_c2=g_d, sp_before=float(before),
-                       sp_after=float(after), sp_inside_min=float(np.min(inside)), others_median=float(np.nanmedian(oth)),
-                       others_max=float(np.nanmax(oth)))
+    res = FigureResult(
+        2,
+        FIGURES[2][1],
+        png,
+        "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
+        "eigenvectors over strain for a system of 10 disks; the product reaches 1 where the two "
+        "modes collide and form a complex pair.",
+    )
+    res.numbers = dict(
+        fixed_mode=int(a["fixed_mode_rank"]),
+        gamma_c1=g_b,
+        gamma_c2=g_d,
+        sp_before=float(before),
+        sp_after=float(after),
+        sp_inside_min=float(np.min(inside)),
+        others_median=float(np.nanmedian(oth)),
+        others_max=float(np.nanmax(oth)),
+    )
     res.measured = [
         f"N = {a['n']} (3N = {dim} modes, dense eigenvectors), μ = {a['mu']:g}, φ = {a['phi']}, seed {a['seed']}, "
         f"strain step {dg:g}; fixed mode m = {a['fixed_mode_rank']} of {dim} (by Re λ before the birth), followed by "
@@ -340,14 +376,25 @@ def fig3(out, preset: Preset) -> FigureResult:
     png = _save(fig, out, 3)
     on = np.flatnonzero(cx)
     before = on[0] - 1 if on.size and on[0] > 0 else None
-    res = FigureResult(3, FIGURES[3][1], png,
-                       "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
-                       "are complex conjugate between γ_c1 and γ_c2; (b) real and (c) imaginary parts of the two "
-                       "eigenvalues agree.")
-    res.numbers = dict(gamma_c1=g1, gamma_c2=g2, scan_birth=a["scan_birth"], scan_death=a["scan_death"],
-                       sp_start=float(sp[0]), sp_before=float(sp[before]) if before is not None else float("nan"),
-                       sp_complex_min=float(sp[cx].min()) if on.size else float("nan"),
-                       max_im=float(np.max(l1.imag)), min_match=float(match.min()))
+    res = FigureResult(
+        3,
+        FIGURES[3][1],
+        png,
+        "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
+        "are complex conjugate between γ_c1 and γ_c2; (b) real and (c) imaginary parts of the two "
+        "eigenvalues agree.",
+    )
+    res.numbers = dict(
+        gamma_c1=g1,
+        gamma_c2=g2,
+        scan_birth=a["scan_birth"],
+        scan_death=a["scan_death"],
+        sp_start=float(sp[0]),
+        sp_before=float(sp[before]) if before is not None else float("nan"),
+        sp_complex_min=float(sp[cx].min()) if on.size else float("nan"),
+        max_im=float(np.max(l1.imag)),
+        min_match=float(match.min()),
+    )
     om = float(np.max(np.sqrt(l1[cx]).imag)) if on.size else float("nan")
     res.measured = [
         f"Main AQS run ({a['n']} disks, μ = {a['mu']:g}): pair {a['track']} bracketed at γ_c1 = {g1:.9f} ± "
@@ -398,8 +445,11 @@ def fig4(out, preset: Preset) -> FigureResult:
                     allx[side].append(float(ev[f"x_{side}"][k]))
         per_run[key] = (n, mu, stats, len(ev["kind"]))
         for panel, kind in enumerate((0, 1)):
-            cand = [k for k in range(len(ev["kind"])) if ev["kind"][k] == kind
-                    and np.isfinite(ev["x_real"][k]) and np.isfinite(ev["x_complex"][k])]
+            cand = [
+                k
+                for k in range(len(ev["kind"]))
+                if ev["kind"][k] == kind and np.isfinite(ev["x_real"][k]) and np.isfinite(ev["x_complex"][k])
+            ]
             cand.sort(key=lambda k: (-int(ev["probes"][k]), float(ev["gamma_c"][k])))
             for k in sorted(cand[:4], key=lambda k: float(ev["gamma_c"][k])):
                 x, y, c = _event_points(probes, ev, k)
@@ -408,9 +458,20 @@ def fig4(out, preset: Preset) -> FigureResult:
                 lab = f"N={n}, μ={mu:g}, γc={float(ev['gamma_c'][k]):.5f}"
                 ax[0, panel].loglog(x[~c], y[~c], marker, color=col, ms=4, label=lab)
                 ax[0, panel].loglog(x[c], y[c], marker, mfc="none", color=col, ms=4)
-                table.append((key, n, mu, "birth" if kind == 0 else "death", float(ev["gamma_c"][k]),
-                              float(ev["x_real"][k]), float(ev["x_real_err"][k]), float(ev["x_complex"][k]),
-                              float(ev["x_complex_err"][k]), int(ev["probes"][k])))
+                table.append(
+                    (
+                        key,
+                        n,
+                        mu,
+                        "birth" if kind == 0 else "death",
+                        float(ev["gamma_c"][k]),
+                        float(ev["x_real"][k]),
+                        float(ev["x_real_err"][k]),
+                        float(ev["x_complex"][k]),
+                        float(ev["x_complex_err"][k]),
+                        int(ev["probes"][k]),
+                    )
+                )
     for panel in range(2):
         a = ax[0, panel]
         xl = a.get_xlim()
@@ -423,14 +484,23 @@ def fig4(out, preset: Preset) -> FigureResult:
         a.set_ylim(yl)
         a.set_xlabel(r"$|\gamma - \gamma_c|$")
         a.set_ylabel(r"$|\lambda_1 - \lambda_2|$")
-        a.legend(fontsize=6, loc="lower right", ncol=1, title="filled: real side, open: complex side (2 Im λ)",
-                 title_fontsize=6)
+        a.legend(
+            fontsize=6,
+            loc="lower right",
+            ncol=1,
+            title="filled: real side, open: complex side (2 Im λ)",
+            title_fontsize=6,
+        )
     ax[0, 0].set_title("(a) births: approach to γ_c1 (black lines: slope 1/2)", fontsize=10)
     ax[0, 1].set_title("(b) deaths: departure beyond γ_c2", fontsize=10)
     png = _save(fig, out, 4)
-    res = FigureResult(4, FIGURES[4][1], png,
-                       "|λ_r¹ − λ_r²| ∝ |γ_c − γ|^x with x ≈ 0.5 as γ approaches γ_c1 (a) or departs beyond γ_c2 (b), "
-                       "for events in samples with N = 500, 1000 and μ = 0.5, 10; the solid lines have slope 0.5.")
+    res = FigureResult(
+        4,
+        FIGURES[4][1],
+        png,
+        "|λ_r¹ − λ_r²| ∝ |γ_c − γ|^x with x ≈ 0.5 as γ approaches γ_c1 (a) or departs beyond γ_c2 (b), "
+        "for events in samples with N = 500, 1000 and μ = 0.5, 10; the solid lines have slope 0.5.",
+    )
     lines = []
     nums = {}
     for key, (n, mu, stats, nev) in per_run.items():
@@ -439,8 +509,10 @@ def fig4(out, preset: Preset) -> FigureResult:
             x = np.array(stats[side])
             if x.size:
                 near = np.mean(np.abs(x - 0.5) < 0.1)
-                parts.append(f"{side} side x = {x.mean():.3f} (median {np.median(x):.3f}, sd {x.std():.3f}, "
-                             f"{x.size} fits, {near:.0%} within 0.1 of 1/2)")
+                parts.append(
+                    f"{side} side x = {x.mean():.3f} (median {np.median(x):.3f}, sd {x.std():.3f}, "
+                    f"{x.size} fits, {near:.0%} within 0.1 of 1/2)"
+                )
                 nums[f"{key}_{side}_mean"] = float(x.mean())
                 nums[f"{key}_{side}_median"] = float(np.median(x))
                 nums[f"{key}_{side}_within"] = float(near)
@@ -449,20 +521,24 @@ def fig4(out, preset: Preset) -> FigureResult:
     lines.append("")
     lines.append("| run | kind | γ_c | x (real side) | x (complex side) | probes |")
     lines.append("|---|---|---|---|---|---|")
-    for key, n, mu, kind, gc, xr, xre, xc, xce, npr in table:
+    for _, n, mu, kind, gc, xr, xre, xc, xce, npr in table:
         lines.append(f"| N={n}, μ={mu:g} | {kind} | {gc:.7f} | {_pm(xr, xre, 3)} | {_pm(xc, xce, 3)} | {npr} |")
     res.measured = lines
     ar, ac = np.array(allx["real"]), np.array(allx["complex"])
-    nums.update(all_real_median=float(np.median(ar)) if ar.size else float("nan"),
-                all_complex_median=float(np.median(ac)) if ac.size else float("nan"))
+    nums.update(
+        all_real_median=float(np.median(ar)) if ar.size else float("nan"),
+        all_complex_median=float(np.median(ac)) if ac.size else float("nan"),
+    )
     res.numbers = nums
     if any(v[0] != 500 for v in per_run.values()):
         res.differences.append("Fig. 4 uses the small scenes' events instead of N = 500 and 1000.")
     frac = np.mean(np.abs(np.concatenate([ar, ac]) - 0.5) < 0.1) if ar.size + ac.size else float("nan")
     if frac < 0.9:
-        res.differences.append(f"Fig. 4: {1 - frac:.0%} of the fitted exponents are more than 0.1 from 1/2; these are "
-                               "events where a contact opens or closes within the bracket (the eigenvalues jump "
-                               "instead of colliding continuously) or fits with few probes.")
+        res.differences.append(
+            f"Fig. 4: {1 - frac:.0%} of the fitted exponents are more than 0.1 from 1/2; these are "
+            "events where a contact opens or closes within the bracket (the eigenvalues jump "
+            "instead of colliding continuously) or fits with few probes."
+        )
     return res
 
 
@@ -499,8 +575,9 @@ def fig5(out, preset: Preset) -> FigureResult:
         for (bx, by), r in zip(base, init.radii):
             axx.add_patch(Circle((bx, by), r, fill=False, lw=0.5, color="0.7"))
         g = init.gamma - round(init.gamma)
-        axx.add_patch(Polygon([(0, 0), (L, 0), (L + g * L, L), (g * L, L)], closed=True, fill=False, lw=0.8, ls=":",
-                              color="0.4"))
+        axx.add_patch(
+            Polygon([(0, 0), (L, 0), (L + g * L, L), (g * L, L)], closed=True, fill=False, lw=0.8, ls=":", color="0.4")
+        )
         axx.set_aspect("equal")
         axx.set_xlim(-0.8 + min(0, g * L), L + 0.8 + max(0, g * L))
         axx.set_ylim(-0.8, L + 0.8)
@@ -520,13 +597,23 @@ def fig5(out, preset: Preset) -> FigureResult:
     a0.set_title(f"(a) traced paths r_i(0) + A Δr_i(t), A = {amp:.0e}", fontsize=10)
     a1 = ax[0, 1]
     frame(a1)
-    a1.quiver(base[:, 0], base[:, 1], amp * disp[-1, :, 0], amp * disp[-1, :, 1], angles="xy", scale_units="xy",
-              scale=1.0, color="C3", width=0.004)
+    a1.quiver(
+        base[:, 0],
+        base[:, 1],
+        amp * disp[-1, :, 0],
+        amp * disp[-1, :, 1],
+        angles="xy",
+        scale_units="xy",
+        scale=1.0,
+        color="C3",
+        width=0.004,
+    )
     a1.set_title(f"(b) A Δr_i at t = {t[-1]:.1f}", fontsize=10)
     # the generalized displacement projected on the pair's plane span(Re u, Im u): a growing spiral
     u = spiral["u"]
-    q = np.concatenate([disp, (init.radii[None, :] * (spiral["angles"] - init.angles[None, :]))[:, :, None]],
-                       axis=2).reshape(t.size, -1)
+    q = np.concatenate(
+        [disp, (init.radii[None, :] * (spiral["angles"] - init.angles[None, :]))[:, :, None]], axis=2
+    ).reshape(t.size, -1)
     basis, _ = np.linalg.qr(np.column_stack([u.real, u.imag]))
     c = q @ basis
     inplane = float(np.median(np.linalg.norm(c, axis=1) / np.maximum(np.linalg.norm(q, axis=1), 1e-300)))
@@ -546,7 +633,7 @@ def fig5(out, preset: Preset) -> FigureResult:
     a2.set_title("(c) q(t) projected on the pair's plane span{Re u, Im u}", fontsize=10)
     png = _save(fig, out, 5)
     # spiral frequency: the unwrapped angle of the largest movers' displacements
-    big = np.argsort(-np.abs(disp[-1]).sum(axis=1))[:max(3, init.n // 5)]
+    big = np.argsort(-np.abs(disp[-1]).sum(axis=1))[: max(3, init.n // 5)]
     rates = []
     for i in big:
         ang = np.unwrap(np.arctan2(disp[:, i, 1], disp[:, i, 0]))
@@ -556,15 +643,28 @@ def fig5(out, preset: Preset) -> FigureResult:
     sense = float(np.mean(rates > 0))
     first = t <= t[0] + period
     last = t >= t[-1] - period
-    rms = np.sqrt(np.mean(np.sum(disp ** 2, axis=2), axis=1))
+    rms = np.sqrt(np.mean(np.sum(disp**2, axis=2), axis=1))
     growth = float(rms[last].max() / rms[first].max())
     pred = float(np.exp(omega.imag * (t[last][np.argmax(rms[last])] - t[first][np.argmax(rms[first])])))
-    res = FigureResult(5, FIGURES[5][1], png,
-                       "A typical image of the spiral trajectories of 500 disks in the linear response regime; the "
-                       "particle displacements are amplified by a factor 10⁶.")
-    res.numbers = dict(amplification=amp, t0=float(t[0]), t1=float(t[-1]), periods=float((t[-1] - t[0]) / period),
-                       in_plane=inplane,
-                       spiral_rate=w_meas, omega_r=float(omega.real), sense=sense, growth=growth, growth_pred=pred)
+    res = FigureResult(
+        5,
+        FIGURES[5][1],
+        png,
+        "A typical image of the spiral trajectories of 500 disks in the linear response regime; the "
+        "particle displacements are amplified by a factor 10⁶.",
+    )
+    res.numbers = dict(
+        amplification=amp,
+        t0=float(t[0]),
+        t1=float(t[-1]),
+        periods=float((t[-1] - t[0]) / period),
+        in_plane=inplane,
+        spiral_rate=w_meas,
+        omega_r=float(omega.real),
+        sense=sense,
+        growth=growth,
+        growth_pred=pred,
+    )
     res.measured = [
         f"{init.n} disks, kicked along the dominant pair (ω = {_e(omega.real, 6)} + {_e(omega.imag, 4)} i), "
         f"frames from t = {t[0]:.1f} to {t[-1]:.1f} ({(t[-1] - t[0]) / period:.1f} periods 2π/ω_r), "
@@ -586,6 +686,7 @@ def fig5(out, preset: Preset) -> FigureResult:
 # ================================================================ Fig. 6
 def fig6(out, preset: Preset) -> FigureResult:
     from .analysis import fit_growth
+
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     omega = np.sqrt(lam)
     tr = _traj(out, FILES["newton"])
@@ -607,8 +708,14 @@ def fig6(out, preset: Preset) -> FigureResult:
         g = ax[1, col]
         g.semilogy(tr.t[late], y[late], "-", color="C0", lw=0.6, label=name)
         tt = np.linspace(0, tmax, 200)
-        g.semilogy(tt, f.envelope(tt), "--", color="C3", lw=1.2,
-                   label=f"fit: exp(2ω_i t), ω_i = {f.omega_i:.5g} ± {f.omega_i_err:.1g}")
+        g.semilogy(
+            tt,
+            f.envelope(tt),
+            "--",
+            color="C3",
+            lw=1.2,
+            label=f"fit: exp(2ω_i t), ω_i = {f.omega_i:.5g} ± {f.omega_i_err:.1g}",
+        )
         pred = np.exp(f.intercept + 2 * omega.imag * tt)
         g.semilogy(tt, pred, ":", color="k", lw=1.2, label=f"Im √λ = {omega.imag:.5g} (same intercept)")
         g.axvspan(*f.window, color="C3", alpha=0.08, label="fit window")
@@ -619,13 +726,27 @@ def fig6(out, preset: Preset) -> FigureResult:
         g.set_title(f"({'cd'[col]}) {name} ~ sin²(ω_r t + φ) exp(2ω_i t)", fontsize=9)
         g.legend(fontsize=7, loc="upper left")
     png = _save(fig, out, 6)
-    res = FigureResult(6, FIGURES[6][1], png,
-                       "M(t) and A(t) after setting the velocities along the pair's direction: both oscillate with "
-                       "the expected ω_r and grow as sin²(ω_r t + φ) exp(2ω_i t); the growth stops typically at "
-                       "M ~ 10⁻⁷ when a few contacts break or form.")
-    res.numbers = dict(omega_i=float(omega.imag), omega_r=float(omega.real), fit_M=fm.omega_i, fit_M_err=fm.omega_i_err,
-                       fit_A=fa.omega_i, fit_A_err=fa.omega_i_err, rel_M=_rel(fm.omega_i, omega.imag),
-                       rel_A=_rel(fa.omega_i, omega.imag), fit_omega_r=fm.omega_r, t_end=ph.t_end, M_end=ph.M_end)
+    res = FigureResult(
+        6,
+        FIGURES[6][1],
+        png,
+        "M(t) and A(t) after setting the velocities along the pair's direction: both oscillate with "
+        "the expected ω_r and grow as sin²(ω_r t + φ) exp(2ω_i t); the growth stops typically at "
+        "M ~ 10⁻⁷ when a few contacts break or form.",
+    )
+    res.numbers = dict(
+        omega_i=float(omega.imag),
+        omega_r=float(omega.real),
+        fit_M=fm.omega_i,
+        fit_M_err=fm.omega_i_err,
+        fit_A=fa.omega_i,
+        fit_A_err=fa.omega_i_err,
+        rel_M=_rel(fm.omega_i, omega.imag),
+        rel_A=_rel(fa.omega_i, omega.imag),
+        fit_omega_r=fm.omega_r,
+        t_end=ph.t_end,
+        M_end=ph.M_end,
+    )
     res.measured = [
         f"Kicked state (primary, see Fig. 7): step {a['step']} of the main AQS run (γ = {_e(a['gamma'], 5)}, "
         f"{a['n_pairs']} complex pairs, {a['efolds']:.1f} e-folds of linear regime predicted by linear_horizon); "
@@ -647,7 +768,8 @@ def fig6(out, preset: Preset) -> FigureResult:
         res.differences.append(
             f"Fig. 6: the growth saturates at M ≈ {_e(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "
             "contacts to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this "
-            "small packing; the level is a property of the packing, not of the mechanism.")
+            "small packing; the level is a property of the packing, not of the mechanism."
+        )
     return res
 
 
@@ -665,6 +787,7 @@ def _running_mean(t, y, width):
 def fig7(out, preset: Preset) -> FigureResult:
     from .analysis import fit_growth
     from .reproduce import newton_file
+
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     omega = np.sqrt(lam)
     with _h5(os.path.join(out, FILES["dynamics"])) as f:
@@ -694,7 +817,7 @@ def fig7(out, preset: Preset) -> FigureResult:
         lab = f"step {sk}: ω_i = {om.imag:.3g}" + (" (primary)" if k == 0 else "")
         ax[0, 0].loglog(trk.t[pos], trk.msd[pos], "-", lw=0.6, color=col, label=lab)
         width = 40 * np.pi / om.real
-        for r, (y, name) in enumerate([(trk.pressure, "P"), (trk.shear_stress, "sxy")], start=1):
+        for r, (y, _name) in enumerate([(trk.pressure, "P"), (trk.shear_stress, "sxy")], start=1):
             ax[r, 0].semilogx(trk.t[pos], y[pos], "-", lw=0.4, color=col, alpha=0.35)
             ax[r, 0].semilogx(trk.t[pos], _running_mean(trk.t, y, width)[pos], "-", lw=1.4, color=col, label=lab)
         if phk is not None:
@@ -704,17 +827,34 @@ def fig7(out, preset: Preset) -> FigureResult:
                     line.set_color(col)
         n = trk.t.size
         tail = slice(int(0.8 * n), n)
-        rows.append(dict(step=sk, omega_i=float(om.imag), ratio=float(om.imag / om.real), efolds=ek,
-                         t_end=phk.t_end if phk else np.nan, M_end=phk.M_end if phk else np.nan,
-                         t_plateau=phk.t_plateau if phk else np.nan, M_plateau=phk.M_plateau if phk else np.nan,
-                         t_second=phk.t_second if phk else np.nan, t_rise=phk.t_rise if phk else np.nan,
-                         P0=float(trk.pressure[0]), P_end=float(np.nanmean(trk.pressure[tail])),
-                         sxy0=float(trk.shear_stress[0]), sxy_end=float(np.nanmean(trk.shear_stress[tail])),
-                         z0=float(trk.z_mean[0]), z_end=float(np.nanmean(trk.z_mean[tail])),
-                         M_final=float(np.median(trk.msd[tail])), t_run=float(trk.t[-1])))
+        rows.append(
+            dict(
+                step=sk,
+                omega_i=float(om.imag),
+                ratio=float(om.imag / om.real),
+                efolds=ek,
+                t_end=phk.t_end if phk else np.nan,
+                M_end=phk.M_end if phk else np.nan,
+                t_plateau=phk.t_plateau if phk else np.nan,
+                M_plateau=phk.M_plateau if phk else np.nan,
+                t_second=phk.t_second if phk else np.nan,
+                t_rise=phk.t_rise if phk else np.nan,
+                P0=float(trk.pressure[0]),
+                P_end=float(np.nanmean(trk.pressure[tail])),
+                sxy0=float(trk.shear_stress[0]),
+                sxy_end=float(np.nanmean(trk.shear_stress[tail])),
+                z0=float(trk.z_mean[0]),
+                z_end=float(np.nanmean(trk.z_mean[tail])),
+                M_final=float(np.median(trk.msd[tail])),
+                t_run=float(trk.t[-1]),
+            )
+        )
     ax[0, 0].set_ylabel("M(t)")
-    ax[0, 0].set_title(f"(a) mean square displacement; {init.n} disks, μ = {init.model.mu:g}; dashed: end of the "
-                       "growth, onset of the second instability", fontsize=9)
+    ax[0, 0].set_title(
+        f"(a) mean square displacement; {init.n} disks, μ = {init.model.mu:g}; dashed: end of the "
+        "growth, onset of the second instability",
+        fontsize=9,
+    )
     for h in ax[0, 0].legend(fontsize=7, loc="upper left").get_lines():
         h.set_linewidth(2.0)
     ax[1, 0].set_ylabel("P")
@@ -738,44 +878,62 @@ def fig7(out, preset: Preset) -> FigureResult:
     ins.yaxis.get_offset_text().set_fontsize(6)
     ins.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     png = _save(fig, out, 7)
-    res = FigureResult(7, FIGURES[7][1], png,
-                       "Long-time fate of the instability under Newtonian dynamics (N = 500, μ = 10; one line per "
-                       "initial configuration): exponential growth of M, interrupted at M ~ 10⁻⁷ at a time ∝ 1/ω_i, a "
-                       "plateau, then a second instability with a fast growth of M, a sharp increase of P and a "
-                       "dramatic drop of σ_xy; inset: P − P(0) ~ ±exp(ω_i t).")
+    res = FigureResult(
+        7,
+        FIGURES[7][1],
+        png,
+        "Long-time fate of the instability under Newtonian dynamics (N = 500, μ = 10; one line per "
+        "initial configuration): exponential growth of M, interrupted at M ~ 10⁻⁷ at a time ∝ 1/ω_i, a "
+        "plateau, then a second instability with a fast growth of M, a sharp increase of P and a "
+        "dramatic drop of σ_xy; inset: P − P(0) ~ ±exp(ω_i t).",
+    )
     p = rows[0]
     res.numbers = dict(p, fit_P=fp.omega_i if fp else float("nan"), lines=rows)
-    lines = [f"{len(rows)} kicked states of the main run ({a['why']}); the primary one (first line, used in Figs. 5, 6, "
-             "8-11) is the first in rank that shows a second instability.", "",
-             "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | second instability "
-             "onset | σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"{len(rows)} kicked states of the main run ({a['why']}); the primary one (first line, used in Figs. 5, 6, "
+        "8-11) is the first in rank that shows a second instability.",
+        "",
+        "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | second instability "
+        "onset | σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r_ in rows:
         lines.append(
             f"| step {r_['step']} | {r_['omega_i']:.4e} | {r_['ratio']:.3f} | {r_['efolds']:.1f} | "
             f"{r_['t_end']:.0f}, {r_['M_end']:.2e} | {_e(r_['M_plateau'], 3)} | "
-            + (f"{r_['t_second']:.0f} (M × 10 at {r_['t_rise']:.0f})" if np.isfinite(r_['t_second']) else
-               f"none by t = {r_['t_run']:.0f}")
+            + (
+                f"{r_['t_second']:.0f} (M × 10 at {r_['t_rise']:.0f})"
+                if np.isfinite(r_["t_second"])
+                else f"none by t = {r_['t_run']:.0f}"
+            )
             + f" | {_e(r_['sxy0'], 3)} → {_e(r_['sxy_end'], 3)} ({_rel(r_['sxy_end'], r_['sxy0']):+.0%}) | "
             f"{_e(r_['P0'], 4)} → {_e(r_['P_end'], 4)} ({_rel(r_['P_end'], r_['P0']):+.1%}) | "
-            f"{r_['z0']:.3f} → {r_['z_end']:.3f} |")
+            f"{r_['z0']:.3f} → {r_['z_end']:.3f} |"
+        )
     lines.append("")
     lines.append(
-        (f"Primary state: growth of |P − P(0)| in the linear regime at ω_i = {_pm(fp.omega_i, fp.omega_i_err, 5)} "
-         f"(power 1; Im √λ = {_e(omega.imag, 5)}, {_rel(fp.omega_i, omega.imag):+.2%}); ω_i t_end = "
-         f"{p['t_end'] * omega.imag:.1f}." if fp else "Growth of |P − P(0)|: no fit."))
+        f"Primary state: growth of |P − P(0)| in the linear regime at ω_i = {_pm(fp.omega_i, fp.omega_i_err, 5)} "
+        f"(power 1; Im √λ = {_e(omega.imag, 5)}, {_rel(fp.omega_i, omega.imag):+.2%}); ω_i t_end = "
+        f"{p['t_end'] * omega.imag:.1f}."
+        if fp
+        else "Growth of |P − P(0)|: no fit."
+    )
     res.measured = lines
     second = [r_ for r_ in rows if np.isfinite(r_["t_second"])]
     if second and all(r_["P_end"] <= r_["P0"] * 1.02 for r_ in second):
         res.differences.append(
             "Fig. 7: after the second instability σ_xy drops as in the paper ("
-            + ", ".join(f"{_rel(r_['sxy_end'], r_['sxy0']):+.0%}" for r_ in second) + "), but P does not increase "
+            + ", ".join(f"{_rel(r_['sxy_end'], r_['sxy0']):+.0%}" for r_ in second)
+            + "), but P does not increase "
             "sharply (" + ", ".join(f"{_rel(r_['P_end'], r_['P0']):+.1%}" for r_ in second) + "). P here is the "
             "contact (virial) pressure at fixed volume, without the kinetic part that a fluidized state adds; a "
-            "small, loosely compressed packing (φ = 0.86) that loses contacts does not gain contact pressure.")
+            "small, loosely compressed packing (φ = 0.86) that loses contacts does not gain contact pressure."
+        )
     if not second:
-        res.differences.append("Fig. 7: none of the kicked states shows a second instability within its run "
-                               "(the paper's N = 500 does; small packings have fewer unstable modes to trigger).")
+        res.differences.append(
+            "Fig. 7: none of the kicked states shows a second instability within its run "
+            "(the paper's N = 500 does; small packings have fewer unstable modes to trigger)."
+        )
     return res
 
 
@@ -821,8 +979,15 @@ def fig8(out, preset: Preset) -> FigureResult:
     tp = np.maximum(np.array(pts_t), ts[ts > 0].min() * 0.5) if len(pts_t) else np.array(pts_t)
     ax[0, 0].loglog(tp, pts_im, ".", color="0.35", ms=3, label="Im λ of every complex pair")
     alive = np.isfinite(tracked)
-    ax[0, 0].loglog(np.maximum(ts[alive], ts[ts > 0].min() * 0.5), tracked[alive], "o", mfc="none", color="C3", ms=5,
-                    label="the kicked pair")
+    ax[0, 0].loglog(
+        np.maximum(ts[alive], ts[ts > 0].min() * 0.5),
+        tracked[alive],
+        "o",
+        mfc="none",
+        color="C3",
+        ms=5,
+        label="the kicked pair",
+    )
     ax[0, 0].set_ylabel("Im λ > 0")
     ax[0, 0].set_title(f"(a) imaginary parts of the {3 * init.n} eigenvalues of D along the Newtonian run", fontsize=10)
     ax[0, 0].legend(fontsize=8, loc="lower left")
@@ -837,21 +1002,34 @@ def fig8(out, preset: Preset) -> FigureResult:
     t_gone = float(ts[gone[0]]) if gone.size else float("nan")
     t_last = float(ts[np.flatnonzero(alive)[-1]]) if alive.any() else float("nan")
     kmax = int(np.argmax(counts))
-    res = FigureResult(8, FIGURES[8][1], png,
-                       "The 3N imaginary parts of the eigenvalues during the Newtonian dynamics: the initial pair "
-                       "vanishes at the end of the exponential growth (left dashed line); the birth of many pairs "
-                       "initiates the second instability (right dashed line).")
+    res = FigureResult(
+        8,
+        FIGURES[8][1],
+        png,
+        "The 3N imaginary parts of the eigenvalues during the Newtonian dynamics: the initial pair "
+        "vanishes at the end of the exponential growth (left dashed line); the birth of many pairs "
+        "initiates the second instability (right dashed line).",
+    )
     after = ts > (ph.t_second if np.isfinite(ph.t_second) else ph.t_end)
-    res.numbers = dict(pairs0=int(counts[0]), t_gone=t_gone, t_end=ph.t_end, max_pairs=int(counts[kmax]),
-                       t_max_pairs=float(ts[kmax]), pairs_end=int(counts[-1]),
-                       mean_after=float(counts[after].mean()) if after.any() else float("nan"))
+    res.numbers = dict(
+        pairs0=int(counts[0]),
+        t_gone=t_gone,
+        t_end=ph.t_end,
+        max_pairs=int(counts[kmax]),
+        t_max_pairs=float(ts[kmax]),
+        pairs_end=int(counts[-1]),
+        mean_after=float(counts[after].mean()) if after.any() else float("nan"),
+    )
     res.measured = [
         f"{ts.size} dense spectra (log- and linearly spaced in time) of D at the moving states.",
         f"{counts[0]} pairs at t = 0; the kicked pair is last seen at t = {_e(t_last, 4)} and first missing at "
         f"t = {_e(t_gone, 4)} (end of the exponential growth: t_end = {ph.t_end:.0f}).",
-        (f"Pairs after the second instability's onset (t > {ph.t_second:.0f}): {_e(res.numbers['mean_after'], 3)} on "
-         f"average" if np.isfinite(ph.t_second) else
-         f"No second instability; pairs after the end of the growth: {_e(res.numbers['mean_after'], 3)} on average")
+        (
+            f"Pairs after the second instability's onset (t > {ph.t_second:.0f}): {_e(res.numbers['mean_after'], 3)} on "
+            f"average"
+            if np.isfinite(ph.t_second)
+            else f"No second instability; pairs after the end of the growth: {_e(res.numbers['mean_after'], 3)} on average"
+        )
         + f"; at most {counts[kmax]} (t = {ts[kmax]:.0f}); {counts[-1]} at the end.",
     ]
     return res
@@ -860,14 +1038,21 @@ def fig8(out, preset: Preset) -> FigureResult:
 # ================================================================ Fig. 9
 def fig9(out, preset: Preset) -> FigureResult:
     from .analysis import contact_number_distribution
+
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     tr = _traj(out, FILES["newton"])
     ph = _phases(tr)
     t, pos = tr.t, tr.t > 0
     fig, ax = _new(1, 2, size=(11.0, 4.8))
     ax[0, 0].semilogx(t[pos], tr.z_mean[pos], "-", lw=0.5, color="C0", alpha=0.5, label="z(t)")
-    ax[0, 0].semilogx(t[pos], _running_mean(t, tr.z_mean, 40 * np.pi / np.sqrt(lam).real)[pos], "-", lw=1.4,
-                      color="k", label="running mean over 20 periods")
+    ax[0, 0].semilogx(
+        t[pos],
+        _running_mean(t, tr.z_mean, 40 * np.pi / np.sqrt(lam).real)[pos],
+        "-",
+        lw=1.4,
+        color="k",
+        label="running mean over 20 periods",
+    )
     ax[0, 0].legend(fontsize=7, loc="upper right")
     ax[0, 0].set_xlabel("t")
     ax[0, 0].set_ylabel("mean contact number z")
@@ -881,8 +1066,11 @@ def fig9(out, preset: Preset) -> FigureResult:
     z0, f0 = contact_number_distribution(init)
     zl = late["z"].ravel() if late else final.contact_numbers()
     z1, f1 = contact_number_distribution(zl)
-    after_label = (f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late
-                   else f"t = {t[-1]:.0f} (end)")
+    after_label = (
+        f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}"
+        if late
+        else f"t = {t[-1]:.0f} (end)"
+    )
     zz = np.arange(max(z0.max(), z1.max()) + 1)
     F0 = np.zeros(zz.size)
     F1 = np.zeros(zz.size)
@@ -901,15 +1089,25 @@ def fig9(out, preset: Preset) -> FigureResult:
     else:
         plat = t >= ph.t_end
     lin = t <= ph.t_end
-    res = FigureResult(9, FIGURES[9][1], png,
-                       "(a) The mean contact number z drops sharply at the second instability (inset: contacts at the "
-                       "Coulomb threshold); (b) P(z) before and after the drop: particles with few contacts appear.")
+    res = FigureResult(
+        9,
+        FIGURES[9][1],
+        png,
+        "(a) The mean contact number z drops sharply at the second instability (inset: contacts at the "
+        "Coulomb threshold); (b) P(z) before and after the drop: particles with few contacts appear.",
+    )
     tail = slice(int(0.8 * t.size), t.size)
     z_tail = float(np.nanmean(tr.z_mean[tail]))
-    res.numbers = dict(z0=float(tr.z_mean[0]), z_plateau=float(np.nanmean(tr.z_mean[plat])) if plat.any() else np.nan,
-                       z_end=z_tail, z_min=float(np.nanmin(tr.z_mean)),
-                       sliding_linear=int(np.max(tr.sliding[lin])), sliding_max=int(np.max(tr.sliding)),
-                       few0=float(np.mean(zi0 <= 2)), few1=float(np.mean(zi1 <= 2)))
+    res.numbers = dict(
+        z0=float(tr.z_mean[0]),
+        z_plateau=float(np.nanmean(tr.z_mean[plat])) if plat.any() else np.nan,
+        z_end=z_tail,
+        z_min=float(np.nanmin(tr.z_mean)),
+        sliding_linear=int(np.max(tr.sliding[lin])),
+        sliding_max=int(np.max(tr.sliding)),
+        few0=float(np.mean(zi0 <= 2)),
+        few1=float(np.mean(zi1 <= 2)),
+    )
     res.measured = [
         f"z = {_e(tr.z_mean[0], 4)} at t = 0, {_e(res.numbers['z_plateau'], 4)} on average over the plateau, "
         f"{_e(z_tail, 4)} on average over the last 20 % ({_rel(z_tail, tr.z_mean[0]):+.1%}; single records range "
@@ -918,26 +1116,31 @@ def fig9(out, preset: Preset) -> FigureResult:
         f"at most {int(np.max(tr.sliding))} over the run.",
         f"Disks with z_i ≤ 2: {np.mean(zi0 <= 2):.1%} before, {np.mean(zi1 <= 2):.1%} after ({after_label}); "
         "P(z_i) before: "
-        + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F0) if f > 0) + "; after: "
-        + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F1) if f > 0) + ".",
+        + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F0) if f > 0)
+        + "; after: "
+        + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(zz, F1) if f > 0)
+        + ".",
     ]
     if np.isfinite(ph.t_second) and _rel(z_tail, tr.z_mean[0]) > -0.05:
         res.differences.append(
             f"Fig. 9: z drops by {-_rel(z_tail, tr.z_mean[0]):.1%} after the second instability, not sharply; P(z_i) "
             "gains only a few disks with z_i <= 2. The small packing rearranges (σ_xy drops, Fig. 7) without "
-            "fluidizing, which is also why P does not rise.")
+            "fluidizing, which is also why P does not rise."
+        )
     return res
 
 
 # ================================================================ Fig. 10
 def fig10(out, preset: Preset) -> FigureResult:
     from .analysis import contact_pressures, pdf, pressure_by_z
+
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     late = spiral["late"]
     p0 = contact_pressures(init)
     p1 = late["pij"] if late else contact_pressures(final)
-    after_label = (f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late
-                   else "end of the run")
+    after_label = (
+        f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late else "end of the run"
+    )
     lo = min(p0.min(), p1.min())
     hi = max(p0.max(), p1.max())
     bins = max(8, min(40, int(np.sqrt(min(p0.size, p1.size)) * 2)))
@@ -966,33 +1169,46 @@ def fig10(out, preset: Preset) -> FigureResult:
     ax[0, 1].ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax[0, 1].legend(fontsize=8)
     png = _save(fig, out, 10)
-    res = FigureResult(10, FIGURES[10][1], png,
-                       "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
-                       "state has a longer tail; (b) the mean P_i of the particles with z contacts is higher for all z "
-                       "after the nonlinear dynamics.")
-    res.numbers = dict(mean0=float(p0.mean()), mean1=float(p1.mean()), q99_0=float(np.quantile(p0, 0.99)),
-                       q99_1=float(np.quantile(p1, 0.99)), max0=float(p0.max()), max1=float(p1.max()))
+    res = FigureResult(
+        10,
+        FIGURES[10][1],
+        png,
+        "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
+        "state has a longer tail; (b) the mean P_i of the particles with z contacts is higher for all z "
+        "after the nonlinear dynamics.",
+    )
+    res.numbers = dict(
+        mean0=float(p0.mean()),
+        mean1=float(p1.mean()),
+        q99_0=float(np.quantile(p0, 0.99)),
+        q99_1=float(np.quantile(p1, 0.99)),
+        max0=float(p0.max()),
+        max1=float(p1.max()),
+    )
     common = sorted(set(z0.tolist()) & set(z1.tolist()))
     higher = [z for z in common if m1[list(z1).index(z)] > m0[list(z0).index(z)]]
     res.measured = [
         f"P_ij: mean {_e(p0.mean(), 4)} → {_e(p1.mean(), 4)} ({_rel(p1.mean(), p0.mean()):+.1%}), 99th percentile "
         f"{_e(np.quantile(p0, 0.99), 4)} → {_e(np.quantile(p1, 0.99), 4)}, largest {_e(p0.max(), 4)} → "
         f"{_e(p1.max(), 4)} ({p0.size} contacts at t = 0; {p1.size} pooled from the {after_label}).",
-        "Mean P_i per z (before → after): " + "; ".join(
-            f"z={z}: {_e(m0[list(z0).index(z)], 3)} → {_e(m1[list(z1).index(z)], 3)}" for z in common) + ".",
+        "Mean P_i per z (before → after): "
+        + "; ".join(f"z={z}: {_e(m0[list(z0).index(z)], 3)} → {_e(m1[list(z1).index(z)], 3)}" for z in common)
+        + ".",
         f"Higher after for {len(higher)} of {len(common)} contact numbers.",
     ]
     if len(higher) < len(common) or p1.max() <= p0.max():
         res.differences.append(
             "Fig. 10: the final state's P_ij tail and mean P_i per z are not uniformly higher than before; the "
             "paper's higher pressures come with the pressure increase of its fluidized N = 500 system, which this "
-            "run does not show (Fig. 7).")
+            "run does not show (Fig. 7)."
+        )
     return res
 
 
 # ================================================================ Fig. 11
 def fig11(out, preset: Preset) -> FigureResult:
     from .analysis import damped_growth, fit_growth
+
     a, init, final, spiral, damping, pairs, lam = _dyn(out)
     omega = np.sqrt(lam)
     eta_c = float(a["eta_c"])
@@ -1019,12 +1235,26 @@ def fig11(out, preset: Preset) -> FigureResult:
     allm = allm[allm > 0]
     ax[0, 0].set_ylim(np.quantile(allm, 0.01) * 0.1, allm.max() * 10)
     etas = np.linspace(0, 1.15 * max(r[0] for r in rows), 300)
-    ax[0, 1].plot(etas, damped_growth(lam * np.ones_like(etas), 0.0)[0] * 0 + np.array(
-        [damped_growth(lam, e)[0] for e in etas]), "-", color="k", lw=1.2, label="max Re s, s² + ηs + λ = 0")
+    ax[0, 1].plot(
+        etas,
+        damped_growth(lam * np.ones_like(etas), 0.0)[0] * 0 + np.array([damped_growth(lam, e)[0] for e in etas]),
+        "-",
+        color="k",
+        lw=1.2,
+        label="max Re s, s² + ηs + λ = 0",
+    )
     ax[0, 1].plot(etas, omega.imag - etas / 2, ":", color="0.4", label="ω_i − η/2")
     r = np.array(rows)
-    ax[0, 1].errorbar(r[:, 0], r[:, 3], yerr=r[:, 4], fmt="o", color="C3", ms=5, capsize=3,
-                      label="measured (fit of M, envelope exp(2 rate t))")
+    ax[0, 1].errorbar(
+        r[:, 0],
+        r[:, 3],
+        yerr=r[:, 4],
+        fmt="o",
+        color="C3",
+        ms=5,
+        capsize=3,
+        label="measured (fit of M, envelope exp(2 rate t))",
+    )
     ax[0, 1].axhline(0, color="0.7", lw=0.6)
     ax[0, 1].axvline(eta_c, color="C2", ls="--", lw=0.9, label=f"η_c = Im λ/√Re λ = {eta_c:.3g}")
     ax[0, 1].axvline(omega.imag, color="C1", ls="-.", lw=0.9, label=f"η = ω_i = {omega.imag:.3g}")
@@ -1033,37 +1263,52 @@ def fig11(out, preset: Preset) -> FigureResult:
     ax[0, 1].set_title("(b) growth rate against damping", fontsize=10)
     ax[0, 1].legend(fontsize=7)
     png = _save(fig, out, 11)
-    res = FigureResult(11, FIGURES[11][1], png,
-                       "Damping tames but does not kill the instability: for η₀ ≳ ω_i the exponential growth is "
-                       "suppressed, for η₀ < ω_i M(t) and P(t) behave as without damping (pair ω = 0.39006 ± 2.28e-5 i).")
-    lines = [f"Same state and kick as Fig. 6 (ω_i = {_e(omega.imag, 5)}); damping on translations and rotations alike, "
-             f"so each mode obeys s² + ηs + λ = 0 exactly; growth stops at η_c = Im λ / √(Re λ) = {_e(eta_c, 4)} "
-             f"({eta_c / omega.imag:.3f} ω_i).", "",
-             "| η | η/η_c | predicted max Re s | measured | relative error |", "|---|---|---|---|---|"]
+    res = FigureResult(
+        11,
+        FIGURES[11][1],
+        png,
+        "Damping tames but does not kill the instability: for η₀ ≳ ω_i the exponential growth is "
+        "suppressed, for η₀ < ω_i M(t) and P(t) behave as without damping (pair ω = 0.39006 ± 2.28e-5 i).",
+    )
+    lines = [
+        f"Same state and kick as Fig. 6 (ω_i = {_e(omega.imag, 5)}); damping on translations and rotations alike, "
+        f"so each mode obeys s² + ηs + λ = 0 exactly; growth stops at η_c = Im λ / √(Re λ) = {_e(eta_c, 4)} "
+        f"({eta_c / omega.imag:.3f} ω_i).",
+        "",
+        "| η | η/η_c | predicted max Re s | measured | relative error |",
+        "|---|---|---|---|---|",
+    ]
     worst = 0.0
     for eta, rel_eta, sp_, m, e in rows:
         rel = _rel(m, sp_) if abs(sp_) > 0.05 * omega.imag else float("nan")
         if np.isfinite(rel):
             worst = max(worst, abs(rel))
-        lines.append(f"| {_e(eta, 4)} | {rel_eta:.2f} | {sp_:.5e} | {_pm(m, e, 5)} | "
-                     + (f"{rel:+.2%}" if np.isfinite(rel) else "(rate ≈ 0)") + " |")
+        lines.append(
+            f"| {_e(eta, 4)} | {rel_eta:.2f} | {sp_:.5e} | {_pm(m, e, 5)} | "
+            + (f"{rel:+.2%}" if np.isfinite(rel) else "(rate ≈ 0)")
+            + " |"
+        )
     lines.append("")
     pe = [r_ for r_ in rows if abs(r_[0] - preset.eta_paper) < 1e-12]
     if pe:
-        lines.append(f"The paper's η₀ = {preset.eta_paper:g} is {pe[0][1]:.2f} η_c for this pair: predicted rate "
-                     f"{pe[0][2]:.3e}, measured {_e(pe[0][3], 3)} ({'suppressed' if pe[0][2] < 0 else 'still growing'}).")
+        lines.append(
+            f"The paper's η₀ = {preset.eta_paper:g} is {pe[0][1]:.2f} η_c for this pair: predicted rate "
+            f"{pe[0][2]:.3e}, measured {_e(pe[0][3], 3)} ({'suppressed' if pe[0][2] < 0 else 'still growing'})."
+        )
     res.measured = lines
     res.numbers = dict(eta_c=eta_c, worst_rel=worst, rows=[list(map(float, r_)) for r_ in rows])
     res.differences.append(
         f"Fig. 11: the paper puts the threshold at η₀ ≈ ω_i; the linear equation s² + ηs + λ = 0 puts it at "
         f"η_c = Im λ/√Re λ ≈ 2ω_i (here {eta_c / omega.imag:.3f} ω_i), and the runs follow the equation: between ω_i "
-        "and 2ω_i the growth is slower but not suppressed.")
+        "and 2ω_i the growth is slower but not suppressed."
+    )
     return res
 
 
 # ================================================================ Fig. 12
 def fig12(out, preset: Preset) -> FigureResult:
     from .analysis import fit_growth
+
     with _h5(os.path.join(out, FILES["laws"])) as f:
         a = _attrs(f)
         laws = {g: {k: f[g][k][()] for k in f[g].keys()} for g in f.keys()}
@@ -1076,21 +1321,32 @@ def fig12(out, preset: Preset) -> FigureResult:
         hertz_src = "main AQS run"
     fig, ax = _new(1, 2, size=(12.0, 4.8))
     a0 = ax[0, 0]
-    a0.step(rec["gamma"], rec["n_pairs"], where="mid", color="0.5", lw=1.2,
-            label=f"Hertz + Mindlin, smooth law (paper's model; {hertz_src})")
+    a0.step(
+        rec["gamma"],
+        rec["n_pairs"],
+        where="mid",
+        color="0.5",
+        lw=1.2,
+        label=f"Hertz + Mindlin, smooth law (paper's model; {hertz_src})",
+    )
     a0.step(hs["gamma"], hs["counts"], where="mid", color="C0", lw=1.6, label="harmonic + constant k_t, smooth law")
     a0.plot(ha["gamma"], ha["counts"], "x", color="C3", ms=5, label="harmonic + constant k_t, abrupt law (own AQS)")
-    a0.plot(hs["gamma"], hs["on_same"], "+", color="C1", ms=7,
-            label="abrupt law on the smooth law's states (same packing)")
+    a0.plot(
+        hs["gamma"], hs["on_same"], "+", color="C1", ms=7, label="abrupt law on the smooth law's states (same packing)"
+    )
     a0.set_xlabel("strain γ")
     a0.set_ylabel("complex pairs of D")
     a0.set_title(f"(a) complex pairs along AQS; N = {a['n']}, μ = {a['mu']:g}", fontsize=10)
     a0.legend(fontsize=7, loc="upper left")
     a0.set_ylim(-0.5, max(rec["n_pairs"].max(), hs["counts"].max()) * 1.35 + 1)
-    res = FigureResult(12, FIGURES[12][1], os.path.join(out, FIGURES[12][0]),
-                       "With a harmonic normal force, constant tangential stiffness and the smooth Coulomb law (μ = 10, "
-                       "N = 500) complex pairs still appear in AQS and the Newtonian dynamics grows exponentially; "
-                       "with the abrupt law the oscillatory instability disappears.")
+    res = FigureResult(
+        12,
+        FIGURES[12][1],
+        os.path.join(out, FIGURES[12][0]),
+        "With a harmonic normal force, constant tangential stiffness and the smooth Coulomb law (μ = 10, "
+        "N = 500) complex pairs still appear in AQS and the Newtonian dynamics grows exponentially; "
+        "with the abrupt law the oscillatory instability disappears.",
+    )
     fit_line = "no complex pair in the harmonic smooth run: no kick."
     nums = {}
     if "kick_step" in a:
@@ -1115,8 +1371,10 @@ def fig12(out, preset: Preset) -> FigureResult:
         a1.set_title(f"(b) Newtonian dynamics after a kick (AQS step {a['kick_step']})", fontsize=10)
         head = f"Kick of the harmonic model's dominant pair (step {a['kick_step']}, γ = {_e(a['kick_gamma'], 4)}): "
         if fm is not None:
-            fit_line = head + (f"M grows at ω_i = {_pm(fm.omega_i, fm.omega_i_err, 5)} (Im √λ = {_e(om.imag, 5)}, "
-                               f"{_rel(fm.omega_i, om.imag):+.2%}).")
+            fit_line = head + (
+                f"M grows at ω_i = {_pm(fm.omega_i, fm.omega_i_err, 5)} (Im √λ = {_e(om.imag, 5)}, "
+                f"{_rel(fm.omega_i, om.imag):+.2%})."
+            )
         else:
             fit_line = head + f"no straight stretch in log M to fit (Im √λ = {_e(om.imag, 5)})."
         nums.update(harmonic_fit=fm.omega_i if fm else float("nan"), harmonic_omega_i=float(om.imag))
@@ -1128,9 +1386,15 @@ def fig12(out, preset: Preset) -> FigureResult:
         k = np.flatnonzero(np.asarray(c) > 0)
         return float(g[k[0]]) if k.size else float("nan")
 
-    nums.update(hertz_steps=int(np.count_nonzero(rec["n_pairs"])), harmonic_steps=int(np.count_nonzero(hs["counts"])),
-                abrupt_steps=int(np.count_nonzero(ha["counts"])), same_steps=int(np.count_nonzero(hs["on_same"])),
-                abrupt_im=float(ha["im_rel"].max()), same_im=float(hs["im_rel"].max()), steps=int(hs["counts"].size))
+    nums.update(
+        hertz_steps=int(np.count_nonzero(rec["n_pairs"])),
+        harmonic_steps=int(np.count_nonzero(hs["counts"])),
+        abrupt_steps=int(np.count_nonzero(ha["counts"])),
+        same_steps=int(np.count_nonzero(hs["on_same"])),
+        abrupt_im=float(ha["im_rel"].max()),
+        same_im=float(hs["im_rel"].max()),
+        steps=int(hs["counts"].size),
+    )
     res.numbers = nums
     res.measured = [
         f"Scene N = {a['n']}, φ = {a['phi']}, seed {a['seed']}, μ = {a['mu']:g}, {hs['counts'].size} strains up to "
@@ -1150,7 +1414,8 @@ def fig12(out, preset: Preset) -> FigureResult:
         res.differences.append(
             "Fig. 12: the abrupt law shows complex pairs at some strains. With the exact turning of the tangent "
             "(docs/physics.md §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the paper's "
-            "linearization.")
+            "linearization."
+        )
     return res
 
 

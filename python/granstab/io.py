@@ -25,10 +25,13 @@ def write_extxyz(packing: Packing, path: str | os.PathLike, append: bool = False
     r = packing.radii
     species = np.where(r == r.min(), "S", "L")
     meta = {"gamma": f"{packing.gamma:.17g}", **{k: str(v) for k, v in info.items()}}
-    head = (f'Lattice="{L:.17g} 0 0 {g * L:.17g} {L:.17g} 0 0 0 1" Properties={PROPERTIES} pbc="T T F" '
-            + " ".join(f"{k}={v}" for k, v in meta.items()))
-    rows = [f"{s} {x:.17g} {y:.17g} 0 {ri:.17g} {a:.17g} {fx:.17g} {fy:.17g} 0 {t:.17g} {zi}"
-            for s, (x, y), ri, a, (fx, fy, t), zi in zip(species, xy, r, packing.angles, f, z)]
+    head = f'Lattice="{L:.17g} 0 0 {g * L:.17g} {L:.17g} 0 0 0 1" Properties={PROPERTIES} pbc="T T F" ' + " ".join(
+        f"{k}={v}" for k, v in meta.items()
+    )
+    rows = [
+        f"{s} {x:.17g} {y:.17g} 0 {ri:.17g} {a:.17g} {fx:.17g} {fy:.17g} 0 {t:.17g} {zi}"
+        for s, (x, y), ri, a, (fx, fy, t), zi in zip(species, xy, r, packing.angles, f, z)
+    ]
     with open(path, "a" if append else "w") as fh:
         fh.write(f"{packing.n}\n{head}\n" + "\n".join(rows) + "\n")
 
@@ -44,9 +47,17 @@ def read_extxyz(path: str | os.PathLike) -> list[dict]:
         head = lines[i + 1]
         lattice = np.array(head.split('Lattice="')[1].split('"')[0].split(), float).reshape(3, 3)
         info = dict(kv.split("=", 1) for kv in head.split('pbc="T T F"')[1].split())
-        data = [line.split() for line in lines[i + 2:i + 2 + n]]
+        data = [line.split() for line in lines[i + 2 : i + 2 + n]]
         cols = np.array([row[1:10] for row in data], float)
-        frames.append(dict(lattice=lattice, positions=cols[:, :2], radii=cols[:, 3], angles=cols[:, 4],
-                           forces=cols[:, 5:8], info=info))
+        frames.append(
+            dict(
+                lattice=lattice,
+                positions=cols[:, :2],
+                radii=cols[:, 3],
+                angles=cols[:, 4],
+                forces=cols[:, 5:8],
+                info=info,
+            )
+        )
         i += 2 + n
     return frames

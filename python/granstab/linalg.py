@@ -71,8 +71,17 @@ class Factorization:
     probe's backward error of a solve as `solve` does it (with refinement
     when `refined`); None for the others."""
 
-    def __init__(self, method: str, ordering: str, n: int, solver, nnz: int, nnz_exact: bool,
-                 backward_error: float | None = None, refined: bool = False):
+    def __init__(
+        self,
+        method: str,
+        ordering: str,
+        n: int,
+        solver,
+        nnz: int,
+        nnz_exact: bool,
+        backward_error: float | None = None,
+        refined: bool = False,
+    ):
         self.method, self.ordering, self.n = method, ordering, n
         self.nnz, self.nnz_exact = nnz, nnz_exact
         self.backward_error, self.refined = backward_error, refined
@@ -107,8 +116,9 @@ class _StaticLU:
         self.A, self.perm = A, perm
         self.inv = np.empty_like(perm)
         self.inv[perm] = np.arange(perm.size)
-        self.lu = sla.splu(A[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                           options=dict(SymmetricMode=True))
+        self.lu = sla.splu(
+            A[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
+        )
         self.refine = False
 
     def _solve(self, b, trans):
@@ -257,7 +267,9 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
     return Factorization("superlu", ordering, A.shape[0], lu, lu.lu.nnz, False, backward_error=error, refined=lu.refine)
 
 
-def shift_invert_operator(K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None) -> sla.LinearOperator:
+def shift_invert_operator(
+    K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None
+) -> sla.LinearOperator:
     """x -> (K - sigma M)^-1 M x for M = diag(mass_diagonal), which is
     (D - sigma I)^-1 x for D = M^-1 K: pass it as OPinv to
     scipy.sparse.linalg.eigs(D, sigma=sigma, OPinv=...). The factorization

@@ -72,12 +72,14 @@ class Model:
     def frictional(self) -> bool:
         return self.tangential != "none" and self.mu > 0
 
-    def frictionless(self) -> "Model":
+    def frictionless(self) -> Model:
         """The same scene with friction switched off (for preparation, docs/physics.md §6)."""
-        return Model(self.normal, "none", 0.0, self.kn, self.kt, self.I0, self.tangential_stiffness, self.truncate_history)
+        return Model(
+            self.normal, "none", 0.0, self.kn, self.kt, self.I0, self.tangential_stiffness, self.truncate_history
+        )
 
     @classmethod
-    def scene(cls, name: str, mu: float = 10.0) -> "Model":
+    def scene(cls, name: str, mu: float = 10.0) -> Model:
         """Ready-made contact models (paper §IV, §VIII):
         "paper": Hertz + Mindlin + the smooth law (complex pairs);
         "harmonic": harmonic normal + constant k_t + the smooth law (complex
@@ -92,4 +94,3 @@ class Model:
         if name not in laws:
             raise ValueError(f"scene: unknown {name!r}; expected one of {sorted(laws)}")
         return cls(mu=mu, **laws[name])
-

@@ -27,25 +27,24 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._arrays import count, real_number
+from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
 
 
 @dataclass(frozen=True)
 class NewtonReport:
     converged: bool
-    iterations: int          # Newton steps
-    factorizations: int      # LU factorizations (chord steps reuse the last one)
-    pre_iterations: int      # iterations of the pre-relaxation (FIRE / damped)
+    iterations: int  # Newton steps
+    factorizations: int  # LU factorizations (chord steps reuse the last one)
+    pre_iterations: int  # iterations of the pre-relaxation (FIRE / damped)
     max_force: float
-    history: tuple           # max|f| after each Newton step
+    history: tuple  # max|f| after each Newton step
     seconds: float
     reason: str
 
 
-from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
-
-
 def _default_factorize(a):
-    from .spectrum import superlu   # minimum degree on A^T + A, symmetric mode
+    from .spectrum import superlu  # minimum degree on A^T + A, symmetric mode
+
     return superlu(a)
 
 
@@ -72,9 +71,18 @@ def _factor(packing, mdiag, regularization, factorize):
         return None, live, f"factorization failed: {exc}"
 
 
-def newton_relax(packing, tol: float = 5e-14, max_iter: int = 30, pre: str | None = "damped",
-                 pre_tol: float = 1e-9, pre_max_iter: int = 2_000_000, regularization: float = 1e-12,
-                 max_halvings: int = 30, factorize=None, **pre_params) -> NewtonReport:
+def newton_relax(
+    packing,
+    tol: float = 5e-14,
+    max_iter: int = 30,
+    pre: str | None = "damped",
+    pre_tol: float = 1e-9,
+    pre_max_iter: int = 2_000_000,
+    regularization: float = 1e-12,
+    max_halvings: int = 30,
+    factorize=None,
+    **pre_params,
+) -> NewtonReport:
     """Relax `packing` in place to max|f| < tol: `pre` ("fire", "damped" or
     None) to pre_tol, then Newton steps with a backtracking line search on
     |f|_2 (Armijo). Returns a NewtonReport; never raises on non-convergence
@@ -102,7 +110,9 @@ def newton_relax(packing, tol: float = 5e-14, max_iter: int = 30, pre: str | Non
     factorizations = 0
     for it in range(max_iter + 1):
         if fmax < tol:
-            return NewtonReport(True, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, "converged")
+            return NewtonReport(
+                True, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, "converged"
+            )
         if it == max_iter:
             break
         step = None
@@ -118,14 +128,24 @@ def newton_relax(packing, tol: float = 5e-14, max_iter: int = 30, pre: str | Non
         if step is None:
             lu, live, reason = _factor(packing, mdiag, regularization, factorize)
             if lu is None:
-                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, reason)
+                return NewtonReport(
+                    False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, reason
+                )
             factorizations += 1
             step = np.zeros(n3)
             step[live] = lu.solve(f[live])
             _remove_translation(step, packing.masses)
             if not np.all(np.isfinite(step)):
-                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
-                                    "Newton step is not finite (K singular beyond the translations?)")
+                return NewtonReport(
+                    False,
+                    it,
+                    factorizations,
+                    pre_iterations,
+                    fmax,
+                    tuple(history),
+                    time.perf_counter() - t0,
+                    "Newton step is not finite (K singular beyond the translations?)",
+                )
             norm0 = float(np.linalg.norm(f))
             alpha = 1.0
             for _ in range(max_halvings + 1):
@@ -133,12 +153,28 @@ def newton_relax(packing, tol: float = 5e-14, max_iter: int = 30, pre: str | Non
                     break
                 alpha *= 0.5
             else:
-                return NewtonReport(False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
-                                    "line search failed: no step reduces |f| (a saddle or a non-smooth law?)")
+                return NewtonReport(
+                    False,
+                    it,
+                    factorizations,
+                    pre_iterations,
+                    fmax,
+                    tuple(history),
+                    time.perf_counter() - t0,
+                    "line search failed: no step reduces |f| (a saddle or a non-smooth law?)",
+                )
             step *= alpha
         packing.displace(step.reshape(-1, 3))
         f = packing.forces().ravel()
         fmax = packing.max_force()
         history.append(fmax)
-    return NewtonReport(False, max_iter, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0,
-                        f"max_iter = {max_iter} Newton steps did not reach tol")
+    return NewtonReport(
+        False,
+        max_iter,
+        factorizations,
+        pre_iterations,
+        fmax,
+        tuple(history),
+        time.perf_counter() - t0,
+        f"max_iter = {max_iter} Newton steps did not reach tol",
+    )

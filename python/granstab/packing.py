@@ -47,9 +47,21 @@ class Packing:
     force passes (results do not depend on it).
     """
 
-    def __init__(self, positions, radii, box, gamma=0.0, model: Model | None = None, angles=None,
-                 velocities=None, masses=None, contacts=None, angular_velocities=None,
-                 skin: float = 0.2, threads: int = 1):
+    def __init__(
+        self,
+        positions,
+        radii,
+        box,
+        gamma=0.0,
+        model: Model | None = None,
+        angles=None,
+        velocities=None,
+        masses=None,
+        contacts=None,
+        angular_velocities=None,
+        skin: float = 0.2,
+        threads: int = 1,
+    ):
         model = Model() if model is None else model
         if not isinstance(model, Model):
             raise TypeError(f"model: expected granstab.Model, got {type(model).__name__}")
@@ -59,17 +71,23 @@ class Packing:
             raise ValueError("positions: at least one particle is needed")
         radii = float_array("radii", radii, (n,))
         if np.any(radii <= 0):
-            raise ValueError(f"radii: must be positive (particle {int(np.argmax(radii <= 0))} has {radii[radii <= 0][0]})")
+            raise ValueError(
+                f"radii: must be positive (particle {int(np.argmax(radii <= 0))} has {radii[radii <= 0][0]})"
+            )
         masses = np.ones(n) if masses is None else float_array("masses", masses, (n,))
         if np.any(masses <= 0):
             raise ValueError(f"masses: must be positive (particle {int(np.argmax(masses <= 0))})")
         angles = np.zeros(n) if angles is None else float_array("angles", angles, (n,))
         velocities = np.zeros((n, 2)) if velocities is None else float_array("velocities", velocities, (n, 2))
-        omegas = np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
+        omegas = (
+            np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
+        )
         box = real_number("box", box, positive=True)
         if radii.max() >= box / 4.0:
-            raise ValueError(f"box: side {box} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
-                             "so that a pair meets only one periodic image")
+            raise ValueError(
+                f"box: side {box} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
+                "so that a pair meets only one periodic image"
+            )
         gamma = real_number("gamma", gamma)
         skin = real_number("skin", skin)
         if skin < 0:
@@ -86,17 +104,40 @@ class Packing:
             ci, cj = index_array("contacts i", ci), index_array("contacts j", cj)
             ctau = float_array("contacts tau", ctau, (None,))
             if not (ci.shape == cj.shape == ctau.shape):
-                raise ValueError(f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}")
+                raise ValueError(
+                    f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}"
+                )
         self.model = model
         self._threads = threads
         self._core = _core.Core(
-            model.normal, model.tangential, model.tangential_stiffness, float(model.mu), float(model.kn),
-            model.tangential_stiffness_constant, model.truncate_history, positions, angles, velocities, omegas,
-            radii, masses, float(model.I0), box, gamma, skin, threads, ci, cj, ctau)
+            model.normal,
+            model.tangential,
+            model.tangential_stiffness,
+            float(model.mu),
+            float(model.kn),
+            model.tangential_stiffness_constant,
+            model.truncate_history,
+            positions,
+            angles,
+            velocities,
+            omegas,
+            radii,
+            masses,
+            float(model.I0),
+            box,
+            gamma,
+            skin,
+            threads,
+            ci,
+            cj,
+            ctau,
+        )
 
     def __repr__(self) -> str:
-        return (f"Packing(n={self.n}, box={self.box:.6g}, gamma={self.gamma:.6g}, contacts={self.contacts[0].size}, "
-                f"max|f|={self.max_force():.2e}, model={self.model})")
+        return (
+            f"Packing(n={self.n}, box={self.box:.6g}, gamma={self.gamma:.6g}, contacts={self.contacts[0].size}, "
+            f"max|f|={self.max_force():.2e}, model={self.model})"
+        )
 
     # ----------------------------------------------------------------- state
     @property
@@ -138,7 +179,11 @@ class Packing:
 
     def set_velocities(self, velocities, angular_velocities=None) -> None:
         v = float_array("velocities", velocities, (self.n, 2))
-        w = np.zeros(self.n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (self.n,))
+        w = (
+            np.zeros(self.n)
+            if angular_velocities is None
+            else float_array("angular_velocities", angular_velocities, (self.n,))
+        )
         self._core.set_velocities(v, w)
 
     def wrapped_positions(self) -> np.ndarray:
@@ -155,16 +200,26 @@ class Packing:
         """(N, 3) velocities of q: (v_x, v_y, sigma omega)."""
         return np.column_stack([self.velocities, self.radii * self.angular_velocities])
 
-    def with_model(self, model: Model, keep_history: bool = False) -> "Packing":
+    def with_model(self, model: Model, keep_history: bool = False) -> Packing:
         """The same particles under another model (e.g. friction switched on):
         histories start at zero unless keep_history."""
         contacts = self.contacts if keep_history and model.frictional else None
-        return Packing(self.positions, self.radii, self.box, self.gamma, model, angles=self.angles,
-                       velocities=self.velocities, masses=self.masses, contacts=contacts,
-                       angular_velocities=self.angular_velocities, skin=self._core.skin,
-                       threads=self._threads)
+        return Packing(
+            self.positions,
+            self.radii,
+            self.box,
+            self.gamma,
+            model,
+            angles=self.angles,
+            velocities=self.velocities,
+            masses=self.masses,
+            contacts=contacts,
+            angular_velocities=self.angular_velocities,
+            skin=self._core.skin,
+            threads=self._threads,
+        )
 
-    def copy(self) -> "Packing":
+    def copy(self) -> Packing:
         new = Packing.__new__(Packing)
         new.model = self.model
         new._threads = self._threads
@@ -258,8 +313,15 @@ class Packing:
                 raise ValueError("eta: damping rates must be >= 0")
         self._core.run(nsteps, dt, eta, eta_rot)
 
-    def relax(self, method: str = "fire", tol: float = 5e-14, max_iter: int = 2_000_000, check: bool = True,
-              dt: float | None = None, **params) -> RelaxResult:
+    def relax(
+        self,
+        method: str = "fire",
+        tol: float = 5e-14,
+        max_iter: int = 2_000_000,
+        check: bool = True,
+        dt: float | None = None,
+        **params,
+    ) -> RelaxResult:
         """Relax to max_i |f_i| < tol.
 
         method "fire": FIRE 2.0 (Guenole et al. 2020) with its published
@@ -279,7 +341,17 @@ class Packing:
         max_iter = count("max_iter", max_iter)
         dt = None if dt is None else real_number("dt", dt, positive=True)
         if method == "fire":
-            allowed = {"abc", "max_step", "dt_max_factor", "dt_min_factor", "n_delay", "f_inc", "f_dec", "alpha0", "f_alpha"}
+            allowed = {
+                "abc",
+                "max_step",
+                "dt_max_factor",
+                "dt_min_factor",
+                "n_delay",
+                "f_inc",
+                "f_dec",
+                "alpha0",
+                "f_alpha",
+            }
             unknown = set(params) - allowed
             if unknown:
                 raise TypeError(f"relax: unknown FIRE parameters {sorted(unknown)}")
@@ -293,22 +365,31 @@ class Packing:
             r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
         elif method == "newton":
             from .newton import newton_relax
+
             allowed = {"pre", "pre_tol", "regularization", "max_halvings", "factorize", "eta", "eta_rot", "abc"}
             unknown = set(params) - allowed
             if unknown:
                 raise TypeError(f"relax: unknown Newton parameters {sorted(unknown)}")
             rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
-            r = {"converged": rep.converged, "iterations": rep.pre_iterations + rep.iterations,
-                 "max_force": rep.max_force, "dt": float("nan")}
+            r = {
+                "converged": rep.converged,
+                "iterations": rep.pre_iterations + rep.iterations,
+                "max_force": rep.max_force,
+                "dt": float("nan"),
+            }
             if check and not rep.converged:
-                raise ConvergenceError(f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
-                                       f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)")
+                raise ConvergenceError(
+                    f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
+                    f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)"
+                )
         else:
             raise ValueError(f"method: unknown relaxation {method!r}; expected one of {RELAX_METHODS}")
         result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)
         if check and not result.converged:
-            raise ConvergenceError(f"{method} stopped after {result.iterations} iterations at max|f| = "
-                                   f"{result.max_force:.3e} > tol = {tol:.1e}")
+            raise ConvergenceError(
+                f"{method} stopped after {result.iterations} iterations at max|f| = "
+                f"{result.max_force:.3e} > tol = {tol:.1e}"
+            )
         return result
 
     # ------------------------------------------------------------- matrices

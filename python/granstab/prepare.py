@@ -33,9 +33,18 @@ def spatial_order(xy: np.ndarray, box: float) -> np.ndarray:
     return np.argsort(code, kind="stable")
 
 
-def random_packing(n: int, phi: float = 0.88, seed: int = 0, model: Model | None = None,
-                   radii=(0.5, 0.7), tol: float = 5e-14, max_iter: int = 2_000_000,
-                   threads: int = 1, spatial_sort: bool = True, relax: str = "fire") -> Packing:
+def random_packing(
+    n: int,
+    phi: float = 0.88,
+    seed: int = 0,
+    model: Model | None = None,
+    radii=(0.5, 0.7),
+    tol: float = 5e-14,
+    max_iter: int = 2_000_000,
+    threads: int = 1,
+    spatial_sort: bool = True,
+    relax: str = "fire",
+) -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
     (docs/physics.md §6): uniform random positions from `seed`, relaxation of the
     frictionless scene to max|f| < tol (default 5e-14, the paper's) by

@@ -30,9 +30,9 @@ import time
 
 from ._arrays import real_number
 
-__all__ = ["Progress", "Stages", "progress_bar", "format_seconds"]
+__all__ = ["Progress", "Stages", "format_seconds", "progress_bar"]
 
-EVERY = 30.0          # seconds between plain lines
+EVERY = 30.0  # seconds between plain lines
 
 
 def format_seconds(seconds: float) -> str:
@@ -52,7 +52,7 @@ def format_seconds(seconds: float) -> str:
 def _is_terminal(stream) -> bool:
     try:
         return bool(stream.isatty())
-    except (AttributeError, ValueError, OSError):        # no isatty, or a closed file
+    except (AttributeError, ValueError, OSError):  # no isatty, or a closed file
         return False
 
 
@@ -90,9 +90,19 @@ class Progress:
     covers only part of its stage. clock: seconds, monotonic (tests pass a
     fake one). Use as a context manager, or call close()."""
 
-    def __init__(self, total, desc: str, unit: str = "step", stream=None, enabled: bool = True,
-                 every: float = EVERY, initial=0, stages: "Stages | None" = None, whole: bool = True,
-                 clock=time.monotonic):
+    def __init__(
+        self,
+        total,
+        desc: str,
+        unit: str = "step",
+        stream=None,
+        enabled: bool = True,
+        every: float = EVERY,
+        initial=0,
+        stages: Stages | None = None,
+        whole: bool = True,
+        clock=time.monotonic,
+    ):
         if not isinstance(desc, str) or not isinstance(unit, str) or not unit:
             raise TypeError(f"desc, unit: expected strings (unit non-empty), got {desc!r}, {unit!r}")
         self.total = _amount_arg("total", total, none=True)
@@ -109,8 +119,17 @@ class Progress:
         self._tqdm = None
         if self.enabled and _is_terminal(self.stream):
             from tqdm import tqdm
-            self._tqdm = tqdm(total=self.total, initial=self.initial, desc=self._label(), unit=unit,
-                              file=self.stream, dynamic_ncols=True, leave=True, smoothing=0)   # mean rate, as below
+
+            self._tqdm = tqdm(
+                total=self.total,
+                initial=self.initial,
+                desc=self._label(),
+                unit=unit,
+                file=self.stream,
+                dynamic_ncols=True,
+                leave=True,
+                smoothing=0,
+            )  # mean rate, as below
 
     # ---------------------------------------------------------- estimates
     def elapsed(self) -> float:
@@ -207,8 +226,12 @@ class Progress:
         return ", ".join(p for p in (self.postfix, self._overall()) if p)
 
     def _line(self) -> str:
-        parts = [f"{self._counts()} in {format_seconds(self.elapsed())}", self._rate(),
-                 f"~{format_seconds(self.remaining())} left", self._overall()]
+        parts = [
+            f"{self._counts()} in {format_seconds(self.elapsed())}",
+            self._rate(),
+            f"~{format_seconds(self.remaining())} left",
+            self._overall(),
+        ]
         text = f"{self._label()}: " + ", ".join(p for p in parts if p)
         return text + (f" | {self.postfix}" if self.postfix else "")
 
@@ -259,13 +282,13 @@ class Stages:
                 raise TypeError(f"plan: stage names must be strings, got {name!r}")
             planned[name] = float(_amount_arg(f"plan: the estimate of {name!r}", cost))
         self.planned = planned
-        self.names = list(self.seconds) + [n for n in planned if n not in self.seconds]   # every stage, in order
+        self.names = list(self.seconds) + [n for n in planned if n not in self.seconds]  # every stage, in order
 
     def elapsed(self) -> float:
         return self.clock() - self.t0
 
     def number(self, name: str) -> str:
-        """"i/n": the stage's place among all stages."""
+        """ "i/n": the stage's place among all stages."""
         return f"{self.names.index(name) + 1}/{len(self.names)}"
 
     def label(self, desc: str) -> str:
@@ -300,8 +323,18 @@ class Stages:
         """The progress bar of the current stage (desc: default the stage's
         name). whole=False: the bar covers only part of the stage, so the
         stage's time left is at least what its plan leaves."""
-        self._bar = Progress(total, desc if desc is not None else (self.current or ""), unit, self.stream,
-                             self.enabled, self.every, initial, stages=self, whole=whole, clock=self.clock)
+        self._bar = Progress(
+            total,
+            desc if desc is not None else (self.current or ""),
+            unit,
+            self.stream,
+            self.enabled,
+            self.every,
+            initial,
+            stages=self,
+            whole=whole,
+            clock=self.clock,
+        )
         return self._bar
 
     def stage(self, name: str):
@@ -319,8 +352,11 @@ class _Stage:
             st.names.append(self.name)
         st.current, st._t_stage, st._bar = self.name, st.clock(), None
         est = st.planned.get(self.name)
-        note = f" (estimated {format_seconds(est)}; all stages ~{format_seconds(st.remaining())} left)" \
-            if est is not None else ""
+        note = (
+            f" (estimated {format_seconds(est)}; all stages ~{format_seconds(st.remaining())} left)"
+            if est is not None
+            else ""
+        )
         st.say(f"stage {st.number(self.name)}: {self.name} ...{note}")
         return self
 
@@ -346,4 +382,6 @@ def progress_bar(progress, total, desc: str, unit: str = "step", initial=0) -> P
         return Progress(total, desc, unit, initial=initial)
     if isinstance(progress, Stages):
         return progress.bar(total, desc, unit, initial)
-    raise TypeError(f"progress: expected True, False, None or a granstab.progress.Stages, got {type(progress).__name__}")
+    raise TypeError(
+        f"progress: expected True, False, None or a granstab.progress.Stages, got {type(progress).__name__}"
+    )

@@ -55,6 +55,7 @@ every 30 s when the output goes to a file."""
 @dataclass(frozen=True)
 class SceneSpec:
     """One AQS scene and its strain grid."""
+
     n: int
     phi: float
     seed: int
@@ -71,8 +72,11 @@ class SceneSpec:
         return Model(**kw)
 
     def label(self) -> str:
-        law = "" if (self.normal, self.stiffness, self.tangential) == ("hertz", "mindlin", "smooth") else \
-            f", {self.normal} + {self.stiffness} + {self.tangential}"
+        law = (
+            ""
+            if (self.normal, self.stiffness, self.tangential) == ("hertz", "mindlin", "smooth")
+            else f", {self.normal} + {self.stiffness} + {self.tangential}"
+        )
         return f"N = {self.n}, phi = {self.phi}, mu = {self.mu:g}, seed = {self.seed}{law}"
 
     @property
@@ -83,25 +87,25 @@ class SceneSpec:
 @dataclass(frozen=True)
 class Preset:
     name: str
-    main: SceneSpec                 # mu = 10: Figs. 3, 4, the dynamics of Figs. 5-11, law 1 of Fig. 12
-    second: SceneSpec               # mu = 0.5: Figs. 1, 4
-    fig2: SceneSpec                 # N = 10, dense eigenvectors
-    fig3_points: int = 120          # strain points across the pair's life (Fig. 3)
-    kick_amplitude: float = 1e-8    # max |q'| of the kick
+    main: SceneSpec  # mu = 10: Figs. 3, 4, the dynamics of Figs. 5-11, law 1 of Fig. 12
+    second: SceneSpec  # mu = 0.5: Figs. 1, 4
+    fig2: SceneSpec  # N = 10, dense eigenvectors
+    fig3_points: int = 120  # strain points across the pair's life (Fig. 3)
+    kick_amplitude: float = 1e-8  # max |q'| of the kick
     record_every: float = 0.5
-    t_long_factor: float = 100.0    # Newtonian run: t_long_factor / omega_i ...
-    t_long_min: float = 2000.0      # ... clipped to [t_long_min, t_long_max]
+    t_long_factor: float = 100.0  # Newtonian run: t_long_factor / omega_i ...
+    t_long_min: float = 2000.0  # ... clipped to [t_long_min, t_long_max]
     t_long_max: float = 2e5
-    spectra: int = 120              # dense spectra along the Newtonian run (Fig. 8)
-    damping_factors: tuple = (0.0, 0.25, 0.5, 0.75, 1.25)   # eta / eta_c (Fig. 11)
-    eta_paper: float = 2.2e-2       # the paper's eta0, run as well
+    spectra: int = 120  # dense spectra along the Newtonian run (Fig. 8)
+    damping_factors: tuple = (0.0, 0.25, 0.5, 0.75, 1.25)  # eta / eta_c (Fig. 11)
+    eta_paper: float = 2.2e-2  # the paper's eta0, run as well
     spiral_periods: float = 6.0
     frames_per_period: int = 40
-    max_ratio: float = 0.05         # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
-    bench_n: int = 0                # > 0: measure per-step costs at this N for the full-run estimate
+    max_ratio: float = 0.05  # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
+    bench_n: int = 0  # > 0: measure per-step costs at this N for the full-run estimate
     laws_follow_factor: float = 40.0
-    kicks: int = 3                  # kicked states followed for long times (Fig. 7 shows each)
-    laws_scene: SceneSpec | None = None   # Fig. 12's scene (default: the main one)
+    kicks: int = 3  # kicked states followed for long times (Fig. 7 shows each)
+    laws_scene: SceneSpec | None = None  # Fig. 12's scene (default: the main one)
 
     @property
     def laws(self) -> SceneSpec:
@@ -123,31 +127,58 @@ PRESETS = {
         laws_scene=SceneSpec(n=24, phi=0.86, seed=1, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
         second=SceneSpec(n=16, phi=0.86, seed=1, mu=0.5, dgamma=2e-4, gamma_max=6e-3),
         fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=4e-5, gamma_max=5e-3),
-        fig3_points=40, t_long_factor=40.0, t_long_min=1000.0, t_long_max=4000.0, spectra=30,
-        damping_factors=(0.0, 0.5, 1.25), spiral_periods=4.0, frames_per_period=24, laws_follow_factor=25.0),
+        fig3_points=40,
+        t_long_factor=40.0,
+        t_long_min=1000.0,
+        t_long_max=4000.0,
+        spectra=30,
+        damping_factors=(0.0, 0.5, 1.25),
+        spiral_periods=4.0,
+        frames_per_period=24,
+        laws_follow_factor=25.0,
+    ),
     "quick": Preset(
         name="quick",
         main=SceneSpec(n=64, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
         second=SceneSpec(n=64, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
         fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
-        fig3_points=150, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, spectra=120, bench_n=500),
+        fig3_points=150,
+        t_long_factor=100.0,
+        t_long_min=5000.0,
+        t_long_max=3e4,
+        spectra=120,
+        bench_n=500,
+    ),
     "full": Preset(
         name="full",
         main=SceneSpec(n=500, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
         second=SceneSpec(n=500, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
         fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
-        fig3_points=150, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5, spectra=120),
+        fig3_points=150,
+        t_long_factor=200.0,
+        t_long_min=2e4,
+        t_long_max=2e5,
+        spectra=120,
+    ),
 }
 
-TOL = 5e-14            # equilibrium tolerance of every relaxation (the paper's)
-PHASE_RISE = 10.0      # second instability: smoothed M stays above this many times the plateau level
+TOL = 5e-14  # equilibrium tolerance of every relaxation (the paper's)
+PHASE_RISE = 10.0  # second instability: smoothed M stays above this many times the plateau level
 RELAX = "fire"
 
 FILES = {
-    "aqs_main": "aqs_main.h5", "aqs_second": "aqs_second.h5", "scan2": "scan_fig02_n10.h5",
-    "scan3": "scan_fig03_pair.h5", "dynamics": "dynamics.h5", "newton": "traj_newton.h5",
-    "laws": "laws.h5", "harmonic": "traj_harmonic.h5", "spiral_xyz": "spiral.extxyz", "bench": "bench.json",
-    "manifest": "manifest.json", "report": "report.md",
+    "aqs_main": "aqs_main.h5",
+    "aqs_second": "aqs_second.h5",
+    "scan2": "scan_fig02_n10.h5",
+    "scan3": "scan_fig03_pair.h5",
+    "dynamics": "dynamics.h5",
+    "newton": "traj_newton.h5",
+    "laws": "laws.h5",
+    "harmonic": "traj_harmonic.h5",
+    "spiral_xyz": "spiral.extxyz",
+    "bench": "bench.json",
+    "manifest": "manifest.json",
+    "report": "report.md",
 }
 
 FIGURES = {
@@ -177,12 +208,14 @@ def single_threaded_blas():
     on every run, and a shared 2-core machine does not make BLAS threads spin
     against each other (37-62 s instead of 1.7 s per N = 500 spectrum)."""
     from threadpoolctl import threadpool_limits
+
     return threadpool_limits(limits=1, user_api="blas")
 
 
 # ============================================================== small helpers
 def _h5():
     import h5py
+
     return h5py
 
 
@@ -218,6 +251,7 @@ def replay(run_path: str, step: int):
     records bit for bit."""
     from .aqs import Scene
     from .storage import RunFile, packing_from_state, packing_state
+
     rf = RunFile(run_path)
     d = rf.read()
     model = Scene.model_from_attrs(d["scene"])
@@ -241,15 +275,26 @@ BRACKET_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 def stage_aqs(spec: SceneSpec, path: str, prog: Stages):
     from .aqs import AQSRun, Protocol, Scene
+
     scene = Scene(n=spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
-    proto = Protocol(dgamma=spec.dgamma, gamma_max=spec.gamma_max, relax=RELAX, tol=TOL, spectrum="dense",
-                     bracket=True, checkpoint_seconds=120.0, bracket_workers=BRACKET_WORKERS)
+    proto = Protocol(
+        dgamma=spec.dgamma,
+        gamma_max=spec.gamma_max,
+        relax=RELAX,
+        tol=TOL,
+        spectrum="dense",
+        bracket=True,
+        checkpoint_seconds=120.0,
+        bracket_workers=BRACKET_WORKERS,
+    )
     d = AQSRun(path, scene, proto, progress=prog).run()
     ev = d["events"]
     nb = int(np.sum(ev["kind"] == 0)) if ev else 0
     nd = int(np.sum(ev["kind"] == 1)) if ev else 0
-    prog.say(f"  {os.path.basename(path)}: {spec.label()}, {spec.steps} steps, {nb} births, {nd} deaths, "
-             f"largest omega_i {np.max(d['records']['max_omega_i']):.3e}")
+    prog.say(
+        f"  {os.path.basename(path)}: {spec.label()}, {spec.steps} steps, {nb} births, {nd} deaths, "
+        f"largest omega_i {np.max(d['records']['max_omega_i']):.3e}"
+    )
 
 
 # ============================================================== stage: Fig. 2 (N = 10)
@@ -259,6 +304,7 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     products with all other modes are stored."""
     from .prepare import random_packing
     from .spectrum import scalar_product
+
     p = random_packing(spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
     p.relax(RELAX, tol=TOL)
     nsteps = spec.steps
@@ -278,8 +324,10 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     ncx = np.array([np.count_nonzero(l.imag > t) for l, t in zip(lams, thrs)])
     up = np.flatnonzero(np.diff(ncx) > 0)
     if up.size == 0:
-        raise ValueError(f"Fig. 2: no complex pair is born in the N = {spec.n} scan ({spec.label()}); "
-                         "choose another seed or a longer strain range")
+        raise ValueError(
+            f"Fig. 2: no complex pair is born in the N = {spec.n} scan ({spec.label()}); "
+            "choose another seed or a longer strain range"
+        )
     sb = int(up[0] + 1)
     # the newborn pair at sb: the Im > 0 eigenvalue least like the pairs of sb - 1
     l_b, v_b = lams[sb], vecs[sb]
@@ -292,11 +340,13 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     # the two real modes of sb - 1 that span the newborn pair's plane
     prev = lams[sb - 1]
     real = np.flatnonzero(np.abs(prev.imag) <= thrs[sb - 1])
-    proj = np.array([np.linalg.norm(qb.T @ vecs[sb - 1][:, j].real) / np.linalg.norm(vecs[sb - 1][:, j].real)
-                     for j in real])
+    proj = np.array(
+        [np.linalg.norm(qb.T @ vecs[sb - 1][:, j].real) / np.linalg.norm(vecs[sb - 1][:, j].real) for j in real]
+    )
     two = real[np.argsort(-proj)[:2]]
-    m0 = int(min(two, key=lambda j: prev[j].real))        # the lower branch is the fixed mode
+    m0 = int(min(two, key=lambda j: prev[j].real))  # the lower branch is the fixed mode
     partner0 = int(max(two, key=lambda j: prev[j].real))
+
     # follow the fixed mode through the scan by Hermitian overlap
     def follow_mode(start):
         tr = np.zeros(nsteps + 1, int)
@@ -324,12 +374,25 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages):
     after = np.flatnonzero(~cx[sb:])
     sd = int(sb + after[0]) if after.size else -1
     with _h5().File(path, "w") as f:
-        f.attrs.update(dict(n=spec.n, phi=spec.phi, seed=spec.seed, mu=spec.mu, dgamma=spec.dgamma,
-                            birth_step=sb, death_step=sd, fixed_mode_rank=m0 + 1, partner_rank=partner0 + 1))
+        f.attrs.update(
+            dict(
+                n=spec.n,
+                phi=spec.phi,
+                seed=spec.seed,
+                mu=spec.mu,
+                dgamma=spec.dgamma,
+                birth_step=sb,
+                death_step=sd,
+                fixed_mode_rank=m0 + 1,
+                partner_rank=partner0 + 1,
+            )
+        )
         f["gamma"], f["eigenvalues"], f["scalar_products"], f["track"], f["partner"] = gam, lams, sp, track, partner
         f["n_complex"], f["fixed_complex"] = ncx, cx
-    prog.say(f"  N = {spec.n} scan: {nsteps + 1} strains, fixed mode m = {m0 + 1} (of {dim}), pair born at "
-             f"gamma = {gam[sb]:.5f}" + (f", dies at {gam[sd]:.5f}" if sd >= 0 else ", alive at the end"))
+    prog.say(
+        f"  N = {spec.n} scan: {nsteps + 1} strains, fixed mode m = {m0 + 1} (of {dim}), pair born at "
+        f"gamma = {gam[sb]:.5f}" + (f", dies at {gam[sd]:.5f}" if sd >= 0 else ", alive at the end")
+    )
 
 
 # ============================================================== event helpers
@@ -338,7 +401,9 @@ def _events_table(d) -> list[dict]:
     if not ev:
         return []
     cols = list(ev.keys())
-    return [{c: ev[c][k].item() if hasattr(ev[c][k], "item") else ev[c][k] for c in cols} for k in range(len(ev["kind"]))]
+    return [
+        {c: ev[c][k].item() if hasattr(ev[c][k], "item") else ev[c][k] for c in cols} for k in range(len(ev["kind"]))
+    ]
 
 
 def _good_exponent(x) -> bool:
@@ -365,14 +430,22 @@ def choose_pair_track(d) -> dict:
         sel = pairs["track"] == t
         lam = pairs["re"][sel] + 1j * pairs["im"][sel]
         jump = float(np.max(np.abs(np.diff(lam))) / np.max(lam.imag)) if lam.size >= 2 else np.inf
-        cands.append(dict(clean=clean, life=de["gamma_c"] - b["gamma_c"], steps=int(lam.size), jump=jump,
-                          track=int(t), birth=b, death=de))
+        cands.append(
+            dict(
+                clean=clean,
+                life=de["gamma_c"] - b["gamma_c"],
+                steps=int(lam.size),
+                jump=jump,
+                track=int(t),
+                birth=b,
+                death=de,
+            )
+        )
     if not cands:
         raise ValueError("Fig. 3: no pair is both born and dead within the main AQS run; raise gamma_max")
     good = [c for c in cands if c["clean"] and c["steps"] >= 6]
     c = min(good, key=lambda c: (c["jump"], -c["life"])) if good else max(cands, key=lambda c: (c["clean"], c["life"]))
-    return {"track": c["track"], "birth": c["birth"], "death": c["death"], "clean": bool(c["clean"]),
-            "jump": c["jump"]}
+    return {"track": c["track"], "birth": c["birth"], "death": c["death"], "clean": bool(c["clean"]), "jump": c["jump"]}
 
 
 # ============================================================== stage: Fig. 3
@@ -385,6 +458,7 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
     modes), outward from the middle of the life."""
     from . import spectrum as spec
     from .storage import RunFile
+
     d = RunFile(main_path).read()
     pr = d["protocol"]
     dg = float(pr["dgamma"])
@@ -436,8 +510,15 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
         lam, v, thr = vals[i], vecs[i], thrs[i]
         out = []
         for a in np.flatnonzero(lam.imag > thr):
-            out.append((_orth(np.column_stack([v[:, a].real, v[:, a].imag])), lam[a], np.conj(lam[a]),
-                        spec.scalar_product(v[:, a], np.conj(v[:, a])), True))
+            out.append(
+                (
+                    _orth(np.column_stack([v[:, a].real, v[:, a].imag])),
+                    lam[a],
+                    np.conj(lam[a]),
+                    spec.scalar_product(v[:, a], np.conj(v[:, a])),
+                    True,
+                )
+            )
         real = np.flatnonzero(np.abs(lam.imag) <= thr)
         for x in range(real.size):
             for y in range(x + 1, real.size):
@@ -445,8 +526,15 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
                 if lam[a] == 0 or lam[c] == 0:
                     continue
                 la, lc = sorted([lam[a].real, lam[c].real])
-                out.append((_orth(np.column_stack([v[:, a].real, v[:, c].real])), complex(la), complex(lc),
-                            spec.scalar_product(v[:, a].real, v[:, c].real), False))
+                out.append(
+                    (
+                        _orth(np.column_stack([v[:, a].real, v[:, c].real])),
+                        complex(la),
+                        complex(lc),
+                        spec.scalar_product(v[:, a].real, v[:, c].real),
+                        False,
+                    )
+                )
         return out
 
     q_mid = _orth(np.column_stack([vecs[imid][:, j].real, vecs[imid][:, j].imag]))
@@ -461,16 +549,38 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages):
             q = qn
     on = np.flatnonzero(is_cx)
     with _h5().File(path, "w") as f:
-        f.attrs.update(dict(track=ch["track"], clean=ch["clean"], gamma_c1=g1, gamma_c2=g2,
-                            gamma_c1_err=0.5 * (b["gamma_hi"] - b["gamma_lo"]),
-                            gamma_c2_err=0.5 * (de["gamma_hi"] - de["gamma_lo"]), step_size=h, replay_identical=same,
-                            start_step=s0, scan_birth=float(gam[on[0]]) if on.size else np.nan,
-                            scan_death=float(gam[on[-1]]) if on.size else np.nan, n=int(d["scene"]["n"]),
-                            mu=float(d["scene"]["mu"])))
-        f["gamma"], f["lam1"], f["lam2"], f["scalar_product"], f["complex"], f["match"] = gam, lam1, lam2, sp, is_cx, score
+        f.attrs.update(
+            dict(
+                track=ch["track"],
+                clean=ch["clean"],
+                gamma_c1=g1,
+                gamma_c2=g2,
+                gamma_c1_err=0.5 * (b["gamma_hi"] - b["gamma_lo"]),
+                gamma_c2_err=0.5 * (de["gamma_hi"] - de["gamma_lo"]),
+                step_size=h,
+                replay_identical=same,
+                start_step=s0,
+                scan_birth=float(gam[on[0]]) if on.size else np.nan,
+                scan_death=float(gam[on[-1]]) if on.size else np.nan,
+                n=int(d["scene"]["n"]),
+                mu=float(d["scene"]["mu"]),
+            )
+        )
+        f["gamma"], f["lam1"], f["lam2"], f["scalar_product"], f["complex"], f["match"] = (
+            gam,
+            lam1,
+            lam2,
+            sp,
+            is_cx,
+            score,
+        )
         f["track_gamma"], f["track_re"], f["track_im"] = tg, tre, tim
-    prog.say(f"  pair {ch['track']}: gamma_c1 = {g1:.6f}, gamma_c2 = {g2:.6f}; scan of {n_pts} strains (step {h:.2e}), "
-             f"complex on the scan from {gam[on[0]]:.6f} to {gam[on[-1]]:.6f}" if on.size else "  no complex point")
+    prog.say(
+        f"  pair {ch['track']}: gamma_c1 = {g1:.6f}, gamma_c2 = {g2:.6f}; scan of {n_pts} strains (step {h:.2e}), "
+        f"complex on the scan from {gam[on[0]]:.6f} to {gam[on[-1]]:.6f}"
+        if on.size
+        else "  no complex point"
+    )
 
 
 # ============================================================== stage: dynamics
@@ -488,6 +598,7 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
     from .aqs import Scene
     from .dynamics import linear_horizon
     from .storage import RunFile, packing_from_state, packing_state
+
     rf = RunFile(run_path)
     d = rf.read()
     pairs, rec, pr = d["pairs"], d["records"], d["protocol"]
@@ -497,10 +608,11 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
     p = packing_from_state(rf.read_named_state("initial"), model)
     found, best_any = [], None
     identical = True
-    bar = (prog if prog is not None else Stages(enabled=False)).bar(len(rec["gamma"]), "replay for the kick states",
-                                                                    whole=False)
+    bar = (prog if prog is not None else Stages(enabled=False)).bar(
+        len(rec["gamma"]), "replay for the kick states", whole=False
+    )
     for step in range(len(rec["gamma"])):
-        bar.update(1 if step else 0)            # the step before this one is done
+        bar.update(1 if step else 0)  # the step before this one is done
         if step:
             before = packing_from_state(packing_state(p), model)
             p = before.copy()
@@ -516,9 +628,16 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
         rest = np.sort(w.imag)[::-1]
         second = float(rest[1]) if rest.size > 1 else 0.0
         om = w[k]
-        entry = dict(step=step, lam_table=complex(lam[k]), omega_i=float(om.imag), ratio=float(om.imag / om.real),
-                     second=second / float(om.imag), n_pairs=int(m.sum()), state=packing_state(p),
-                     identical=identical)
+        entry = dict(
+            step=step,
+            lam_table=complex(lam[k]),
+            omega_i=float(om.imag),
+            ratio=float(om.imag / om.real),
+            second=second / float(om.imag),
+            n_pairs=int(m.sum()),
+            state=packing_state(p),
+            identical=identical,
+        )
         if best_any is None or om.imag > best_any["omega_i"]:
             best_any = entry
         if entry["ratio"] > preset.max_ratio or entry["second"] > 0.8:
@@ -533,7 +652,7 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
     fits = [e for e in found if e["efolds"] >= 4.0 and e["efolds"] / e["omega_i"] <= 0.25 * preset.t_long_max]
     if fits:
         found = sorted(fits, key=lambda e: (-e["efolds"], e["step"]))
-    else:                   # none ends in time: the shortest linear regimes
+    else:  # none ends in time: the shortest linear regimes
         found = sorted(found, key=lambda e: (e["efolds"] / e["omega_i"], e["step"]))
     chosen = []
     for e in found:
@@ -544,10 +663,15 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
     if not chosen:
         best_any.update(efolds=float("nan"))
         chosen = [best_any]
-    why = (f"{len(found)} steps with ω_i/ω_r <= {preset.max_ratio}, a clearly dominant pair and a linear regime "
-           f"(linear_horizon) of at least 4 e-folds ending before t = {0.25 * preset.t_long_max:g}; ranked by its "
-           f"e-folds, up to {preset.kicks} with distinct ω_i") if found else \
-        "largest omega_i (no step met the ratio and dominance criteria)"
+    why = (
+        (
+            f"{len(found)} steps with ω_i/ω_r <= {preset.max_ratio}, a clearly dominant pair and a linear regime "
+            f"(linear_horizon) of at least 4 e-folds ending before t = {0.25 * preset.t_long_max:g}; ranked by its "
+            f"e-folds, up to {preset.kicks} with distinct ω_i"
+        )
+        if found
+        else "largest omega_i (no step met the ratio and dominance criteria)"
+    )
     for c in chosen:
         c["why"] = why
     return chosen
@@ -560,6 +684,7 @@ class _Observer:
 
     def __init__(self, t_end: float, count: int, t_first: float, late: int = 20):
         from .dynamics import spectrum_dense
+
         half = max(count // 2, 2)
         lin = np.linspace(0.0, t_end, half)
         log = np.geomspace(max(t_first, 1e-3), t_end, count - half)
@@ -573,6 +698,7 @@ class _Observer:
 
     def __call__(self, packing, t):
         from .analysis import contact_pressures
+
         if self.k < self.times.size and t >= self.times[self.k] - 1e-9:
             self.t.append(t)
             self.values.append(self.fn(packing))
@@ -592,8 +718,13 @@ class _Observer:
         L = self.late
         if not L["t"]:
             return {}
-        return {"t": np.array(L["t"]), "z": np.array(L["z"]), "pi": np.array(L["pi"]),
-                "pij": np.concatenate(L["pij"]), "pij_snapshot": np.concatenate(L["pij_snapshot"])}
+        return {
+            "t": np.array(L["t"]),
+            "z": np.array(L["z"]),
+            "pi": np.array(L["pi"]),
+            "pij": np.concatenate(L["pij"]),
+            "pij_snapshot": np.concatenate(L["pij_snapshot"]),
+        }
 
 
 def phases(t, M):
@@ -601,6 +732,7 @@ def phases(t, M):
     above PHASE_RISE (10) times its plateau level (the default 100 is for
     large packings; a small one's second rise is one or two decades)."""
     from .analysis import growth_phases
+
     return growth_phases(t, M, rise=PHASE_RISE)
 
 
@@ -608,6 +740,7 @@ def _follow(prog: Stages, desc: str, packing, time: float, on_frame=None, **kw):
     """dynamics.follow with a bar of its time units in the current stage
     (on_frame, if given, is called as by follow)."""
     from .dynamics import follow
+
     with prog.bar(time, desc, unit="time unit", whole=False) as bar:
         now = [0.0]
 
@@ -634,11 +767,11 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
     the linear regime) and the damped runs."""
     from . import spectrum as spec
     from .analysis import damped_growth
+    from .aqs import Scene
     from .dynamics import kick, kick_direction
     from .io import write_extxyz
-    from .storage import packing_from_state, packing_state
-    from .aqs import Scene
-    from .storage import RunFile
+    from .storage import RunFile, packing_from_state, packing_state
+
     model = Scene.model_from_attrs(RunFile(main_path).read()["scene"])
     cands = rank_kick_states(main_path, preset, prog)
     amp = preset.kick_amplitude
@@ -666,13 +799,32 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
             t_end, t_second = ph.t_end, ph.t_second
         except ValueError:
             t_end, t_second = min(t_long, 10.0 / omega.imag), float("nan")
-        prog.say(f"  kick {k + 1}/{len(cands)}: step {c['step']} (gamma = {p0.gamma:.5f}, {pairs.size} pairs, "
-                 f"{c['efolds']:.1f} e-folds of linear regime), lambda = {lam.real:.6f} + {lam.imag:.3e}i, "
-                 f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s: growth ends "
-                 f"at t = {t_end:.0f}" + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second)
-                                          else ", no second instability"))
-        runs.append(dict(c=c, p0=p0, final=q, lam=lam, u=u, w=w, pairs=pairs, ep=ep, t_long=t_long, t_end=t_end,
-                         t_second=t_second, tmp=tmp, obs=obs, dt=tr.meta["dt"], rec_dt=rec_dt))
+        prog.say(
+            f"  kick {k + 1}/{len(cands)}: step {c['step']} (gamma = {p0.gamma:.5f}, {pairs.size} pairs, "
+            f"{c['efolds']:.1f} e-folds of linear regime), lambda = {lam.real:.6f} + {lam.imag:.3e}i, "
+            f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s: growth ends "
+            f"at t = {t_end:.0f}"
+            + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second) else ", no second instability")
+        )
+        runs.append(
+            dict(
+                c=c,
+                p0=p0,
+                final=q,
+                lam=lam,
+                u=u,
+                w=w,
+                pairs=pairs,
+                ep=ep,
+                t_long=t_long,
+                t_end=t_end,
+                t_second=t_second,
+                tmp=tmp,
+                obs=obs,
+                dt=tr.meta["dt"],
+                rec_dt=rec_dt,
+            )
+        )
     primary = next((k for k, r in enumerate(runs) if np.isfinite(r["t_second"])), 0)
     order = [primary] + [k for k in range(len(runs)) if k != primary]
     for slot, k in enumerate(order):
@@ -715,8 +867,15 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
             T = min(max(t_end, 5.0 / omega.imag), t_long)
         q3 = p0.copy()
         kick(q3, w, amp)
-        trd = _follow(prog, f"damped run {k + 1}/{len(etas)} (eta = {eta:.3g})", q3, T, eta=eta if eta > 0 else None,
-                      record_every=rec_dt, full_every=20)
+        trd = _follow(
+            prog,
+            f"damped run {k + 1}/{len(etas)} (eta = {eta:.3g})",
+            q3,
+            T,
+            eta=eta if eta > 0 else None,
+            record_every=rec_dt,
+            full_every=20,
+        )
         trd.meta["eta_value"] = eta
         trd.meta["eta_over_eta_c"] = eta / eta_c
         trd.save(os.path.join(out, damping_file(k)))
@@ -724,11 +883,28 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages):
     prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{e:.3g}" for e, _, _ in damped))
     c = r["c"]
     with _h5().File(os.path.join(out, FILES["dynamics"]), "w") as f:
-        f.attrs.update(dict(step=c["step"], why=c["why"], gamma=p0.gamma, lam_re=lam.real, lam_im=lam.imag,
-                            n_pairs=int(r["pairs"].size), amplitude=amp, t_long=t_long, efolds=c["efolds"],
-                            eigen_residual=r["ep"].residual, t_end_estimate=t_end, spiral_t0=ts0, spiral_t1=ts1,
-                            eta_c=eta_c, n_damped=len(damped), dt=r["dt"], n_kicks=len(runs),
-                            replay_identical=bool(c["identical"])))
+        f.attrs.update(
+            dict(
+                step=c["step"],
+                why=c["why"],
+                gamma=p0.gamma,
+                lam_re=lam.real,
+                lam_im=lam.imag,
+                n_pairs=int(r["pairs"].size),
+                amplitude=amp,
+                t_long=t_long,
+                efolds=c["efolds"],
+                eigen_residual=r["ep"].residual,
+                t_end_estimate=t_end,
+                spiral_t0=ts0,
+                spiral_t1=ts1,
+                eta_c=eta_c,
+                n_damped=len(damped),
+                dt=r["dt"],
+                n_kicks=len(runs),
+                replay_identical=bool(c["identical"]),
+            )
+        )
         f["pairs"] = r["pairs"]
         f["u"] = u
         f["kick"] = w
@@ -767,6 +943,7 @@ def stage_laws(preset: Preset, prog: Stages, out: str):
     from .packing import Packing
     from .prepare import random_packing
     from .storage import packing_state
+
     sc = preset.laws
     runs = law_runs(preset)
     smooth, abrupt = dict(runs)["harmonic_smooth"], dict(runs)["harmonic_abrupt"]
@@ -802,8 +979,13 @@ def stage_laws(preset: Preset, prog: Stages, out: str):
             elif name == "harmonic_abrupt":
                 im_rel.append(float(np.abs(S.eigenvalues.imag).max() / np.abs(S.eigenvalues).max()))
             bar.update(1, postfix=f"{name} gamma={p.gamma:.5f}")
-        res[name] = dict(gamma=np.array(gam), counts=np.array(counts), max_omega_i=np.array(omax),
-                         im_rel=np.array(im_rel), on_same=np.array(on_same))
+        res[name] = dict(
+            gamma=np.array(gam),
+            counts=np.array(counts),
+            max_omega_i=np.array(omax),
+            im_rel=np.array(im_rel),
+            on_same=np.array(on_same),
+        )
         prog.say(f"  {name}: pairs at {np.count_nonzero(counts)} of {len(counts)} strains, max {max(counts)}")
     bar.close()
     with _h5().File(os.path.join(out, FILES["laws"]), "w") as f:
@@ -814,6 +996,7 @@ def stage_laws(preset: Preset, prog: Stages, out: str):
                 g[k] = v
         if best is not None:
             from .storage import packing_from_state
+
             p = packing_from_state(best[2], smooth)
             S = spec.dense_spectrum(p)
             lam0 = S.pairs()[int(np.argmax(S.growth_rates()))]
@@ -840,8 +1023,9 @@ def stage_bench(n: int, path: str, prog: Stages, spec_full: SceneSpec):
     from .dynamics import follow, kick, kick_direction
     from .newton import mass_diagonal
     from .prepare import random_packing
+
     out = {"n": n, "load_before": list(os.getloadavg())}
-    bar = prog.bar(7, "measurements", unit="measurement")          # updated between the timed parts
+    bar = prog.bar(7, "measurements", unit="measurement")  # updated between the timed parts
     t = time.perf_counter()
     p = random_packing(n, phi=spec_full.phi, seed=spec_full.seed, model=spec_full.model())
     p.relax(RELAX, tol=TOL)
@@ -886,9 +1070,11 @@ def stage_bench(n: int, path: str, prog: Stages, spec_full: SceneSpec):
     out["load_after"] = list(os.getloadavg())
     with open(path, "w") as fh:
         json.dump(out, fh, indent=1)
-    prog.say(f"  N = {n}: relax step {out['relax_step']:.3f} s, dense spectrum {out['dense_spectrum']:.2f} s, "
-             f"eigenvector {out['eigenvector']:.3f} s, probe {out['probe']:.3f} s, "
-             f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit (load average {out['load_before'][0]:.1f})")
+    prog.say(
+        f"  N = {n}: relax step {out['relax_step']:.3f} s, dense spectrum {out['dense_spectrum']:.2f} s, "
+        f"eigenvector {out['eigenvector']:.3f} s, probe {out['probe']:.3f} s, "
+        f"follow {out['follow_per_time'] * 1e3:.2f} ms per time unit (load average {out['load_before'][0]:.1f})"
+    )
 
 
 #: relaxed probes per bracketed event at N = 500 (root-find ~6.4 + fit ~3.5,
@@ -919,18 +1105,29 @@ def estimate_full(bench: dict, quick_pairs_per_step: float, quick_events_per_ste
     aqs = 2 * steps * (step + bracket)
     laws = steps * (2 * relax + 3 * dense)
     fig3 = full.fig3_points * (relax + bench["eigs_near"])
-    dyn = (full.kicks * (full.t_long_max * bench["follow_per_time"] + full.spectra * dense)
-           + 1.5 * full.t_long_max * bench["follow_per_time_light"])
+    dyn = (
+        full.kicks * (full.t_long_max * bench["follow_per_time"] + full.spectra * dense)
+        + 1.5 * full.t_long_max * bench["follow_per_time_light"]
+    )
     total = aqs + laws + fig3 + dyn + 60.0
-    return dict(aqs=aqs, laws=laws, fig3=fig3, dynamics=dyn, total=total, pairs_per_step=pairs,
-                events_per_step=events, bracket_per_step=bracket, step=step)
+    return dict(
+        aqs=aqs,
+        laws=laws,
+        fig3=fig3,
+        dynamics=dyn,
+        total=total,
+        pairs_per_step=pairs,
+        events_per_step=events,
+        bracket_per_step=bracket,
+        step=step,
+    )
 
 
 # ============================================================== plan of the stages
 # Seconds of each kind of work on a 2-core machine with one BLAS thread, power
 # laws through the tiny, quick and full runs. They only weigh the stages for
 # the overall time left; each stage's own time left is measured by its bar.
-def _aqs_step_s(n):            # relaxation, census and bracketing of one AQS step
+def _aqs_step_s(n):  # relaxation, census and bracketing of one AQS step
     return 0.38 * (n / 64) ** 2.2
 
 
@@ -946,7 +1143,7 @@ def _eigs_near_s(n):
     return 0.01 + 0.1 * (n / 500) ** 1.2
 
 
-def _follow_s(n):              # per time unit
+def _follow_s(n):  # per time unit
     return 1.5e-4 + 1.2e-6 * n
 
 
@@ -970,16 +1167,21 @@ def stage_estimates(preset: Preset) -> dict:
 
 # ============================================================== orchestration
 def _outputs(preset: Preset, out: str) -> dict:
-    j = lambda k: os.path.join(out, FILES[k])  # noqa: E731
+    j = lambda k: os.path.join(out, FILES[k])
     return {
-        "aqs_main": [j("aqs_main")], "aqs_second": [j("aqs_second")], "fig2": [j("scan2")], "fig3": [j("scan3")],
-        "dynamics": [j("dynamics"), j("newton")], "laws": [j("laws")],
+        "aqs_main": [j("aqs_main")],
+        "aqs_second": [j("aqs_second")],
+        "fig2": [j("scan2")],
+        "fig3": [j("scan3")],
+        "dynamics": [j("dynamics"), j("newton")],
+        "laws": [j("laws")],
         "bench": [j("bench")] if preset.bench_n else [],
     }
 
 
 def _aqs_finished(path: str) -> bool:
     from .storage import RunFile
+
     try:
         ck = RunFile(path).read()["checkpoint"]
     except (OSError, ValueError, KeyError):
@@ -994,8 +1196,10 @@ def compute(preset: Preset, out: str, prog: Stages, from_existing: bool = False)
         with open(man_path) as fh:
             old = json.load(fh)
         if old.get("preset") != json.loads(json.dumps(preset.as_dict())):
-            raise ValueError(f"{out}: its files were made with the preset {old.get('preset', {}).get('name')!r} and "
-                             f"other parameters; use another --out or drop --from-existing")
+            raise ValueError(
+                f"{out}: its files were made with the preset {old.get('preset', {}).get('name')!r} and "
+                f"other parameters; use another --out or drop --from-existing"
+            )
     outs = _outputs(preset, out)
     if not from_existing:
         for paths in outs.values():
@@ -1012,7 +1216,7 @@ def compute(preset: Preset, out: str, prog: Stages, from_existing: bool = False)
             if _aqs_finished(outs[name][0]):
                 prog.say(f"{name}: using the finished run file")
                 return False
-            return True                    # missing, or resumed from its last checkpoint
+            return True  # missing, or resumed from its last checkpoint
         missing = [p for p in outs[name] if not os.path.exists(p)]
         if name == "dynamics" and not missing:
             with _h5().File(outs[name][0], "r") as f:
@@ -1028,19 +1232,37 @@ def compute(preset: Preset, out: str, prog: Stages, from_existing: bool = False)
 
     j = outs
     todo = [
-        ("aqs_main", f"AQS, main scene ({preset.main.label()}) [Figs. 3, 4, 12]",
-         lambda: stage_aqs(preset.main, j["aqs_main"][0], prog)),
-        ("aqs_second", f"AQS, second scene ({preset.second.label()}) [Figs. 1, 4]",
-         lambda: stage_aqs(preset.second, j["aqs_second"][0], prog)),
-        ("fig2", f"Fig. 2: N = {preset.fig2.n} scan with dense eigenvectors",
-         lambda: stage_fig2(preset.fig2, j["fig2"][0], prog)),
-        ("fig3", "Fig. 3: strain scan across one pair's life",
-         lambda: stage_fig3(j["aqs_main"][0], preset.fig3_points, j["fig3"][0], prog)),
-        ("dynamics", "Figs. 5-11: kick, Newtonian and damped dynamics",
-         lambda: stage_dynamics(j["aqs_main"][0], preset, out, prog)),
+        (
+            "aqs_main",
+            f"AQS, main scene ({preset.main.label()}) [Figs. 3, 4, 12]",
+            lambda: stage_aqs(preset.main, j["aqs_main"][0], prog),
+        ),
+        (
+            "aqs_second",
+            f"AQS, second scene ({preset.second.label()}) [Figs. 1, 4]",
+            lambda: stage_aqs(preset.second, j["aqs_second"][0], prog),
+        ),
+        (
+            "fig2",
+            f"Fig. 2: N = {preset.fig2.n} scan with dense eigenvectors",
+            lambda: stage_fig2(preset.fig2, j["fig2"][0], prog),
+        ),
+        (
+            "fig3",
+            "Fig. 3: strain scan across one pair's life",
+            lambda: stage_fig3(j["aqs_main"][0], preset.fig3_points, j["fig3"][0], prog),
+        ),
+        (
+            "dynamics",
+            "Figs. 5-11: kick, Newtonian and damped dynamics",
+            lambda: stage_dynamics(j["aqs_main"][0], preset, out, prog),
+        ),
         ("laws", "Fig. 12: harmonic model, smooth and abrupt laws", lambda: stage_laws(preset, prog, out)),
-        ("bench", f"per-step costs at N = {preset.bench_n} (full-run estimate)",
-         lambda: stage_bench(preset.bench_n, j["bench"][0], prog, PRESETS["full"].main)),
+        (
+            "bench",
+            f"per-step costs at N = {preset.bench_n} (full-run estimate)",
+            lambda: stage_bench(preset.bench_n, j["bench"][0], prog, PRESETS["full"].main),
+        ),
     ]
     todo = [t for t in todo if (t[0] != "bench" or preset.bench_n) and need(t[0])]
     est = stage_estimates(preset)
@@ -1054,8 +1276,9 @@ def compute(preset: Preset, out: str, prog: Stages, from_existing: bool = False)
 REPORT_STAGE = "figures and report"
 
 
-def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = False, stream=None,
-              progress: bool = True) -> dict:
+def reproduce(
+    out: str, preset: str | Preset = "quick", from_existing: bool = False, stream=None, progress: bool = True
+) -> dict:
     """Compute (or reuse) the data, draw every figure, write DIR/report.md.
     Returns the measured numbers (a dict per figure). Every stage shows its
     progress and time left on `stream` (default stdout; a bar on a terminal,
@@ -1074,14 +1297,19 @@ def reproduce(out: str, preset: str | Preset = "quick", from_existing: bool = Fa
 # ============================================================== report
 def _scene_rows(preset: Preset) -> list[str]:
     rows = ["| role | scene | strain grid |", "|---|---|---|"]
-    for role, sc in (("main AQS run (Figs. 3, 4, 5-11, 12)", preset.main), ("second AQS run (Figs. 1, 4)", preset.second),
-                     ("dense N = 10 scan (Fig. 2)", preset.fig2), ("contact laws (Fig. 12)", preset.laws)):
+    for role, sc in (
+        ("main AQS run (Figs. 3, 4, 5-11, 12)", preset.main),
+        ("second AQS run (Figs. 1, 4)", preset.second),
+        ("dense N = 10 scan (Fig. 2)", preset.fig2),
+        ("contact laws (Fig. 12)", preset.laws),
+    ):
         rows.append(f"| {role} | {sc.label()} | dγ = {sc.dgamma:g} to {sc.gamma_max:g} ({sc.steps} steps) |")
     return rows
 
 
 def write_report(preset: Preset, out: str, prog: Stages) -> dict:
     from . import figures
+
     results = []
     failed = []
     bar = prog.bar(len(figures.ALL), "figures", unit="figure")
@@ -1090,45 +1318,71 @@ def write_report(preset: Preset, out: str, prog: Stages) -> dict:
         bar.set_postfix_str(f"Fig. {number}: {FIGURES[number][1]}")
         try:
             results.append(fn(out, preset))
-        except Exception as exc:  # noqa: BLE001 - one figure's failure is reported, the others are drawn
+        except Exception as exc:
             import traceback
+
             prog.say(f"Fig. {number} FAILED: {type(exc).__name__}: {exc}\n{traceback.format_exc().rstrip()}")
             failed.append(number)
-            results.append(figures.FigureResult(number, FIGURES[number][1], os.path.join(out, FIGURES[number][0]),
-                                                "(see the paper)", [f"FAILED: {type(exc).__name__}: {exc}"]))
+            results.append(
+                figures.FigureResult(
+                    number,
+                    FIGURES[number][1],
+                    os.path.join(out, FIGURES[number][0]),
+                    "(see the paper)",
+                    [f"FAILED: {type(exc).__name__}: {exc}"],
+                )
+            )
         bar.update(1)
     bar.close()
-    L = [f"# granstab reproduce: preset `{preset.name}`", "",
-         "Chattoraj, Gendelman, Pica Ciamarra, Procaccia, *Noise Amplification in Frictional Systems: "
-         "Oscillatory Instabilities*, Figs. 1-12, regenerated by `granstab reproduce"
-         + (" --quick" if preset.name == "quick" else "") + "`. Every number below is measured from the files "
-         "in this directory (AQS runs `aqs_*.h5`, trajectories `traj_*.h5`, scans `scan_*.h5`, `dynamics.h5`, "
-         "`laws.h5`); `--from-existing` redraws from them. Seeds are fixed: the same command gives the same numbers "
-         "(the timings at the end aside). Conventions: docs/physics.md of granstab (λ eigenvalues of D = M⁻¹K, "
-         "ω = √λ, growth rate ω_i = Im √λ).", "", "## Scenes", ""]
+    L = [
+        f"# granstab reproduce: preset `{preset.name}`",
+        "",
+        "Chattoraj, Gendelman, Pica Ciamarra, Procaccia, *Noise Amplification in Frictional Systems: "
+        "Oscillatory Instabilities*, Figs. 1-12, regenerated by `granstab reproduce"
+        + (" --quick" if preset.name == "quick" else "")
+        + "`. Every number below is measured from the files "
+        "in this directory (AQS runs `aqs_*.h5`, trajectories `traj_*.h5`, scans `scan_*.h5`, `dynamics.h5`, "
+        "`laws.h5`); `--from-existing` redraws from them. Seeds are fixed: the same command gives the same numbers "
+        "(the timings at the end aside). Conventions: docs/physics.md of granstab (λ eigenvalues of D = M⁻¹K, "
+        "ω = √λ, growth rate ω_i = Im √λ).",
+        "",
+        "## Scenes",
+        "",
+    ]
     L += _scene_rows(preset)
-    L += ["", f"All relaxations: {RELAX.upper()} to max|f| < {TOL:g}; spectra: dense LAPACK of the reduced D "
-          "(threshold for a complex pair from rounding and the residual force, granstab.spectrum); events bracketed "
-          "by bisection to 1e-9 in strain.", ""]
+    L += [
+        "",
+        f"All relaxations: {RELAX.upper()} to max|f| < {TOL:g}; spectra: dense LAPACK of the reduced D "
+        "(threshold for a complex pair from rounding and the residual force, granstab.spectrum); events bracketed "
+        "by bisection to 1e-9 in strain.",
+        "",
+    ]
     try:
         k6 = next(r for r in results if r.number == 6).numbers
         k7 = next(r for r in results if r.number == 7).numbers
         k3 = next(r for r in results if r.number == 3).numbers
         k1 = next(r for r in results if r.number == 1).numbers
         k4 = next(r for r in results if r.number == 4).numbers
-        L += ["## Key numbers", "", "| quantity | value |", "|---|---|",
-              f"| γ_c1 of the Fig. 1 birth | {k1['gamma_c1']:.9f} ± {k1['gamma_c1_err']:.0e} |",
-              f"| γ_c1, γ_c2 of the Fig. 3 pair | {k3['gamma_c1']:.9f}, {k3['gamma_c2']:.9f} |",
-              f"| square-root exponent, median over all fitted events (real / complex side) | "
-              f"{k4['all_real_median']:.3f} / {k4['all_complex_median']:.3f} |",
-              f"| kicked pair: Im √λ | {k6['omega_i']:.6e} |",
-              f"| growth rate fitted to M(t) | {k6['fit_M']:.6e} ± {k6['fit_M_err']:.1e} ({100 * k6['rel_M']:+.3f} %) |",
-              f"| growth rate fitted to A(t) | {k6['fit_A']:.6e} ± {k6['fit_A_err']:.1e} ({100 * k6['rel_A']:+.3f} %) |",
-              f"| end of the exponential growth t_end, M(t_end) | {k7['t_end']:.0f}, {k7['M_end']:.3e} |",
-              f"| plateau level of M after the growth (paper: ~1e-7) | {k7['M_plateau']:.3e} |",
-              f"| second instability onset (primary state) | {k7['t_second']:.0f} |" if np.isfinite(k7["t_second"]) else
-              "| second instability onset (primary state) | none within the run |",
-              f"| σ_xy before → end | {k7['sxy0']:.4e} → {k7['sxy_end']:.4e} |", ""]
+        L += [
+            "## Key numbers",
+            "",
+            "| quantity | value |",
+            "|---|---|",
+            f"| γ_c1 of the Fig. 1 birth | {k1['gamma_c1']:.9f} ± {k1['gamma_c1_err']:.0e} |",
+            f"| γ_c1, γ_c2 of the Fig. 3 pair | {k3['gamma_c1']:.9f}, {k3['gamma_c2']:.9f} |",
+            f"| square-root exponent, median over all fitted events (real / complex side) | "
+            f"{k4['all_real_median']:.3f} / {k4['all_complex_median']:.3f} |",
+            f"| kicked pair: Im √λ | {k6['omega_i']:.6e} |",
+            f"| growth rate fitted to M(t) | {k6['fit_M']:.6e} ± {k6['fit_M_err']:.1e} ({100 * k6['rel_M']:+.3f} %) |",
+            f"| growth rate fitted to A(t) | {k6['fit_A']:.6e} ± {k6['fit_A_err']:.1e} ({100 * k6['rel_A']:+.3f} %) |",
+            f"| end of the exponential growth t_end, M(t_end) | {k7['t_end']:.0f}, {k7['M_end']:.3e} |",
+            f"| plateau level of M after the growth (paper: ~1e-7) | {k7['M_plateau']:.3e} |",
+            f"| second instability onset (primary state) | {k7['t_second']:.0f} |"
+            if np.isfinite(k7["t_second"])
+            else "| second instability onset (primary state) | none within the run |",
+            f"| σ_xy before → end | {k7['sxy0']:.4e} → {k7['sxy_end']:.4e} |",
+            "",
+        ]
     except (KeyError, TypeError, ValueError):
         L += ["## Key numbers", "", "(unavailable: a figure failed; see its section)", ""]
     for r in results:
@@ -1139,12 +1393,17 @@ def write_report(preset: Preset, out: str, prog: Stages) -> dict:
     L += ["## What does not match the paper, and why", ""]
     diffs = [d for r in results for d in r.differences]
     if preset.name != "full":
-        diffs.insert(0, f"Scene sizes: this is the `{preset.name}` preset (N = {preset.main.n} and {preset.second.n} "
-                     f"for the AQS runs instead of 500); small packings have fewer, faster pairs "
-                     f"(ω_i ~ 1e-3 to 1e-2 instead of the paper's 2.3e-5), so growth, plateau and second instability "
-                     "come within 1e4 time units.")
-    diffs.append("Relaxation: FIRE 2.0 instead of the paper's overdamped dynamics (both reach max|f| < 5e-14 but "
-                 "follow different paths, so frictional histories, and hence exact strains, differ).")
+        diffs.insert(
+            0,
+            f"Scene sizes: this is the `{preset.name}` preset (N = {preset.main.n} and {preset.second.n} "
+            f"for the AQS runs instead of 500); small packings have fewer, faster pairs "
+            f"(ω_i ~ 1e-3 to 1e-2 instead of the paper's 2.3e-5), so growth, plateau and second instability "
+            "come within 1e4 time units.",
+        )
+    diffs.append(
+        "Relaxation: FIRE 2.0 instead of the paper's overdamped dynamics (both reach max|f| < 5e-14 but "
+        "follow different paths, so frictional histories, and hence exact strains, differ)."
+    )
     L += [f"- {d}" for d in diffs]
     L += ["", "## Timings (these vary with the machine and its load)", ""]
     for name, sec in prog.seconds.items():
@@ -1156,33 +1415,41 @@ def write_report(preset: Preset, out: str, prog: Stages) -> dict:
         with open(bench_path) as fh:
             b = json.load(fh)
         from .storage import RunFile
+
         dm = RunFile(os.path.join(out, FILES["aqs_main"])).read()
         nev = len(dm["events"].get("kind", [])) if dm["events"] else 0
         rec = dm["records"]
         est = estimate_full(b, float(np.mean(rec["n_pairs"])), nev / preset.main.steps, preset.main.n)
         fp = PRESETS["full"]
-        L += [f"`granstab reproduce` (no --quick) runs N = {fp.main.n} (μ = {fp.main.mu:g} and {fp.second.mu:g}), "
-              f"{fp.main.steps} AQS steps each with dense spectra and bracketing, the three contact laws on "
-              f"{fp.laws.steps} steps, Newtonian runs up to {fp.t_long_max:g} time units. Measured here at "
-              f"N = {b['n']} (load average {b['load_before'][0]:.1f} on {os.cpu_count()} cores): relaxation per AQS "
-              f"step {b['relax_step']:.3f} s, dense spectrum {b['dense_spectrum']:.2f} s, inverse-iteration "
-              f"eigenvector {b['eigenvector']:.3f} s, bracketing probe {b['probe']:.3f} s, eigs_near "
-              f"{b['eigs_near']:.3f} s, dynamics {1e3 * b['follow_per_time']:.2f} ms per time unit "
-              f"({1e3 * b['follow_per_time_light']:.2f} ms with sparse contact records).", "",
-              f"Scaling the quick run's {np.mean(rec['n_pairs']):.1f} pairs and {nev / preset.main.steps:.2f} events "
-              f"per step by N gives ~{est['pairs_per_step']:.0f} pairs and ~{est['events_per_step']:.0f} events per "
-              f"step at N = {fp.main.n}: {est['step']:.1f} s per AQS step plus {est['bracket_per_step']:.1f} s of "
-              f"bracketing. Estimate: AQS runs {est['aqs'] / 60:.0f} min, contact laws {est['laws'] / 60:.0f} min, "
-              f"Fig. 3 scan {est['fig3'] / 60:.1f} min, dynamics (upper bound) {est['dynamics'] / 60:.0f} min: "
-              f"**about {est['total'] / 3600:.1f} h** in total (the help text says {FULL_TIME_ESTIMATE}). The "
-              "bracketing of the many events of an N = 500 run and the dense spectra dominate; the pipeline runs "
-              "BLAS on one thread (see single_threaded_blas), without which a shared machine makes each dense "
-              "spectrum 20-40 times slower.", ""]
+        L += [
+            f"`granstab reproduce` (no --quick) runs N = {fp.main.n} (μ = {fp.main.mu:g} and {fp.second.mu:g}), "
+            f"{fp.main.steps} AQS steps each with dense spectra and bracketing, the three contact laws on "
+            f"{fp.laws.steps} steps, Newtonian runs up to {fp.t_long_max:g} time units. Measured here at "
+            f"N = {b['n']} (load average {b['load_before'][0]:.1f} on {os.cpu_count()} cores): relaxation per AQS "
+            f"step {b['relax_step']:.3f} s, dense spectrum {b['dense_spectrum']:.2f} s, inverse-iteration "
+            f"eigenvector {b['eigenvector']:.3f} s, bracketing probe {b['probe']:.3f} s, eigs_near "
+            f"{b['eigs_near']:.3f} s, dynamics {1e3 * b['follow_per_time']:.2f} ms per time unit "
+            f"({1e3 * b['follow_per_time_light']:.2f} ms with sparse contact records).",
+            "",
+            f"Scaling the quick run's {np.mean(rec['n_pairs']):.1f} pairs and {nev / preset.main.steps:.2f} events "
+            f"per step by N gives ~{est['pairs_per_step']:.0f} pairs and ~{est['events_per_step']:.0f} events per "
+            f"step at N = {fp.main.n}: {est['step']:.1f} s per AQS step plus {est['bracket_per_step']:.1f} s of "
+            f"bracketing. Estimate: AQS runs {est['aqs'] / 60:.0f} min, contact laws {est['laws'] / 60:.0f} min, "
+            f"Fig. 3 scan {est['fig3'] / 60:.1f} min, dynamics (upper bound) {est['dynamics'] / 60:.0f} min: "
+            f"**about {est['total'] / 3600:.1f} h** in total (the help text says {FULL_TIME_ESTIMATE}). The "
+            "bracketing of the many events of an N = 500 run and the dense spectra dominate; the pipeline runs "
+            "BLAS on one thread (see single_threaded_blas), without which a shared machine makes each dense "
+            "spectrum 20-40 times slower.",
+            "",
+        ]
     elif preset.name == "full":
         L += [f"This is the full run: {prog.elapsed() / 3600:.2f} h.", ""]
     else:
-        L += [f"Not measured by the `{preset.name}` preset (the --quick run measures per-step costs at N = 500 and "
-              f"writes the estimate here); expected {FULL_TIME_ESTIMATE}.", ""]
+        L += [
+            f"Not measured by the `{preset.name}` preset (the --quick run measures per-step costs at N = 500 and "
+            f"writes the estimate here); expected {FULL_TIME_ESTIMATE}.",
+            "",
+        ]
     with open(os.path.join(out, FILES["report"]), "w") as fh:
         fh.write("\n".join(L))
     summary = {r.number: r.numbers for r in results}
@@ -1196,12 +1463,17 @@ def write_report(preset: Preset, out: str, prog: Stages) -> dict:
 # ============================================================== command line
 def configure_parser(parser):
     parser.description = HELP
-    parser.add_argument("--quick", action="store_true",
-                        help="small scenes (N = 10-64), 1-2 minutes, instead of the full run "
-                        f"(N = 500, {FULL_TIME_ESTIMATE})")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"small scenes (N = 10-64), 1-2 minutes, instead of the full run (N = 500, {FULL_TIME_ESTIMATE})",
+    )
     parser.add_argument("--out", default="granstab-reproduce", help="output directory (default ./granstab-reproduce)")
-    parser.add_argument("--from-existing", action="store_true",
-                        help="reuse the run files already in --out (compute only what is missing), then redraw")
+    parser.add_argument(
+        "--from-existing",
+        action="store_true",
+        help="reuse the run files already in --out (compute only what is missing), then redraw",
+    )
     return parser
 
 

@@ -36,19 +36,36 @@ def packing_state(p) -> dict:
     """Everything a Packing needs to be rebuilt bit for bit."""
     i, j, tau = p.contacts
     return {
-        "positions": p.positions, "angles": p.angles, "velocities": p.velocities,
-        "angular_velocities": p.angular_velocities, "radii": p.radii, "masses": p.masses,
-        "contact_i": i, "contact_j": j, "contact_tau": tau,
-        "box": p.box, "gamma": p.gamma,
+        "positions": p.positions,
+        "angles": p.angles,
+        "velocities": p.velocities,
+        "angular_velocities": p.angular_velocities,
+        "radii": p.radii,
+        "masses": p.masses,
+        "contact_i": i,
+        "contact_j": j,
+        "contact_tau": tau,
+        "box": p.box,
+        "gamma": p.gamma,
     }
 
 
 def packing_from_state(state: dict, model, threads: int = 1):
     from .packing import Packing
-    return Packing(state["positions"], state["radii"], box=float(state["box"]), gamma=float(state["gamma"]),
-                   model=model, angles=state["angles"], velocities=state["velocities"],
-                   masses=state["masses"], angular_velocities=state["angular_velocities"],
-                   contacts=(state["contact_i"], state["contact_j"], state["contact_tau"]), threads=threads)
+
+    return Packing(
+        state["positions"],
+        state["radii"],
+        box=float(state["box"]),
+        gamma=float(state["gamma"]),
+        model=model,
+        angles=state["angles"],
+        velocities=state["velocities"],
+        masses=state["masses"],
+        angular_velocities=state["angular_velocities"],
+        contacts=(state["contact_i"], state["contact_j"], state["contact_tau"]),
+        threads=threads,
+    )
 
 
 def _write_attrs(group, attrs: dict):
@@ -129,8 +146,16 @@ class RunFile:
             f.flush()
         self._publish(tmp)
 
-    def commit(self, records: dict, pairs: dict, events: dict, probes: dict, states: dict,
-               checkpoint: dict | None = None, tracker: dict | None = None):
+    def commit(
+        self,
+        records: dict,
+        pairs: dict,
+        events: dict,
+        probes: dict,
+        states: dict,
+        checkpoint: dict | None = None,
+        tracker: dict | None = None,
+    ):
         """Append rows and states in one atomic file replacement."""
         tmp = self.path + ".tmp"
         shutil.copyfile(self.path, tmp)
@@ -172,12 +197,16 @@ class RunFile:
 
             out = {
                 "scene": _read_attrs(f["scene"]),
-                "radii": f["scene/radii"][()], "masses": f["scene/masses"][()],
+                "radii": f["scene/radii"][()],
+                "masses": f["scene/masses"][()],
                 "protocol": _read_attrs(f["protocol"]),
-                "records": columns("records"), "pairs": columns("pairs"),
-                "events": columns("events/table"), "probes": columns("events/probes"),
+                "records": columns("records"),
+                "pairs": columns("pairs"),
+                "events": columns("events/table"),
+                "probes": columns("events/probes"),
                 "states": sorted(f["states"].keys()) if "states" in f else [],
-                "checkpoint": None, "tracker": {},
+                "checkpoint": None,
+                "tracker": {},
             }
             if "checkpoint" in f:
                 out["checkpoint"] = _read_attrs(f["checkpoint"])

@@ -38,15 +38,15 @@ class Track:
     id: int
     lam: complex
     vector: np.ndarray
-    born: float                     # gamma_c1 when bracketed, else the step's strain (nan: before the run)
+    born: float  # gamma_c1 when bracketed, else the step's strain (nan: before the run)
     max_omega_i: float = 0.0
 
 
 @dataclass
 class Matching:
-    continued: list = field(default_factory=list)   # (track, index into the new pairs)
-    born: list = field(default_factory=list)        # indices of new pairs without a track
-    died: list = field(default_factory=list)        # tracks without a new pair
+    continued: list = field(default_factory=list)  # (track, index into the new pairs)
+    born: list = field(default_factory=list)  # indices of new pairs without a track
+    died: list = field(default_factory=list)  # tracks without a new pair
 
 
 class PairTracker:
@@ -111,21 +111,27 @@ class PairTracker:
         }
 
     @classmethod
-    def from_state(cls, state: dict, min_overlap: float = 0.5) -> "PairTracker":
+    def from_state(cls, state: dict, min_overlap: float = 0.5) -> PairTracker:
         tr = cls(min_overlap)
         tr.next_id = int(state["next_id"][0])
         for k in range(len(state["track_id"])):
-            tr.tracks.append(Track(int(state["track_id"][k]), complex(state["track_lam"][k]),
-                                   np.array(state["track_vector"][k]), float(state["track_born"][k]),
-                                   float(state["track_max_omega_i"][k])))
+            tr.tracks.append(
+                Track(
+                    int(state["track_id"][k]),
+                    complex(state["track_lam"][k]),
+                    np.array(state["track_vector"][k]),
+                    float(state["track_born"][k]),
+                    float(state["track_max_omega_i"][k]),
+                )
+            )
         return tr
 
 
 @dataclass(frozen=True)
 class SquareRootFit:
-    exponent: float        # x in |Delta lambda| ~ |gamma - gamma_c|^x
+    exponent: float  # x in |Delta lambda| ~ |gamma - gamma_c|^x
     exponent_err: float
-    gamma_c: float         # from the linear fit Delta^2 = alpha |gamma - gamma_c|
+    gamma_c: float  # from the linear fit Delta^2 = alpha |gamma - gamma_c|
     gamma_c_err: float
     alpha: float
     points: int
@@ -163,6 +169,11 @@ def fit_square_root(gamma, delta, gamma_c: float, min_distance: float = 0.0) -> 
         ja = b / a**2
         jb = -1.0 / a
         var = ja**2 * cov2[0, 0] + jb**2 * cov2[1, 1] + 2 * ja * jb * cov2[0, 1]
-    return SquareRootFit(float(slope), float(np.sqrt(max(cov[0, 0], 0.0))), float(gc),
-                         float(np.sqrt(max(var, 0.0))) if np.isfinite(var) else float("nan"),
-                         float(abs(a)), int(g.size))
+    return SquareRootFit(
+        float(slope),
+        float(np.sqrt(max(cov[0, 0], 0.0))),
+        float(gc),
+        float(np.sqrt(max(var, 0.0))) if np.isfinite(var) else float("nan"),
+        float(abs(a)),
+        int(g.size),
+    )

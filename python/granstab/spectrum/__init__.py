@@ -29,19 +29,66 @@ Modules (one job each):
 from .census import Census, census, growth_rate, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
-from .factor import (METIS_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu,
-                     superlu_pivoting)
+from .factor import METIS_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu, superlu_pivoting
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
-from .problem import (ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector,
-                      reduce_problem)
+from .problem import ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector, reduce_problem
 from .result import Spectrum
-from .slicing import (ALPHA, GAMMA, Lowest, SliceIncompleteWarning, _merge, determinant_sign, lowest_by_slicing,
-                      parity_checks, slice_spectrum, symmetric_inertia)
+from .slicing import (
+    ALPHA,
+    GAMMA,
+    Lowest,
+    SliceIncompleteWarning,
+    _merge,
+    determinant_sign,
+    lowest_by_slicing,
+    parity_checks,
+    slice_spectrum,
+    symmetric_inertia,
+)
 from .threshold import EPS, ROUNDING_CONSTANT, SAFETY, complex_threshold, stored_threshold
 from .vectors import overlap, scalar_product
 
-__all__ = ["census", "Census", "pair_vectors", "growth_rate", "StabilityProblem", "Spectrum", "complex_threshold", "stored_threshold", "dense_spectrum", "eigs_near",
-           "eigenvector", "slice_spectrum", "lowest_by_slicing", "Lowest", "determinant_sign", "parity_checks", "symmetric_inertia", "EigenPair", "NearResult", "SliceIncompleteWarning", "ReducedProblem",
-           "reduce_problem", "mass_vector", "force_scale", "dynamical_norm1", "superlu", "superlu_pivoting",
-           "default_factorize", "scalar_product", "overlap", "EPS", "SAFETY", "ROUNDING_CONSTANT", "ZERO_SHIFT",
-           "SINGULAR_NUDGE", "REFINE_ABOVE", "METIS_FROM", "ALPHA", "GAMMA", "_count", "_real", "_merge"]
+__all__ = [
+    "ALPHA",
+    "EPS",
+    "GAMMA",
+    "METIS_FROM",
+    "REFINE_ABOVE",
+    "ROUNDING_CONSTANT",
+    "SAFETY",
+    "SINGULAR_NUDGE",
+    "ZERO_SHIFT",
+    "Census",
+    "EigenPair",
+    "Lowest",
+    "NearResult",
+    "ReducedProblem",
+    "SliceIncompleteWarning",
+    "Spectrum",
+    "StabilityProblem",
+    "_count",
+    "_merge",
+    "_real",
+    "census",
+    "complex_threshold",
+    "default_factorize",
+    "dense_spectrum",
+    "determinant_sign",
+    "dynamical_norm1",
+    "eigenvector",
+    "eigs_near",
+    "force_scale",
+    "growth_rate",
+    "lowest_by_slicing",
+    "mass_vector",
+    "overlap",
+    "pair_vectors",
+    "parity_checks",
+    "reduce_problem",
+    "scalar_product",
+    "slice_spectrum",
+    "stored_threshold",
+    "superlu",
+    "superlu_pivoting",
+    "symmetric_inertia",
+]

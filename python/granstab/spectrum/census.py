@@ -28,8 +28,8 @@ from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import StabilityProblem
 from .result import _sorted
-from .vectors import _full
 from .slicing import ALPHA, SliceIncompleteWarning, lowest_by_slicing, slice_spectrum, solve_slice
+from .vectors import _full
 
 METHODS = ("auto", "dense", "slicing", "shift-invert")
 #: reduced dimension up to which "auto" answers every request by dense LAPACK
@@ -98,9 +98,19 @@ def growth_rate(lam):
     return float(out) if out.ndim == 0 else out
 
 
-def census(packing, band=None, near=None, k=None, method: str = "auto", *, vectors: bool | str = False,
-           expected_pairs: int | None = None, per_shift: int | None = None, tol: float = ITERATIVE_TOL,
-           seed: int = 0) -> Census:
+def census(
+    packing,
+    band=None,
+    near=None,
+    k=None,
+    method: str = "auto",
+    *,
+    vectors: bool | str = False,
+    expected_pairs: int | None = None,
+    per_shift: int | None = None,
+    tol: float = ITERATIVE_TOL,
+    seed: int = 0,
+) -> Census:
     """Eigenvalues of D = M^-1 K of `packing` (a packing, a StabilityProblem or
     (K, mass_diagonal)): the whole spectrum (no band, near or k), the k lowest
     by Re lambda with the exact zero modes aside (k alone), the k nearest the
@@ -137,10 +147,16 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     if not 0 < tol < 1:
         raise ValueError(f"tol: must be in (0, 1), got {tol}")
     if vectors == "all" and use != "dense":
-        raise ValueError(f"vectors: 'all' needs the dense method ({prob.n_reduced} reduced DOFs is above "
-                         f"DENSE_UP_TO = {DENSE_UP_TO}; pass method='dense')")
-    dense_vectors = vectors == "all" or (vectors and use == "dense" and mode == "whole" and (
-        expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced ** 1.5))
+        raise ValueError(
+            f"vectors: 'all' needs the dense method ({prob.n_reduced} reduced DOFs is above "
+            f"DENSE_UP_TO = {DENSE_UP_TO}; pass method='dense')"
+        )
+    dense_vectors = vectors == "all" or (
+        vectors
+        and use == "dense"
+        and mode == "whole"
+        and (expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced**1.5)
+    )
     vec = None
     if dense_vectors:
         lam, vec, complete, info, accuracy = *_dense_with_vectors(prob), True, {}, 0.0
@@ -160,7 +176,7 @@ def census(packing, band=None, near=None, k=None, method: str = "auto", *, vecto
     if vec is not None:
         vec = vec[:, order]
         if vectors != "all":
-            vec = vec[:, out.eigenvalues.imag > thr]     # the pairs, sorted by (Re, Im) as `pairs`
+            vec = vec[:, out.eigenvalues.imag > thr]  # the pairs, sorted by (Re, Im) as `pairs`
     elif vectors:
         vec = pair_vectors(prob, out.pairs)
     t3 = time.perf_counter()
@@ -178,9 +194,8 @@ def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
 def _check_request(band, near, k, method) -> str:
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    if k is not None:
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-            raise ValueError(f"k: expected a positive integer, got {k!r}")
+    if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
+        raise ValueError(f"k: expected a positive integer, got {k!r}")
     if band is not None:
         if near is not None or k is not None:
             raise ValueError("band: cannot be combined with near or k (a band asks for every eigenvalue in it)")
@@ -203,11 +218,14 @@ def _check_request(band, near, k, method) -> str:
 def _choose(prob: StabilityProblem, mode: str, k, method: str) -> str:
     n = prob.n_reduced
     if method == "dense" and n > DENSE_LIMIT:
-        raise ValueError(f"method: 'dense' refused for {n} reduced degrees of freedom (more than {DENSE_LIMIT}); "
-                         "use 'slicing' or 'shift-invert'")
+        raise ValueError(
+            f"method: 'dense' refused for {n} reduced degrees of freedom (more than {DENSE_LIMIT}); "
+            "use 'slicing' or 'shift-invert'"
+        )
     if method == "shift-invert" and mode != "near":
-        raise ValueError("method: 'shift-invert' answers near + k only; use 'slicing' for a band, "
-                         "the k lowest or the whole spectrum")
+        raise ValueError(
+            "method: 'shift-invert' answers near + k only; use 'slicing' for a band, the k lowest or the whole spectrum"
+        )
     if method == "slicing" and mode == "near":
         raise ValueError("method: 'slicing' does not answer near + k; use 'shift-invert'")
     if method != "auto":
@@ -239,7 +257,7 @@ def _dense_with_vectors(prob: StabilityProblem):
     lam, w = dense_eigenpairs(prob)
     z = prob.reduced.zero_modes
     u = np.zeros((prob.n_full, lam.size + z), complex)
-    u[:, :lam.size] = _full(prob.reduced, prob.n_full, w)
+    u[:, : lam.size] = _full(prob.reduced, prob.n_full, w)
     removed = np.setdiff1d(np.arange(prob.n_full), prob.reduced.kept)
     u[removed, lam.size + np.arange(z)] = 1.0
     return np.concatenate([lam, np.zeros(z, complex)]), u
@@ -279,7 +297,7 @@ def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int)
 
 def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, seed: int):
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SliceIncompleteWarning)   # reported through `complete`
+        warnings.simplefilter("ignore", SliceIncompleteWarning)  # reported through `complete`
         if mode == "lowest":
             res = lowest_by_slicing(prob, k, per_shift=per_shift, tol=tol, seed=seed)
             lam, complete, info = res.eigenvalues, res.complete, res.info
@@ -291,12 +309,12 @@ def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, s
             for _ in range(MAX_HEIGHT_RETRIES + 1):
                 s = slice_spectrum(prob, band=band, k=kk, tol=tol, seed=seed)
                 lam, complete, info = s.eigenvalues, s.complete, s.info
-                if mode == "whole":      # the count of all eigenvalues is checked: nothing can hide
+                if mode == "whole":  # the count of all eigenvalues is checked: nothing can hide
                     return lam, complete, info
                 height = _band_height(info, band)
                 if height > bound or info["k_final"] >= prob.n_free // 2:
                     break
-                kk = 2 * info["k_final"]     # higher discs, until no pair can sit above them
+                kk = 2 * info["k_final"]  # higher discs, until no pair can sit above them
     # A pair higher than every disc over its Re would slip through the counts;
     # Bendixson's bound |Im lambda| <= ||(A - A^T) / 2||_2 says when none can.
     info = dict(info, pair_height_bound=bound, trusted_height=height)

@@ -42,7 +42,9 @@ def _check_mass(mass_diagonal, n: int) -> np.ndarray:
     if m.shape != (n,):
         raise ValueError(f"mass_diagonal: expected shape ({n},) to match K, got {m.shape}")
     if not np.all(np.isfinite(m)):
-        raise ValueError(f"mass_diagonal: contains NaN or infinite entries (first at {int(np.argmax(~np.isfinite(m)))})")
+        raise ValueError(
+            f"mass_diagonal: contains NaN or infinite entries (first at {int(np.argmax(~np.isfinite(m)))})"
+        )
     if np.any(m <= 0):
         raise ValueError(f"mass_diagonal: must be positive (entry {int(np.argmax(m <= 0))} is {m[m <= 0][0]})")
     return m

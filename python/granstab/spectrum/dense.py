@@ -28,8 +28,9 @@ def dense_eigenpairs(problem: StabilityProblem) -> tuple[np.ndarray, np.ndarray]
     return sla.eig(problem.A.toarray(), check_finite=False, overwrite_a=True)
 
 
-def dense_spectrum(packing_or_matrices, *, max_force: float | None = None, force_scale: float | None = None,
-                   safety: float = SAFETY) -> Spectrum:
+def dense_spectrum(
+    packing_or_matrices, *, max_force: float | None = None, force_scale: float | None = None, safety: float = SAFETY
+) -> Spectrum:
     """All eigenvalues of D by LAPACK (no eigenvectors): the reduced problem's
     dense A = M^-1/2 K M^-1/2 (similar to D) through scipy.linalg.eigvals,
     plus the removed exact zeros. O((3N)^3): small packings only.
@@ -37,10 +38,15 @@ def dense_spectrum(packing_or_matrices, *, max_force: float | None = None, force
     packing_or_matrices: a packing (its max_force and median contact force set
     the threshold), a StabilityProblem, or (K, mass_diagonal) (threshold from
     rounding only, unless max_force and force_scale are given)."""
-    prob = StabilityProblem.of(packing_or_matrices, max_force=max_force, force_scale=force_scale,
-                                name="packing_or_matrices")
+    prob = StabilityProblem.of(
+        packing_or_matrices, max_force=max_force, force_scale=force_scale, name="packing_or_matrices"
+    )
     lam = np.concatenate([dense_eigenvalues(prob), np.zeros(prob.reduced.zero_modes)])
-    return Spectrum(_sorted(lam), prob.threshold(safety=safety), "dense", (-math.inf, math.inf),
-                    prob.reduced.zero_modes,
-                    dict(norm_bound=prob.norm, dimension=prob.n_full, reduced_dimension=prob.n_reduced,
-                         complete=True))
+    return Spectrum(
+        _sorted(lam),
+        prob.threshold(safety=safety),
+        "dense",
+        (-math.inf, math.inf),
+        prob.reduced.zero_modes,
+        dict(norm_bound=prob.norm, dimension=prob.n_full, reduced_dimension=prob.n_reduced, complete=True),
+    )

@@ -1,13 +1,12 @@
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import linalg
-
 from .problem import ReducedProblem
 
 ZERO_SHIFT = 1e-8
@@ -32,8 +31,12 @@ def superlu(A, diag_pivot_thresh: float = 0.0):
     backward error is ~1e-12 instead of 1e-16: _ShiftInvert measures it with
     a probe and adds iterative refinement (or falls back to `superlu_pivoting`)
     when needed. Works for real and complex A."""
-    return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=diag_pivot_thresh,
-                     options=dict(SymmetricMode=True))
+    return spla.splu(
+        sp.csc_matrix(A),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=diag_pivot_thresh,
+        options=dict(SymmetricMode=True),
+    )
 
 
 def superlu_pivoting(A):
@@ -74,8 +77,15 @@ class _ShiftInvert:
     random probe measures the backward error; above REFINE_ABOVE every solve
     gets one step of iterative refinement."""
 
-    def __init__(self, red: ReducedProblem, shift, norm: float, factorize: Callable | None = None,
-                 W: np.ndarray | None = None, seed: int = 0):
+    def __init__(
+        self,
+        red: ReducedProblem,
+        shift,
+        norm: float,
+        factorize: Callable | None = None,
+        W: np.ndarray | None = None,
+        seed: int = 0,
+    ):
         self.K = red.K.tocsc()
         self.mass = red.mass
         self.sq = np.sqrt(red.mass)
@@ -102,7 +112,7 @@ class _ShiftInvert:
                 if growth > MAX_GROWTH:
                     # the shift sits on an eigenvalue: the operator would drown every other one in rounding
                     raise ZeroDivisionError(f"nearly singular (probe growth {growth:.1e})")
-            except Exception as exc:  # noqa: BLE001 - only singularity is retried
+            except Exception as exc:
                 if not _is_singular_error(exc):
                     raise
                 last = exc
@@ -110,7 +120,7 @@ class _ShiftInvert:
             self.shift, self.C, self.fac, self.attempts = s, C, fac, attempt
             anorm = float(abs(C).sum(axis=1).max())
 
-            def backward(x_):
+            def backward(x_, C=C, anorm=anorm):
                 r = probe - C @ x_
                 return float(np.abs(r).max() / (anorm * np.abs(x_).max() + np.abs(probe).max()))
 
@@ -119,7 +129,7 @@ class _ShiftInvert:
             if self.refine:
                 refined = backward(x + fac.solve(probe - C @ x))
                 if refined > 1e3 * REFINE_ABOVE and self.factorize is superlu:
-                    self.fac = superlu_pivoting(C)   # tiny pivots: pivot by rows after all
+                    self.fac = superlu_pivoting(C)  # tiny pivots: pivot by rows after all
                     self.backward_error = backward(self.fac.solve(probe.astype(C.dtype)))
                     self.refine = self.backward_error > REFINE_ABOVE
             self.solves = 0

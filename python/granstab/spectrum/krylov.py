@@ -1,8 +1,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
@@ -13,11 +14,12 @@ from .factor import _ShiftInvert
 from .problem import StabilityProblem
 from .vectors import _full
 
+
 # ---------------------------------------------------------------- eigs_near
 class NearResult(NamedTuple):
-    eigenvalues: np.ndarray   # (k,) complex, nearest the shift first
-    vectors: np.ndarray       # (3N, k) complex right eigenvectors of D, unit 2-norm
-    sigma: float              # the shift actually used (0 moved below, nudged if singular)
+    eigenvalues: np.ndarray  # (k,) complex, nearest the shift first
+    vectors: np.ndarray  # (3N, k) complex right eigenvectors of D, unit 2-norm
+    sigma: float  # the shift actually used (0 moved below, nudged if singular)
 
 
 #: ARPACK's basis per wanted eigenvalue and its relative tolerance: at k = 50
@@ -28,9 +30,19 @@ NCV_PER_K = 1.4
 ARPACK_TOL = 1e-10
 
 
-def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | None = None, tol: float = ARPACK_TOL,
-              seed: int = 0, *, ncv: int | None = None, maxiter: int | None = None,
-              include_removed: bool = True) -> NearResult:
+def eigs_near(
+    K,
+    mass_diagonal,
+    sigma: float,
+    k: int = 6,
+    factorize: Callable | None = None,
+    tol: float = ARPACK_TOL,
+    seed: int = 0,
+    *,
+    ncv: int | None = None,
+    maxiter: int | None = None,
+    include_removed: bool = True,
+) -> NearResult:
     """The k eigenvalues of D nearest the real shift sigma, with right
     eigenvectors, by ARPACK shift-invert (scipy.sparse.linalg.eigs, OPinv =
     (A - sigma)^-1 = M^1/2 (K - sigma M)^-1 M^1/2, one factorization reused by
@@ -53,8 +65,10 @@ def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | 
         raise ValueError(f"tol: must be >= 0, got {tol}")
     n_full, red, W, n_free, norm = prob.n_full, prob.reduced, prob.translations, prob.n_free, prob.norm
     if k > n_free - 2:
-        raise ValueError(f"k: {k} is too large; ARPACK can return at most {max(n_free - 2, 0)} eigenvalues of this "
-                         f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)")
+        raise ValueError(
+            f"k: {k} is too large; ARPACK can return at most {max(n_free - 2, 0)} eigenvalues of this "
+            f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)"
+        )
     si = _ShiftInvert(red, sigma, norm, factorize, W, seed)
     n = si.n
     rng = np.random.default_rng(seed)
@@ -72,8 +86,10 @@ def eigs_near(K, mass_diagonal, sigma: float, k: int = 6, factorize: Callable | 
         try:
             lam, vec = spla.eigs(ident, **kwargs)
         except spla.ArpackNoConvergence as exc:
-            raise RuntimeError(f"eigs_near: ARPACK converged {len(exc.eigenvalues)} of {k} eigenvalues near "
-                               f"sigma = {si.shift:.6g} (try a larger ncv or another shift)") from None
+            raise RuntimeError(
+                f"eigs_near: ARPACK converged {len(exc.eigenvalues)} of {k} eigenvalues near "
+                f"sigma = {si.shift:.6g} (try a larger ncv or another shift)"
+            ) from None
     cand_lam = [np.asarray(lam, complex)]
     cand_vec = [_full(red, n_full, vec)]
     zeros = []
@@ -112,8 +128,17 @@ class EigenPair:
     iterations: int
 
 
-def eigenvector(K, mass_diagonal, lam, factorize: Callable | None = None, *, tol: float = 1e-10,
-                maxiter: int = 30, seed: int = 0, left: bool = True) -> EigenPair:
+def eigenvector(
+    K,
+    mass_diagonal,
+    lam,
+    factorize: Callable | None = None,
+    *,
+    tol: float = 1e-10,
+    maxiter: int = 30,
+    seed: int = 0,
+    left: bool = True,
+) -> EigenPair:
     """Right (and left) eigenvector of the isolated eigenvalue of D nearest lam,
     by inverse iteration with the fixed complex shift lam (one complex sparse
     LU; a real factorization when lam is real: a plugged-in `factorize` must
@@ -145,7 +170,7 @@ def eigenvector(K, mass_diagonal, lam, factorize: Callable | None = None, *, tol
     value = complex(si.shift)
     res = math.inf
     it = 0
-    for it in range(1, maxiter + 1):
+    for it in range(1, maxiter + 1):  # noqa: B007 (the count is returned)
         w = si(w)
         w /= np.linalg.norm(w)
         if y is not None:
@@ -195,8 +220,19 @@ def _schur_eigenvalues(T: np.ndarray) -> np.ndarray:
     return ev
 
 
-def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis: int, tol_abs: float,
-                        rng: np.random.Generator, W: np.ndarray | None = None, max_restarts: int = 60):
+def _block_krylov_schur(
+    op,
+    n: int,
+    nev: int,
+    sigma: float,
+    *,
+    block: int,
+    basis: int,
+    tol_abs: float,
+    rng: np.random.Generator,
+    W: np.ndarray | None = None,
+    max_restarts: int = 60,
+):
     """The nev eigenvalues lambda = sigma + 1/theta with the largest |theta| of
     the real operator T = op ((A - sigma)^-1), by a block Krylov-Schur method
     (block Arnoldi with classical Gram-Schmidt twice, all BLAS-3; thick restart
@@ -224,7 +260,7 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
             h = Vc.T @ Y
             Y -= Vc @ h
             ynorm = np.linalg.norm(Y, axis=0)
-            if np.any(ynorm < 0.7 * y0):   # DGKS: a second pass only when cancellation was large
+            if np.any(ynorm < 0.7 * y0):  # DGKS: a second pass only when cancellation was large
                 h2 = Vc.T @ Y
                 Y -= Vc @ h2
                 h += h2
@@ -239,12 +275,12 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
                         z -= Q @ (Q.T @ z) - Q[:, j] * (Q[:, j] @ z)
                     Q[:, j] = z / np.linalg.norm(z)
                     R[j, :] = 0.0
-            V[:, c:c + b] = Q
+            V[:, c : c + b] = Q
             G[:c, m:c] = h
-            G[c:c + b, m:c] = R
+            G[c : c + b, m:c] = R
             m = c
         H = G[:m, :m]
-        E = G[m:m + b, :m]
+        E = G[m : m + b, :m]
         theta, Yr = sla.eig(H, check_finite=False)
         Yr /= np.linalg.norm(Yr, axis=0)
         resid = np.linalg.norm(E @ Yr, axis=0)
@@ -277,11 +313,11 @@ def _block_krylov_schur(op, n: int, nev: int, sigma: float, *, block: int, basis
         Ts, Zs, _, _, p, _, _, info = sla.lapack.dtrsen(select, T, Z, job="N")
         if info != 0:
             raise np.linalg.LinAlgError(f"Schur reordering failed (trsen info {info})")
-        resblock = V[:, m:m + b].copy()
+        resblock = V[:, m : m + b].copy()
         V[:, :p] = V[:, :m] @ Zs[:, :p]
-        V[:, p:p + b] = resblock
+        V[:, p : p + b] = resblock
         Gn = np.zeros_like(G)
         Gn[:p, :p] = Ts[:p, :p]
-        Gn[p:p + b, :p] = E @ Zs[:, :p]
+        Gn[p : p + b, :p] = E @ Zs[:, :p]
         G = Gn
         m = p

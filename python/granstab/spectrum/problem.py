@@ -42,10 +42,10 @@ def dynamical_norm1(K, mass_diagonal) -> float:
 
 # --------------------------------------------------------------- the reduction
 class ReducedProblem(NamedTuple):
-    K: sp.csr_matrix          # K restricted to the kept DOFs
-    mass: np.ndarray          # M diagonal of the kept DOFs
-    kept: np.ndarray          # indices (into 3N) of the kept DOFs
-    zero_modes: int           # number of DOFs dropped (each an exact zero mode)
+    K: sp.csr_matrix  # K restricted to the kept DOFs
+    mass: np.ndarray  # M diagonal of the kept DOFs
+    kept: np.ndarray  # indices (into 3N) of the kept DOFs
+    zero_modes: int  # number of DOFs dropped (each an exact zero mode)
 
 
 def reduce_problem(K, mass_diagonal) -> ReducedProblem:
@@ -98,7 +98,7 @@ def _translations(red: ReducedProblem, n_full: int) -> np.ndarray:
         t = (red.kept % 3 == a).astype(float)
         if not t.any():
             continue
-        if (np.abs(red.K @ t).max() <= 1e-10 * scale and np.abs(red.K.T @ t).max() <= 1e-10 * scale):
+        if np.abs(red.K @ t).max() <= 1e-10 * scale and np.abs(red.K.T @ t).max() <= 1e-10 * scale:
             w = np.sqrt(red.mass) * t
             out.append(w / np.linalg.norm(w))
     return np.column_stack(out) if out else np.zeros((red.K.shape[0], 0))
@@ -116,20 +116,27 @@ class StabilityProblem:
     Build it with `StabilityProblem.of(packing)` or `.of((K, mass_diagonal))`;
     every solver of this package accepts one in place of a packing."""
 
-    K: sp.csr_matrix              # the full 3N x 3N stiffness matrix
-    mass: np.ndarray              # diag M, full
+    K: sp.csr_matrix  # the full 3N x 3N stiffness matrix
+    mass: np.ndarray  # diag M, full
     reduced: ReducedProblem
-    A: sp.csr_matrix              # the scaled reduced matrix, similar to the reduced D
-    scale: np.ndarray             # diag S
-    norm: float                   # sqrt(||A||_1 ||A||_inf) >= ||D||_2 (similarity aside)
-    gershgorin: tuple             # (lo, hi) containing Re lambda of every eigenvalue
-    translations: np.ndarray      # (n_reduced, t) orthonormal null vectors of A, t <= 2
-    max_force: float = 0.0        # max_i |f_i| of the state (0: ignore)
-    force_scale: float | None = None   # median contact force (required when max_force > 0)
+    A: sp.csr_matrix  # the scaled reduced matrix, similar to the reduced D
+    scale: np.ndarray  # diag S
+    norm: float  # sqrt(||A||_1 ||A||_inf) >= ||D||_2 (similarity aside)
+    gershgorin: tuple  # (lo, hi) containing Re lambda of every eigenvalue
+    translations: np.ndarray  # (n_reduced, t) orthonormal null vectors of A, t <= 2
+    max_force: float = 0.0  # max_i |f_i| of the state (0: ignore)
+    force_scale: float | None = None  # median contact force (required when max_force > 0)
 
     @classmethod
-    def of(cls, source, mass_diagonal=None, *, max_force: float | None = None,
-           force_scale: float | None = None, name: str = "source") -> "StabilityProblem":
+    def of(
+        cls,
+        source,
+        mass_diagonal=None,
+        *,
+        max_force: float | None = None,
+        force_scale: float | None = None,
+        name: str = "source",
+    ) -> StabilityProblem:
         """From a StabilityProblem (returned as is), a packing, a pair
         (K, mass_diagonal) or K with mass_diagonal. `name` is the caller's
         name of `source`, for the error message."""
@@ -147,7 +154,9 @@ class StabilityProblem:
             try:
                 K, m = source
             except (TypeError, ValueError):
-                raise ValueError(f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal)") from None
+                raise ValueError(
+                    f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal)"
+                ) from None
         else:
             K, m = source, mass_diagonal
         K, m = _check_problem(K, m)

@@ -21,7 +21,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,15 +50,15 @@ GAMMA = 0.65
 
 class _Slice(NamedTuple):
     sigma: float
-    radius: float        # every eigenvalue with |lambda - sigma| < radius is in lam
-    lam: np.ndarray      # those eigenvalues
+    radius: float  # every eigenvalue with |lambda - sigma| < radius is in lam
+    lam: np.ndarray  # those eigenvalues
     solves: int
     restarts: int
     seconds: float
-    sign: int | None = None     # sign det(K_r - sigma M_r) (determinant_sign), None if unknown
-    solve_s: float = 0.0        # seconds in the solves (the rest of seconds - factor: orthogonalization)
-    nev: int = 0                # eigenvalues asked of the solver
-    alpha: float = ALPHA        # trusted for Re lambda within alpha * radius of sigma
+    sign: int | None = None  # sign det(K_r - sigma M_r) (determinant_sign), None if unknown
+    solve_s: float = 0.0  # seconds in the solves (the rest of seconds - factor: orthogonalization)
+    nev: int = 0  # eigenvalues asked of the solver
+    alpha: float = ALPHA  # trusted for Re lambda within alpha * radius of sigma
 
 
 # --------------------------------------------------------- determinant sign
@@ -78,9 +79,9 @@ def _superlu_of(fac):
     for _ in range(3):
         if isinstance(fac, spla.SuperLU):
             return fac
-        if hasattr(fac, "lu") and hasattr(fac, "perm"):       # linalg._StaticLU: A[p][:, p]
+        if hasattr(fac, "lu") and hasattr(fac, "perm"):  # linalg._StaticLU: A[p][:, p]
             fac = fac.lu
-        elif hasattr(fac, "_solver"):                          # linalg.Factorization
+        elif hasattr(fac, "_solver"):  # linalg.Factorization
             fac = fac._solver
         else:
             return None
@@ -119,9 +120,10 @@ def symmetric_inertia(prob: StabilityProblem, a: float) -> int | None:
     H = (0.5 * (K + K.T) - a * sp.diags(prob.reduced.mass)).tocsr()
     p = linalg.metis_order(H)
     try:
-        lu = spla.splu(H[p][:, p].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                       options=dict(SymmetricMode=True))
-    except RuntimeError:          # exactly singular: a is an eigenvalue of the pencil
+        lu = spla.splu(
+            H[p][:, p].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
+        )
+    except RuntimeError:  # exactly singular: a is an eigenvalue of the pencil
         return None
     if not np.array_equal(lu.perm_r, lu.perm_c):
         return None
@@ -166,9 +168,20 @@ class _TimedOperator:
         return Y
 
 
-def solve_slice(prob: StabilityProblem, sigma: float, nev: int, *, index: int = 0, seed: int = 0,
-                factorize: Callable | None = None, solver: str = "krylov", block: int = 1,
-                basis: int | None = None, tol: float = 1e-12, sign: bool = False) -> tuple[_Slice, float]:
+def solve_slice(
+    prob: StabilityProblem,
+    sigma: float,
+    nev: int,
+    *,
+    index: int = 0,
+    seed: int = 0,
+    factorize: Callable | None = None,
+    solver: str = "krylov",
+    block: int = 1,
+    basis: int | None = None,
+    tol: float = 1e-12,
+    sign: bool = False,
+) -> tuple[_Slice, float]:
     """One slice: the nev eigenvalues nearest the real shift sigma by
     shift-invert (one sparse LU of K - sigma M), and the radius of the disc
     around sigma in which that list is complete (_trust_radius). `index`
@@ -187,8 +200,9 @@ def solve_slice(prob: StabilityProblem, sigma: float, nev: int, *, index: int = 
     if solver == "krylov":
         bas = min(prob.n_free - 1, max(2 * nev, nev + 2 * block) if basis is None else basis)
         bas = max(bas, nev + block)
-        lam, ok, restarts = _block_krylov_schur(op, si.n, nev, si.shift, block=block, basis=bas,
-                                                tol_abs=tol_abs, rng=rng, W=W)
+        lam, ok, restarts = _block_krylov_schur(
+            op, si.n, nev, si.shift, block=block, basis=bas, tol_abs=tol_abs, rng=rng, W=W
+        )
     else:
         v0 = rng.standard_normal(si.n)
         if W is not None:
@@ -196,21 +210,28 @@ def solve_slice(prob: StabilityProblem, sigma: float, nev: int, *, index: int = 
         ident = spla.LinearOperator((si.n, si.n), matvec=lambda x: x, dtype=float)
         lin = spla.LinearOperator((si.n, si.n), matvec=op, dtype=float)
         try:
-            lam = spla.eigs(ident, k=nev, sigma=si.shift, OPinv=lin, v0=v0, tol=tol,
-                            ncv=min(prob.n_free - 1, 2 * nev + 1), return_eigenvectors=False)
+            lam = spla.eigs(
+                ident,
+                k=nev,
+                sigma=si.shift,
+                OPinv=lin,
+                v0=v0,
+                tol=tol,
+                ncv=min(prob.n_free - 1, 2 * nev + 1),
+                return_eigenvectors=False,
+            )
         except spla.ArpackNoConvergence as exc:
             lam = np.asarray(exc.eigenvalues)
         ok = np.ones(np.size(lam), bool)
         restarts = 0
     rho, inside = _trust_radius(np.asarray(lam, complex), si.shift, np.asarray(ok, bool))
-    out = _Slice(float(si.shift), rho, inside, si.solves, restarts, time.perf_counter() - t0, det_sign,
-                 op.seconds, int(nev))
+    out = _Slice(
+        float(si.shift), rho, inside, si.solves, restarts, time.perf_counter() - t0, det_sign, op.seconds, int(nev)
+    )
     return out, t1 - t0
 
 
-
-
-def _next_radius(s: "_Slice", count: int | None = None) -> float:
+def _next_radius(s: _Slice, count: int | None = None) -> float:
     """Predicted trust radius of the next slice to the right: `count`
     eigenvalues (default: as many as this slice found) at the density of the
     right half of this disc (the spectrum of a packing is far from uniform; a
@@ -309,10 +330,24 @@ def _merge(slices: list, lo: float, hi: float, match_tol: float):
     return lam, end, mismatches
 
 
-def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, factorize: Callable | None = None, *,
-                   tol: float = 1e-12, seed: int = 0, solver: str = "krylov", block: int = 1,
-                   basis: int | None = None, max_force: float | None = None, force_scale: float | None = None,
-                   strict: bool = False, max_slices: int = 100_000, progress: Callable | None = None) -> Spectrum:
+def slice_spectrum(
+    K,
+    mass_diagonal=None,
+    band=None,
+    k: int | None = None,
+    factorize: Callable | None = None,
+    *,
+    tol: float = 1e-12,
+    seed: int = 0,
+    solver: str = "krylov",
+    block: int = 1,
+    basis: int | None = None,
+    max_force: float | None = None,
+    force_scale: float | None = None,
+    strict: bool = False,
+    max_slices: int = 100_000,
+    progress: Callable | None = None,
+) -> Spectrum:
     """Eigenvalues of D with Re lambda in `band` (default: the whole spectrum)
     by spectrum slicing with shift-invert: real shifts sigma_s, one sparse LU of
     K - sigma_s M each, the k eigenvalues nearest each shift (block
@@ -371,8 +406,10 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
             raise ValueError(f"band: expected finite lo < hi, got {band!r}")
     k = _default_k(n_free) if k is None else _count("k", k)
     if k > n_free - 2 - (block if solver == "krylov" else 0):
-        raise ValueError(f"k: {k} is too large for the {n_free}-dimensional reduced problem "
-                         f"(at most {max(n_free - 2 - block, 0)}); use dense_spectrum")
+        raise ValueError(
+            f"k: {k} is too large for the {n_free}-dimensional reduced problem "
+            f"(at most {max(n_free - 2 - block, 0)}); use dense_spectrum"
+        )
     tol_abs = tol * scale
     slices: list[_Slice] = []
     stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0)
@@ -380,8 +417,19 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
     def run(sigma: float, kk: int) -> _Slice:
         if len(slices) >= max_slices:
             raise RuntimeError(f"slice_spectrum: more than max_slices = {max_slices} shifts")
-        s, factor_s = solve_slice(prob, sigma, kk, index=len(slices), seed=seed, factorize=factorize,
-                                  solver=solver, block=block, basis=basis, tol=tol, sign=True)
+        s, factor_s = solve_slice(
+            prob,
+            sigma,
+            kk,
+            index=len(slices),
+            seed=seed,
+            factorize=factorize,
+            solver=solver,
+            block=block,
+            basis=basis,
+            tol=tol,
+            sign=True,
+        )
         stats["solves"] += s.solves
         stats["restarts"] += s.restarts
         stats["factor_s"] += factor_s
@@ -390,8 +438,10 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         if progress is not None:
             progress(s)
         if s.radius <= 1e-14 * scale:
-            raise RuntimeError(f"slice_spectrum: no converged disc at sigma = {s.sigma:.6g} (k = {kk} too small "
-                               "for a cluster, or the solver did not converge)")
+            raise RuntimeError(
+                f"slice_spectrum: no converged disc at sigma = {s.sigma:.6g} (k = {kk} too small "
+                "for a cluster, or the solver did not converge)"
+            )
         return s
 
     def uncovered(lo_: float, hi_: float):
@@ -403,7 +453,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
             x = max(x, b_)
         return (x, hi_) if x < hi_ else None
 
-    expected = n_full - W.shape[1] - red.zero_modes   # eigenvalues the slices must find
+    expected = n_full - W.shape[1] - red.zero_modes  # eigenvalues the slices must find
     match_tol = max(1e3 * tol_abs, 1e-9 * scale)
     k_cur = k
     if whole:
@@ -418,7 +468,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
             if whole:
                 lam, end, mism = _merge(slices, lo, hi, match_tol)
                 if lam.size < expected and not extended and lo > g_lo:
-                    lo, extended = g_lo, True      # something below the first disc: sweep down
+                    lo, extended = g_lo, True  # something below the first disc: sweep down
                     continue
                 if lam.size < expected and repaired < 3:
                     # redo the slices whose discs are not much higher than the largest |Im| found
@@ -447,7 +497,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
     lam, end, mism = _merge(slices, lo, hi, match_tol)
     checks = parity_checks([s for s in slices if lo <= s.sigma < end], lam, W.shape[1], scale, bottom=whole)
     failed = [s for s in slices if any(c["ok"] is False and s.sigma in (c["a"], c["b"]) for c in checks)]
-    if failed and not whole:            # a band: redo the slices around a failed check once, with 2k
+    if failed and not whole:  # a band: redo the slices around a failed check once, with 2k
         repaired += 1
         for s in failed:
             run(s.sigma, min(2 * s.nev, max(n_free - 2 - block, 1)))
@@ -455,7 +505,7 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
         checks = parity_checks([s for s in slices if lo <= s.sigma < end], lam, W.shape[1], scale, bottom=False)
     parity_ok = all(c["ok"] is not False for c in checks)
     found = int(lam.size)
-    if whole:                            # the count is exact; the parity checks are recorded
+    if whole:  # the count is exact; the parity checks are recorded
         complete = found == expected
         band_out = (-math.inf, math.inf) if complete else (lo, end)
     else:
@@ -466,15 +516,35 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
     if not whole:
         zeros = zeros if lo <= 0.0 <= hi else zeros[:0]
     lam = np.concatenate([lam, zeros])
-    info = dict(norm_bound=norm, gershgorin=(g_lo, g_hi), dimension=n_full, reduced_dimension=int(red.K.shape[0]),
-                translations=int(W.shape[1]), slices=len(slices), k=k, k_final=k_cur, repaired=repaired,
-                shifts=np.array([s.sigma for s in slices]), radii=np.array([s.radius for s in slices]),
-                found=found, expected=expected if whole else None, complete=complete,
-                overlap_mismatches=mism, solver=solver, parity=checks, parity_ok=parity_ok, **stats)
+    info = dict(
+        norm_bound=norm,
+        gershgorin=(g_lo, g_hi),
+        dimension=n_full,
+        reduced_dimension=int(red.K.shape[0]),
+        translations=int(W.shape[1]),
+        slices=len(slices),
+        k=k,
+        k_final=k_cur,
+        repaired=repaired,
+        shifts=np.array([s.sigma for s in slices]),
+        radii=np.array([s.radius for s in slices]),
+        found=found,
+        expected=expected if whole else None,
+        complete=complete,
+        overlap_mismatches=mism,
+        solver=solver,
+        parity=checks,
+        parity_ok=parity_ok,
+        **stats,
+    )
     if not complete:
-        msg = (f"slice_spectrum: found {found} of {expected} eigenvalues" if whole
-               else f"slice_spectrum: band covered only up to Re lambda = {end:.6g} < {hi:.6g}" if end < hi
-               else "slice_spectrum: a determinant-sign parity check failed (a real eigenvalue is missing)")
+        msg = (
+            f"slice_spectrum: found {found} of {expected} eigenvalues"
+            if whole
+            else f"slice_spectrum: band covered only up to Re lambda = {end:.6g} < {hi:.6g}"
+            if end < hi
+            else "slice_spectrum: a determinant-sign parity check failed (a real eigenvalue is missing)"
+        )
         if strict:
             raise ValueError(msg)
         warnings.warn(msg, SliceIncompleteWarning, stacklevel=2)
@@ -487,8 +557,9 @@ def slice_spectrum(K, mass_diagonal=None, band=None, k: int | None = None, facto
 AMBIGUOUS = 1e-9
 
 
-def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float = 1.0,
-                  bottom: bool = True) -> list[dict]:
+def parity_checks(
+    slices, lam: np.ndarray, translations: int = 0, scale: float = 1.0, bottom: bool = True
+) -> list[dict]:
     """The determinant-sign checks of a slicing whose list `lam` holds every
     eigenvalue below the highest shift checked (the translations aside: they
     are exact zeros of K_r, counted below a positive shift). For each
@@ -503,7 +574,7 @@ def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float =
     real = np.sort(np.asarray(lam).real[np.asarray(lam).imag == 0])
     shifts = sorted((s for s in slices if s.sign is not None), key=lambda s: s.sigma)
     uniq = []
-    for s in shifts:                      # a repaired slice repeats its shift (and its sign)
+    for s in shifts:  # a repaired slice repeats its shift (and its sign)
         if not uniq or s.sigma != uniq[-1].sigma:
             uniq.append(s)
 
@@ -522,8 +593,7 @@ def parity_checks(slices, lam: np.ndarray, translations: int = 0, scale: float =
         a, sign_a = (-math.inf, 1) if prev is None else (prev.sigma, prev.sign)
         found = below(s.sigma) - (0 if prev is None else below(prev.sigma))
         sign = sign_a * s.sign
-        ok = None if (sign == 0 or unclear(s.sigma) or (prev is not None and unclear(a))) else \
-            ((-1) ** found == sign)
+        ok = None if (sign == 0 or unclear(s.sigma) or (prev is not None and unclear(a))) else ((-1) ** found == sign)
         out.append(dict(a=a, b=s.sigma, found=found, sign=sign, ok=ok))
         prev = s
     return out
@@ -560,20 +630,40 @@ def _lowest_factorize(n: int) -> Callable:
 class _Slicer:
     """The slices of one slicing and their cost."""
 
-    def __init__(self, prob: StabilityProblem, nev: int, block: int, basis: float, tol: float, seed: int,
-                 factorize: Callable, progress: Callable | None, alpha_max: float = ALPHA):
+    def __init__(
+        self,
+        prob: StabilityProblem,
+        nev: int,
+        block: int,
+        basis: float,
+        tol: float,
+        seed: int,
+        factorize: Callable,
+        progress: Callable | None,
+        alpha_max: float = ALPHA,
+    ):
         self.prob, self.nev, self.block, self.basis, self.tol, self.seed = prob, nev, block, basis, tol, seed
         self.factorize, self.progress, self.alpha_max = factorize, progress, alpha_max
         self.slices: list[_Slice] = []
-        self.inertia: dict = {}       # floor a -> symmetric_inertia(prob, a)
+        self.inertia: dict = {}  # floor a -> symmetric_inertia(prob, a)
         self.runs = 0
         self.stats = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0, floor_s=0.0)
 
     def run(self, sigma: float, nev: int | None = None, replace: _Slice | None = None) -> _Slice:
         nev = min(self.nev if nev is None else nev, self.prob.n_free - 2 - self.block)
         basis = min(self.prob.n_free - 1, int(math.ceil(self.basis * nev)))
-        s, factor_s = solve_slice(self.prob, sigma, nev, index=self.runs, seed=self.seed, factorize=self.factorize,
-                                  block=self.block, basis=basis, tol=self.tol, sign=True)
+        s, factor_s = solve_slice(
+            self.prob,
+            sigma,
+            nev,
+            index=self.runs,
+            seed=self.seed,
+            factorize=self.factorize,
+            block=self.block,
+            basis=basis,
+            tol=self.tol,
+            sign=True,
+        )
         self.runs += 1
         st = self.stats
         st["solves"] += s.solves
@@ -583,7 +673,7 @@ class _Slicer:
         st["other_s"] += s.seconds - factor_s - s.solve_s
         if self.alpha_max > ALPHA:
             s = s._replace(alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
-        if replace is not None:                 # by identity: slices hold arrays
+        if replace is not None:  # by identity: slices hold arrays
             self.slices = [x for x in self.slices if x is not replace]
         self.slices.append(s)
         if self.progress is not None:
@@ -660,7 +750,7 @@ def _replan(plan: list, alpha: float = ALPHA) -> list:
     top = sig[0] + alpha * rad[0]
     while top < sig[-1] + alpha * rad[-1]:
         x = top + (alpha - PLAN_OVERLAP) * float(np.interp(top, sig, rad))
-        for _ in range(3):           # x - (alpha - PLAN_OVERLAP) r(x) = top
+        for _ in range(3):  # x - (alpha - PLAN_OVERLAP) r(x) = top
             x = top + (alpha - PLAN_OVERLAP) * float(np.interp(x, sig, rad))
         r = float(np.interp(x, sig, rad))
         out.append((x, r, nev[int(np.argmin(np.abs(sig - x)))]))
@@ -706,10 +796,10 @@ def _cover(sl: _Slicer, lo: float, k: int, pending: list):
         if gap is None:
             return lam, end, mism, lam.size >= k
         while pending and pending[0][0] + sl.alpha_max * pending[0][1] <= gap[0]:
-            pending.pop(0)                      # planned interval already covered
+            pending.pop(0)  # planned interval already covered
         if pending and pending[0][0] < gap[1]:
             sig, _, nev = pending.pop(0)
-        else:   # the same overlap margin as slice_spectrum's, at the last slice's trusted fraction
+        else:  # the same overlap margin as slice_spectrum's, at the last slice's trusted fraction
             sig, nev = _next_shift(gap, rho, sl.slices[-1].alpha - (ALPHA - GAMMA)), None
         rho = _lowest_radius(sl.run(sig, nev))
 
@@ -751,7 +841,7 @@ def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
             return lo, lam, end, mism, covered, dict(a=lo, below=0, proven=True, by="gershgorin")
         if not floor:
             return lo, lam, end, mism, covered, dict(a=lo, below=None, proven=False, by=None)
-        if lo not in sl.inertia:            # a repair round re-proves the same floor: factor once
+        if lo not in sl.inertia:  # a repair round re-proves the same floor: factor once
             t = time.perf_counter()
             sl.inertia[lo] = symmetric_inertia(sl.prob, lo)
             sl.stats["floor_s"] += time.perf_counter() - t
@@ -763,10 +853,22 @@ def _prove_floor(sl: _Slicer, lo: float, k: int, pending: list, floor: bool):
         lo, step = max(lo - step, g_lo), 4.0 * step
 
 
-def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int = LOWEST_BLOCK,
-                      basis: float = LOWEST_BASIS, tol: float = 1e-12, seed: int = 0,
-                      factorize: Callable | None = None, plan=None, floor: bool = True, max_repairs: int = 3,
-                      alpha_max: float = ALPHA, progress: Callable | None = None) -> Lowest:
+def lowest_by_slicing(
+    prob,
+    k: int,
+    *,
+    per_shift: int | None = None,
+    block: int = LOWEST_BLOCK,
+    basis: float = LOWEST_BASIS,
+    tol: float = 1e-12,
+    seed: int = 0,
+    factorize: Callable | None = None,
+    plan=None,
+    floor: bool = True,
+    max_repairs: int = 3,
+    alpha_max: float = ALPHA,
+    progress: Callable | None = None,
+) -> Lowest:
     """The k lowest eigenvalues of D by Re lambda, the exact zeros (dropped
     DOFs, deflated translations) aside, by spectrum slicing from just below 0
     upwards: shift-invert block Krylov-Schur at real shifts (per_shift
@@ -813,8 +915,10 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
         raise ValueError(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
     nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else _count("per_shift", per_shift, 2)
     if nev > prob.n_free - 2 - block:
-        raise ValueError(f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
-                         f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum")
+        raise ValueError(
+            f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
+            f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum"
+        )
     alpha_max = _real("alpha_max", alpha_max)
     if not ALPHA <= alpha_max < 1:
         raise ValueError(f"alpha_max: must be in [ALPHA = {ALPHA}, 1), got {alpha_max}")
@@ -831,7 +935,7 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
         lo, lam, end, mism, covered, flo = _prove_floor(sl, lo, k, pending, floor)
         checks = parity_checks([s for s in sl.slices if s.sigma < end], lam, t, scale)
         redo, lower = _to_repair(sl, lam, checks, end)
-        for s in lower:                 # free: the next round covers what it no longer does
+        for s in lower:  # free: the next round covers what it no longer does
             sl.distrust(s)
         redo = redo if repaired < max_repairs else []
         if redo:
@@ -845,10 +949,23 @@ def lowest_by_slicing(prob, k: int, *, per_shift: int | None = None, block: int 
     parity_ok = all(c["ok"] is not False for c in checks)
     complete = bool(covered and flo["proven"] and parity_ok and heights_ok and mism == 0)
     order = sorted(sl.slices, key=lambda s: s.sigma)
-    info = dict(shifts=np.array([s.sigma for s in order]), radii=np.array([s.radius for s in order]),
-                alphas=np.array([s.alpha for s in order]),
-                per_shift=np.array([s.nev for s in order]), slices=len(order), runs=sl.runs, repaired=repaired,
-                parity=checks, parity_ok=parity_ok, floor=flo, heights_ok=heights_ok, overlap_mismatches=mism,
-                covered=(lo, end), height=height, planned=planned, complete=complete,
-                **sl.stats)
+    info = dict(
+        shifts=np.array([s.sigma for s in order]),
+        radii=np.array([s.radius for s in order]),
+        alphas=np.array([s.alpha for s in order]),
+        per_shift=np.array([s.nev for s in order]),
+        slices=len(order),
+        runs=sl.runs,
+        repaired=repaired,
+        parity=checks,
+        parity_ok=parity_ok,
+        floor=flo,
+        heights_ok=heights_ok,
+        overlap_mismatches=mism,
+        covered=(lo, end),
+        height=height,
+        planned=planned,
+        complete=complete,
+        **sl.stats,
+    )
     return Lowest(lam[:k], complete, info)

@@ -18,8 +18,15 @@ SAFETY = 10.0
 #: sigma = 0 (singular K: translations) is moved to -ZERO_SHIFT * ||D||.
 
 
-def complex_threshold(norm_D: float, max_force: float = 0.0, force_scale: float | None = None, *,
-                      accuracy: float = 0.0, safety: float = SAFETY, rounding: float = ROUNDING_CONSTANT) -> float:
+def complex_threshold(
+    norm_D: float,
+    max_force: float = 0.0,
+    force_scale: float | None = None,
+    *,
+    accuracy: float = 0.0,
+    safety: float = SAFETY,
+    rounding: float = ROUNDING_CONSTANT,
+) -> float:
     """|Im lambda| above which an eigenvalue counts as a member of a genuine
     complex pair:
 

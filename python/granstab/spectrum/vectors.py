@@ -4,6 +4,7 @@ import numpy as np
 
 from .problem import ReducedProblem
 
+
 def _normalize_columns(U: np.ndarray) -> np.ndarray:
     """Unit 2-norm, phase: the largest-magnitude entry real and positive."""
     U = np.asarray(U, dtype=complex)

@@ -12,7 +12,10 @@ pub enum CoreError {
 
 impl CoreError {
     pub fn invalid(field: &'static str, message: impl Into<String>) -> Self {
-        CoreError::InvalidInput { field, message: message.into() }
+        CoreError::InvalidInput {
+            field,
+            message: message.into(),
+        }
     }
 }
 

@@ -25,7 +25,12 @@ impl LeBox {
     #[inline]
     pub fn metric(&self) -> Metric {
         let g = self.reduced_gamma();
-        Metric { l: self.l, inv_l: 1.0 / self.l, shift: g * self.l, gamma_reduced: g }
+        Metric {
+            l: self.l,
+            inv_l: 1.0 / self.l,
+            shift: g * self.l,
+            gamma_reduced: g,
+        }
     }
 }
 
@@ -96,7 +101,20 @@ mod tests {
 
     #[test]
     fn round_nearest_matches_round_away_from_ties() {
-        for &x in &[0.0, 0.49, 0.51, -0.49, -0.51, 1.7, -2.3, 1e10 + 0.3, -4e14 - 0.7, 3e15, -1e300, 7.25] {
+        for &x in &[
+            0.0,
+            0.49,
+            0.51,
+            -0.49,
+            -0.51,
+            1.7,
+            -2.3,
+            1e10 + 0.3,
+            -4e14 - 0.7,
+            3e15,
+            -1e300,
+            7.25,
+        ] {
             assert_eq!(round_nearest(x), x.round(), "{x}");
         }
     }
@@ -126,7 +144,10 @@ mod tests {
                 let dy = cy + n2 * l;
                 let (x, y, _) = m.min_image(dx, dy);
                 let (bx, by) = nearest_image(&b, dx, dy);
-                assert!((x - cx).abs() < 1e-9 && (y - cy).abs() < 1e-9, "gamma {gamma}: {x},{y} vs {cx},{cy}");
+                assert!(
+                    (x - cx).abs() < 1e-9 && (y - cy).abs() < 1e-9,
+                    "gamma {gamma}: {x},{y} vs {cx},{cy}"
+                );
                 assert!((x - bx).abs() < 1e-9 && (y - by).abs() < 1e-9);
             }
         }

@@ -72,7 +72,10 @@ fn check_positive(field: &'static str, x: f64) -> Result<()> {
     if x.is_finite() && x > 0.0 {
         Ok(())
     } else {
-        Err(CoreError::invalid(field, format!("must be positive and finite, got {x}")))
+        Err(CoreError::invalid(
+            field,
+            format!("must be positive and finite, got {x}"),
+        ))
     }
 }
 
@@ -120,7 +123,10 @@ impl<L: ContactLaw> System<L> {
             None => (0.0, 0.0),
             Some(d) => {
                 if !(d.translation.is_finite() && d.translation >= 0.0 && d.rotation.is_finite() && d.rotation >= 0.0) {
-                    return Err(CoreError::invalid("eta", "damping rates must be finite and non-negative"));
+                    return Err(CoreError::invalid(
+                        "eta",
+                        "damping rates must be finite and non-negative",
+                    ));
                 }
                 (d.translation, d.rotation)
             }
@@ -161,7 +167,10 @@ impl<L: ContactLaw> System<L> {
                 umax2.add(ux * ux + uy * uy);
             }
             self.step_guard(step, moved2.get().sqrt(), rmin, dt)?;
-            Self::with_step(step, self.after_move(umax2.get().sqrt(), Motion { dq: &dq, dgamma: 0.0 }))?;
+            Self::with_step(
+                step,
+                self.after_move(umax2.get().sqrt(), Motion { dq: &dq, dgamma: 0.0 }),
+            )?;
         }
         if nsteps > 0 {
             for ((v, f), w) in self.state.v.iter_mut().zip(&self.forces).zip(&inverse_mass) {
@@ -199,7 +208,12 @@ impl<L: ContactLaw> System<L> {
         let mut it: u64 = 0;
         while self.max_force() >= params.tol {
             if it >= params.max_iter {
-                return Ok(RelaxReport { converged: false, iterations: it, max_force: self.max_force(), dt });
+                return Ok(RelaxReport {
+                    converged: false,
+                    iterations: it,
+                    max_force: self.max_force(),
+                    dt,
+                });
             }
             it += 1;
             // Fixed-order reductions: runs are reproducible.
@@ -255,7 +269,11 @@ impl<L: ContactLaw> System<L> {
                 }
                 vmax2 = vmax2.max(v[0] * v[0] + v[1] * v[1]);
             }
-            let step_dt = if dt * vmax2.sqrt() > params.max_step { params.max_step / vmax2.sqrt() } else { dt };
+            let step_dt = if dt * vmax2.sqrt() > params.max_step {
+                params.max_step / vmax2.sqrt()
+            } else {
+                dt
+            };
             for (d, v) in dq.iter_mut().zip(&self.state.v) {
                 *d = [step_dt * v[0], step_dt * v[1], step_dt * v[2]];
             }
@@ -264,7 +282,12 @@ impl<L: ContactLaw> System<L> {
         for v in self.state.v.iter_mut() {
             *v = [0.0; 3];
         }
-        Ok(RelaxReport { converged: true, iterations: it, max_force: self.max_force(), dt })
+        Ok(RelaxReport {
+            converged: true,
+            iterations: it,
+            max_force: self.max_force(),
+            dt,
+        })
     }
 }
 
@@ -282,12 +305,20 @@ impl<L: ContactLaw> System<L> {
         let mut steps = 0;
         while self.max_force() >= tol {
             if steps >= max_steps {
-                return Ok(RelaxReport { converged: false, iterations: steps, max_force: self.max_force(), dt });
+                return Ok(RelaxReport {
+                    converged: false,
+                    iterations: steps,
+                    max_force: self.max_force(),
+                    dt,
+                });
             }
             // a chunk of steps between checks keeps the loop tight
             let chunk = 16.min(max_steps - steps);
             self.run_dynamics(chunk, dt, Some(damping)).map_err(|e| match e {
-                CoreError::Unstable { step, message } => CoreError::Unstable { step: step + steps, message },
+                CoreError::Unstable { step, message } => CoreError::Unstable {
+                    step: step + steps,
+                    message,
+                },
                 other => other,
             })?;
             steps += chunk;
@@ -295,6 +326,11 @@ impl<L: ContactLaw> System<L> {
         for v in self.state.v.iter_mut() {
             *v = [0.0; 3];
         }
-        Ok(RelaxReport { converged: true, iterations: steps, max_force: self.max_force(), dt })
+        Ok(RelaxReport {
+            converged: true,
+            iterations: steps,
+            max_force: self.max_force(),
+            dt,
+        })
     }
 }

@@ -37,7 +37,12 @@ impl PairDerivative {
         let a = -dfn * n * n.transpose() + (fnorm / g.r + t.dft_dtau) * e * e.transpose()
             - t.dft_ddelta * e * n.transpose()
             - (t.ft / g.r) * n * e.transpose();
-        PairDerivative { a, b: -t.dft_dtau * e, c: (t.dft_ddelta * n - t.dft_dtau * e).transpose(), d: t.dft_dtau }
+        PairDerivative {
+            a,
+            b: -t.dft_dtau * e,
+            c: (t.dft_ddelta * n - t.dft_dtau * e).transpose(),
+            d: t.dft_dtau,
+        }
     }
 
     /// -[[sa A, sb b], [sc c, d]]: every block of K has this shape.
@@ -121,9 +126,9 @@ impl Csr {
     /// Dense copy (for tests and small systems).
     pub fn to_dense(&self) -> Vec<Vec<f64>> {
         let mut m = vec![vec![0.0; self.nrows]; self.nrows];
-        for r in 0..self.nrows {
+        for (r, row) in m.iter_mut().enumerate() {
             for k in self.indptr[r] as usize..self.indptr[r + 1] as usize {
-                m[r][self.indices[k] as usize] += self.data[k];
+                row[self.indices[k] as usize] += self.data[k];
             }
         }
         m
@@ -148,7 +153,11 @@ impl<L: ContactLaw> System<L> {
                 let k = start + t;
                 let Some(g) = b.contact(t, self.reach[k]) else { continue };
                 let (fnorm, dfn) = self.law.normal(g.delta);
-                let tg = if L::FRICTIONAL { self.law.response(g.delta, fnorm, dfn, &self.hist[k]) } else { Tangential::default() };
+                let tg = if L::FRICTIONAL {
+                    self.law.response(g.delta, fnorm, dfn, &self.hist[k])
+                } else {
+                    Tangential::default()
+                };
                 index[k] = derivs.len() as u32;
                 derivs.push(PairDerivative::new(&g, fnorm, dfn, &tg));
             }
@@ -169,7 +178,11 @@ impl<L: ContactLaw> System<L> {
             }
             let dv = &derivs[c as usize];
             let [i, j] = self.pairs[k];
-            let (partner, own, cross) = if a & 1 == 0 { (j as usize, dv.k_ii(), dv.k_ij()) } else { (i as usize, dv.k_jj(), dv.k_ji()) };
+            let (partner, own, cross) = if a & 1 == 0 {
+                (j as usize, dv.k_ii(), dv.k_ij())
+            } else {
+                (i as usize, dv.k_jj(), dv.k_ji())
+            };
             add_block(&mut diag, &own);
             if partner > p && diag_at.is_none() {
                 diag_at = Some(row.len());
@@ -254,7 +267,12 @@ impl<L: ContactLaw> System<L> {
             }
         }
         debug_assert_eq!(indices.len(), nnz);
-        Ok(Csr { nrows: 3 * n, indptr, indices, data })
+        Ok(Csr {
+            nrows: 3 * n,
+            indptr,
+            indices,
+            data,
+        })
     }
 
     /// Upper bound on the largest |eigenvalue| of D (Gershgorin row sums):

@@ -272,12 +272,24 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
         if s >= 1.0 {
             // Saturated: F_t = -mu |F_n| sign(tau) e, independent of tau.
             let sgn = tau.signum();
-            Tangential { ft: -sgn * self.mu * fnorm, dft_dtau: 0.0, dft_ddelta: -sgn * self.mu * dfn, tstar, sliding: true }
+            Tangential {
+                ft: -sgn * self.mu * fnorm,
+                dft_dtau: 0.0,
+                dft_ddelta: -sgn * self.mu * dfn,
+                tstar,
+                sliding: true,
+            }
         } else {
             // ds/d delta = -s t*'/t* = -s (a - b) / (2 delta)
             let ds = -s * 0.5 * (N::HALF_POWER - S::HALF_POWER) as f64 / delta;
             let (ft, dft_dtau, dft_ddelta) = self.friction.elastic(tau, s, h, dh, ds);
-            Tangential { ft, dft_dtau, dft_ddelta, tstar, sliding: false }
+            Tangential {
+                ft,
+                dft_dtau,
+                dft_ddelta,
+                tstar,
+                sliding: false,
+            }
         }
     }
 }
@@ -296,7 +308,10 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
     #[inline(always)]
     fn advance(&self, delta: f64, fnorm: f64, hist: &mut Slip, dtau: Option<f64>) -> f64 {
         if !hist.touching {
-            *hist = Slip { tau: 0.0, touching: true };
+            *hist = Slip {
+                tau: 0.0,
+                touching: true,
+            };
             return 0.0;
         }
         let moved = dtau.is_some();

@@ -23,7 +23,7 @@ pub use error::{CoreError, Result};
 pub use geometry::LeBox;
 pub use integrate::{Damping, FireParams, RelaxReport};
 pub use jacobian::{Csr, Order};
-pub use sparse_lu::{Ordering, SparseLu};
 pub use model::{AnySystem, ModelSpec, NormalKind, StiffnessKind, TangentialKind};
+pub use sparse_lu::{Ordering, SparseLu};
 pub use state::State;
 pub use system::{Options, System};

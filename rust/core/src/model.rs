@@ -39,18 +39,35 @@ pub struct ModelSpec {
 impl ModelSpec {
     /// The paper's scene: Hertz + Mindlin, smooth law, mu, k_t = 2 k_n / 7.
     pub fn paper(mu: f64) -> Self {
-        Self { normal: NormalKind::Hertz, tangential: TangentialKind::Smooth, stiffness: StiffnessKind::Mindlin, mu, kn: 1.0, kt: 2.0 / 7.0, truncate: true }
+        Self {
+            normal: NormalKind::Hertz,
+            tangential: TangentialKind::Smooth,
+            stiffness: StiffnessKind::Mindlin,
+            mu,
+            kn: 1.0,
+            kt: 2.0 / 7.0,
+            truncate: true,
+        }
     }
 
     pub fn validate(&self) -> Result<()> {
         if !(self.mu.is_finite() && self.mu >= 0.0) {
-            return Err(CoreError::invalid("mu", format!("friction coefficient must be finite and >= 0, got {}", self.mu)));
+            return Err(CoreError::invalid(
+                "mu",
+                format!("friction coefficient must be finite and >= 0, got {}", self.mu),
+            ));
         }
         if !(self.kn.is_finite() && self.kn > 0.0) {
-            return Err(CoreError::invalid("kn", format!("must be positive and finite, got {}", self.kn)));
+            return Err(CoreError::invalid(
+                "kn",
+                format!("must be positive and finite, got {}", self.kn),
+            ));
         }
         if !(self.kt.is_finite() && self.kt > 0.0) {
-            return Err(CoreError::invalid("kt", format!("must be positive and finite, got {}", self.kt)));
+            return Err(CoreError::invalid(
+                "kt",
+                format!("must be positive and finite, got {}", self.kt),
+            ));
         }
         Ok(())
     }
@@ -104,23 +121,39 @@ impl AnySystem {
         let (mu, truncate) = (spec.mu, spec.truncate);
         macro_rules! frictional {
             ($variant:ident, $n:expr, $st:expr, $f:expr) => {
-                AnySystem::$variant(System::new(Frictional { normal: $n, stiffness: $st, friction: $f, mu, truncate }, state, options)?)
+                AnySystem::$variant(System::new(
+                    Frictional {
+                        normal: $n,
+                        stiffness: $st,
+                        friction: $f,
+                        mu,
+                        truncate,
+                    },
+                    state,
+                    options,
+                )?)
             };
         }
         let (hz, hm) = (Hertz { kn: spec.kn }, Harmonic { kn: spec.kn });
         let (mi, co) = (Mindlin { kt: spec.kt }, ConstantStiffness { kt: spec.kt });
-        Ok(match (spec.normal, spec.frictional(), spec.stiffness, spec.tangential) {
-            (N::Hertz, false, _, _) => AnySystem::HertzNone(System::new(Frictionless { normal: hz }, state, options)?),
-            (N::Harmonic, false, _, _) => AnySystem::HarmonicNone(System::new(Frictionless { normal: hm }, state, options)?),
-            (N::Hertz, true, S::Mindlin, T::Smooth) => frictional!(HertzMindlinSmooth, hz, mi, Smooth),
-            (N::Hertz, true, S::Mindlin, _) => frictional!(HertzMindlinAbrupt, hz, mi, Abrupt),
-            (N::Hertz, true, S::Constant, T::Smooth) => frictional!(HertzConstantSmooth, hz, co, Smooth),
-            (N::Hertz, true, S::Constant, _) => frictional!(HertzConstantAbrupt, hz, co, Abrupt),
-            (N::Harmonic, true, S::Mindlin, T::Smooth) => frictional!(HarmonicMindlinSmooth, hm, mi, Smooth),
-            (N::Harmonic, true, S::Mindlin, _) => frictional!(HarmonicMindlinAbrupt, hm, mi, Abrupt),
-            (N::Harmonic, true, S::Constant, T::Smooth) => frictional!(HarmonicConstantSmooth, hm, co, Smooth),
-            (N::Harmonic, true, S::Constant, _) => frictional!(HarmonicConstantAbrupt, hm, co, Abrupt),
-        })
+        Ok(
+            match (spec.normal, spec.frictional(), spec.stiffness, spec.tangential) {
+                (N::Hertz, false, _, _) => {
+                    AnySystem::HertzNone(System::new(Frictionless { normal: hz }, state, options)?)
+                }
+                (N::Harmonic, false, _, _) => {
+                    AnySystem::HarmonicNone(System::new(Frictionless { normal: hm }, state, options)?)
+                }
+                (N::Hertz, true, S::Mindlin, T::Smooth) => frictional!(HertzMindlinSmooth, hz, mi, Smooth),
+                (N::Hertz, true, S::Mindlin, _) => frictional!(HertzMindlinAbrupt, hz, mi, Abrupt),
+                (N::Hertz, true, S::Constant, T::Smooth) => frictional!(HertzConstantSmooth, hz, co, Smooth),
+                (N::Hertz, true, S::Constant, _) => frictional!(HertzConstantAbrupt, hz, co, Abrupt),
+                (N::Harmonic, true, S::Mindlin, T::Smooth) => frictional!(HarmonicMindlinSmooth, hm, mi, Smooth),
+                (N::Harmonic, true, S::Mindlin, _) => frictional!(HarmonicMindlinAbrupt, hm, mi, Abrupt),
+                (N::Harmonic, true, S::Constant, T::Smooth) => frictional!(HarmonicConstantSmooth, hm, co, Smooth),
+                (N::Harmonic, true, S::Constant, _) => frictional!(HarmonicConstantAbrupt, hm, co, Abrupt),
+            },
+        )
     }
 
     pub fn frictional(&self) -> bool {

@@ -41,15 +41,18 @@ pub fn candidate_pairs(q: &[[f64; 3]], radius: &[f64], metric: &Metric, skin: f6
     // Counting sort of particles into cells.
     let cell_of = |p: usize| -> (usize, usize) {
         let (sx, sy) = metric.fractional(q[p][0], q[p][1]);
-        (((sx * ncx as f64) as usize).min(ncx - 1), ((sy * ncy as f64) as usize).min(ncy - 1))
+        (
+            ((sx * ncx as f64) as usize).min(ncx - 1),
+            ((sy * ncy as f64) as usize).min(ncy - 1),
+        )
     };
     let ncell = ncx * ncy;
     let mut cell = vec![0u32; n];
     let mut start = vec![0u32; ncell + 1];
-    for p in 0..n {
+    for (p, cell_p) in cell.iter_mut().enumerate() {
         let (cx, cy) = cell_of(p);
         let c = cy * ncx + cx;
-        cell[p] = c as u32;
+        *cell_p = c as u32;
         start[c + 1] += 1;
     }
     for c in 0..ncell {
@@ -57,15 +60,15 @@ pub fn candidate_pairs(q: &[[f64; 3]], radius: &[f64], metric: &Metric, skin: f6
     }
     let mut fill = start.clone();
     let mut members = vec![0u32; n];
-    for p in 0..n {
-        let c = cell[p] as usize;
+    for (p, &cell_p) in cell.iter().enumerate() {
+        let c = cell_p as usize;
         members[fill[c] as usize] = p as u32;
         fill[c] += 1;
     }
     pairs.reserve(3 * n);
     let mut partners: Vec<u32> = Vec::with_capacity(32);
-    for i in 0..n {
-        let c = cell[i] as usize;
+    for (i, &cell_i) in cell.iter().enumerate() {
+        let c = cell_i as usize;
         let (cx, cy) = (c % ncx, c / ncx);
         partners.clear();
         for oy in [ncy - 1, 0, 1] {
@@ -95,7 +98,10 @@ pub struct BuildReference {
 
 impl BuildReference {
     pub fn new(q: &[[f64; 3]], gamma: f64) -> Self {
-        Self { xy: q.iter().map(|p| [p[0], p[1]]).collect(), gamma }
+        Self {
+            xy: q.iter().map(|p| [p[0], p[1]]).collect(),
+            gamma,
+        }
     }
 
     /// The list stays complete while no pair distance can have dropped by
@@ -125,7 +131,9 @@ mod tests {
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         // positions deliberately outside the primary cell too
-        let q: Vec<[f64; 3]> = (0..n).map(|_| [rnd() * 3.0 * l - l, rnd() * 3.0 * l - l, 0.0]).collect();
+        let q: Vec<[f64; 3]> = (0..n)
+            .map(|_| [rnd() * 3.0 * l - l, rnd() * 3.0 * l - l, 0.0])
+            .collect();
         let radius: Vec<f64> = (0..n).map(|k| if k % 2 == 0 { 0.5 } else { 0.7 }).collect();
         for &gamma in &[0.0, 0.3, 0.5, -0.45, 7.25, 1e3 + 0.37] {
             let m = LeBox::new(l, gamma).metric();

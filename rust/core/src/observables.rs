@@ -23,7 +23,16 @@ impl<L: ContactLaw> System<L> {
     pub fn contact_rows(&self) -> Vec<ContactRow> {
         let mut rows = Vec::new();
         self.for_each_contact(|i, j, g, fnorm, _, h, t| {
-            rows.push(ContactRow { i: i as u32, j: j as u32, tau: L::tau(h), fn_: fnorm, ft: t.ft, delta: g.delta, tstar: t.tstar, sliding: t.sliding });
+            rows.push(ContactRow {
+                i: i as u32,
+                j: j as u32,
+                tau: L::tau(h),
+                fn_: fnorm,
+                ft: t.ft,
+                delta: g.delta,
+                tstar: t.tstar,
+                sliding: t.sliding,
+            });
         });
         rows
     }
@@ -34,9 +43,9 @@ impl<L: ContactLaw> System<L> {
         self.for_each_contact(|_, _, g, fnorm, _, _, t| {
             let (e0, e1) = (-g.n[1], g.n[0]);
             let f = [fnorm * g.n[0] + t.ft * e0, fnorm * g.n[1] + t.ft * e1];
-            for a in 0..2 {
-                for b in 0..2 {
-                    w[a][b] += g.d[a] * f[b];
+            for (wa, da) in w.iter_mut().zip(g.d) {
+                for (wab, fb) in wa.iter_mut().zip(f) {
+                    *wab += da * fb;
                 }
             }
         });

@@ -31,7 +31,10 @@ impl Ordering {
         match name {
             "colamd" => Ok(Ordering::Colamd),
             "amd" => Ok(Ordering::Amd),
-            o => Err(CoreError::invalid("ordering", format!("unknown {o:?} (use 'colamd' or 'amd')"))),
+            o => Err(CoreError::invalid(
+                "ordering",
+                format!("unknown {o:?} (use 'colamd' or 'amd')"),
+            )),
         }
     }
 }
@@ -39,8 +42,15 @@ impl Ordering {
 // one per factorization: the size of the larger variant does not matter
 #[allow(clippy::large_enum_variant)]
 enum Factors {
-    Faer { symbolic: SymbolicLu<usize>, numeric: NumericLu<usize, f64> },
-    Simplicial { lu: simplicial::SimplicialLu<usize, f64>, row_perm: Perm<usize>, col_perm: Perm<usize> },
+    Faer {
+        symbolic: SymbolicLu<usize>,
+        numeric: NumericLu<usize, f64>,
+    },
+    Simplicial {
+        lu: simplicial::SimplicialLu<usize, f64>,
+        row_perm: Perm<usize>,
+        col_perm: Perm<usize>,
+    },
 }
 
 /// LU factors of a square matrix A, ready for repeated solves of A x = b.
@@ -63,47 +73,79 @@ fn check_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], da
         return Err(CoreError::invalid("n", "the matrix is empty (n = 0)"));
     }
     if indptr.len() != n + 1 {
-        return Err(CoreError::invalid("indptr", format!("expected n + 1 = {} entries, got {}", n + 1, indptr.len())));
+        return Err(CoreError::invalid(
+            "indptr",
+            format!("expected n + 1 = {} entries, got {}", n + 1, indptr.len()),
+        ));
     }
     let as_index = |field: &'static str, k: usize, v: J| -> Result<usize> {
-        v.try_into().map_err(|_| CoreError::invalid(field, format!("entry {k} is negative or too large")))
+        v.try_into()
+            .map_err(|_| CoreError::invalid(field, format!("entry {k} is negative or too large")))
     };
-    let indptr = indptr.iter().enumerate().map(|(k, &v)| as_index("indptr", k, v)).collect::<Result<Vec<_>>>()?;
+    let indptr = indptr
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| as_index("indptr", k, v))
+        .collect::<Result<Vec<_>>>()?;
     if indptr[0] != 0 {
-        return Err(CoreError::invalid("indptr", format!("must start at 0, starts at {}", indptr[0])));
+        return Err(CoreError::invalid(
+            "indptr",
+            format!("must start at 0, starts at {}", indptr[0]),
+        ));
     }
     if let Some(r) = (0..n).find(|&r| indptr[r + 1] < indptr[r]) {
-        return Err(CoreError::invalid("indptr", format!("decreases at row {r} ({} then {})", indptr[r], indptr[r + 1])));
+        return Err(CoreError::invalid(
+            "indptr",
+            format!("decreases at row {r} ({} then {})", indptr[r], indptr[r + 1]),
+        ));
     }
     let nnz = indptr[n];
     if indices.len() != nnz || data.len() != nnz {
         return Err(CoreError::invalid(
             "indices",
-            format!("indptr[n] = {nnz}, but indices has {} and data {} entries", indices.len(), data.len()),
+            format!(
+                "indptr[n] = {nnz}, but indices has {} and data {} entries",
+                indices.len(),
+                data.len()
+            ),
         ));
     }
-    let indices = indices.iter().enumerate().map(|(k, &v)| as_index("indices", k, v)).collect::<Result<Vec<_>>>()?;
+    let indices = indices
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| as_index("indices", k, v))
+        .collect::<Result<Vec<_>>>()?;
     for r in 0..n {
         let row = &indices[indptr[r]..indptr[r + 1]];
         if let Some(&c) = row.iter().find(|&&c| c >= n) {
-            return Err(CoreError::invalid("indices", format!("row {r} has column {c}, outside 0..{n}")));
+            return Err(CoreError::invalid(
+                "indices",
+                format!("row {r} has column {c}, outside 0..{n}"),
+            ));
         }
         if let Some(w) = row.windows(2).find(|w| w[1] <= w[0]) {
             let what = if w[0] == w[1] { "a duplicate" } else { "an unsorted" };
-            return Err(CoreError::invalid("indices", format!("row {r} has {what} column index {} after {}", w[1], w[0])));
+            return Err(CoreError::invalid(
+                "indices",
+                format!("row {r} has {what} column index {} after {}", w[1], w[0]),
+            ));
         }
     }
     if let Some(k) = data.iter().position(|v| !v.is_finite()) {
-        return Err(CoreError::invalid("data", format!("entry {k} is {} (values must be finite)", data[k])));
+        return Err(CoreError::invalid(
+            "data",
+            format!("entry {k} is {} (values must be finite)", data[k]),
+        ));
     }
     Ok(Pattern { indptr, indices })
 }
 
 fn lu_error(e: LuError) -> CoreError {
     match e {
-        LuError::SymbolicSingular { index } => {
-            CoreError::invalid("matrix", format!("structurally singular: no pivot for column {index} of the ordering"))
-        }
+        LuError::SymbolicSingular { index } => CoreError::invalid(
+            "matrix",
+            format!("structurally singular: no pivot for column {index} of the ordering"),
+        ),
         LuError::Generic(e) => CoreError::invalid("matrix", format!("factorization failed: {e:?}")),
     }
 }
@@ -117,7 +159,8 @@ fn fill_bound(b: SymbolicSparseColMatRef<'_, usize>, col_perm: PermRef<'_, usize
     // B in row-major order is B^T in column-major order
     let b_rows = b.to_row_major().map_err(|e| lu_error(e.into()))?;
     let bt = b_rows.transpose();
-    let (mut etree, mut post, mut counts, mut min_col) = (vec![0usize; n], vec![0usize; n], vec![0usize; n], vec![0usize; n]);
+    let (mut etree, mut post, mut counts, mut min_col) =
+        (vec![0usize; n], vec![0usize; n], vec![0usize; n], vec![0usize; n]);
     let mut mem = MemBuffer::new(StackReq::any_of(&[
         qr::col_etree_scratch::<usize>(n, n),
         qr::postorder_scratch::<usize>(n),
@@ -133,7 +176,13 @@ fn fill_bound(b: SymbolicSparseColMatRef<'_, usize>, col_perm: PermRef<'_, usize
 impl SparseLu {
     /// Factor the n x n matrix whose CSR arrays are (indptr, indices, data);
     /// column indices must be sorted and unique within each row.
-    pub fn from_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], data: &[f64], ordering: Ordering) -> Result<Self> {
+    pub fn from_csr<J: Copy + TryInto<usize>>(
+        n: usize,
+        indptr: &[J],
+        indices: &[J],
+        data: &[f64],
+        ordering: Ordering,
+    ) -> Result<Self> {
         let p = check_csr(n, indptr, indices, data)?;
         // the CSR of A read as CSC: this is A^T
         let at = SymbolicSparseColMatRef::new_checked(n, n, &p.indptr, None, &p.indices);
@@ -142,9 +191,16 @@ impl SparseLu {
             Ordering::Colamd => {
                 let symbolic = factorize_symbolic_lu(at, Default::default()).map_err(|e| lu_error(e.into()))?;
                 let mut numeric = NumericLu::new();
-                let mut mem = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
+                let mut mem =
+                    MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
                 symbolic
-                    .factorize_numeric_lu(&mut numeric, at_values, Par::Seq, MemStack::new(&mut mem), Default::default())
+                    .factorize_numeric_lu(
+                        &mut numeric,
+                        at_values,
+                        Par::Seq,
+                        MemStack::new(&mut mem),
+                        Default::default(),
+                    )
                     .map_err(lu_error)?;
                 let bound = fill_bound(at, symbolic.col_perm())?;
                 (Factors::Faer { symbolic, numeric }, bound, false)
@@ -152,19 +208,33 @@ impl SparseLu {
             Ordering::Amd => {
                 let (mut fwd, mut inv) = (vec![0usize; n], vec![0usize; n]);
                 let mut mem = MemBuffer::new(amd::order_scratch::<usize>(n, p.indices.len()));
-                amd::order(&mut fwd, &mut inv, at, Default::default(), MemStack::new(&mut mem)).map_err(|e| lu_error(e.into()))?;
+                amd::order(&mut fwd, &mut inv, at, Default::default(), MemStack::new(&mut mem))
+                    .map_err(|e| lu_error(e.into()))?;
                 let col_perm = Perm::new_checked(fwd.into_boxed_slice(), inv.into_boxed_slice(), n);
                 let (mut row_fwd, mut row_inv) = (vec![0usize; n], vec![0usize; n]);
                 let mut lu = simplicial::SimplicialLu::new();
                 let mut mem = MemBuffer::new(simplicial::factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n));
-                simplicial::factorize_simplicial_numeric_lu(&mut row_fwd, &mut row_inv, &mut lu, at_values, col_perm.as_ref(), MemStack::new(&mut mem))
-                    .map_err(lu_error)?;
+                simplicial::factorize_simplicial_numeric_lu(
+                    &mut row_fwd,
+                    &mut row_inv,
+                    &mut lu,
+                    at_values,
+                    col_perm.as_ref(),
+                    MemStack::new(&mut mem),
+                )
+                .map_err(lu_error)?;
                 let row_perm = Perm::new_checked(row_fwd.into_boxed_slice(), row_inv.into_boxed_slice(), n);
                 let nnz = lu.l_factor_unsorted().compute_nnz() + lu.u_factor_unsorted().compute_nnz();
                 (Factors::Simplicial { lu, row_perm, col_perm }, nnz, true)
             }
         };
-        let lu = SparseLu { n, ordering, factors, nnz_factors, nnz_exact };
+        let lu = SparseLu {
+            n,
+            ordering,
+            factors,
+            nnz_factors,
+            nnz_exact,
+        };
         lu.check_pivots(&p, data)?;
         Ok(lu)
     }
@@ -172,12 +242,17 @@ impl SparseLu {
     /// A zero pivot does not stop faer: it leaves inf or NaN in the factors.
     /// Solve A x = A 1 once and refuse the factors if x is not finite.
     fn check_pivots(&self, p: &Pattern, data: &[f64]) -> Result<()> {
-        let mut x: Vec<f64> = (0..self.n).map(|r| data[p.indptr[r]..p.indptr[r + 1]].iter().sum()).collect();
+        let mut x: Vec<f64> = (0..self.n)
+            .map(|r| data[p.indptr[r]..p.indptr[r + 1]].iter().sum())
+            .collect();
         self.solve_unchecked(&mut x, 1);
         if x.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(CoreError::invalid("matrix", "numerically singular: a pivot of the LU factorization is zero"))
+            Err(CoreError::invalid(
+                "matrix",
+                "numerically singular: a pivot of the LU factorization is zero",
+            ))
         }
     }
 
@@ -192,7 +267,14 @@ impl SparseLu {
             }
             Factors::Simplicial { lu, row_perm, col_perm } => {
                 let mut mem = MemBuffer::new(simplicial::solve_in_place_scratch::<usize, f64>(self.n, nrhs, Par::Seq));
-                lu.solve_transpose_in_place_with_conj(row_perm.as_ref(), col_perm.as_ref(), Conj::No, rhs, Par::Seq, MemStack::new(&mut mem));
+                lu.solve_transpose_in_place_with_conj(
+                    row_perm.as_ref(),
+                    col_perm.as_ref(),
+                    Conj::No,
+                    rhs,
+                    Par::Seq,
+                    MemStack::new(&mut mem),
+                );
             }
         }
     }
@@ -201,17 +283,31 @@ impl SparseLu {
     /// the other (column-major n x nrhs), with the solutions of A x = b.
     pub fn solve_in_place(&self, b: &mut [f64], nrhs: usize) -> Result<()> {
         if b.len() != self.n * nrhs {
-            return Err(CoreError::invalid("b", format!("expected {} x {nrhs} = {} values, got {}", self.n, self.n * nrhs, b.len())));
+            return Err(CoreError::invalid(
+                "b",
+                format!(
+                    "expected {} x {nrhs} = {} values, got {}",
+                    self.n,
+                    self.n * nrhs,
+                    b.len()
+                ),
+            ));
         }
         if let Some(k) = b.iter().position(|v| !v.is_finite()) {
-            return Err(CoreError::invalid("b", format!("entry {k} is {} (values must be finite)", b[k])));
+            return Err(CoreError::invalid(
+                "b",
+                format!("entry {k} is {} (values must be finite)", b[k]),
+            ));
         }
         self.solve_unchecked(b, nrhs);
         // a tiny pivot can still overflow for some right-hand sides
         if b.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(CoreError::invalid("matrix", "numerically singular: the solution overflowed to inf or NaN"))
+            Err(CoreError::invalid(
+                "matrix",
+                "numerically singular: the solution overflowed to inf or NaN",
+            ))
         }
     }
 

@@ -40,31 +40,58 @@ impl State {
             return Err(CoreError::invalid("positions", "at least one particle is needed"));
         }
         if self.radius.len() != n {
-            return Err(CoreError::invalid("radii", format!("{} radii for {} particles", self.radius.len(), n)));
+            return Err(CoreError::invalid(
+                "radii",
+                format!("{} radii for {} particles", self.radius.len(), n),
+            ));
         }
         if self.mass.len() != n {
-            return Err(CoreError::invalid("masses", format!("{} masses for {} particles", self.mass.len(), n)));
+            return Err(CoreError::invalid(
+                "masses",
+                format!("{} masses for {} particles", self.mass.len(), n),
+            ));
         }
         if self.v.len() != n {
-            return Err(CoreError::invalid("velocities", format!("{} velocities for {} particles", self.v.len(), n)));
+            return Err(CoreError::invalid(
+                "velocities",
+                format!("{} velocities for {} particles", self.v.len(), n),
+            ));
         }
         if n > u32::MAX as usize / 2 {
             return Err(CoreError::invalid("positions", "too many particles"));
         }
         if !all_finite(&self.q) {
-            return Err(CoreError::invalid("positions", "positions and angles must be finite (found NaN or inf)"));
+            return Err(CoreError::invalid(
+                "positions",
+                "positions and angles must be finite (found NaN or inf)",
+            ));
         }
         if !all_finite(&self.v) {
-            return Err(CoreError::invalid("velocities", "velocities must be finite (found NaN or inf)"));
+            return Err(CoreError::invalid(
+                "velocities",
+                "velocities must be finite (found NaN or inf)",
+            ));
         }
         if let Some(k) = self.radius.iter().position(|&r| !(r.is_finite() && r > 0.0)) {
-            return Err(CoreError::invalid("radii", format!("radius {} of particle {k} is not a positive finite number", self.radius[k])));
+            return Err(CoreError::invalid(
+                "radii",
+                format!(
+                    "radius {} of particle {k} is not a positive finite number",
+                    self.radius[k]
+                ),
+            ));
         }
         if let Some(k) = self.mass.iter().position(|&m| !(m.is_finite() && m > 0.0)) {
-            return Err(CoreError::invalid("masses", format!("mass {} of particle {k} is not a positive finite number", self.mass[k])));
+            return Err(CoreError::invalid(
+                "masses",
+                format!("mass {} of particle {k} is not a positive finite number", self.mass[k]),
+            ));
         }
         if !(self.inertia_factor.is_finite() && self.inertia_factor > 0.0) {
-            return Err(CoreError::invalid("I0", format!("inertia factor {} must be positive and finite", self.inertia_factor)));
+            return Err(CoreError::invalid(
+                "I0",
+                format!("inertia factor {} must be positive and finite", self.inertia_factor),
+            ));
         }
         if !self.bx.gamma.is_finite() {
             return Err(CoreError::invalid("gamma", "strain must be finite"));
@@ -73,7 +100,11 @@ impl State {
         if !(self.bx.l.is_finite() && self.bx.l > 2.0 * dmax) {
             return Err(CoreError::invalid(
                 "box",
-                format!("box side {} must exceed twice the largest diameter ({}) so that a pair meets one image", self.bx.l, 2.0 * dmax),
+                format!(
+                    "box side {} must exceed twice the largest diameter ({}) so that a pair meets one image",
+                    self.bx.l,
+                    2.0 * dmax
+                ),
             ));
         }
         Ok(())

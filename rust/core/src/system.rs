@@ -54,7 +54,13 @@ pub fn contact_geometry(metric: &Metric, qi: &[f64; 3], qj: &[f64; 3], reach: f6
     }
     let r = r2.sqrt();
     let inv = 1.0 / r;
-    Some(ContactGeometry { d: [dx, dy], r, n: [dx * inv, dy * inv], delta: reach - r, ny })
+    Some(ContactGeometry {
+        d: [dx, dy],
+        r,
+        n: [dx * inv, dy * inv],
+        delta: reach - r,
+        ny,
+    })
 }
 
 /// Motion since the last evaluation: increments of q per particle and of the strain.
@@ -80,7 +86,14 @@ pub(crate) struct GeometryBlock {
 impl Default for GeometryBlock {
     fn default() -> Self {
         let z = [0.0; BLOCK];
-        GeometryBlock { dx: z, dy: z, ny: z, r2: z, r: z, inv_r: z }
+        GeometryBlock {
+            dx: z,
+            dy: z,
+            ny: z,
+            r2: z,
+            r: z,
+            inv_r: z,
+        }
     }
 }
 
@@ -92,7 +105,13 @@ impl GeometryBlock {
             return None;
         }
         let (r, inv) = (self.r[t], self.inv_r[t]);
-        Some(ContactGeometry { d: [self.dx[t], self.dy[t]], r, n: [self.dx[t] * inv, self.dy[t] * inv], delta: reach - r, ny: self.ny[t] })
+        Some(ContactGeometry {
+            d: [self.dx[t], self.dy[t]],
+            r,
+            n: [self.dx[t] * inv, self.dy[t] * inv],
+            delta: reach - r,
+            ny: self.ny[t],
+        })
     }
 }
 
@@ -223,7 +242,12 @@ impl<L: ContactLaw> System<L> {
             rebuilds: 0,
         };
         sys.rebuild();
-        sys.evaluate(None).map_err(|_| CoreError::invalid("positions", "two particles sit on top of each other (their contact normal is undefined)"))?;
+        sys.evaluate(None).map_err(|_| {
+            CoreError::invalid(
+                "positions",
+                "two particles sit on top of each other (their contact normal is undefined)",
+            )
+        })?;
         Ok(sys)
     }
 
@@ -268,7 +292,10 @@ impl<L: ContactLaw> System<L> {
                 }
             }
         }
-        self.reach = new_pairs.iter().map(|&[i, j]| self.state.radius[i as usize] + self.state.radius[j as usize]).collect();
+        self.reach = new_pairs
+            .iter()
+            .map(|&[i, j]| self.state.radius[i as usize] + self.state.radius[j as usize])
+            .collect();
         self.pairs = new_pairs;
         self.hist = new_hist;
         // per-pair forces are only needed by the parallel path (sized lazily)
@@ -323,7 +350,15 @@ impl<L: ContactLaw> System<L> {
     /// History update and force of candidate pair k from its geometry
     /// (None: apart, and its history is dropped).
     #[inline(always)]
-    fn pair_force(&self, metric: &Metric, k: usize, b: &GeometryBlock, t: usize, h: &mut L::History, motion: Option<Motion>) -> Option<PairForce> {
+    fn pair_force(
+        &self,
+        metric: &Metric,
+        k: usize,
+        b: &GeometryBlock,
+        t: usize,
+        h: &mut L::History,
+        motion: Option<Motion>,
+    ) -> Option<PairForce> {
         let Some(g) = b.contact(t, self.reach[k]) else {
             L::open(h);
             return None;
@@ -334,7 +369,11 @@ impl<L: ContactLaw> System<L> {
         let fnorm = self.law.normal(g.delta).0;
         let [nx, ny] = g.n;
         if !L::FRICTIONAL {
-            return Some(PairForce { fx: fnorm * nx, fy: fnorm * ny, ft: 0.0 });
+            return Some(PairForce {
+                fx: fnorm * nx,
+                fy: fnorm * ny,
+                ft: 0.0,
+            });
         }
         let (ex, ey) = (-ny, nx);
         let dtau = motion.map(|m| {
@@ -351,7 +390,11 @@ impl<L: ContactLaw> System<L> {
             (-my * ddx + mx * ddy) * inv_mid - (a[2] + b[2])
         });
         let ft = self.law.advance(g.delta, fnorm, h, dtau);
-        Some(PairForce { fx: fnorm * nx + ft * ex, fy: fnorm * ny + ft * ey, ft })
+        Some(PairForce {
+            fx: fnorm * nx + ft * ex,
+            fy: fnorm * ny + ft * ey,
+            ft,
+        })
     }
 
     /// Pass 1 (parallel path) over a range of pairs starting at `offset`.
@@ -363,7 +406,9 @@ impl<L: ContactLaw> System<L> {
             let start = offset + c * BLOCK;
             self.geometry_block(&metric, start, hb.len(), &mut b);
             for (t, (h, pf)) in hb.iter_mut().zip(ob.iter_mut()).enumerate() {
-                *pf = self.pair_force(&metric, start + t, &b, t, h, motion).unwrap_or_default();
+                *pf = self
+                    .pair_force(&metric, start + t, &b, t, h, motion)
+                    .unwrap_or_default();
             }
         }
     }
@@ -382,7 +427,9 @@ impl<L: ContactLaw> System<L> {
             self.geometry_block(&metric, start, hb.len(), &mut b);
             for (t, h) in hb.iter_mut().enumerate() {
                 let k = start + t;
-                let Some(pf) = self.pair_force(&metric, k, &b, t, h, motion) else { continue };
+                let Some(pf) = self.pair_force(&metric, k, &b, t, h, motion) else {
+                    continue;
+                };
                 let [i, j] = self.pairs[k];
                 let (fi, fj) = (i as usize, j as usize);
                 forces[fi][0] += pf.fx;
@@ -433,9 +480,12 @@ impl<L: ContactLaw> System<L> {
                     if pf.len() != hist.len() {
                         pf.resize(hist.len(), PairForce::default());
                     }
-                    hist.par_chunks_mut(CHUNK).zip(pf.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (h, o))| {
-                        this.pair_pass(motion, c * CHUNK, h, o);
-                    });
+                    hist.par_chunks_mut(CHUNK)
+                        .zip(pf.par_chunks_mut(CHUNK))
+                        .enumerate()
+                        .for_each(|(c, (h, o))| {
+                            this.pair_pass(motion, c * CHUNK, h, o);
+                        });
                     forces
                         .par_chunks_mut(CHUNK)
                         .enumerate()
@@ -450,7 +500,10 @@ impl<L: ContactLaw> System<L> {
         self.forces = forces;
         self.max_force = fmax2.sqrt();
         if !self.max_force.is_finite() {
-            return Err(CoreError::Unstable { step: 0, message: "forces are not finite (particles on top of each other?)".into() });
+            return Err(CoreError::Unstable {
+                step: 0,
+                message: "forces are not finite (particles on top of each other?)".into(),
+            });
         }
         Ok(())
     }
@@ -459,7 +512,10 @@ impl<L: ContactLaw> System<L> {
     /// dgamma; every contact's history is advanced by the kinematic rule.
     pub fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()> {
         if dq.len() != self.n() {
-            return Err(CoreError::invalid("dq", format!("{} increments for {} particles", dq.len(), self.n())));
+            return Err(CoreError::invalid(
+                "dq",
+                format!("{} increments for {} particles", dq.len(), self.n()),
+            ));
         }
         self.state.bx.gamma += dgamma;
         // move, and measure the non-affine displacement since the last list
@@ -508,10 +564,16 @@ impl<L: ContactLaw> System<L> {
     /// Replace the state's velocities (generalized).
     pub fn set_velocities(&mut self, v: Vec<[f64; 3]>) -> Result<()> {
         if v.len() != self.n() {
-            return Err(CoreError::invalid("velocities", format!("{} velocities for {} particles", v.len(), self.n())));
+            return Err(CoreError::invalid(
+                "velocities",
+                format!("{} velocities for {} particles", v.len(), self.n()),
+            ));
         }
         if !v.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-            return Err(CoreError::invalid("velocities", "velocities must be finite (found NaN or inf)"));
+            return Err(CoreError::invalid(
+                "velocities",
+                "velocities must be finite (found NaN or inf)",
+            ));
         }
         self.state.v = v;
         Ok(())
@@ -523,22 +585,37 @@ impl<L: ContactLaw> System<L> {
         for &(i, j, tau) in contacts {
             let n = self.n() as u32;
             if i >= n || j >= n {
-                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) names a particle outside 0..{n}")));
+                return Err(CoreError::invalid(
+                    "contacts",
+                    format!("pair ({i}, {j}) names a particle outside 0..{n}"),
+                ));
             }
             if i >= j {
-                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) must have i < j")));
+                return Err(CoreError::invalid(
+                    "contacts",
+                    format!("pair ({i}, {j}) must have i < j"),
+                ));
             }
             if !tau.is_finite() {
-                return Err(CoreError::invalid("contacts", format!("tau of pair ({i}, {j}) is not finite")));
+                return Err(CoreError::invalid(
+                    "contacts",
+                    format!("tau of pair ({i}, {j}) is not finite"),
+                ));
             }
             let (iu, ju) = (i as usize, j as usize);
             let q = &self.state.q;
             let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu] + self.state.radius[ju]);
             if overlap.is_none() {
-                return Err(CoreError::invalid("contacts", format!("pair ({i}, {j}) is listed but the disks do not overlap")));
+                return Err(CoreError::invalid(
+                    "contacts",
+                    format!("pair ({i}, {j}) is listed but the disks do not overlap"),
+                ));
             }
             if L::FRICTIONAL {
-                let k = self.pairs.binary_search(&[i, j]).expect("an overlapping pair is always a candidate");
+                let k = self
+                    .pairs
+                    .binary_search(&[i, j])
+                    .expect("an overlapping pair is always a candidate");
                 L::set_tau(&mut self.hist[k], tau);
             }
         }
@@ -546,14 +623,21 @@ impl<L: ContactLaw> System<L> {
     }
 
     /// Visit every overlapping pair with its geometry and tangential response.
-    pub fn for_each_contact(&self, mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, Tangential)) {
+    pub fn for_each_contact(
+        &self,
+        mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, Tangential),
+    ) {
         let metric = self.state.bx.metric();
         let q = &self.state.q;
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
             if let Some(g) = contact_geometry(&metric, &q[i], &q[j], self.reach[k]) {
                 let (fnorm, dfn) = self.law.normal(g.delta);
-                let t = if L::FRICTIONAL { self.law.response(g.delta, fnorm, dfn, &self.hist[k]) } else { Tangential::default() };
+                let t = if L::FRICTIONAL {
+                    self.law.response(g.delta, fnorm, dfn, &self.hist[k])
+                } else {
+                    Tangential::default()
+                };
                 f(i, j, &g, fnorm, dfn, &self.hist[k], t);
             }
         }

@@ -7,7 +7,10 @@ use granstab_core::{with_system, AnySystem, Damping, FireParams, ModelSpec, Opti
 fn relaxed_frictionless(n: usize, phi: f64, seed: u64) -> granstab_core::State {
     let mut rng = Rng::new(seed);
     let st = random_state(n, phi, 0.0, &mut rng);
-    let spec = ModelSpec { tangential: TangentialKind::None, ..ModelSpec::paper(0.0) };
+    let spec = ModelSpec {
+        tangential: TangentialKind::None,
+        ..ModelSpec::paper(0.0)
+    };
     let mut sys = build(&spec, st);
     with_system!(&mut sys, s => {
         s.fire(&FireParams { tol: 1e-6, ..Default::default() }).unwrap();
@@ -18,7 +21,11 @@ fn relaxed_frictionless(n: usize, phi: f64, seed: u64) -> granstab_core::State {
 fn with_random_velocities(mut st: granstab_core::State, scale: f64, seed: u64) -> granstab_core::State {
     let mut rng = Rng::new(seed);
     for v in st.v.iter_mut() {
-        *v = [scale * rng.range(-1.0, 1.0), scale * rng.range(-1.0, 1.0), scale * rng.range(-1.0, 1.0)];
+        *v = [
+            scale * rng.range(-1.0, 1.0),
+            scale * rng.range(-1.0, 1.0),
+            scale * rng.range(-1.0, 1.0),
+        ];
     }
     st
 }
@@ -115,7 +122,10 @@ fn newtonian_dynamics_conserves_momentum_to_rounding() {
 #[test]
 fn frictionless_energy_drift_shrinks_as_dt_squared() {
     let st = with_random_velocities(relaxed_frictionless(200, 0.88, 5), 3e-3, 6);
-    let spec = ModelSpec { tangential: TangentialKind::None, ..ModelSpec::paper(0.0) };
+    let spec = ModelSpec {
+        tangential: TangentialKind::None,
+        ..ModelSpec::paper(0.0)
+    };
     let drift = |dt: f64, t_end: f64| -> f64 {
         let mut sys = build(&spec, st.clone());
         with_system!(&mut sys, s => {
@@ -135,7 +145,10 @@ fn frictionless_energy_drift_shrinks_as_dt_squared() {
     assert!(e1 < 1e-3, "energy error {e1:e}");
     for (a, b) in [(e1, e2), (e2, e3)] {
         let ratio = a / b;
-        assert!(ratio > 3.2 && ratio < 4.8, "energy error ratio {ratio} for dt halved ({a:e}, {b:e})");
+        assert!(
+            ratio > 3.2 && ratio < 4.8,
+            "energy error ratio {ratio} for dt halved ({a:e}, {b:e})"
+        );
     }
 }
 
@@ -144,7 +157,15 @@ fn damped_dynamics_loses_energy_and_threads_do_not_change_results() {
     // large enough for the parallel path (PARALLEL_MIN_PAIRS candidate pairs)
     let st = with_random_velocities(relaxed_frictionless(8000, 0.88, 9), 1e-2, 10);
     let run = |threads: usize, damping: Option<Damping>| {
-        let mut sys = AnySystem::new(&ModelSpec::paper(0.5), st.clone(), Options { threads, ..Default::default() }).unwrap();
+        let mut sys = AnySystem::new(
+            &ModelSpec::paper(0.5),
+            st.clone(),
+            Options {
+                threads,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         with_system!(&mut sys, s => {
             let dt = s.default_dt(0.05);
             assert!(s.pairs().len() >= granstab_core::system::PARALLEL_MIN_PAIRS);
@@ -156,7 +177,13 @@ fn damped_dynamics_loses_energy_and_threads_do_not_change_results() {
     let (q2, f2, _) = run(2, None);
     assert_eq!(q1, q2, "positions must not depend on the thread count");
     assert_eq!(f1, f2);
-    let (_, _, k_damped) = run(1, Some(Damping { translation: 2.2e-2, rotation: 2.2e-2 }));
+    let (_, _, k_damped) = run(
+        1,
+        Some(Damping {
+            translation: 2.2e-2,
+            rotation: 2.2e-2,
+        }),
+    );
     let (_, _, k_free) = run(1, None);
     assert!(k_damped < k_free);
 }
@@ -167,7 +194,10 @@ fn damped_dynamics_loses_energy_and_threads_do_not_change_results() {
 /// O(dt^2): the difference shrinks ~4x when dt halves.
 #[test]
 fn history_in_dynamics_follows_the_kinematic_rule() {
-    let spec = ModelSpec { mu: 1e6, ..ModelSpec::paper(1e6) }; // never slides
+    let spec = ModelSpec {
+        mu: 1e6,
+        ..ModelSpec::paper(1e6)
+    }; // never slides
     let run = |dt: f64| -> f64 {
         let st = state(vec![[1.15, 0.05, 0.0], [0.0, 0.0, 0.0]], vec![0.5, 0.7], 6.0, 0.0);
         let mut st = st;

@@ -72,7 +72,13 @@ fn cluster(spec: &ModelSpec, gamma: f64, seed: u64) -> AnySystem {
     let mut rng = Rng::new(seed);
     let mut st = random_state(16, 0.92, gamma, &mut rng);
     // keep overlaps moderate: resolve the worst ones by a few frictionless steps
-    let mut relax = build(&ModelSpec { tangential: TangentialKind::None, ..*spec }, st.clone());
+    let mut relax = build(
+        &ModelSpec {
+            tangential: TangentialKind::None,
+            ..*spec
+        },
+        st.clone(),
+    );
     with_system!(&mut relax, s => {
         let p = granstab_core::FireParams { tol: 1e-3, max_iter: 200, ..Default::default() };
         let _ = s.fire(&p);
@@ -95,14 +101,21 @@ fn fd_random_clusters_every_model_mu_and_strain() {
                     let mut rng = Rng::new(11 + g as u64);
                     // s = |tau|/t*: 0, inside, just below and above the cap,
                     // saturated, and (smooth law only, see `abrupt_at_cap`) exactly at it
-                    let levels: &[f64] = if spec.tangential == TangentialKind::Abrupt { &[0.0, 0.37, 0.8, 0.995, 1.005, 2.5] } else { &[0.0, 0.37, 0.8, 0.995, 1.005, 1.0, 2.5] };
+                    let levels: &[f64] = if spec.tangential == TangentialKind::Abrupt {
+                        &[0.0, 0.37, 0.8, 0.995, 1.005, 2.5]
+                    } else {
+                        &[0.0, 0.37, 0.8, 0.995, 1.005, 1.0, 2.5]
+                    };
                     set_slip(&mut sys, |k| levels[k % levels.len()], &mut rng);
                     let kink = spec.frictional() && spec.tangential == TangentialKind::Smooth;
                     let Some((eps, tol)) = step_and_tolerance(resolved_scale(&sys), kink) else {
                         panic!("cluster overlaps too small to test: {:e}", resolved_scale(&sys));
                     };
                     let err = fd_error(&spec, &sys, eps);
-                    assert!(err < tol, "{spec:?} gamma {gamma}: relative FD error {err:.2e} (tol {tol:.1e})");
+                    assert!(
+                        err < tol,
+                        "{spec:?} gamma {gamma}: relative FD error {err:.2e} (tol {tol:.1e})"
+                    );
                 }
             }
         }
@@ -141,7 +154,12 @@ fn resolved_scale(sys: &AnySystem) -> f64 {
 fn pair(spec: &ModelSpec, delta: f64, s_level: f64, angle: f64) -> AnySystem {
     let (r1, r2) = (0.5, 0.7);
     let dist = r1 + r2 - delta;
-    let st = state(vec![[dist * angle.cos(), dist * angle.sin(), 0.3], [0.0, 0.0, -0.2]], vec![r1, r2], 6.0, 0.0);
+    let st = state(
+        vec![[dist * angle.cos(), dist * angle.sin(), 0.3], [0.0, 0.0, -0.2]],
+        vec![r1, r2],
+        6.0,
+        0.0,
+    );
     let mut sys = build(spec, st);
     let mut rng = Rng::new(5);
     set_slip(&mut sys, |_| s_level, &mut rng);
@@ -158,7 +176,9 @@ fn fd_single_pair_extreme_overlaps() {
                     for &s in &[0.0, 0.5, 0.999, 1.001, 1.0, 3.0] {
                         let sys = pair(&spec, delta, s, 0.7);
                         // the smooth law is C1 but not C2 at s = 0 and s = 1: a step across either errs by O(eps)
-                        let kink = (s == 0.0 || (s - 1.0).abs() < 0.05) && spec.frictional() && spec.tangential == TangentialKind::Smooth;
+                        let kink = (s == 0.0 || (s - 1.0).abs() < 0.05)
+                            && spec.frictional()
+                            && spec.tangential == TangentialKind::Smooth;
                         let Some((eps, tol)) = step_and_tolerance(resolved_scale(&sys), kink) else {
                             // only scales that double precision cannot resolve at |d| ~ 1
                             assert!(resolved_scale(&sys) < 1e-8, "{spec:?} delta {delta:e} s {s} skipped");
@@ -168,11 +188,17 @@ fn fd_single_pair_extreme_overlaps() {
                         // a step eps moves s = |tau|/t* by ~eps/t* + eps/delta: it must
                         // not cross the cap of the abrupt law (a one-sided derivative)
                         let tstar = with_system!(&sys, x => x.contact_rows()[0].tstar);
-                        if spec.frictional() && spec.tangential == TangentialKind::Abrupt && (s - 1.0).abs() < 20.0 * eps * (1.0 / tstar + 1.0 / delta) {
+                        if spec.frictional()
+                            && spec.tangential == TangentialKind::Abrupt
+                            && (s - 1.0).abs() < 20.0 * eps * (1.0 / tstar + 1.0 / delta)
+                        {
                             continue;
                         }
                         let err = fd_error(&spec, &sys, eps);
-                        assert!(err < tol, "{spec:?} delta {delta:e} s {s}: relative FD error {err:.2e} (tol {tol:.1e})");
+                        assert!(
+                            err < tol,
+                            "{spec:?} delta {delta:e} s {s}: relative FD error {err:.2e} (tol {tol:.1e})"
+                        );
                         checked += 1;
                     }
                 }
@@ -188,9 +214,9 @@ fn frictionless_stiffness_is_symmetric_and_friction_breaks_symmetry() {
         with_system!(sys, s => {
             let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
             let mut a: f64 = 0.0;
-            for r in 0..k.len() {
-                for c in 0..k.len() {
-                    a = a.max((k[r][c] - k[c][r]).abs());
+            for (r, row) in k.iter().enumerate() {
+                for (c, value) in row.iter().enumerate() {
+                    a = a.max((value - k[c][r]).abs());
                 }
             }
             a / max_abs(&k)
@@ -212,7 +238,15 @@ fn frictionless_stiffness_is_symmetric_and_friction_breaks_symmetry() {
 #[test]
 fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     use granstab_core::NormalKind;
-    let spec = ModelSpec { normal: NormalKind::Harmonic, tangential: TangentialKind::Abrupt, stiffness: StiffnessKind::Constant, mu: 0.5, kn: 1.0, kt: 2.0 / 7.0, truncate: true };
+    let spec = ModelSpec {
+        normal: NormalKind::Harmonic,
+        tangential: TangentialKind::Abrupt,
+        stiffness: StiffnessKind::Constant,
+        mu: 0.5,
+        kn: 1.0,
+        kt: 2.0 / 7.0,
+        truncate: true,
+    };
     for &scale in &[0.0, 0.01, 0.1, 0.5] {
         let mut sys = cluster(&spec, 0.3, 21);
         let mut rng = Rng::new(2);

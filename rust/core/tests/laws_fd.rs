@@ -13,8 +13,21 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
         let (fnorm, dfn) = law.normal(delta);
         let hd = 1e-6 * delta;
         let fd_fn = (law.normal(delta + hd).0 - law.normal(delta - hd).0) / (2.0 * hd);
-        assert!((fd_fn - dfn).abs() <= 1e-7 * dfn.abs(), "{name}: dFn/ddelta at {delta:e}");
-        let tstar = law.response(delta, fnorm, dfn, &Slip { tau: 0.0, touching: true }).tstar;
+        assert!(
+            (fd_fn - dfn).abs() <= 1e-7 * dfn.abs(),
+            "{name}: dFn/ddelta at {delta:e}"
+        );
+        let tstar = law
+            .response(
+                delta,
+                fnorm,
+                dfn,
+                &Slip {
+                    tau: 0.0,
+                    touching: true,
+                },
+            )
+            .tstar;
         assert!(tstar > 0.0 && tstar.is_finite());
         for &s in &[0.0, 0.3, 0.5, 0.999, 1.001, 3.0] {
             for sign in [1.0, -1.0] {
@@ -27,7 +40,11 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
                 assert!(t0.ft.is_finite() && t0.dft_dtau.is_finite() && t0.dft_ddelta.is_finite());
                 // the force path (no derivatives) gives the same force
                 let mut hist = Slip { tau, touching: true };
-                assert_eq!(law.advance(delta, fnorm, &mut hist, None), t0.ft, "{name}: advance vs response");
+                assert_eq!(
+                    law.advance(delta, fnorm, &mut hist, None),
+                    t0.ft,
+                    "{name}: advance vs response"
+                );
                 assert!(t0.ft.abs() <= law.mu() * fnorm * (1.0 + 1e-12), "{name}: Coulomb bound");
                 // tau steps of 1e-6 t* stay on one side of s = 1 for every s
                 // listed; at tau = 0 the smooth law's tau |tau| term makes the
@@ -35,10 +52,18 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
                 let ht = if s == 0.0 { 1e-10 } else { 1e-6 } * tstar;
                 let fd_tau = (at(delta, tau + ht).ft - at(delta, tau - ht).ft) / (2.0 * ht);
                 let h_scale = (t0.ft.abs() / tstar).max(law.mu() * fnorm / tstar);
-                assert!((fd_tau - t0.dft_dtau).abs() <= 1e-7 * h_scale, "{name}: dft/dtau at delta {delta:e} s {s}: {fd_tau} vs {}", t0.dft_dtau);
+                assert!(
+                    (fd_tau - t0.dft_dtau).abs() <= 1e-7 * h_scale,
+                    "{name}: dft/dtau at delta {delta:e} s {s}: {fd_tau} vs {}",
+                    t0.dft_dtau
+                );
                 let fd_delta = (at(delta + hd, tau).ft - at(delta - hd, tau).ft) / (2.0 * hd);
                 let d_scale = h_scale * (tau.abs() + tstar) / delta;
-                assert!((fd_delta - t0.dft_ddelta).abs() <= 1e-7 * d_scale, "{name}: dft/ddelta at delta {delta:e} s {s}: {fd_delta} vs {}", t0.dft_ddelta);
+                assert!(
+                    (fd_delta - t0.dft_ddelta).abs() <= 1e-7 * d_scale,
+                    "{name}: dft/ddelta at delta {delta:e} s {s}: {fd_delta} vs {}",
+                    t0.dft_ddelta
+                );
             }
         }
     }
@@ -47,7 +72,16 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
 fn with_mu<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw>(normal: N, stiffness: S, friction: F, name: &str) {
     for &mu in &[0.5, 10.0, 1e6] {
         for truncate in [true, false] {
-            check_law(Frictional { normal, stiffness, friction, mu, truncate }, &format!("{name} mu={mu}"));
+            check_law(
+                Frictional {
+                    normal,
+                    stiffness,
+                    friction,
+                    mu,
+                    truncate,
+                },
+                &format!("{name} mu={mu}"),
+            );
         }
     }
 }
@@ -68,27 +102,75 @@ fn every_law_matches_central_differences_in_delta_and_tau() {
 
 #[test]
 fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
-    let law = Frictional { normal: Hertz { kn: 1.0 }, stiffness: Mindlin { kt: 2.0 / 7.0 }, friction: Smooth, mu: 0.5, truncate: true };
+    let law = Frictional {
+        normal: Hertz { kn: 1.0 },
+        stiffness: Mindlin { kt: 2.0 / 7.0 },
+        friction: Smooth,
+        mu: 0.5,
+        truncate: true,
+    };
     let delta = 0.01;
     let (f, df) = law.normal(delta);
-    let tstar = law.response(delta, f, df, &Slip { tau: 0.0, touching: true }).tstar;
-    let below = law.response(delta, f, df, &Slip { tau: tstar * (1.0 - 1e-9), touching: true });
-    let above = law.response(delta, f, df, &Slip { tau: tstar * (1.0 + 1e-9), touching: true });
+    let tstar = law
+        .response(
+            delta,
+            f,
+            df,
+            &Slip {
+                tau: 0.0,
+                touching: true,
+            },
+        )
+        .tstar;
+    let below = law.response(
+        delta,
+        f,
+        df,
+        &Slip {
+            tau: tstar * (1.0 - 1e-9),
+            touching: true,
+        },
+    );
+    let above = law.response(
+        delta,
+        f,
+        df,
+        &Slip {
+            tau: tstar * (1.0 + 1e-9),
+            touching: true,
+        },
+    );
     assert!(!below.sliding && above.sliding);
     assert!((below.ft - above.ft).abs() < 1e-12 * f);
     assert!((below.ft + law.mu * f).abs() < 1e-12 * f, "saturates at mu |F_n|");
-    assert!(below.dft_dtau.abs() < 1e-6 * 2.0 / 7.0 * delta.sqrt(), "slope vanishes at s = 1");
+    assert!(
+        below.dft_dtau.abs() < 1e-6 * 2.0 / 7.0 * delta.sqrt(),
+        "slope vanishes at s = 1"
+    );
     assert!((below.dft_ddelta - above.dft_ddelta).abs() < 1e-6 * law.mu * df);
 }
 
 #[test]
 fn history_is_born_at_zero_advanced_truncated_and_dropped() {
-    let law = Frictional { normal: Hertz { kn: 1.0 }, stiffness: Mindlin { kt: 2.0 / 7.0 }, friction: Smooth, mu: 0.5, truncate: true };
+    let law = Frictional {
+        normal: Hertz { kn: 1.0 },
+        stiffness: Mindlin { kt: 2.0 / 7.0 },
+        friction: Smooth,
+        mu: 0.5,
+        truncate: true,
+    };
     let delta = 0.01;
     let (f, df) = law.normal(delta);
     let mut h = Slip::default();
     assert_eq!(law.advance(delta, f, &mut h, Some(0.123)), 0.0);
-    assert_eq!(h, Slip { tau: 0.0, touching: true }, "born at 0, the birth step's increment ignored");
+    assert_eq!(
+        h,
+        Slip {
+            tau: 0.0,
+            touching: true
+        },
+        "born at 0, the birth step's increment ignored"
+    );
     law.advance(delta, f, &mut h, Some(1e-4));
     assert_eq!(h.tau, 1e-4);
     let ft = law.advance(delta, f, &mut h, Some(1.0));
@@ -97,11 +179,17 @@ fn history_is_born_at_zero_advanced_truncated_and_dropped() {
     assert_eq!(ft, -0.5 * f, "saturated at mu |F_n|");
     let ft = law.advance(delta, f, &mut h, Some(-1e-6));
     let t = law.response(delta, f, df, &h);
-    assert!(!t.sliding && ft == t.ft, "unloads at once after a reversal; advance and response agree");
+    assert!(
+        !t.sliding && ft == t.ft,
+        "unloads at once after a reversal; advance and response agree"
+    );
     <Frictional<Hertz, Mindlin, Smooth> as ContactLaw>::open(&mut h);
     assert_eq!(h, Slip::default());
     let keep = Frictional { truncate: false, ..law };
-    let mut h = Slip { tau: 0.0, touching: true };
+    let mut h = Slip {
+        tau: 0.0,
+        touching: true,
+    };
     keep.advance(delta, f, &mut h, Some(1.0));
     assert_eq!(h.tau, 1.0, "untruncated history keeps growing");
 }

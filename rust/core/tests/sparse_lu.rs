@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use granstab_core::{with_system, Csr, CoreError, FireParams, ModelSpec, Order, Ordering, SparseLu, TangentialKind};
+use granstab_core::{with_system, CoreError, Csr, FireParams, ModelSpec, Order, Ordering, SparseLu, TangentialKind};
 use nalgebra::{DMatrix, DVector};
 
 const ORDERINGS: [Ordering; 2] = [Ordering::Colamd, Ordering::Amd];
@@ -18,7 +18,12 @@ fn dense(a: &Csr) -> DMatrix<f64> {
 }
 
 fn csr_from_rows(rows: &[Vec<(usize, f64)>]) -> Csr {
-    let mut c = Csr { nrows: rows.len(), indptr: vec![0], indices: vec![], data: vec![] };
+    let mut c = Csr {
+        nrows: rows.len(),
+        indptr: vec![0],
+        indices: vec![],
+        data: vec![],
+    };
     for row in rows {
         for &(j, v) in row {
             c.indices.push(j as i32);
@@ -56,8 +61,9 @@ fn random_matrix(n: usize, per_row: usize, rng: &mut Rng) -> Csr {
 fn shifted(k: &Csr, mass: &[f64], sigma: f64) -> Csr {
     let rows: Vec<Vec<(usize, f64)>> = (0..k.nrows)
         .map(|r| {
-            let mut row: Vec<(usize, f64)> =
-                (k.indptr[r] as usize..k.indptr[r + 1] as usize).map(|e| (k.indices[e] as usize, k.data[e])).collect();
+            let mut row: Vec<(usize, f64)> = (k.indptr[r] as usize..k.indptr[r + 1] as usize)
+                .map(|e| (k.indices[e] as usize, k.data[e]))
+                .collect();
             match row.binary_search_by_key(&r, |&(j, _)| j) {
                 Ok(at) => row[at].1 -= sigma * mass[r],
                 Err(at) => row.insert(at, (r, -sigma * mass[r])),
@@ -69,14 +75,27 @@ fn shifted(k: &Csr, mass: &[f64], sigma: f64) -> Csr {
 }
 
 fn matvec(a: &Csr, x: &[f64]) -> Vec<f64> {
-    (0..a.nrows).map(|r| (a.indptr[r] as usize..a.indptr[r + 1] as usize).map(|e| a.data[e] * x[a.indices[e] as usize]).sum()).collect()
+    (0..a.nrows)
+        .map(|r| {
+            (a.indptr[r] as usize..a.indptr[r + 1] as usize)
+                .map(|e| a.data[e] * x[a.indices[e] as usize])
+                .sum()
+        })
+        .collect()
 }
 
 /// ||A x - b||_inf / (||A||_inf ||x||_inf): backward error of a solve.
 fn backward_error(a: &Csr, x: &[f64], b: &[f64]) -> f64 {
     let ax = matvec(a, x);
     let r = ax.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-    let norm_a = (0..a.nrows).map(|r| a.data[a.indptr[r] as usize..a.indptr[r + 1] as usize].iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let norm_a = (0..a.nrows)
+        .map(|r| {
+            a.data[a.indptr[r] as usize..a.indptr[r + 1] as usize]
+                .iter()
+                .map(|v| v.abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
     r / (norm_a * x.iter().fold(0.0, |m: f64, v| m.max(v.abs())))
 }
 
@@ -101,22 +120,42 @@ fn random_matrices_match_a_dense_solve() {
     for (n, per_row) in [(1, 1), (2, 2), (7, 4), (60, 8), (400, 12)] {
         let a = random_matrix(n, per_row, &mut rng);
         let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
-        let exact = dense(&a).lu().solve(&DVector::from_vec(b.clone())).expect("well-conditioned");
+        let exact = dense(&a)
+            .lu()
+            .solve(&DVector::from_vec(b.clone()))
+            .expect("well-conditioned");
         for ordering in ORDERINGS {
             let lu = factor(&a, ordering).unwrap();
             let mut x = b.clone();
             lu.solve_in_place(&mut x, 1).unwrap();
-            let err = x.iter().zip(exact.iter()).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-            assert!(err < 1e-12 * exact.amax().max(1.0), "n = {n}, {ordering:?}: max error {err:e}");
-            assert!(lu.nnz_factors() >= a.indices.len(), "{ordering:?}: fewer factor nonzeros than A has");
+            let err = x
+                .iter()
+                .zip(exact.iter())
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                err < 1e-12 * exact.amax().max(1.0),
+                "n = {n}, {ordering:?}: max error {err:e}"
+            );
+            assert!(
+                lu.nnz_factors() >= a.indices.len(),
+                "{ordering:?}: fewer factor nonzeros than A has"
+            );
         }
     }
 }
 
 #[test]
 fn packing_k_minus_sigma_m_solves_to_round_off() {
-    let frictionless = ModelSpec { tangential: TangentialKind::None, ..ModelSpec::paper(0.0) };
-    for (spec, sigma) in [(ModelSpec::paper(0.5), 1e-3), (ModelSpec::paper(0.5), -0.2), (frictionless, 1e-3)] {
+    let frictionless = ModelSpec {
+        tangential: TangentialKind::None,
+        ..ModelSpec::paper(0.0)
+    };
+    for (spec, sigma) in [
+        (ModelSpec::paper(0.5), 1e-3),
+        (ModelSpec::paper(0.5), -0.2),
+        (frictionless, 1e-3),
+    ] {
         let a = packing_matrix(300, &spec, sigma, 5);
         let mut rng = Rng::new(2);
         let b: Vec<f64> = (0..a.nrows).map(|_| rng.range(-1.0, 1.0)).collect();
@@ -125,7 +164,11 @@ fn packing_k_minus_sigma_m_solves_to_round_off() {
             let mut x = b.clone();
             lu.solve_in_place(&mut x, 1).unwrap();
             let e = backward_error(&a, &x, &b);
-            assert!(e < 1e-12, "{ordering:?}, sigma = {sigma}, frictional = {}: backward error {e:e}", spec.frictional());
+            assert!(
+                e < 1e-12,
+                "{ordering:?}, sigma = {sigma}, frictional = {}: backward error {e:e}",
+                spec.frictional()
+            );
         }
     }
 }
@@ -145,7 +188,10 @@ fn many_right_hand_sides_equal_one_at_a_time() {
             lu.solve_in_place(&mut one, 1).unwrap();
             let x = &all[k * n..(k + 1) * n];
             let diff = x.iter().zip(&one).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-            assert!(diff <= 1e-14 * one.iter().fold(0.0, |m: f64, v| m.max(v.abs())), "{ordering:?}: rhs {k} differs by {diff:e}");
+            assert!(
+                diff <= 1e-14 * one.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+                "{ordering:?}: rhs {k} differs by {diff:e}"
+            );
             assert!(backward_error(&a, x, &b[k * n..(k + 1) * n]) < 1e-12);
         }
     }
@@ -211,16 +257,31 @@ fn malformed_csr_is_refused() {
     ok(ip.clone(), vec![1, 0, 1], d.clone(), 2, "indices", "unsorted");
     ok(ip.clone(), vec![1, 1, 1], d.clone(), 2, "indices", "duplicate");
     ok(ip.clone(), ix.clone(), vec![2.0, f64::NAN, 3.0], 2, "data", "finite");
-    ok(ip.clone(), ix.clone(), vec![2.0, 1.0, f64::INFINITY], 2, "data", "finite");
+    ok(
+        ip.clone(),
+        ix.clone(),
+        vec![2.0, 1.0, f64::INFINITY],
+        2,
+        "data",
+        "finite",
+    );
 }
 
 #[test]
 fn bad_right_hand_sides_are_refused() {
     let a = random_matrix(5, 2, &mut Rng::new(1));
     let lu = factor(&a, Ordering::Amd).unwrap();
-    assert!(matches!(lu.solve_in_place(&mut [1.0; 4], 1), Err(CoreError::InvalidInput { field: "b", .. })));
-    assert!(matches!(lu.solve_in_place(&mut [1.0; 5], 2), Err(CoreError::InvalidInput { field: "b", .. })));
-    assert!(matches!(lu.solve_in_place(&mut [1.0, 1.0, f64::NAN, 1.0, 1.0], 1), Err(CoreError::InvalidInput { field: "b", .. })));
+    assert!(matches!(
+        lu.solve_in_place(&mut [1.0; 4], 1),
+        Err(CoreError::InvalidInput { field: "b", .. })
+    ));
+    assert!(matches!(
+        lu.solve_in_place(&mut [1.0; 5], 2),
+        Err(CoreError::InvalidInput { field: "b", .. })
+    ));
+    assert!(matches!(
+        lu.solve_in_place(&mut [1.0, 1.0, f64::NAN, 1.0, 1.0], 1),
+        Err(CoreError::InvalidInput { field: "b", .. })
+    ));
     assert!(Ordering::parse("metis").is_err());
 }
-

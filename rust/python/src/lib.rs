@@ -4,7 +4,10 @@
 
 use granstab_core::jacobian::Order;
 use granstab_core::system::Motion;
-use granstab_core::{with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, Ordering, RelaxReport, SparseLu, State, StiffnessKind, TangentialKind};
+use granstab_core::{
+    with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, Ordering,
+    RelaxReport, SparseLu, State, StiffnessKind, TangentialKind,
+};
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
 use pyo3::create_exception;
@@ -12,7 +15,12 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-create_exception!(_core, SimulationError, PyRuntimeError, "Dynamics or relaxation became unstable; the message names the step.");
+create_exception!(
+    _core,
+    SimulationError,
+    PyRuntimeError,
+    "Dynamics or relaxation became unstable; the message names the step."
+);
 
 fn to_py(e: CoreError) -> PyErr {
     match e {
@@ -24,7 +32,10 @@ fn to_py(e: CoreError) -> PyErr {
 fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyResult<Vec<[f64; K]>> {
     let v = a.as_array();
     if v.shape() != [n, K] {
-        return Err(PyValueError::new_err(format!("{field}: expected shape ({n}, {K}), got {:?}", v.shape())));
+        return Err(PyValueError::new_err(format!(
+            "{field}: expected shape ({n}, {K}), got {:?}",
+            v.shape()
+        )));
     }
     Ok(v.outer_iter().map(|r| std::array::from_fn(|k| r[k])).collect())
 }
@@ -32,7 +43,10 @@ fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyR
 fn vector(a: &PyReadonlyArray1<f64>, field: &str, n: usize) -> PyResult<Vec<f64>> {
     let v = a.as_array();
     if v.len() != n {
-        return Err(PyValueError::new_err(format!("{field}: expected {n} values, got {}", v.len())));
+        return Err(PyValueError::new_err(format!(
+            "{field}: expected {n} values, got {}",
+            v.len()
+        )));
     }
     Ok(v.to_vec())
 }
@@ -40,7 +54,9 @@ fn vector(a: &PyReadonlyArray1<f64>, field: &str, n: usize) -> PyResult<Vec<f64>
 fn matrix<'py>(py: Python<'py>, v: Vec<[f64; 3]>, cols: usize) -> Bound<'py, PyArray2<f64>> {
     let n = v.len();
     let flat: Vec<f64> = v.into_iter().flat_map(|r| r.into_iter().take(cols)).collect();
-    Array2::from_shape_vec((n, cols), flat).expect("shape matches").into_pyarray(py)
+    Array2::from_shape_vec((n, cols), flat)
+        .expect("shape matches")
+        .into_pyarray(py)
 }
 
 fn report<'py>(py: Python<'py>, r: RelaxReport) -> PyResult<Bound<'py, PyDict>> {
@@ -52,25 +68,61 @@ fn report<'py>(py: Python<'py>, r: RelaxReport) -> PyResult<Bound<'py, PyDict>> 
     Ok(d)
 }
 
-fn parse_spec(normal: &str, tangential: &str, stiffness: &str, mu: f64, kn: f64, kt: f64, truncate: bool) -> PyResult<ModelSpec> {
+fn parse_spec(
+    normal: &str,
+    tangential: &str,
+    stiffness: &str,
+    mu: f64,
+    kn: f64,
+    kt: f64,
+    truncate: bool,
+) -> PyResult<ModelSpec> {
     let normal = match normal {
         "hertz" => NormalKind::Hertz,
         "harmonic" => NormalKind::Harmonic,
-        o => return Err(PyValueError::new_err(format!("normal: unknown law {o:?} (use 'hertz' or 'harmonic')"))),
+        o => {
+            return Err(PyValueError::new_err(format!(
+                "normal: unknown law {o:?} (use 'hertz' or 'harmonic')"
+            )))
+        }
     };
     let tangential = match tangential {
         "smooth" => TangentialKind::Smooth,
         "abrupt" => TangentialKind::Abrupt,
         "none" => TangentialKind::None,
-        o => return Err(PyValueError::new_err(format!("tangential: unknown law {o:?} (use 'smooth', 'abrupt' or 'none')"))),
+        o => {
+            return Err(PyValueError::new_err(format!(
+                "tangential: unknown law {o:?} (use 'smooth', 'abrupt' or 'none')"
+            )))
+        }
     };
     let stiffness = match stiffness {
         "mindlin" => StiffnessKind::Mindlin,
         "constant" => StiffnessKind::Constant,
-        o => return Err(PyValueError::new_err(format!("tangential_stiffness: unknown {o:?} (use 'mindlin' or 'constant')"))),
+        o => {
+            return Err(PyValueError::new_err(format!(
+                "tangential_stiffness: unknown {o:?} (use 'mindlin' or 'constant')"
+            )))
+        }
     };
-    Ok(ModelSpec { normal, tangential, stiffness, mu, kn, kt, truncate })
+    Ok(ModelSpec {
+        normal,
+        tangential,
+        stiffness,
+        mu,
+        kn,
+        kt,
+        truncate,
+    })
 }
+
+/// A CSR matrix as numpy arrays: (data, indices, indptr, nrows).
+type CsrArrays<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<i32>>,
+    Bound<'py, PyArray1<i32>>,
+    usize,
+);
 
 /// A packing under one contact model (see granstab.Packing for the documented face).
 #[pyclass(module = "granstab._core")]
@@ -118,15 +170,27 @@ impl Core {
         // generalized coordinates: thetatilde = sigma theta (a NaN radius is refused by validation)
         let q = (0..n).map(|p| [xy[p][0], xy[p][1], radius[p] * theta[p]]).collect();
         let v = (0..n).map(|p| [vxy[p][0], vxy[p][1], radius[p] * omega[p]]).collect();
-        let state = State { q, v, radius, mass, inertia_factor, bx: LeBox::new(box_side, gamma) };
+        let state = State {
+            q,
+            v,
+            radius,
+            mass,
+            inertia_factor,
+            bx: LeBox::new(box_side, gamma),
+        };
         let (ci, cj, ctau) = (ci.as_array().to_vec(), cj.as_array().to_vec(), ctau.as_array().to_vec());
         if ci.len() != cj.len() || ci.len() != ctau.len() {
-            return Err(PyValueError::new_err("contacts: i, j and tau must have the same length"));
+            return Err(PyValueError::new_err(
+                "contacts: i, j and tau must have the same length",
+            ));
         }
         let mut contacts = Vec::with_capacity(ci.len());
         for k in 0..ci.len() {
             if ci[k] < 0 || cj[k] < 0 || ci[k] >= n as i64 || cj[k] >= n as i64 {
-                return Err(PyValueError::new_err(format!("contacts: pair ({}, {}) names a particle outside 0..{n}", ci[k], cj[k])));
+                return Err(PyValueError::new_err(format!(
+                    "contacts: pair ({}, {}) names a particle outside 0..{n}",
+                    ci[k], cj[k]
+                )));
             }
             contacts.push((ci[k] as u32, cj[k] as u32, ctau[k]));
         }
@@ -173,14 +237,16 @@ impl Core {
         matrix(py, with_system!(&self.sys, s => s.state().q.clone()), 2)
     }
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let a: Vec<f64> = with_system!(&self.sys, s => s.state().q.iter().zip(&s.state().radius).map(|(q, r)| q[2] / r).collect());
+        let a: Vec<f64> =
+            with_system!(&self.sys, s => s.state().q.iter().zip(&s.state().radius).map(|(q, r)| q[2] / r).collect());
         a.into_pyarray(py)
     }
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         matrix(py, with_system!(&self.sys, s => s.state().v.clone()), 2)
     }
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let a: Vec<f64> = with_system!(&self.sys, s => s.state().v.iter().zip(&s.state().radius).map(|(v, r)| v[2] / r).collect());
+        let a: Vec<f64> =
+            with_system!(&self.sys, s => s.state().v.iter().zip(&s.state().radius).map(|(v, r)| v[2] / r).collect());
         a.into_pyarray(py)
     }
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -213,14 +279,29 @@ impl Core {
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let rows = with_system!(&self.sys, s => s.contact_rows());
         let d = PyDict::new(py);
-        d.set_item("i", rows.iter().map(|r| r.i as i64).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("j", rows.iter().map(|r| r.j as i64).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item(
+            "i",
+            rows.iter().map(|r| r.i as i64).collect::<Vec<_>>().into_pyarray(py),
+        )?;
+        d.set_item(
+            "j",
+            rows.iter().map(|r| r.j as i64).collect::<Vec<_>>().into_pyarray(py),
+        )?;
         d.set_item("tau", rows.iter().map(|r| r.tau).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("fn", rows.iter().map(|r| r.fn_).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("ft", rows.iter().map(|r| r.ft).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("delta", rows.iter().map(|r| r.delta).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("tstar", rows.iter().map(|r| r.tstar).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("sliding", rows.iter().map(|r| r.sliding).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item(
+            "delta",
+            rows.iter().map(|r| r.delta).collect::<Vec<_>>().into_pyarray(py),
+        )?;
+        d.set_item(
+            "tstar",
+            rows.iter().map(|r| r.tstar).collect::<Vec<_>>().into_pyarray(py),
+        )?;
+        d.set_item(
+            "sliding",
+            rows.iter().map(|r| r.sliding).collect::<Vec<_>>().into_pyarray(py),
+        )?;
         Ok(d)
     }
 
@@ -236,11 +317,17 @@ impl Core {
             return Err(PyValueError::new_err("dq: displacements must be finite"));
         }
         let sys = &mut self.sys;
-        py.detach(|| with_system!(sys, s => s.displace(&dq, dgamma))).map_err(to_py)
+        py.detach(|| with_system!(sys, s => s.displace(&dq, dgamma)))
+            .map_err(to_py)
     }
 
     /// Forces after a trial displacement dq (N, 3) (history advanced), the state untouched.
-    fn trial_forces<'py>(&self, py: Python<'py>, dq: PyReadonlyArray2<f64>, dgamma: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn trial_forces<'py>(
+        &self,
+        py: Python<'py>,
+        dq: PyReadonlyArray2<f64>,
+        dgamma: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
         if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
             return Err(PyValueError::new_err("dq: displacements must be finite"));
@@ -252,9 +339,13 @@ impl Core {
     /// Velocity Verlet for nsteps; eta None = Newtonian.
     #[pyo3(signature = (nsteps, dt, eta=None, eta_rot=None))]
     fn run(&mut self, py: Python<'_>, nsteps: u64, dt: f64, eta: Option<f64>, eta_rot: Option<f64>) -> PyResult<()> {
-        let damping = eta.map(|e| Damping { translation: e, rotation: eta_rot.unwrap_or(e) });
+        let damping = eta.map(|e| Damping {
+            translation: e,
+            rotation: eta_rot.unwrap_or(e),
+        });
         let sys = &mut self.sys;
-        py.detach(|| with_system!(sys, s => s.run_dynamics(nsteps, dt, damping))).map_err(to_py)
+        py.detach(|| with_system!(sys, s => s.run_dynamics(nsteps, dt, damping)))
+            .map_err(to_py)
     }
 
     #[pyo3(signature = (tol, max_iter, dt=None, abc=false, max_step=0.05, dt_max_factor=10.0, dt_min_factor=0.02, n_delay=20, f_inc=1.1, f_dec=0.5, alpha0=0.25, f_alpha=0.99))]
@@ -275,36 +366,75 @@ impl Core {
         alpha0: f64,
         f_alpha: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let p = FireParams { dt, dt_max_factor, dt_min_factor, n_delay, f_inc, f_dec, alpha0, f_alpha, max_step, abc, tol, max_iter };
+        let p = FireParams {
+            dt,
+            dt_max_factor,
+            dt_min_factor,
+            n_delay,
+            f_inc,
+            f_dec,
+            alpha0,
+            f_alpha,
+            max_step,
+            abc,
+            tol,
+            max_iter,
+        };
         let sys = &mut self.sys;
         let r = py.detach(|| with_system!(sys, s => s.fire(&p))).map_err(to_py)?;
         report(py, r)
     }
 
     #[pyo3(signature = (tol, max_steps, eta, eta_rot, dt=None))]
-    fn relax_damped<'py>(&mut self, py: Python<'py>, tol: f64, max_steps: u64, eta: f64, eta_rot: f64, dt: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
-        let d = Damping { translation: eta, rotation: eta_rot };
+    fn relax_damped<'py>(
+        &mut self,
+        py: Python<'py>,
+        tol: f64,
+        max_steps: u64,
+        eta: f64,
+        eta_rot: f64,
+        dt: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = Damping {
+            translation: eta,
+            rotation: eta_rot,
+        };
         let sys = &mut self.sys;
-        let r = py.detach(|| with_system!(sys, s => s.relax_damped(tol, max_steps, dt, d))).map_err(to_py)?;
+        let r = py
+            .detach(|| with_system!(sys, s => s.relax_damped(tol, max_steps, dt, d)))
+            .map_err(to_py)?;
         report(py, r)
     }
 
     /// CSR triple (data, indices, indptr, nrows) of K, or D with dynamical=True.
-    fn stiffness_matrix<'py>(&self, py: Python<'py>, order: &str, dynamical: bool) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i32>>, Bound<'py, PyArray1<i32>>, usize)> {
+    fn stiffness_matrix<'py>(&self, py: Python<'py>, order: &str, dynamical: bool) -> PyResult<CsrArrays<'py>> {
         let order = match order {
             "particle" => Order::Particle,
             "paper" => Order::Paper,
-            o => return Err(PyValueError::new_err(format!("order: unknown {o:?} (use 'particle' or 'paper')"))),
+            o => {
+                return Err(PyValueError::new_err(format!(
+                    "order: unknown {o:?} (use 'particle' or 'paper')"
+                )))
+            }
         };
         let sys = &self.sys;
-        let csr = py.detach(|| with_system!(sys, s => s.stiffness_matrix(order, dynamical))).map_err(to_py)?;
-        Ok((csr.data.into_pyarray(py), csr.indices.into_pyarray(py), csr.indptr.into_pyarray(py), csr.nrows))
+        let csr = py
+            .detach(|| with_system!(sys, s => s.stiffness_matrix(order, dynamical)))
+            .map_err(to_py)?;
+        Ok((
+            csr.data.into_pyarray(py),
+            csr.indices.into_pyarray(py),
+            csr.indptr.into_pyarray(py),
+            csr.nrows,
+        ))
     }
 
     /// Cauchy stress (tension positive) from contact forces, 2 x 2.
     fn stress<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let s = with_system!(&self.sys, s => s.stress());
-        Array2::from_shape_vec((2, 2), vec![s[0][0], s[0][1], s[1][0], s[1][1]]).expect("2x2").into_pyarray(py)
+        Array2::from_shape_vec((2, 2), vec![s[0][0], s[0][1], s[1][0], s[1][1]])
+            .expect("2x2")
+            .into_pyarray(py)
     }
     fn pressure(&self) -> f64 {
         with_system!(&self.sys, s => s.pressure())
@@ -313,7 +443,11 @@ impl Core {
         with_system!(&self.sys, s => s.particle_pressure()).into_pyarray(py)
     }
     fn contact_numbers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        with_system!(&self.sys, s => s.contact_numbers()).into_iter().map(|z| z as i64).collect::<Vec<_>>().into_pyarray(py)
+        with_system!(&self.sys, s => s.contact_numbers())
+            .into_iter()
+            .map(|z| z as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
     }
     fn sliding_contacts(&self) -> usize {
         with_system!(&self.sys, s => s.sliding_contacts())
@@ -371,17 +505,31 @@ struct SparseLU {
 }
 
 fn contiguous<'a, T: numpy::Element>(a: &'a PyReadonlyArray1<'_, T>, field: &str) -> PyResult<&'a [T]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: expected a contiguous 1-d array")))
+    a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{field}: expected a contiguous 1-d array")))
 }
 
 #[pymethods]
 impl SparseLU {
     #[new]
     #[pyo3(signature = (data, indices, indptr, n, ordering="colamd"))]
-    fn new(py: Python<'_>, data: PyReadonlyArray1<f64>, indices: PyReadonlyArray1<i64>, indptr: PyReadonlyArray1<i64>, n: usize, ordering: &str) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        data: PyReadonlyArray1<f64>,
+        indices: PyReadonlyArray1<i64>,
+        indptr: PyReadonlyArray1<i64>,
+        n: usize,
+        ordering: &str,
+    ) -> PyResult<Self> {
         let ordering = Ordering::parse(ordering).map_err(to_py)?;
-        let (data, indices, indptr) = (contiguous(&data, "data")?, contiguous(&indices, "indices")?, contiguous(&indptr, "indptr")?);
-        let lu = py.detach(|| SparseLu::from_csr(n, indptr, indices, data, ordering)).map_err(to_py)?;
+        let (data, indices, indptr) = (
+            contiguous(&data, "data")?,
+            contiguous(&indices, "indices")?,
+            contiguous(&indptr, "indptr")?,
+        );
+        let lu = py
+            .detach(|| SparseLu::from_csr(n, indptr, indices, data, ordering))
+            .map_err(to_py)?;
         Ok(SparseLU { lu })
     }
 
@@ -393,14 +541,21 @@ impl SparseLU {
             [rows] if *rows == n => (1, v.iter().copied().collect()),
             // column-major: each right-hand side contiguous
             [rows, k] if *rows == n => (*k, v.t().iter().copied().collect()),
-            s => return Err(PyValueError::new_err(format!("b: expected shape ({n},) or ({n}, k), got {s:?}"))),
+            s => {
+                return Err(PyValueError::new_err(format!(
+                    "b: expected shape ({n},) or ({n}, k), got {s:?}"
+                )))
+            }
         };
         let lu = &self.lu;
         py.detach(|| lu.solve_in_place(&mut x, nrhs)).map_err(to_py)?;
         Ok(if v.ndim() == 1 {
             Array1::from_vec(x).into_dyn().into_pyarray(py)
         } else {
-            Array2::from_shape_vec((n, nrhs).f(), x).expect("shape matches").into_dyn().into_pyarray(py)
+            Array2::from_shape_vec((n, nrhs).f(), x)
+                .expect("shape matches")
+                .into_dyn()
+                .into_pyarray(py)
         })
     }
 

@@ -30,7 +30,15 @@ pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
                 if tangential == TangentialKind::None && stiffness == StiffnessKind::Constant {
                     continue;
                 }
-                v.push(ModelSpec { normal, tangential, stiffness, mu, kn: 1.0, kt: 2.0 / 7.0, truncate });
+                v.push(ModelSpec {
+                    normal,
+                    tangential,
+                    stiffness,
+                    mu,
+                    kn: 1.0,
+                    kt: 2.0 / 7.0,
+                    truncate,
+                });
             }
         }
     }
@@ -39,7 +47,14 @@ pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
 
 pub fn state(q: Vec<[f64; 3]>, radius: Vec<f64>, l: f64, gamma: f64) -> State {
     let n = q.len();
-    State { q, v: vec![[0.0; 3]; n], radius, mass: vec![1.0; n], inertia_factor: 0.5, bx: LeBox::new(l, gamma) }
+    State {
+        q,
+        v: vec![[0.0; 3]; n],
+        radius,
+        mass: vec![1.0; n],
+        inertia_factor: 0.5,
+        bx: LeBox::new(l, gamma),
+    }
 }
 
 /// Random binary (0.5 / 0.7) disks at packing fraction phi, random angles.
@@ -47,7 +62,9 @@ pub fn random_state(n: usize, phi: f64, gamma: f64, rng: &mut Rng) -> State {
     let radius: Vec<f64> = (0..n).map(|k| if k % 2 == 0 { 0.5 } else { 0.7 }).collect();
     let area: f64 = radius.iter().map(|r| std::f64::consts::PI * r * r).sum();
     let l = (area / phi).sqrt();
-    let q = (0..n).map(|k| [rng.range(0.0, l), rng.range(0.0, l), radius[k] * rng.range(-3.0, 3.0)]).collect();
+    let q = (0..n)
+        .map(|k| [rng.range(0.0, l), rng.range(0.0, l), radius[k] * rng.range(-3.0, 3.0)])
+        .collect();
     let mut s = state(q, radius, l, gamma);
     s.mass = (0..n).map(|_| rng.range(0.5, 2.0)).collect();
     s
