@@ -8,20 +8,24 @@ True
 
 from . import analysis, dynamics, io, linalg, prepare, spectrum, tracking
 from .aqs import AQSRun, Protocol, Scene
+from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationError, SingularMatrixError
 from .model import Model
-from .packing import ConvergenceError, Packing, RelaxResult, SimulationError
+from .packing import Packing, RelaxResult
 from .prepare import random_packing
 from .spectrum import census
 
 __all__ = [
     "AQSRun",
     "ConvergenceError",
+    "GranstabError",
+    "InvalidInput",
     "Model",
     "Packing",
     "Protocol",
     "RelaxResult",
     "Scene",
     "SimulationError",
+    "SingularMatrixError",
     "analysis",
     "census",
     "dynamics",

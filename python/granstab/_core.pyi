@@ -2,8 +2,6 @@
 
 import numpy as np
 
-class SimulationError(RuntimeError): ...
-
 DYNAMICS_DT_FRACTION: float
 FIRE_DT_FRACTION: float
 

@@ -39,7 +39,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._arrays import count, float_array, real_number
-from .packing import Packing, SimulationError
+from .errors import SimulationError
+from .packing import Packing
 from .progress import progress_bar
 from .spectrum import census
 

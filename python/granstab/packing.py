@@ -15,13 +15,8 @@ import scipy.sparse as sp
 
 from . import _core
 from ._arrays import count, float_array, index_array, real_number
+from .errors import ConvergenceError
 from .model import Model
-
-SimulationError = _core.SimulationError
-
-
-class ConvergenceError(RuntimeError):
-    """A relaxation did not reach its force tolerance within its budget."""
 
 
 @dataclass(frozen=True)

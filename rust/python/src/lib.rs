@@ -10,21 +10,18 @@ use granstab_core::{
 };
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
-use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::import_exception;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-create_exception!(
-    _core,
-    SimulationError,
-    PyRuntimeError,
-    "Dynamics or relaxation became unstable; the message names the step."
-);
+// The exception classes are granstab's own (python/granstab/errors.py), so
+// Python code catches one class whether the fault is found in Python or here.
+import_exception!(granstab.errors, InvalidInput);
+import_exception!(granstab.errors, SimulationError);
 
 fn to_py(e: CoreError) -> PyErr {
     match e {
-        CoreError::InvalidInput { .. } => PyValueError::new_err(e.to_string()),
+        CoreError::InvalidInput { .. } => InvalidInput::new_err(e.to_string()),
         CoreError::Unstable { .. } => SimulationError::new_err(e.to_string()),
     }
 }
@@ -32,7 +29,7 @@ fn to_py(e: CoreError) -> PyErr {
 fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyResult<Vec<[f64; K]>> {
     let v = a.as_array();
     if v.shape() != [n, K] {
-        return Err(PyValueError::new_err(format!(
+        return Err(InvalidInput::new_err(format!(
             "{field}: expected shape ({n}, {K}), got {:?}",
             v.shape()
         )));
@@ -43,7 +40,7 @@ fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyR
 fn vector(a: &PyReadonlyArray1<f64>, field: &str, n: usize) -> PyResult<Vec<f64>> {
     let v = a.as_array();
     if v.len() != n {
-        return Err(PyValueError::new_err(format!(
+        return Err(InvalidInput::new_err(format!(
             "{field}: expected {n} values, got {}",
             v.len()
         )));
@@ -81,7 +78,7 @@ fn parse_spec(
         "hertz" => NormalKind::Hertz,
         "harmonic" => NormalKind::Harmonic,
         o => {
-            return Err(PyValueError::new_err(format!(
+            return Err(InvalidInput::new_err(format!(
                 "normal: unknown law {o:?} (use 'hertz' or 'harmonic')"
             )))
         }
@@ -91,7 +88,7 @@ fn parse_spec(
         "abrupt" => TangentialKind::Abrupt,
         "none" => TangentialKind::None,
         o => {
-            return Err(PyValueError::new_err(format!(
+            return Err(InvalidInput::new_err(format!(
                 "tangential: unknown law {o:?} (use 'smooth', 'abrupt' or 'none')"
             )))
         }
@@ -100,7 +97,7 @@ fn parse_spec(
         "mindlin" => StiffnessKind::Mindlin,
         "constant" => StiffnessKind::Constant,
         o => {
-            return Err(PyValueError::new_err(format!(
+            return Err(InvalidInput::new_err(format!(
                 "tangential_stiffness: unknown {o:?} (use 'mindlin' or 'constant')"
             )))
         }
@@ -180,14 +177,14 @@ impl Core {
         };
         let (ci, cj, ctau) = (ci.as_array().to_vec(), cj.as_array().to_vec(), ctau.as_array().to_vec());
         if ci.len() != cj.len() || ci.len() != ctau.len() {
-            return Err(PyValueError::new_err(
+            return Err(InvalidInput::new_err(
                 "contacts: i, j and tau must have the same length",
             ));
         }
         let mut contacts = Vec::with_capacity(ci.len());
         for k in 0..ci.len() {
             if ci[k] < 0 || cj[k] < 0 || ci[k] >= n as i64 || cj[k] >= n as i64 {
-                return Err(PyValueError::new_err(format!(
+                return Err(InvalidInput::new_err(format!(
                     "contacts: pair ({}, {}) names a particle outside 0..{n}",
                     ci[k], cj[k]
                 )));
@@ -314,7 +311,7 @@ impl Core {
     fn displace(&mut self, py: Python<'_>, dq: PyReadonlyArray2<f64>, dgamma: f64) -> PyResult<()> {
         let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
         if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
-            return Err(PyValueError::new_err("dq: displacements must be finite"));
+            return Err(InvalidInput::new_err("dq: displacements must be finite"));
         }
         let sys = &mut self.sys;
         py.detach(|| with_system!(sys, s => s.displace(&dq, dgamma)))
@@ -330,7 +327,7 @@ impl Core {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
         if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
-            return Err(PyValueError::new_err("dq: displacements must be finite"));
+            return Err(InvalidInput::new_err("dq: displacements must be finite"));
         }
         let f = with_system!(&self.sys, s => s.trial_forces(&dq, dgamma)).map_err(to_py)?;
         Ok(matrix(py, f, 3))
@@ -412,7 +409,7 @@ impl Core {
             "particle" => Order::Particle,
             "paper" => Order::Paper,
             o => {
-                return Err(PyValueError::new_err(format!(
+                return Err(InvalidInput::new_err(format!(
                     "order: unknown {o:?} (use 'particle' or 'paper')"
                 )))
             }
@@ -506,7 +503,7 @@ struct SparseLU {
 
 fn contiguous<'a, T: numpy::Element>(a: &'a PyReadonlyArray1<'_, T>, field: &str) -> PyResult<&'a [T]> {
     a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("{field}: expected a contiguous 1-d array")))
+        .map_err(|_| InvalidInput::new_err(format!("{field}: expected a contiguous 1-d array")))
 }
 
 #[pymethods]
@@ -542,7 +539,7 @@ impl SparseLU {
             // column-major: each right-hand side contiguous
             [rows, k] if *rows == n => (*k, v.t().iter().copied().collect()),
             s => {
-                return Err(PyValueError::new_err(format!(
+                return Err(InvalidInput::new_err(format!(
                     "b: expected shape ({n},) or ({n}, k), got {s:?}"
                 )))
             }
@@ -585,7 +582,6 @@ impl SparseLU {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Core>()?;
     m.add_class::<SparseLU>()?;
-    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("DYNAMICS_DT_FRACTION", granstab_core::integrate::DYNAMICS_DT_FRACTION)?;
     m.add("FIRE_DT_FRACTION", granstab_core::integrate::FIRE_DT_FRACTION)?;
     Ok(())
