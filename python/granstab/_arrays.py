@@ -1,4 +1,6 @@
-"""One place that turns user input into the arrays the core expects."""
+"""The one validator family: every user input (arrays, numbers, choices)
+passes through these before it reaches the core. Each raises InvalidInput
+(a ValueError and a TypeError) with the field's name and the value."""
 
 from __future__ import annotations
 
@@ -7,53 +9,106 @@ import numbers
 
 import numpy as np
 
+from .errors import InvalidInput
+
+
+def _shape_text(shape: tuple) -> str:
+    return "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+
 
 def float_array(name: str, value, shape: tuple) -> np.ndarray:
-    """A C-contiguous float64 copy-free view of `value` with the given shape
-    (None in `shape` matches any length), or a TypeError/ValueError naming `name`."""
+    """A C-contiguous float64 array (no copy when `value` already is one) of
+    the given shape (None in `shape` matches any length) with finite
+    entries. Complex values are refused, not cast."""
     if value is None:
-        raise TypeError(f"{name}: an array is required, got None")
-    try:
-        arr = np.ascontiguousarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected an array of numbers ({exc})") from None
+        raise InvalidInput(f"{name}: an array is required, got None")
+    raw = value if isinstance(value, np.ndarray) else None
+    if raw is None:
+        try:
+            raw = np.asarray(value)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInput(f"{name}: expected an array of numbers ({exc})") from None
+    if np.iscomplexobj(raw):
+        raise InvalidInput(f"{name}: expected real numbers, got dtype {raw.dtype}")
+    if raw.dtype.kind not in "biuf":
+        raise InvalidInput(f"{name}: expected an array of numbers, got dtype {raw.dtype}")
+    arr = np.ascontiguousarray(raw, dtype=np.float64)
     if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
-        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
-        raise ValueError(f"{name}: expected shape {want}, got {arr.shape}")
+        raise InvalidInput(f"{name}: expected shape {_shape_text(shape)}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite (found NaN or inf)")
+        bad = np.unravel_index(int(np.argmax(~np.isfinite(arr))), arr.shape)
+        raise InvalidInput(f"{name}: values must be finite (found NaN or inf: {arr[bad]} at {tuple(map(int, bad))})")
+    return arr
+
+
+def positive_array(name: str, value, shape: tuple) -> np.ndarray:
+    """float_array with every entry > 0; the message names the first that is not."""
+    arr = float_array(name, value, shape)
+    if np.any(arr <= 0):
+        k = int(np.argmax(arr.ravel() <= 0))
+        raise InvalidInput(f"{name}: must be positive (entry {k} is {arr.ravel()[k]})")
     return arr
 
 
 def index_array(name: str, value) -> np.ndarray:
+    """A 1-d int64 array of particle indices (integral floats accepted)."""
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected an array of integers ({exc})") from None
+        raise InvalidInput(f"{name}: expected an array of integers ({exc})") from None
     if arr.ndim != 1:
-        raise ValueError(f"{name}: expected a 1-d array, got shape {arr.shape}")
+        raise InvalidInput(f"{name}: expected a 1-d array, got shape {arr.shape}")
     integral_floats = (
         np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))
     )
     if arr.size and not np.issubdtype(arr.dtype, np.integer) and not integral_floats:
-        raise TypeError(f"{name}: expected integer particle indices, got dtype {arr.dtype}")
+        raise InvalidInput(f"{name}: expected integer particle indices, got dtype {arr.dtype}")
     return np.ascontiguousarray(arr, dtype=np.int64)
 
 
-def real_number(name: str, value, positive: bool = False) -> float:
+def real_number(
+    name: str, value, positive: bool = False, minimum: float | None = None, below: float | None = None
+) -> float:
+    """A finite real number (bool refused), optionally > 0, >= minimum, < below."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
+        raise InvalidInput(f"{name}: expected a real number, got {type(value).__name__} {value!r}")
     value = float(value)
     if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {value}")
+        raise InvalidInput(f"{name}: must be finite, got {value}")
     if positive and value <= 0:
-        raise ValueError(f"{name}: must be positive, got {value}")
+        raise InvalidInput(f"{name}: must be positive, got {value}")
+    if minimum is not None and value < minimum:
+        raise InvalidInput(f"{name}: must be >= {minimum}, got {value}")
+    if below is not None and not value < below:
+        raise InvalidInput(f"{name}: must be < {below}, got {value}")
     return value
 
 
-def count(name: str, value, minimum: int = 0) -> int:
+def optional_real(name: str, value, **limits) -> float | None:
+    """None, or real_number(name, value, **limits)."""
+    return None if value is None else real_number(name, value, **limits)
+
+
+def count(name: str, value, minimum: int = 0, maximum: int | None = None) -> int:
+    """An integer (bool refused) in [minimum, maximum]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
+        raise InvalidInput(f"{name}: expected an integer, got {type(value).__name__} {value!r}")
     if value < minimum:
-        raise ValueError(f"{name}: must be >= {minimum}, got {value}")
+        raise InvalidInput(f"{name}: must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise InvalidInput(f"{name}: must be <= {maximum}, got {value}")
     return int(value)
+
+
+def choice(name: str, value, allowed) -> str:
+    """One of the strings `allowed`."""
+    if not isinstance(value, str) or value not in allowed:
+        raise InvalidInput(f"{name}: expected one of {tuple(allowed)}, got {value!r}")
+    return value
+
+
+def flag(name: str, value) -> bool:
+    """True or False (numpy bools included, 0/1 refused)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInput(f"{name}: expected True or False, got {value!r}")
+    return bool(value)

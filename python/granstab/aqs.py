@@ -19,14 +19,16 @@ last checkpoint ends with the same records, bit for bit.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._arrays import choice, count, float_array, real_number
 from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
+from .errors import InvalidInput
 from .model import Model
+from .packing import RELAX_METHODS
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
 from .storage import RunFile, packing_from_state, packing_state
@@ -56,25 +58,23 @@ class Protocol:
 
     def __post_init__(self):
         for name in ("dgamma", "gamma_max", "tol", "bracket_precision"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: must be a positive number, got {v!r}")
-        if self.relax not in ("fire", "damped", "newton"):
-            raise ValueError(f"relax: expected 'fire', 'damped' or 'newton', got {self.relax!r}")
-        if self.spectrum not in SPECTRUM_METHODS:
-            raise ValueError(f"spectrum: expected one of {SPECTRUM_METHODS}, got {self.spectrum!r}")
-        if not isinstance(self.k, int) or self.k < 2:
-            raise ValueError(f"k: must be an integer >= 2, got {self.k!r}")
+            real_number(name, getattr(self, name), positive=True)
+        choice("relax", self.relax, RELAX_METHODS)
+        choice("spectrum", self.spectrum, SPECTRUM_METHODS)
+        count("k", self.k, minimum=2)
         if self.bracket_precision >= self.dgamma:
-            raise ValueError(f"bracket_precision ({self.bracket_precision}) must be finer than dgamma ({self.dgamma})")
-        if (
-            isinstance(self.bracket_workers, bool)
-            or not isinstance(self.bracket_workers, int)
-            or self.bracket_workers < 1
-        ):
-            raise ValueError(f"bracket_workers: must be an integer >= 1, got {self.bracket_workers!r}")
-        if not 0 < self.min_overlap < 1:
-            raise ValueError(f"min_overlap: must be in (0, 1), got {self.min_overlap}")
+            raise InvalidInput(
+                f"bracket_precision: must be finer than dgamma ({self.dgamma}), got {self.bracket_precision}"
+            )
+        count("bracket_workers", self.bracket_workers, minimum=1)
+        count("stop_after_births", self.stop_after_births)
+        real_number("checkpoint_seconds", self.checkpoint_seconds, minimum=0.0)
+        real_number("min_overlap", self.min_overlap, positive=True, below=1.0)
+        float_array("targets", self.targets, (None,))
+        if self.band is not None:
+            lo, hi = float_array("band", self.band, (2,))
+            if not lo < hi:
+                raise InvalidInput(f"band: expected (low, high) with low < high, got {self.band}")
 
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)

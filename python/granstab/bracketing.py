@@ -81,6 +81,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ._arrays import choice, count
+from .errors import InvalidInput
 from .spectrum import StabilityProblem, eigs_near, superlu
 from .tracking import fit_square_root, pair_overlap
 
@@ -315,10 +317,9 @@ def find_event(
     even if its own classification disagrees. Returns (lo, hi, probes,
     gamma_root), probes in the order made; gamma_root is the secant root of
     F on the final bracket (the best estimate of gamma_c, within (lo, hi])."""
-    if method not in ("brent", "bisect"):
-        raise ValueError(f"method: expected 'brent' or 'bisect', got {method!r}")
+    choice("method", method, ("brent", "bisect"))
     if not hi - lo > 0:
-        raise ValueError(f"empty bracket: lo = {lo!r}, hi = {hi!r}")
+        raise InvalidInput(f"lo, hi: empty bracket, got lo = {lo!r}, hi = {hi!r}")
     probes = []
     if ends is None:
         ends = (evaluate(lo), evaluate(hi))
@@ -502,8 +503,7 @@ def bracket_events(
     gain about 1.5x in wall time on two free cores and nothing on a busy
     machine (benchmarks/bench_bracketing.py); hence the default of 1.
     Results in the order of `events`, identical for any number of workers."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    count("workers", workers, minimum=1)
     states = StepStates(before, relax, after)
     if after is None and events:
         states.at(gamma_after)  # shared by every event: compute it once

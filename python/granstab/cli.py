@@ -15,6 +15,8 @@ import time
 
 import numpy as np
 
+from ._arrays import count, real_number
+from .errors import InvalidInput
 from .model import Model
 from .prepare import random_packing
 
@@ -55,25 +57,32 @@ def run(args) -> int:
     return 0
 
 
-def _positive_float(text):
-    v = float(text)
-    if not (np.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return v
+def _option(convert, **limits):
+    """An argparse type: `convert` the text, then the package's validator
+    (granstab._arrays) with `limits`; its message, without the field name
+    argparse already gives, becomes the usage error."""
+    check = real_number if convert is float else count
+
+    def parse(text):
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'a number' if convert is float else 'an integer'}, got {text!r}"
+            ) from None
+        try:
+            return check("value", value, **limits)
+        except InvalidInput as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix("value: ")) from None
+
+    parse.__name__ = f"{convert.__name__} option"
+    return parse
 
 
-def _nonneg_float(text):
-    v = float(text)
-    if not (np.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text}")
-    return v
-
-
-def _positive_int(text):
-    v = int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return v
+_positive_float = _option(float, positive=True)
+_nonneg_float = _option(float, minimum=0.0)
+_positive_int = _option(int, minimum=1)
+_nonneg_int = _option(int, minimum=0)
 
 
 def add_scene_options(parser, n: int, mu: float):
@@ -94,8 +103,6 @@ def aqs(args) -> int:
         n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
     )
     band = None if args.band is None else tuple(args.band)
-    if band is not None and not band[0] < band[1]:
-        raise ValueError(f"--band: expected LOW < HIGH, got {band}")
     proto = Protocol(
         dgamma=args.dgamma,
         gamma_max=args.gamma_max,
@@ -195,13 +202,15 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="prepare a jammed packing and shear it by AQS")
     add_scene_options(r, n=128, mu=0.5)
-    r.add_argument("--steps", type=int, default=20, help="AQS steps (default 20)")
-    r.add_argument("--dgamma", type=float, default=1e-4, help="strain step (default 1e-4)")
+    r.add_argument("--steps", type=_nonneg_int, default=20, help="AQS steps (default 20)")
+    r.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
     r.add_argument("--relax", default="fire", choices=["fire", "damped"], help="relaxation method")
-    r.add_argument("--tol", type=float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--threads", type=int, default=1)
-    r.add_argument("--max-dense", type=int, default=600, help="largest N for which the spectrum is computed densely")
+    r.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
+    r.add_argument("--seed", type=_nonneg_int, default=0)
+    r.add_argument("--threads", type=_positive_int, default=1)
+    r.add_argument(
+        "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"
+    )
     a = sub.add_parser(
         "aqs",
         help="AQS shear with eigen-tracking of complex pairs, written to an HDF5 file",
@@ -210,7 +219,7 @@ def main(argv=None) -> int:
     )
     a.add_argument("--out", required=True, help="HDF5 run file (resumed if it exists)")
     add_scene_options(a, n=500, mu=10.0)
-    a.add_argument("--seed", type=int, default=0)
+    a.add_argument("--seed", type=_nonneg_int, default=0)
     a.add_argument(
         "--prepare-relax",
         default="fire",
@@ -234,8 +243,8 @@ def main(argv=None) -> int:
         "shift-invert (the --k eigenvalues nearest each --target)",
     )
     a.add_argument("--k", type=_positive_int, default=20, help="eigenvalues per shift (default 20)")
-    a.add_argument("--target", type=float, action="append", help="shift-invert target (repeatable; default 0)")
-    a.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
+    a.add_argument("--target", type=_option(float), action="append", help="shift-invert target (repeatable; default 0)")
+    a.add_argument("--band", type=_option(float), nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
     a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
     a.add_argument(
         "--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)"
@@ -246,7 +255,9 @@ def main(argv=None) -> int:
         default=1,
         help="threads bracketing the events of a step (default 1; results are the same for any number)",
     )
-    a.add_argument("--births", type=int, default=0, help="stop after this many births (default 0: run to gamma-max)")
+    a.add_argument(
+        "--births", type=_nonneg_int, default=0, help="stop after this many births (default 0: run to gamma-max)"
+    )
     a.add_argument(
         "--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)"
     )

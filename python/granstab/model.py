@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+
+from ._arrays import choice, flag, real_number
+from .errors import InvalidInput
 
 NORMAL_LAWS = ("hertz", "harmonic")
 TANGENTIAL_LAWS = ("smooth", "abrupt", "none")
 TANGENTIAL_STIFFNESS = ("mindlin", "constant")
+MODEL_ATTRS = ("normal", "tangential", "mu", "kn", "kt", "I0", "tangential_stiffness", "truncate_history")
 
 
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}: must be positive and finite, got {value}")
-    return value
+def _plain(value):
+    """An HDF5 attribute as a Python value (numpy scalars and bytes unwrapped)."""
+    if isinstance(value, bytes):
+        return value.decode()
+    return value.item() if hasattr(value, "item") else value
 
 
 @dataclass(frozen=True)
@@ -43,25 +44,47 @@ class Model:
     _kt: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        for name, value, allowed in (
-            ("normal", self.normal, NORMAL_LAWS),
-            ("tangential", self.tangential, TANGENTIAL_LAWS),
-            ("tangential_stiffness", self.tangential_stiffness, TANGENTIAL_STIFFNESS),
-        ):
-            if not isinstance(value, str):
-                raise TypeError(f"{name}: expected one of {allowed}, got {value!r}")
-            if value not in allowed:
-                raise ValueError(f"{name}: unknown law {value!r}; expected one of {allowed}")
-        if isinstance(self.mu, bool) or not isinstance(self.mu, (int, float)):
-            raise TypeError(f"mu: expected a number, got {type(self.mu).__name__}")
-        if not (math.isfinite(self.mu) and self.mu >= 0):
-            raise ValueError(f"mu: friction coefficient must be finite and >= 0, got {self.mu}")
-        kn = _positive("kn", self.kn)
-        kt = 2.0 * kn / 7.0 if self.kt is None else _positive("kt", self.kt)
-        _positive("I0", self.I0)
-        if not isinstance(self.truncate_history, bool):
-            raise TypeError("truncate_history: expected True or False")
+        choice("normal", self.normal, NORMAL_LAWS)
+        choice("tangential", self.tangential, TANGENTIAL_LAWS)
+        choice("tangential_stiffness", self.tangential_stiffness, TANGENTIAL_STIFFNESS)
+        real_number("mu", self.mu, minimum=0.0)
+        kn = real_number("kn", self.kn, positive=True)
+        kt = 2.0 * kn / 7.0 if self.kt is None else real_number("kt", self.kt, positive=True)
+        real_number("I0", self.I0, positive=True)
+        flag("truncate_history", self.truncate_history)
         object.__setattr__(self, "_kt", kt)
+
+    def to_attrs(self) -> dict:
+        """The model as flat HDF5 attributes (kt as used, so a file says which
+        constant its run had); Model.from_attrs reads them back."""
+        return {
+            "normal": self.normal,
+            "tangential": self.tangential,
+            "mu": self.mu,
+            "kn": self.kn,
+            "kt": self._kt,
+            "I0": self.I0,
+            "tangential_stiffness": self.tangential_stiffness,
+            "truncate_history": self.truncate_history,
+        }
+
+    @classmethod
+    def from_attrs(cls, attrs) -> Model:
+        """The Model written by to_attrs (extra keys, e.g. a scene's, are ignored)."""
+        missing = [k for k in MODEL_ATTRS if k not in attrs]
+        if missing:
+            raise InvalidInput(f"model attributes: missing {missing}")
+        a = {k: _plain(attrs[k]) for k in MODEL_ATTRS}
+        return cls(
+            normal=a["normal"],
+            tangential=a["tangential"],
+            mu=float(a["mu"]),
+            kn=float(a["kn"]),
+            kt=float(a["kt"]),
+            I0=float(a["I0"]),
+            tangential_stiffness=a["tangential_stiffness"],
+            truncate_history=bool(a["truncate_history"]),
+        )
 
     @property
     def tangential_stiffness_constant(self) -> float:
@@ -91,6 +114,5 @@ class Model:
             "harmonic": dict(normal="harmonic", tangential="smooth", tangential_stiffness="constant"),
             "harmonic-abrupt": dict(normal="harmonic", tangential="abrupt", tangential_stiffness="constant"),
         }
-        if name not in laws:
-            raise ValueError(f"scene: unknown {name!r}; expected one of {sorted(laws)}")
+        choice("scene", name, sorted(laws))
         return cls(mu=mu, **laws[name])

@@ -14,8 +14,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import _core
-from ._arrays import count, float_array, index_array, real_number
-from .errors import ConvergenceError
+from ._arrays import choice, count, float_array, index_array, optional_real, positive_array, real_number
+from .errors import ConvergenceError, InvalidInput
 from .model import Model
 
 
@@ -59,19 +59,13 @@ class Packing:
     ):
         model = Model() if model is None else model
         if not isinstance(model, Model):
-            raise TypeError(f"model: expected granstab.Model, got {type(model).__name__}")
+            raise InvalidInput(f"model: expected granstab.Model, got {type(model).__name__}")
         positions = float_array("positions", positions, (None, 2))
         n = positions.shape[0]
         if n == 0:
-            raise ValueError("positions: at least one particle is needed")
-        radii = float_array("radii", radii, (n,))
-        if np.any(radii <= 0):
-            raise ValueError(
-                f"radii: must be positive (particle {int(np.argmax(radii <= 0))} has {radii[radii <= 0][0]})"
-            )
-        masses = np.ones(n) if masses is None else float_array("masses", masses, (n,))
-        if np.any(masses <= 0):
-            raise ValueError(f"masses: must be positive (particle {int(np.argmax(masses <= 0))})")
+            raise InvalidInput("positions: at least one particle is needed, got shape (0, 2)")
+        radii = positive_array("radii", radii, (n,))
+        masses = np.ones(n) if masses is None else positive_array("masses", masses, (n,))
         angles = np.zeros(n) if angles is None else float_array("angles", angles, (n,))
         velocities = np.zeros((n, 2)) if velocities is None else float_array("velocities", velocities, (n, 2))
         omegas = (
@@ -79,14 +73,12 @@ class Packing:
         )
         box = real_number("box", box, positive=True)
         if radii.max() >= box / 4.0:
-            raise ValueError(
+            raise InvalidInput(
                 f"box: side {box} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
                 "so that a pair meets only one periodic image"
             )
         gamma = real_number("gamma", gamma)
-        skin = real_number("skin", skin)
-        if skin < 0:
-            raise ValueError(f"skin: must be >= 0, got {skin}")
+        skin = real_number("skin", skin, minimum=0.0)
         threads = count("threads", threads, minimum=1)
         if contacts is None:
             ci = cj = np.zeros(0, dtype=np.int64)
@@ -95,11 +87,11 @@ class Packing:
             try:
                 ci, cj, ctau = contacts
             except (TypeError, ValueError):
-                raise TypeError("contacts: expected a tuple of arrays (i, j, tau)") from None
+                raise InvalidInput(f"contacts: expected a tuple of arrays (i, j, tau), got {contacts!r:.80}") from None
             ci, cj = index_array("contacts i", ci), index_array("contacts j", cj)
             ctau = float_array("contacts tau", ctau, (None,))
             if not (ci.shape == cj.shape == ctau.shape):
-                raise ValueError(
+                raise InvalidInput(
                     f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}"
                 )
         self.model = model
@@ -291,21 +283,20 @@ class Packing:
     def default_dt(self, method: str = "dynamics") -> float:
         """Default time step: a fixed fraction (dynamics 0.05, FIRE 0.1) of the
         stability limit 2 / omega_max, omega_max from a Gershgorin bound on D."""
-        fraction = {"dynamics": _core.DYNAMICS_DT_FRACTION, "fire": _core.FIRE_DT_FRACTION}.get(method)
-        if fraction is None:
-            raise ValueError(f"method: expected 'dynamics' or 'fire', got {method!r}")
-        return self._core.default_dt(fraction)
+        fractions = {"dynamics": _core.DYNAMICS_DT_FRACTION, "fire": _core.FIRE_DT_FRACTION}
+        return self._core.default_dt(fractions[choice("method", method, fractions)])
 
     def run(self, nsteps: int, dt: float | None = None, eta: float | None = None, eta_rot: float | None = None) -> None:
         """Velocity Verlet for nsteps: Newtonian (eta None) or damped by -m eta v
         and -I eta_rot omega (eta_rot defaults to eta; the paper's eta0 = 2.2e-2)."""
         nsteps = count("nsteps", nsteps)
         dt = self.default_dt() if dt is None else real_number("dt", dt, positive=True)
-        if eta is not None:
-            eta = real_number("eta", eta)
-            eta_rot = eta if eta_rot is None else real_number("eta_rot", eta_rot)
-            if eta < 0 or eta_rot < 0:
-                raise ValueError("eta: damping rates must be >= 0")
+        eta = optional_real("eta", eta, minimum=0.0)
+        eta_rot = optional_real("eta_rot", eta_rot, minimum=0.0)
+        if eta is None and eta_rot is not None:
+            raise InvalidInput(f"eta_rot: only meaningful with eta (damped dynamics), got eta_rot = {eta_rot}")
+        if eta is not None and eta_rot is None:
+            eta_rot = eta
         self._core.run(nsteps, dt, eta, eta_rot)
 
     def relax(
@@ -334,7 +325,8 @@ class Packing:
         """
         tol = real_number("tol", tol, positive=True)
         max_iter = count("max_iter", max_iter)
-        dt = None if dt is None else real_number("dt", dt, positive=True)
+        dt = optional_real("dt", dt, positive=True)
+        choice("method", method, RELAX_METHODS)
         if method == "fire":
             allowed = {
                 "abc",
@@ -349,12 +341,12 @@ class Packing:
             }
             unknown = set(params) - allowed
             if unknown:
-                raise TypeError(f"relax: unknown FIRE parameters {sorted(unknown)}")
+                raise InvalidInput(f"relax: unknown FIRE parameters {sorted(unknown)}")
             r = self._core.relax_fire(tol, max_iter, dt, **params)
         elif method == "damped":
             unknown = set(params) - {"eta", "eta_rot"}
             if unknown:
-                raise TypeError(f"relax: unknown damped-dynamics parameters {sorted(unknown)}")
+                raise InvalidInput(f"relax: unknown damped-dynamics parameters {sorted(unknown)}")
             eta = real_number("eta", params.get("eta", 2.2e-2), positive=True)
             eta_rot = real_number("eta_rot", params.get("eta_rot", eta), positive=True)
             r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
@@ -364,7 +356,7 @@ class Packing:
             allowed = {"pre", "pre_tol", "regularization", "max_halvings", "factorize", "eta", "eta_rot", "abc"}
             unknown = set(params) - allowed
             if unknown:
-                raise TypeError(f"relax: unknown Newton parameters {sorted(unknown)}")
+                raise InvalidInput(f"relax: unknown Newton parameters {sorted(unknown)}")
             rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
             r = {
                 "converged": rep.converged,
@@ -377,8 +369,6 @@ class Packing:
                     f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
                     f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)"
                 )
-        else:
-            raise ValueError(f"method: unknown relaxation {method!r}; expected one of {RELAX_METHODS}")
         result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)
         if check and not result.converged:
             raise ConvergenceError(
@@ -389,8 +379,7 @@ class Packing:
 
     # ------------------------------------------------------------- matrices
     def _matrix(self, order: str, dynamical: bool) -> sp.csr_matrix:
-        if order not in ("particle", "paper"):
-            raise ValueError(f"order: expected 'particle' or 'paper', got {order!r}")
+        choice("order", order, ("particle", "paper"))
         data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical)
         return sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
 

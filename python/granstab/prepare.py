@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import count, real_number
+from ._arrays import choice, count, positive_array, real_number
 from .model import Model
-from .packing import Packing
+from .packing import RELAX_METHODS, Packing
 
 
 def box_side(radii: np.ndarray, phi: float) -> float:
@@ -52,10 +52,13 @@ def random_packing(
     paper's frictional model) with every history at zero. The same
     arguments give the same packing, bit for bit."""
     n = count("n", n, minimum=2)
-    phi = real_number("phi", phi, positive=True)
+    phi = real_number("phi", phi, positive=True, below=1.0)
+    seed = count("seed", seed)
+    small, large = positive_array("radii", radii, (2,))
+    choice("relax", relax, RELAX_METHODS)
     model = Model() if model is None else model
     rng = np.random.default_rng(seed)
-    r = np.where(np.arange(n) % 2 == 0, float(radii[0]), float(radii[1]))
+    r = np.where(np.arange(n) % 2 == 0, small, large)
     side = box_side(r, phi)
     xy = rng.uniform(0.0, side, size=(n, 2))
     if spatial_sort:
