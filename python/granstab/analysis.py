@@ -302,26 +302,7 @@ def fit_growth(
             raise ValueError(f"window: expected (t0, t1) with t0 < t1, got {window}")
     tk, yk = find_maxima(t, y, prominence)
     if tk.size < min_points:
-        good = np.isfinite(y) & (y > 0)
-        if window is not None:
-            good &= (t >= t0) & (t <= t1)
-        if np.count_nonzero(good) < 3:
-            raise ValueError("y: too few positive samples to fit a growth rate")
-        a, b, se, _ = _line(t[good], np.log(y[good]))
-        return GrowthFit(
-            b / power,
-            se / power,
-            float("nan"),
-            float("nan"),
-            (float(t[good][0]), float(t[good][-1])),
-            int(np.count_nonzero(good)),
-            power,
-            a,
-            tk,
-            yk,
-            np.zeros(tk.size, bool),
-            "samples",
-        )
+        return _fit_samples(t, y, power, None if window is None else (t0, t1), tk, yk)
     zk = np.log(yk)
     if window is not None:
         sel = np.flatnonzero((tk >= t0) & (tk <= t1))
@@ -337,14 +318,7 @@ def fit_growth(
             )
     tw, zw = tk[lo:hi], zk[lo:hi]
     a, b, se, _ = _line(tw, zw)
-    spacing = np.median(np.diff(tw))
-    kk = np.round((tw - tw[0]) / spacing)
-    if np.unique(kk).size >= 3:
-        _, period, period_err, _ = _line(kk, tw)
-        omega_r = np.pi / period
-        omega_r_err = np.pi * period_err / period**2
-    else:
-        omega_r = omega_r_err = float("nan")
+    omega_r, omega_r_err = _frequency(tw)
     used = np.zeros(tk.size, bool)
     used[lo:hi] = True
     return GrowthFit(
@@ -361,6 +335,43 @@ def fit_growth(
         used,
         "maxima",
     )
+
+
+def _fit_samples(t, y, power, window, tk, yk) -> GrowthFit:
+    """fit_growth's fallback when there are too few maxima: a line through
+    log y itself (in the window), no frequency."""
+    good = np.isfinite(y) & (y > 0)
+    if window is not None:
+        good &= (t >= window[0]) & (t <= window[1])
+    if np.count_nonzero(good) < 3:
+        raise ValueError("y: too few positive samples to fit a growth rate")
+    a, b, se, _ = _line(t[good], np.log(y[good]))
+    return GrowthFit(
+        b / power,
+        se / power,
+        float("nan"),
+        float("nan"),
+        (float(t[good][0]), float(t[good][-1])),
+        int(np.count_nonzero(good)),
+        power,
+        a,
+        tk,
+        yk,
+        np.zeros(tk.size, bool),
+        "samples",
+    )
+
+
+def _frequency(tw) -> tuple[float, float]:
+    """omega_r and its error from the times of consecutive maxima: they are
+    numbered by whole periods (a missed maximum does not shift the rest)
+    and fitted by a line of slope pi / omega_r."""
+    spacing = np.median(np.diff(tw))
+    kk = np.round((tw - tw[0]) / spacing)
+    if np.unique(kk).size < 3:
+        return float("nan"), float("nan")
+    _, period, period_err, _ = _line(kk, tw)
+    return float(np.pi / period), float(np.pi * period_err / period**2)
 
 
 # ---------------------------------------------------------------- phases

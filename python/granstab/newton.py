@@ -95,86 +95,89 @@ def newton_relax(
         raise ValueError("regularization: must be >= 0")
     if pre not in (None, "fire", "damped"):
         raise ValueError(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
-    factorize = _default_factorize if factorize is None else factorize
-    t0 = time.perf_counter()
-    pre_iterations = 0
+    newton = _Newton(packing, regularization, max_halvings, _default_factorize if factorize is None else factorize)
     if pre is not None and packing.max_force() >= max(tol, pre_tol):
         r = packing.relax(pre, tol=max(tol, pre_tol), max_iter=pre_max_iter, check=False, **pre_params)
-        pre_iterations = r.iterations
-    n3 = 3 * packing.n
+        newton.pre_iterations = r.iterations
     f = packing.forces().ravel()
     fmax = packing.max_force()
-    history = []
-    mdiag = mass_diagonal(packing)
-    lu = live = None
-    factorizations = 0
     for it in range(max_iter + 1):
         if fmax < tol:
-            return NewtonReport(
-                True, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, "converged"
-            )
+            return newton.report(True, it, fmax, "converged")
         if it == max_iter:
             break
-        step = None
-        if lu is not None:
-            # Chord step: reuse the last factorization while it still
-            # contracts the residual by 2 per step (K changes by O(|dq|)).
-            step = np.zeros(n3)
-            step[live] = lu.solve(f[live])
-            _remove_translation(step, packing.masses)
-            trial = packing.trial_forces(step.reshape(-1, 3))
-            if not np.linalg.norm(trial, axis=1).max() * 2.0 < fmax:
-                step = None
+        step = newton.chord_step(f, fmax)
         if step is None:
-            lu, live, reason = _factor(packing, mdiag, regularization, factorize)
-            if lu is None:
-                return NewtonReport(
-                    False, it, factorizations, pre_iterations, fmax, tuple(history), time.perf_counter() - t0, reason
-                )
-            factorizations += 1
-            step = np.zeros(n3)
-            step[live] = lu.solve(f[live])
-            _remove_translation(step, packing.masses)
-            if not np.all(np.isfinite(step)):
-                return NewtonReport(
-                    False,
-                    it,
-                    factorizations,
-                    pre_iterations,
-                    fmax,
-                    tuple(history),
-                    time.perf_counter() - t0,
-                    "Newton step is not finite (K singular beyond the translations?)",
-                )
-            norm0 = float(np.linalg.norm(f))
-            alpha = 1.0
-            for _ in range(max_halvings + 1):
-                if np.linalg.norm(packing.trial_forces((alpha * step).reshape(-1, 3))) <= (1.0 - 1e-4 * alpha) * norm0:
-                    break
-                alpha *= 0.5
-            else:
-                return NewtonReport(
-                    False,
-                    it,
-                    factorizations,
-                    pre_iterations,
-                    fmax,
-                    tuple(history),
-                    time.perf_counter() - t0,
-                    "line search failed: no step reduces |f| (a saddle or a non-smooth law?)",
-                )
-            step *= alpha
+            step, failure = newton.full_step(f)
+            if failure:
+                return newton.report(False, it, fmax, failure)
         packing.displace(step.reshape(-1, 3))
         f = packing.forces().ravel()
         fmax = packing.max_force()
-        history.append(fmax)
-    return NewtonReport(
-        False,
-        max_iter,
-        factorizations,
-        pre_iterations,
-        fmax,
-        tuple(history),
-        time.perf_counter() - t0,
-        f"max_iter = {max_iter} Newton steps did not reach tol",
-    )
+        newton.history.append(fmax)
+    return newton.report(False, max_iter, fmax, f"max_iter = {max_iter} Newton steps did not reach tol")
+
+
+class _Newton:
+    """The state of one newton_relax: the last factorization (reused by
+    chord steps), the counters and the history of max|f|."""
+
+    def __init__(self, packing, regularization: float, max_halvings: int, factorize):
+        self.packing, self.regularization, self.max_halvings, self.factorize = (
+            packing,
+            regularization,
+            max_halvings,
+            factorize,
+        )
+        self.mdiag = mass_diagonal(packing)
+        self.lu = self.live = None
+        self.factorizations = self.pre_iterations = 0
+        self.history: list[float] = []
+        self.t0 = time.perf_counter()
+
+    def report(self, converged: bool, iterations: int, fmax: float, reason: str) -> NewtonReport:
+        return NewtonReport(
+            converged,
+            iterations,
+            self.factorizations,
+            self.pre_iterations,
+            fmax,
+            tuple(self.history),
+            time.perf_counter() - self.t0,
+            reason,
+        )
+
+    def _solve(self, f: np.ndarray) -> np.ndarray:
+        assert self.lu is not None  # factorized by full_step before any solve
+        step = np.zeros(f.size)
+        step[self.live] = self.lu.solve(f[self.live])
+        _remove_translation(step, self.packing.masses)
+        return step
+
+    def chord_step(self, f: np.ndarray, fmax: float) -> np.ndarray | None:
+        """A step with the last factorization, while it still contracts the
+        residual by 2 per step (K changes by O(|dq|)); None otherwise."""
+        if self.lu is None:
+            return None
+        step = self._solve(f)
+        trial = self.packing.trial_forces(step.reshape(-1, 3))
+        return step if np.linalg.norm(trial, axis=1).max() * 2.0 < fmax else None
+
+    def full_step(self, f: np.ndarray) -> tuple[np.ndarray, str]:
+        """A Newton step with a fresh factorization and a backtracking line
+        search on |f|_2 (Armijo); (step, "") or (_, why it failed)."""
+        self.lu, self.live, reason = _factor(self.packing, self.mdiag, self.regularization, self.factorize)
+        if self.lu is None:
+            return np.zeros(0), reason
+        self.factorizations += 1
+        step = self._solve(f)
+        if not np.all(np.isfinite(step)):
+            return step, "Newton step is not finite (K singular beyond the translations?)"
+        norm0 = float(np.linalg.norm(f))
+        alpha = 1.0
+        for _ in range(self.max_halvings + 1):
+            trial = self.packing.trial_forces((alpha * step).reshape(-1, 3))
+            if np.linalg.norm(trial) <= (1.0 - 1e-4 * alpha) * norm0:
+                return alpha * step, ""
+            alpha *= 0.5
+        return step, "line search failed: no step reduces |f| (a saddle or a non-smooth law?)"
