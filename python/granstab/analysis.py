@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InvalidInput
 from .spectrum import growth_rate as undamped_growth  # omega_i = |Im sqrt(lambda)|, Newtonian
 
 __all__ = [
@@ -59,7 +60,7 @@ def damped_growth(lam, eta: float):
     lambda has the conjugate roots, hence |Im s|."""
     eta = float(eta)
     if not np.isfinite(eta) or eta < 0:
-        raise ValueError(f"eta: must be finite and >= 0, got {eta}")
+        raise InvalidInput(f"eta: must be finite and >= 0, got {eta}")
     lam = np.asarray(lam, dtype=complex)
     disc = np.sqrt(eta * eta - 4.0 * lam)
     s1, s2 = (-eta + disc) / 2.0, (-eta - disc) / 2.0
@@ -292,14 +293,14 @@ def fit_growth(
     t = np.asarray(t, float)
     y = np.asarray(y, float)
     if t.shape != y.shape or t.ndim != 1:
-        raise ValueError(f"t, y: expected two 1-d arrays of the same length, got {t.shape} and {y.shape}")
+        raise InvalidInput(f"t, y: expected two 1-d arrays of the same length, got {t.shape} and {y.shape}")
     power = float(power)
     if not np.isfinite(power) or power <= 0:
-        raise ValueError(f"power: must be positive, got {power}")
+        raise InvalidInput(f"power: must be positive, got {power}")
     if window is not None:
         t0, t1 = (float(w) for w in window)
         if not t0 < t1:
-            raise ValueError(f"window: expected (t0, t1) with t0 < t1, got {window}")
+            raise InvalidInput(f"window: expected (t0, t1) with t0 < t1, got {window}")
     tk, yk = find_maxima(t, y, prominence)
     if tk.size < min_points:
         return _fit_samples(t, y, power, None if window is None else (t0, t1), tk, yk)
@@ -307,12 +308,12 @@ def fit_growth(
     if window is not None:
         sel = np.flatnonzero((tk >= t0) & (tk <= t1))
         if sel.size < 3:
-            raise ValueError(f"window: only {sel.size} maxima within {window}")
+            raise InvalidInput(f"window: only {sel.size} maxima within {window}")
         lo, hi = sel[0], sel[-1] + 1
     else:
         lo, hi = _auto_window(tk, zk, tol, slack, min_points)
         if hi - lo < min_points:
-            raise ValueError(
+            raise InvalidInput(
                 f"y: no straight stretch of at least {min_points} maxima in the log-envelope "
                 f"(found {hi - lo}); pass window=(t0, t1)"
             )
@@ -344,7 +345,7 @@ def _fit_samples(t, y, power, window, tk, yk) -> GrowthFit:
     if window is not None:
         good &= (t >= window[0]) & (t <= window[1])
     if np.count_nonzero(good) < 3:
-        raise ValueError("y: too few positive samples to fit a growth rate")
+        raise InvalidInput("y: too few positive samples to fit a growth rate")
     a, b, se, _ = _line(t[good], np.log(y[good]))
     return GrowthFit(
         b / power,
@@ -439,7 +440,7 @@ def growth_phases(
     t = np.asarray(t, float)
     M = np.asarray(M, float)
     if t.shape != M.shape or t.ndim != 1:
-        raise ValueError(f"t, M: expected two 1-d arrays of the same length, got {t.shape} and {M.shape}")
+        raise InvalidInput(f"t, M: expected two 1-d arrays of the same length, got {t.shape} and {M.shape}")
     fit = fit_growth(t, M, power=2.0) if growth is None else growth
     t_end = fit.window[1]
     used = np.flatnonzero(fit.used)

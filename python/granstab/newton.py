@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._arrays import count, real_number
+from .errors import InvalidInput
 from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
 
 
@@ -92,9 +93,9 @@ def newton_relax(
     max_iter = count("max_iter", max_iter)
     regularization = real_number("regularization", regularization)
     if regularization < 0:
-        raise ValueError("regularization: must be >= 0")
+        raise InvalidInput("regularization: must be >= 0")
     if pre not in (None, "fire", "damped"):
-        raise ValueError(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
+        raise InvalidInput(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
     newton = _Newton(packing, regularization, max_halvings, _default_factorize if factorize is None else factorize)
     if pre is not None and packing.max_force() >= max(tol, pre_tol):
         r = packing.relax(pre, tol=max(tol, pre_tol), max_iter=pre_max_iter, check=False, **pre_params)

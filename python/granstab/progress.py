@@ -29,6 +29,7 @@ import sys
 import time
 
 from ._arrays import real_number
+from .errors import InvalidInput
 
 __all__ = ["Progress", "Stages", "format_seconds", "progress_bar"]
 
@@ -68,9 +69,9 @@ def _amount_arg(name: str, value, none: bool = False):
     if value is None and none:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a number{' or None' if none else ''}, got {type(value).__name__}")
+        raise InvalidInput(f"{name}: expected a number{' or None' if none else ''}, got {type(value).__name__}")
     if not math.isfinite(value) or value < 0:
-        raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        raise InvalidInput(f"{name}: must be a finite number >= 0, got {value!r}")
     return int(value) if isinstance(value, numbers.Integral) else float(value)
 
 
@@ -104,7 +105,7 @@ class Progress:
         clock=time.monotonic,
     ):
         if not isinstance(desc, str) or not isinstance(unit, str) or not unit:
-            raise TypeError(f"desc, unit: expected strings (unit non-empty), got {desc!r}, {unit!r}")
+            raise InvalidInput(f"desc, unit: expected strings (unit non-empty), got {desc!r}, {unit!r}")
         self.total = _amount_arg("total", total, none=True)
         self.desc, self.unit = desc, unit
         self.every = _every(every)
@@ -277,9 +278,9 @@ class Stages:
             try:
                 name, cost = item
             except (TypeError, ValueError):
-                raise TypeError(f"plan: expected (name, seconds) pairs, got {item!r}") from None
+                raise InvalidInput(f"plan: expected (name, seconds) pairs, got {item!r}") from None
             if not isinstance(name, str):
-                raise TypeError(f"plan: stage names must be strings, got {name!r}")
+                raise InvalidInput(f"plan: stage names must be strings, got {name!r}")
             planned[name] = float(_amount_arg(f"plan: the estimate of {name!r}", cost))
         self.planned = planned
         self.names = list(self.seconds) + [n for n in planned if n not in self.seconds]  # every stage, in order
@@ -382,6 +383,6 @@ def progress_bar(progress, total, desc: str, unit: str = "step", initial=0) -> P
         return Progress(total, desc, unit, initial=initial)
     if isinstance(progress, Stages):
         return progress.bar(total, desc, unit, initial)
-    raise TypeError(
+    raise InvalidInput(
         f"progress: expected True, False, None or a granstab.progress.Stages, got {type(progress).__name__}"
     )

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._arrays import real_number
+from ..errors import InvalidInput
 from ..packing import Packing
 from .modes import KICK_NORMS, kick_direction
 
@@ -73,12 +74,12 @@ def linear_horizon(
         lam, u = lam.conjugate(), np.conj(u)
     n = packing.n
     if u.size != 3 * n:
-        raise ValueError(f"u: expected an eigenvector of length {3 * n}, got {u.size}")
+        raise InvalidInput(f"u: expected an eigenvector of length {3 * n}, got {u.size}")
     w = kick_direction(packing, lam, u) if direction is None else np.asarray(direction, float).ravel()
     if w.size != 3 * n:
-        raise ValueError(f"direction: expected {3 * n} components, got {w.size}")
+        raise InvalidInput(f"direction: expected {3 * n} components, got {w.size}")
     if norm not in KICK_NORMS:
-        raise ValueError(f"norm: expected one of {KICK_NORMS}, got {norm!r}")
+        raise InvalidInput(f"norm: expected one of {KICK_NORMS}, got {norm!r}")
     v = amplitude * w / (np.abs(w).max() if norm == "max" else np.linalg.norm(w))
     basis = np.column_stack([u.real, u.imag])
     coef = np.linalg.lstsq(basis, v, rcond=None)[0]

@@ -33,6 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._arrays import float_array, real_number
+from ..errors import InvalidInput
 from ..packing import Packing
 from ..spectrum import census
 
@@ -44,9 +45,9 @@ def _dense_d(d_or_packing) -> np.ndarray:
         return d_or_packing.toarray()
     d = np.asarray(d_or_packing, dtype=float)
     if d.ndim != 2 or d.shape[0] != d.shape[1]:
-        raise ValueError(f"D_or_packing: expected a square matrix or a Packing, got shape {d.shape}")
+        raise InvalidInput(f"D_or_packing: expected a square matrix or a Packing, got shape {d.shape}")
     if not np.all(np.isfinite(d)):
-        raise ValueError("D_or_packing: matrix entries must be finite")
+        raise InvalidInput("D_or_packing: matrix entries must be finite")
     return d
 
 
@@ -58,7 +59,7 @@ def canonical_eigenvector(u) -> np.ndarray:
     u = np.asarray(u, dtype=complex).ravel()
     nrm = np.linalg.norm(u)
     if not np.isfinite(nrm) or nrm == 0:
-        raise ValueError("u: eigenvector must be finite and non-zero")
+        raise InvalidInput("u: eigenvector must be finite and non-zero")
     u = u / nrm
     s = np.sum(u * u)
     if abs(s) > 1e-14:
@@ -90,7 +91,7 @@ def dominant_pair(d_or_packing, threshold: float | None = None):
     thr = thr if threshold is None else real_number("threshold", threshold)
     cand = np.flatnonzero(lam.imag > thr)
     if cand.size == 0:
-        raise ValueError(f"D_or_packing: D has no complex pair (|Im lambda| <= {thr:.3g} for all eigenvalues)")
+        raise InvalidInput(f"D_or_packing: D has no complex pair (|Im lambda| <= {thr:.3g} for all eigenvalues)")
     growth = np.sqrt(lam[cand].astype(complex)).imag
     k = cand[int(np.argmax(np.abs(growth)))]
     return complex(lam[k]), canonical_eigenvector(vecs[:, k])
@@ -128,11 +129,11 @@ def kick_direction(
     if isinstance(mode, numbers.Integral) and not isinstance(mode, bool):
         return _real_mode_direction(d_or_packing, int(mode))
     if mode != "pair":
-        raise ValueError(f"mode: expected 'pair', 'random', an eigenvalue index or a vector, got {mode!r}")
+        raise InvalidInput(f"mode: expected 'pair', 'random', an eigenvalue index or a vector, got {mode!r}")
     if lam is None and u is None:
         lam, u = dominant_pair(d_or_packing)
     elif lam is None or u is None:
-        raise ValueError("lam, u: give both (a complex eigenvalue and its eigenvector) or neither")
+        raise InvalidInput("lam, u: give both (a complex eigenvalue and its eigenvector) or neither")
     return _pair_direction(d_or_packing, lam, u, canonical)
 
 
@@ -160,10 +161,10 @@ def _given_direction(d_or_packing, mode) -> np.ndarray:
     w = float_array("mode", mode, (None,))
     n3 = _dofs(d_or_packing)
     if w.size != n3:
-        raise ValueError(f"mode: expected a vector of length {n3}, got {w.size}")
+        raise InvalidInput(f"mode: expected a vector of length {n3}, got {w.size}")
     nrm = np.linalg.norm(w)
     if nrm == 0:
-        raise ValueError("mode: the direction must be non-zero")
+        raise InvalidInput("mode: the direction must be non-zero")
     return w / nrm
 
 
@@ -171,10 +172,10 @@ def _real_mode_direction(d_or_packing, mode: int) -> np.ndarray:
     lam_all, vecs, thr = _all_eigenpairs(d_or_packing)
     order = np.argsort(lam_all.real, kind="stable")
     if not 0 <= mode < order.size:
-        raise ValueError(f"mode: index {mode} outside 0..{order.size - 1}")
+        raise InvalidInput(f"mode: index {mode} outside 0..{order.size - 1}")
     k = order[mode]
     if abs(lam_all[k].imag) > thr:
-        raise ValueError(f"mode: eigenvalue {mode} ({lam_all[k]:.6g}) is complex; use mode='pair'")
+        raise InvalidInput(f"mode: eigenvalue {mode} ({lam_all[k]:.6g}) is complex; use mode='pair'")
     w = vecs[:, k].real
     w = w / np.linalg.norm(w)
     i = int(np.argmax(np.abs(w)))
@@ -184,32 +185,32 @@ def _real_mode_direction(d_or_packing, mode: int) -> np.ndarray:
 def _pair_direction(d_or_packing, lam, u, canonical: bool) -> np.ndarray:
     lam = complex(lam)
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
-        raise ValueError(f"lam: must be finite, got {lam}")
+        raise InvalidInput(f"lam: must be finite, got {lam}")
     u = np.asarray(u, dtype=complex).ravel()
     if d_or_packing is not None:
         n3 = _dofs(d_or_packing)
         if u.size != n3:
-            raise ValueError(f"u: expected an eigenvector of length {n3}, got {u.size}")
+            raise InvalidInput(f"u: expected an eigenvector of length {n3}, got {u.size}")
     if lam.imag < 0:
         lam, u = lam.conjugate(), np.conj(u)
     if lam.imag == 0:
-        raise ValueError(f"lam: not a complex eigenvalue ({lam}); use mode=<index> for a real mode")
+        raise InvalidInput(f"lam: not a complex eigenvalue ({lam}); use mode=<index> for a real mode")
     if canonical:
         u = canonical_eigenvector(u)
     lr, li = lam.real, lam.imag
     w = (lr - li) * u.real + (lr + li) * u.imag
     nrm = np.linalg.norm(w)
     if nrm == 0 or not np.isfinite(nrm):
-        raise ValueError("u: the kick direction vanishes (u_r = u_i = 0?)")
+        raise InvalidInput("u: the kick direction vanishes (u_r = u_i = 0?)")
     return w / nrm
 
 
 def _shape_of(d) -> int:
     if d is None:
-        raise ValueError("D_or_packing: needed to know the number of degrees of freedom")
+        raise InvalidInput("D_or_packing: needed to know the number of degrees of freedom")
     shape = d.shape if hasattr(d, "shape") else np.shape(d)
     if len(shape) != 2 or shape[0] != shape[1]:
-        raise ValueError(f"D_or_packing: expected a square matrix or a Packing, got shape {tuple(shape)}")
+        raise InvalidInput(f"D_or_packing: expected a square matrix or a Packing, got shape {tuple(shape)}")
     return int(shape[0])
 
 
@@ -225,22 +226,22 @@ def kick(packing: Packing, direction, amplitude: float, norm: str = "max", add: 
     Angular velocities are omega_i = q'_{3i+2} / sigma_i. With add=True the
     kick is added to the current velocities. Returns the (N, 3) kick."""
     if not isinstance(packing, Packing):
-        raise TypeError(f"packing: expected granstab.Packing, got {type(packing).__name__}")
+        raise InvalidInput(f"packing: expected granstab.Packing, got {type(packing).__name__}")
     n = packing.n
     w = np.asarray(direction, dtype=float) if not isinstance(direction, np.ndarray) else direction.astype(float)
     if w.shape not in ((3 * n,), (n, 3)):
-        raise ValueError(f"direction: expected {3 * n} components (or shape ({n}, 3)), got shape {w.shape}")
+        raise InvalidInput(f"direction: expected {3 * n} components (or shape ({n}, 3)), got shape {w.shape}")
     w = w.reshape(n, 3)
     if not np.all(np.isfinite(w)):
-        raise ValueError("direction: values must be finite (found NaN or inf)")
+        raise InvalidInput("direction: values must be finite (found NaN or inf)")
     amplitude = real_number("amplitude", amplitude)
     if amplitude < 0:
-        raise ValueError(f"amplitude: must be >= 0, got {amplitude}")
+        raise InvalidInput(f"amplitude: must be >= 0, got {amplitude}")
     if norm not in KICK_NORMS:
-        raise ValueError(f"norm: expected one of {KICK_NORMS}, got {norm!r}")
+        raise InvalidInput(f"norm: expected one of {KICK_NORMS}, got {norm!r}")
     scale = np.abs(w).max() if norm == "max" else np.linalg.norm(w)
     if scale == 0:
-        raise ValueError("direction: must be non-zero")
+        raise InvalidInput("direction: must be non-zero")
     v = amplitude * w / scale
     if add:
         v = v + packing.generalized_velocities()

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._arrays import count, real_number
-from ..errors import SimulationError
+from ..errors import InvalidInput, SimulationError
 from ..packing import Packing
 from ..progress import progress_bar
 from ..spectrum import census
@@ -120,7 +120,7 @@ class Trajectory:
 
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != "granstab-trajectory-1":
-                raise ValueError(f"path: {path} is not a granstab trajectory file")
+                raise InvalidInput(f"path: {path} is not a granstab trajectory file")
             none = {str(k) for k in np.atleast_1d(f.attrs["_none"])}
             meta = {}
             for k, v in f.attrs.items():
@@ -246,22 +246,22 @@ def follow(
     up to then.
     """
     if not isinstance(packing, Packing):
-        raise TypeError(f"packing: expected granstab.Packing, got {type(packing).__name__}")
+        raise InvalidInput(f"packing: expected granstab.Packing, got {type(packing).__name__}")
     time = real_number("time", time, positive=True)
     dt = packing.default_dt() if dt is None else real_number("dt", dt, positive=True)
     eta, eta_rot = _damping(eta, eta_rot)
     record_every = real_number("record_every", record_every, positive=True)
     spectrum_every = _spectrum_every(spectrum, spectrum_every)
     if on_frame is not None and not callable(on_frame):
-        raise TypeError("on_frame: expected a callable(packing, t) or None")
+        raise InvalidInput("on_frame: expected a callable(packing, t) or None")
     frame_every = count("frame_every", frame_every, minimum=1)
     full_every = count("full_every", full_every, minimum=1)
     if stop is not None and not callable(stop):
-        raise TypeError("stop: expected a callable(packing, row) or None")
+        raise InvalidInput("stop: expected a callable(packing, row) or None")
 
     total = int(round(time / dt))
     if total < 1:
-        raise ValueError(f"time: {time} is shorter than one step (dt = {dt:.3g})")
+        raise InvalidInput(f"time: {time} is shorter than one step (dt = {dt:.3g})")
     chunk = max(1, int(round(record_every / dt)))
     meta = {
         "n": packing.n,
@@ -355,24 +355,24 @@ def _damping(eta, eta_rot) -> tuple[float | None, float | None]:
     """Validated (eta, eta_rot): both None (Newtonian) or both >= 0."""
     if eta is None:
         if eta_rot is not None:
-            raise ValueError("eta_rot: only meaningful with eta (damped dynamics)")
+            raise InvalidInput("eta_rot: only meaningful with eta (damped dynamics)")
         return None, None
     eta = real_number("eta", eta)
     if eta < 0:
-        raise ValueError(f"eta: damping rate must be >= 0, got {eta}")
+        raise InvalidInput(f"eta: damping rate must be >= 0, got {eta}")
     eta_rot = eta if eta_rot is None else real_number("eta_rot", eta_rot)
     if eta_rot < 0:
-        raise ValueError(f"eta_rot: damping rate must be >= 0, got {eta_rot}")
+        raise InvalidInput(f"eta_rot: damping rate must be >= 0, got {eta_rot}")
     return eta, eta_rot
 
 
 def _spectrum_every(spectrum, spectrum_every) -> int:
     """Records between spectrum calls (1 by default when a spectrum is given)."""
     if spectrum is not None and not callable(spectrum):
-        raise TypeError("spectrum: expected a callable(packing) or None")
+        raise InvalidInput("spectrum: expected a callable(packing) or None")
     if spectrum_every is None:
         return 1
     spectrum_every = count("spectrum_every", spectrum_every, minimum=1)
     if spectrum is None:
-        raise ValueError("spectrum_every: given without a spectrum callable")
+        raise InvalidInput("spectrum_every: given without a spectrum callable")
     return spectrum_every
