@@ -6,6 +6,8 @@
 True
 """
 
+from importlib.metadata import version as _version
+
 from . import analysis, dynamics, io, linalg, prepare, spectrum, tracking
 from .aqs import AQSRun, Protocol, Scene
 from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationError, SingularMatrixError
@@ -13,6 +15,7 @@ from .model import Model
 from .packing import Packing, RelaxResult
 from .prepare import random_packing
 from .spectrum import census
+from .state import PackingState
 
 __all__ = [
     "AQSRun",
@@ -21,6 +24,7 @@ __all__ = [
     "InvalidInput",
     "Model",
     "Packing",
+    "PackingState",
     "Protocol",
     "RelaxResult",
     "Scene",
@@ -36,4 +40,4 @@ __all__ = [
     "spectrum",
     "tracking",
 ]
-__version__ = "0.1.0"
+__version__ = _version("granstab")  # pyproject.toml's, the one place it is written

@@ -28,10 +28,11 @@ from ._arrays import choice, count, float_array, real_number
 from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_event
 from .errors import InvalidInput
 from .model import Model
-from .packing import RELAX_METHODS
+from .packing import RELAX_METHODS, Packing
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
-from .storage import RunFile, packing_from_state, packing_state
+from .stepping import step
+from .storage import RunData, RunFile
 from .tracking import PairTracker
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
@@ -143,34 +144,18 @@ class Scene:
     threads: int = 1
 
     def attrs(self) -> dict:
-        m = self.model
         return {
             "n": self.n,
             "phi": self.phi,
             "seed": self.seed,
             "prepare_relax": self.prepare_relax,
-            "normal": m.normal,
-            "tangential": m.tangential,
-            "mu": m.mu,
-            "kn": m.kn,
-            "kt": m.tangential_stiffness_constant,
-            "I0": m.I0,
-            "tangential_stiffness": m.tangential_stiffness,
-            "truncate_history": m.truncate_history,
+            **self.model.to_attrs(),
         }
 
     @staticmethod
     def model_from_attrs(a: dict) -> Model:
-        return Model(
-            normal=a["normal"],
-            tangential=a["tangential"],
-            mu=float(a["mu"]),
-            kn=float(a["kn"]),
-            kt=float(a["kt"]),
-            I0=float(a["I0"]),
-            tangential_stiffness=a["tangential_stiffness"],
-            truncate_history=bool(a["truncate_history"]),
-        )
+        """Transitional: use Model.from_attrs."""
+        return Model.from_attrs(a)
 
 
 RECORD_COLUMNS = (
@@ -240,28 +225,27 @@ class AQSRun:
                 g = got.get(key)
                 same = np.array_equal(np.asarray(v), np.asarray(g)) if isinstance(v, np.ndarray) else v == g
                 if not same:
-                    raise ValueError(
+                    raise InvalidInput(
                         f"{self.file.path}: exists with {name} {key} = {g!r}, not {v!r}; "
                         "use another output file (or delete it) to start a new run"
                     )
 
-    def run(self) -> dict:
+    def run(self) -> RunData:
         proto = self.proto
         data = self.file.read() if self.file.exists() else None
         if data is not None:
             self._check_same(data)
         if data is not None and data["checkpoint"] is not None:
-            ck = data["checkpoint"]
-            model = Scene.model_from_attrs(data["scene"])
-            p = packing_from_state(self.file.read_named_state(ck["state"]), model, self.scene.threads)
+            ck, state = self.file.checkpoint_state()
+            p = Packing.from_state(state, Model.from_attrs(data["scene"]), threads=self.scene.threads)
             tracker = PairTracker.from_state(data["tracker"], proto.min_overlap)
-            step, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
+            step_no, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
             fresh = False
             if ck.get("finished"):
                 return self.file.read()
         else:  # new, or killed before its first checkpoint
             p = self._start()
-            step, births, n_events = 0, 0, 0
+            step_no, births, n_events = 0, 0, 0
             tracker = PairTracker(proto.min_overlap)
             fresh = True
         pending = _Pending()
@@ -274,38 +258,33 @@ class AQSRun:
             m = tracker.match(census.pairs, census.vectors)
             tracker.apply(m, census.pairs, census.vectors, [float("nan")] * len(census.pairs))
             pending.add_step(0, p, r, census, tracker, 0.0, t_relax, 0.0)
-            pending.states["initial"] = (packing_state(p), {"step": 0})
+            pending.states["initial"] = (p.state, {"step": 0})
             self._checkpoint(pending, p, tracker, 0, births, n_events)
-        bar = self._bar(step, p.gamma)
+        bar = self._bar(step_no, p.gamma)
         last_ck = time.perf_counter()
         n_steps = int(round(proto.gamma_max / proto.dgamma))
         try:
-            while step < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
-                step += 1
-                before = packing_from_state(packing_state(p), p.model, self.scene.threads)
-                p = before.copy()
-                t0 = time.perf_counter()
-                p.shear(proto.dgamma)
-                t1 = time.perf_counter()
-                r = self._relax(p)
-                t2 = time.perf_counter()
+            while step_no < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
+                step_no += 1
+                s = step(p, proto.dgamma, self._relax, threads=self.scene.threads)
+                before, p, r = s.before, s.after, s.relaxation
                 census = self._census(p, tracker)
                 m = tracker.match(census.pairs, census.vectors)
                 born_at = [p.gamma] * len(census.pairs)
                 t3 = time.perf_counter()
-                n_events = self._events(step, before, p, m, census, born_at, pending, n_events, tracker.next_id)
+                n_events = self._events(step_no, before, p, m, census, born_at, pending, n_events, tracker.next_id)
                 births += len(m.born)
                 tracker.apply(m, census.pairs, census.vectors, born_at)
                 t4 = time.perf_counter()
-                pending.add_step(step, p, r, census, tracker, t1 - t0, t2 - t1, t4 - t3)
+                pending.add_step(step_no, p, r, census, tracker, s.seconds_shear, s.seconds_relax, t4 - t3)
                 if bar is not None:
                     bar.update(
                         1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}"
                     )
                 if time.perf_counter() - last_ck > proto.checkpoint_seconds:
-                    self._checkpoint(pending, p, tracker, step, births, n_events)
+                    self._checkpoint(pending, p, tracker, step_no, births, n_events)
                     last_ck = time.perf_counter()
-            self._checkpoint(pending, p, tracker, step, births, n_events, finished=True)
+            self._checkpoint(pending, p, tracker, step_no, births, n_events, finished=True)
         finally:
             if bar is not None:
                 bar.close()
@@ -348,7 +327,7 @@ class AQSRun:
 
     def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
         name = f"checkpoint_{step:08d}"
-        pending.states[name] = (packing_state(p), {"step": step})
+        pending.states[name] = (p.state, {"step": step})
         ck = {
             "step": step,
             "state": name,
@@ -427,4 +406,4 @@ class _Pending:
             self.probes["im"].append(pr.lam.imag)
             self.probes["delta"].append(pr.delta)
         if state is not None:
-            self.states[f"event_{index:05d}"] = (packing_state(state), {"event": index, "kind": kind})
+            self.states[f"event_{index:05d}"] = (state.state, {"event": index, "kind": kind})

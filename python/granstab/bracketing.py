@@ -84,6 +84,7 @@ import scipy.sparse as sp
 from ._arrays import choice, count
 from .errors import InvalidInput
 from .spectrum import StabilityProblem, eigs_near, superlu
+from .stepping import step as aqs_step
 from .tracking import fit_square_root, pair_overlap
 
 FIT_WINDOW = (0.5, 100.0)
@@ -402,9 +403,7 @@ class StepStates:
             wait.wait()
             q = self.states.get(gamma)
             return q if q is not None else self.at(gamma)
-        q = self.before.copy()
-        q.shear(gamma - self.before.gamma)
-        self.relax(q)
+        q = aqs_step(self.before, gamma - self.before.gamma, self.relax, rebuild=False).after
         with self._lock:
             if len(self.states) < self.capacity:
                 self.states[gamma] = q

@@ -17,6 +17,7 @@ from . import _core
 from ._arrays import choice, count, float_array, index_array, optional_real, positive_array, real_number
 from .errors import ConvergenceError, InvalidInput
 from .model import Model
+from .state import PackingState
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,11 @@ class Packing:
         return self._core.positions()
 
     @property
+    def threads(self) -> int:
+        """Worker threads of the force passes (results do not depend on them)."""
+        return self._threads
+
+    @property
     def angles(self) -> np.ndarray:
         return self._core.angles()
 
@@ -204,6 +210,41 @@ class Packing:
             angular_velocities=self.angular_velocities,
             skin=self._core.skin,
             threads=self._threads,
+        )
+
+    @property
+    def state(self) -> PackingState:
+        """Everything needed to rebuild this packing bit for bit (Packing.from_state)."""
+        return PackingState(
+            positions=self.positions,
+            angles=self.angles,
+            velocities=self.velocities,
+            angular_velocities=self.angular_velocities,
+            radii=self.radii,
+            masses=self.masses,
+            contacts=self.contacts,
+            box=self.box,
+            gamma=self.gamma,
+        )
+
+    @classmethod
+    def from_state(cls, state: PackingState, model: Model, threads: int = 1) -> Packing:
+        """The packing of `state` under `model`: its forces, and everything that
+        follows from them, are those of the packing the state was taken from."""
+        if not isinstance(state, PackingState):
+            raise InvalidInput(f"state: expected granstab.PackingState, got {type(state).__name__}")
+        return cls(
+            state.positions,
+            state.radii,
+            box=state.box,
+            gamma=state.gamma,
+            model=model,
+            angles=state.angles,
+            velocities=state.velocities,
+            masses=state.masses,
+            angular_velocities=state.angular_velocities,
+            contacts=state.contacts,
+            threads=threads,
         )
 
     def copy(self) -> Packing:

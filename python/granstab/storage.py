@@ -10,7 +10,7 @@ never a torn one. Between commits the run keeps its new rows in memory; a
 resumed run recomputes them deterministically from the last checkpoint.
 
 Layout (h5py; every group readable with any HDF5 tool):
-  /                attrs: format, granstab version
+  /                attrs: format, schema (version of this layout), granstab version
   /scene           attrs: n, phi, seed, model fields; datasets: radii, masses
   /protocol        attrs: the AQS options
   /records/<col>   one row per AQS step (gamma, sigma_xy, pressure, ...)
@@ -19,53 +19,97 @@ Layout (h5py; every group readable with any HDF5 tool):
   /events/probes/<col>  bisection probes of every event
   /states/<name>   full states (groups with datasets and attrs)
   /checkpoint      attrs: step, name of its state; the tracker's state
+
+A state group (write_state / read_state) holds the datasets positions,
+angles, velocities, angular_velocities, radii, masses, contact_i, contact_j,
+contact_tau and the attrs box, gamma (granstab.state.PackingState). Files
+from before the `schema` attribute are version 1; a file of a newer version
+than SCHEMA_VERSION is refused (its layout may mean something else).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+from dataclasses import dataclass
 
 import h5py
 import numpy as np
 
+from .errors import InvalidInput
+from .packing import Packing
+from .state import PackingState
+
 FORMAT = "granstab-aqs-1"
+SCHEMA_VERSION = 1
+"""Version of the HDF5 layout written here (run files, state groups)."""
 
 
-def packing_state(p) -> dict:
-    """Everything a Packing needs to be rebuilt bit for bit."""
-    i, j, tau = p.contacts
-    return {
-        "positions": p.positions,
-        "angles": p.angles,
-        "velocities": p.velocities,
-        "angular_velocities": p.angular_velocities,
-        "radii": p.radii,
-        "masses": p.masses,
-        "contact_i": i,
-        "contact_j": j,
-        "contact_tau": tau,
-        "box": p.box,
-        "gamma": p.gamma,
-    }
+# ------------------------------------------------------------ the schema
+def stamp_schema(f) -> None:
+    """Mark an HDF5 file (opened for writing) as written in this schema."""
+    f.attrs["schema"] = SCHEMA_VERSION
 
 
-def packing_from_state(state: dict, model, threads: int = 1):
-    from .packing import Packing
+def schema_version(f, where: str) -> int:
+    """The schema of an open file: 1 without the attribute (files written
+    before it), refused when newer than this granstab reads."""
+    version = f.attrs.get("schema", 1)
+    try:
+        version = int(version)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{where}: schema attribute is {version!r}, not a version number") from None
+    if version > SCHEMA_VERSION:
+        raise InvalidInput(
+            f"{where}: written in schema version {version}, newer than this granstab reads "
+            f"(up to {SCHEMA_VERSION}); read it with a newer granstab"
+        )
+    return version
 
-    return Packing(
-        state["positions"],
-        state["radii"],
-        box=float(state["box"]),
-        gamma=float(state["gamma"]),
-        model=model,
-        angles=state["angles"],
-        velocities=state["velocities"],
-        masses=state["masses"],
-        angular_velocities=state["angular_velocities"],
-        contacts=(state["contact_i"], state["contact_j"], state["contact_tau"]),
-        threads=threads,
-    )
+
+@contextlib.contextmanager
+def open_file(path, mode: str = "r"):
+    """An h5py.File: for reading ("r"), a missing, truncated or corrupt file
+    or a newer schema is an InvalidInput naming the file; for writing ("w"),
+    the file is stamped with SCHEMA_VERSION."""
+    path = os.fspath(path)
+    if mode == "r" and not os.path.exists(path):
+        raise InvalidInput(f"{path}: no such file")
+    try:
+        f = h5py.File(path, mode)
+    except OSError as exc:
+        raise InvalidInput(f"{path}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
+    with f:
+        if mode == "r":
+            schema_version(f, path)
+        else:
+            stamp_schema(f)
+        yield f
+
+
+def write_state(group, state: PackingState, **attrs) -> None:
+    """Write `state` into an empty h5py group (extra `attrs`, e.g. a step, as attributes)."""
+    if not isinstance(state, PackingState):
+        raise InvalidInput(f"state: expected granstab.PackingState, got {type(state).__name__}")
+    for k, v in state.as_arrays().items():
+        if np.ndim(v) == 0:
+            group.attrs[k] = v
+        else:
+            group.create_dataset(k, data=np.asarray(v))
+    _write_attrs(group, attrs)
+
+
+def read_state(group) -> PackingState:
+    """The PackingState in an h5py group written by write_state (or by any
+    granstab that wrote schema version 1)."""
+    where = f"{group.file.filename}:{group.name}"
+    try:
+        arrays = {k: group[k][()] for k in group.keys()}
+        arrays.update(_read_attrs(group))
+    except (OSError, KeyError) as exc:
+        raise InvalidInput(f"{where}: unreadable state ({exc})") from None
+    return PackingState.from_arrays(arrays, where)
 
 
 def _write_attrs(group, attrs: dict):
@@ -91,7 +135,7 @@ def _append_columns(f, path: str, rows: dict):
     g = f.require_group(path)
     lengths = {len(v) for v in rows.values()}
     if len(lengths) != 1:
-        raise ValueError(f"{path}: columns of unequal length {lengths}")
+        raise InvalidInput(f"{path}: columns of unequal length {sorted(lengths)}")
     if lengths == {0}:
         return
     for name, values in rows.items():
@@ -105,23 +149,38 @@ def _append_columns(f, path: str, rows: dict):
             g.create_dataset(name, data=values, maxshape=(None,) + values.shape[1:], chunks=True)
 
 
-def _write_state(f, name: str, state: dict, extra: dict | None = None):
+def _replace_state(f, name: str, state: PackingState, extra: dict | None = None):
     path = f"states/{name}"
     if path in f:
         del f[path]
-    g = f.create_group(path)
-    for k, v in state.items():
-        if np.ndim(v) == 0:
-            g.attrs[k] = v
-        else:
-            g.create_dataset(k, data=np.asarray(v))
-    _write_attrs(g, extra or {})
+    write_state(f.create_group(path), state, **(extra or {}))
 
 
-def read_state(group) -> dict:
-    state = {k: group[k][()] for k in group.keys()}
-    state.update({k: v for k, v in _read_attrs(group).items()})
-    return state
+@dataclass(frozen=True)
+class RunData:
+    """A run file's contents (RunFile.read): scene and protocol attributes,
+    radii and masses, the columns of records, pairs, events and probes, the
+    names of its states, the checkpoint's attributes (None before the first)
+    and the tracker's state. Also readable as run["records"] etc."""
+
+    path: str
+    schema: int
+    scene: dict
+    radii: np.ndarray
+    masses: np.ndarray
+    protocol: dict
+    records: dict
+    pairs: dict
+    events: dict
+    probes: dict
+    states: list
+    checkpoint: dict | None
+    tracker: dict
+
+    def __getitem__(self, key: str):
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
 
 
 class RunFile:
@@ -135,7 +194,7 @@ class RunFile:
 
     def create(self, scene: dict, protocol: dict, radii, masses, version: str):
         tmp = self.path + ".tmp"
-        with h5py.File(tmp, "w") as f:
+        with open_file(tmp, "w") as f:
             f.attrs["format"] = FORMAT
             f.attrs["granstab_version"] = version
             s = f.create_group("scene")
@@ -156,7 +215,8 @@ class RunFile:
         checkpoint: dict | None = None,
         tracker: dict | None = None,
     ):
-        """Append rows and states in one atomic file replacement."""
+        """Append rows and states ({name: (PackingState, attrs)}) in one atomic
+        file replacement."""
         tmp = self.path + ".tmp"
         shutil.copyfile(self.path, tmp)
         with h5py.File(tmp, "a") as f:
@@ -165,7 +225,7 @@ class RunFile:
             _append_columns(f, "events/table", events)
             _append_columns(f, "events/probes", probes)
             for name, (state, extra) in states.items():
-                _write_state(f, name, state, extra)
+                _replace_state(f, name, state, extra)
             if checkpoint is not None:
                 if "checkpoint" in f:
                     del f["checkpoint"]
@@ -185,36 +245,73 @@ class RunFile:
         os.replace(tmp, self.path)
 
     # ---------------------------------------------------------------- reading
-    def read(self) -> dict:
-        """The whole run as plain Python / numpy objects (states excluded;
-        see read_named_state)."""
-        with h5py.File(self.path, "r") as f:
+    def read(self) -> RunData:
+        """The whole run (states by name only; see state). A file that is not
+        a complete run file is an InvalidInput naming it and what is wrong."""
+        with open_file(self.path) as f:
             if f.attrs.get("format") != FORMAT:
-                raise ValueError(f"{self.path}: not a granstab AQS run file (format {f.attrs.get('format')!r})")
+                raise InvalidInput(f"{self.path}: not a granstab AQS run file (format {f.attrs.get('format')!r})")
+            try:
+                return self._contents(f)
+            except (OSError, KeyError) as exc:
+                raise InvalidInput(f"{self.path}: incomplete or corrupt run file ({exc})") from None
 
-            def columns(path):
-                return {k: f[path][k][()] for k in f[path].keys()} if path in f else {}
+    def _contents(self, f) -> RunData:
+        def columns(path):
+            return {k: f[path][k][()] for k in f[path].keys()} if path in f else {}
 
-            out = {
-                "scene": _read_attrs(f["scene"]),
-                "radii": f["scene/radii"][()],
-                "masses": f["scene/masses"][()],
-                "protocol": _read_attrs(f["protocol"]),
-                "records": columns("records"),
-                "pairs": columns("pairs"),
-                "events": columns("events/table"),
-                "probes": columns("events/probes"),
-                "states": sorted(f["states"].keys()) if "states" in f else [],
-                "checkpoint": None,
-                "tracker": {},
-            }
-            if "checkpoint" in f:
-                out["checkpoint"] = _read_attrs(f["checkpoint"])
-                out["tracker"] = {k: f["checkpoint"][k][()] for k in f["checkpoint"].keys()}
-            return out
+        ck = f.get("checkpoint")
+        return RunData(
+            path=self.path,
+            schema=schema_version(f, self.path),
+            scene=_read_attrs(f["scene"]),
+            radii=f["scene/radii"][()],
+            masses=f["scene/masses"][()],
+            protocol=_read_attrs(f["protocol"]),
+            records=columns("records"),
+            pairs=columns("pairs"),
+            events=columns("events/table"),
+            probes=columns("events/probes"),
+            states=sorted(f["states"].keys()) if "states" in f else [],
+            checkpoint=None if ck is None else _read_attrs(ck),
+            tracker={} if ck is None else {k: ck[k][()] for k in ck.keys()},
+        )
+
+    def state(self, name: str) -> PackingState:
+        """The state stored under `name` (an InvalidInput naming the file and
+        the states it has if there is none)."""
+        with open_file(self.path) as f:
+            group = f.get(f"states/{name}")
+            if not isinstance(group, h5py.Group):
+                have = sorted(f["states"].keys()) if "states" in f else []
+                raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {have[:5]}...)")
+            return read_state(group)
+
+    def checkpoint_state(self) -> tuple[dict, PackingState]:
+        """The checkpoint's attributes and the state it names."""
+        ck = self.read().checkpoint
+        if ck is None:
+            raise InvalidInput(f"{self.path}: no checkpoint yet")
+        if "state" not in ck:
+            raise InvalidInput(f"{self.path}: the checkpoint names no state (attributes {sorted(ck)})")
+        try:
+            return ck, self.state(ck["state"])
+        except InvalidInput as exc:
+            raise InvalidInput(f"checkpoint: {exc}") from None
 
     def read_named_state(self, name: str) -> dict:
-        with h5py.File(self.path, "r") as f:
-            if f"states/{name}" not in f:
-                raise KeyError(f"{self.path}: no state {name!r}")
-            return read_state(f[f"states/{name}"])
+        """Transitional: use state(name)."""
+        return self.state(name).as_arrays()
+
+
+# ------------------------------------------------ transitional (callers switch)
+def packing_state(p) -> dict:
+    """The state of Packing p under its stored names. Transitional: use p.state."""
+    return p.state.as_arrays()
+
+
+def packing_from_state(state, model, threads: int = 1):
+    """Transitional: use Packing.from_state(state, model, threads=...)."""
+    if not isinstance(state, PackingState):
+        state = PackingState.from_arrays(state)
+    return Packing.from_state(state, model, threads=threads)

@@ -1,0 +1,100 @@
+"""PackingState: everything a Packing needs to be rebuilt bit for bit, as
+one frozen value (Packing.state, Packing.from_state). Storage writes and
+reads it (granstab.storage); nothing here knows about files or the core."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ._arrays import float_array, index_array, real_number
+from .errors import InvalidInput
+
+ARRAY_FIELDS = ("positions", "angles", "velocities", "angular_velocities", "radii", "masses")
+CONTACT_FIELDS = ("contact_i", "contact_j", "contact_tau")
+SCALAR_FIELDS = ("box", "gamma")
+"""The names of a state's parts as they are stored (granstab.storage)."""
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class PackingState:
+    """Positions (N, 2) as the particles moved, angles (N,), velocities
+    (N, 2), angular velocities (N,), radii (N,), masses (N,), the
+    tangential history of every contact as (i, j, tau) with i < j, the box
+    side L and the strain gamma. Arrays are read-only copies; two states are
+    equal when every array and number is equal bit for bit."""
+
+    positions: np.ndarray
+    angles: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    radii: np.ndarray
+    masses: np.ndarray
+    contacts: tuple
+    box: float
+    gamma: float
+
+    def __post_init__(self):
+        n = float_array("positions", self.positions, (None, 2)).shape[0]
+        shapes = {"positions": (n, 2), "velocities": (n, 2)}
+        for name in ARRAY_FIELDS:
+            arr = float_array(name, getattr(self, name), shapes.get(name, (n,)))
+            object.__setattr__(self, name, _frozen(arr))
+        try:
+            i, j, tau = self.contacts
+        except (TypeError, ValueError):
+            raise InvalidInput(f"contacts: expected a tuple of arrays (i, j, tau), got {self.contacts!r:.80}") from None
+        i, j, tau = (
+            index_array("contacts i", i),
+            index_array("contacts j", j),
+            float_array("contacts tau", tau, (None,)),
+        )
+        if not i.shape == j.shape == tau.shape:
+            raise InvalidInput(f"contacts: i, j and tau must have the same length, got {i.size}, {j.size}, {tau.size}")
+        object.__setattr__(self, "contacts", (_frozen(i), _frozen(j), _frozen(tau)))
+        object.__setattr__(self, "box", real_number("box", self.box, positive=True))
+        object.__setattr__(self, "gamma", real_number("gamma", self.gamma))
+
+    @property
+    def n(self) -> int:
+        return int(self.positions.shape[0])
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, PackingState):
+            return NotImplemented
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+    __hash__ = None
+
+    def as_arrays(self) -> dict:
+        """The state under its stored names (contacts as contact_i, contact_j, contact_tau)."""
+        out = {name: getattr(self, name) for name in ARRAY_FIELDS}
+        out.update(zip(CONTACT_FIELDS, self.contacts))
+        out.update({name: getattr(self, name) for name in SCALAR_FIELDS})
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays, where: str = "state") -> PackingState:
+        """The inverse of as_arrays; a missing part is an InvalidInput naming `where`."""
+        missing = [k for k in ARRAY_FIELDS + CONTACT_FIELDS + SCALAR_FIELDS if k not in arrays]
+        if missing:
+            raise InvalidInput(f"{where}: not a packing state, missing {missing}")
+        scalars = {k: float(np.asarray(arrays[k])) for k in SCALAR_FIELDS}
+        return cls(
+            **{k: arrays[k] for k in ARRAY_FIELDS},
+            contacts=tuple(arrays[k] for k in CONTACT_FIELDS),
+            **scalars,
+        )
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return np.array_equal(a, b)
