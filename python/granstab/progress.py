@@ -305,8 +305,7 @@ class Stages:
             return left
         bar = bar if bar is not None else self._bar
         plan_left = max(self.planned.get(self.current, 0.0) - (self.clock() - self._t_stage), 0.0)
-        measured = bar.remaining() if bar is not None and not bar.closed else float("nan")
-        if not math.isfinite(measured):
+        if bar is None or bar.closed or not math.isfinite(measured := bar.remaining()):
             return left + plan_left
         return left + (measured if bar.whole else max(measured, plan_left))
 

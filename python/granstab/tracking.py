@@ -42,8 +42,10 @@ class Track:
     max_omega_i: float = 0.0
 
 
-@dataclass
+@dataclass(frozen=True)
 class Matching:
+    """One step's matching of the new pairs to the live tracks."""
+
     continued: list = field(default_factory=list)  # (track, index into the new pairs)
     born: list = field(default_factory=list)  # indices of new pairs without a track
     died: list = field(default_factory=list)  # tracks without a new pair
@@ -59,27 +61,28 @@ class PairTracker:
 
     def match(self, lams, vectors) -> Matching:
         """Greedy matching, best overlap first; nothing is changed."""
-        m = Matching()
         if not self.tracks:
-            m.born = list(range(len(lams)))
-            return m
+            return Matching(born=list(range(len(lams))))
         if len(lams) == 0:
-            m.died = list(self.tracks)
-            return m
+            return Matching(died=list(self.tracks))
         scores = pair_overlaps(np.column_stack([t.vector for t in self.tracks]), np.column_stack(list(vectors)))
-        used_t, used_p = set(), set()
+        used_t: set[int] = set()
+        used_p: set[int] = set()
+        continued = []
         for flat in np.argsort(-scores, axis=None):
-            t, p = np.unravel_index(flat, scores.shape)
+            t, p = (int(i) for i in np.unravel_index(flat, scores.shape))
             if scores[t, p] < self.min_overlap:
                 break
             if t in used_t or p in used_p:
                 continue
             used_t.add(t)
             used_p.add(p)
-            m.continued.append((self.tracks[t], int(p)))
-        m.born = [p for p in range(len(lams)) if p not in used_p]
-        m.died = [t for k, t in enumerate(self.tracks) if k not in used_t]
-        return m
+            continued.append((self.tracks[t], p))
+        return Matching(
+            continued=continued,
+            born=[p for p in range(len(lams)) if p not in used_p],
+            died=[t for k, t in enumerate(self.tracks) if k not in used_t],
+        )
 
     def apply(self, m: Matching, lams, vectors, born_at) -> list[Track]:
         """Update continued tracks, drop dead ones, open new ones (born_at[i]
