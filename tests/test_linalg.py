@@ -60,7 +60,7 @@ def test_frictionless_k_has_empty_rows_yet_k_minus_sigma_m_solves(frictionless20
         b = np.ones(A.shape[0])
         x = factorize(A, method).solve(b)
         assert np.max(np.abs(A @ x - b)) < 1e-9
-        with pytest.raises(ValueError, match="singular"):
+        with pytest.raises(gs.SingularMatrixError, match="singular"):
             factorize(K, method)
 
 
@@ -97,48 +97,48 @@ def test_operator_is_d_minus_sigma_inverse(sheared200):
 
 def test_bad_input_raises():
     A = sp.csr_matrix(np.array([[2.0, 1.0], [1.0, 3.0]]))
-    with pytest.raises(ValueError, match="square"):
+    with pytest.raises(gs.InvalidInput, match="square"):
         factorize(sp.csr_matrix(np.ones((2, 3))))
-    with pytest.raises(TypeError, match="scipy.sparse"):
+    with pytest.raises(gs.InvalidInput, match="scipy.sparse"):
         factorize(np.eye(2))
-    with pytest.raises(TypeError, match="real"):
+    with pytest.raises(gs.InvalidInput, match="real"):
         factorize(A.astype(complex))
     bad = A.copy()
     bad.data[0] = np.nan
     for method in ORDERINGS:
-        with pytest.raises(ValueError, match="finite"):
+        with pytest.raises(gs.InvalidInput, match="finite"):
             factorize(bad, method)
         lu = factorize(A, method)
-        with pytest.raises(ValueError, match="shape"):
+        with pytest.raises(gs.InvalidInput, match="shape"):
             lu.solve(np.ones(3))
-        with pytest.raises(ValueError, match="shape"):
+        with pytest.raises(gs.InvalidInput, match="shape"):
             lu.solve(np.ones((3, 2)))
-        with pytest.raises(ValueError, match="finite"):
+        with pytest.raises(gs.InvalidInput, match="finite"):
             lu.solve(np.array([1.0, np.nan]))
-        with pytest.raises(TypeError, match="real"):
+        with pytest.raises(gs.InvalidInput, match="real"):
             lu.solve(np.array([1.0, 1j]))
-        with pytest.raises(ValueError, match="singular"):
+        with pytest.raises(gs.SingularMatrixError, match="singular"):
             factorize(sp.csr_matrix(np.array([[1.0, 2.0], [2.0, 4.0]])), method)
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(gs.InvalidInput, match="method"):
         factorize(A, "umfpack")
-    with pytest.raises(ValueError, match="ordering"):
+    with pytest.raises(gs.InvalidInput, match="ordering"):
         factorize(A, "faer", "MMD_AT_PLUS_A")
-    with pytest.raises(ValueError, match="ordering"):
+    with pytest.raises(gs.InvalidInput, match="ordering"):
         factorize(A, "superlu", "nested")
-    with pytest.raises(ValueError, match="mass_diagonal"):
+    with pytest.raises(gs.InvalidInput, match="mass_diagonal"):
         shift_invert_operator(A, np.ones(3), 0.1)
-    with pytest.raises(ValueError, match="mass_diagonal"):
+    with pytest.raises(gs.InvalidInput, match="mass_diagonal"):
         shift_invert_operator(A, np.array([1.0, -1.0]), 0.1)
-    with pytest.raises(ValueError, match="sigma"):
+    with pytest.raises(gs.InvalidInput, match="sigma"):
         shift_invert_operator(A, np.ones(2), np.nan)
-    with pytest.raises(TypeError, match="sigma"):
+    with pytest.raises(gs.InvalidInput, match="sigma"):
         shift_invert_operator(A, np.ones(2), "0.1")
 
 
 def test_core_refuses_malformed_csr():
-    with pytest.raises(ValueError, match="unsorted"):
+    with pytest.raises(gs.InvalidInput, match="unsorted"):
         gs._core.SparseLU(np.ones(2), np.array([1, 0]), np.array([0, 2, 2]), 2)
-    with pytest.raises(ValueError, match="ordering"):
+    with pytest.raises(gs.InvalidInput, match="ordering"):
         gs._core.SparseLU(np.ones(1), np.array([0]), np.array([0, 1]), 1, "metis")
 
 
@@ -202,16 +202,16 @@ def test_static_pivoting_falls_back_to_partial_pivoting(sheared200, monkeypatch)
 def test_static_pivoting_refuses_singular_and_bad_input(frictionless200):
     K = frictionless200.stiffness_matrix()
     for ordering in ("metis", "metis-dofs"):
-        with pytest.raises(ValueError, match="singular"):
+        with pytest.raises(gs.SingularMatrixError, match="singular"):
             factorize(K, "superlu", ordering)  # the empty rotational rows
-        with pytest.raises(ValueError, match="singular"):
+        with pytest.raises(gs.SingularMatrixError, match="singular"):
             factorize(sp.csr_matrix(np.array([[1.0, 2.0], [2.0, 4.0]])), "superlu", ordering)
-        with pytest.raises(ValueError, match="A: expected a square"):
+        with pytest.raises(gs.InvalidInput, match="A: expected a square"):
             factorize(sp.csr_matrix(np.ones((3, 2))), "superlu", ordering)
         bad = sp.csr_matrix(np.array([[1.0, np.nan], [0.0, 1.0]]))
-        with pytest.raises(ValueError, match="A: values must be finite"):
+        with pytest.raises(gs.InvalidInput, match="A: values must be finite"):
             factorize(bad, "superlu", ordering)
-    with pytest.raises(ValueError, match="A: expected a square"):
+    with pytest.raises(gs.InvalidInput, match="A: expected a square"):
         metis_order(sp.csr_matrix(np.ones((3, 2))))
     one = factorize(sp.csr_matrix(np.array([[4.0]])), "superlu", "metis")
     assert one.solve(np.array([2.0])) == pytest.approx([0.5])
@@ -248,7 +248,7 @@ def test_transposed_solves(sheared200, monkeypatch):
     lu = factorize(A, "superlu", "metis")
     assert lu.refined and lu.method == "superlu"
     assert np.max(np.abs(lu.solve(b, trans="T") - ref)) <= 1e-9 * np.max(np.abs(ref))
-    with pytest.raises(TypeError, match="trans"):
+    with pytest.raises(gs.InvalidInput, match="trans"):
         factorize(A, "faer").solve(b, trans="T")
-    with pytest.raises(ValueError, match="trans"):
+    with pytest.raises(gs.InvalidInput, match="trans"):
         lu.solve(b, trans="H")

@@ -309,34 +309,62 @@ def test_slice_spectrum_reports_a_missing_eigenvalue(sheared64, monkeypatch):
 # ------------------------------------------------------------ bad input
 def test_bad_input_names_the_problem(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
-    with pytest.raises(ValueError, match="mass_diagonal"):
+    with pytest.raises(gs.InvalidInput, match="mass_diagonal"):
         S.reduce_problem(K, m[:-1])
-    with pytest.raises(ValueError, match="K: must be square"):
+    with pytest.raises(gs.InvalidInput, match="K: must be square"):
         S.reduce_problem(K[:-1], m)
     bad = K.copy().tolil()
     bad[3, 4] = np.nan
-    with pytest.raises(ValueError, match="K: contains NaN"):
+    with pytest.raises(gs.InvalidInput, match="K: contains NaN"):
         S.eigs_near(bad.tocsr(), m, 0.1)
     mm = m.copy()
     mm[2] = np.nan
-    with pytest.raises(ValueError, match="mass_diagonal"):
+    with pytest.raises(gs.InvalidInput, match="mass_diagonal"):
         S.dense_spectrum((K, mm))
-    with pytest.raises(ValueError, match="mass_diagonal: must be positive"):
+    with pytest.raises(gs.InvalidInput, match="mass_diagonal: must be positive"):
         S.eigs_near(K, -m, 0.1)
-    with pytest.raises(ValueError, match="k: .* too large"):
+    with pytest.raises(gs.InvalidInput, match="k: .* too large"):
         S.eigs_near(K, m, 0.1, k=3 * sheared64.n)
-    with pytest.raises(ValueError, match="k: must be"):
+    with pytest.raises(gs.InvalidInput, match="k: must be"):
         S.eigs_near(K, m, 0.1, k=0)
-    with pytest.raises(ValueError, match="sigma"):
+    with pytest.raises(gs.InvalidInput, match="sigma"):
         S.eigs_near(K, m, float("nan"))
-    with pytest.raises(ValueError, match="k: .* too large"):
+    with pytest.raises(gs.InvalidInput, match="k: .* too large"):
         S.slice_spectrum(K, m, k=3 * sheared64.n)
-    with pytest.raises(ValueError, match="band"):
+    with pytest.raises(gs.InvalidInput, match="band"):
         S.slice_spectrum(K, m, band=(1.0, 0.5))
-    with pytest.raises(ValueError, match="lam"):
+    with pytest.raises(gs.InvalidInput, match="lam"):
         S.eigenvector(K, m, complex("nan"))
-    with pytest.raises(ValueError, match="packing_or_matrices"):
+    with pytest.raises(gs.InvalidInput, match="packing_or_matrices"):
         S.dense_spectrum(K)
+
+
+def test_a_shift_singular_after_every_nudge_raises_singular_matrix_error(sheared64):
+    """A factorization that fails at the shift and at each of its nudges is a
+    SingularMatrixError (a numpy LinAlgError and a ValueError too)."""
+    K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
+    tried = []
+
+    def always_singular(C):
+        tried.append(C)
+        raise RuntimeError("Factor is exactly singular")
+
+    with pytest.raises(gs.SingularMatrixError, match="singular at sigma"):
+        S.eigs_near(K, m, 0.2, k=3, factorize=always_singular)
+    assert len(tried) == 4  # the shift and its three nudges
+    assert issubclass(gs.SingularMatrixError, np.linalg.LinAlgError) and issubclass(gs.SingularMatrixError, ValueError)
+
+
+def test_records_are_frozen_and_unpack_like_the_tuples_they_replace(sheared64):
+    K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
+    res = S.eigs_near(K, m, 0.2, k=4)
+    lam, vec, sigma = res
+    assert lam is res.eigenvalues and vec is res.vectors and sigma == res.sigma
+    red = S.reduce_problem(K, m)
+    Kr, mr, kept, zeros = red
+    assert Kr is red.K and kept.size + zeros == K.shape[0] and mr.size == kept.size
+    with pytest.raises(AttributeError):
+        res.sigma = 0.0  # type: ignore[misc]
 
 
 def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):

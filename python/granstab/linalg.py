@@ -33,14 +33,14 @@ default `eigs`.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 import pymetis
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from . import _core
+from ._arrays import positive_array, real_number
+from .errors import InvalidInput, SingularMatrixError
 
 #: Fill-reducing orderings of each method; the first is the default.
 #: faer: "colamd" (faer's own; supernodal kernel for large fill) or "amd" (AMD
@@ -89,17 +89,19 @@ class Factorization:
 
     def solve(self, b, trans: str = "N") -> np.ndarray:
         """x with A x = b, or A^T x = b for trans="T" (SuperLU factors only:
-        faer's raise TypeError, which callers take as "no transposed solve")."""
+        faer's raise InvalidInput, a TypeError, which callers take as "no
+        transposed solve"). Raises SingularMatrixError when the solution is
+        not finite."""
         if trans not in ("N", "T"):
-            raise ValueError(f"trans: expected 'N' or 'T', got {trans!r}")
+            raise InvalidInput(f"trans: expected 'N' or 'T', got {trans!r}")
         b = _right_hand_side(b, self.n)
         if self.method == "faer":
             if trans != "N":
-                raise TypeError("trans: faer factorizations solve A x = b only")
-            return self._solver.solve(b)
+                raise InvalidInput("trans: faer factorizations solve A x = b only")
+            return _faer(self._solver.solve, b)
         x = self._solver.solve(b, trans=trans)
         if not np.all(np.isfinite(x)):
-            raise ValueError("matrix: numerically singular: the solution overflowed to inf or NaN")
+            raise SingularMatrixError("matrix: numerically singular: the solution overflowed to inf or NaN")
         return x
 
     def __repr__(self) -> str:
@@ -185,45 +187,59 @@ def _metis_order(A: sp.csr_matrix, merge_rows: bool) -> np.ndarray:
     return np.argsort(rank[group], kind="stable")
 
 
+def _faer(call, *args):
+    """call(*args) on the Rust core; its refusal of a singular matrix becomes
+    SingularMatrixError (builds of the binding that say so in the message of
+    an InvalidInput included)."""
+    try:
+        return call(*args)
+    except SingularMatrixError:
+        raise
+    except ValueError as exc:
+        if "singular" not in str(exc):
+            raise
+        raise SingularMatrixError(str(exc)) from None
+
+
 def _right_hand_side(b, n: int) -> np.ndarray:
     try:
         b = np.asarray(b)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"b: expected an array of numbers ({exc})") from None
+        raise InvalidInput(f"b: expected an array of numbers ({exc})") from None
     if not (np.issubdtype(b.dtype, np.floating) or np.issubdtype(b.dtype, np.integer)):
-        raise TypeError(f"b: expected real numbers, got dtype {b.dtype}")
+        raise InvalidInput(f"b: expected real numbers, got dtype {b.dtype}")
     if b.ndim not in (1, 2) or b.shape[0] != n:
-        raise ValueError(f"b: expected shape ({n},) or ({n}, k), got {b.shape}")
+        raise InvalidInput(f"b: expected shape ({n},) or ({n}, k), got {b.shape}")
     b = np.ascontiguousarray(b, dtype=np.float64)
     if not np.all(np.isfinite(b)):
-        raise ValueError("b: values must be finite (found NaN or inf)")
+        raise InvalidInput("b: values must be finite (found NaN or inf)")
     return b
 
 
 def _square_matrix(name: str, A) -> sp.csr_matrix:
     """A checked CSR copy of A: float64, canonical (sorted, no duplicates)."""
     if not sp.issparse(A):
-        raise TypeError(f"{name}: expected a scipy.sparse matrix, got {type(A).__name__}")
+        raise InvalidInput(f"{name}: expected a scipy.sparse matrix, got {type(A).__name__}")
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
-        raise ValueError(f"{name}: expected a square matrix, got shape {A.shape}")
+        raise InvalidInput(f"{name}: expected a square matrix, got shape {A.shape}")
     if A.shape[0] == 0:
-        raise ValueError(f"{name}: the matrix is empty")
+        raise InvalidInput(f"{name}: the matrix is empty")
     if not (np.issubdtype(A.dtype, np.floating) or np.issubdtype(A.dtype, np.integer)):
-        raise TypeError(f"{name}: expected a real matrix, got dtype {A.dtype}")
+        raise InvalidInput(f"{name}: expected a real matrix, got dtype {A.dtype}")
     A = sp.csr_matrix(A, dtype=np.float64, copy=True)
     A.sum_duplicates()
     A.sort_indices()
     if not np.all(np.isfinite(A.data)):
-        raise ValueError(f"{name}: values must be finite (found NaN or inf)")
+        raise InvalidInput(f"{name}: values must be finite (found NaN or inf)")
     return A
 
 
 def _method_and_ordering(method, ordering) -> tuple[str, str]:
     if method not in ORDERINGS:
-        raise ValueError(f"method: unknown {method!r} (use 'faer' or 'superlu')")
+        raise InvalidInput(f"method: unknown {method!r} (use 'faer' or 'superlu')")
     ordering = ORDERINGS[method][0] if ordering is None else ordering
     if ordering not in ORDERINGS[method]:
-        raise ValueError(f"ordering: {ordering!r} is not one of {method}'s {ORDERINGS[method]}")
+        raise InvalidInput(f"ordering: {ordering!r} is not one of {method}'s {ORDERINGS[method]}")
     return method, ordering
 
 
@@ -231,20 +247,20 @@ def factorize(A, method: str = "faer", ordering: str | None = None) -> Factoriza
     """LU factors of the square sparse matrix A (any scipy.sparse format).
     method "faer" (orderings "colamd", "amd") or "superlu" (scipy permc_spec,
     default "MMD_AT_PLUS_A"; or "metis" / "metis-dofs": nested dissection
-    with static pivoting, see the module docstring). Raises ValueError for a
-    singular matrix."""
+    with static pivoting, see the module docstring). Raises
+    SingularMatrixError for a singular matrix."""
     method, ordering = _method_and_ordering(method, ordering)
     A = _square_matrix("A", A)
     n = A.shape[0]
     if method == "faer":
-        lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
+        lu = _faer(_core.SparseLU, A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
         return Factorization(method, ordering, n, lu, lu.nnz_factors, lu.nnz_exact)
     if ordering.startswith("metis"):
         return _factorize_static(A, ordering)
     try:
         lu = sla.splu(A.tocsc(), permc_spec=ordering)
     except RuntimeError as exc:  # "Factor is exactly singular"
-        raise ValueError(f"matrix: {exc}") from None
+        raise SingularMatrixError(f"matrix: {exc}") from None
     return Factorization(method, ordering, n, lu, lu.L.nnz + lu.U.nnz, True)
 
 
@@ -256,7 +272,7 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
     try:
         lu = _StaticLU(A, perm)
     except RuntimeError as exc:  # "Factor is exactly singular": a column without any pivot
-        raise ValueError(f"matrix: {exc}") from None
+        raise SingularMatrixError(f"matrix: {exc}") from None
     probe = np.random.default_rng(7919).standard_normal(A.shape[0])
     error = lu.backward_error(probe)
     if error > REFINE_ABOVE:
@@ -277,19 +293,8 @@ def shift_invert_operator(
     right-hand sides solved since (ARPACK's operator applications)."""
     K = _square_matrix("K", K)
     n = K.shape[0]
-    try:
-        m = np.asarray(mass_diagonal, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"mass_diagonal: expected an array of numbers ({exc})") from None
-    if m.shape != (n,):
-        raise ValueError(f"mass_diagonal: expected shape ({n},), got {m.shape}")
-    if not np.all(np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError("mass_diagonal: masses must be finite and positive")
-    if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real):
-        raise TypeError(f"sigma: expected a real number, got {type(sigma).__name__}")
-    sigma = float(sigma)
-    if not np.isfinite(sigma):
-        raise ValueError(f"sigma: must be finite, got {sigma}")
+    m = positive_array("mass_diagonal", mass_diagonal, (n,))
+    sigma = real_number("sigma", sigma)
     lu = factorize(K - sigma * sp.diags(m, format="csr"), method, ordering)
 
     def apply(x):

@@ -26,13 +26,13 @@ Modules (one job each):
   vectors    normalization and the paper's scalar product
 """
 
-from .census import Census, census, growth_rate, pair_vectors
+from .census import Census, census, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
 from .factor import METIS_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu, superlu_pivoting
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector, reduce_problem
-from .result import Spectrum
+from .result import Spectrum, growth_rate
 from .slicing import (
     ALPHA,
     GAMMA,

@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InvalidInput
 from .checks import _count, _real
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import StabilityProblem
-from .result import _sorted
+from .result import _sorted, growth_rate, pairs_of
 from .slicing import ALPHA, SliceIncompleteWarning, lowest_by_slicing, slice_spectrum, solve_slice
 from .vectors import _full
 
@@ -77,9 +78,7 @@ class Census:
 
     @property
     def pairs(self) -> np.ndarray:
-        lam = self.eigenvalues
-        c = lam[lam.imag > self.threshold]
-        return c[np.lexsort((c.imag, c.real))]
+        return pairs_of(self.eigenvalues, self.threshold)
 
     @property
     def growth_rates(self) -> np.ndarray:
@@ -88,14 +87,6 @@ class Census:
 
     def __len__(self) -> int:
         return int(self.eigenvalues.size)
-
-
-def growth_rate(lam):
-    """omega_i = |Im sqrt(lambda)|: the growth rate of the unstable mode of
-    the pair lambda (either member; paper §III.B), 0 for a real lambda >= 0;
-    a float for a scalar, an array for an array."""
-    out = np.abs(np.sqrt(np.asarray(lam, dtype=complex)).imag)
-    return float(out) if out.ndim == 0 else out
 
 
 def census(
@@ -130,9 +121,9 @@ def census(
     Census."""
     mode = _check_request(band, near, k, method)
     if vectors not in (True, False, "all"):
-        raise ValueError(f"vectors: expected True, False or 'all', got {vectors!r}")
+        raise InvalidInput(f"vectors: expected True, False or 'all', got {vectors!r}")
     if vectors == "all" and (mode != "whole" or method not in ("auto", "dense")):
-        raise ValueError("vectors: 'all' needs the whole spectrum by the dense method")
+        raise InvalidInput(f"vectors: 'all' needs the whole spectrum by the dense method, got method {method!r}")
     t0 = time.perf_counter()
     prob = StabilityProblem.of(packing, name="packing")
     t1 = time.perf_counter()
@@ -141,47 +132,55 @@ def census(
     if mode == "near":
         near = _real("near", near)
     if k is not None and k > prob.n_full:
-        raise ValueError(f"k: {k} exceeds the number of eigenvalues ({prob.n_full} degrees of freedom)")
+        raise InvalidInput(f"k: {k} exceeds the number of eigenvalues ({prob.n_full} degrees of freedom)")
     use = _choose(prob, mode, k, method)
     tol = _real("tol", tol)
     if not 0 < tol < 1:
-        raise ValueError(f"tol: must be in (0, 1), got {tol}")
+        raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
     if vectors == "all" and use != "dense":
-        raise ValueError(
+        raise InvalidInput(
             f"vectors: 'all' needs the dense method ({prob.n_reduced} reduced DOFs is above "
             f"DENSE_UP_TO = {DENSE_UP_TO}; pass method='dense')"
         )
-    dense_vectors = vectors == "all" or (
+    dense_vectors = vectors == "all" or bool(
         vectors
         and use == "dense"
         and mode == "whole"
         and (expected_pairs is None or expected_pairs >= DENSE_VECTORS_FROM * prob.n_reduced**1.5)
     )
-    vec = None
-    if dense_vectors:
-        lam, vec, complete, info, accuracy = *_dense_with_vectors(prob), True, {}, 0.0
-    elif use == "dense":
-        lam, complete, info, accuracy = _dense(prob, mode, band, near, k), True, {}, 0.0
-    elif use == "shift-invert":
-        lam, complete, info = _nearest(prob, near, k, tol, seed)
-        accuracy = tol
-    else:
-        lam, complete, info = _sliced(prob, mode, band, k, per_shift, tol, seed)
-        accuracy = tol
+    lam, vec, complete, info, accuracy = _eigenvalues(
+        prob, mode, use, band, near, k, per_shift, tol, seed, dense_vectors
+    )
     t2 = time.perf_counter()
     thr = prob.threshold(accuracy=accuracy)
     request = dict(band=None if band is None else (float(band[0]), float(band[1])), near=near, k=k)
     order = np.lexsort((lam.imag, lam.real))
-    out = Census(lam[order], thr, bool(complete), use, request, prob, None, {}, info)
+    lam = lam[order]
     if vec is not None:
         vec = vec[:, order]
         if vectors != "all":
-            vec = vec[:, out.eigenvalues.imag > thr]  # the pairs, sorted by (Re, Im) as `pairs`
+            vec = vec[:, lam.imag > thr]  # the pairs, sorted by (Re, Im) as `pairs`
     elif vectors:
-        vec = pair_vectors(prob, out.pairs)
+        vec = pair_vectors(prob, pairs_of(lam, thr))
     t3 = time.perf_counter()
     timings = dict(problem=t1 - t0, eigenvalues=t2 - t1, vectors=t3 - t2, total=t3 - t0)
-    return Census(out.eigenvalues, thr, out.complete, use, request, prob, vec, timings, info)
+    return Census(lam, thr, bool(complete), use, request, prob, vec, timings, info)
+
+
+def _eigenvalues(
+    prob: StabilityProblem, mode: str, use: str, band, near, k, per_shift, tol: float, seed: int, dense_vectors: bool
+) -> tuple[np.ndarray, np.ndarray | None, bool, dict, float]:
+    """(eigenvalues, their vectors or None, complete, info, relative accuracy) by the chosen method."""
+    if dense_vectors:
+        lam, vec = _dense_with_vectors(prob)
+        return lam, vec, True, {}, 0.0
+    if use == "dense":
+        return _dense(prob, mode, band, near, k), None, True, {}, 0.0
+    if use == "shift-invert":
+        lam, complete, info = _nearest(prob, near, k, tol, seed)
+    else:
+        lam, complete, info = _sliced(prob, mode, band, k, per_shift, tol, seed)
+    return lam, None, complete, info, tol
 
 
 def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
@@ -193,24 +192,24 @@ def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
 # ------------------------------------------------------------ the request
 def _check_request(band, near, k, method) -> str:
     if method not in METHODS:
-        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        raise InvalidInput(f"method: expected one of {METHODS}, got {method!r}")
     if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
-        raise ValueError(f"k: expected a positive integer, got {k!r}")
+        raise InvalidInput(f"k: expected a positive integer, got {k!r}")
     if band is not None:
         if near is not None or k is not None:
-            raise ValueError("band: cannot be combined with near or k (a band asks for every eigenvalue in it)")
+            raise InvalidInput("band: cannot be combined with near or k (a band asks for every eigenvalue in it)")
         try:
             lo, hi = float(band[0]), float(band[1])
             if len(band) != 2:
                 raise ValueError
         except (TypeError, ValueError, IndexError):
-            raise ValueError(f"band: expected (lo, hi), got {band!r}") from None
+            raise InvalidInput(f"band: expected (lo, hi), got {band!r}") from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"band: expected finite lo < hi, got {band!r}")
+            raise InvalidInput(f"band: expected finite lo < hi, got {band!r}")
         return "band"
     if near is not None:
         if k is None:
-            raise ValueError("near: needs k (the number of eigenvalues nearest the shift)")
+            raise InvalidInput("near: needs k (the number of eigenvalues nearest the shift)")
         return "near"
     return "lowest" if k is not None else "whole"
 
@@ -218,16 +217,16 @@ def _check_request(band, near, k, method) -> str:
 def _choose(prob: StabilityProblem, mode: str, k, method: str) -> str:
     n = prob.n_reduced
     if method == "dense" and n > DENSE_LIMIT:
-        raise ValueError(
+        raise InvalidInput(
             f"method: 'dense' refused for {n} reduced degrees of freedom (more than {DENSE_LIMIT}); "
             "use 'slicing' or 'shift-invert'"
         )
     if method == "shift-invert" and mode != "near":
-        raise ValueError(
+        raise InvalidInput(
             "method: 'shift-invert' answers near + k only; use 'slicing' for a band, the k lowest or the whole spectrum"
         )
     if method == "slicing" and mode == "near":
-        raise ValueError("method: 'slicing' does not answer near + k; use 'shift-invert'")
+        raise InvalidInput("method: 'slicing' does not answer near + k; use 'shift-invert'")
     if method != "auto":
         return method
     if n <= DENSE_UP_TO or n < 8:
@@ -279,7 +278,7 @@ def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int)
     exact = np.zeros(prob.exact_zeros, complex)
     nev = min(k + max(4, k // 10), prob.n_free - 3)
     if nev < 1:
-        raise ValueError(f"k: the reduced problem has only {prob.n_free} free degrees of freedom; use method='dense'")
+        raise InvalidInput(f"k: the reduced problem has only {prob.n_free} free degrees of freedom; use method='dense'")
     for attempt in range(3):
         basis = min(prob.n_free - 1, max(int(BASIS_PER_NEV * nev), nev + 16))
         s, _ = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt, basis=basis)

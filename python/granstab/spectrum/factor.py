@@ -7,6 +7,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import linalg
+from ..errors import SingularMatrixError
 from .problem import ReducedProblem
 
 ZERO_SHIFT = 1e-8
@@ -134,7 +135,7 @@ class _ShiftInvert:
                     self.refine = self.backward_error > REFINE_ABOVE
             self.solves = 0
             return
-        raise np.linalg.LinAlgError(f"K - sigma M is singular at sigma = {shift!r} and after 3 nudges: {last}")
+        raise SingularMatrixError(f"K - sigma M is singular at sigma = {shift!r} and after 3 nudges: {last}")
 
     def _csolve(self, b):
         x = self.fac.solve(b)

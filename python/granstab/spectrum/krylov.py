@@ -3,20 +3,24 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from ..errors import ConvergenceError, InvalidInput
 from .checks import _count, _real
 from .factor import _ShiftInvert
 from .problem import StabilityProblem
+from .result import _Unpackable
 from .vectors import _full
 
 
 # ---------------------------------------------------------------- eigs_near
-class NearResult(NamedTuple):
+@dataclass(frozen=True, eq=False)
+class NearResult(_Unpackable):
+    """What eigs_near found (it unpacks as (eigenvalues, vectors, sigma))."""
+
     eigenvalues: np.ndarray  # (k,) complex, nearest the shift first
     vectors: np.ndarray  # (3N, k) complex right eigenvectors of D, unit 2-norm
     sigma: float  # the shift actually used (0 moved below, nudged if singular)
@@ -62,10 +66,10 @@ def eigs_near(
     k = _count("k", k)
     tol = _real("tol", tol)
     if tol < 0:
-        raise ValueError(f"tol: must be >= 0, got {tol}")
+        raise InvalidInput(f"tol: must be >= 0, got {tol}")
     n_full, red, W, n_free, norm = prob.n_full, prob.reduced, prob.translations, prob.n_free, prob.norm
     if k > n_free - 2:
-        raise ValueError(
+        raise InvalidInput(
             f"k: {k} is too large; ARPACK can return at most {max(n_free - 2, 0)} eigenvalues of this "
             f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)"
         )
@@ -86,7 +90,7 @@ def eigs_near(
         try:
             lam, vec = spla.eigs(ident, **kwargs)
         except spla.ArpackNoConvergence as exc:
-            raise RuntimeError(
+            raise ConvergenceError(
                 f"eigs_near: ARPACK converged {len(exc.eigenvalues)} of {k} eigenvalues near "
                 f"sigma = {si.shift:.6g} (try a larger ncv or another shift)"
             ) from None
@@ -151,12 +155,12 @@ def eigenvector(
     prob = StabilityProblem.of(K, mass_diagonal)
     lam = complex(lam)
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
-        raise ValueError(f"lam: must be finite, got {lam}")
+        raise InvalidInput(f"lam: must be finite, got {lam}")
     maxiter = _count("maxiter", maxiter)
     n_full, red, A, norm = prob.n_full, prob.reduced, prob.A, prob.norm
     scale = norm if norm > 0 else 1.0
     if red.K.shape[0] == 0:
-        raise ValueError("eigenvector: K has no nonzero entry (every eigenvalue is an exact zero)")
+        raise InvalidInput("eigenvector: K has no nonzero entry (every eigenvalue is an exact zero)")
     shift = lam.real if lam.imag == 0 else lam
     si = _ShiftInvert(red, shift, norm, factorize, None, seed)
     dtype = complex if isinstance(si.shift, complex) else float

@@ -2,13 +2,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..errors import InvalidInput
 from .checks import _check_problem, _real
+from .result import _Unpackable
 from .threshold import SAFETY, complex_threshold
 
 
@@ -41,7 +42,10 @@ def dynamical_norm1(K, mass_diagonal) -> float:
 
 
 # --------------------------------------------------------------- the reduction
-class ReducedProblem(NamedTuple):
+@dataclass(frozen=True, eq=False)
+class ReducedProblem(_Unpackable):
+    """D with the DOFs whose row and column of K are empty dropped (reduce_problem)."""
+
     K: sp.csr_matrix  # K restricted to the kept DOFs
     mass: np.ndarray  # M diagonal of the kept DOFs
     kept: np.ndarray  # indices (into 3N) of the kept DOFs
@@ -142,11 +146,11 @@ class StabilityProblem:
         name of `source`, for the error message."""
         if isinstance(source, StabilityProblem):
             if mass_diagonal is not None:
-                raise ValueError("mass_diagonal: must be None when a StabilityProblem is given")
+                raise InvalidInput("mass_diagonal: must be None when a StabilityProblem is given")
             return source
         if _is_packing(source):
             if mass_diagonal is not None:
-                raise ValueError("mass_diagonal: must be None when a packing is given")
+                raise InvalidInput("mass_diagonal: must be None when a packing is given")
             K, m = source.stiffness_matrix(), mass_vector(source)
             max_force = source.max_force() if max_force is None else max_force
             force_scale = _force_scale(source) if force_scale is None else force_scale
@@ -154,7 +158,7 @@ class StabilityProblem:
             try:
                 K, m = source
             except (TypeError, ValueError):
-                raise ValueError(
+                raise InvalidInput(
                     f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal)"
                 ) from None
         else:

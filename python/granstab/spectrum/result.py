@@ -1,11 +1,40 @@
+"""The records the solvers return, and the two facts every spectrum shares:
+which eigenvalues are complex pairs, and their growth rates."""
+
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 
 
-# ---------------------------------------------------------------- the result
+class _Unpackable:
+    """A frozen dataclass that also unpacks like the tuple it replaced
+    (`lam, vec, sigma = eigs_near(...)`), in the order of its fields."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter([getattr(self, name) for name in self.__dataclass_fields__])
+
+
+def pairs_of(eigenvalues: np.ndarray, threshold: float) -> np.ndarray:
+    """The member with Im > threshold of each complex pair, sorted by (Re, Im)."""
+    lam = np.asarray(eigenvalues)
+    c = lam[lam.imag > threshold]
+    return c[np.lexsort((c.imag, c.real))]
+
+
+def growth_rate(lam):
+    """omega_i = |Im sqrt(lambda)|: the growth rate of the unstable mode of
+    the pair lambda (either member; paper §III.B), 0 for a real lambda >= 0;
+    a float for a scalar, an array for an array."""
+    out = np.abs(np.sqrt(np.asarray(lam, dtype=complex)).imag)
+    return float(out) if out.ndim == 0 else out
+
+
 @dataclass(frozen=True)
 class Spectrum:
     """Eigenvalues of D (complex, sorted by Re then Im).
@@ -20,7 +49,7 @@ class Spectrum:
     eigenvalues: np.ndarray
     threshold: float
     method: str
-    band: tuple
+    band: tuple[float, float]
     zero_modes: int
     info: dict = field(default_factory=dict, compare=False)
 
@@ -29,13 +58,11 @@ class Spectrum:
 
     def pairs(self) -> np.ndarray:
         """The member with Im > threshold of each complex pair, sorted by Re."""
-        lam = self.eigenvalues
-        c = lam[lam.imag > self.threshold]
-        return c[np.lexsort((c.imag, c.real))]
+        return pairs_of(self.eigenvalues, self.threshold)
 
     def growth_rates(self) -> np.ndarray:
         """omega_i = Im sqrt(lambda) of each pair (same order as pairs())."""
-        return np.sqrt(self.pairs().astype(complex)).imag
+        return growth_rate(self.pairs())
 
     @property
     def complete(self) -> bool:

@@ -18,11 +18,12 @@ counts exactly (symmetric_inertia).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
 from collections.abc import Callable
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -30,11 +31,12 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from .. import linalg
+from ..errors import ConvergenceError, InvalidInput
 from .checks import _count, _real
 from .factor import _ShiftInvert
 from .krylov import _block_krylov_schur
 from .problem import StabilityProblem, _is_packing
-from .result import Spectrum, _sorted
+from .result import Spectrum, _sorted, _Unpackable
 
 
 class SliceIncompleteWarning(RuntimeWarning):
@@ -48,7 +50,10 @@ ALPHA = 0.8
 GAMMA = 0.65
 
 
-class _Slice(NamedTuple):
+@dataclass(frozen=True, eq=False)
+class _Slice:
+    """One shift of a slicing and what its solve certified."""
+
     sigma: float
     radius: float  # every eigenvalue with |lambda - sigma| < radius is in lam
     lam: np.ndarray  # those eigenvalues
@@ -103,7 +108,7 @@ def determinant_sign(factorization) -> int | None:
         return None
     d = lu.U.diagonal()
     if np.iscomplexobj(d):
-        raise ValueError("factorization: the determinant sign is defined for real matrices only")
+        raise InvalidInput("factorization: the determinant sign is defined for real matrices only")
     if not np.all(np.isfinite(d)) or np.any(d == 0):
         return 0
     odd = int(np.count_nonzero(d < 0)) + _permutation_parity(lu.perm_r) + _permutation_parity(lu.perm_c)
@@ -252,14 +257,14 @@ def _largest_gap_boundary(values: np.ndarray, L: float, R: float) -> float:
     both neighbouring slices, so an eigenvalue and its copy from the other
     slice always fall on the same side)."""
     v = np.sort(values)
-    cand = [L, R]
+    points = [L, R]
     if v.size >= 2:
         mids = 0.5 * (v[1:] + v[:-1])
-        cand.extend(mids[(mids > L) & (mids < R)])
-    cand = np.array(cand)
+        points.extend(mids[(mids > L) & (mids < R)])
+    cand = np.array(points)
     if v.size == 0:
         return 0.5 * (L + R)
-    j = np.clip(np.searchsorted(v, cand), 1, v.size - 1) if v.size > 1 else np.zeros(cand.size, int)
+    j = np.clip(np.searchsorted(v, cand), 1, v.size - 1) if v.size > 1 else np.zeros(cand.size, dtype=np.int64)
     dist = np.minimum(np.abs(cand - v[j]), np.abs(cand - v[np.maximum(j - 1, 0)]))
     return float(cand[np.argmax(dist)])
 
@@ -322,7 +327,7 @@ def _merge(slices: list, lo: float, hi: float, match_tol: float):
             owner = owners[c][2]
             if owner is not s and abs(x - owner.sigma) >= owner.radius:
                 orphans.append(x)
-    kept = []
+    kept: list[complex] = []
     for x in orphans:
         if all(abs(x - q) > match_tol for q in kept):
             kept.append(x)
@@ -385,13 +390,13 @@ def slice_spectrum(
     single vectors). progress: called with each slice (sigma, radius, lam,
     solves, restarts, seconds) as it is done."""
     if mass_diagonal is None and not (_is_packing(K) or isinstance(K, StabilityProblem)):
-        raise ValueError("mass_diagonal: required when K is a matrix")
+        raise InvalidInput("mass_diagonal: required when K is a matrix")
     prob = StabilityProblem.of(K, mass_diagonal, max_force=max_force, force_scale=force_scale)
     tol = _real("tol", tol)
     if not 0 < tol < 1:
-        raise ValueError(f"tol: must be in (0, 1), got {tol}")
+        raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
     if solver not in ("krylov", "arpack"):
-        raise ValueError(f"solver: expected 'krylov' or 'arpack', got {solver!r}")
+        raise InvalidInput(f"solver: expected 'krylov' or 'arpack', got {solver!r}")
     block = _count("block", block)
     n_full, red, W, n_free, norm = prob.n_full, prob.reduced, prob.translations, prob.n_free, prob.norm
     g_lo, g_hi = prob.gershgorin
@@ -401,12 +406,12 @@ def slice_spectrum(
         try:
             lo, hi = (float(band[0]), float(band[1]))
         except (TypeError, ValueError, IndexError):
-            raise ValueError(f"band: expected (lo, hi), got {band!r}") from None
+            raise InvalidInput(f"band: expected (lo, hi), got {band!r}") from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"band: expected finite lo < hi, got {band!r}")
+            raise InvalidInput(f"band: expected finite lo < hi, got {band!r}")
     k = _default_k(n_free) if k is None else _count("k", k)
     if k > n_free - 2 - (block if solver == "krylov" else 0):
-        raise ValueError(
+        raise InvalidInput(
             f"k: {k} is too large for the {n_free}-dimensional reduced problem "
             f"(at most {max(n_free - 2 - block, 0)}); use dense_spectrum"
         )
@@ -416,7 +421,7 @@ def slice_spectrum(
 
     def run(sigma: float, kk: int) -> _Slice:
         if len(slices) >= max_slices:
-            raise RuntimeError(f"slice_spectrum: more than max_slices = {max_slices} shifts")
+            raise ConvergenceError(f"slice_spectrum: more than max_slices = {max_slices} shifts")
         s, factor_s = solve_slice(
             prob,
             sigma,
@@ -438,7 +443,7 @@ def slice_spectrum(
         if progress is not None:
             progress(s)
         if s.radius <= 1e-14 * scale:
-            raise RuntimeError(
+            raise ConvergenceError(
                 f"slice_spectrum: no converged disc at sigma = {s.sigma:.6g} (k = {kk} too small "
                 "for a cluster, or the solver did not converge)"
             )
@@ -573,7 +578,7 @@ def parity_checks(
     (a band), so only neighbouring shifts are compared."""
     real = np.sort(np.asarray(lam).real[np.asarray(lam).imag == 0])
     shifts = sorted((s for s in slices if s.sign is not None), key=lambda s: s.sigma)
-    uniq = []
+    uniq: list[_Slice] = []
     for s in shifts:  # a repaired slice repeats its shift (and its sign)
         if not uniq or s.sigma != uniq[-1].sigma:
             uniq.append(s)
@@ -584,18 +589,19 @@ def parity_checks(
     def unclear(x):
         return real.size > 0 and float(np.min(np.abs(real - x))) < AMBIGUOUS * scale
 
+    signed = [(s.sigma, int(s.sign)) for s in uniq if s.sign is not None]
     out = []
-    prev = None
-    for s in uniq:
+    prev: tuple[float, int] | None = None
+    for sigma, sign_b in signed:
         if prev is None and not bottom:
-            prev = s
+            prev = (sigma, sign_b)
             continue
-        a, sign_a = (-math.inf, 1) if prev is None else (prev.sigma, prev.sign)
-        found = below(s.sigma) - (0 if prev is None else below(prev.sigma))
-        sign = sign_a * s.sign
-        ok = None if (sign == 0 or unclear(s.sigma) or (prev is not None and unclear(a))) else ((-1) ** found == sign)
-        out.append(dict(a=a, b=s.sigma, found=found, sign=sign, ok=ok))
-        prev = s
+        a, sign_a = (-math.inf, 1) if prev is None else prev
+        found = below(sigma) - (0 if prev is None else below(a))
+        sign = sign_a * sign_b
+        ok = None if (sign == 0 or unclear(sigma) or (prev is not None and unclear(a))) else ((-1) ** found == sign)
+        out.append(dict(a=a, b=sigma, found=found, sign=sign, ok=ok))
+        prev = (sigma, sign_b)
     return out
 
 
@@ -611,7 +617,8 @@ LOWEST_BASIS = 3.0
 HEIGHT_MARGIN = 1.5
 
 
-class Lowest(NamedTuple):
+@dataclass(frozen=True, eq=False)
+class Lowest(_Unpackable):
     """What lowest_by_slicing found: the k lowest eigenvalues by Re lambda
     (exact zeros aside, sorted by Re then Im), whether nothing lower can be
     missing, and the details (info: shifts, radii, checks, profile)."""
@@ -672,19 +679,19 @@ class _Slicer:
         st["solve_s"] += s.solve_s
         st["other_s"] += s.seconds - factor_s - s.solve_s
         if self.alpha_max > ALPHA:
-            s = s._replace(alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
+            s = dataclasses.replace(s, alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
         if replace is not None:  # by identity: slices hold arrays
             self.slices = [x for x in self.slices if x is not replace]
         self.slices.append(s)
         if self.progress is not None:
             self.progress(s)
         if s.radius <= 1e-14 * (self.prob.norm or 1.0):
-            raise RuntimeError(f"lowest_by_slicing: no converged disc at sigma = {s.sigma:.6g} (nev = {nev})")
+            raise ConvergenceError(f"lowest_by_slicing: no converged disc at sigma = {s.sigma:.6g} (nev = {nev})")
         return s
 
     def distrust(self, s: _Slice) -> None:
         """Trust s for ALPHA of its radius only (its disc is too low for more)."""
-        self.slices = [x._replace(alpha=ALPHA) if x is s else x for x in self.slices]
+        self.slices = [dataclasses.replace(x, alpha=ALPHA) if x is s else x for x in self.slices]
 
     def uncovered(self, lo: float, hi: float):
         """The lowest gap of [lo, hi] left by the trusted intervals, or None."""
@@ -775,7 +782,7 @@ def _plan_of(plan) -> list:
     except (TypeError, ValueError, KeyError):
         ok = False
     if not ok:
-        raise ValueError(f"plan: expected a slicing's info (shifts, radii) or finite shifts, got {plan!r}")
+        raise InvalidInput(f"plan: expected a slicing's info (shifts, radii) or finite shifts, got {plan!r}")
     o = np.argsort(shifts)
     return [(float(a), float(r), int(m) or None) for a, r, m in zip(shifts[o], radii[o], nev[o])]
 
@@ -810,7 +817,7 @@ def _to_repair(sl: _Slicer, lam: np.ndarray, checks: list, end: float):
     is every slice whose disc is not HEIGHT_MARGIN times higher, at the edge
     of its trusted interval, than the largest |Im| found near it, unless
     trusting it for ALPHA only is enough."""
-    bad = {}
+    bad: dict[int, _Slice] = {}
     for c in checks:
         if c["ok"] is False:
             bad.update((id(s), s) for s in sl.slices if s.sigma in (c["a"], c["b"]))
@@ -907,21 +914,21 @@ def lowest_by_slicing(
     max_repairs = _count("max_repairs", max_repairs, 0)
     tol = _real("tol", tol)
     if not 0 < tol < 1:
-        raise ValueError(f"tol: must be in (0, 1), got {tol}")
+        raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
     basis = _real("basis", basis)
     if basis < 1.2:
-        raise ValueError(f"basis: must be at least 1.2 (basis / per_shift of the Krylov-Schur), got {basis}")
+        raise InvalidInput(f"basis: must be at least 1.2 (basis / per_shift of the Krylov-Schur), got {basis}")
     if k > prob.n_free:
-        raise ValueError(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
+        raise InvalidInput(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
     nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else _count("per_shift", per_shift, 2)
     if nev > prob.n_free - 2 - block:
-        raise ValueError(
+        raise InvalidInput(
             f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
             f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum"
         )
     alpha_max = _real("alpha_max", alpha_max)
     if not ALPHA <= alpha_max < 1:
-        raise ValueError(f"alpha_max: must be in [ALPHA = {ALPHA}, 1), got {alpha_max}")
+        raise InvalidInput(f"alpha_max: must be in [ALPHA = {ALPHA}, 1), got {alpha_max}")
     alpha_plan = float(np.min(plan["alphas"])) if isinstance(plan, dict) and "alphas" in plan else ALPHA
     pending = _replan(_plan_of(plan), min(alpha_plan, alpha_max))
     planned = len(pending)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInput
 from .checks import _real
 
 EPS = float(np.finfo(float).eps)
@@ -66,15 +67,15 @@ def complex_threshold(
     safety = _real("safety", safety)
     rounding = _real("rounding", rounding)
     if norm_D < 0 or max_force < 0 or accuracy < 0 or safety <= 0 or rounding < 0:
-        raise ValueError("complex_threshold: norm_D, max_force, accuracy and rounding must be >= 0, safety > 0")
+        raise InvalidInput("complex_threshold: norm_D, max_force, accuracy and rounding must be >= 0, safety > 0")
     if force_scale is None:
         if max_force > 0:
-            raise ValueError("force_scale: required when max_force > 0 (e.g. the median contact force)")
+            raise InvalidInput("force_scale: required when max_force > 0 (e.g. the median contact force)")
         relative_force = 0.0
     else:
         force_scale = _real("force_scale", force_scale)
         if force_scale <= 0:
-            raise ValueError(f"force_scale: must be positive, got {force_scale}")
+            raise InvalidInput(f"force_scale: must be positive, got {force_scale}")
         relative_force = max_force / force_scale
     return safety * norm_D * (max(rounding * EPS, accuracy) + relative_force)
 

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInput
 from .problem import ReducedProblem
 
 
@@ -30,9 +31,9 @@ def _full(red: ReducedProblem, n_full: int, W_red: np.ndarray) -> np.ndarray:
 def _vector(name: str, v) -> np.ndarray:
     v = np.asarray(v)
     if v.ndim != 1:
-        raise ValueError(f"{name}: expected a 1-D vector, got shape {v.shape}")
+        raise InvalidInput(f"{name}: expected a 1-D vector, got shape {v.shape}")
     if not np.all(np.isfinite(v)):
-        raise ValueError(f"{name}: contains NaN or infinite entries")
+        raise InvalidInput(f"{name}: contains NaN or infinite entries")
     return v.astype(complex)
 
 
@@ -40,10 +41,10 @@ def _checked_pair(caller: str, u, v):
     """u, v as complex 1-D vectors of one shape, and |u| |v| > 0."""
     u, v = _vector("u", u), _vector("v", v)
     if u.shape != v.shape:
-        raise ValueError(f"{caller}: u and v have different shapes {u.shape} and {v.shape}")
+        raise InvalidInput(f"{caller}: u and v have different shapes {u.shape} and {v.shape}")
     den = np.linalg.norm(u) * np.linalg.norm(v)
     if den == 0:
-        raise ValueError(f"{caller}: zero vector")
+        raise InvalidInput(f"{caller}: zero vector")
     return u, v, den
 
 
