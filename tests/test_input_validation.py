@@ -1,4 +1,5 @@
-"""Bad input gets a clear ValueError/TypeError naming the field; nothing crashes."""
+"""Bad input gets a clear InvalidInput (a ValueError and a TypeError) naming
+the field and the value; valid random scenes give consistent results."""
 
 import numpy as np
 import pytest
@@ -38,8 +39,9 @@ def scene(n=8, seed=0):
 def test_bad_packing_input_names_the_field(field, value, err, match):
     kw = scene()
     kw[field] = value
-    with pytest.raises(err, match=match):
+    with pytest.raises(err, match=match) as info:
         gs.Packing(**kw)
+    assert isinstance(info.value, gs.InvalidInput)
 
 
 @pytest.mark.parametrize(
@@ -58,8 +60,9 @@ def test_bad_packing_input_names_the_field(field, value, err, match):
     ],
 )
 def test_bad_model_names_the_field(kw, err, match):
-    with pytest.raises(err, match=match):
+    with pytest.raises(err, match=match) as info:
         gs.Model(**kw)
+    assert isinstance(info.value, gs.InvalidInput)
 
 
 def test_repr_names_the_essentials():
@@ -95,8 +98,9 @@ def pair_scene():
     ],
 )
 def test_bad_contacts(contacts, err, match):
-    with pytest.raises(err, match=match):
+    with pytest.raises(err, match=match) as info:
         gs.Packing(**pair_scene(), contacts=contacts)
+    assert isinstance(info.value, gs.InvalidInput)
 
 
 def test_listed_contacts_set_history_and_others_start_at_zero():
@@ -128,26 +132,105 @@ def test_bad_method_arguments():
         p.relax(tol=0.0)
 
 
-def test_random_garbage_never_crashes():
-    """Fuzz the constructor: only ValueError/TypeError may come out."""
+def lattice_scene(rng):
+    """A scene that has contacts: m x m disks on a jittered square lattice
+    of spacing a, radii 0.5 .. 0.65 a so that neighbours overlap by up to
+    30 % (also across every periodic face), in a box at a random strain."""
+    m = int(rng.integers(4, 7))
+    side = float(rng.choice([1.0, 7.0, 1e3]))
+    a = side / m
+    ix, iy = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
+    pos = np.column_stack([ix.ravel(), iy.ravel()]) * a
+    pos += rng.uniform(-0.05, 0.05, pos.shape) * a
+    rad = rng.uniform(0.5, 0.65, pos.shape[0]) * a
+    gamma = float(rng.choice([0.0, 0.3, -7.25, 10.5, 1e3]))
+    pos[:, 0] += gamma * pos[:, 1]  # the affine image: the same contacts at any strain
+    model = gs.Model(
+        normal=str(rng.choice(["hertz", "harmonic"])),
+        tangential=str(rng.choice(["smooth", "abrupt", "none"])),
+        tangential_stiffness=str(rng.choice(["mindlin", "constant"])),
+        mu=float(rng.choice([0.0, 1e-9, 1e-3, 0.5, 10.0, 1e6])),
+    )
+    return dict(positions=pos, radii=rad, box=side, gamma=gamma, model=model)
+
+
+def check_consistent(p, tag):
+    f = p.forces()
+    assert np.all(np.isfinite(f)), tag
+    scale = np.abs(f[:, :2]).sum()
+    assert scale > 0, tag
+    # Newton's third law: the contact forces sum to zero
+    assert np.all(np.abs(f[:, :2].sum(axis=0)) <= 1e-13 * scale), tag
+    k = p.stiffness_matrix().toarray()
+    assert np.all(np.isfinite(k)), tag
+    kmax = np.abs(k).max()
+    for axis in (0, 1):
+        t = np.zeros((p.n, 3))
+        t[:, axis] = 1.0
+        # a rigid translation changes no force, and no displacement changes the total force
+        assert np.abs(k @ t.ravel()).max() <= 1e-12 * kmax, (tag, axis)
+        assert np.abs(t.ravel() @ k).max() <= 1e-12 * kmax, (tag, axis)
+    s = p.stress()
+    assert np.all(np.isfinite(s)), tag
+    if not p.model.frictional:
+        assert abs(s[0, 1] - s[1, 0]) <= 1e-13 * np.abs(s).max(), tag
+
+
+CORRUPTIONS = [
+    ("positions", [np.nan, np.inf, -np.inf]),
+    ("radii", [0.0, -1.0, np.nan, np.inf]),
+    ("masses", [0.0, -1.0, np.nan]),
+    ("angles", [np.nan, np.inf]),
+    ("velocities", [np.nan, -np.inf]),
+]
+
+
+def test_fuzzed_scenes_are_consistent_or_refused_by_name():
+    """Random scenes with contacts under every contact law: forces, K and
+    stress are finite and consistent, and stay so after a shear step and a
+    few dynamics steps; a corrupted entry is an InvalidInput naming the field."""
     rng = np.random.default_rng(1)
-    specials = [0.0, -1.0, np.nan, np.inf, -np.inf, 1e308, 1e-308, 5e-324]
-    for _trial in range(300):
-        n = int(rng.integers(1, 6))
-        pos = rng.uniform(-10, 10, (n, 2))
-        rad = rng.uniform(0.1, 1.0, n)
-        box = float(rng.choice([0.5, 3.0, 10.0, 1e6]))
-        gamma = float(rng.choice([0.0, 0.3, 1e15, -7.25]))
-        if rng.uniform() < 0.5:
-            pos[rng.integers(n), rng.integers(2)] = rng.choice(specials)
+    built = refused = 0
+    for trial in range(120):
+        kw = lattice_scene(rng)
+        n = kw["positions"].shape[0]
+        kw["masses"] = rng.uniform(0.5, 2.0, n)
+        kw["angles"] = rng.uniform(-3, 3, n)
+        kw["velocities"] = np.zeros((n, 2))
+        field = None
         if rng.uniform() < 0.3:
-            rad[rng.integers(n)] = rng.choice(specials)
-        mu = float(rng.choice([0.0, 0.5, 1e6]))
-        try:
-            p = gs.Packing(pos, rad, box=box, gamma=gamma, model=gs.Model(mu=mu))
-            p.forces()
-            p.shear(1e-3)
-            p.stiffness_matrix()
-            p.run(3)
-        except (ValueError, TypeError, gs.SimulationError):
-            pass
+            field, values = CORRUPTIONS[int(rng.integers(len(CORRUPTIONS)))]
+            arr = np.array(kw[field], float)
+            arr.ravel()[int(rng.integers(arr.size))] = values[int(rng.integers(len(values)))]
+            kw[field] = arr
+        tag = f"trial {trial}: {kw['model']}, gamma = {kw['gamma']}, corrupted {field}"
+        if field is not None:
+            with pytest.raises(gs.InvalidInput, match=field):
+                gs.Packing(**kw)
+            refused += 1
+            continue
+        p = gs.Packing(**kw)
+        assert p.contacts[0].size >= n, tag  # the lattice overlaps: about two contacts per disk at least
+        check_consistent(p, tag)
+        p.shear(1e-3)
+        check_consistent(p, tag + " after a shear step")
+        p.run(3)
+        check_consistent(p, tag + " after 3 dynamics steps")
+        built += 1
+    assert built >= 70 and refused >= 20, (built, refused)
+
+
+@pytest.mark.parametrize("field", ["positions", "radii", "masses", "angles", "velocities", "angular_velocities"])
+def test_complex_values_are_refused_not_cast(field):
+    kw = pair_scene()
+    n = len(kw["radii"])
+    shapes = {"positions": (n, 2), "velocities": (n, 2)}
+    base = np.asarray(kw[field], float) if field in kw else np.ones(shapes.get(field, (n,)))
+    kw[field] = base + 1e-3j
+    with pytest.raises(gs.InvalidInput, match=f"{field}: expected real numbers, got dtype complex128"):
+        gs.Packing(**kw)
+    p = gs.Packing(**pair_scene())
+    with pytest.raises(gs.InvalidInput, match="dq"):
+        p.displace(np.zeros((n, 3)) + 0j)
+    with pytest.raises(gs.InvalidInput, match="dgamma"):
+        p.shear(1e-3 + 0j)
