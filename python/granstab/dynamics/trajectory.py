@@ -19,7 +19,7 @@ from ..spectrum import census
 def spectrum_dense(packing: Packing) -> np.ndarray:
     """Every eigenvalue of D at the packing's current (moving, not
     equilibrium) state, dense LAPACK, sorted by real part: a `spectrum`
-    callable for follow() at small N (N = 500: seconds per call)."""
+    callable for follow() at small N (its cost grows as N^3: benchmarks/README.md)."""
     lam = census(packing, method="dense").eigenvalues
     return lam[np.argsort(lam.real, kind="stable")]
 
@@ -222,7 +222,7 @@ def follow(
       fraction 0.05 of the stability limit 2 / omega_max), kept for the run.
     record_every: time between records, rounded to a whole number k >= 1 of
       steps; each chunk is one packing.run(k), so the Python work per record
-      (~80 us for N = 500, about three Verlet steps) is spread over k steps;
+      (a few Verlet steps' worth: benchmarks/bench_dynamics.py) is spread over k steps;
       the records are preallocated arrays (88 bytes per record).
     full_every: the observables that need the contacts (pressure,
       shear_stress, z_mean, contacts, sliding, births, breaks; about 3/4 of
