@@ -79,7 +79,8 @@ class Protocol:
 
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)
-        d.pop("bracket_workers")  # how the work is spread, not what is computed
+        for how in ("bracket_workers", "checkpoint_seconds"):  # how the work is spread and saved, not what is computed
+            d.pop(how)
         d["targets"] = np.asarray(self.targets, float)
         d["band"] = np.asarray(self.band if self.band is not None else [], float)
         return d
