@@ -133,7 +133,7 @@ def bench_step(before, after, events, relax, workers):
         out = []
         for (lo, hi, pr, _), (_, _, b) in zip(res, events):
             row = summarize_event(EVENT_BIRTH if b else EVENT_DEATH, 0, 0, lo, hi, pr, (before.gamma, after.gamma))
-            out.append((lo, hi, pr, {"complex": row["x_complex"], "real": row["x_real"]}))
+            out.append((lo, hi, pr, {"complex": row.x_complex, "real": row.x_real}))
         rows[name] = (sec, cpu, out)
     return rows
 

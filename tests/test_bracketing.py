@@ -2,6 +2,7 @@
 gamma_c (a straight and a curved Delta, a non-smooth and a flat one), and one
 AQS step of a small frictional packing with a birth."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -98,7 +99,7 @@ def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
     lo, hi, probes, root = find_event(0.0, 1.0, step_like, True, PRECISION)
     probes = list(probes) + [step_like(root + k * s) for s in fit_distances(3, PRECISION) for k in (-1, 1)]
     row = summarize_event(EVENT_BIRTH, 0, 1, lo, hi, probes, (0.0, 1.0), precision=PRECISION)
-    assert math.isnan(row["x_complex"]) and math.isnan(row["x_real"])
+    assert math.isnan(row.x_complex) and math.isnan(row.x_real)
 
 
 def test_contradicting_ends_and_missing_delta_still_bracket():
@@ -107,7 +108,7 @@ def test_contradicting_ends_and_missing_delta_still_bracket():
     def noisy(g):  # Delta unavailable at every other probe (a failed solve)
         pr = ev(g)
         if int(g * 1e12) % 2:
-            pr.gap2 = float("nan")
+            pr = dataclasses.replace(pr, gap2=float("nan"))
         return pr
 
     lo, hi, _, _ = find_event(0.08, 0.18, noisy, True, PRECISION)
@@ -129,14 +130,14 @@ def test_fit_probes_give_the_square_root_law_on_both_sides(birth):
     for s in fit_distances(3, PRECISION):
         probes += [ev(root - s), ev(root + s)]
     row = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step, precision=PRECISION)
-    for p in probes[-6:]:
-        p.role = "fit"
+    probes[-6:] = [dataclasses.replace(p, role="fit") for p in probes[-6:]]
     again = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step)
-    assert np.allclose(list(again.values())[8:], list(row.values())[8:], rtol=0, atol=0)
+    fitted = [k for k in row.row() if k.startswith(("x_", "gamma_c_fit"))]
+    assert [getattr(again, k) for k in fitted] == [getattr(row, k) for k in fitted]
     for side in ("complex", "real"):
-        assert abs(row[f"x_{side}"] - 0.5) < 0.05, row
-        assert row[f"x_{side}_err"] < 0.05
-        assert abs(row[f"gamma_c_fit_{side}"] - exact) < 1e-9
+        assert abs(getattr(row, f"x_{side}") - 0.5) < 0.05, row
+        assert getattr(row, f"x_{side}_err") < 0.05
+        assert abs(getattr(row, f"gamma_c_fit_{side}") - exact) < 1e-9
 
 
 def test_fit_distances_span_the_window():
@@ -183,7 +184,7 @@ def test_packing_root_find_agrees_with_bisection(birth_step):
     at = {p.gamma: p for p in probes}
     assert not at[lo].complex_ and at[hi].complex_
     row = summarize_event(EVENT_BIRTH, 0, 1, lo, hi, probes, (before.gamma, after.gamma))
-    assert row["gamma_lo"] == lo and row["probes"] == len(probes)
+    assert row.gamma_lo == lo and row.probes == len(probes)
 
 
 def test_bracket_events_is_the_same_for_any_number_of_workers(birth_step):
@@ -192,7 +193,7 @@ def test_bracket_events_is_the_same_for_any_number_of_workers(birth_step):
     one = bracket_events(before, after.gamma, PRECISION, relax, events, after=after)
     two = bracket_events(before, after.gamma, PRECISION, relax, events, after=after, workers=2)
     for a, b in zip(one, two):
-        assert a[:2] == b[:2] and [p.gap2 for p in a[2]] == [p.gap2 for p in b[2]]
+        assert (a.lo, a.hi) == (b.lo, b.hi) and a.probes == b.probes and a.state.state == b.state.state
     with pytest.raises(ValueError, match="workers"):
         bracket_events(before, after.gamma, PRECISION, relax, events, workers=0)
 

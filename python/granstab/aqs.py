@@ -393,10 +393,8 @@ class _Pending:
             self.pairs["omega_i"].append(growth_rate(lam))
 
     def add_event(self, kind, track_id, step, lo, hi, probes, g_step, state, index, precision=None):
-        row = summarize_event(kind, track_id, step, lo, hi, probes, g_step, precision=precision)
+        row = summarize_event(kind, track_id, step, lo, hi, probes, g_step, precision=precision).row()
         row["index"] = index
-        lam_c = row.pop("lam_c")
-        row["lam_c"] = lam_c.real
         for k, v in row.items():
             self.events.setdefault(k, []).append(v)
         for pr in probes:

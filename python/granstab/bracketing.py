@@ -76,7 +76,7 @@ from __future__ import annotations
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -84,6 +84,7 @@ import scipy.sparse as sp
 from ._arrays import choice, count
 from .errors import InvalidInput
 from .spectrum import StabilityProblem, eigs_near, superlu
+from .spectrum.result import _Unpackable
 from .stepping import step as aqs_step
 from .tracking import fit_square_root, pair_overlap
 
@@ -101,7 +102,7 @@ JUMP_RATIO = 30.0
 exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
 
 
-@dataclass
+@dataclass(frozen=True)
 class Probe:
     gamma: float
     complex_: bool
@@ -109,6 +110,29 @@ class Probe:
     delta: float  # |lambda_1 - lambda_2|: 2 Im lambda, or the real splitting
     gap2: float = float("nan")  # signed squared gap Delta: delta^2 on the real side, -delta^2 on the complex side
     role: str = "root"  # "end" (a step end), "root" (the root-find), "fit" (added for the exponent fits)
+
+
+@dataclass(frozen=True)
+class Bracket(_Unpackable):
+    """find_event's result: the bracket (lo, hi] of the event, the probes in
+    the order made, and the secant root of F on the bracket (the best
+    estimate of gamma_c)."""
+
+    lo: float
+    hi: float
+    probes: list
+    root: float
+
+
+@dataclass(frozen=True)
+class EventBracket(_Unpackable):
+    """bracket_event's result: the bracket (lo, hi], every probe (with its
+    role) and the relaxed state at hi."""
+
+    lo: float
+    hi: float
+    probes: list
+    state: object
 
 
 def _classified(gamma, mean, gap2, thr) -> Probe:
@@ -334,7 +358,7 @@ def find_event(
     if out is None:
         lo_b, hi_b = (lo, hi) if method == "bisect" else _last_bracket(lo, hi, probes, birth)
         out = _bisect(lo_b, hi_b, evaluate, birth, precision, probes)
-    return out[0], out[1], probes, _secant_root(out[0], out[1], list(ends) + probes, birth)
+    return Bracket(out[0], out[1], probes, _secant_root(out[0], out[1], list(ends) + probes, birth))
 
 
 def _last_bracket(lo, hi, probes, birth):
@@ -429,7 +453,7 @@ class _Follower:
         pool = [k for k in self.known if k[1]] or self.known
         _, _, lam, u = min(pool, key=lambda k: (abs(k[0] - gamma), k[0]))
         pr, u_new = _probe(self.states.at(gamma), lam, u)
-        pr.role = role
+        pr = replace(pr, role=role)
         self.known.append((gamma, pr.complex_, pr.lam, u_new))
         return pr
 
@@ -480,7 +504,7 @@ def bracket_event(
     lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
     probes = [ends[g0], ends[g1]] + probes
     probes += _fit_probes(probes, root, g0, g1, fit_probes, precision, follow)
-    return lo, hi, probes, states.at(hi)
+    return EventBracket(lo, hi, probes, states.at(hi))
 
 
 def bracket_events(
@@ -536,6 +560,39 @@ def _jump(probes, lo, hi, fits) -> bool:
     return bool(ratios) and min(ratios) > JUMP_RATIO
 
 
+@dataclass(frozen=True)
+class EventSummary:
+    """One row of the events table (summarize_event): the kind (EVENT_BIRTH
+    or EVENT_DEATH), the pair's track, the AQS step and its strains, the
+    bracket and its midpoint gamma_c, Re lambda at the complex probe nearest
+    gamma_c (nan without one), the number of probes, and on each side
+    (complex, real) the square-root fit's exponent x and gamma_c with their
+    errors (nan where there is no fit, or the event is a jump)."""
+
+    kind: int
+    track: int
+    step: int
+    gamma_step_lo: float
+    gamma_step_hi: float
+    gamma_lo: float
+    gamma_hi: float
+    gamma_c: float
+    lam_c: float
+    probes: int
+    x_complex: float
+    x_complex_err: float
+    gamma_c_fit_complex: float
+    gamma_c_fit_complex_err: float
+    x_real: float
+    x_real_err: float
+    gamma_c_fit_real: float
+    gamma_c_fit_real_err: float
+
+    def row(self) -> dict:
+        """The columns as stored in a run file's events table."""
+        return asdict(self)
+
+
 def summarize_event(
     kind: int,
     track_id: int,
@@ -545,7 +602,7 @@ def summarize_event(
     probes: list,
     g_step: tuple,
     precision: float | None = None,
-):
+) -> EventSummary:
     """One row of the events table, with square-root fits on both sides over
     FIT_WINDOW (in units of `precision`; by default up to the farthest fit
     probe, or the bracket's width), about the secant root of Delta on the
@@ -566,23 +623,23 @@ def summarize_event(
         fits = {"complex": None, "real": None}
     cplx = [pr for pr in probes if pr.complex_]
     nearest = min(cplx, key=lambda pr: abs(pr.gamma - gc)) if cplx else None
-    row = {
-        "kind": kind,
-        "track": track_id,
-        "step": step,
-        "gamma_step_lo": g_step[0],
-        "gamma_step_hi": g_step[1],
-        "gamma_lo": lo,
-        "gamma_hi": hi,
-        "gamma_c": gc,
-        "lam_c": complex(nearest.lam.real) if nearest else complex("nan"),
-        "probes": len(probes),
-    }
+    fit = {}
     for side in ("complex", "real"):
-        f = fits[side]
-        nan = float("nan")
-        row[f"x_{side}"] = f.exponent if f else nan
-        row[f"x_{side}_err"] = f.exponent_err if f else nan
-        row[f"gamma_c_fit_{side}"] = f.gamma_c if f else nan
-        row[f"gamma_c_fit_{side}_err"] = f.gamma_c_err if f else nan
-    return row
+        f, nan = fits[side], float("nan")
+        fit[f"x_{side}"] = f.exponent if f else nan
+        fit[f"x_{side}_err"] = f.exponent_err if f else nan
+        fit[f"gamma_c_fit_{side}"] = f.gamma_c if f else nan
+        fit[f"gamma_c_fit_{side}_err"] = f.gamma_c_err if f else nan
+    return EventSummary(
+        kind=kind,
+        track=track_id,
+        step=step,
+        gamma_step_lo=g_step[0],
+        gamma_step_hi=g_step[1],
+        gamma_lo=lo,
+        gamma_hi=hi,
+        gamma_c=gc,
+        lam_c=nearest.lam.real if nearest else float("nan"),
+        probes=len(probes),
+        **fit,
+    )
