@@ -1,6 +1,7 @@
 """Extended XYZ frames: the sheared cell, wrapped positions, and a round trip."""
 
 import numpy as np
+import pytest
 
 import granstab as gs
 from granstab.io import read_extxyz, write_extxyz
@@ -25,3 +26,20 @@ def test_extxyz_round_trip_rebuilds_the_same_packing(sheared64, tmp_path):
     )
     np.testing.assert_allclose(q.forces(), p.forces(), atol=1e-15)
     np.testing.assert_allclose(f["forces"][:, :2], p.forces()[:, :2], atol=0)
+
+
+def test_malformed_frames_are_refused_naming_the_file_and_line(sheared64, tmp_path):
+    path = tmp_path / "traj.xyz"
+    write_extxyz(sheared64, path, step=0)
+    write_extxyz(sheared64, path, append=True, step=1)
+    lines = path.read_text().splitlines()
+    n = sheared64.n
+    for cut, line in ((n + 2 + 5, n + 3), (n + 2 + 1, n + 3), (3, 1)):
+        bad = tmp_path / f"cut{cut}.xyz"
+        bad.write_text("\n".join(lines[:cut]) + "\n")
+        with pytest.raises(gs.InvalidInput, match=f"cut{cut}.xyz: line {line}:"):
+            read_extxyz(bad)
+    junk = tmp_path / "junk.xyz"
+    junk.write_text("three\nlines\nhere\n")
+    with pytest.raises(gs.InvalidInput, match="junk.xyz: line 1:"):
+        read_extxyz(junk)

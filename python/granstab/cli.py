@@ -119,7 +119,7 @@ def aqs(args) -> int:
         checkpoint_seconds=args.checkpoint_seconds,
     )
     if args.spectrum == "dense" and args.n > 3000:
-        raise ValueError(
+        raise InvalidInput(
             f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
             "(cubic cost); use --spectrum slicing or shift-invert"
         )
@@ -194,6 +194,8 @@ def inspect(args) -> int:
 # module has configure_parser(parser) and run_command(args) -> exit code.
 COMMANDS = {
     "reproduce": ("granstab.reproduce", "regenerate the paper's Figs. 1-12 (PNG) and a Markdown report"),
+    "ensemble": ("granstab.ensemble.command", "run a sweep of AQS runs on Dask (local or a cluster), then its report"),
+    "ensemble-report": ("granstab.ensemble.report_command", "statistics and plots of an ensemble directory"),
 }
 
 

@@ -8,6 +8,7 @@ import os
 
 import numpy as np
 
+from .errors import InvalidInput
 from .packing import Packing
 
 PROPERTIES = "species:S:1:pos:R:3:radius:R:1:angle:R:1:force:R:3:torque_over_sigma:R:1:z:I:1"
@@ -37,27 +38,32 @@ def write_extxyz(packing: Packing, path: str | os.PathLike, append: bool = False
 
 
 def read_extxyz(path: str | os.PathLike) -> list[dict]:
-    """Frames written by write_extxyz, as dicts (lattice, positions, radii, angles, info)."""
-    frames = []
+    """Frames written by write_extxyz, as dicts (lattice, positions, radii,
+    angles, forces, info). A malformed frame is an InvalidInput naming the
+    file and the line."""
     with open(path) as fh:
         lines = fh.read().splitlines()
-    i = 0
+    frames, i = [], 0
     while i < len(lines):
-        n = int(lines[i])
-        head = lines[i + 1]
-        lattice = np.array(head.split('Lattice="')[1].split('"')[0].split(), float).reshape(3, 3)
-        info = dict(kv.split("=", 1) for kv in head.split('pbc="T T F"')[1].split())
-        data = [line.split() for line in lines[i + 2 : i + 2 + n]]
-        cols = np.array([row[1:10] for row in data], float)
-        frames.append(
-            dict(
-                lattice=lattice,
-                positions=cols[:, :2],
-                radii=cols[:, 3],
-                angles=cols[:, 4],
-                forces=cols[:, 5:8],
-                info=info,
-            )
-        )
-        i += 2 + n
+        try:
+            frames.append(_frame(lines, i))
+        except (ValueError, IndexError) as exc:
+            raise InvalidInput(
+                f"{os.fspath(path)}: line {i + 1}: not an extended XYZ frame of granstab ({exc})"
+            ) from None
+        i += 2 + frames[-1]["positions"].shape[0]
     return frames
+
+
+def _frame(lines: list, i: int) -> dict:
+    n = int(lines[i])
+    head = lines[i + 1]
+    lattice = np.array(head.split('Lattice="')[1].split('"')[0].split(), float).reshape(3, 3)
+    info = dict(kv.split("=", 1) for kv in head.split('pbc="T T F"')[1].split())
+    data = [line.split() for line in lines[i + 2 : i + 2 + n]]
+    cols = np.array([row[1:10] for row in data], float)
+    if cols.shape != (n, 9):
+        raise ValueError(f"expected {n} rows of 11 columns, got shape {cols.shape}")
+    return dict(
+        lattice=lattice, positions=cols[:, :2], radii=cols[:, 3], angles=cols[:, 4], forces=cols[:, 5:8], info=info
+    )
