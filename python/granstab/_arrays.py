@@ -78,7 +78,7 @@ def real_number(
     if positive and value <= 0:
         raise InvalidInput(f"{name}: must be positive, got {value}")
     if minimum is not None and value < minimum:
-        raise InvalidInput(f"{name}: must be >= {minimum}, got {value}")
+        raise InvalidInput(f"{name}: must be a number >= {minimum:g}, got {value}")
     if below is not None and not value < below:
         raise InvalidInput(f"{name}: must be < {below}, got {value}")
     return value
