@@ -1,0 +1,64 @@
+"""`granstab ensemble SWEEP.toml --out DIR`: run a sweep on Dask, then write
+its report (granstab ensemble-report, granstab.ensemble.report_command)."""
+
+from __future__ import annotations
+
+import sys
+
+
+def configure_parser(parser):
+    parser.description = (
+        "Run every member of a sweep (a TOML file with [scene] and [protocol] tables of granstab aqs "
+        "options, lists for the values to sweep, and seeds) as one AQS run file each under DIR/runs, on a "
+        "local Dask cluster or an existing scheduler; then write DIR/summary.h5 and DIR/report.md. "
+        "Running it again skips finished runs and resumes unfinished ones (docs/ensemble.md)."
+    )
+    parser.add_argument("sweep", help="sweep file (TOML)")
+    parser.add_argument("--out", required=True, help="output directory")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler (tcp://host:8786)")
+    where.add_argument("--workers", type=int, default=2, help="worker processes of the local cluster (default 2)")
+    parser.add_argument(
+        "--redo-failed", action="store_true", help="recompute corrupt run files and retry the runs that failed"
+    )
+    parser.add_argument("--retries", type=int, default=2, help="retries of a task that raised (default 2)")
+    parser.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run_command(args) -> int:
+    from .._arrays import count
+    from .runs import run
+    from .summary import summarize
+    from .sweep import Sweep
+
+    sweep = Sweep.from_toml(args.sweep)
+    workers = count("--workers", args.workers, minimum=1)
+    retries = count("--retries", args.retries)
+    members = sweep.members()
+    print(f"# granstab ensemble: {len(members)} runs into {args.out}", file=sys.stderr)
+    client = None
+    if args.scheduler:
+        from dask.distributed import Client
+
+        client = Client(args.scheduler)
+    try:
+        paths = run(
+            sweep,
+            args.out,
+            client=client,
+            workers=workers,
+            redo_failed=args.redo_failed,
+            retries=retries,
+            progress=not args.no_progress,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    if not args.no_report:
+        print(f"# granstab ensemble: report {summarize(args.out).parent / 'report.md'}", file=sys.stderr)
+    missing = len(members) - len(paths)
+    if missing:
+        print(f"granstab ensemble: {missing} of {len(members)} runs not finished (see progress.json)", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,201 @@
+"""The runs of a sweep on dask.distributed: one task = one AQS run writing
+its own run file DIR/runs/<group>_seed<k>.h5 (granstab.storage's format,
+the one `granstab inspect` reads and `granstab aqs` resumes).
+
+Fault tolerance comes from the run files: a task starts by resuming its
+file from the last checkpoint (AQSRun), so a task retried after its worker
+died (Dask reschedules it; `retries` covers exceptions) loses at most the
+work since that checkpoint and produces the same bits. Before submitting,
+every existing file is classified: finished (skipped), unfinished (resumed),
+unreadable (reported as corrupt, recomputed only with redo_failed). Runs
+that failed are listed in DIR/failures.json with their error and are
+retried only with redo_failed; the other runs go on regardless.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from .progress import SweepProgress, checkpoint_of
+from .sweep import Member, Sweep
+
+# Force-kernel threads of a task, set in the worker's environment (the
+# LocalCluster sets it; on a cluster of your own, see docs/ensemble.md).
+THREADS_ENV = "GRANSTAB_THREADS"
+# The BLAS/LAPACK libraries read these when numpy is first imported.
+BLAS_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+# One BLAS thread, as `granstab aqs` by default: the dense spectra are then
+# the same bits in every process, which resuming and the equality with a
+# serial run rely on.
+BLAS_THREADS = 1
+FAILURES = "failures.json"
+POLL_SECONDS = 2.0
+
+
+def run_path(out, member: Member) -> Path:
+    return Path(out) / "runs" / f"{member.name}.h5"
+
+
+def run_member(member: Member, path: str) -> dict:
+    """The task: start or resume one run; what it did, for the progress."""
+    from threadpoolctl import threadpool_limits
+
+    from ..aqs import AQSRun
+
+    t0 = time.perf_counter()
+    threads = int(os.environ.get(THREADS_ENV, "1"))
+    before = checkpoint_of(path)
+    scene = dataclasses.replace(member.scene, threads=threads)
+    with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+        data = AQSRun(path, scene, member.protocol, progress=False).run()
+    ck = data["checkpoint"]
+    return {
+        "name": member.name,
+        "resumed_from": None if before is None else int(before["step"]),
+        "step": int(ck["step"]),
+        "events": int(ck["events"]),
+        "gamma": float(ck["gamma"]),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _load_failures(out: Path) -> dict:
+    p = out / FAILURES
+    return json.loads(p.read_text()) if p.exists() else {}
+
+
+def _write_json(path: Path, obj):
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True))
+    os.replace(tmp, path)
+
+
+def classify(sweep: Sweep, out, redo_failed: bool = False) -> dict:
+    """Each member's state before running: name -> (member, state, checkpoint)
+    with state 'done', 'todo' (new or unfinished), 'corrupt' or 'failed'.
+    With redo_failed, corrupt files are deleted and failed runs are todo."""
+    out = Path(out)
+    failures = _load_failures(out)
+    states = {}
+    for m in sweep.members():
+        path = run_path(out, m)
+        try:
+            ck = checkpoint_of(path)
+        except (OSError, ValueError, KeyError) as exc:
+            if redo_failed:
+                path.unlink()
+                states[m.name] = (m, "todo", None)
+            else:
+                states[m.name] = (m, "corrupt", {"error": f"{path.name}: unreadable run file ({exc})"})
+            continue
+        if ck is not None and ck.get("finished"):
+            states[m.name] = (m, "done", ck)
+        elif m.name in failures and not redo_failed:
+            states[m.name] = (m, "failed", {"error": failures[m.name]})
+        else:
+            states[m.name] = (m, "todo", ck)
+    return states
+
+
+def local_client(workers: int):
+    """A LocalCluster of `workers` processes, one task each, the cores
+    shared between them: BLAS at BLAS_THREADS, force kernels at
+    cores // workers. The env reaches the worker processes before they
+    import numpy."""
+    from dask.distributed import Client, LocalCluster
+
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    env = {name: str(BLAS_THREADS) for name in BLAS_ENV}
+    env[THREADS_ENV] = str(threads)
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, env=env, dashboard_address=None, silence_logs=40
+    )
+    return Client(cluster)
+
+
+def run(
+    sweep: Sweep,
+    out,
+    client=None,
+    workers: int | None = None,
+    redo_failed: bool = False,
+    retries: int = 2,
+    progress: bool = True,
+) -> list[Path]:
+    """Run every member of the sweep not yet finished; return the paths of
+    the finished run files, in the sweep's order. client: a
+    dask.distributed.Client (default: a LocalCluster of `workers`
+    processes, default 2, closed at the end). Failed and corrupt runs are
+    reported on stderr and in DIR/progress.json and DIR/failures.json."""
+    out = Path(out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    states = classify(sweep, out, redo_failed)
+    todo = [m for m, state, _ in states.values() if state == "todo"]
+    failures = {name: info["error"] for name, (m, state, info) in states.items() if state in ("corrupt", "failed")}
+    prog = SweepProgress(out, states, {name: run_path(out, m) for name, (m, _, _) in states.items()}, progress)
+    own = client is None and bool(todo)
+    if own:
+        client = local_client(workers or 2)
+    try:
+        if todo:
+            failures.update(_execute(client, todo, out, retries, prog))
+    finally:
+        prog.close()
+        if own:
+            cluster = client.cluster
+            client.close()
+            cluster.close()
+    _write_json(out / FAILURES, {k: v for k, v in failures.items() if states[k][1] != "corrupt"})
+    for name, error in failures.items():
+        print(f"granstab ensemble: {name} failed: {error}", file=sys.stderr)
+    return [run_path(out, m) for m, _, _ in states.values() if _finished(run_path(out, m))]
+
+
+def _finished(path) -> bool:
+    try:
+        ck = checkpoint_of(path)
+    except (OSError, ValueError, KeyError):
+        return False
+    return ck is not None and bool(ck.get("finished"))
+
+
+def _execute(client, todo: list, out: Path, retries: int, prog: SweepProgress) -> dict:
+    """Submit the runs, follow them to the end; name -> error of those that failed."""
+    from dask.distributed import wait
+
+    futures = {
+        client.submit(
+            run_member, m, str(run_path(out, m)), key=f"granstab-run-{m.name}", retries=retries, pure=False
+        ): m
+        for m in todo
+    }
+    pending, failures = set(futures), {}
+    while pending:
+        try:
+            done, pending = wait(pending, timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        for f in done:
+            name = futures[f].name
+            if f.status == "finished":
+                prog.finished(name, f.result())
+            else:
+                exc = f.exception()
+                failures[name] = f"{type(exc).__name__}: {exc}"
+                prog.failed(name, failures[name])
+        prog.poll(_running(client, futures, pending))
+    return failures
+
+
+def _running(client, futures: dict, pending: set) -> list[str]:
+    """Names of the pending runs that a worker is processing."""
+    try:
+        keys = {k for ks in client.processing().values() for k in ks}
+    except Exception:  # the scheduler is between workers: report none running
+        return []
+    return [futures[f].name for f in pending if f.key in keys]

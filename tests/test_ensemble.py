@@ -1,0 +1,262 @@
+"""granstab.ensemble: sweeps on a dask LocalCluster of 2 processes, equality
+with serial `granstab aqs` runs, fault injection (SIGKILL of a worker,
+corrupt run files), idempotent reruns, bad sweep files, and the summary's
+numbers against the run files read directly with h5py."""
+
+import json
+import os
+import shutil
+import signal
+import threading
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from granstab import InvalidInput
+from granstab.cli import main
+from granstab.ensemble import Sweep, run
+from granstab.ensemble import runs as ens_runs
+from granstab.ensemble.summary import bootstrap, summarize
+
+pytest.importorskip("dask.distributed")
+
+SWEEP = """
+seeds = [0, 1]
+[scene]
+n = [16, 32]
+mu = 10.0
+[protocol]
+dgamma = 1e-3
+gamma_max = 1e-2
+checkpoint_seconds = 0.001
+"""
+TIMING = ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = ens_runs.local_client(2)
+    yield c
+    cluster = c.cluster
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory, client):
+    """The small sweep, run once on the cluster."""
+    d = tmp_path_factory.mktemp("ensemble")
+    (d / "sweep.toml").write_text(SWEEP)
+    sweep = Sweep.from_toml(d / "sweep.toml")
+    out = d / "out"
+    paths = run(sweep, out, client=client, progress=False)
+    summarize(out)
+    return sweep, out, paths
+
+
+def _serial(tmp_path, member, name="serial.h5"):
+    """The member run alone by `granstab aqs`."""
+    s, p = member.scene, member.protocol
+    path = tmp_path / name
+    argv = ["aqs", "--out", str(path), "--n", str(s.n), "--mu", repr(s.model.mu), "--seed", str(s.seed)]
+    argv += ["--dgamma", repr(p.dgamma), "--gamma-max", repr(p.gamma_max)]
+    argv += ["--checkpoint-seconds", repr(p.checkpoint_seconds), "--no-progress"]
+    assert main(argv) == 0
+    return path
+
+
+def _tables(path) -> dict:
+    """Every non-timing dataset, every attribute, of a run file (h5py directly)."""
+    out = {}
+    with h5py.File(path, "r") as f:
+
+        def visit(name, obj):
+            for k, v in obj.attrs.items():
+                out[f"{name}@{k}"] = v
+            if isinstance(obj, h5py.Dataset) and name.split("/")[-1] not in TIMING:
+                out[name] = obj[()]
+
+        f.visititems(visit)
+        for k in ("scene", "protocol"):
+            out.update({f"{k}@{a}": v for a, v in f[k].attrs.items()})
+    return out
+
+
+def _assert_same_run(a, b):
+    ta, tb = _tables(a), _tables(b)
+    assert sorted(ta) == sorted(tb)
+    for k in ta:
+        if k.endswith("granstab_version"):
+            continue
+        x, y = np.asarray(ta[k]), np.asarray(tb[k])
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind in "fc"), k
+
+
+def test_runs_complete_and_equal_to_serial_aqs(finished, tmp_path):
+    sweep, out, paths = finished
+    members = sweep.members()
+    assert [p.name for p in paths] == [f"{m.name}.h5" for m in members]
+    assert sorted({m.scene.n for m in members}) == [16, 32] and len(members) == 4
+    for m, path in zip(members, paths):
+        with h5py.File(path, "r") as f:
+            assert bool(f["checkpoint"].attrs["finished"])
+            assert f["records/step"][-1] == 10
+        _assert_same_run(path, _serial(tmp_path, m, f"{m.name}.h5"))
+    state = json.loads((out / "progress.json").read_text())
+    assert (state["done"], state["failed"], state["steps_done"], state["steps_total"]) == (4, 0, 40, 40)
+
+
+def _direct(path) -> dict:
+    with h5py.File(path, "r") as f:
+        ev = {
+            k: f[f"events/table/{k}"][()] if "events/table" in f else np.zeros(0) for k in ("kind", "gamma_c", "x_real")
+        }
+        kind, gc = ev["kind"], ev["gamma_c"]
+        n = int(f["scene"].attrs["n"])
+        g = f["records/gamma"][()]
+        return {
+            "gamma_c1": gc[kind == 0].min() if np.any(kind == 0) else np.nan,
+            "births": np.sum(kind == 0) / ((g[-1] - g[0]) * 3 * n),
+            "sigma_xy": f["records/sigma_xy"][()],
+            "pairs_per_mode": f["records/n_pairs"][()] / (3 * n),
+            "x_real": ev["x_real"],
+        }
+
+
+def test_summary_numbers_match_the_run_files(finished):
+    sweep, out, paths = finished
+    with h5py.File(out / "summary.h5", "r") as s:
+        for m in sweep.members()[::2]:
+            g = s[f"groups/{m.group}"]
+            runs = [_direct(out / "runs" / f"{m.group}_seed{k}.h5") for k in (0, 1)]
+            g1 = np.array([r["gamma_c1"] for r in runs])
+            assert np.allclose(g["pooled/gamma_c1"][()], g1, equal_nan=True)
+            assert g.attrs["gamma_c1_mean"] == pytest.approx(np.nanmean(g1))
+            assert g.attrs["runs_with_birth"] == np.isfinite(g1).sum()
+            assert g.attrs["birth_rate"] == pytest.approx(np.mean([r["births"] for r in runs]))
+            sig = np.array([r["sigma_xy"] for r in runs])
+            assert np.allclose(g["curves/sigma_xy_mean"][()], sig.mean(axis=0), rtol=1e-12, atol=0)
+            assert np.allclose(g["curves/sigma_xy_std"][()], sig.std(axis=0, ddof=1), rtol=1e-12, atol=0)
+            ppm = np.array([r["pairs_per_mode"] for r in runs]).mean(axis=0)
+            assert np.allclose(g["curves/pairs_per_mode_mean"][()], ppm)
+            x = np.concatenate([r["x_real"] for r in runs])
+            assert g.attrs["x_real_median"] == pytest.approx(np.median(x[np.isfinite(x)]))
+        fits = list(s["scaling"].values())
+        assert len(fits) == 1 and list(fits[0]["n"][()]) == [16, 32]
+        means = fits[0]["gamma_c1_mean"][()]
+        assert fits[0].attrs["exponent"] == pytest.approx(np.log(means[1] / means[0]) / np.log(2.0))
+    report = (out / "report.md").read_text()
+    assert "Finite-size scaling" in report
+    for png in ("onset", "pairs", "distributions", "stress"):
+        assert (out / "plots" / f"{png}.png").stat().st_size > 1000
+
+
+def test_bootstrap_error_of_a_mean_is_the_standard_error():
+    x = np.random.default_rng(7).normal(size=400)
+    assert bootstrap(x, np.mean) == pytest.approx(1.0 / np.sqrt(400), rel=0.1)
+    assert np.isnan(bootstrap(x[:1], np.mean))
+
+
+def test_rerun_of_a_finished_dir_does_no_work(finished, monkeypatch):
+    sweep, out, paths = finished
+    before = {p: os.stat(p).st_mtime_ns for p in paths}
+
+    def no_cluster(workers):
+        raise AssertionError("a cluster was started for a finished sweep")
+
+    monkeypatch.setattr(ens_runs, "local_client", no_cluster)
+    assert run(sweep, out, progress=False) == paths
+    assert {p: os.stat(p).st_mtime_ns for p in paths} == before
+
+
+def test_corrupt_run_file_reported_and_redone_only_on_request(finished, client, tmp_path, capsys):
+    sweep, out, paths = finished
+    copy = tmp_path / "out"
+    shutil.copytree(out / "runs", copy / "runs")
+    bad = copy / "runs" / paths[1].name
+    bad.write_bytes(b"not an HDF5 file")
+    assert len(run(sweep, copy, client=client, progress=False)) == 3
+    assert bad.name in capsys.readouterr().err
+    state = json.loads((copy / "progress.json").read_text())
+    assert state["corrupt"] == 1 and bad.name in state["members"][bad.stem]["error"]
+    assert bad.read_bytes() == b"not an HDF5 file"  # untouched without --redo-failed
+    assert len(run(sweep, copy, client=client, progress=False, redo_failed=True)) == 4
+    _assert_same_run(bad, paths[1])
+
+
+def _worker_running(client, key):
+    for addr, keys in client.processing().items():
+        if key in keys:
+            return addr
+    return None
+
+
+def test_sigkilled_worker_run_resumes_and_equals_serial(client, tmp_path):
+    sweep = Sweep.from_dict(
+        {
+            "scene": {"n": 32, "mu": 10.0},
+            "protocol": {"dgamma": 1e-3, "gamma_max": 2e-2, "checkpoint_seconds": 0.001},
+            "seeds": [3],
+        }
+    )
+    (member,) = sweep.members()
+    out = tmp_path / "out"
+    result = {}
+    t = threading.Thread(target=lambda: result.update(paths=run(sweep, out, client=client, progress=False)))
+    t.start()
+    path, key, deadline = ens_runs.run_path(out, member), f"granstab-run-{member.name}", time.monotonic() + 120
+    while time.monotonic() < deadline:
+        ck = ens_runs.checkpoint_of(path) if path.exists() else None
+        if ck is not None and 3 <= ck["step"] < 15:
+            addr = _worker_running(client, key)
+            if addr is not None:
+                pid = client.run(os.getpid, workers=[addr])[addr]
+                os.kill(pid, signal.SIGKILL)
+                break
+        time.sleep(0.05)
+    else:
+        pytest.fail("the run never reached a checkpoint to kill it at")
+    t.join(timeout=180)
+    assert result["paths"] == [path]
+    state = json.loads((out / "progress.json").read_text())["members"][member.name]
+    assert state["state"] == "done" and state["resumed_from"] >= 3
+    _assert_same_run(path, _serial(tmp_path, member))
+
+
+BAD = [
+    ("[scene]\nsize = 16\n", "size"),
+    ('[protocol]\ndgamma = "small"\n', "dgamma"),
+    ("[scene]\nn = []\n", "n"),
+    ("[scene]\nn = [16, 1]\n", "n"),
+    ("seeds = {count = 0}\n", "seeds.count"),
+    ('[protocol]\nrelax = ["fire", "nope"]\n', "relax"),
+]
+
+
+@pytest.mark.parametrize("text,key", BAD)
+def test_bad_sweep_file_names_the_key_before_any_run(tmp_path, text, key, capsys):
+    f = tmp_path / "sweep.toml"
+    f.write_text(text)
+    with pytest.raises(InvalidInput, match=key):
+        Sweep.from_toml(f)
+    assert main(["ensemble", str(f), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert key in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_members_are_the_product_of_the_lists():
+    s = Sweep.from_dict(
+        {
+            "scene": {"n": [16, 32], "stiffness": "constant"},
+            "protocol": {"band": [[-1, 1], [0, 2]]},
+            "seeds": {"count": 2, "start": 5},
+        }
+    )
+    ms = s.members()
+    assert len(ms) == 8 and len({m.name for m in ms}) == 8
+    assert [m.scene.seed for m in ms[:2]] == [5, 6]
+    assert {m.protocol.band for m in ms} == {(-1.0, 1.0), (0.0, 2.0)}
+    assert all(m.scene.model.tangential_stiffness == "constant" for m in ms)
+    assert len({m.group for m in ms}) == 4
