@@ -135,14 +135,27 @@ def _dedupe(lams, thr):
 
 
 # ---------------------------------------------------------------- the run
-@dataclass
+@dataclass(frozen=True)
 class Scene:
+    """The AQS run's packing: n disks at packing fraction phi from `seed`
+    (granstab.random_packing, relaxed by `prepare_relax`) under `model`;
+    `threads` of the force passes (not part of the results)."""
+
     n: int = 500
     phi: float = 0.88
     seed: int = 0
     model: Model = field(default_factory=Model)
     prepare_relax: str = "fire"
     threads: int = 1
+
+    def __post_init__(self):
+        count("n", self.n, minimum=2)
+        real_number("phi", self.phi, positive=True, below=1.0)
+        count("seed", self.seed)
+        if not isinstance(self.model, Model):
+            raise InvalidInput(f"model: expected granstab.Model, got {type(self.model).__name__}")
+        choice("prepare_relax", self.prepare_relax, RELAX_METHODS)
+        count("threads", self.threads, minimum=1)
 
     def attrs(self) -> dict:
         return {
