@@ -1,0 +1,269 @@
+"""The dynamics stage (Figs. 5-11): kicks along the dominant pair of the
+ranked states (stages.kicks), a long Newtonian run of each, then from the
+primary state the spiral frames and the damped runs. Everything the
+figures read goes into dynamics.h5 and the trajectory files."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from ...analysis import contact_pressures, damped_growth
+from ...dynamics import kick, kick_direction, spectrum_dense
+from ...io import write_extxyz
+from ...packing import Packing
+from ...progress import Stages
+from ...spectrum import dense_spectrum, eigenvector
+from ...storage import write_state
+from ..presets import FILES, Preset, damping_file, newton_file
+from ..runs import follow_with_bar, model_of_run, phases, read_run
+from .kicks import KickCandidate, rank_kick_states
+
+LATE_FRACTION = 0.3  # contact statistics over the last 30 % of the Newtonian run
+XYZ_FRAMES = 120  # spiral frames written to spiral.extxyz, at most
+
+
+class _Observer:
+    """on_frame callback of the long Newtonian run: dense spectra of D at log-
+    and linearly spaced times (Fig. 8), and contact statistics (z_i, P_i,
+    P_ij) at `late` evenly spaced times over the last 30 % (Figs. 9, 10)."""
+
+    def __init__(self, t_end: float, count: int, t_first: float, late: int = 20):
+        half = max(count // 2, 2)
+        lin = np.linspace(0.0, t_end, half)
+        log = np.geomspace(max(t_first, 1e-3), t_end, count - half)
+        self.times = np.unique(np.concatenate([lin, log]))
+        self.k = 0
+        self.t, self.values = [], []
+        self.late_times = np.linspace((1 - LATE_FRACTION) * t_end, t_end, late)
+        self.j = 0
+        self.late = {"t": [], "z": [], "pi": [], "pij": [], "pij_snapshot": []}
+
+    def __call__(self, packing, t):
+        if self.k < self.times.size and t >= self.times[self.k] - 1e-9:
+            self.t.append(t)
+            self.values.append(spectrum_dense(packing))
+            while self.k < self.times.size and self.times[self.k] <= t + 1e-9:
+                self.k += 1
+        if self.j < self.late_times.size and t >= self.late_times[self.j] - 1e-9:
+            pij = contact_pressures(packing)
+            self.late["pij_snapshot"].append(np.full(pij.size, len(self.late["t"])))
+            self.late["t"].append(t)
+            self.late["z"].append(packing.contact_numbers())
+            self.late["pi"].append(packing.particle_pressure())
+            self.late["pij"].append(pij)
+            while self.j < self.late_times.size and self.late_times[self.j] <= t + 1e-9:
+                self.j += 1
+
+    def late_arrays(self) -> dict:
+        L = self.late
+        if not L["t"]:
+            return {}
+        return {
+            "t": np.array(L["t"]),
+            "z": np.array(L["z"]),
+            "pi": np.array(L["pi"]),
+            "pij": np.concatenate(L["pij"]),
+            "pij_snapshot": np.concatenate(L["pij_snapshot"]),
+        }
+
+
+@dataclass(frozen=True)
+class KickedRun:
+    """A kicked state and its long Newtonian run (saved at `tmp` until ranked)."""
+
+    candidate: KickCandidate
+    p0: Packing  # the packing at the state
+    final: Packing  # the packing at the end of the run
+    lam: complex  # the dominant pair, refined by inverse iteration
+    u: np.ndarray  # its right eigenvector
+    w: np.ndarray  # the kick direction
+    pairs: np.ndarray  # every pair of the dense spectrum
+    residual: float  # of the eigenpair
+    t_long: float
+    t_end: float  # end of the exponential growth
+    t_second: float  # onset of the second instability (nan: none)
+    tmp: str
+    late: dict  # contact statistics late in the run
+    dt: float
+    rec_dt: float
+
+
+def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out: str, prog: Stages) -> KickedRun:
+    p0 = Packing.from_state(c.state, model)
+    S = dense_spectrum(p0)
+    pairs = S.pairs()
+    ep = eigenvector(p0, None, pairs[int(np.argmax(S.growth_rates()))])
+    lam, u = ep.value, ep.right
+    omega = np.sqrt(lam)
+    w = kick_direction(p0, lam, u)
+    t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
+    q = p0.copy()
+    kick(q, w, preset.kick_amplitude)
+    obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
+    rec_dt = preset.record_interval(omega.real)
+    tr = follow_with_bar(prog, f"kick {k + 1}/{count}: Newtonian run", q, t_long, record_every=rec_dt, on_frame=obs)
+    tr.spectrum_t, tr.spectrum = np.asarray(obs.t, float), obs.values
+    tr.meta.update(step=c.step, efolds=c.efolds, lam_re=lam.real, lam_im=lam.imag)
+    tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
+    tr.save(tmp)
+    try:
+        ph = phases(tr.t, tr.msd)
+        t_end, t_second = ph.t_end, ph.t_second
+    except ValueError:
+        t_end, t_second = min(t_long, 10.0 / omega.imag), float("nan")
+    prog.say(
+        f"  kick {k + 1}/{count}: step {c.step} (gamma = {p0.gamma:.5f}, {pairs.size} pairs, "
+        f"{c.efolds:.1f} e-folds of linear regime), lambda = {lam.real:.6f} + {lam.imag:.3e}i, "
+        f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s: growth ends "
+        f"at t = {t_end:.0f}"
+        + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second) else ", no second instability")
+    )
+    return KickedRun(
+        c, p0, q, lam, u, w, pairs, ep.residual, t_long, t_end, t_second, tmp, obs.late_arrays(), tr.meta["dt"], rec_dt
+    )
+
+
+@dataclass(frozen=True)
+class SpiralFrames:
+    """Frames of the kicked packing a few periods inside the linear regime (Fig. 5)."""
+
+    t0: float
+    t1: float
+    t: np.ndarray
+    positions: np.ndarray
+    angles: np.ndarray
+
+
+def _spiral_frames(r: KickedRun, preset: Preset, out: str, prog: Stages) -> SpiralFrames:
+    """The same kick again, recorded from a few periods before the end of the
+    linear regime; every few frames also into spiral.extxyz."""
+    omega = np.sqrt(r.lam)
+    period = 2 * np.pi / omega.real
+    ts1 = max(r.t_end - 1.0 / omega.imag, 0.5 * r.t_end)
+    ts0 = max(ts1 - preset.spiral_periods * period, 0.0)
+    frames_t, frames_x, frames_a = [], [], []
+    xyz = os.path.join(out, FILES["spiral_xyz"])
+    if os.path.exists(xyz):
+        os.remove(xyz)
+    frame_dt = period / preset.frames_per_period
+    xyz_every = max(1, int(math.ceil(preset.spiral_periods * preset.frames_per_period / XYZ_FRAMES)))
+
+    def grab(pk, t):
+        if t >= ts0 - 1e-9:
+            if len(frames_t) % xyz_every == 0:
+                write_extxyz(pk, xyz, append=True, time=f"{t:.6g}")
+            frames_t.append(t)
+            frames_x.append(pk.positions.copy())
+            frames_a.append(pk.angles.copy())
+
+    q2 = r.p0.copy()
+    kick(q2, r.w, preset.kick_amplitude)
+    follow_with_bar(prog, "spiral frames", q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
+    return SpiralFrames(ts0, ts1, np.array(frames_t), np.array(frames_x), np.array(frames_a))
+
+
+def critical_damping(lam: complex) -> float:
+    """eta_c = Im lambda / sqrt(Re lambda): the damping at which the pair's growth stops."""
+    return lam.imag / math.sqrt(lam.real)
+
+
+def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[tuple[float, float, float]]:
+    """The same kick under each damping of the preset (and the paper's eta0),
+    each followed until its predicted growth would end; (eta, predicted rate,
+    time followed) per run."""
+    lam, omega = r.lam, np.sqrt(r.lam)
+    eta_c = critical_damping(lam)
+    etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
+    damped = []
+    for k, eta in enumerate(etas):
+        s_pred = damped_growth(lam, eta)[0]
+        if s_pred > 0.05 * omega.imag:
+            T = min(r.t_long, 0.95 * r.t_end * omega.imag / s_pred)
+        else:
+            T = min(max(r.t_end, 5.0 / omega.imag), r.t_long)
+        q3 = r.p0.copy()
+        kick(q3, r.w, preset.kick_amplitude)
+        trd = follow_with_bar(
+            prog,
+            f"damped run {k + 1}/{len(etas)} (eta = {eta:.3g})",
+            q3,
+            T,
+            eta=eta if eta > 0 else None,
+            record_every=r.rec_dt,
+            full_every=20,
+        )
+        trd.meta["eta_value"] = eta
+        trd.meta["eta_over_eta_c"] = eta / eta_c
+        trd.save(os.path.join(out, damping_file(k)))
+        damped.append((eta, s_pred, T))
+    prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{e:.3g}" for e, _, _ in damped))
+    return damped
+
+
+def _write_dynamics(path: str, ranked: list[KickedRun], spiral: SpiralFrames, damped: list, amp: float) -> None:
+    """dynamics.h5: the primary state (ranked[0]) and its pair, kick, spiral
+    frames, late contact statistics and damped runs, and every kick's pair."""
+    r = ranked[0]
+    c = r.candidate
+    with h5py.File(path, "w") as f:
+        f.attrs.update(
+            dict(
+                step=c.step,
+                why=c.why,
+                gamma=r.p0.gamma,
+                lam_re=r.lam.real,
+                lam_im=r.lam.imag,
+                n_pairs=int(r.pairs.size),
+                amplitude=amp,
+                t_long=r.t_long,
+                efolds=c.efolds,
+                eigen_residual=r.residual,
+                t_end_estimate=r.t_end,
+                spiral_t0=spiral.t0,
+                spiral_t1=spiral.t1,
+                eta_c=critical_damping(r.lam),
+                n_damped=len(damped),
+                dt=r.dt,
+                n_kicks=len(ranked),
+                replay_identical=bool(c.identical),
+            )
+        )
+        f["pairs"] = r.pairs
+        f["u"] = r.u
+        f["kick"] = r.w
+        write_state(f.create_group("initial"), r.p0.state)
+        write_state(f.create_group("final"), r.final.state)
+        g = f.create_group("spiral")
+        g["t"], g["positions"], g["angles"] = spiral.t, spiral.positions, spiral.angles
+        g = f.create_group("late")
+        for k, v in r.late.items():
+            g[k] = v
+        f["damping"] = np.array(damped)
+        f["kicks_step"] = np.array([x.candidate.step for x in ranked])
+        f["kicks_lam"] = np.array([x.lam for x in ranked])
+        f["kicks_efolds"] = np.array([x.candidate.efolds for x in ranked])
+
+
+def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages) -> None:
+    """Kicks along the dominant pair of up to `preset.kicks` states of the
+    main run (rank_kick_states), a long Newtonian run of each (dense spectra
+    and late contact statistics along it); the primary state is the first in
+    rank whose run shows a second instability (else the first). From the
+    primary state: the spiral frames (the same kick again, a few periods in
+    the linear regime) and the damped runs."""
+    model = model_of_run(read_run(main_path))
+    cands = rank_kick_states(main_path, preset, prog)
+    runs = [_kicked_run(k, len(cands), c, model, preset, out, prog) for k, c in enumerate(cands)]
+    primary = next((k for k, r in enumerate(runs) if np.isfinite(r.t_second)), 0)
+    ranked = [runs[primary]] + [r for k, r in enumerate(runs) if k != primary]
+    for slot, r in enumerate(ranked):
+        os.replace(r.tmp, os.path.join(out, newton_file(slot)))
+    prog.say(f"  primary state (Figs. 5, 6, 8-11): step {ranked[0].candidate.step}")
+    spiral = _spiral_frames(ranked[0], preset, out, prog)
+    damped = _damped_runs(ranked[0], preset, out, prog)
+    _write_dynamics(os.path.join(out, FILES["dynamics"]), ranked, spiral, damped, preset.kick_amplitude)
