@@ -97,9 +97,9 @@ class Trajectory:
         """Write to an HDF5 file (overwritten): datasets /t, /msd, ...;
         /spectrum/<k> one dataset per spectrum result and /spectrum_t; the
         meta values as root attributes."""
-        import h5py
+        from ..storage import open_file
 
-        with h5py.File(path, "w") as f:
+        with open_file(path, "w") as f:  # stamps the schema version
             f.attrs["format"] = "granstab-trajectory-1"
             for k, v in self.meta.items():
                 f.attrs[k] = "" if v is None else v
@@ -116,15 +116,15 @@ class Trajectory:
 
     @classmethod
     def load(cls, path) -> Trajectory:
-        import h5py
+        from ..storage import open_file
 
-        with h5py.File(path, "r") as f:
+        with open_file(path) as f:  # refuses truncated files and newer schemas
             if f.attrs.get("format") != "granstab-trajectory-1":
                 raise InvalidInput(f"path: {path} is not a granstab trajectory file")
             none = {str(k) for k in np.atleast_1d(f.attrs["_none"])}
             meta = {}
             for k, v in f.attrs.items():
-                if k in ("format", "_none"):
+                if k in ("format", "schema", "_none"):
                     continue
                 if isinstance(v, np.generic):
                     v = v.item()
