@@ -44,8 +44,9 @@ from granstab.aqs import AQSRun, Protocol, Scene, take_census
 from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, _probe, bisect_event, bracket_events, summarize_event
 from granstab.model import Model
 from granstab.newton import mass_diagonal
+from granstab.packing import Packing
 from granstab.spectrum import superlu
-from granstab.storage import RunFile, packing_from_state
+from granstab.storage import RunFile
 from granstab.tracking import PairTracker, fit_square_root
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -67,8 +68,7 @@ def recorded_run(args) -> str:
 
 def step_events(rf, data, step: int, relax):
     """(before, after, events) of a recorded step, events as bracket_events takes them."""
-    model = Scene.model_from_attrs(data["scene"])
-    before = packing_from_state(rf.read_named_state(f"checkpoint_{step - 1:08d}"), model)
+    before = Packing.from_state(rf.state(f"checkpoint_{step - 1:08d}"), Model.from_attrs(data["scene"]))
     after = before.copy()
     after.shear(float(data["protocol"]["dgamma"]))
     relax(after)

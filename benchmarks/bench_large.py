@@ -61,7 +61,6 @@ def prepare(n: int, max_iter: int | None) -> None:
     positions, the contact network of a nearly jammed state (at N = 1e5 the
     full relaxation from random positions takes about 25 CPU minutes)."""
     import granstab as gs
-    from granstab.storage import packing_state
 
     t0 = time.perf_counter()
     if max_iter is None:
@@ -77,7 +76,7 @@ def prepare(n: int, max_iter: int | None) -> None:
         p = p.with_model(gs.Model())
     p.shear(1e-3)
     res = p.relax("fire", tol=1e-9, max_iter=max_iter or 2_000_000, check=False)
-    np.savez(state_path(n), **packing_state(p))
+    np.savez(state_path(n), **p.state.as_arrays())
     print(
         f"# N = {n}: prepared in {time.perf_counter() - t0:.0f} s, max|f| = {res.max_force:.1e}, "
         f"{p.sliding_contacts()} sliding contacts",
@@ -91,9 +90,8 @@ def load_problem(n: int):
 
     import granstab as gs
     from granstab.spectrum import mass_vector
-    from granstab.storage import packing_from_state
 
-    p = packing_from_state(dict(np.load(state_path(n))), gs.Model())
+    p = gs.Packing.from_state(gs.PackingState.from_arrays(dict(np.load(state_path(n)))), gs.Model())
     K = p.stiffness_matrix().tocsr()
     m = mass_vector(p)
     return K, m, (sp.diags(1.0 / m) @ K).tocsr()

@@ -19,8 +19,9 @@ import numpy as np
 
 from granstab import dynamics, spectrum
 from granstab.analysis import fit_growth
-from granstab.aqs import Scene
-from granstab.storage import RunFile, packing_from_state
+from granstab.model import Model
+from granstab.packing import Packing
+from granstab.storage import RunFile
 
 
 def main():
@@ -34,14 +35,13 @@ def main():
     rf = RunFile(args.run)
     data = rf.read()
     name = args.state or data["checkpoint"]["state"]
-    model = Scene.model_from_attrs(data["scene"])
-    p0 = packing_from_state(rf.read_named_state(name), model)
+    p0 = Packing.from_state(rf.state(name), Model.from_attrs(data["scene"]))
     s = spectrum.dense_spectrum(p0)
     pairs = s.pairs()
     order = np.argsort(-s.growth_rates())[: args.pairs]
     k, m = p0.stiffness_matrix(), spectrum.mass_vector(p0)
     print(
-        f"# {args.run} state {name}: N = {p0.n}, mu = {model.mu}, gamma = {p0.gamma:.6g}, "
+        f"# {args.run} state {name}: N = {p0.n}, mu = {p0.model.mu}, gamma = {p0.gamma:.6g}, "
         f"{pairs.size} pairs, max|f| = {p0.max_force():.1e}"
     )
     rows = []

@@ -166,11 +166,6 @@ class Scene:
             **self.model.to_attrs(),
         }
 
-    @staticmethod
-    def model_from_attrs(a: dict) -> Model:
-        """Transitional: use Model.from_attrs."""
-        return Model.from_attrs(a)
-
 
 RECORD_COLUMNS = (
     "step",

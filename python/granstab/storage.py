@@ -38,7 +38,6 @@ import h5py
 import numpy as np
 
 from .errors import InvalidInput
-from .packing import Packing
 from .state import PackingState
 
 FORMAT = "granstab-aqs-1"
@@ -298,20 +297,3 @@ class RunFile:
             return ck, self.state(ck["state"])
         except InvalidInput as exc:
             raise InvalidInput(f"checkpoint: {exc}") from None
-
-    def read_named_state(self, name: str) -> dict:
-        """Transitional: use state(name)."""
-        return self.state(name).as_arrays()
-
-
-# ------------------------------------------------ transitional (callers switch)
-def packing_state(p) -> dict:
-    """The state of Packing p under its stored names. Transitional: use p.state."""
-    return p.state.as_arrays()
-
-
-def packing_from_state(state, model, threads: int = 1):
-    """Transitional: use Packing.from_state(state, model, threads=...)."""
-    if not isinstance(state, PackingState):
-        state = PackingState.from_arrays(state)
-    return Packing.from_state(state, model, threads=threads)

@@ -36,7 +36,7 @@ def aqs_results(workdir: pathlib.Path) -> dict[str, np.ndarray]:
         for column, values in data[group].items():
             if column not in TIMINGS:
                 results[f"aqs/{group}/{column}"] = np.asarray(values)
-    final = run.read_named_state(data["checkpoint"]["state"])
+    final = run.state(data["checkpoint"]["state"]).as_arrays()
     for key in ("positions", "angles", "contact_i", "contact_j", "contact_tau"):
         results[f"aqs/final/{key}"] = np.asarray(final[key])
     return results
