@@ -5,6 +5,19 @@ import numpy as np
 DYNAMICS_DT_FRACTION: float
 FIRE_DT_FRACTION: float
 
+def min_image(d: np.ndarray, box_side: float, gamma: float) -> np.ndarray:
+    """Minimum images of the differences d (n, 2), float64, as the core computes them."""
+
+def wrap(positions: np.ndarray, box_side: float, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """(wrapped (n, 2) in [0, L)^2, images (n, 2) int64): positions = wrapped + nx (L, 0) + ny (g L, L),
+    g = reduced_gamma(gamma)."""
+
+def unwrap(wrapped: np.ndarray, images: np.ndarray, box_side: float, gamma: float) -> np.ndarray:
+    """The inverse of wrap."""
+
+def reduced_gamma(gamma: float) -> float:
+    """gamma reduced modulo 1 into [-1/2, 1/2], half away from zero (0.5 -> -0.5)."""
+
 class Core:
     def __init__(
         self,

@@ -8,12 +8,21 @@ pub enum CoreError {
     InvalidInput { field: &'static str, message: String },
     /// Dynamics or relaxation became unstable (maps to granstab.SimulationError).
     Unstable { step: u64, message: String },
+    /// A matrix to factorize or solve with is singular, structurally or
+    /// numerically (maps to granstab.SingularMatrixError).
+    Singular { message: String },
 }
 
 impl CoreError {
     pub fn invalid(field: &'static str, message: impl Into<String>) -> Self {
         CoreError::InvalidInput {
             field,
+            message: message.into(),
+        }
+    }
+
+    pub fn singular(message: impl Into<String>) -> Self {
+        CoreError::Singular {
             message: message.into(),
         }
     }
@@ -24,6 +33,7 @@ impl fmt::Display for CoreError {
         match self {
             CoreError::InvalidInput { field, message } => write!(f, "{field}: {message}"),
             CoreError::Unstable { step, message } => write!(f, "unstable at step {step}: {message}"),
+            CoreError::Singular { message } => write!(f, "matrix: {message}"),
         }
     }
 }

@@ -142,10 +142,9 @@ fn check_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], da
 
 fn lu_error(e: LuError) -> CoreError {
     match e {
-        LuError::SymbolicSingular { index } => CoreError::invalid(
-            "matrix",
-            format!("structurally singular: no pivot for column {index} of the ordering"),
-        ),
+        LuError::SymbolicSingular { index } => CoreError::singular(format!(
+            "structurally singular: no pivot for column {index} of the ordering"
+        )),
         LuError::Generic(e) => CoreError::invalid("matrix", format!("factorization failed: {e:?}")),
     }
 }
@@ -249,8 +248,7 @@ impl SparseLu {
         if x.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(CoreError::invalid(
-                "matrix",
+            Err(CoreError::singular(
                 "numerically singular: a pivot of the LU factorization is zero",
             ))
         }
@@ -304,8 +302,7 @@ impl SparseLu {
         if b.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(CoreError::invalid(
-                "matrix",
+            Err(CoreError::singular(
                 "numerically singular: the solution overflowed to inf or NaN",
             ))
         }

@@ -221,6 +221,14 @@ fn assert_invalid(r: granstab_core::Result<SparseLu>, field: &str, words: &str) 
     }
 }
 
+fn assert_singular(r: granstab_core::Result<SparseLu>) {
+    match r {
+        Err(CoreError::Singular { message }) => assert!(message.contains("singular"), "{message:?}"),
+        Err(e) => panic!("expected Singular, got {e}"),
+        Ok(_) => panic!("expected Singular, got a factorization"),
+    }
+}
+
 #[test]
 fn singular_matrices_are_refused() {
     // an empty row: no pivot can be found
@@ -230,9 +238,9 @@ fn singular_matrices_are_refused() {
     // the pattern is full, the values of a column are all zero
     let zero_column = csr_from_rows(&[vec![(0, 1.0), (1, 0.0)], vec![(0, 3.0), (1, 0.0)]]);
     for ordering in ORDERINGS {
-        assert_invalid(factor(&empty_row, ordering), "matrix", "singular");
-        assert_invalid(factor(&dependent, ordering), "matrix", "singular");
-        assert_invalid(factor(&zero_column, ordering), "matrix", "singular");
+        assert_singular(factor(&empty_row, ordering));
+        assert_singular(factor(&dependent, ordering));
+        assert_singular(factor(&zero_column, ordering));
     }
 }
 
