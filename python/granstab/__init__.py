@@ -10,6 +10,7 @@ from importlib.metadata import version as _version
 
 from . import analysis, dynamics, io, linalg, prepare, spectrum, tracking
 from .aqs import AQSRun, Protocol, Scene
+from .box import Box
 from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationError, SingularMatrixError
 from .model import Model
 from .packing import Packing, RelaxResult
@@ -19,6 +20,7 @@ from .state import PackingState
 
 __all__ = [
     "AQSRun",
+    "Box",
     "ConvergenceError",
     "GranstabError",
     "InvalidInput",

@@ -16,17 +16,19 @@ PROPERTIES = "species:S:1:pos:R:3:radius:R:1:angle:R:1:force:R:3:torque_over_sig
 
 def write_extxyz(packing: Packing, path: str | os.PathLike, append: bool = False, **info) -> None:
     """Write (or append) one frame. The cell is a1 = (L, 0, 0), a2 = (g L, L, 0)
-    with g the strain reduced into [-1/2, 1/2] (the same lattice), a3 = (0, 0, 1);
-    positions are wrapped into it. Extra keyword values go to the comment line."""
+    with g the strain reduced into [-1/2, 1/2] (the same lattice; Box.lattice),
+    a3 = (0, 0, 1); positions are wrapped into [0, L)^2 (Box.wrap, an image
+    of each disk in the cell's periodic lattice). Extra keyword values go to
+    the comment line."""
     L = packing.box
-    g = packing.gamma - round(packing.gamma)
+    (_, _), (gL, _) = packing.cell.lattice
     xy = packing.wrapped_positions()
     f = packing.forces()
     z = packing.contact_numbers()
     r = packing.radii
     species = np.where(r == r.min(), "S", "L")
     meta = {"gamma": f"{packing.gamma:.17g}", **{k: str(v) for k, v in info.items()}}
-    head = f'Lattice="{L:.17g} 0 0 {g * L:.17g} {L:.17g} 0 0 0 1" Properties={PROPERTIES} pbc="T T F" ' + " ".join(
+    head = f'Lattice="{L:.17g} 0 0 {gL:.17g} {L:.17g} 0 0 0 1" Properties={PROPERTIES} pbc="T T F" ' + " ".join(
         f"{k}={v}" for k, v in meta.items()
     )
     rows = [

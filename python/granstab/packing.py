@@ -15,6 +15,7 @@ import scipy.sparse as sp
 
 from . import _core
 from ._arrays import choice, count, float_array, index_array, optional_real, positive_array, real_number
+from .box import Box
 from .errors import ConvergenceError, InvalidInput
 from .model import Model
 from .state import PackingState
@@ -30,6 +31,31 @@ class RelaxResult:
 
 
 RELAX_METHODS = ("fire", "damped", "newton")
+
+
+@dataclass(frozen=True)
+class ContactTable:
+    """Per contact (i < j, docs/physics.md §3): the tangential history tau,
+    |F_n| (fn), F_t = ft e on i (ft), the overlap delta, the Coulomb
+    threshold t* of tau (tstar) and whether the contact slides. Columns are
+    arrays of one length; table["fn"] reads like table.fn."""
+
+    i: np.ndarray
+    j: np.ndarray
+    tau: np.ndarray
+    fn: np.ndarray
+    ft: np.ndarray
+    delta: np.ndarray
+    tstar: np.ndarray
+    sliding: np.ndarray
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        if column not in self.__dataclass_fields__:
+            raise KeyError(column)
+        return getattr(self, column)
+
+    def __len__(self) -> int:
+        return int(self.i.size)
 
 
 class Packing:
@@ -179,15 +205,15 @@ class Packing:
         )
         self._core.set_velocities(v, w)
 
+    @property
+    def cell(self) -> Box:
+        """The Lees-Edwards box (side, strain) as a granstab.Box."""
+        return Box(self.box, self.gamma)
+
     def wrapped_positions(self) -> np.ndarray:
-        """Positions mapped into the primary cell, lattice coordinates in [0, 1)."""
-        x, y = self.positions.T
-        L, g = self.box, self.gamma - round(self.gamma)
-        ny = np.floor(y / L)
-        y = y - ny * L
-        x = x - ny * g * L
-        x = x - L * np.floor((x - g * y) / L)
-        return np.column_stack([x, y])
+        """Positions wrapped into [0, L)^2 by the core's Lees-Edwards wrap
+        (Box.wrap; Box.unwrap with the image counts gives them back)."""
+        return self.cell.wrap(self.positions)[0]
 
     def generalized_velocities(self) -> np.ndarray:
         """(N, 3) velocities of q: (v_x, v_y, sigma omega)."""
@@ -261,10 +287,10 @@ class Packing:
         c = self._core.contacts()
         return c["i"], c["j"], c["tau"]
 
-    def contact_table(self) -> dict:
-        """Per contact: i, j, tau, fn (|F_n|), ft (F_t = ft e on i), delta,
-        tstar (Coulomb threshold of tau) and sliding (|tau| >= t*)."""
-        return self._core.contacts()
+    def contact_table(self) -> ContactTable:
+        """Every contact's history, forces, overlap, threshold and sliding flag."""
+        c = self._core.contacts()
+        return ContactTable(**{name: c[name] for name in ContactTable.__dataclass_fields__})
 
     # ---------------------------------------------------------------- forces
     def forces(self) -> np.ndarray:

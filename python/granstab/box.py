@@ -1,0 +1,60 @@
+"""Box: the Lees-Edwards box of a packing (docs/physics.md §2), a square
+periodic cell of side L whose second lattice vector is tilted by the shear
+strain. Every number comes from the core (granstab._core): the strain
+reduced modulo 1 (half away from zero), the minimum image and the wrap, so
+Python and Rust never disagree on which image is nearest."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from ._arrays import float_array, index_array, real_number
+from .errors import InvalidInput
+
+
+@dataclass(frozen=True)
+class Box:
+    """Side L and shear strain gamma (any real: the lattice of gamma and
+    gamma +- 1 is the same)."""
+
+    L: float
+    gamma: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "L", real_number("L", self.L, positive=True))
+        object.__setattr__(self, "gamma", real_number("gamma", self.gamma))
+
+    @property
+    def reduced_gamma(self) -> float:
+        """gamma - k, k the integer nearest gamma (ties away from zero), in [-1/2, 1/2]."""
+        return _core.reduced_gamma(self.gamma)
+
+    @property
+    def lattice(self) -> np.ndarray:
+        """Rows a1 = (L, 0) and a2 = (g L, L), g the reduced strain."""
+        return np.array([[self.L, 0.0], [self.reduced_gamma * self.L, self.L]])
+
+    def min_image(self, d) -> np.ndarray:
+        """The nearest periodic images of the differences d (n, 2) (or one (2,))."""
+        d = np.asarray(d)
+        one = d.ndim == 1
+        rows = float_array("d", d.reshape(1, -1) if one else d, (None, 2))
+        out = _core.min_image(rows, self.L, self.gamma)
+        return out[0] if one else out
+
+    def wrap(self, positions) -> tuple[np.ndarray, np.ndarray]:
+        """(wrapped, images): positions (n, 2) mapped into [0, L)^2, and the
+        int64 image counts (nx, ny) with positions = wrapped + nx a1 + ny a2."""
+        return _core.wrap(float_array("positions", positions, (None, 2)), self.L, self.gamma)
+
+    def unwrap(self, wrapped, images) -> np.ndarray:
+        """The inverse of wrap."""
+        w = float_array("wrapped", wrapped, (None, 2))
+        img = np.asarray(images)
+        if img.shape != w.shape:
+            raise InvalidInput(f"images: expected shape {w.shape}, got {img.shape}")
+        img = np.column_stack([index_array("images x", img[:, 0]), index_array("images y", img[:, 1])])
+        return _core.unwrap(w, img, self.L, self.gamma)
