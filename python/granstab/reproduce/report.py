@@ -11,7 +11,7 @@ import traceback
 import numpy as np
 
 from ..progress import Stages
-from .figures import ALL, FigureResult
+from .figures import MAKERS, FigureResult
 from .presets import FIGURES, FILES, FULL_TIME_ESTIMATE, PRESETS, RELAX, TOL, Preset
 from .runs import read_run
 from .stages.bench import estimate_full
@@ -42,12 +42,11 @@ def _failed(number: int, out: str, exc: Exception) -> FigureResult:
 def make_figures(preset: Preset, out: str, prog: Stages) -> tuple[list[FigureResult], list[int]]:
     """Every figure (a failed one reported in its section); (results, numbers of the failed ones)."""
     results, failed = [], []
-    bar = prog.bar(len(ALL), "figures", unit="figure")
-    for fn in ALL:
-        number = int(fn.__name__[3:])
+    bar = prog.bar(len(MAKERS), "figures", unit="figure")
+    for number, make in MAKERS.items():
         bar.set_postfix_str(f"Fig. {number}: {FIGURES[number][1]}")
         try:
-            results.append(fn(out, preset))
+            results.append(make(out, preset))
         except Exception as exc:  # the report is written without the figure, the run then fails
             prog.say(f"Fig. {number} FAILED: {type(exc).__name__}: {exc}\n{traceback.format_exc().rstrip()}")
             failed.append(number)

@@ -9,22 +9,25 @@ import math
 import os
 from dataclasses import dataclass, field
 
-import h5py
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ...dynamics import Trajectory
 from ...packing import Packing
-from ...storage import read_state
+from ...storage import RunData, open_file, read_state
 from ..presets import FIGURES, FILES
 from ..runs import model_of_run, phases, read_run
 
 DPI = 110
 
 
-@dataclass
+@dataclass(frozen=True)
 class FigureResult:
+    """One figure as the report shows it: the PNG, what the paper shows, the
+    measured lines (Markdown), the numbers (summary.json) and what does not
+    match the paper."""
+
     number: int
     title: str
     png: str
@@ -34,36 +37,115 @@ class FigureResult:
     differences: list = field(default_factory=list)  # what does not match the paper, and why
 
 
-# ------------------------------------------------------------------ helpers
-def _new(rows=1, cols=1, size=(7.0, 5.0), **kw):
+def result(number: int, png: str, paper: str, numbers, text: tuple[list, list]) -> FigureResult:
+    """A FigureResult: `numbers` a dataclass (its fields, in order, are the
+    summary's) or a dict; `text` the (measured lines, differences)."""
+    nums = dataclasses.asdict(numbers) if dataclasses.is_dataclass(numbers) else dict(numbers)
+    measured, differences = text
+    return FigureResult(number, FIGURES[number][1], png, paper, list(measured), nums, list(differences))
+
+
+# ------------------------------------------------------------------ drawing
+def new_figure(rows=1, cols=1, size=(7.0, 5.0), **kw):
+    """A figure on its own Agg canvas and its (rows, cols) axes."""
     fig = Figure(figsize=size, layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, squeeze=False, **kw)
     return fig, axes
 
 
-def _save(fig, out, number) -> str:
+def save_figure(fig, out, number) -> str:
+    """Write figure `number` into `out`; its path."""
     path = os.path.join(out, FIGURES[number][0])
     fig.savefig(path, dpi=DPI)
     return path
 
 
-def _run(out, key):
+def vlines(ax, ts, labels=None):
+    """Dashed vertical lines at the finite times of `ts`."""
+    for k, t in enumerate(ts):
+        if t is not None and np.isfinite(t):
+            ax.axvline(t, color="k", ls="--", lw=0.9, alpha=0.8, label=None if labels is None else labels[k])
+
+
+# ------------------------------------------------------------------ reading the stage files
+def read_aqs(out, key) -> RunData:
+    """The AQS run file FILES[key] in `out`."""
     return read_run(os.path.join(out, FILES[key]))
 
 
-def _h5(path):
-    return h5py.File(path, "r")
+def open_h5(path):
+    """One of the stage files, for reading (storage.open_file)."""
+    return open_file(path, "r")
 
 
-def _attrs(f) -> dict:
+def file_attrs(f) -> dict:
+    """The attributes of an HDF5 object as Python values (bytes decoded)."""
     out = {}
     for k, v in f.attrs.items():
         out[k] = v.item() if isinstance(v, np.generic) else (v.decode() if isinstance(v, bytes) else v)
     return out
 
 
-def _e(x, digits=4) -> str:
+@dataclass(frozen=True)
+class KickedState:
+    """dynamics.h5: its attributes, the kicked state and the end of the long
+    run as packings, the spiral frames, the late contact statistics, the
+    damped runs' (eta, predicted rate, time) and the pair."""
+
+    attrs: dict
+    initial: Packing
+    final: Packing
+    spiral: dict  # t, positions, angles
+    u: np.ndarray  # the pair's right eigenvector
+    late: dict  # t, z, pi, pij, pij_snapshot (empty if none)
+    damping: np.ndarray
+    pairs: np.ndarray
+    lam: complex
+
+
+def read_kicked_state(out) -> KickedState:
+    """The dynamics stage's file (stages.dynamics)."""
+    model = model_of_run(read_aqs(out, "aqs_main"))
+    with open_h5(os.path.join(out, FILES["dynamics"])) as f:
+        a = file_attrs(f)
+        init = Packing.from_state(read_state(f["initial"]), model)
+        final = Packing.from_state(read_state(f["final"]), model)
+        spiral = {k: f["spiral"][k][()] for k in f["spiral"].keys()}
+        late = {k: f["late"][k][()] for k in f["late"].keys()} if "late" in f else {}
+        u, damping, pairs = f["u"][()], f["damping"][()], f["pairs"][()]
+    return KickedState(a, init, final, spiral, u, late, damping, pairs, complex(a["lam_re"], a["lam_im"]))
+
+
+def read_trajectory(out, name) -> Trajectory:
+    return Trajectory.load(os.path.join(out, name))
+
+
+def plateau_phases(tr):
+    """runs.phases of M(t), with the plateau level the median M between the
+    plateau's start and the second instability's onset (or over 3 / omega_i
+    of the fit when there is none); growth_phases' median runs to the rise."""
+    ph = phases(tr.t, tr.msd)
+    if np.isfinite(ph.t_plateau):
+        stop = ph.t_second if np.isfinite(ph.t_second) else ph.t_plateau + 3.0 / abs(ph.growth.omega_i)
+        w = (tr.t >= ph.t_plateau) & (tr.t <= stop)
+        if w.any():
+            ph = dataclasses.replace(ph, M_plateau=float(np.median(tr.msd[w])))
+    return ph
+
+
+def running_mean(t, y, width):
+    """Mean of y over [t - width/2, t + width/2] (NaNs skipped)."""
+    ok = np.isfinite(y)
+    c = np.concatenate([[0.0], np.cumsum(np.where(ok, y, 0.0))])
+    n = np.concatenate([[0], np.cumsum(ok)])
+    lo = np.searchsorted(t, t - width / 2, side="left")
+    hi = np.searchsorted(t, t + width / 2, side="right")
+    return (c[hi] - c[lo]) / np.maximum(n[hi] - n[lo], 1)
+
+
+# ------------------------------------------------------------------ numbers in the report
+def fmt(x, digits=4) -> str:
     """A number for the report: fixed or scientific, `digits` significant."""
     if x is None or (isinstance(x, float) and not np.isfinite(x)):
         return "n/a"
@@ -75,58 +157,11 @@ def _e(x, digits=4) -> str:
     return f"{x:.{digits - 1}e}"
 
 
-def _pm(x, err, digits=4) -> str:
-    return f"{_e(x, digits)} ± {_e(err, 2)}"
+def fmt_pm(x, err, digits=4) -> str:
+    """x ± err for the report."""
+    return f"{fmt(x, digits)} ± {fmt(err, 2)}"
 
 
-def _rel(a, b) -> float:
+def rel(a, b) -> float:
+    """a / b - 1 (nan if b is 0)."""
     return float(a / b - 1.0) if b else float("nan")
-
-
-def _dyn(out):
-    """The dynamics stage's file: attributes, states as packings, the pair."""
-    d = _run(out, "aqs_main")
-    model = model_of_run(d)
-    with _h5(os.path.join(out, FILES["dynamics"])) as f:
-        a = _attrs(f)
-        init = Packing.from_state(read_state(f["initial"]), model)
-        final = Packing.from_state(read_state(f["final"]), model)
-        spiral = {k: f["spiral"][k][()] for k in f["spiral"].keys()}
-        spiral["u"] = f["u"][()]
-        spiral["late"] = {k: f["late"][k][()] for k in f["late"].keys()} if "late" in f else {}
-        damping = f["damping"][()]
-        pairs = f["pairs"][()]
-    lam = complex(a["lam_re"], a["lam_im"])
-    return a, init, final, spiral, damping, pairs, lam
-
-
-def _traj(out, name):
-    return Trajectory.load(os.path.join(out, name))
-
-
-def _phases(tr):
-    ph = phases(tr.t, tr.msd)
-    # the plateau level: median M between the plateau's start and the second instability's onset (or over
-    # 3 / omega_i of the fit when there is none); growth_phases' median runs to the rise
-    if np.isfinite(ph.t_plateau):
-        stop = ph.t_second if np.isfinite(ph.t_second) else ph.t_plateau + 3.0 / abs(ph.growth.omega_i)
-        w = (tr.t >= ph.t_plateau) & (tr.t <= stop)
-        if w.any():
-            ph = dataclasses.replace(ph, M_plateau=float(np.median(tr.msd[w])))
-    return ph
-
-
-def _vlines(ax, ts, labels=None):
-    for k, t in enumerate(ts):
-        if t is not None and np.isfinite(t):
-            ax.axvline(t, color="k", ls="--", lw=0.9, alpha=0.8, label=None if labels is None else labels[k])
-
-
-def _running_mean(t, y, width):
-    """Mean of y over [t - width/2, t + width/2] (NaNs skipped)."""
-    ok = np.isfinite(y)
-    c = np.concatenate([[0.0], np.cumsum(np.where(ok, y, 0.0))])
-    n = np.concatenate([[0], np.cumsum(ok)])
-    lo = np.searchsorted(t, t - width / 2, side="left")
-    hi = np.searchsorted(t, t + width / 2, side="right")
-    return (c[hi] - c[lo]) / np.maximum(n[hi] - n[lo], 1)

@@ -1,0 +1,185 @@
+"""Fig. 12: the complex pairs along AQS under the other contact laws (from
+laws.h5) and the growth after a kick of the harmonic model's pair."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...analysis import fit_growth
+from ..presets import FILES, Preset
+from .common import (
+    FigureResult,
+    file_attrs,
+    fmt,
+    fmt_pm,
+    new_figure,
+    open_h5,
+    read_aqs,
+    read_trajectory,
+    rel,
+    result,
+    save_figure,
+)
+
+PAPER = (
+    "With a harmonic normal force, constant tangential stiffness and the smooth Coulomb law (μ = 10, "
+    "N = 500) complex pairs still appear in AQS and the Newtonian dynamics grows exponentially; "
+    "with the abrupt law the oscillatory instability disappears."
+)
+
+
+@dataclass(frozen=True)
+class HarmonicKick:
+    """The harmonic model's kicked pair and its Newtonian run."""
+
+    step: int
+    gamma: float
+    omega_i: float  # Im sqrt(lambda)
+    trajectory: object
+    fit: object  # fit_growth of M(t) (None: no straight stretch)
+
+
+@dataclass(frozen=True)
+class ContactLaws:
+    attrs: dict  # of laws.h5 (the scene)
+    hertz_gamma: np.ndarray  # the paper's model: strains and pairs along its AQS
+    hertz_pairs: np.ndarray
+    hertz_source: str
+    smooth: dict  # harmonic_smooth: gamma, counts, max_omega_i, im_rel, on_same
+    abrupt: dict  # harmonic_abrupt
+    kick: HarmonicKick | None
+
+
+def _harmonic_kick(out, a: dict) -> HarmonicKick | None:
+    if "kick_step" not in a:
+        return None
+    om = np.sqrt(complex(a["lam_re"], a["lam_im"]))
+    tr = read_trajectory(out, FILES["harmonic"])
+    try:
+        fm = fit_growth(tr.t, tr.msd)
+    except ValueError:
+        fm = None
+    return HarmonicKick(a["kick_step"], a["kick_gamma"], float(om.imag), tr, fm)
+
+
+def measure(out, preset: Preset) -> ContactLaws:
+    with open_h5(os.path.join(out, FILES["laws"])) as f:
+        a = file_attrs(f)
+        laws = {g: {k: f[g][k][()] for k in f[g].keys()} for g in f.keys()}
+    if "hertz_smooth" in laws:
+        hg, hp, src = laws["hertz_smooth"]["gamma"], laws["hertz_smooth"]["counts"], "own AQS on this scene"
+    else:
+        rec = read_aqs(out, "aqs_main")["records"]
+        hg, hp, src = rec["gamma"], rec["n_pairs"], "main AQS run"
+    return ContactLaws(a, hg, hp, src, laws["harmonic_smooth"], laws["harmonic_abrupt"], _harmonic_kick(out, a))
+
+
+def _draw_counts(a0, m: ContactLaws) -> None:
+    hs, ha = m.smooth, m.abrupt
+    label = f"Hertz + Mindlin, smooth law (paper's model; {m.hertz_source})"
+    a0.step(m.hertz_gamma, m.hertz_pairs, where="mid", color="0.5", lw=1.2, label=label)
+    a0.step(hs["gamma"], hs["counts"], where="mid", color="C0", lw=1.6, label="harmonic + constant k_t, smooth law")
+    a0.plot(ha["gamma"], ha["counts"], "x", color="C3", ms=5, label="harmonic + constant k_t, abrupt law (own AQS)")
+    label = "abrupt law on the smooth law's states (same packing)"
+    a0.plot(hs["gamma"], hs["on_same"], "+", color="C1", ms=7, label=label)
+    a0.set_xlabel("strain γ")
+    a0.set_ylabel("complex pairs of D")
+    a0.set_title(f"(a) complex pairs along AQS; N = {m.attrs['n']}, μ = {m.attrs['mu']:g}", fontsize=10)
+    a0.legend(fontsize=7, loc="upper left")
+    a0.set_ylim(-0.5, max(m.hertz_pairs.max(), hs["counts"].max()) * 1.35 + 1)
+
+
+def _draw_kick(a1, kick: HarmonicKick | None) -> None:
+    if kick is None:
+        a1.text(0.5, 0.5, "no complex pair: no kick", ha="center", transform=a1.transAxes)
+        return
+    tr, fm = kick.trajectory, kick.fit
+    a1.semilogy(tr.t, np.maximum(tr.msd, 1e-300), "-", lw=0.6, color="C0", label="M(t), harmonic + smooth")
+    tt = np.linspace(0, tr.t[-1], 200)
+    if fm is not None:
+        a1.semilogy(tt, fm.envelope(tt), "--", color="C3", label=f"fit ω_i = {fm.omega_i:.4g}")
+        pred = np.exp(fm.intercept + 2 * kick.omega_i * tt)
+        a1.semilogy(tt, pred, ":", color="k", label=f"Im √λ = {kick.omega_i:.4g}")
+    pos = tr.msd[tr.msd > 0]
+    a1.set_ylim(pos.min() * 0.3, pos.max() * 30)
+    a1.set_xlabel("t")
+    a1.set_ylabel("M(t)")
+    a1.legend(fontsize=8, loc="upper left")
+    a1.set_title(f"(b) Newtonian dynamics after a kick (AQS step {kick.step})", fontsize=10)
+
+
+def draw(m: ContactLaws, out) -> str:
+    fig, ax = new_figure(1, 2, size=(12.0, 4.8))
+    _draw_counts(ax[0, 0], m)
+    _draw_kick(ax[0, 1], m.kick)
+    return save_figure(fig, out, 12)
+
+
+def numbers(m: ContactLaws) -> dict:
+    nums = {}
+    if m.kick is not None:
+        nums.update(harmonic_fit=m.kick.fit.omega_i if m.kick.fit else float("nan"), harmonic_omega_i=m.kick.omega_i)
+    hs, ha = m.smooth, m.abrupt
+    nums.update(
+        hertz_steps=int(np.count_nonzero(m.hertz_pairs)),
+        harmonic_steps=int(np.count_nonzero(hs["counts"])),
+        abrupt_steps=int(np.count_nonzero(ha["counts"])),
+        same_steps=int(np.count_nonzero(hs["on_same"])),
+        abrupt_im=float(ha["im_rel"].max()),
+        same_im=float(hs["im_rel"].max()),
+        steps=int(hs["counts"].size),
+    )
+    return nums
+
+
+def _first(g, c) -> float:
+    k = np.flatnonzero(np.asarray(c) > 0)
+    return float(g[k[0]]) if k.size else float("nan")
+
+
+def _kick_line(kick: HarmonicKick | None) -> str:
+    if kick is None:
+        return "no complex pair in the harmonic smooth run: no kick."
+    head = f"Kick of the harmonic model's dominant pair (step {kick.step}, γ = {fmt(kick.gamma, 4)}): "
+    fm = kick.fit
+    if fm is None:
+        return head + f"no straight stretch in log M to fit (Im √λ = {fmt(kick.omega_i, 5)})."
+    return head + (
+        f"M grows at ω_i = {fmt_pm(fm.omega_i, fm.omega_i_err, 5)} (Im √λ = {fmt(kick.omega_i, 5)}, "
+        f"{rel(fm.omega_i, kick.omega_i):+.2%})."
+    )
+
+
+def describe(m: ContactLaws, preset: Preset) -> tuple[list[str], list[str]]:
+    a, hs, nums = m.attrs, m.smooth, numbers(m)
+    hp = m.hertz_pairs
+    measured = [
+        f"Scene N = {a['n']}, φ = {a['phi']}, seed {a['seed']}, μ = {a['mu']:g}, {hs['counts'].size} strains up to "
+        f"{a['gamma_max']:g} (Hertz + Mindlin counts: {m.hertz_source}); the harmonic runs prepare their own "
+        "frictionless packing with the harmonic normal force.",
+        f"Hertz + Mindlin, smooth: pairs at {nums['hertz_steps']} of {hp.size} strains (max "
+        f"{int(hp.max())}, first at γ = {fmt(_first(m.hertz_gamma, hp), 4)}).",
+        f"Harmonic + constant k_t, smooth: pairs at {nums['harmonic_steps']} of {hs['counts'].size} strains (max "
+        f"{int(hs['counts'].max())}, first at γ = {fmt(_first(hs['gamma'], hs['counts']), 4)}).",
+        f"Harmonic + constant k_t, abrupt (own AQS path): pairs at {nums['abrupt_steps']} strains; largest "
+        f"|Im λ|/max|λ| = {nums['abrupt_im']:.1e}. Abrupt law on the smooth law's states (same positions and "
+        f"histories): pairs at {nums['same_steps']} strains, largest |Im λ|/max|λ| = {nums['same_im']:.1e} "
+        "(rounding level; threshold 1e-9 of ||D|| scaled).",
+        _kick_line(m.kick),
+    ]
+    diffs = []
+    if nums["abrupt_steps"] or nums["same_steps"]:
+        diffs.append(
+            "Fig. 12: the abrupt law shows complex pairs at some strains. With the exact turning of the tangent "
+            "(docs/physics.md §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the "
+            "paper's linearization."
+        )
+    return measured, diffs
+
+
+def fig12(out, preset: Preset) -> FigureResult:
+    m = measure(out, preset)
+    return result(12, draw(m, out), PAPER, numbers(m), describe(m, preset))

@@ -1,0 +1,148 @@
+"""Fig. 6: the exponential growth of M(t) and A(t) after the kick, fitted
+against omega_i = Im sqrt(lambda) of the kicked pair."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...analysis import fit_growth
+from ..presets import FILES, Preset
+from .common import (
+    FigureResult,
+    fmt,
+    fmt_pm,
+    new_figure,
+    plateau_phases,
+    read_kicked_state,
+    read_trajectory,
+    rel,
+    result,
+    save_figure,
+)
+
+PAPER = (
+    "M(t) and A(t) after setting the velocities along the pair's direction: both oscillate with "
+    "the expected ω_r and grow as sin²(ω_r t + φ) exp(2ω_i t); the growth stops typically at "
+    "M ~ 10⁻⁷ when a few contacts break or form."
+)
+PLATEAU_RANGE = (1e-8, 1e-6)  # the paper's M ~ 1e-7, within a decade
+
+
+@dataclass(frozen=True)
+class GrowthNumbers:
+    omega_i: float
+    omega_r: float
+    fit_M: float
+    fit_M_err: float
+    fit_A: float
+    fit_A_err: float
+    rel_M: float
+    rel_A: float
+    fit_omega_r: float
+    t_end: float
+    M_end: float
+
+
+@dataclass(frozen=True)
+class Growth:
+    numbers: GrowthNumbers
+    attrs: dict  # of dynamics.h5
+    lam: complex
+    trajectory: object  # the primary Newtonian run
+    fit_m: object  # analysis.fit_growth of M(t)
+    fit_a: object  # ... of A(t)
+    phases: object  # plateau_phases of M(t)
+
+
+def measure(out, preset: Preset) -> Growth:
+    ks = read_kicked_state(out)
+    omega = np.sqrt(ks.lam)
+    tr = read_trajectory(out, FILES["newton"])
+    fm, fa = fit_growth(tr.t, tr.msd), fit_growth(tr.t, tr.asd)
+    ph = plateau_phases(tr)
+    numbers = GrowthNumbers(
+        omega_i=float(omega.imag),
+        omega_r=float(omega.real),
+        fit_M=fm.omega_i,
+        fit_M_err=fm.omega_i_err,
+        fit_A=fa.omega_i,
+        fit_A_err=fa.omega_i_err,
+        rel_M=rel(fm.omega_i, omega.imag),
+        rel_A=rel(fa.omega_i, omega.imag),
+        fit_omega_r=fm.omega_r,
+        t_end=ph.t_end,
+        M_end=ph.M_end,
+    )
+    return Growth(numbers, ks.attrs, ks.lam, tr, fm, fa, ph)
+
+
+def _draw_series(e, g, tr, y, f, name: str, col: int, omega: complex, tmax: float) -> None:
+    """Column `col`: the early oscillation (e) and the growth on a log scale with its fit (g)."""
+    period = np.pi / omega.real
+    early = tr.t <= 10 * period
+    e.plot(tr.t[early], y[early], "-", color="C0", lw=1)
+    e.set_xlabel("t")
+    e.set_ylabel(name)
+    e.set_title(f"({'ab'[col]}) {name}, early times (oscillation at 2ω_r; period π/ω_r = {period:.2f})", fontsize=9)
+    e.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    late = tr.t <= tmax
+    g.semilogy(tr.t[late], y[late], "-", color="C0", lw=0.6, label=name)
+    tt = np.linspace(0, tmax, 200)
+    fit_label = f"fit: exp(2ω_i t), ω_i = {f.omega_i:.5g} ± {f.omega_i_err:.1g}"
+    g.semilogy(tt, f.envelope(tt), "--", color="C3", lw=1.2, label=fit_label)
+    pred = np.exp(f.intercept + 2 * omega.imag * tt)
+    g.semilogy(tt, pred, ":", color="k", lw=1.2, label=f"Im √λ = {omega.imag:.5g} (same intercept)")
+    g.axvspan(*f.window, color="C3", alpha=0.08, label="fit window")
+    pos = y[late][y[late] > 0]
+    g.set_ylim(pos.min() * 0.3, pos.max() * 30)
+    g.set_xlabel("t")
+    g.set_ylabel(name)
+    g.set_title(f"({'cd'[col]}) {name} ~ sin²(ω_r t + φ) exp(2ω_i t)", fontsize=9)
+    g.legend(fontsize=7, loc="upper left")
+
+
+def draw(m: Growth, out) -> str:
+    tr, fm, fa = m.trajectory, m.fit_m, m.fit_a
+    omega = np.sqrt(m.lam)
+    fig, ax = new_figure(2, 2, size=(11.0, 8.0))
+    tmax = min(tr.t[-1], 1.4 * max(fm.window[1], fa.window[1]))
+    for col, (y, f, name) in enumerate([(tr.msd, fm, "M(t)"), (tr.asd, fa, "A(t)")]):
+        _draw_series(ax[0, col], ax[1, col], tr, y, f, name, col, omega, tmax)
+    return save_figure(fig, out, 6)
+
+
+def describe(m: Growth, preset: Preset) -> tuple[list[str], list[str]]:
+    a, lam, fm, fa, ph = m.attrs, m.lam, m.fit_m, m.fit_a, m.phases
+    omega = np.sqrt(lam)
+    measured = [
+        f"Kicked state (primary, see Fig. 7): step {a['step']} of the main AQS run (γ = {fmt(a['gamma'], 5)}, "
+        f"{a['n_pairs']} complex pairs, {a['efolds']:.1f} e-folds of linear regime predicted by linear_horizon); "
+        f"replayed bit-identically: {bool(a['replay_identical'])}. Pair λ = {fmt(lam.real, 6)} + "
+        f"{fmt(lam.imag, 5)} i (inverse iteration, residual {fmt(a['eigen_residual'], 2)}); kick amplitude "
+        f"max|q'| = {a['amplitude']:g}; Newtonian, dt = {fmt(a['dt'], 4)}.",
+        f"growth rate from M(t): omega_i = {fm.omega_i:.6e} ± {fm.omega_i_err:.1e}; Im sqrt(lambda) = "
+        f"{omega.imag:.6e}; relative error = {100 * rel(fm.omega_i, omega.imag):+.3f} % "
+        f"({fm.points} maxima, window t = {fm.window[0]:.0f}..{fm.window[1]:.0f}).",
+        f"growth rate from A(t): omega_i = {fa.omega_i:.6e} ± {fa.omega_i_err:.1e}; relative error = "
+        f"{100 * rel(fa.omega_i, omega.imag):+.3f} %.",
+        f"Frequency from the spacing of the maxima of M: ω_r = {fmt_pm(fm.omega_r, fm.omega_r_err, 6)} "
+        f"(Re √λ = {fmt(omega.real, 6)}, {rel(fm.omega_r, omega.real):+.3%}).",
+        f"End of the exponential growth (the log-envelope leaves its straight line by > 1 %): t_end = {ph.t_end:.0f}, "
+        f"M = {fmt(ph.M_end, 3)}; M then saturates at the plateau M ≈ {fmt(ph.M_plateau, 3)} (from t = "
+        f"{fmt(ph.t_plateau, 4)}; paper: growth stops at M ~ 1e-7).",
+    ]
+    diffs = []
+    if not PLATEAU_RANGE[0] <= ph.M_plateau <= PLATEAU_RANGE[1]:
+        diffs.append(
+            f"Fig. 6: the growth saturates at M ≈ {fmt(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "
+            "contacts to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this "
+            "small packing; the level is a property of the packing, not of the mechanism."
+        )
+    return measured, diffs
+
+
+def fig6(out, preset: Preset) -> FigureResult:
+    m = measure(out, preset)
+    return result(6, draw(m, out), PAPER, m.numbers, describe(m, preset))

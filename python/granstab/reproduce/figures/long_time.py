@@ -1,0 +1,251 @@
+"""Fig. 7: the long-time fate of each kicked state under Newtonian
+dynamics: M(t), P(t), sigma_xy(t), the end of the growth and the second
+instability."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...analysis import fit_growth
+from ..presets import FILES, Preset, newton_file
+from .common import (
+    FigureResult,
+    fmt,
+    fmt_pm,
+    new_figure,
+    open_h5,
+    plateau_phases,
+    read_kicked_state,
+    read_trajectory,
+    rel,
+    result,
+    running_mean,
+    save_figure,
+    vlines,
+)
+
+PAPER = (
+    "Long-time fate of the instability under Newtonian dynamics (N = 500, μ = 10; one line per "
+    "initial configuration): exponential growth of M, interrupted at M ~ 10⁻⁷ at a time ∝ 1/ω_i, a "
+    "plateau, then a second instability with a fast growth of M, a sharp increase of P and a "
+    "dramatic drop of σ_xy; inset: P − P(0) ~ ±exp(ω_i t)."
+)
+TAIL = 0.8  # "the end of the run": its last 20 %
+SMOOTHING_PERIODS = 20  # running means over this many periods 2 pi / omega_r
+
+
+@dataclass(frozen=True)
+class KickRow:
+    """One kicked state's run, as the table of Fig. 7 shows it."""
+
+    step: int
+    omega_i: float
+    ratio: float
+    efolds: float
+    t_end: float
+    M_end: float
+    t_plateau: float
+    M_plateau: float
+    t_second: float
+    t_rise: float
+    P0: float
+    P_end: float
+    sxy0: float
+    sxy_end: float
+    z0: float
+    z_end: float
+    M_final: float
+    t_run: float
+
+
+@dataclass(frozen=True)
+class KickRun:
+    trajectory: object
+    phases: object  # plateau_phases (None: no growth to fit)
+    lam: complex
+    row: KickRow
+
+
+@dataclass(frozen=True)
+class LongTime:
+    runs: tuple  # KickRun, the primary first
+    why: str  # how the states were chosen
+    n: int
+    mu: float
+    lam: complex  # the primary pair
+    pressure_fit: object  # fit_growth of |P - P(0)| of the primary run (None: no fit)
+
+
+def _row(tr, ph, lam: complex, step: int, efolds: float) -> KickRow:
+    om = np.sqrt(lam)
+    tail = slice(int(TAIL * tr.t.size), tr.t.size)
+    nan = float("nan")
+    return KickRow(
+        step=step,
+        omega_i=float(om.imag),
+        ratio=float(om.imag / om.real),
+        efolds=efolds,
+        t_end=ph.t_end if ph else nan,
+        M_end=ph.M_end if ph else nan,
+        t_plateau=ph.t_plateau if ph else nan,
+        M_plateau=ph.M_plateau if ph else nan,
+        t_second=ph.t_second if ph else nan,
+        t_rise=ph.t_rise if ph else nan,
+        P0=float(tr.pressure[0]),
+        P_end=float(np.nanmean(tr.pressure[tail])),
+        sxy0=float(tr.shear_stress[0]),
+        sxy_end=float(np.nanmean(tr.shear_stress[tail])),
+        z0=float(tr.z_mean[0]),
+        z_end=float(np.nanmean(tr.z_mean[tail])),
+        M_final=float(np.median(tr.msd[tail])),
+        t_run=float(tr.t[-1]),
+    )
+
+
+def measure(out, preset: Preset) -> LongTime:
+    ks = read_kicked_state(out)
+    with open_h5(os.path.join(out, FILES["dynamics"])) as f:
+        k_steps, k_lams, k_efolds = f["kicks_step"][()], f["kicks_lam"][()], f["kicks_efolds"][()]
+    runs = []
+    for k in range(int(ks.attrs["n_kicks"])):
+        tr = read_trajectory(out, newton_file(k))
+        try:
+            ph = plateau_phases(tr)
+        except ValueError:
+            ph = None
+        lam = complex(k_lams[k])
+        runs.append(KickRun(tr, ph, lam, _row(tr, ph, lam, int(k_steps[k]), float(k_efolds[k]))))
+    tr = runs[0].trajectory
+    try:
+        fp = fit_growth(tr.t, np.abs(tr.pressure - tr.pressure[0]), power=1)
+    except ValueError:
+        fp = None
+    return LongTime(tuple(runs), ks.attrs["why"], ks.initial.n, ks.initial.model.mu, ks.lam, fp)
+
+
+def _draw_run(ax, k: int, run: KickRun) -> None:
+    trk, phk, om = run.trajectory, run.phases, np.sqrt(run.lam)
+    col = f"C{k}"
+    pos = trk.t > 0
+    lab = f"step {run.row.step}: ω_i = {om.imag:.3g}" + (" (primary)" if k == 0 else "")
+    ax[0, 0].loglog(trk.t[pos], trk.msd[pos], "-", lw=0.6, color=col, label=lab)
+    width = 2 * SMOOTHING_PERIODS * np.pi / om.real
+    for r, y in enumerate([trk.pressure, trk.shear_stress], start=1):
+        ax[r, 0].semilogx(trk.t[pos], y[pos], "-", lw=0.4, color=col, alpha=0.35)
+        ax[r, 0].semilogx(trk.t[pos], running_mean(trk.t, y, width)[pos], "-", lw=1.4, color=col, label=lab)
+    if phk is not None:
+        for r in range(3):
+            vlines(ax[r, 0], [phk.t_end, phk.t_second])
+            for line in ax[r, 0].lines[-2:]:
+                line.set_color(col)
+
+
+def _draw_pressure_inset(ax, m: LongTime) -> None:
+    """Inset of the pressure panel: P - P(0) of the primary run in its linear regime, with +- exp(omega_i t)."""
+    tr, ph, fp = m.runs[0].trajectory, m.runs[0].phases, m.pressure_fit
+    t = tr.t
+    ins = ax.inset_axes([0.06, 0.5, 0.42, 0.42])
+    lin = t <= (ph.t_end if ph else t[-1])
+    ins.plot(t[lin], tr.pressure[lin] - tr.pressure[0], "-", lw=0.5, color="C0")
+    if fp is not None:
+        env = np.exp(fp.intercept + np.sqrt(m.lam).imag * t[lin])
+        ins.plot(t[lin], env, "--", color="k", lw=0.8)
+        ins.plot(t[lin], -env, "--", color="k", lw=0.8)
+    ins.set_title("primary: P − P(0), linear regime; ± exp(ω_i t)", fontsize=7)
+    ins.tick_params(labelsize=6)
+    ins.yaxis.get_offset_text().set_fontsize(6)
+    ins.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+
+
+def draw(m: LongTime, out) -> str:
+    fig, ax = new_figure(3, 1, size=(8.0, 10.0), sharex=True)
+    for k, run in enumerate(m.runs):
+        _draw_run(ax, k, run)
+    ax[0, 0].set_ylabel("M(t)")
+    ax[0, 0].set_title(
+        f"(a) mean square displacement; {m.n} disks, μ = {m.mu:g}; dashed: end of the "
+        "growth, onset of the second instability",
+        fontsize=9,
+    )
+    for h in ax[0, 0].legend(fontsize=7, loc="upper left").get_lines():
+        h.set_linewidth(2.0)
+    ax[1, 0].set_ylabel("P")
+    ax[1, 0].set_title("(b) pressure (contact part); thick: running mean over 20 periods", fontsize=9)
+    ax[2, 0].set_ylabel(r"$\sigma_{xy}$")
+    ax[2, 0].set_xlabel("t")
+    ax[2, 0].set_title(r"(c) shear stress $\sigma_{xy}$; thick: running mean over 20 periods", fontsize=9)
+    ax[2, 0].legend(fontsize=7, loc="lower left")
+    for r in range(1, 3):
+        ax[r, 0].ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    _draw_pressure_inset(ax[1, 0], m)
+    return save_figure(fig, out, 7)
+
+
+def numbers(m: LongTime) -> dict:
+    """The primary run's row, the growth rate of |P - P(0)|, and every row (as `lines`)."""
+    rows = [dataclasses.asdict(r.row) for r in m.runs]
+    fit_p = m.pressure_fit.omega_i if m.pressure_fit else float("nan")
+    return dict(rows[0], fit_P=fit_p, lines=rows)
+
+
+def _table_line(r: KickRow) -> str:
+    second = f"{r.t_second:.0f} (M × 10 at {r.t_rise:.0f})" if np.isfinite(r.t_second) else f"none by t = {r.t_run:.0f}"
+    return (
+        f"| step {r.step} | {r.omega_i:.4e} | {r.ratio:.3f} | {r.efolds:.1f} | "
+        f"{r.t_end:.0f}, {r.M_end:.2e} | {fmt(r.M_plateau, 3)} | "
+        + second
+        + f" | {fmt(r.sxy0, 3)} → {fmt(r.sxy_end, 3)} ({rel(r.sxy_end, r.sxy0):+.0%}) | "
+        f"{fmt(r.P0, 4)} → {fmt(r.P_end, 4)} ({rel(r.P_end, r.P0):+.1%}) | "
+        f"{r.z0:.3f} → {r.z_end:.3f} |"
+    )
+
+
+def _differences(rows: list[KickRow]) -> list[str]:
+    second = [r for r in rows if np.isfinite(r.t_second)]
+    if not second:
+        return [
+            "Fig. 7: none of the kicked states shows a second instability within its run "
+            "(the paper's N = 500 does; small packings have fewer unstable modes to trigger)."
+        ]
+    if all(r.P_end <= r.P0 * 1.02 for r in second):
+        return [
+            "Fig. 7: after the second instability σ_xy drops as in the paper ("
+            + ", ".join(f"{rel(r.sxy_end, r.sxy0):+.0%}" for r in second)
+            + "), but P does not increase "
+            "sharply (" + ", ".join(f"{rel(r.P_end, r.P0):+.1%}" for r in second) + "). P here is the "
+            "contact (virial) pressure at fixed volume, without the kinetic part that a fluidized state adds; a "
+            "small, loosely compressed packing (φ = 0.86) that loses contacts does not gain contact pressure."
+        ]
+    return []
+
+
+def describe(m: LongTime, preset: Preset) -> tuple[list[str], list[str]]:
+    rows = [r.row for r in m.runs]
+    fp, omega = m.pressure_fit, np.sqrt(m.lam)
+    lines = [
+        f"{len(rows)} kicked states of the main run ({m.why}); the primary one (first line, used in Figs. 5, 6, "
+        "8-11) is the first in rank that shows a second instability.",
+        "",
+        "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | second instability "
+        "onset | σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    lines += [_table_line(r) for r in rows]
+    lines.append("")
+    lines.append(
+        f"Primary state: growth of |P − P(0)| in the linear regime at ω_i = {fmt_pm(fp.omega_i, fp.omega_i_err, 5)} "
+        f"(power 1; Im √λ = {fmt(omega.imag, 5)}, {rel(fp.omega_i, omega.imag):+.2%}); ω_i t_end = "
+        f"{rows[0].t_end * omega.imag:.1f}."
+        if fp
+        else "Growth of |P − P(0)|: no fit."
+    )
+    return lines, _differences(rows)
+
+
+def fig7(out, preset: Preset) -> FigureResult:
+    m = measure(out, preset)
+    return result(7, draw(m, out), PAPER, numbers(m), describe(m, preset))

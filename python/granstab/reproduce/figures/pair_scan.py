@@ -1,0 +1,116 @@
+"""Fig. 3: the two colliding modes across one pair's life, from the fine
+strain scan of stages.scans."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..presets import FILES, Preset
+from .common import FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
+
+PAPER = (
+    "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
+    "are complex conjugate between γ_c1 and γ_c2; (b) real and (c) imaginary parts of the two "
+    "eigenvalues agree."
+)
+
+
+@dataclass(frozen=True)
+class PairScanNumbers:
+    gamma_c1: float
+    gamma_c2: float
+    scan_birth: float
+    scan_death: float
+    sp_start: float
+    sp_before: float
+    sp_complex_min: float
+    max_im: float
+    min_match: float
+
+
+@dataclass(frozen=True)
+class PairScan:
+    numbers: PairScanNumbers
+    attrs: dict
+    gamma: np.ndarray
+    lam1: np.ndarray
+    lam2: np.ndarray
+    scalar_product: np.ndarray
+    is_complex: np.ndarray
+    omega_i: float  # the largest Im sqrt(lambda) while complex
+
+
+def measure(out, preset: Preset) -> PairScan:
+    with open_h5(os.path.join(out, FILES["scan3"])) as f:
+        a = file_attrs(f)
+        g, l1, l2, sp, cx = (f[k][()] for k in ("gamma", "lam1", "lam2", "scalar_product", "complex"))
+        match = f["match"][()]
+    on = np.flatnonzero(cx)
+    before = on[0] - 1 if on.size and on[0] > 0 else None
+    numbers = PairScanNumbers(
+        gamma_c1=a["gamma_c1"],
+        gamma_c2=a["gamma_c2"],
+        scan_birth=a["scan_birth"],
+        scan_death=a["scan_death"],
+        sp_start=float(sp[0]),
+        sp_before=float(sp[before]) if before is not None else float("nan"),
+        sp_complex_min=float(sp[cx].min()) if on.size else float("nan"),
+        max_im=float(np.max(l1.imag)),
+        min_match=float(match.min()),
+    )
+    om = float(np.max(np.sqrt(l1[cx]).imag)) if on.size else float("nan")
+    return PairScan(numbers, a, g, l1, l2, sp, cx, om)
+
+
+def draw(m: PairScan, out) -> str:
+    g, cx, sp, a = m.gamma, m.is_complex, m.scalar_product, m.attrs
+    fig, ax = new_figure(3, 1, size=(7.0, 8.0), sharex=True)
+    ax[0, 0].plot(g[~cx], sp[~cx], "o", color="C0", ms=3.5, label="two real modes")
+    ax[0, 0].plot(g[cx], sp[cx], "s", color="C3", ms=3.5, label="complex-conjugate pair")
+    ax[0, 0].set_ylabel(r"$\langle u^1 | u^2 \rangle$")
+    ax[0, 0].set_ylim(min(0.0, np.nanmin(sp) - 0.05), 1.05)
+    ax[0, 0].legend(fontsize=8, loc="lower center")
+    ax[0, 0].set_title(f"(a) scalar product of the two colliding modes; N = {a['n']}, μ = {a['mu']:g}", fontsize=10)
+    for row, part, name in ((1, "real", "(b) real parts"), (2, "imag", "(c) imaginary parts")):
+        ax[row, 0].plot(g, getattr(m.lam1, part), "o", color="C0", ms=3, label="λ₁")
+        ax[row, 0].plot(g, getattr(m.lam2, part), "o", color="C1", ms=2, label="λ₂")
+        ax[row, 0].set_ylabel("Re λ" if part == "real" else "Im λ")
+        ax[row, 0].set_title(name, fontsize=10)
+    ax[1, 0].legend(fontsize=8)
+    ax[2, 0].axhline(0, color="0.7", lw=0.6)
+    ax[2, 0].set_xlabel("strain γ")
+    g1, g2 = m.numbers.gamma_c1, m.numbers.gamma_c2
+    for r in range(3):
+        vlines(ax[r, 0], [g1, g2])
+        ax[r, 0].ticklabel_format(axis="x", style="sci", scilimits=(-3, 3))
+    ax[0, 0].text(g1, 0.02, " γ_c1", fontsize=8)
+    ax[0, 0].text(g2, 0.02, " γ_c2", fontsize=8)
+    return save_figure(fig, out, 3)
+
+
+def describe(m: PairScan, preset: Preset) -> tuple[list[str], list[str]]:
+    a, n = m.attrs, m.numbers
+    g1, g2 = n.gamma_c1, n.gamma_c2
+    measured = [
+        f"Main AQS run ({a['n']} disks, μ = {a['mu']:g}): pair {a['track']} bracketed at γ_c1 = {g1:.9f} ± "
+        f"{a['gamma_c1_err']:.0e} and γ_c2 = {g2:.9f} ± {a['gamma_c2_err']:.0e} (life Δγ = {fmt(g2 - g1, 3)}).",
+        f"Fine scan: {m.gamma.size} strains, step {a['step_size']:.2e}, from the replayed run (bit-identical replay: "
+        f"{bool(a['replay_identical'])}); 8 eigenvalues nearest the pair's Re λ (ARPACK shift-invert) with right "
+        f"eigenvectors; the pair is followed as the 2-D invariant subspace (worst overlap between neighbours "
+        f"{fmt(n.min_match, 3)}).",
+        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)} "
+        f"(the sub-stepped path differs from the bracketing path, so these differ from γ_c1, γ_c2 by up to a scan step).",
+        f"Scalar product: {fmt(n.sp_start, 3)} at the first point, {fmt(n.sp_before, 4)} at the "
+        f"last real point before γ_c1, {fmt(n.sp_complex_min, 6)} (minimum) while complex; "
+        f"largest Im λ = {fmt(n.max_im)}, ω_i = {fmt(m.omega_i)}.",
+    ]
+    diffs = [f"Fig. 3 uses the main scene's N = {a['n']} instead of 500."] if a["n"] != 500 else []
+    return measured, diffs
+
+
+def fig3(out, preset: Preset) -> FigureResult:
+    m = measure(out, preset)
+    return result(3, draw(m, out), PAPER, m.numbers, describe(m, preset))
