@@ -15,6 +15,7 @@ import granstab as gs
 from granstab import linalg
 from granstab import spectrum as S
 from granstab.spectrum import factor as F
+from granstab.spectrum import lowest as LO
 from granstab.spectrum import slicing as SL
 
 #: solver accuracy (relative to ||D||) of the comparisons: 1e-13 ||D|| keeps the
@@ -138,14 +139,14 @@ def test_a_pair_above_every_disc_is_what_no_check_sees(states):
 
 def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
     prob = states[0]
-    real_merge = SL._merge
+    real_merge = LO._merge
 
     def lossy(*args, **kwargs):
         lam, end, mism = real_merge(*args, **kwargs)
         drop = np.flatnonzero((lam.imag == 0) & (lam.real > 0.02 * prob.norm))
         return (np.delete(lam, drop[0]) if drop.size else lam), end, mism
 
-    monkeypatch.setattr(SL, "_merge", lossy)
+    monkeypatch.setattr(LO, "_merge", lossy)  # where lowest_by_slicing looks it up
     res = SL.lowest_by_slicing(prob, 150, per_shift=40, max_repairs=1)
     assert not res.complete and not res.info["parity_ok"]
     assert sum(c["ok"] is False for c in res.info["parity"]) >= 1

@@ -21,7 +21,8 @@ Modules (one job each):
   dense      LAPACK eigenvalues of the whole reduced D (small N)
   factor     sparse LU of K - sigma M and the shift-invert operator
   krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
-  slicing    spectrum slicing: every eigenvalue in a band of Re lambda
+  slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
+             its parts (slices, merge, determinant, inertia, plan, lowest)
   census     the entry point
   vectors    normalization and the paper's scalar product
 """

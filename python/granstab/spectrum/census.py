@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InvalidInput
-from .checks import _count, _real
+from .checks import _count, _real, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import StabilityProblem
@@ -134,9 +134,7 @@ def census(
     if k is not None and k > prob.n_full:
         raise InvalidInput(f"k: {k} exceeds the number of eigenvalues ({prob.n_full} degrees of freedom)")
     use = _choose(prob, mode, k, method)
-    tol = _real("tol", tol)
-    if not 0 < tol < 1:
-        raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
+    tol = _tolerance(tol)
     if vectors == "all" and use != "dense":
         raise InvalidInput(
             f"vectors: 'all' needs the dense method ({prob.n_reduced} reduced DOFs is above "

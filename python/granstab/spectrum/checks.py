@@ -49,3 +49,11 @@ def _real(name: str, value) -> float:
 def _count(name: str, value, minimum: int = 1) -> int:
     """An integer (bool refused) of at least `minimum` (default 1)."""
     return count(name, value, minimum)
+
+
+def _tolerance(value) -> float:
+    """tol: a relative accuracy of the iterative solvers, in (0, 1)."""
+    tol = _real("tol", value)
+    if not 0 < tol < 1:
+        raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
+    return tol

@@ -54,11 +54,18 @@ DOFs on it factors and solves faster with less fill and memory
 (benchmarks/bench_lu.py, bench_large.py)."""
 
 
+def metis_superlu(A) -> linalg.Factorization:
+    """SuperLU on a METIS nested-dissection order with static pivots
+    (granstab.linalg): less fill and faster solves than the minimum degree
+    order of `superlu` on large real matrices."""
+    return linalg.factorize(A, method="superlu", ordering="metis")
+
+
 def default_factorize(n: int, complex_shift: bool = False) -> Callable:
     """The sparse LU for an n x n shifted matrix (granstab.linalg is real only:
     complex shifts stay on SuperLU)."""
     if n >= METIS_FROM and not complex_shift:
-        return lambda a: linalg.factorize(a, method="superlu", ordering="metis")
+        return metis_superlu
     return superlu
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -74,21 +75,14 @@ def eigs_near(
             f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)"
         )
     si = _ShiftInvert(red, sigma, norm, factorize, W, seed)
-    n = si.n
-    rng = np.random.default_rng(seed)
-    v0 = rng.standard_normal(n)
-    if W.shape[1]:
-        v0 -= W @ (W.T @ v0)
     ncv = min(n_free, max(int(NCV_PER_K * k) + 1, 20)) if ncv is None else _count("ncv", ncv)
-    ident = spla.LinearOperator((n, n), matvec=lambda x: x, dtype=float)
-    op = spla.LinearOperator((n, n), matvec=si, dtype=float)
-    kwargs = dict(k=k, sigma=si.shift, OPinv=op, v0=v0, tol=tol, which="LM", ncv=ncv, maxiter=maxiter)
+    options: dict[str, Any] = dict(tol=tol, which="LM", ncv=ncv, maxiter=maxiter)
     try:
-        lam, vec = spla.eigs(ident, **kwargs)
+        lam, vec = _arpack_near(si, k, np.random.default_rng(seed), W, **options)
     except spla.ArpackNoConvergence:
-        kwargs.update(ncv=min(n_free, 2 * ncv), maxiter=None if maxiter is None else 2 * maxiter)
+        options.update(ncv=min(n_free, 2 * ncv), maxiter=None if maxiter is None else 2 * maxiter)
         try:
-            lam, vec = spla.eigs(ident, **kwargs)
+            lam, vec = _arpack_near(si, k, np.random.default_rng(seed), W, **options)
         except spla.ArpackNoConvergence as exc:
             raise ConvergenceError(
                 f"eigs_near: ARPACK converged {len(exc.eigenvalues)} of {k} eigenvalues near "
@@ -113,6 +107,21 @@ def eigs_near(
     vec = np.hstack(cand_vec)
     order = np.lexsort((lam.imag, lam.real, np.abs(lam - si.shift)))[:k]
     return NearResult(lam[order], vec[:, order], float(si.shift))
+
+
+def _arpack_near(
+    si: _ShiftInvert, k: int, rng: np.random.Generator, W: np.ndarray | None, apply: Callable | None = None, **options
+):
+    """ARPACK (scipy.sparse.linalg.eigs) on the k eigenvalues nearest si.shift,
+    with OPinv = `apply` (default si itself) and a start vector from rng
+    with the translations W projected out; options go to eigs."""
+    n = si.n
+    v0 = rng.standard_normal(n)
+    if W is not None and W.shape[1]:
+        v0 -= W @ (W.T @ v0)
+    ident = spla.LinearOperator((n, n), matvec=lambda x: x, dtype=float)
+    op = spla.LinearOperator((n, n), matvec=si if apply is None else apply, dtype=float)
+    return spla.eigs(ident, k=k, sigma=si.shift, OPinv=op, v0=v0, **options)
 
 
 # ---------------------------------------------------------------- eigenvector
@@ -257,32 +266,8 @@ def _block_krylov_schur(
     restarts = 0
     while True:
         while m + b <= m_max:
-            c = m + b
-            Y = op(V[:, m:c])
-            Vc = V[:, :c]
-            y0 = np.linalg.norm(Y, axis=0)
-            h = Vc.T @ Y
-            Y -= Vc @ h
-            ynorm = np.linalg.norm(Y, axis=0)
-            if np.any(ynorm < 0.7 * y0):  # DGKS: a second pass only when cancellation was large
-                h2 = Vc.T @ Y
-                Y -= Vc @ h2
-                h += h2
-                ynorm = np.linalg.norm(Y, axis=0)
-            Q, R = np.linalg.qr(Y)
-            small = np.abs(np.diag(R)) <= 1e-10 * max(float(np.abs(h).max()), float(ynorm.max()), 1e-300)
-            if small.any():  # (near) invariant subspace: continue with fresh random directions
-                for j in np.flatnonzero(small):
-                    z = rng.standard_normal(n)
-                    for _ in range(2):
-                        z -= Vc @ (Vc.T @ z)
-                        z -= Q @ (Q.T @ z) - Q[:, j] * (Q[:, j] @ z)
-                    Q[:, j] = z / np.linalg.norm(z)
-                    R[j, :] = 0.0
-            V[:, c : c + b] = Q
-            G[:c, m:c] = h
-            G[c : c + b, m:c] = R
-            m = c
+            _arnoldi_block(op, V, G, m, b, rng)
+            m += b
         H = G[:m, :m]
         E = G[m : m + b, :m]
         theta, Yr = sla.eig(H, check_finite=False)
@@ -301,27 +286,66 @@ def _block_krylov_schur(
         restarts += 1
         # thick restart: keep the p wanted Schur vectors, conjugate pairs together
         p = min(m - b, nev + max((m_max - nev) // 2, b))
-        T, Z = sla.schur(H, output="real", check_finite=False)
-        ev = _schur_eigenvalues(T)
-        pos = np.lexsort((ev.imag, ev.real, -np.abs(ev)))[:p]
-        select = np.zeros(m, dtype=np.int32)
-        select[pos] = 1
-        i = 0
-        while i < m - 1:  # never split a 2 x 2 block
-            if T[i + 1, i] != 0.0:
-                if select[i] or select[i + 1]:
-                    select[i] = select[i + 1] = 1
-                i += 2
-            else:
-                i += 1
-        Ts, Zs, _, _, p, _, _, info = sla.lapack.dtrsen(select, T, Z, job="N")
-        if info != 0:
-            raise np.linalg.LinAlgError(f"Schur reordering failed (trsen info {info})")
-        resblock = V[:, m : m + b].copy()
-        V[:, :p] = V[:, :m] @ Zs[:, :p]
-        V[:, p : p + b] = resblock
-        Gn = np.zeros_like(G)
-        Gn[:p, :p] = Ts[:p, :p]
-        Gn[p : p + b, :p] = E @ Zs[:, :p]
-        G = Gn
-        m = p
+        G, m = _thick_restart(V, G, m, p, b)
+
+
+def _arnoldi_block(op, V: np.ndarray, G: np.ndarray, m: int, b: int, rng: np.random.Generator) -> None:
+    """One block Arnoldi step in place: V[:, m + b : m + 2b] from op(V[:, m : m + b])
+    orthogonalized against V[:, : m + b] (classical Gram-Schmidt, a second pass
+    only when cancellation was large), its coefficients into G."""
+    n: int = V.shape[0]
+    c = m + b
+    Y = op(V[:, m:c])
+    Vc = V[:, :c]
+    y0 = np.linalg.norm(Y, axis=0)
+    h = Vc.T @ Y
+    Y -= Vc @ h
+    ynorm = np.linalg.norm(Y, axis=0)
+    if np.any(ynorm < 0.7 * y0):  # DGKS: a second pass only when cancellation was large
+        h2 = Vc.T @ Y
+        Y -= Vc @ h2
+        h += h2
+        ynorm = np.linalg.norm(Y, axis=0)
+    Q, R = np.linalg.qr(Y)
+    small = np.abs(np.diag(R)) <= 1e-10 * max(float(np.abs(h).max()), float(ynorm.max()), 1e-300)
+    if small.any():  # (near) invariant subspace: continue with fresh random directions
+        for j in np.flatnonzero(small):
+            z = rng.standard_normal(n)
+            for _ in range(2):
+                z -= Vc @ (Vc.T @ z)
+                z -= Q @ (Q.T @ z) - Q[:, j] * (Q[:, j] @ z)
+            Q[:, j] = z / np.linalg.norm(z)
+            R[j, :] = 0.0
+    V[:, c : c + b] = Q
+    G[:c, m:c] = h
+    G[c : c + b, m:c] = R
+
+
+def _thick_restart(V: np.ndarray, G: np.ndarray, m: int, p: int, b: int) -> tuple[np.ndarray, int]:
+    """Keep the p wanted Schur vectors of H (largest |theta|; a 2 x 2 block
+    is never split, so p may grow by one), with the residual block after them
+    in V; returns the new coefficient matrix and basis size."""
+    H, E = G[:m, :m], G[m : m + b, :m]
+    T, Z = sla.schur(H, output="real", check_finite=False)
+    ev = _schur_eigenvalues(T)
+    pos = np.lexsort((ev.imag, ev.real, -np.abs(ev)))[:p]
+    select = np.zeros(m, dtype=np.int32)
+    select[pos] = 1
+    i = 0
+    while i < m - 1:  # never split a 2 x 2 block
+        if T[i + 1, i] != 0.0:
+            if select[i] or select[i + 1]:
+                select[i] = select[i + 1] = 1
+            i += 2
+        else:
+            i += 1
+    Ts, Zs, _, _, p, _, _, info = sla.lapack.dtrsen(select, T, Z, job="N")
+    if info != 0:
+        raise np.linalg.LinAlgError(f"Schur reordering failed (trsen info {info})")
+    resblock = V[:, m : m + b].copy()
+    V[:, :p] = V[:, :m] @ Zs[:, :p]
+    V[:, p : p + b] = resblock
+    Gn = np.zeros_like(G)
+    Gn[:p, :p] = Ts[:p, :p]
+    Gn[p : p + b, :p] = E @ Zs[:, :p]
+    return Gn, p
