@@ -93,11 +93,12 @@ def count(name: str, value, minimum: int = 0, maximum: int | None = None) -> int
     """An integer (bool refused) in [minimum, maximum]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InvalidInput(f"{name}: expected an integer, got {type(value).__name__} {value!r}")
+    value = int(value)
     if value < minimum:
         raise InvalidInput(f"{name}: must be >= {minimum}, got {value}")
     if maximum is not None and value > maximum:
         raise InvalidInput(f"{name}: must be <= {maximum}, got {value}")
-    return int(value)
+    return value
 
 
 def choice(name: str, value, allowed) -> str:

@@ -114,6 +114,7 @@ def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
             expected_pairs=len(tracked),
             per_shift=proto.k if proto.spectrum == "slicing" else None,
         )
+        assert c.vectors is not None  # asked for with vectors=True
         lams, vectors, thr, allv = c.pairs, list(c.vectors.T), c.threshold, c.eigenvalues
     else:
         targets = (list(proto.targets) or [0.0]) + [t.real for t in tracked]

@@ -225,7 +225,7 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
         if c is None:
             break
         h = c.T @ (x.T @ dx) @ c
-        res = np.linalg.norm(dx @ c - x @ (c @ h)) / max(np.linalg.norm(h), 1e-300)
+        res = float(np.linalg.norm(dx @ c - x @ (c @ h)) / max(float(np.linalg.norm(h)), 1e-300))
         if res < tol:
             break
     if not res < 1e-9:
@@ -345,7 +345,7 @@ def find_event(
     choice("method", method, ("brent", "bisect"))
     if not hi - lo > 0:
         raise InvalidInput(f"lo, hi: empty bracket, got lo = {lo!r}, hi = {hi!r}")
-    probes = []
+    probes: list[Probe] = []
     if ends is None:
         ends = (evaluate(lo), evaluate(hi))
         probes += ends
@@ -553,7 +553,9 @@ def _jump(probes, lo, hi, fits) -> bool:
     ratios = []
     for g in (lo, hi):
         pr = at.get(g)
-        f = None if pr is None else fits.get("complex" if pr.complex_ else "real")
+        if pr is None:
+            continue
+        f = fits.get("complex" if pr.complex_ else "real")
         if f is not None and math.isfinite(pr.gap2):
             scale = f.alpha * (hi - lo)
             ratios.append(abs(pr.gap2) / scale if scale > 0 else math.inf)

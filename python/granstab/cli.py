@@ -168,7 +168,7 @@ def inspect_text(path) -> str:
             f"  {'#':>3} {'kind':>5} {'track':>5} {'gamma_c':>14} {'+-':>8} {'Re lambda_c':>11} "
             f"{'x (real side)':>15} {'x (complex side)':>17} {'max omega_i':>11}"
         )
-        track_omega = {}
+        track_omega: dict[int, float] = {}
         if len(pairs.get("track", [])):
             for tid, om in zip(pairs["track"], pairs["omega_i"]):
                 track_omega[int(tid)] = max(track_omega.get(int(tid), 0.0), float(om))
@@ -196,6 +196,7 @@ COMMANDS = {
     "reproduce": ("granstab.reproduce", "regenerate the paper's Figs. 1-12 (PNG) and a Markdown report"),
     "ensemble": ("granstab.ensemble.command", "run a sweep of AQS runs on Dask (local or a cluster), then its report"),
     "ensemble-report": ("granstab.ensemble.report_command", "statistics and plots of an ensemble directory"),
+    "tradeoffs": ("granstab.tradeoffs.command", "what each speed/accuracy knob costs and the error it buys (report)"),
 }
 
 

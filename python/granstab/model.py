@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from ._arrays import choice, flag, real_number
 from .errors import InvalidInput
@@ -74,7 +75,7 @@ class Model:
         missing = [k for k in MODEL_ATTRS if k not in attrs]
         if missing:
             raise InvalidInput(f"model attributes: missing {missing}")
-        a = {k: _plain(attrs[k]) for k in MODEL_ATTRS}
+        a: dict[str, Any] = {k: _plain(attrs[k]) for k in MODEL_ATTRS}
         return cls(
             normal=a["normal"],
             tangential=a["tangential"],
@@ -109,7 +110,7 @@ class Model:
             pairs still appear, §VIII);
         "harmonic-abrupt": the same with the abrupt Coulomb cap (no complex
             pairs, §VIII). Hertz + Mindlin with the abrupt cap is not pair-free."""
-        laws = {
+        laws: dict[str, dict[str, Any]] = {
             "paper": dict(normal="hertz", tangential="smooth", tangential_stiffness="mindlin"),
             "harmonic": dict(normal="harmonic", tangential="smooth", tangential_stiffness="constant"),
             "harmonic-abrupt": dict(normal="harmonic", tangential="abrupt", tangential_stiffness="constant"),

@@ -71,8 +71,6 @@ class PackingState:
             return NotImplemented
         return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
 
-    __hash__ = None
-
     def as_arrays(self) -> dict:
         """The state under its stored names (contacts as contact_i, contact_j, contact_tau)."""
         out = {name: getattr(self, name) for name in ARRAY_FIELDS}
@@ -86,11 +84,16 @@ class PackingState:
         missing = [k for k in ARRAY_FIELDS + CONTACT_FIELDS + SCALAR_FIELDS if k not in arrays]
         if missing:
             raise InvalidInput(f"{where}: not a packing state, missing {missing}")
-        scalars = {k: float(np.asarray(arrays[k])) for k in SCALAR_FIELDS}
         return cls(
-            **{k: arrays[k] for k in ARRAY_FIELDS},
+            positions=arrays["positions"],
+            angles=arrays["angles"],
+            velocities=arrays["velocities"],
+            angular_velocities=arrays["angular_velocities"],
+            radii=arrays["radii"],
+            masses=arrays["masses"],
             contacts=tuple(arrays[k] for k in CONTACT_FIELDS),
-            **scalars,
+            box=float(np.asarray(arrays["box"])),
+            gamma=float(np.asarray(arrays["gamma"])),
         )
 
 
