@@ -16,8 +16,10 @@ import time
 import numpy as np
 
 from ._arrays import count, real_number
+from .aqs import SPECTRUM_METHODS
 from .errors import InvalidInput
 from .model import Model
+from .packing import RELAX_METHODS
 from .prepare import random_packing
 
 
@@ -226,7 +228,7 @@ def main(argv=None) -> int:
     a.add_argument(
         "--prepare-relax",
         default="fire",
-        choices=["fire", "damped", "newton"],
+        choices=RELAX_METHODS,
         help="relaxation of the frictionless preparation",
     )
     a.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
@@ -234,14 +236,14 @@ def main(argv=None) -> int:
     a.add_argument(
         "--relax",
         default="fire",
-        choices=["fire", "damped", "newton"],
+        choices=RELAX_METHODS,
         help="relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)",
     )
     a.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
     a.add_argument(
         "--spectrum",
         default="dense",
-        choices=["dense", "slicing", "shift-invert", "none"],
+        choices=SPECTRUM_METHODS,
         help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
         "shift-invert (the --k eigenvalues nearest each --target)",
     )
