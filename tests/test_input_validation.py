@@ -234,3 +234,36 @@ def test_complex_values_are_refused_not_cast(field):
         p.displace(np.zeros((n, 3)) + 0j)
     with pytest.raises(gs.InvalidInput, match="dgamma"):
         p.shear(1e-3 + 0j)
+
+
+@pytest.mark.parametrize(
+    "make,field",
+    [
+        (lambda: gs.Protocol(dgamma=0.0), "dgamma"),
+        (lambda: gs.Protocol(gamma_max=float("inf")), "gamma_max"),
+        (lambda: gs.Protocol(relax="sgd"), "relax"),
+        (lambda: gs.Protocol(spectrum="lanczos"), "spectrum"),
+        (lambda: gs.Protocol(k=1), "k"),
+        (lambda: gs.Protocol(k=2.5), "k"),
+        (lambda: gs.Protocol(band=(1.0, 0.0)), "band"),
+        (lambda: gs.Protocol(band=(0.0, np.nan)), "band"),
+        (lambda: gs.Protocol(targets=(0.0, 1j)), "targets"),
+        (lambda: gs.Protocol(bracket_precision=1e-3), "bracket_precision"),
+        (lambda: gs.Protocol(bracket_workers=0), "bracket_workers"),
+        (lambda: gs.Protocol(stop_after_births=-1), "stop_after_births"),
+        (lambda: gs.Protocol(min_overlap=1.0), "min_overlap"),
+        (lambda: gs.Scene(n=1), "n"),
+        (lambda: gs.Scene(phi=1.2), "phi"),
+        (lambda: gs.Scene(seed=-1), "seed"),
+        (lambda: gs.Scene(model="paper"), "model"),
+        (lambda: gs.Scene(prepare_relax="none"), "prepare_relax"),
+        (lambda: gs.Scene(threads=0), "threads"),
+        (lambda: gs.random_packing(8, radii=(0.5, -0.7)), "radii"),
+        (lambda: gs.random_packing(8, relax="sgd"), "relax"),
+        (lambda: gs.Model.scene("hooke"), "scene"),
+        (lambda: gs.Model(truncate_history=1), "truncate_history"),
+    ],
+)
+def test_bad_protocol_scene_and_preparation_name_the_field(make, field):
+    with pytest.raises(gs.InvalidInput, match=f"^{field}: "):
+        make()
