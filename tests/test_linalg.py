@@ -252,3 +252,25 @@ def test_transposed_solves(sheared200, monkeypatch):
         factorize(A, "faer").solve(b, trans="T")
     with pytest.raises(gs.InvalidInput, match="trans"):
         lu.solve(b, trans="H")
+
+
+def test_one_shift_invert_in_both_frames_and_exact_only_when_asked(sheared200):
+    """linalg.ShiftInvert is the one shift-invert operator: its dynamical frame
+    (D - s)^-1 and its scaled frame (A - s)^-1 = M^1/2 (D - s)^-1 M^-1/2 agree,
+    each solves D y - s y = x; K itself (singular: the translations) is
+    refused at exactly 0 and factored at a shift moved below 0 otherwise."""
+    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    si = linalg.ShiftInvert(K, m, 0.05, norm=1.0)
+    x = np.random.default_rng(3).standard_normal(K.shape[0])
+    y = si.dynamical(x)
+    D = sp.diags(1.0 / m) @ K
+    assert np.max(np.abs(D @ y - 0.05 * y - x)) < 1e-8 * np.max(np.abs(x)) * sla.norm(D, np.inf)
+    sq = np.sqrt(m)
+    assert np.allclose(si.scaled(sq * x) / sq, y, rtol=1e-10, atol=1e-12 * np.max(np.abs(y)))
+    assert si.solves == 2 and si.attempts == 0 and si.shift == 0.05
+    with pytest.raises(gs.SingularMatrixError, match="singular at sigma = 0"):
+        linalg.ShiftInvert(K, m, 0.0, exact=True)
+    with pytest.raises(gs.SingularMatrixError, match="singular"):
+        shift_invert_operator(K, m, 0.0)
+    moved = linalg.ShiftInvert(K, m, 0.0, norm=2.0)
+    assert moved.requested == moved.shift == -linalg.ZERO_SHIFT * 2.0

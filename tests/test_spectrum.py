@@ -9,6 +9,7 @@ import pytest
 import scipy.sparse as sp
 
 import granstab as gs
+from granstab import linalg
 from granstab import spectrum as S
 
 _REF = {}
@@ -372,7 +373,7 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     must be the same as with SuperLU."""
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
-    monkeypatch.setattr(S.factor, "METIS_FROM", 1)
+    monkeypatch.setattr(linalg, "METIS_FROM", 1)  # where default_factorize reads it
     assert S.default_factorize(10) is not S.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)

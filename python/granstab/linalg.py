@@ -25,6 +25,14 @@ REFINE_ABOVE every solve gets one step of iterative refinement, and if that
 is still poor the matrix is factored by faer's COLAMD with partial pivoting
 instead (the returned Factorization then says method "faer").
 
+One shift-invert operator serves the package: `ShiftInvert(K, mass, sigma)`
+factors K - sigma M once (moving a singular shift unless `exact`) and
+applies (D - sigma)^-1 or its symmetric scaling (A - sigma)^-1;
+`shift_invert_operator` wraps it as a scipy LinearOperator for `eigs`, and
+granstab.spectrum solves on it. The SuperLU defaults of the eigen-solvers
+(`superlu`, `superlu_pivoting`, `metis_superlu`, `default_factorize`) live
+here too.
+
 `benchmarks/bench_lu.py` compares speed, fill and memory of every method and
 ordering on jammed packings; `benchmarks/bench_large.py` runs k = 50
 shift-invert eigensolves at 3N = 3e4 and 3e5 through them against scipy's
@@ -32,6 +40,8 @@ default `eigs`.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 import pymetis
@@ -54,9 +64,9 @@ ORDERINGS = {
     "superlu": ("MMD_AT_PLUS_A", "COLAMD", "MMD_ATA", "NATURAL", "metis", "metis-dofs"),
 }
 
-#: Backward error of the probe solve above which static-pivoting factors get
-#: one step of iterative refinement per solve; 1e3 times it after refinement
-#: sends the matrix to faer's partial pivoting.
+#: Backward error of a probe solve above which the factors get one step of
+#: iterative refinement per solve (static-pivoting factors and ShiftInvert);
+#: 1e3 times it after refinement sends the matrix to partial pivoting.
 REFINE_ABOVE = 1e-10
 
 
@@ -134,13 +144,20 @@ class _StaticLU:
         return x
 
     def backward_error(self, b) -> float:
-        """max|b - A x| / (||A||_inf max|x| + max|b|) of x = solve(b); inf if x is not finite."""
+        """backward_error of x = solve(b); inf if x is not finite."""
         with np.errstate(all="ignore"):
             x = self.solve(b)
             if not np.all(np.isfinite(x)):
                 return np.inf
-            anorm = float(abs(self.A).sum(axis=1).max())
-            return float(np.abs(b - self.A @ x).max() / (anorm * np.abs(x).max() + np.abs(b).max()))
+            return backward_error(self.A, x, b)
+
+
+def backward_error(A, x: np.ndarray, b: np.ndarray, anorm: float | None = None) -> float:
+    """max|b - A x| / (||A||_inf max|x| + max|b|): the relative backward error
+    of a solution x of A x = b (anorm: ||A||_inf when already known)."""
+    if anorm is None:
+        anorm = float(abs(A).sum(axis=1).max())
+    return float(np.abs(b - A @ x).max() / (anorm * np.abs(x).max() + np.abs(b).max()))
 
 
 def _node_groups(S: sp.csr_matrix) -> np.ndarray:
@@ -283,6 +300,203 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
     return Factorization("superlu", ordering, A.shape[0], lu, lu.lu.nnz, False, backward_error=error, refined=lu.refine)
 
 
+def superlu(A, diag_pivot_thresh: float = 0.0):
+    """Default sparse LU: SuperLU with the minimum-degree ordering of A^T + A,
+    symmetric mode and diagonal pivots. The structure of K - sigma M is
+    symmetric, so this keeps the fill of a symmetric factorization (8 nnz(A)
+    at 3N = 3e4 and 12 at 3e5, against 25 for COLAMD at 3e4). Row pivoting
+    wrecks that ordering: plain `splu(A, permc_spec="MMD_AT_PLUS_A")`
+    (threshold 1) ran for more than 14 minutes and 1.6 GB at 3N = 3e4, and
+    even a threshold of 1e-6 took 17 GB at 3N = 3e5. Without pivoting the
+    backward error is ~1e-12 instead of 1e-16: ShiftInvert measures it with
+    a probe and adds iterative refinement (or falls back to `superlu_pivoting`)
+    when needed. Works for real and complex A."""
+    return sla.splu(
+        sp.csc_matrix(A),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=diag_pivot_thresh,
+        options=dict(SymmetricMode=True),
+    )
+
+
+def superlu_pivoting(A):
+    """SuperLU with COLAMD and partial pivoting: robust, 3x the fill; the
+    fallback of the default when its probe shows a poor backward error."""
+    return sla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
+
+
+METIS_FROM = 10_000
+"""Dimension from which real shifts are factored by SuperLU on a METIS
+nested-dissection order with static pivots (factorize, ordering
+"metis") instead of SuperLU's minimum degree in symmetric mode: from ~1e4
+DOFs on it factors and solves faster with less fill and memory
+(benchmarks/bench_lu.py, bench_large.py)."""
+
+
+def metis_superlu(A) -> Factorization:
+    """SuperLU on a METIS nested-dissection order with static pivots
+    (factorize): less fill and faster solves than the minimum degree
+    order of `superlu` on large real matrices."""
+    return factorize(A, method="superlu", ordering="metis")
+
+
+def default_factorize(n: int, complex_shift: bool = False) -> Callable:
+    """The sparse LU for an n x n shifted matrix (`factorize` is real only:
+    complex shifts stay on SuperLU)."""
+    if n >= METIS_FROM and not complex_shift:
+        return metis_superlu
+    return superlu
+
+
+#: sigma = 0 (K is singular: translations) is moved to -ZERO_SHIFT * ||D||.
+ZERO_SHIFT = 1e-8
+#: a factorization reported singular is retried at sigma - SINGULAR_NUDGE * 10^a * ||D||, a = 0, 1, 2.
+SINGULAR_NUDGE = 1e-8
+#: ||C^-1 b|| ||C|| / ||b|| of a random probe b above which C = K - sigma M counts
+#: as singular (a condition number ~1e12: the shift is on an eigenvalue).
+MAX_GROWTH = 1e12
+
+
+def _is_singular_error(exc: Exception) -> bool:
+    return (
+        isinstance(exc, (SingularMatrixError, ZeroDivisionError, FloatingPointError)) or "singular" in str(exc).lower()
+    )
+
+
+class ShiftInvert:
+    """(K - shift M)^-1 through one factorization of C = K - shift M
+    (M = diag(mass)), applied in either frame of D = M^-1 K:
+
+        dynamical(x) = (D - shift)^-1 x = C^-1 M x
+        scaled(x)    = (A - shift)^-1 x = M^1/2 C^-1 M^1/2 x,  A = M^-1/2 K M^-1/2
+
+    scaled projects out the orthonormal null vectors W of A when given
+    (P = 1 - W W^T commutes with A); solve_transposed is scaled's transpose.
+    `solves` counts the right-hand sides solved.
+
+    A random probe (from `seed`) checks the factorization: a solve that is
+    not finite or grows by more than MAX_GROWTH (a shift on an eigenvalue)
+    counts as singular; a backward error above REFINE_ABOVE adds one step of
+    iterative refinement to every solve, and where even that is poor the
+    default SuperLU is replaced by SuperLU with partial pivoting. Unless
+    `exact`, shift = 0 is moved to -ZERO_SHIFT * norm and a singular shift
+    is retried at shift - SINGULAR_NUDGE * 10^a * norm, a = 0, 1, 2 (`shift`
+    is the one used, `requested` the one asked, `attempts` the nudges).
+    Raises SingularMatrixError when no attempt factors."""
+
+    def __init__(
+        self,
+        K: sp.spmatrix,
+        mass: np.ndarray,
+        shift: float | complex,
+        factorize: Callable | None = None,
+        *,
+        norm: float = 0.0,
+        W: np.ndarray | None = None,
+        seed: int = 0,
+        exact: bool = False,
+    ):
+        self.K = K.tocsc()
+        self.mass = mass
+        self.sq = np.sqrt(mass)
+        self.n = self.K.shape[0]
+        self.W = W if W is not None and W.shape[1] else None
+        self.factorize = default_factorize(self.n, isinstance(shift, complex)) if factorize is None else factorize
+        scale = norm if norm > 0 else 1.0
+        if shift == 0 and not exact:
+            shift = -ZERO_SHIFT * scale
+        self.requested = shift
+        probe = np.random.default_rng(seed + 7919).standard_normal(self.n)
+        last = None
+        for attempt in range(1 if exact else 4):
+            s = shift if attempt == 0 else shift - SINGULAR_NUDGE * 10.0 ** (attempt - 1) * scale
+            try:
+                self._factor(s, probe)
+            except Exception as exc:
+                if not _is_singular_error(exc):
+                    raise
+                last = exc
+                continue
+            self.attempts = attempt
+            self.solves = 0
+            return
+        nudged = "" if exact else " and after 3 nudges"
+        raise SingularMatrixError(f"K - sigma M is singular at sigma = {shift!r}{nudged}: {last}")
+
+    def _factor(self, s, probe: np.ndarray) -> None:
+        """Factor C = K - s M and check it with the probe (raises ZeroDivisionError when singular)."""
+        C = (self.K - s * sp.diags(self.mass)).tocsc()
+        with np.errstate(all="ignore"):
+            fac = self.factorize(C)
+            x = fac.solve(probe.astype(C.dtype))
+        if not np.all(np.isfinite(x)):
+            raise ZeroDivisionError("factorization has a zero pivot (non-finite solve)")
+        anorm = float(abs(C).sum(axis=1).max())
+        growth = float(np.abs(x).max() * anorm / np.abs(probe).max())
+        if growth > MAX_GROWTH:
+            # the shift sits on an eigenvalue: the operator would drown every other one in rounding
+            raise ZeroDivisionError(f"nearly singular (probe growth {growth:.1e})")
+        self.shift, self.C, self.fac = s, C, fac
+        self.backward_error = backward_error(C, x, probe, anorm)
+        self.refine = self.backward_error > REFINE_ABOVE
+        if self.refine:
+            refined = backward_error(C, x + fac.solve(probe - C @ x), probe, anorm)
+            if refined > 1e3 * REFINE_ABOVE and self.factorize is superlu:
+                self.fac = superlu_pivoting(C)  # tiny pivots: pivot by rows after all
+                self.backward_error = backward_error(C, self.fac.solve(probe.astype(C.dtype)), probe, anorm)
+                self.refine = self.backward_error > REFINE_ABOVE
+
+    def _csolve(self, b):
+        x = self.fac.solve(b)
+        if self.refine:
+            x = x + self.fac.solve(b - self.C @ x)
+        return x
+
+    def dynamical(self, X) -> np.ndarray:
+        """(D - shift)^-1 X = C^-1 M X, X of shape (n,) or (n, b)."""
+        X = np.asarray(X)
+        self.solves += 1 if X.ndim == 1 else X.shape[1]
+        return self._csolve(self.mass * X if X.ndim == 1 else self.mass[:, None] * X)
+
+    def scaled(self, X) -> np.ndarray:
+        """(A - shift)^-1 X, X of shape (n,) or (n, b), with W projected out."""
+        sq = self.sq if X.ndim == 1 else self.sq[:, None]
+        if self.W is not None:
+            X = X - self.W @ (self.W.T @ X)
+        Y = sq * self._csolve(np.ascontiguousarray(sq * X) if X.ndim == 1 else np.asfortranarray(sq * X))
+        self.solves += 1 if X.ndim == 1 else X.shape[1]
+        if self.W is not None:
+            Y = Y - self.W @ (self.W.T @ Y)
+        return Y
+
+    __call__ = scaled
+
+    def solve_transposed(self, X) -> np.ndarray:
+        """(A - shift)^-T X (left vectors); needs a factorization with solve(b, trans='T')."""
+        x = self.fac.solve(self.sq * X, trans="T")
+        return self.sq * x
+
+
+class _DynamicalOperator(sla.LinearOperator):
+    """ShiftInvert.dynamical as a scipy LinearOperator (OPinv of eigs)."""
+
+    def __init__(self, si: ShiftInvert):
+        super().__init__(np.float64, (si.n, si.n))
+        self.shift_invert = si
+        self.factorization = si.fac
+
+    def _matvec(self, x):
+        return self.shift_invert.dynamical(x)
+
+    def _matmat(self, X):
+        return self.shift_invert.dynamical(X)
+
+    @property
+    def solves(self) -> int:
+        """Right-hand sides solved since the factorization (ARPACK's operator applications)."""
+        return self.shift_invert.solves
+
+
 def shift_invert_operator(
     K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None
 ) -> sla.LinearOperator:
@@ -290,18 +504,13 @@ def shift_invert_operator(
     (D - sigma I)^-1 x for D = M^-1 K: pass it as OPinv to
     scipy.sparse.linalg.eigs(D, sigma=sigma, OPinv=...). The factorization
     is made once, here; `.factorization` holds it and `.solves` counts the
-    right-hand sides solved since (ARPACK's operator applications)."""
+    right-hand sides solved since (ARPACK's operator applications). It is
+    ShiftInvert.dynamical at exactly sigma (no nudge); a singular
+    K - sigma M raises SingularMatrixError."""
     K = _square_matrix("K", K)
     n = K.shape[0]
     m = positive_array("mass_diagonal", mass_diagonal, (n,))
     sigma = real_number("sigma", sigma)
-    lu = factorize(K - sigma * sp.diags(m, format="csr"), method, ordering)
-
-    def apply(x):
-        x = np.asarray(x)
-        op.solves += 1 if x.ndim == 1 else x.shape[1]
-        return lu.solve(m * x if x.ndim == 1 else m[:, None] * x)
-
-    op = sla.LinearOperator((n, n), matvec=apply, matmat=apply, dtype=np.float64)
-    op.factorization, op.solves = lu, 0
-    return op
+    method, ordering = _method_and_ordering(method, ordering)
+    si = ShiftInvert(K, m, sigma, lambda C: factorize(C, method, ordering), exact=True)
+    return _DynamicalOperator(si)

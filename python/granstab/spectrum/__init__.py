@@ -19,7 +19,7 @@ Modules (one job each):
   problem    the reduced, scaled problem (StabilityProblem)
   threshold  the complex-pair threshold
   dense      LAPACK eigenvalues of the whole reduced D (small N)
-  factor     sparse LU of K - sigma M and the shift-invert operator
+  factor     granstab.linalg's sparse LU and shift-invert operator, on the reduced problem
   krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
   slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
              its parts (slices, merge, determinant, inertia, plan, lowest)
