@@ -274,3 +274,11 @@ def test_one_shift_invert_in_both_frames_and_exact_only_when_asked(sheared200):
         shift_invert_operator(K, m, 0.0)
     moved = linalg.ShiftInvert(K, m, 0.0, norm=2.0)
     assert moved.requested == moved.shift == -linalg.ZERO_SHIFT * 2.0
+
+
+def test_the_superlu_defaults_refuse_a_singular_matrix_by_class():
+    singular = sp.csc_matrix(np.array([[1.0, 2.0], [2.0, 4.0]]))
+    for lu in (linalg.superlu, linalg.superlu_pivoting, linalg.metis_superlu):
+        with pytest.raises(gs.SingularMatrixError, match="singular"):
+            lu(singular)
+    assert np.allclose(linalg.superlu(sp.csc_matrix(np.array([[2.0, 1.0], [1.0, 3.0]]))).solve(np.ones(2)), [0.4, 0.2])

@@ -73,6 +73,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._arrays import count
+from .errors import SingularMatrixError
 from .rootfind import Probe, find_event, secant_root
 from .spectrum import StabilityProblem, eigs_near, superlu
 from .spectrum.result import _Unpackable
@@ -184,7 +185,7 @@ def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: fl
     x, _ = np.linalg.qr(np.column_stack([ref, extra]))
     try:
         lu = superlu((kr - sigma * sp.diags(m)).tocsc())
-    except RuntimeError:
+    except SingularMatrixError:
         return _probe_eigs(p, prob, lam_ref, basis, thr)
     res = np.inf
     for _ in range(iterations):

@@ -128,9 +128,7 @@ class _StaticLU:
         self.A, self.perm = A, perm
         self.inv = np.empty_like(perm)
         self.inv[perm] = np.arange(perm.size)
-        self.lu = sla.splu(
-            A[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
-        )
+        self.lu = _splu(A[perm][:, perm], permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
         self.refine = False
 
     def _solve(self, b, trans):
@@ -274,10 +272,7 @@ def factorize(A, method: str = "faer", ordering: str | None = None) -> Factoriza
         return Factorization(method, ordering, n, lu, lu.nnz_factors, lu.nnz_exact)
     if ordering.startswith("metis"):
         return _factorize_static(A, ordering)
-    try:
-        lu = sla.splu(A.tocsc(), permc_spec=ordering)
-    except RuntimeError as exc:  # "Factor is exactly singular"
-        raise SingularMatrixError(f"matrix: {exc}") from None
+    lu = _splu(A, permc_spec=ordering)
     return Factorization(method, ordering, n, lu, lu.L.nnz + lu.U.nnz, True)
 
 
@@ -286,10 +281,7 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
     refined when its backward error is above REFINE_ABOVE, replaced by faer's
     partial pivoting when refinement does not bring it below 1e3 times that."""
     perm = _metis_order(A, merge_rows=ordering == "metis")
-    try:
-        lu = _StaticLU(A, perm)
-    except RuntimeError as exc:  # "Factor is exactly singular": a column without any pivot
-        raise SingularMatrixError(f"matrix: {exc}") from None
+    lu = _StaticLU(A, perm)  # SingularMatrixError for a column without any pivot
     probe = np.random.default_rng(7919).standard_normal(A.shape[0])
     error = lu.backward_error(probe)
     if error > REFINE_ABOVE:
@@ -310,19 +302,25 @@ def superlu(A, diag_pivot_thresh: float = 0.0):
     even a threshold of 1e-6 took 17 GB at 3N = 3e5. Without pivoting the
     backward error is ~1e-12 instead of 1e-16: ShiftInvert measures it with
     a probe and adds iterative refinement (or falls back to `superlu_pivoting`)
-    when needed. Works for real and complex A."""
-    return sla.splu(
-        sp.csc_matrix(A),
-        permc_spec="MMD_AT_PLUS_A",
-        diag_pivot_thresh=diag_pivot_thresh,
-        options=dict(SymmetricMode=True),
-    )
+    when needed. Works for real and complex A; raises SingularMatrixError
+    for an exactly singular A."""
+    return _splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=diag_pivot_thresh, options=dict(SymmetricMode=True))
 
 
 def superlu_pivoting(A):
     """SuperLU with COLAMD and partial pivoting: robust, 3x the fill; the
     fallback of the default when its probe shows a poor backward error."""
-    return sla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
+    return _splu(A, permc_spec="COLAMD")
+
+
+def _splu(A, **options) -> sla.SuperLU:
+    """scipy's splu of A as CSC; "Factor is exactly singular" becomes SingularMatrixError."""
+    try:
+        return sla.splu(sp.csc_matrix(A), **options)
+    except RuntimeError as exc:
+        if "singular" not in str(exc).lower():
+            raise
+        raise SingularMatrixError(f"matrix: {exc}") from None
 
 
 METIS_FROM = 10_000
