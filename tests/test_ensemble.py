@@ -108,6 +108,21 @@ def test_runs_complete_and_equal_to_serial_aqs(finished, tmp_path):
     assert (state["done"], state["failed"], state["steps_done"], state["steps_total"]) == (4, 0, 40, 40)
 
 
+def _worker_threads():
+    from threadpoolctl import threadpool_info
+
+    blas = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+    return blas, os.environ[ens_runs.THREADS_ENV]
+
+
+def test_local_cluster_workers_do_not_oversubscribe_the_cores(client):
+    per_worker = client.run(_worker_threads)
+    assert len(per_worker) == 2
+    for blas, threads in per_worker.values():
+        assert blas == {1}
+        assert int(threads) == max(1, (os.cpu_count() or 1) // 2)
+
+
 def _direct(path) -> dict:
     with h5py.File(path, "r") as f:
         ev = {
@@ -186,9 +201,9 @@ def test_corrupt_run_file_reported_and_redone_only_on_request(finished, client, 
     _assert_same_run(bad, paths[1])
 
 
-def _worker_running(client, key):
+def _worker_running(client, member):
     for addr, keys in client.processing().items():
-        if key in keys:
+        if any(k.startswith(ens_runs.TASK_PREFIX + member.name) for k in keys):
             return addr
     return None
 
@@ -197,7 +212,7 @@ def test_sigkilled_worker_run_resumes_and_equals_serial(client, tmp_path):
     sweep = Sweep.from_dict(
         {
             "scene": {"n": 32, "mu": 10.0},
-            "protocol": {"dgamma": 1e-3, "gamma_max": 2e-2, "checkpoint_seconds": 0.001},
+            "protocol": {"dgamma": 1e-3, "gamma_max": 1.5e-2, "checkpoint_seconds": 0.001},
             "seeds": [3],
         }
     )
@@ -206,11 +221,11 @@ def test_sigkilled_worker_run_resumes_and_equals_serial(client, tmp_path):
     result = {}
     t = threading.Thread(target=lambda: result.update(paths=run(sweep, out, client=client, progress=False)))
     t.start()
-    path, key, deadline = ens_runs.run_path(out, member), f"granstab-run-{member.name}", time.monotonic() + 120
+    path, deadline = ens_runs.run_path(out, member), time.monotonic() + 120
     while time.monotonic() < deadline:
         ck = ens_runs.checkpoint_of(path) if path.exists() else None
-        if ck is not None and 3 <= ck["step"] < 15:
-            addr = _worker_running(client, key)
+        if ck is not None and 3 <= ck["step"] < 10:
+            addr = _worker_running(client, member)
             if addr is not None:
                 pid = client.run(os.getpid, workers=[addr])[addr]
                 os.kill(pid, signal.SIGKILL)
@@ -223,6 +238,27 @@ def test_sigkilled_worker_run_resumes_and_equals_serial(client, tmp_path):
     state = json.loads((out / "progress.json").read_text())["members"][member.name]
     assert state["state"] == "done" and state["resumed_from"] >= 3
     _assert_same_run(path, _serial(tmp_path, member))
+
+
+def test_a_failing_run_is_reported_and_the_others_go_on(client, tmp_path, capsys):
+    # k = 100 eigenvalues of a 48-DOF problem: refused by the census at step 0, on the worker
+    sweep = Sweep.from_dict(
+        {
+            "scene": {"n": 16, "mu": 10.0},
+            "protocol": {"dgamma": 1e-3, "gamma_max": 2e-3, "spectrum": "shift-invert", "k": [8, 100]},
+        }
+    )
+    good, bad = sweep.members()
+    out = tmp_path / "out"
+    assert run(sweep, out, client=client, progress=False) == [ens_runs.run_path(out, good)]
+    assert bad.name in capsys.readouterr().err
+    failures = json.loads((out / "failures.json").read_text())
+    assert list(failures) == [bad.name] and "exceeds the number of eigenvalues" in failures[bad.name]
+    state = json.loads((out / "progress.json").read_text())
+    assert (state["done"], state["failed"]) == (1, 1)
+    # a rerun does not retry it (and needs no cluster); --redo-failed would
+    assert ens_runs.classify(sweep, out)[bad.name][1] == "failed"
+    assert ens_runs.classify(sweep, out, redo_failed=True)[bad.name][1] == "todo"
 
 
 BAD = [

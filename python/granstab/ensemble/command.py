@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import sys
 
+from .runs import DEFAULT_RETRIES, DEFAULT_WORKERS
+
 
 def configure_parser(parser):
     parser.description = (
@@ -17,11 +19,26 @@ def configure_parser(parser):
     parser.add_argument("--out", required=True, help="output directory")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler (tcp://host:8786)")
-    where.add_argument("--workers", type=int, default=2, help="worker processes of the local cluster (default 2)")
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        help=f"worker processes of the local cluster (default {DEFAULT_WORKERS})",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        help="force-kernel threads per worker of the local cluster (default: cores // workers)",
+    )
     parser.add_argument(
         "--redo-failed", action="store_true", help="recompute corrupt run files and retry the runs that failed"
     )
-    parser.add_argument("--retries", type=int, default=2, help="retries of a task that raised (default 2)")
+    parser.add_argument(
+        "--retries",
+        type=int,
+        default=DEFAULT_RETRIES,
+        help=f"retries of a task that raised (default {DEFAULT_RETRIES})",
+    )
     parser.add_argument("--no-report", action="store_true", help="do not write the report at the end")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -35,6 +52,7 @@ def run_command(args) -> int:
     sweep = Sweep.from_toml(args.sweep)
     workers = count("--workers", args.workers, minimum=1)
     retries = count("--retries", args.retries)
+    threads = None if args.threads is None else count("--threads", args.threads, minimum=1)
     members = sweep.members()
     print(f"# granstab ensemble: {len(members)} runs into {args.out}", file=sys.stderr)
     client = None
@@ -48,6 +66,7 @@ def run_command(args) -> int:
             args.out,
             client=client,
             workers=workers,
+            threads=threads,
             redo_failed=args.redo_failed,
             retries=retries,
             progress=not args.no_progress,

@@ -76,6 +76,7 @@ class SweepProgress:
             events=report["events"],
             gamma=report["gamma"],
             resumed_from=report["resumed_from"],
+            seconds=report["seconds"],
         )
         self._write()
 

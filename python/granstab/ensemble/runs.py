@@ -19,6 +19,7 @@ import json
 import os
 import sys
 import time
+import uuid
 from pathlib import Path
 
 from .progress import SweepProgress, checkpoint_of
@@ -33,8 +34,11 @@ BLAS_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 # the same bits in every process, which resuming and the equality with a
 # serial run rely on.
 BLAS_THREADS = 1
+DEFAULT_WORKERS = 2  # processes of the LocalCluster
+DEFAULT_RETRIES = 2  # of a task that raised (a killed worker's task is rescheduled regardless)
 FAILURES = "failures.json"
 POLL_SECONDS = 2.0
+TASK_PREFIX = "granstab-run-"  # a task's Dask key: prefix, member name, a tag of the call
 
 
 def run_path(out, member: Member) -> Path:
@@ -102,14 +106,14 @@ def classify(sweep: Sweep, out, redo_failed: bool = False) -> dict:
     return states
 
 
-def local_client(workers: int):
+def local_client(workers: int, threads: int | None = None):
     """A LocalCluster of `workers` processes, one task each, the cores
-    shared between them: BLAS at BLAS_THREADS, force kernels at
-    cores // workers. The env reaches the worker processes before they
-    import numpy."""
+    shared between them: BLAS at BLAS_THREADS, force kernels at `threads`
+    (default cores // workers; small packings run faster on 1). The env
+    reaches the worker processes before they import numpy."""
     from dask.distributed import Client, LocalCluster
 
-    threads = max(1, (os.cpu_count() or 1) // workers)
+    threads = max(1, (os.cpu_count() or 1) // workers) if threads is None else threads
     env = {name: str(BLAS_THREADS) for name in BLAS_ENV}
     env[THREADS_ENV] = str(threads)
     cluster = LocalCluster(
@@ -123,14 +127,16 @@ def run(
     out,
     client=None,
     workers: int | None = None,
+    threads: int | None = None,
     redo_failed: bool = False,
-    retries: int = 2,
+    retries: int = DEFAULT_RETRIES,
     progress: bool = True,
 ) -> list[Path]:
     """Run every member of the sweep not yet finished; return the paths of
     the finished run files, in the sweep's order. client: a
     dask.distributed.Client (default: a LocalCluster of `workers`
-    processes, default 2, closed at the end). Failed and corrupt runs are
+    processes, DEFAULT_WORKERS by default, with `threads` force-kernel
+    threads each, closed at the end). Failed and corrupt runs are
     reported on stderr and in DIR/progress.json and DIR/failures.json."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
@@ -140,7 +146,7 @@ def run(
     prog = SweepProgress(out, states, {name: run_path(out, m) for name, (m, _, _) in states.items()}, progress)
     own = client is None and bool(todo)
     if own:
-        client = local_client(workers or 2)
+        client = local_client(workers or DEFAULT_WORKERS, threads)
     try:
         if todo:
             failures.update(_execute(client, todo, out, retries, prog))
@@ -168,10 +174,10 @@ def _execute(client, todo: list, out: Path, retries: int, prog: SweepProgress) -
     """Submit the runs, follow them to the end; name -> error of those that failed."""
     from dask.distributed import wait
 
+    # keys unique to this call: two sweeps on one scheduler may share members, never their files
+    tag = uuid.uuid4().hex[:8]
     futures = {
-        client.submit(
-            run_member, m, str(run_path(out, m)), key=f"granstab-run-{m.name}", retries=retries, pure=False
-        ): m
+        client.submit(run_member, m, str(run_path(out, m)), key=f"{TASK_PREFIX}{m.name}-{tag}", retries=retries): m
         for m in todo
     }
     pending, failures = set(futures), {}
@@ -184,6 +190,9 @@ def _execute(client, todo: list, out: Path, retries: int, prog: SweepProgress) -
             name = futures[f].name
             if f.status == "finished":
                 prog.finished(name, f.result())
+            elif f.status == "cancelled":  # the scheduler forgot it (lost, or restarted)
+                failures[name] = "cancelled: the scheduler lost the task"
+                prog.failed(name, failures[name])
             else:
                 exc = f.exception()
                 failures[name] = f"{type(exc).__name__}: {exc}"

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._arrays import count, real_number
+from .._arrays import count
 from ..aqs import Protocol, Scene
 from ..errors import InvalidInput
 from ..model import Model
@@ -174,10 +174,6 @@ def _member(scene_values: dict, protocol_values: dict, seed: int) -> Member:
     """Build and validate one member; a refusal is re-raised naming its key."""
     model_kw = {k: v for k, v in scene_values.items() if k in MODEL_KEYS}
     scene_kw = {k: v for k, v in scene_values.items() if k not in MODEL_KEYS}
-    if "n" in scene_kw:
-        count("[scene] n", scene_kw["n"], minimum=2)
-    if "phi" in scene_kw:
-        real_number("[scene] phi", scene_kw["phi"], positive=True)
     try:
         scene = Scene(seed=seed, model=Model(**model_kw), **scene_kw)
     except (ValueError, TypeError) as exc:  # InvalidInput included
