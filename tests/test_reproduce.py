@@ -1,18 +1,25 @@
 """`granstab reproduce` end to end on the internal "tiny" preset (N <= 24,
-short dynamics; ~15 s): every figure and the report are written, each figure's
+short dynamics): every figure and the report are written, each figure's
 section quotes measured numbers, the measured growth agrees with Im sqrt(lambda),
-the numbers do not depend on the run (seeds fixed), and --from-existing redraws
-without recomputing."""
+the numbers do not depend on the run (seeds fixed), --from-existing redraws
+without recomputing, each figure is measured from the files alone into a
+frozen record and drawn from that record only, and the report names no path
+of the machine."""
 
+import dataclasses
+import importlib
 import io
+import json
 import os
 import re
 import time
 
+import h5py
 import pytest
 
 from granstab.cli import main
 from granstab.reproduce import FIGURES, FILES, PRESETS, reproduce
+from granstab.reproduce.figures import MAKERS
 
 # The kicked pair's growth rate fitted to M(t) (Fig. 6) must agree with
 # omega_i = Im sqrt(lambda) of the dominant pair to this relative tolerance.
@@ -164,3 +171,52 @@ def test_command_line_help(capsys):
     text = capsys.readouterr().out
     assert "--quick" in text and "--from-existing" in text and "--out" in text and "hour" in text
     assert PRESETS["quick"].main.n <= 64 and PRESETS["full"].main.n == 500
+
+
+def test_report_names_no_path_of_the_machine(tiny):
+    """The report and summary.json say where things are relative to their
+    directory: neither the output directory nor any of its parents appears."""
+    out, _, _, _ = tiny
+    parents = [str(out)] + [str(p) for p in out.parents if len(str(p)) > 1]
+    for name in (FILES["report"], FILES["summary"]):
+        text = (out / name).read_text()
+        for path in parents:
+            assert path not in text, f"{name} names the machine path {path}"
+
+
+def figure_module(number):
+    return importlib.import_module(MAKERS[number].__module__)
+
+
+def test_each_figure_is_measured_from_the_files_into_a_frozen_record(tiny, tmp_path):
+    """measure() reads only the stage files: run again on them it gives the
+    numbers the pipeline wrote into summary.json; its record is frozen; and
+    draw() of that record alone redraws the pipeline's PNG byte for byte."""
+    out, _, _, _ = tiny
+    summary = json.loads((out / FILES["summary"]).read_text())
+    preset = PRESETS["tiny"]
+    for number, (png, _) in FIGURES.items():
+        module = figure_module(number)
+        m = module.measure(str(out), preset)
+        assert dataclasses.is_dataclass(m), number
+        field = dataclasses.fields(m)[0].name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(m, field, None)
+        numbers = module.numbers(m) if hasattr(module, "numbers") else dataclasses.asdict(m.numbers)
+        # compared as JSON text: NaN (a pair still alive, no second instability) is not equal to itself
+        assert json.dumps(numbers, default=float) == json.dumps(summary[str(number)]), number
+        drawn = module.draw(m, str(tmp_path))
+        assert os.path.basename(drawn) == png
+        assert (tmp_path / png).read_bytes() == (out / png).read_bytes(), (
+            f"Fig. {number}: draw is not a function of the record"
+        )
+
+
+def test_replays_of_the_aqs_run_are_bit_identical(tiny):
+    """The Fig. 3 scan and the kicked states start from replays of the main
+    AQS run (stepping.step from the stored initial state): the replayed
+    sigma_xy and P equal the records bit for bit."""
+    out, _, _, _ = tiny
+    for key in ("scan3", "dynamics"):
+        with h5py.File(out / FILES[key], "r") as f:
+            assert bool(f.attrs["replay_identical"]), key

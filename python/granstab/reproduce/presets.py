@@ -8,6 +8,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 from ..model import Model
 
@@ -39,7 +40,9 @@ class SceneSpec:
     tangential: str = "smooth"
 
     def model(self, **changes) -> Model:
-        kw = dict(normal=self.normal, tangential=self.tangential, mu=self.mu, tangential_stiffness=self.stiffness)
+        kw: dict[str, Any] = dict(
+            normal=self.normal, tangential=self.tangential, mu=self.mu, tangential_stiffness=self.stiffness
+        )
         kw.update(changes)
         return Model(**kw)
 

@@ -39,7 +39,7 @@ def model_of_run(run: RunData) -> Model:
     return Model.from_attrs(run.scene)
 
 
-def replay_steps(run_path: str, stop: int | None = None) -> Iterator[tuple[int, object, bool]]:
+def replay_steps(run_path: str, stop: int | None = None) -> Iterator[tuple[int, Packing, bool]]:
     """(step, packing, identical) for step = 0, 1, ... (up to `stop`, else
     every recorded step) of an AQS run, each step recomputed exactly as
     AQSRun did (from a packing rebuilt from the previous state, sheared,
@@ -58,7 +58,7 @@ def replay_steps(run_path: str, stop: int | None = None) -> Iterator[tuple[int, 
         yield step, p, same
 
 
-def replay(run_path: str, step: int):
+def replay(run_path: str, step: int) -> tuple[Packing, bool]:
     """The packing of an AQS run at `step` (replay_steps) and whether it
     matches the records bit for bit."""
     _, p, same = deque(replay_steps(run_path, step), maxlen=1)[0]

@@ -40,7 +40,8 @@ class FigureResult:
 def result(number: int, png: str, paper: str, numbers, text: tuple[list, list]) -> FigureResult:
     """A FigureResult: `numbers` a dataclass (its fields, in order, are the
     summary's) or a dict; `text` the (measured lines, differences)."""
-    nums = dataclasses.asdict(numbers) if dataclasses.is_dataclass(numbers) else dict(numbers)
+    is_record = dataclasses.is_dataclass(numbers) and not isinstance(numbers, type)
+    nums = dataclasses.asdict(numbers) if is_record else dict(numbers)
     measured, differences = text
     return FigureResult(number, FIGURES[number][1], png, paper, list(measured), nums, list(differences))
 

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import fit_growth
+from ...analysis import GrowthFit, fit_growth
+from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
     FigureResult,
@@ -38,8 +39,8 @@ class HarmonicKick:
     step: int
     gamma: float
     omega_i: float  # Im sqrt(lambda)
-    trajectory: object
-    fit: object  # fit_growth of M(t) (None: no straight stretch)
+    trajectory: Trajectory
+    fit: GrowthFit | None  # fit_growth of M(t) (None: no straight stretch)
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,7 @@ def draw(m: ContactLaws, out) -> str:
 
 
 def numbers(m: ContactLaws) -> dict:
-    nums = {}
+    nums: dict[str, float | int] = {}
     if m.kick is not None:
         nums.update(harmonic_fit=m.kick.fit.omega_i if m.kick.fit else float("nan"), harmonic_omega_i=m.kick.omega_i)
     hs, ha = m.smooth, m.abrupt

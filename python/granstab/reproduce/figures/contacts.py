@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...analysis import contact_number_distribution
+from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
     FigureResult,
@@ -47,7 +48,7 @@ class ContactNumbers:
 class Contacts:
     numbers: ContactNumbers
     n: int
-    trajectory: object
+    trajectory: Trajectory
     omega_r: float
     t_end: float
     t_second: float

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...analysis import damped_growth, fit_growth
+from ...dynamics import Trajectory
 from ..presets import Preset, damping_file
 from .common import FigureResult, fmt, fmt_pm, new_figure, read_kicked_state, read_trajectory, rel, result, save_figure
 
@@ -25,7 +26,7 @@ class DampedRun:
     predicted: float  # max Re s of s^2 + eta s + lambda = 0
     measured: float  # fitted to M(t) (nan: no fit)
     error: float
-    trajectory: object
+    trajectory: Trajectory
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import fit_growth
+from ...analysis import GrowthFit, Phases, fit_growth
+from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
     FigureResult,
@@ -50,10 +51,10 @@ class Growth:
     numbers: GrowthNumbers
     attrs: dict  # of dynamics.h5
     lam: complex
-    trajectory: object  # the primary Newtonian run
-    fit_m: object  # analysis.fit_growth of M(t)
-    fit_a: object  # ... of A(t)
-    phases: object  # plateau_phases of M(t)
+    trajectory: Trajectory  # the primary Newtonian run
+    fit_m: GrowthFit  # of M(t)
+    fit_a: GrowthFit  # of A(t)
+    phases: Phases  # plateau_phases of M(t)
 
 
 def measure(out, preset: Preset) -> Growth:

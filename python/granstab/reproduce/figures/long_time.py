@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import fit_growth
+from ...analysis import GrowthFit, Phases, fit_growth
+from ...dynamics import Trajectory
 from ..presets import FILES, Preset, newton_file
 from .common import (
     FigureResult,
@@ -64,8 +65,8 @@ class KickRow:
 
 @dataclass(frozen=True)
 class KickRun:
-    trajectory: object
-    phases: object  # plateau_phases (None: no growth to fit)
+    trajectory: Trajectory
+    phases: Phases | None  # plateau_phases (None: no growth to fit)
     lam: complex
     row: KickRow
 
@@ -77,7 +78,7 @@ class LongTime:
     n: int
     mu: float
     lam: complex  # the primary pair
-    pressure_fit: object  # fit_growth of |P - P(0)| of the primary run (None: no fit)
+    pressure_fit: GrowthFit | None  # fit_growth of |P - P(0)| of the primary run (None: no fit)
 
 
 def _row(tr, ph, lam: complex, step: int, efolds: float) -> KickRow:

@@ -116,7 +116,7 @@ def _draw_box(axx, init: Packing, base: np.ndarray) -> None:
 
 
 def _draw_plane(a2, t: np.ndarray, c: np.ndarray) -> None:
-    lc2 = LineCollection(np.stack([c[:-1], c[1:]], axis=1), array=t[1:], cmap="viridis", linewidths=1.0)
+    lc2 = LineCollection(list(np.stack([c[:-1], c[1:]], axis=1)), array=t[1:], cmap="viridis", linewidths=1.0)
     a2.add_collection(lc2)
     lim = 1.1 * np.abs(c).max()
     a2.set_xlim(-lim, lim)
@@ -136,7 +136,8 @@ def draw(m: Spiral, out) -> str:
     fig, ax = new_figure(1, 3, size=(16.5, 5.6))
     a0 = ax[0, 0]
     _draw_box(a0, init, base)
-    segs, cols = [], []
+    segs: list[np.ndarray] = []
+    cols: list[float] = []
     for i in range(init.n):
         path = base[i] + amp * disp[:, i, :]
         segs.extend(np.stack([path[:-1], path[1:]], axis=1))

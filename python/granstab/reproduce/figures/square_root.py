@@ -79,9 +79,11 @@ def _plotted_events(key: str, marker: str, d, kind: int) -> list[EventFit]:
     out = []
     for k in sorted(both[:PLOTTED], key=lambda k: float(ev["gamma_c"][k])):
         x, y, c = _event_points(probes, ev, k)
-        fits = (float(ev[c_][k]) for c_ in ("gamma_c", "x_real", "x_real_err", "x_complex", "x_complex_err"))
+        gc, xr, xre, xc, xce = (
+            float(ev[c_][k]) for c_ in ("gamma_c", "x_real", "x_real_err", "x_complex", "x_complex_err")
+        )
         kind_name = "birth" if kind == 0 else "death"
-        out.append(EventFit(key, n, mu, kind_name, *fits, int(ev["probes"][k]), marker, x, y, c))
+        out.append(EventFit(key, n, mu, kind_name, gc, xr, xre, xc, xce, int(ev["probes"][k]), marker, x, y, c))
     return out
 
 
@@ -113,7 +115,7 @@ def draw(m: SquareRoot, out) -> str:
     for panel in range(2):
         a = ax[0, panel]
         xl, yl = a.get_xlim(), a.get_ylim()
-        xs = np.geomspace(*xl, 10)
+        xs = np.geomspace(xl[0], xl[1], 10)
         mid_x = math.sqrt(xl[0] * xl[1])
         for c in np.geomspace(yl[0], yl[1], 5)[1:-1]:
             a.loglog(xs, c * (xs / mid_x) ** 0.5, "-", color="k", lw=0.8, alpha=0.6)

@@ -84,30 +84,41 @@ def measure(out, preset: Preset) -> TrajectorySpectrum:
     tr = read_trajectory(out, FILES["newton"])
     ph = plateau_phases(tr)
     ts = tr.spectrum_t
-    counts, pts_t, pts_im = [], [], []
+    counts: list[int] = []
+    pts_t: list[float] = []
+    pts_im: list[float] = []
     for t, s in zip(ts, tr.spectrum):
         c = _complex_part(s)
         counts.append(c.size)
         pts_t.extend([t] * c.size)
         pts_im.extend(c.imag)
-    counts = np.array(counts)
+    per_spectrum = np.array(counts)
     tracked = _track_pair(tr.spectrum, ks.lam)
     alive = np.isfinite(tracked)
     gone = np.flatnonzero(~alive)
-    kmax = int(np.argmax(counts))
+    kmax = int(np.argmax(per_spectrum))
     after = ts > (ph.t_second if np.isfinite(ph.t_second) else ph.t_end)
     numbers = SpectrumNumbers(
-        pairs0=int(counts[0]),
+        pairs0=int(per_spectrum[0]),
         t_gone=float(ts[gone[0]]) if gone.size else float("nan"),
         t_end=ph.t_end,
-        max_pairs=int(counts[kmax]),
+        max_pairs=int(per_spectrum[kmax]),
         t_max_pairs=float(ts[kmax]),
-        pairs_end=int(counts[-1]),
-        mean_after=float(counts[after].mean()) if after.any() else float("nan"),
+        pairs_end=int(per_spectrum[-1]),
+        mean_after=float(per_spectrum[after].mean()) if after.any() else float("nan"),
     )
     t_last = float(ts[np.flatnonzero(alive)[-1]]) if alive.any() else float("nan")
     return TrajectorySpectrum(
-        numbers, ks.initial.n, ts, counts, np.array(pts_t), np.array(pts_im), tracked, ph.t_end, ph.t_second, t_last
+        numbers,
+        ks.initial.n,
+        ts,
+        per_spectrum,
+        np.array(pts_t),
+        np.array(pts_im),
+        tracked,
+        ph.t_end,
+        ph.t_second,
+        t_last,
     )
 
 

@@ -38,10 +38,11 @@ class _Observer:
         log = np.geomspace(max(t_first, 1e-3), t_end, count - half)
         self.times = np.unique(np.concatenate([lin, log]))
         self.k = 0
-        self.t, self.values = [], []
+        self.t: list[float] = []
+        self.values: list[np.ndarray] = []
         self.late_times = np.linspace((1 - LATE_FRACTION) * t_end, t_end, late)
         self.j = 0
-        self.late = {"t": [], "z": [], "pi": [], "pij": [], "pij_snapshot": []}
+        self.late: dict[str, list] = {"t": [], "z": [], "pi": [], "pij": [], "pij_snapshot": []}
 
     def __call__(self, packing, t):
         if self.k < self.times.size and t >= self.times[self.k] - 1e-9:
@@ -146,7 +147,9 @@ def _spiral_frames(r: KickedRun, preset: Preset, out: str, prog: Stages) -> Spir
     period = 2 * np.pi / omega.real
     ts1 = max(r.t_end - 1.0 / omega.imag, 0.5 * r.t_end)
     ts0 = max(ts1 - preset.spiral_periods * period, 0.0)
-    frames_t, frames_x, frames_a = [], [], []
+    frames_t: list[float] = []
+    frames_x: list[np.ndarray] = []
+    frames_a: list[np.ndarray] = []
     xyz = os.path.join(out, FILES["spiral_xyz"])
     if os.path.exists(xyz):
         os.remove(xyz)

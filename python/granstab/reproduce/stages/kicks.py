@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...dynamics import linear_horizon
+from ...packing import Packing
 from ...progress import Stages
 from ...spectrum import eigenvector
 from ...state import PackingState
@@ -37,7 +38,7 @@ class KickCandidate:
     why: str = ""  # how the candidates were chosen
 
 
-def _dominant_pair(p, step: int, pairs: dict, identical: bool) -> tuple[KickCandidate, complex] | None:
+def _dominant_pair(p: Packing, step: int, pairs: dict, identical: bool) -> tuple[KickCandidate, complex] | None:
     m = pairs["step"] == step
     if not m.any():
         return None
@@ -108,7 +109,7 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
         found = sorted(fits, key=lambda e: (-e.efolds, e.step))
     else:  # none ends in time: the shortest linear regimes
         found = sorted(found, key=lambda e: (e.efolds / e.omega_i, e.step))
-    chosen = []
+    chosen: list[KickCandidate] = []
     for e in found:
         if all(abs(math.log(e.omega_i / c.omega_i)) > DISTINCT for c in chosen):
             chosen.append(e)

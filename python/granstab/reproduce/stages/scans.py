@@ -13,6 +13,7 @@ import numpy as np
 from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import StabilityProblem, census, eigs_near, scalar_product
+from ...storage import RunData
 from ..presets import RELAX, TOL, SceneSpec
 from ..runs import orthonormal, read_run, replay
 from .tracks import PairChoice, choose_pair_track
@@ -179,7 +180,7 @@ class PairPath:
     match: np.ndarray  # subspace score of each choice against the previous one
 
 
-def _pair_curve(run: dict, pair: PairChoice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _pair_curve(run: RunData, pair: PairChoice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(gamma, Re lambda, Im lambda) of the pair on the AQS grid, with its two collisions at Im = 0."""
     b, de = pair.birth, pair.death
     pairs = run["pairs"]
@@ -190,7 +191,7 @@ def _pair_curve(run: dict, pair: PairChoice) -> tuple[np.ndarray, np.ndarray, np
     return tg, tre, tim
 
 
-def _near_scan(main_path: str, run: dict, pair: PairChoice, npoints: int, prog: Stages) -> NearScan:
+def _near_scan(main_path: str, run: RunData, pair: PairChoice, npoints: int, prog: Stages) -> NearScan:
     dg = float(run["protocol"]["dgamma"])
     g1, g2 = float(pair.birth["gamma_c"]), float(pair.death["gamma_c"])
     margin = 0.3 * (g2 - g1)
@@ -237,7 +238,7 @@ def _plane_options(lam: np.ndarray, v: np.ndarray, thr: float) -> list[tuple]:
     return out
 
 
-def _follow_pair(scan: NearScan, run: dict, pair: PairChoice) -> PairPath:
+def _follow_pair(scan: NearScan, run: RunData, pair: PairChoice) -> PairPath:
     """The pair as the 2-D invariant subspace best overlapping the previous
     one, outward from the middle of its life."""
     gam, vals, vecs, thrs = scan.gamma, scan.values, scan.vectors, scan.thresholds

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...storage import RunData
+
 SQUARE_ROOT_SLACK = 0.15  # a collision is square-root like when its fitted exponent is within this of 1/2
 MIN_LIFE_STEPS = 6  # grid steps a chosen pair lives at least
 
@@ -24,7 +26,7 @@ class PairChoice:
     jump: float
 
 
-def event_rows(run: dict) -> list[dict]:
+def event_rows(run: RunData) -> list[dict]:
     """The run's event table as one dict (column -> value) per event."""
     ev = run["events"]
     if not ev:
@@ -39,7 +41,7 @@ def _square_root_like(x) -> bool:
     return bool(np.isfinite(x) and abs(x - 0.5) < SQUARE_ROOT_SLACK)
 
 
-def _candidate(run: dict, track: int, birth: dict, death: dict) -> tuple[PairChoice, float, int]:
+def _candidate(run: RunData, track: int, birth: dict, death: dict) -> tuple[PairChoice, float, int]:
     """(choice, life in strain, grid steps lived) of one pair born and dead in the run."""
     xs = [birth["x_real"], birth["x_complex"], death["x_real"], death["x_complex"]]
     clean = all(_square_root_like(x) for x in xs if np.isfinite(x)) and sum(np.isfinite(xs)) >= 3
@@ -51,7 +53,7 @@ def _candidate(run: dict, track: int, birth: dict, death: dict) -> tuple[PairCho
     return choice, death["gamma_c"] - birth["gamma_c"], int(lam.size)
 
 
-def choose_pair_track(run: dict) -> PairChoice:
+def choose_pair_track(run: RunData) -> PairChoice:
     """Fig. 3: a pair born and dead inside the run, both collisions square-root
     like (the fitted exponents within 0.15 of 1/2), living at least 6 grid
     steps, whose eigenvalue moves most smoothly from step to step (the largest
