@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...spectrum import growth_rate
 from ..presets import Preset
 from .common import FigureResult, fmt, fmt_pm, new_figure, read_aqs, result, save_figure, vlines
 
@@ -106,7 +107,7 @@ def measure(out, preset: Preset) -> Birth:
         probes=int(ev["probes"][k]),
         gamma_c2=gc2,
         im_first_step=float(tim[first[0]]) if first.size else float("nan"),
-        max_omega_i=float(np.max(np.sqrt(tre + 1j * tim).imag)) if tg.size else float("nan"),
+        max_omega_i=float(np.max(growth_rate(tre + 1j * tim))) if tg.size else float("nan"),
     )
     prec = float(d["protocol"]["bracket_precision"])
     return Birth(numbers, d["scene"], track, dg, prec, g_lo, g_hi, tg, tre, tim, pg, pre, pim, pdel, pcx.astype(bool))

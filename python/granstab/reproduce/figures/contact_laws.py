@@ -10,6 +10,7 @@ import numpy as np
 
 from ...analysis import GrowthFit, fit_growth
 from ...dynamics import Trajectory
+from ...spectrum import growth_rate
 from ..presets import FILES, Preset
 from .common import (
     FigureResult,
@@ -57,13 +58,12 @@ class ContactLaws:
 def _harmonic_kick(out, a: dict) -> HarmonicKick | None:
     if "kick_step" not in a:
         return None
-    om = np.sqrt(complex(a["lam_re"], a["lam_im"]))
     tr = read_trajectory(out, FILES["harmonic"])
     try:
         fm = fit_growth(tr.t, tr.msd)
     except ValueError:
         fm = None
-    return HarmonicKick(a["kick_step"], a["kick_gamma"], float(om.imag), tr, fm)
+    return HarmonicKick(a["kick_step"], a["kick_gamma"], growth_rate(complex(a["lam_re"], a["lam_im"])), tr, fm)
 
 
 def measure(out, preset: Preset) -> ContactLaws:

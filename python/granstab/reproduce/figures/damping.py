@@ -9,6 +9,7 @@ import numpy as np
 
 from ...analysis import damped_growth, fit_growth
 from ...dynamics import Trajectory
+from ...spectrum import growth_rate
 from ..presets import Preset, damping_file
 from .common import FigureResult, fmt, fmt_pm, new_figure, read_kicked_state, read_trajectory, rel, result, save_figure
 
@@ -72,7 +73,7 @@ def _draw_runs(a0, m: Damping) -> None:
 
 
 def _draw_rates(a1, m: Damping) -> None:
-    omega_i = np.sqrt(m.lam).imag
+    omega_i = growth_rate(m.lam)
     etas = np.linspace(0, 1.15 * max(r.eta for r in m.runs), 300)
     rates = np.array([damped_growth(m.lam, e)[0] for e in etas])
     a1.plot(etas, rates, "-", color="k", lw=1.2, label="max Re s, s² + ηs + λ = 0")
@@ -98,7 +99,7 @@ def draw(m: Damping, out) -> str:
 
 def _relative_error(m: Damping, r: DampedRun) -> float:
     """measured / predicted - 1 where the predicted rate is clear of 0, else nan."""
-    return rel(r.measured, r.predicted) if abs(r.predicted) > CLEAR_RATE * np.sqrt(m.lam).imag else float("nan")
+    return rel(r.measured, r.predicted) if abs(r.predicted) > CLEAR_RATE * growth_rate(m.lam) else float("nan")
 
 
 def numbers(m: Damping) -> dict:
@@ -108,7 +109,7 @@ def numbers(m: Damping) -> dict:
 
 
 def describe(m: Damping, preset: Preset) -> tuple[list[str], list[str]]:
-    omega_i, eta_c = np.sqrt(m.lam).imag, m.eta_c
+    omega_i, eta_c = growth_rate(m.lam), m.eta_c
     lines = [
         f"Same state and kick as Fig. 6 (ω_i = {fmt(omega_i, 5)}); damping on translations and rotations alike, "
         f"so each mode obeys s² + ηs + λ = 0 exactly; growth stops at η_c = Im λ / √(Re λ) = {fmt(eta_c, 4)} "

@@ -12,6 +12,7 @@ import numpy as np
 
 from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
+from ...spectrum import growth_rate
 from ..presets import FILES, Preset, newton_file
 from .common import (
     FigureResult,
@@ -153,7 +154,7 @@ def _draw_pressure_inset(ax, m: LongTime) -> None:
     lin = t <= (ph.t_end if ph else t[-1])
     ins.plot(t[lin], tr.pressure[lin] - tr.pressure[0], "-", lw=0.5, color="C0")
     if fp is not None:
-        env = np.exp(fp.intercept + np.sqrt(m.lam).imag * t[lin])
+        env = np.exp(fp.intercept + growth_rate(m.lam) * t[lin])
         ins.plot(t[lin], env, "--", color="k", lw=0.8)
         ins.plot(t[lin], -env, "--", color="k", lw=0.8)
     ins.set_title("primary: P − P(0), linear regime; ± exp(ω_i t)", fontsize=7)

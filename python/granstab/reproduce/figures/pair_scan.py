@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...spectrum import growth_rate
 from ..presets import FILES, Preset
 from .common import FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
 
@@ -61,7 +62,7 @@ def measure(out, preset: Preset) -> PairScan:
         max_im=float(np.max(l1.imag)),
         min_match=float(match.min()),
     )
-    om = float(np.max(np.sqrt(l1[cx]).imag)) if on.size else float("nan")
+    om = float(np.max(growth_rate(l1[cx]))) if on.size else float("nan")
     return PairScan(numbers, a, g, l1, l2, sp, cx, om)
 
 
