@@ -296,3 +296,24 @@ def test_sweep_members_are_the_product_of_the_lists():
     assert {m.protocol.band for m in ms} == {(-1.0, 1.0), (0.0, 2.0)}
     assert all(m.scene.model.tangential_stiffness == "constant" for m in ms)
     assert len({m.group for m in ms}) == 4
+
+
+def test_progress_json_counts_steps_and_time_left(tmp_path):
+    from granstab.ensemble.progress import SweepProgress
+
+    sweep = Sweep.from_dict({"scene": {"n": 16}, "protocol": {"dgamma": 1e-3, "gamma_max": 1e-2}, "seeds": [0, 1, 2]})
+    a, b, c = sweep.members()
+    now = [0.0]
+    states = {a.name: (a, "done", {"step": 10}), b.name: (b, "todo", None), c.name: (c, "todo", None)}
+    paths = {m.name: tmp_path / f"{m.name}.h5" for m in (a, b, c)}
+    prog = SweepProgress(tmp_path, states, paths, enabled=False, clock=lambda: now[0])
+    now[0] = 5.0
+    prog.finished(b.name, {"events": 3, "gamma": 0.01, "resumed_from": None, "seconds": 5.0})
+    state = json.loads((tmp_path / "progress.json").read_text())
+    counts = {k: state[k] for k in ("done", "queued", "steps_done", "steps_total", "events")}
+    assert counts == {"done": 2, "queued": 1, "steps_done": 20, "steps_total": 30, "events": 3}
+    # 10 steps in 5 s since the start (the 10 already done not credited): 10 more take 5 s
+    assert state["seconds_left"] == pytest.approx(5.0)
+    prog.failed(c.name, "ConvergenceError: no")
+    state = json.loads((tmp_path / "progress.json").read_text())
+    assert state["failed"] == 1 and state["members"][c.name]["error"] == "ConvergenceError: no"

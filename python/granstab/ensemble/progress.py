@@ -111,8 +111,10 @@ class SweepProgress:
         c = self.counts()
         events = sum(r["events"] for r in self.runs.values())
         bad = c["failed"] + c["corrupt"]
+        strains = [r["gamma"] for r in self.runs.values() if r["state"] == "running"]
+        at = f" (strain {min(strains):.4g}..{max(strains):.4g})" if strains else ""
         return (
-            f"runs {c['done']}/{len(self.runs)} done, {c['running']} running, {c['queued']} queued, "
+            f"runs {c['done']}/{len(self.runs)} done, {c['running']} running{at}, {c['queued']} queued, "
             f"{bad} failed; {events} events"
         )
 

@@ -42,12 +42,25 @@ def _band(ax, x, mean, err, label):
         ax.fill_between(x, mean - err, mean + err, color=line.get_color(), alpha=0.25, lw=0)
 
 
+def _histograms(ax, groups, labels, key):
+    """One histogram per group of pooled[key], on bins shared by all."""
+    values = {g.name: _finite(g.pooled[key]) for g in groups}
+    every = np.concatenate(list(values.values()))
+    if not every.size:
+        return
+    lo, hi = every.min(), every.max()
+    if hi == lo:  # one value: a bin around it
+        half = 0.05 * abs(lo) if lo else 0.5
+        lo, hi = lo - half, hi + half
+    bins = np.histogram_bin_edges(every, bins=min(30, max(5, every.size // 5)), range=(lo, hi))
+    for name, x in values.items():
+        if x.size:
+            ax.hist(x, bins=bins, alpha=0.5, label=labels[name])
+
+
 def _plot_onset(plt, groups, fits, labels, path):
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
-    for g in groups:
-        x = g.pooled["gamma_c1"]
-        if np.isfinite(x).any():
-            a.hist(x[np.isfinite(x)], bins="auto", alpha=0.5, label=labels[g.name])
+    _histograms(a, groups, labels, "gamma_c1")
     a.set(xlabel=r"$\gamma_{c1}$ (first birth)", ylabel="runs", title="first-birth strain")
     for fit in fits:
         b.errorbar(fit["n"], fit["gamma_c1_mean"], yerr=fit["gamma_c1_err"], fmt="o", capsize=3)
@@ -83,10 +96,7 @@ def _plot_distributions(plt, groups, labels, path):
     for ax, (key, xlabel) in zip(
         axes, (("x_real", "exponent (real side)"), ("x_complex", "exponent (complex side)"), ("omega_i", r"$\omega_i$"))
     ):
-        for g in groups:
-            x = _finite(g.pooled[key])
-            if x.size:
-                ax.hist(x, bins="auto", alpha=0.5, label=labels[g.name])
+        _histograms(ax, groups, labels, key)
         ax.set(xlabel=xlabel, ylabel="count")
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
