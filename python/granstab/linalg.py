@@ -42,15 +42,20 @@ default `eigs`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any, TypeAlias
 
 import numpy as np
 import pymetis
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
+from numpy.typing import ArrayLike
 
 from . import _core
 from ._arrays import positive_array, real_number
 from .errors import InvalidInput, SingularMatrixError
+
+#: any scipy.sparse matrix or array
+SparseMatrix: TypeAlias = "sp.spmatrix | sp.sparray"
 
 #: Fill-reducing orderings of each method; the first is the default.
 #: faer: "colamd" (faer's own; supernodal kernel for large fill) or "amd" (AMD
@@ -97,7 +102,7 @@ class Factorization:
         self.backward_error, self.refined = backward_error, refined
         self._solver = solver
 
-    def solve(self, b, trans: str = "N") -> np.ndarray:
+    def solve(self, b: ArrayLike, trans: str = "N") -> np.ndarray:
         """x with A x = b, or A^T x = b for trans="T" (SuperLU factors only:
         faer's raise InvalidInput, a TypeError, which callers take as "no
         transposed solve"). Raises SingularMatrixError when the solution is
@@ -135,13 +140,13 @@ class _StaticLU:
         # A = P^T A[p][:, p] P, so A^T x = b is A[p][:, p]^T (P x) = P b as well
         return self.lu.solve(b[self.perm], trans=trans)[self.inv]
 
-    def solve(self, b, trans: str = "N"):
+    def solve(self, b: np.ndarray, trans: str = "N") -> np.ndarray:
         x = self._solve(b, trans)
         if self.refine:
             x = x + self._solve(b - (self.A @ x if trans == "N" else self.A.T @ x), trans)
         return x
 
-    def backward_error(self, b) -> float:
+    def backward_error(self, b: np.ndarray) -> float:
         """backward_error of x = solve(b); inf if x is not finite."""
         with np.errstate(all="ignore"):
             x = self.solve(b)
@@ -150,7 +155,7 @@ class _StaticLU:
             return backward_error(self.A, x, b)
 
 
-def backward_error(A, x: np.ndarray, b: np.ndarray, anorm: float | None = None) -> float:
+def backward_error(A: SparseMatrix, x: np.ndarray, b: np.ndarray, anorm: float | None = None) -> float:
     """max|b - A x| / (||A||_inf max|x| + max|b|): the relative backward error
     of a solution x of A x = b (anorm: ||A||_inf when already known)."""
     if anorm is None:
@@ -170,7 +175,7 @@ def _node_groups(S: sp.csr_matrix) -> np.ndarray:
     return np.unique(key, return_inverse=True)[1].ravel()
 
 
-def metis_order(A, merge_rows: bool = True) -> np.ndarray:
+def metis_order(A: SparseMatrix, merge_rows: bool = True) -> np.ndarray:
     """Nested-dissection order p of the pattern of A + A^T (METIS NodeND):
     A[p][:, p] has a small Cholesky-like fill. merge_rows: order the graph
     of groups of rows with identical patterns (see _node_groups) and keep
@@ -258,7 +263,7 @@ def _method_and_ordering(method, ordering) -> tuple[str, str]:
     return method, ordering
 
 
-def factorize(A, method: str = "faer", ordering: str | None = None) -> Factorization:
+def factorize(A: SparseMatrix, method: str = "faer", ordering: str | None = None) -> Factorization:
     """LU factors of the square sparse matrix A (any scipy.sparse format).
     method "faer" (orderings "colamd", "amd") or "superlu" (scipy permc_spec,
     default "MMD_AT_PLUS_A"; or "metis" / "metis-dofs": nested dissection
@@ -292,7 +297,7 @@ def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
     return Factorization("superlu", ordering, A.shape[0], lu, lu.lu.nnz, False, backward_error=error, refined=lu.refine)
 
 
-def superlu(A, diag_pivot_thresh: float = 0.0):
+def superlu(A: SparseMatrix, diag_pivot_thresh: float = 0.0) -> sla.SuperLU:
     """Default sparse LU: SuperLU with the minimum-degree ordering of A^T + A,
     symmetric mode and diagonal pivots. The structure of K - sigma M is
     symmetric, so this keeps the fill of a symmetric factorization (8 nnz(A)
@@ -307,13 +312,13 @@ def superlu(A, diag_pivot_thresh: float = 0.0):
     return _splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=diag_pivot_thresh, options=dict(SymmetricMode=True))
 
 
-def superlu_pivoting(A):
+def superlu_pivoting(A: SparseMatrix) -> sla.SuperLU:
     """SuperLU with COLAMD and partial pivoting: robust, 3x the fill; the
     fallback of the default when its probe shows a poor backward error."""
     return _splu(A, permc_spec="COLAMD")
 
 
-def _splu(A, **options) -> sla.SuperLU:
+def _splu(A: SparseMatrix, **options: Any) -> sla.SuperLU:
     """scipy's splu of A as CSC; "Factor is exactly singular" becomes SingularMatrixError."""
     try:
         return sla.splu(sp.csc_matrix(A), **options)
@@ -331,14 +336,14 @@ DOFs on it factors and solves faster with less fill and memory
 (benchmarks/bench_lu.py, bench_large.py)."""
 
 
-def metis_superlu(A) -> Factorization:
+def metis_superlu(A: SparseMatrix) -> Factorization:
     """SuperLU on a METIS nested-dissection order with static pivots
     (factorize): less fill and faster solves than the minimum degree
     order of `superlu` on large real matrices."""
     return factorize(A, method="superlu", ordering="metis")
 
 
-def default_factorize(n: int, complex_shift: bool = False) -> Callable:
+def default_factorize(n: int, complex_shift: bool = False) -> Callable[[SparseMatrix], Any]:
     """The sparse LU for an n x n shifted matrix (`factorize` is real only:
     complex shifts stay on SuperLU)."""
     if n >= METIS_FROM and not complex_shift:
@@ -450,13 +455,13 @@ class ShiftInvert:
             x = x + self.fac.solve(b - self.C @ x)
         return x
 
-    def dynamical(self, X) -> np.ndarray:
+    def dynamical(self, X: np.ndarray) -> np.ndarray:
         """(D - shift)^-1 X = C^-1 M X, X of shape (n,) or (n, b)."""
         X = np.asarray(X)
         self.solves += 1 if X.ndim == 1 else X.shape[1]
         return self._csolve(self.mass * X if X.ndim == 1 else self.mass[:, None] * X)
 
-    def scaled(self, X) -> np.ndarray:
+    def scaled(self, X: np.ndarray) -> np.ndarray:
         """(A - shift)^-1 X, X of shape (n,) or (n, b), with W projected out."""
         sq = self.sq if X.ndim == 1 else self.sq[:, None]
         if self.W is not None:
@@ -469,7 +474,7 @@ class ShiftInvert:
 
     __call__ = scaled
 
-    def solve_transposed(self, X) -> np.ndarray:
+    def solve_transposed(self, X: np.ndarray) -> np.ndarray:
         """(A - shift)^-T X (left vectors); needs a factorization with solve(b, trans='T')."""
         x = self.fac.solve(self.sq * X, trans="T")
         return self.sq * x
@@ -496,7 +501,7 @@ class _DynamicalOperator(sla.LinearOperator):
 
 
 def shift_invert_operator(
-    K, mass_diagonal, sigma, method: str = "faer", ordering: str | None = None
+    K: SparseMatrix, mass_diagonal: ArrayLike, sigma: float, method: str = "faer", ordering: str | None = None
 ) -> sla.LinearOperator:
     """x -> (K - sigma M)^-1 M x for M = diag(mass_diagonal), which is
     (D - sigma I)^-1 x for D = M^-1 K: pass it as OPinv to

@@ -30,14 +30,33 @@ Modules (one job each):
 from .census import Census, census, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
-from .factor import METIS_FROM, REFINE_ABOVE, SINGULAR_NUDGE, ZERO_SHIFT, default_factorize, superlu, superlu_pivoting
+from .factor import (
+    METIS_FROM,
+    REFINE_ABOVE,
+    SINGULAR_NUDGE,
+    ZERO_SHIFT,
+    ShiftInvert,
+    default_factorize,
+    superlu,
+    superlu_pivoting,
+)
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
-from .problem import ReducedProblem, StabilityProblem, dynamical_norm1, force_scale, mass_vector, reduce_problem
+from .problem import (
+    PackingLike,
+    ProblemSource,
+    ReducedProblem,
+    StabilityProblem,
+    dynamical_norm1,
+    force_scale,
+    mass_vector,
+    reduce_problem,
+)
 from .result import Spectrum, growth_rate
 from .slicing import (
     ALPHA,
     GAMMA,
     Lowest,
+    Slice,
     SliceIncompleteWarning,
     _merge,
     determinant_sign,
@@ -63,7 +82,11 @@ __all__ = [
     "EigenPair",
     "Lowest",
     "NearResult",
+    "PackingLike",
+    "ProblemSource",
     "ReducedProblem",
+    "ShiftInvert",
+    "Slice",
     "SliceIncompleteWarning",
     "Spectrum",
     "StabilityProblem",

@@ -22,12 +22,13 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
 from .checks import _count, _real, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
-from .problem import StabilityProblem
+from .problem import ProblemSource, StabilityProblem
 from .result import _sorted, growth_rate, pairs_of
 from .slicing import ALPHA, SliceIncompleteWarning, lowest_by_slicing, slice_spectrum, solve_slice
 from .vectors import _full
@@ -90,10 +91,10 @@ class Census:
 
 
 def census(
-    packing,
-    band=None,
-    near=None,
-    k=None,
+    packing: ProblemSource,
+    band: tuple[float, float] | None = None,
+    near: float | None = None,
+    k: int | None = None,
     method: str = "auto",
     *,
     vectors: bool | str = False,
@@ -181,7 +182,7 @@ def _eigenvalues(
     return lam, None, complete, info, tol
 
 
-def pair_vectors(prob: StabilityProblem, pairs) -> np.ndarray:
+def pair_vectors(prob: StabilityProblem, pairs: ArrayLike) -> np.ndarray:
     """Right eigenvectors (3N x len(pairs)) of the given eigenvalues of D."""
     cols = [eigenvector(prob, None, lam, left=False).right for lam in np.asarray(pairs, complex)]
     return np.column_stack(cols) if cols else np.zeros((prob.n_full, 0), complex)
@@ -279,7 +280,7 @@ def _nearest(prob: StabilityProblem, near: float, k: int, tol: float, seed: int)
         raise InvalidInput(f"k: the reduced problem has only {prob.n_free} free degrees of freedom; use method='dense'")
     for attempt in range(3):
         basis = min(prob.n_free - 1, max(int(BASIS_PER_NEV * nev), nev + 16))
-        s, _ = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt, basis=basis)
+        s = solve_slice(prob, near, nev, seed=seed, tol=tol, index=attempt, basis=basis)
         lam = np.concatenate([s.lam, exact])
         d = np.abs(lam - s.sigma)
         order = np.lexsort((lam.imag, lam.real, d))[:k]

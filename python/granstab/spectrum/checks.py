@@ -4,14 +4,19 @@ its value."""
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 import numpy as np
 import scipy.sparse as sp
 
 from .._arrays import count, positive_array, real_number
 from ..errors import InvalidInput
 
+#: a stiffness matrix as the solvers accept it: any scipy.sparse matrix or array, or a dense 2-D array
+MatrixLike: TypeAlias = "sp.spmatrix | sp.sparray | np.ndarray"
 
-def _check_matrix(K) -> sp.csr_matrix:
+
+def _check_matrix(K: MatrixLike) -> sp.csr_matrix:
     if sp.issparse(K):
         if np.iscomplexobj(K.data if hasattr(K, "data") else np.zeros(0)):
             raise InvalidInput(f"K: must be real, got dtype {K.dtype}")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
-from .problem import StabilityProblem
+from .problem import ProblemSource, StabilityProblem
 from .result import Spectrum, _sorted
 from .threshold import SAFETY
 
@@ -29,7 +29,11 @@ def dense_eigenpairs(problem: StabilityProblem) -> tuple[np.ndarray, np.ndarray]
 
 
 def dense_spectrum(
-    packing_or_matrices, *, max_force: float | None = None, force_scale: float | None = None, safety: float = SAFETY
+    packing_or_matrices: ProblemSource,
+    *,
+    max_force: float | None = None,
+    force_scale: float | None = None,
+    safety: float = SAFETY,
 ) -> Spectrum:
     """All eigenvalues of D by LAPACK (no eigenvectors): the reduced problem's
     dense A = M^-1/2 K M^-1/2 (similar to D) through scipy.linalg.eigvals,

@@ -49,7 +49,7 @@ def _superlu_of(fac):
     return fac if isinstance(fac, spla.SuperLU) else None
 
 
-def determinant_sign(factorization) -> int | None:
+def determinant_sign(factorization: Any) -> int | None:
     """sign det(C) (+1 or -1; 0 for a zero pivot) of a matrix C from its sparse
     LU: a _ShiftInvert (then C = K_r - shift M_r), a scipy SuperLU, a
     granstab.linalg.Factorization on SuperLU, or anything with a

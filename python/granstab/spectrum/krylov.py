@@ -8,11 +8,12 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike
 
 from ..errors import ConvergenceError, InvalidInput
-from .checks import _count, _real
+from .checks import MatrixLike, _count, _real
 from .factor import _ShiftInvert
-from .problem import StabilityProblem
+from .problem import ProblemSource, StabilityProblem
 from .result import _Unpackable
 from .vectors import _full
 
@@ -36,8 +37,8 @@ ARPACK_TOL = 1e-10
 
 
 def eigs_near(
-    K,
-    mass_diagonal,
+    K: ProblemSource | MatrixLike,
+    mass_diagonal: ArrayLike | None,
     sigma: float,
     k: int = 6,
     factorize: Callable | None = None,
@@ -142,9 +143,9 @@ class EigenPair:
 
 
 def eigenvector(
-    K,
-    mass_diagonal,
-    lam,
+    K: ProblemSource | MatrixLike,
+    mass_diagonal: ArrayLike | None,
+    lam: complex,
     factorize: Callable | None = None,
     *,
     tol: float = 1e-10,

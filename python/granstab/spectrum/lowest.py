@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,9 +22,9 @@ from .factor import metis_superlu
 from .inertia import symmetric_inertia
 from .merge import _merge
 from .plan import Planned, _plan_of, _replan
-from .problem import StabilityProblem
+from .problem import ProblemSource, StabilityProblem
 from .result import _sorted, _Unpackable
-from .slices import ALPHA, GAMMA, _height, _next_radius, _next_shift, _Slice, _Slicer
+from .slices import ALPHA, GAMMA, Slice, _height, _next_radius, _next_shift, _Slicer
 
 #: eigenvalues asked per shift by lowest_by_slicing, block size and basis / nev of its Krylov-Schur
 #: (benchmarks/bench_slicing.py: at 3N = 3e4 the factorization is cheap against the orthogonalization
@@ -87,15 +87,15 @@ class _LowestSlicer(_Slicer):
         self.inertia: dict[float, int | None] = {}  # floor a -> symmetric_inertia(prob, a)
         self.stats["floor_s"] = 0.0
 
-    def _widen(self, s: _Slice) -> _Slice:
+    def _widen(self, s: Slice) -> Slice:
         return dataclasses.replace(s, alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
 
-    def solve(self, sigma: float, nev: int | None = None, replace: _Slice | None = None) -> _Slice:
+    def solve(self, sigma: float, nev: int | None = None, replace: Slice | None = None) -> Slice:
         nev = min(self.nev if nev is None else nev, self.prob.n_free - 2 - self.block)
         basis = min(self.prob.n_free - 1, int(math.ceil(self.basis_per_nev * nev)))
         return self.run(sigma, nev, basis, replace)
 
-    def distrust(self, s: _Slice) -> None:
+    def distrust(self, s: Slice) -> None:
         """Trust s for ALPHA of its radius only (its disc is too low for more)."""
         self.slices = [dataclasses.replace(x, alpha=ALPHA) if x is s else x for x in self.slices]
 
@@ -105,7 +105,7 @@ class _LowestSlicer(_Slicer):
         return _merge(self.slices, lo, self.prob.gershgorin[1], match_tol)
 
 
-def _lowest_radius(s: _Slice) -> float:
+def _lowest_radius(s: Slice) -> float:
     """The next radius as predicted for the nev eigenvalues a slice is sure to
     converge (one that converged more is followed by a smaller disc: a
     prediction from its own count leaves gaps that cost fill-in shifts)."""
@@ -142,7 +142,7 @@ def _to_repair(sl: _LowestSlicer, lam: np.ndarray, checks: list, end: float):
     is every slice whose disc is not HEIGHT_MARGIN times higher, at the edge
     of its trusted interval, than the largest |Im| found near it, unless
     trusting it for ALPHA only is enough."""
-    bad: dict[int, _Slice] = {}
+    bad: dict[int, Slice] = {}
     for c in checks:
         if c["ok"] is False:
             bad.update((id(s), s) for s in sl.slices if s.sigma in (c["a"], c["b"]))
@@ -186,7 +186,7 @@ def _prove_floor(sl: _LowestSlicer, lo: float, k: int, pending: list[Planned], f
 
 
 def lowest_by_slicing(
-    prob,
+    prob: ProblemSource,
     k: int,
     *,
     per_shift: int | None = None,
@@ -195,7 +195,7 @@ def lowest_by_slicing(
     tol: float = 1e-12,
     seed: int = 0,
     factorize: Callable | None = None,
-    plan=None,
+    plan: dict[str, Any] | Sequence[float] | None = None,
     floor: bool = True,
     max_repairs: int = 3,
     alpha_max: float = ALPHA,

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .slices import _Slice
+from .slices import Slice
 
 
 def _largest_gap_boundary(values: np.ndarray, L: float, R: float) -> float:
@@ -46,7 +46,7 @@ def _chain(a: np.ndarray, bnd: np.ndarray, lo: float, hi: float) -> list[int]:
     return chain
 
 
-def _cuts(slices: Sequence[_Slice], chain: list[int], a: np.ndarray, bnd: np.ndarray, lo: float, end: float):
+def _cuts(slices: Sequence[Slice], chain: list[int], a: np.ndarray, bnd: np.ndarray, lo: float, end: float):
     """The cell boundaries of the chain (lo, ..., end) and the number of
     overlaps in which the two neighbours found different counts."""
     cuts = [lo]
@@ -63,7 +63,7 @@ def _cuts(slices: Sequence[_Slice], chain: list[int], a: np.ndarray, bnd: np.nda
     return cuts, mismatches
 
 
-def _orphans(slices: Sequence[_Slice], owners: list[_Slice], cuts: list, lo: float, end: float, match_tol: float):
+def _orphans(slices: Sequence[Slice], owners: list[Slice], cuts: list, lo: float, end: float, match_tol: float):
     """Eigenvalues found by some slice outside the disc of their cell's owner
     (large |Im|), deduplicated by value."""
     cut_arr = np.array(cuts)
@@ -84,7 +84,7 @@ def _orphans(slices: Sequence[_Slice], owners: list[_Slice], cuts: list, lo: flo
     return np.array(kept, complex)
 
 
-def _merge(slices: Sequence[_Slice], lo: float, hi: float, match_tol: float) -> tuple[np.ndarray, float, int]:
+def _merge(slices: Sequence[Slice], lo: float, hi: float, match_tol: float) -> tuple[np.ndarray, float, int]:
     """Partition [lo, hi] of Re lambda into cells, one per slice of a chain of
     overlapping trusted intervals, with the cell boundaries in the widest gaps
     of the eigenvalues both neighbours found; take each cell's eigenvalues from

@@ -2,29 +2,48 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Protocol, TypeAlias, TypeGuard, cast
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from .checks import _check_problem, _real
+from .checks import MatrixLike, _check_problem, _real
 from .result import _Unpackable
 from .threshold import SAFETY, complex_threshold
 
 
-def mass_vector(packing) -> np.ndarray:
+class PackingLike(Protocol):
+    """What the spectrum reads of a packing (duck-typed, so this package never
+    imports packing)."""
+
+    @property
+    def masses(self) -> np.ndarray: ...
+
+    @property
+    def model(self) -> Any: ...
+
+    def stiffness_matrix(self) -> Any: ...
+
+    def max_force(self) -> float: ...
+
+    def contact_table(self) -> Any: ...
+
+
+def mass_vector(packing: PackingLike) -> np.ndarray:
     """Diagonal of M in the particle-interleaved order: (m_i, m_i, I0 m_i) (docs/physics.md)."""
     m = packing.masses
     return np.column_stack([m, m, packing.model.I0 * m]).ravel()
 
 
-def _is_packing(obj) -> bool:
+def _is_packing(obj: object) -> TypeGuard[PackingLike]:
     """A packing-like object (duck-typed, so this package never imports packing)."""
     return hasattr(obj, "stiffness_matrix") and hasattr(obj, "masses") and hasattr(obj, "max_force")
 
 
-def force_scale(packing) -> float:
+def force_scale(packing: PackingLike) -> float:
     """Typical contact force (median |F_n| of touching contacts): the scale a
     residual force is measured against in complex_threshold."""
     fn = packing.contact_table()["fn"]
@@ -35,7 +54,7 @@ def force_scale(packing) -> float:
 _force_scale = force_scale
 
 
-def dynamical_norm1(K, mass_diagonal) -> float:
+def dynamical_norm1(K: sp.spmatrix | sp.sparray, mass_diagonal: ArrayLike) -> float:
     """||M^-1 K||_1 (largest column sum), the cheap norm of D used for the
     complex-pair threshold of partial spectra."""
     return float((abs(K).T @ (1.0 / np.asarray(mass_diagonal))).max()) if K.nnz else 0.0
@@ -52,7 +71,7 @@ class ReducedProblem(_Unpackable):
     zero_modes: int  # number of DOFs dropped (each an exact zero mode)
 
 
-def reduce_problem(K, mass_diagonal) -> ReducedProblem:
+def reduce_problem(K: MatrixLike, mass_diagonal: ArrayLike) -> ReducedProblem:
     """Drop every DOF whose row and column of K are both empty (no nonzero
     entry): rattlers and frictionless rotations. Each such DOF j is an exact
     eigenvector e_j of D with eigenvalue 0, decoupled from the rest, so the
@@ -126,7 +145,7 @@ class StabilityProblem:
     A: sp.csr_matrix  # the scaled reduced matrix, similar to the reduced D
     scale: np.ndarray  # diag S
     norm: float  # sqrt(||A||_1 ||A||_inf) >= ||D||_2 (similarity aside)
-    gershgorin: tuple  # (lo, hi) containing Re lambda of every eigenvalue
+    gershgorin: tuple[float, float]  # (lo, hi) containing Re lambda of every eigenvalue
     translations: np.ndarray  # (n_reduced, t) orthonormal null vectors of A, t <= 2
     max_force: float = 0.0  # max_i |f_i| of the state (0: ignore)
     force_scale: float | None = None  # median contact force (required when max_force > 0)
@@ -134,8 +153,8 @@ class StabilityProblem:
     @classmethod
     def of(
         cls,
-        source,
-        mass_diagonal=None,
+        source: ProblemSource | MatrixLike,
+        mass_diagonal: ArrayLike | None = None,
         *,
         max_force: float | None = None,
         force_scale: float | None = None,
@@ -148,22 +167,25 @@ class StabilityProblem:
             if mass_diagonal is not None:
                 raise InvalidInput("mass_diagonal: must be None when a StabilityProblem is given")
             return source
+        raw_K: Any
+        raw_m: Any
         if _is_packing(source):
             if mass_diagonal is not None:
                 raise InvalidInput("mass_diagonal: must be None when a packing is given")
-            K, m = source.stiffness_matrix(), mass_vector(source)
+            raw_K, raw_m = source.stiffness_matrix(), mass_vector(source)
             max_force = source.max_force() if max_force is None else max_force
             force_scale = _force_scale(source) if force_scale is None else force_scale
         elif mass_diagonal is None:
             try:
-                K, m = source
+                raw_K, raw_m = cast(Any, source)
             except (TypeError, ValueError):
                 raise InvalidInput(
-                    f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal)"
+                    f"{name}: expected a packing, a StabilityProblem or a pair (K, mass_diagonal), "
+                    f"got {type(source).__name__}"
                 ) from None
         else:
-            K, m = source, mass_diagonal
-        K, m = _check_problem(K, m)
+            raw_K, raw_m = source, mass_diagonal
+        K, m = _check_problem(raw_K, raw_m)
         max_force = 0.0 if max_force is None else _real("max_force", max_force)
         red = reduce_problem(K, m)
         A, s = _scaled(red)
@@ -209,3 +231,8 @@ class StabilityProblem:
         """The complex-pair threshold of this state for a solver of relative
         eigenvalue accuracy `accuracy` (threshold.complex_threshold)."""
         return complex_threshold(self.norm, self.max_force, self.force_scale, accuracy=accuracy, safety=safety)
+
+
+#: what every solver of this package accepts as its problem: a StabilityProblem,
+#: a packing, or a pair (K, mass_diagonal)
+ProblemSource: TypeAlias = "StabilityProblem | PackingLike | tuple[MatrixLike, ArrayLike]"

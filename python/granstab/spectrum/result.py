@@ -3,9 +3,9 @@ which eigenvalues are complex pairs, and their growth rates."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, overload
 
 import numpy as np
 
@@ -27,7 +27,15 @@ def pairs_of(eigenvalues: np.ndarray, threshold: float) -> np.ndarray:
     return c[np.lexsort((c.imag, c.real))]
 
 
-def growth_rate(lam):
+@overload
+def growth_rate(lam: complex) -> float: ...
+
+
+@overload
+def growth_rate(lam: np.ndarray | Sequence[complex]) -> np.ndarray: ...
+
+
+def growth_rate(lam: complex | np.ndarray | Sequence[complex]) -> float | np.ndarray:
     """omega_i = |Im sqrt(lambda)|: the growth rate of the unstable mode of
     the pair lambda (either member; paper §III.B), 0 for a real lambda >= 0;
     a float for a scalar, an array for an array."""

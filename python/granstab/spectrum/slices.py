@@ -29,8 +29,8 @@ GAMMA = 0.65
 
 
 @dataclass(frozen=True, eq=False)
-class _Slice:
-    """One shift of a slicing and what its solve certified."""
+class Slice:
+    """One shift of a slicing and what its solve certified (solve_slice)."""
 
     sigma: float
     radius: float  # every eigenvalue with |lambda - sigma| < radius is in lam
@@ -42,6 +42,7 @@ class _Slice:
     solve_s: float = 0.0  # seconds in the solves (the rest of seconds - factor: orthogonalization)
     nev: int = 0  # eigenvalues asked of the solver
     alpha: float = ALPHA  # trusted for Re lambda within alpha * radius of sigma
+    factor_s: float = 0.0  # seconds spent factoring
 
 
 def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
@@ -92,14 +93,13 @@ def solve_slice(
     basis: int | None = None,
     tol: float = 1e-12,
     sign: bool = False,
-) -> tuple[_Slice, float]:
+) -> Slice:
     """One slice: the nev eigenvalues nearest the real shift sigma by
     shift-invert (one sparse LU of K - sigma M), and the radius of the disc
     around sigma in which that list is complete (_trust_radius). `index`
     numbers the slices of one slicing (it seeds the start vectors, so a
     slicing is reproducible). sign: also the sign of det(K_r - sigma M_r) at
-    the shift actually used (determinant_sign). Returns (slice, seconds spent
-    factoring)."""
+    the shift actually used (determinant_sign)."""
     W = prob.translations if prob.translations.shape[1] else None
     tol_abs = tol * (prob.norm if prob.norm > 0 else 1.0)
     t0 = time.perf_counter()
@@ -124,13 +124,13 @@ def solve_slice(
         ok = np.ones(np.size(lam), bool)
         restarts = 0
     rho, inside = _trust_radius(np.asarray(lam, complex), si.shift, np.asarray(ok, bool))
-    out = _Slice(
-        float(si.shift), rho, inside, si.solves, restarts, time.perf_counter() - t0, det_sign, op.seconds, int(nev)
+    seconds = time.perf_counter() - t0
+    return Slice(
+        float(si.shift), rho, inside, si.solves, restarts, seconds, det_sign, op.seconds, int(nev), ALPHA, t1 - t0
     )
-    return out, t1 - t0
 
 
-def _next_radius(s: _Slice, count: int | None = None) -> float:
+def _next_radius(s: Slice, count: int | None = None) -> float:
     """Predicted trust radius of the next slice to the right: `count`
     eigenvalues (default: as many as this slice found) at the density of the
     right half of this disc (the spectrum of a packing is far from uniform; a
@@ -176,21 +176,21 @@ class _Slicer:
         basis: int | None = None,
         progress: Callable | None = None,
         max_slices: int | None = None,
-        trust: Callable[[_Slice], _Slice] | None = None,
+        trust: Callable[[Slice], Slice] | None = None,
     ):
         self.prob, self.caller, self.factorize, self.tol, self.seed = prob, caller, factorize, tol, seed
         self.block, self.solver, self.basis, self.progress = block, solver, basis, progress
         self.max_slices, self.trust = max_slices, trust
-        self.slices: list[_Slice] = []
+        self.slices: list[Slice] = []
         self.runs = 0
         self.stats: dict[str, float] = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
 
-    def run(self, sigma: float, nev: int, basis: int | None = None, replace: _Slice | None = None) -> _Slice:
+    def run(self, sigma: float, nev: int, basis: int | None = None, replace: Slice | None = None) -> Slice:
         """Solve one more slice (basis: the Krylov-Schur basis, default the
         slicer's); `replace`: a slice it supersedes."""
         if self.max_slices is not None and self.runs >= self.max_slices:
             raise ConvergenceError(f"{self.caller}: more than max_slices = {self.max_slices} shifts")
-        s, factor_s = solve_slice(
+        s = solve_slice(
             self.prob,
             sigma,
             nev,
@@ -207,9 +207,9 @@ class _Slicer:
         st = self.stats
         st["solves"] += s.solves
         st["restarts"] += s.restarts
-        st["factor_s"] += factor_s
+        st["factor_s"] += s.factor_s
         st["solve_s"] += s.solve_s
-        st["other_s"] += s.seconds - factor_s - s.solve_s
+        st["other_s"] += s.seconds - s.factor_s - s.solve_s
         if self.trust is not None:
             s = self.trust(s)
         if replace is not None:  # by identity: slices hold arrays

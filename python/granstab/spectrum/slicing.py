@@ -38,16 +38,17 @@ import warnings
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from .checks import _count, _tolerance
+from .checks import MatrixLike, _count, _tolerance
 from .determinant import AMBIGUOUS, determinant_sign, parity_checks
 from .inertia import symmetric_inertia
 from .lowest import HEIGHT_MARGIN, LOWEST_BASIS, LOWEST_BLOCK, LOWEST_PER_SHIFT, Lowest, lowest_by_slicing
 from .merge import _merge
-from .problem import StabilityProblem, _is_packing
+from .problem import ProblemSource, StabilityProblem, _is_packing
 from .result import Spectrum, _sorted
-from .slices import ALPHA, GAMMA, _next_radius, _next_shift, _Slice, _Slicer, solve_slice
+from .slices import ALPHA, GAMMA, Slice, _next_radius, _next_shift, _Slicer, solve_slice
 
 __all__ = [
     "ALPHA",
@@ -58,6 +59,7 @@ __all__ = [
     "LOWEST_BLOCK",
     "LOWEST_PER_SHIFT",
     "Lowest",
+    "Slice",
     "SliceIncompleteWarning",
     "determinant_sign",
     "lowest_by_slicing",
@@ -81,9 +83,9 @@ def _default_k(n_free: int) -> int:
 
 
 def slice_spectrum(
-    K,
-    mass_diagonal=None,
-    band=None,
+    K: ProblemSource | MatrixLike,
+    mass_diagonal: ArrayLike | None = None,
+    band: tuple[float, float] | None = None,
     k: int | None = None,
     factorize: Callable | None = None,
     *,
@@ -193,7 +195,7 @@ def _slicing_arguments(K, mass_diagonal, band, k, tol, solver, block, max_force,
     return prob, band, k, tol, block
 
 
-def _sweep(sl: _Slicer, lo: float, hi: float, k: int, match_tol: float, first: _Slice | None):
+def _sweep(sl: _Slicer, lo: float, hi: float, k: int, match_tol: float, first: Slice | None):
     """Add shifts left to right, each GAMMA r beyond the first point not yet
     covered, until the trusted intervals cover [lo, hi]. For the whole
     spectrum (first: its first slice) also until the count is right: sweep

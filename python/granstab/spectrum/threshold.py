@@ -4,6 +4,7 @@ a genuine member of a complex pair rather than rounding or residual force."""
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
 from .checks import _real
@@ -85,7 +86,7 @@ def complex_threshold(
 STORED_RELATIVE = 1e-9
 
 
-def stored_threshold(eigenvalues) -> float:
+def stored_threshold(eigenvalues: ArrayLike) -> float:
     """The complex-pair threshold of a spectrum kept without its state (along a
     trajectory, where no equilibrium residual applies): STORED_RELATIVE
     max |lambda|."""

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
 from .problem import ReducedProblem
@@ -48,16 +49,16 @@ def _checked_pair(caller: str, u, v):
     return u, v, den
 
 
-def scalar_product(u, v) -> float:
+def scalar_product(u: ArrayLike, v: ArrayLike) -> float:
     """The paper's <u|v> = |sum_j u_j v_j| (no complex conjugate, docs/physics.md
     §6, paper §V.B) of unit vectors (divided by |u| |v|, so any normalization
     gives the same). For the two members of a complex pair (u and conj u) it
     is 1; it tends to 1 as two real modes approach their collision at gamma_c."""
-    u, v, den = _checked_pair("scalar_product", u, v)
-    return float(abs(np.sum(u * v)) / den)
+    a, b, den = _checked_pair("scalar_product", u, v)
+    return float(abs(np.sum(a * b)) / den)
 
 
-def overlap(u, v) -> float:
+def overlap(u: ArrayLike, v: ArrayLike) -> float:
     """|u^H v| / (|u| |v|): the Hermitian overlap, to follow one mode from strain to strain."""
-    u, v, den = _checked_pair("overlap", u, v)
-    return float(abs(np.vdot(u, v)) / den)
+    a, b, den = _checked_pair("overlap", u, v)
+    return float(abs(np.vdot(a, b)) / den)
