@@ -100,14 +100,14 @@ def measure(out, preset: Preset) -> Spiral:
 
 
 def _draw_box(axx, init: Packing, base: np.ndarray) -> None:
-    """The disks at rest (in the primary cell) and the sheared cell."""
-    L = init.box
+    """The disks at rest (wrapped into the box) and the sheared cell."""
+    cell = init.cell
+    L, g = cell.L, cell.reduced_gamma
     for (bx, by), r in zip(base, init.radii):
         axx.add_patch(Circle((bx, by), r, fill=False, lw=0.5, color="0.7"))
-    g = init.gamma - round(init.gamma)
-    axx.add_patch(
-        Polygon([(0, 0), (L, 0), (L + g * L, L), (g * L, L)], closed=True, fill=False, lw=0.8, ls=":", color="0.4")
-    )
+    a1, a2 = cell.lattice
+    corners = [(0.0, 0.0), tuple(a1), tuple(a1 + a2), tuple(a2)]
+    axx.add_patch(Polygon(corners, closed=True, fill=False, lw=0.8, ls=":", color="0.4"))
     axx.set_aspect("equal")
     axx.set_xlim(-0.8 + min(0, g * L), L + 0.8 + max(0, g * L))
     axx.set_ylim(-0.8, L + 0.8)
