@@ -152,10 +152,10 @@ def test_bad_requests_name_the_problem(sheared, monkeypatch):
         (dict(tol=0.0, method="slicing"), "tol"),
     ]
     for kwargs, message in cases:
-        with pytest.raises(ValueError, match=message):
+        with pytest.raises(gs.InvalidInput, match=message):
             gs.census(p, **kwargs)
-    with pytest.raises(ValueError, match="packing"):
+    with pytest.raises(gs.InvalidInput, match="packing"):
         gs.census("not a packing")
     monkeypatch.setattr(importlib.import_module("granstab.spectrum.census"), "DENSE_LIMIT", 10)
-    with pytest.raises(ValueError, match="dense"):
+    with pytest.raises(gs.InvalidInput, match="dense"):
         gs.census(p, method="dense")

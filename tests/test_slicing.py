@@ -183,19 +183,19 @@ def test_warm_start_equals_cold(states):
     assert cold.complete and warm.complete
     assert match(warm.eigenvalues, cold.eigenvalues) < 1e-10
     assert warm.info["planned"] >= 2 and np.isin(first.info["shifts"][0], warm.info["shifts"])  # the plan was used
-    with pytest.raises(ValueError, match="plan"):
+    with pytest.raises(gs.InvalidInput, match="plan"):
         SL.lowest_by_slicing(p1, 10, plan={"shifts": [np.nan], "radii": [1.0]})
 
 
 def test_lowest_bad_input(states):
     prob = states[0]
-    with pytest.raises(ValueError, match="k: must be"):
+    with pytest.raises(gs.InvalidInput, match="k: must be"):
         SL.lowest_by_slicing(prob, 0)
-    with pytest.raises(ValueError, match="k: .* exceeds"):
+    with pytest.raises(gs.InvalidInput, match="k: .* exceeds"):
         SL.lowest_by_slicing(prob, prob.n_full)
-    with pytest.raises(ValueError, match="per_shift: .* too large"):
+    with pytest.raises(gs.InvalidInput, match="per_shift: .* too large"):
         SL.lowest_by_slicing(prob, 10, per_shift=prob.n_free)
-    with pytest.raises(ValueError, match="basis"):
+    with pytest.raises(gs.InvalidInput, match="basis"):
         SL.lowest_by_slicing(prob, 10, basis=1.0)
 
 

@@ -24,8 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._arrays import choice
 from ..errors import InvalidInput
-from .checks import _count, _real, _tolerance
+from .checks import _band, _count, _real, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import ProblemSource, StabilityProblem
@@ -190,21 +191,15 @@ def pair_vectors(prob: StabilityProblem, pairs: ArrayLike) -> np.ndarray:
 
 # ------------------------------------------------------------ the request
 def _check_request(band, near, k, method) -> str:
-    if method not in METHODS:
-        raise InvalidInput(f"method: expected one of {METHODS}, got {method!r}")
-    if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
-        raise InvalidInput(f"k: expected a positive integer, got {k!r}")
+    choice("method", method, METHODS)
+    if k is not None:
+        _count("k", k)
     if band is not None:
         if near is not None or k is not None:
-            raise InvalidInput("band: cannot be combined with near or k (a band asks for every eigenvalue in it)")
-        try:
-            lo, hi = float(band[0]), float(band[1])
-            if len(band) != 2:
-                raise ValueError
-        except (TypeError, ValueError, IndexError):
-            raise InvalidInput(f"band: expected (lo, hi), got {band!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise InvalidInput(f"band: expected finite lo < hi, got {band!r}")
+            raise InvalidInput(
+                f"band: cannot be combined with near or k (a band asks for every eigenvalue in it), got near={near!r}, k={k!r}"
+            )
+        _band(band)
         return "band"
     if near is not None:
         if k is None:

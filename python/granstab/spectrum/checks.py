@@ -4,6 +4,7 @@ its value."""
 
 from __future__ import annotations
 
+import math
 from typing import TypeAlias
 
 import numpy as np
@@ -62,3 +63,16 @@ def _tolerance(value) -> float:
     if not 0 < tol < 1:
         raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
     return tol
+
+
+def _band(band) -> tuple[float, float]:
+    """band: (lo, hi) of Re lambda, finite, lo < hi."""
+    try:
+        lo, hi = float(band[0]), float(band[1])
+        if len(band) != 2:
+            raise ValueError
+    except (TypeError, ValueError, IndexError):
+        raise InvalidInput(f"band: expected (lo, hi), got {band!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InvalidInput(f"band: expected finite lo < hi, got {band!r}")
+    return lo, hi

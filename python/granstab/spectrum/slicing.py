@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from .checks import MatrixLike, _count, _tolerance
+from .checks import MatrixLike, _band, _count, _tolerance
 from .determinant import AMBIGUOUS, determinant_sign, parity_checks
 from .inertia import symmetric_inertia
 from .lowest import HEIGHT_MARGIN, LOWEST_BASIS, LOWEST_BLOCK, LOWEST_PER_SHIFT, Lowest, lowest_by_slicing
@@ -179,12 +179,7 @@ def _slicing_arguments(K, mass_diagonal, band, k, tol, solver, block, max_force,
         raise InvalidInput(f"solver: expected 'krylov' or 'arpack', got {solver!r}")
     block = _count("block", block)
     if band is not None:
-        try:
-            band = (float(band[0]), float(band[1]))
-        except (TypeError, ValueError, IndexError):
-            raise InvalidInput(f"band: expected (lo, hi), got {band!r}") from None
-        if not (math.isfinite(band[0]) and math.isfinite(band[1]) and band[0] < band[1]):
-            raise InvalidInput(f"band: expected finite lo < hi, got {band!r}")
+        band = _band(band)
     n_free = prob.n_free
     k = _default_k(n_free) if k is None else _count("k", k)
     if k > n_free - 2 - (block if solver == "krylov" else 0):
