@@ -1,3 +1,8 @@
+"""Shift-invert eigen-solvers on one factorization of K - sigma M: the k
+eigenvalues nearest a shift with their vectors (ARPACK, eigs_near), one
+eigenpair by inverse iteration (eigenvector), and the block Krylov-Schur
+method the slices use (_block_krylov_schur)."""
+
 from __future__ import annotations
 
 import math

@@ -1,3 +1,8 @@
+"""The problem every solver of this package works on: D = M^-1 K of one
+state, reduced (empty DOFs dropped: exact zero modes), scaled to
+A = M^-1/2 K M^-1/2, with its norm bound, Gershgorin interval, translation
+null vectors and the inputs of its complex-pair threshold (StabilityProblem)."""
+
 from __future__ import annotations
 
 import math

@@ -17,7 +17,6 @@ EPS = float(np.finfo(float).eps)
 ROUNDING_CONSTANT = 100.0
 #: factor between the estimated size of a spurious imaginary part and the threshold.
 SAFETY = 10.0
-#: sigma = 0 (singular K: translations) is moved to -ZERO_SHIFT * ||D||.
 
 
 def complex_threshold(

@@ -1,3 +1,7 @@
+"""Eigenvectors in the full 3N space (normalized, phase fixed) and the two
+products that compare them: the paper's scalar product and the Hermitian
+overlap."""
+
 from __future__ import annotations
 
 import numpy as np
