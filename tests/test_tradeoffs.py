@@ -14,6 +14,7 @@ import pytest
 from granstab import cli
 from granstab.tradeoffs import Knob, Report, Setting, command, settings_table
 from granstab.tradeoffs.aqs_knobs import match_events
+from granstab.tradeoffs.measure import _check_scene
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STORED = ROOT / "python" / "granstab" / "tradeoffs" / "measured.json"
@@ -49,7 +50,11 @@ def test_quick_writes_the_report_and_plots_in_under_two_cpu_minutes(quick):
 
 
 def test_numbers_are_finite_and_the_reference_has_no_error(quick):
-    _, report, _ = quick
+    for report in (quick[1], Report.from_json(STORED.read_text())):
+        _check_numbers(report)
+
+
+def _check_numbers(report: Report):
     for knob in report.knobs:
         assert len(knob.settings) >= 3
         ref = knob.setting(knob.reference)
@@ -110,6 +115,22 @@ def test_path_dependence_is_measured_in_numbers(quick):
     text = (out / "report.md").read_text()
     r = path["against"]["1e-05"]
     assert f"{r['worst_gamma']:.9f}" in text and "by up to a scan step" not in text
+
+
+def test_bad_scene_size_is_refused_by_the_parser(capsys):
+    parser = command.configure_parser(argparse.ArgumentParser())
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--n", "4"])
+    assert "--n: must be an integer >= 8, got 4" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kinds, pairs_at_end", [([], [0, 0]), ([1], [1, 1]), ([0], [1, 0])])
+def test_a_scene_without_a_birth_or_a_final_pair_is_refused(kinds, pairs_at_end):
+    data = {"events": {"kind": kinds, "gamma_c": [1e-3] * len(kinds), "lam_c": [0.1] * len(kinds)}}
+    data["events"]["step"] = [1] * len(kinds)
+    data["records"] = {"n_pairs": pairs_at_end}
+    with pytest.raises(ValueError, match="n = 64, seed = 5: the AQS run has no birth"):
+        _check_scene(data, 64, 5)
 
 
 def test_events_match_by_kind_and_mutual_nearest_lambda():

@@ -48,7 +48,8 @@ EFOLDS / omega_i)."""
 MU = 10.0
 """Friction coefficient of the scene (the AQS experiment's)."""
 
-#: planned seconds of each stage at N = 64 (scaled by (N / 64)^2 for larger scenes)
+#: planned seconds of each stage at N = 64, scaled by (N / 64)^3 for larger scenes
+#: (more events to bracket, larger spectra: N = 128 took ~30 times as long)
 STAGE_SECONDS = {
     "AQS runs, one per strain step": 15.0,
     "AQS runs, one per relaxation method": 20.0,
@@ -68,11 +69,20 @@ def _final_state(data: dict) -> Packing:
     return Packing.from_state(rf.state(data["checkpoint"]["state"]), Model.from_attrs(data["scene"]))
 
 
+def _check_scene(data: dict, n: int, seed: int):
+    """The precision knob needs a birth and the dynamics knobs a pair at the end."""
+    if ak.first_birth(data)["index"] < 0 or int(data["records"]["n_pairs"][-1]) == 0:
+        raise ValueError(
+            f"n = {n}, seed = {seed}: the AQS run has no birth of a complex pair, or no pair left at "
+            f"gamma = {ak.GAMMA_PAIRS:g}; the bracketing and dynamics knobs need both (try another seed)"
+        )
+
+
 def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None) -> Report:
     """Run every knob of `plan` on the scene (plan.n disks, seed, mu = MU);
     the AQS run files go to out/runs. Returns the Report."""
     stages = stages if stages is not None else Stages(enabled=False)
-    scale = max(1.0, (plan.n / 64) ** 2)
+    scale = max(1.0, (plan.n / 64) ** 3)
     stages.plan([(name, s * scale) for name, s in STAGE_SECONDS.items()])
     scene = Scene(n=plan.n, phi=Scene().phi, seed=seed, model=Model(mu=MU))
     default = Protocol()
@@ -101,6 +111,7 @@ def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None
             "damped dynamics, the paper's protocol",
         ),
     ]
+    _check_scene(base, plan.n, seed)
     path = ak.path_dependence(by_step, _label(default.dgamma), default.bracket_precision)
     base_proto = Protocol(dgamma=default.dgamma, gamma_max=ak.GAMMA_PAIRS, checkpoint_seconds=1e9)
     with stages.stage("bracketing precision"):
