@@ -10,7 +10,7 @@ import numpy as np
 
 from ...spectrum import growth_rate
 from ..presets import Preset
-from .common import FigureResult, fmt, fmt_pm, new_figure, read_aqs, result, save_figure, vlines
+from .common import Description, FigureResult, fmt, fmt_pm, new_figure, read_aqs, result, save_figure, vlines
 
 PAPER = (
     "Upon increasing the strain two modes with real eigenvalues coalesce at γ_c1 and a pair of "
@@ -159,7 +159,7 @@ def draw(m: Birth, out) -> str:
     return save_figure(fig, out, 1)
 
 
-def describe(m: Birth, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Birth, preset: Preset) -> Description:
     s, n = m.scene, m.numbers
     gc2 = n.gamma_c2
     measured = [
@@ -174,7 +174,7 @@ def describe(m: Birth, preset: Preset) -> tuple[list[str], list[str]]:
         f"complex side x = {fmt_pm(n.x_complex, n.x_complex_err, 3)} (paper: 1/2).",
     ]
     diffs = [f"Fig. 1 uses N = {s['n']} instead of 500 (preset {preset.name})."] if s["n"] != 500 else []
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig1(out, preset: Preset) -> FigureResult:

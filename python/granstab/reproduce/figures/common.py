@@ -37,13 +37,21 @@ class FigureResult:
     differences: list = field(default_factory=list)  # what does not match the paper, and why
 
 
-def result(number: int, png: str, paper: str, numbers, text: tuple[list, list]) -> FigureResult:
+@dataclass(frozen=True)
+class Description:
+    """A figure's text in the report: what this run measured (Markdown lines)
+    and what does not match the paper, and why."""
+
+    measured: list
+    differences: list
+
+
+def result(number: int, png: str, paper: str, numbers, text: Description) -> FigureResult:
     """A FigureResult: `numbers` a dataclass (its fields, in order, are the
-    summary's) or a dict; `text` the (measured lines, differences)."""
+    summary's) or a dict."""
     is_record = dataclasses.is_dataclass(numbers) and not isinstance(numbers, type)
     nums = dataclasses.asdict(numbers) if is_record else dict(numbers)
-    measured, differences = text
-    return FigureResult(number, FIGURES[number][1], png, paper, list(measured), nums, list(differences))
+    return FigureResult(number, FIGURES[number][1], png, paper, list(text.measured), nums, list(text.differences))
 
 
 # ------------------------------------------------------------------ drawing

@@ -13,6 +13,7 @@ from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ..presets import FILES, Preset
 from .common import (
+    Description,
     FigureResult,
     file_attrs,
     fmt,
@@ -154,7 +155,7 @@ def _kick_line(kick: HarmonicKick | None) -> str:
     )
 
 
-def describe(m: ContactLaws, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: ContactLaws, preset: Preset) -> Description:
     a, hs, nums = m.attrs, m.smooth, numbers(m)
     hp = m.hertz_pairs
     measured = [
@@ -178,7 +179,7 @@ def describe(m: ContactLaws, preset: Preset) -> tuple[list[str], list[str]]:
             "(docs/physics.md §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the "
             "paper's linearization."
         )
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig12(out, preset: Preset) -> FigureResult:

@@ -11,6 +11,7 @@ from ...analysis import contact_number_distribution
 from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
+    Description,
     FigureResult,
     fmt,
     new_figure,
@@ -132,7 +133,7 @@ def draw(m: Contacts, out) -> str:
     return save_figure(fig, out, 9)
 
 
-def describe(m: Contacts, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Contacts, preset: Preset) -> Description:
     n = m.numbers
     change = rel(n.z_end, n.z0)
     measured = [
@@ -155,7 +156,7 @@ def describe(m: Contacts, preset: Preset) -> tuple[list[str], list[str]]:
             "gains only a few disks with z_i <= 2. The small packing rearranges (σ_xy drops, Fig. 7) without "
             "fluidizing, which is also why P does not rise."
         )
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig9(out, preset: Preset) -> FigureResult:

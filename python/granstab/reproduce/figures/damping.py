@@ -11,7 +11,18 @@ from ...analysis import damped_growth, fit_growth
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ..presets import Preset, damping_file
-from .common import FigureResult, fmt, fmt_pm, new_figure, read_kicked_state, read_trajectory, rel, result, save_figure
+from .common import (
+    Description,
+    FigureResult,
+    fmt,
+    fmt_pm,
+    new_figure,
+    read_kicked_state,
+    read_trajectory,
+    rel,
+    result,
+    save_figure,
+)
 
 PAPER = (
     "Damping tames but does not kill the instability: for η₀ ≳ ω_i the exponential growth is "
@@ -108,7 +119,7 @@ def numbers(m: Damping) -> dict:
     return dict(eta_c=m.eta_c, worst_rel=max([0.0] + errors), rows=rows)
 
 
-def describe(m: Damping, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Damping, preset: Preset) -> Description:
     omega_i, eta_c = growth_rate(m.lam), m.eta_c
     lines = [
         f"Same state and kick as Fig. 6 (ω_i = {fmt(omega_i, 5)}); damping on translations and rotations alike, "
@@ -138,7 +149,7 @@ def describe(m: Damping, preset: Preset) -> tuple[list[str], list[str]]:
         f"η_c = Im λ/√Re λ ≈ 2ω_i (here {eta_c / omega_i:.3f} ω_i), and the runs follow the equation: between ω_i "
         "and 2ω_i the growth is slower but not suppressed."
     ]
-    return lines, diffs
+    return Description(lines, diffs)
 
 
 def fig11(out, preset: Preset) -> FigureResult:

@@ -11,6 +11,7 @@ from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
+    Description,
     FigureResult,
     fmt,
     fmt_pm,
@@ -114,7 +115,7 @@ def draw(m: Growth, out) -> str:
     return save_figure(fig, out, 6)
 
 
-def describe(m: Growth, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Growth, preset: Preset) -> Description:
     a, lam, fm, fa, ph = m.attrs, m.lam, m.fit_m, m.fit_a, m.phases
     omega = np.sqrt(lam)
     measured = [
@@ -141,7 +142,7 @@ def describe(m: Growth, preset: Preset) -> tuple[list[str], list[str]]:
             "contacts to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this "
             "small packing; the level is a property of the packing, not of the mechanism."
         )
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig6(out, preset: Preset) -> FigureResult:

@@ -15,6 +15,7 @@ from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ..presets import FILES, Preset, newton_file
 from .common import (
+    Description,
     FigureResult,
     fmt,
     fmt_pm,
@@ -225,7 +226,7 @@ def _differences(rows: list[KickRow]) -> list[str]:
     return []
 
 
-def describe(m: LongTime, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: LongTime, preset: Preset) -> Description:
     rows = [r.row for r in m.runs]
     fp, omega = m.pressure_fit, np.sqrt(m.lam)
     lines = [
@@ -245,7 +246,7 @@ def describe(m: LongTime, preset: Preset) -> tuple[list[str], list[str]]:
         if fp
         else "Growth of |P − P(0)|: no fit."
     )
-    return lines, _differences(rows)
+    return Description(lines, _differences(rows))
 
 
 def fig7(out, preset: Preset) -> FigureResult:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...spectrum import growth_rate
 from ..presets import FILES, Preset
-from .common import FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
+from .common import Description, FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
 
 PAPER = (
     "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
@@ -92,7 +92,7 @@ def draw(m: PairScan, out) -> str:
     return save_figure(fig, out, 3)
 
 
-def describe(m: PairScan, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: PairScan, preset: Preset) -> Description:
     a, n = m.attrs, m.numbers
     g1, g2 = n.gamma_c1, n.gamma_c2
     measured = [
@@ -109,7 +109,7 @@ def describe(m: PairScan, preset: Preset) -> tuple[list[str], list[str]]:
         f"largest Im λ = {fmt(n.max_im)}, ω_i = {fmt(m.omega_i)}.",
     ]
     diffs = [f"Fig. 3 uses the main scene's N = {a['n']} instead of 500."] if a["n"] != 500 else []
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig3(out, preset: Preset) -> FigureResult:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...analysis import contact_pressures, pdf, pressure_by_z
 from ..presets import Preset
-from .common import FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
+from .common import Description, FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
 
 PAPER = (
     "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
@@ -94,7 +94,7 @@ def draw(m: Pressures, out) -> str:
     return save_figure(fig, out, 10)
 
 
-def describe(m: Pressures, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Pressures, preset: Preset) -> Description:
     p0, p1 = m.p0, m.p1
     before = dict(zip(m.z0.tolist(), m.m0))
     after = dict(zip(m.z1.tolist(), m.m1))
@@ -116,7 +116,7 @@ def describe(m: Pressures, preset: Preset) -> tuple[list[str], list[str]]:
             "paper's higher pressures come with the pressure increase of its fluidized N = 500 system, which this "
             "run does not show (Fig. 7)."
         )
-    return measured, diffs
+    return Description(measured, diffs)
 
 
 def fig10(out, preset: Preset) -> FigureResult:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..presets import FILES, Preset
-from .common import FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
+from .common import Description, FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
 
 PAPER = (
     "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
@@ -102,7 +102,7 @@ def draw(m: ScalarProducts, out) -> str:
     return save_figure(fig, out, 2)
 
 
-def describe(m: ScalarProducts, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: ScalarProducts, preset: Preset) -> Description:
     a, n, dim = m.attrs, m.numbers, m.eigenvalues.shape[1]
     dg = float(a["dgamma"])
     g_d, after = n.gamma_c2, n.sp_after
@@ -119,7 +119,7 @@ def describe(m: ScalarProducts, preset: Preset) -> tuple[list[str], list[str]]:
         f"The other modes: median product {fmt(n.others_median, 3)}, largest {fmt(n.others_max, 3)} "
         "(eigenvectors of a non-symmetric matrix are not orthogonal).",
     ]
-    return measured, []
+    return Description(measured, [])
 
 
 def fig2(out, preset: Preset) -> FigureResult:

@@ -12,7 +12,7 @@ from matplotlib.patches import Circle, Polygon
 
 from ...packing import Packing
 from ..presets import Preset
-from .common import FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
+from .common import Description, FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
 
 PAPER = (
     "A typical image of the spiral trajectories of 500 disks in the linear response regime; the "
@@ -155,7 +155,7 @@ def draw(m: Spiral, out) -> str:
     return save_figure(fig, out, 5)
 
 
-def describe(m: Spiral, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: Spiral, preset: Preset) -> Description:
     n, omega, t = m.numbers, m.omega, m.t
     amax = np.abs(m.disp).max()
     measured = [
@@ -174,7 +174,7 @@ def describe(m: Spiral, preset: Preset) -> tuple[list[str], list[str]]:
         f"(panel c); the plane holds {n.in_plane:.1%} of its norm (median over the frames).",
         f"The frames are in spiral.extxyz (OVITO; actual positions, displacements of order {fmt(amax, 2)}).",
     ]
-    return measured, []
+    return Description(measured, [])
 
 
 def fig5(out, preset: Preset) -> FigureResult:

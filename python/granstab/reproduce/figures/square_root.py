@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..presets import Preset
-from .common import FigureResult, fmt_pm, new_figure, read_aqs, result, save_figure
+from .common import Description, FigureResult, fmt_pm, new_figure, read_aqs, result, save_figure
 
 PAPER = (
     "|λ_r¹ − λ_r²| ∝ |γ_c − γ|^x with x ≈ 0.5 as γ approaches γ_c1 (a) or departs beyond γ_c2 (b), "
@@ -148,7 +148,7 @@ def numbers(m: SquareRoot) -> dict:
     return nums
 
 
-def describe(m: SquareRoot, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: SquareRoot, preset: Preset) -> Description:
     lines = []
     for r in m.runs.values():
         parts = []
@@ -179,7 +179,7 @@ def describe(m: SquareRoot, preset: Preset) -> tuple[list[str], list[str]]:
             "events where a contact opens or closes within the bracket (the eigenvalues jump "
             "instead of colliding continuously) or fits with few probes."
         )
-    return lines, diffs
+    return Description(lines, diffs)
 
 
 def fig4(out, preset: Preset) -> FigureResult:

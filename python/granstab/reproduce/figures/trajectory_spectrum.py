@@ -10,6 +10,7 @@ import numpy as np
 from ...spectrum import stored_threshold
 from ..presets import FILES, Preset
 from .common import (
+    Description,
     FigureResult,
     fmt,
     new_figure,
@@ -144,7 +145,7 @@ def draw(m: TrajectorySpectrum, out) -> str:
     return save_figure(fig, out, 8)
 
 
-def describe(m: TrajectorySpectrum, preset: Preset) -> tuple[list[str], list[str]]:
+def describe(m: TrajectorySpectrum, preset: Preset) -> Description:
     n = m.numbers
     if np.isfinite(m.t_second):
         after = f"Pairs after the second instability's onset (t > {m.t_second:.0f}): {fmt(n.mean_after, 3)} on average"
@@ -156,7 +157,7 @@ def describe(m: TrajectorySpectrum, preset: Preset) -> tuple[list[str], list[str
         f"t = {fmt(n.t_gone, 4)} (end of the exponential growth: t_end = {m.t_end:.0f}).",
         after + f"; at most {n.max_pairs} (t = {n.t_max_pairs:.0f}); {n.pairs_end} at the end.",
     ]
-    return measured, []
+    return Description(measured, [])
 
 
 def fig8(out, preset: Preset) -> FigureResult:

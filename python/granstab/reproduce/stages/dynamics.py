@@ -5,6 +5,7 @@ figures read goes into dynamics.h5 and the trajectory files."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -175,10 +176,18 @@ def critical_damping(lam: complex) -> float:
     return lam.imag / math.sqrt(lam.real)
 
 
-def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[tuple[float, float, float]]:
+@dataclass(frozen=True)
+class DampedRun:
+    """One damped run: its damping, the growth rate s^2 + eta s + lambda = 0 predicts, the time followed."""
+
+    eta: float
+    predicted: float
+    time: float
+
+
+def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[DampedRun]:
     """The same kick under each damping of the preset (and the paper's eta0),
-    each followed until its predicted growth would end; (eta, predicted rate,
-    time followed) per run."""
+    each followed until its predicted growth would end."""
     lam, omega = r.lam, np.sqrt(r.lam)
     eta_c = critical_damping(lam)
     etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
@@ -203,12 +212,14 @@ def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[t
         trd.meta["eta_value"] = eta
         trd.meta["eta_over_eta_c"] = eta / eta_c
         trd.save(os.path.join(out, damping_file(k)))
-        damped.append((eta, s_pred, T))
-    prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{e:.3g}" for e, _, _ in damped))
+        damped.append(DampedRun(eta, s_pred, T))
+    prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{d.eta:.3g}" for d in damped))
     return damped
 
 
-def _write_dynamics(path: str, ranked: list[KickedRun], spiral: SpiralFrames, damped: list, amp: float) -> None:
+def _write_dynamics(
+    path: str, ranked: list[KickedRun], spiral: SpiralFrames, damped: list[DampedRun], amp: float
+) -> None:
     """dynamics.h5: the primary state (ranked[0]) and its pair, kick, spiral
     frames, late contact statistics and damped runs, and every kick's pair."""
     r = ranked[0]
@@ -246,7 +257,7 @@ def _write_dynamics(path: str, ranked: list[KickedRun], spiral: SpiralFrames, da
         g = f.create_group("late")
         for k, v in r.late.items():
             g[k] = v
-        f["damping"] = np.array(damped)
+        f["damping"] = np.array([dataclasses.astuple(d) for d in damped])
         f["kicks_step"] = np.array([x.candidate.step for x in ranked])
         f["kicks_lam"] = np.array([x.lam for x in ranked])
         f["kicks_efolds"] = np.array([x.candidate.efolds for x in ranked])

@@ -218,14 +218,24 @@ def _near_scan(main_path: str, run: RunData, pair: PairChoice, npoints: int, pro
     return NearScan(np.array(gam), vals, vecs, thrs, h, s0, same)
 
 
-def _plane_options(lam: np.ndarray, v: np.ndarray, thr: float) -> list[tuple]:
+@dataclass(frozen=True)
+class PlaneOption:
+    """A candidate for the pair at one strain: a complex eigenvector's plane or two real modes' plane."""
+
+    basis: np.ndarray  # orthonormal (3N, 2)
+    lam1: complex
+    lam2: complex
+    scalar_product: float
+    is_complex: bool
+
+
+def _plane_options(lam: np.ndarray, v: np.ndarray, thr: float) -> list[PlaneOption]:
     """Every candidate for the pair at one strain: each complex eigenvector's
-    plane, and each two real modes' plane, as (basis, lambda1, lambda2,
-    scalar product, complex)."""
+    plane, and each two real modes' plane."""
     out = []
     for a in np.flatnonzero(lam.imag > thr):
         basis = orthonormal(np.column_stack([v[:, a].real, v[:, a].imag]))
-        out.append((basis, lam[a], np.conj(lam[a]), scalar_product(v[:, a], np.conj(v[:, a])), True))
+        out.append(PlaneOption(basis, lam[a], np.conj(lam[a]), scalar_product(v[:, a], np.conj(v[:, a])), True))
     real = np.flatnonzero(np.abs(lam.imag) <= thr)
     for x in range(real.size):
         for y in range(x + 1, real.size):
@@ -234,7 +244,7 @@ def _plane_options(lam: np.ndarray, v: np.ndarray, thr: float) -> list[tuple]:
                 continue
             la, lc = sorted([lam[a].real, lam[c].real])
             basis = orthonormal(np.column_stack([v[:, a].real, v[:, c].real]))
-            out.append((basis, complex(la), complex(lc), scalar_product(v[:, a].real, v[:, c].real), False))
+            out.append(PlaneOption(basis, complex(la), complex(lc), scalar_product(v[:, a].real, v[:, c].real), False))
     return out
 
 
@@ -259,11 +269,11 @@ def _follow_pair(scan: NearScan, run: RunData, pair: PairChoice) -> PairPath:
         q = q_mid
         for i in direction:
             opts = _plane_options(vals[i], vecs[i], thrs[i])
-            scores = [_subspace_score(q, o[0]) for o in opts]
-            best = int(np.argmax(scores))
-            qn, l1, l2, s_, c_ = opts[best]
-            lam1[i], lam2[i], sp[i], is_cx[i], score[i] = l1, l2, s_, c_, scores[best]
-            q = qn
+            scores = [_subspace_score(q, o.basis) for o in opts]
+            best = opts[int(np.argmax(scores))]
+            lam1[i], lam2[i], sp[i], is_cx[i] = best.lam1, best.lam2, best.scalar_product, best.is_complex
+            score[i] = max(scores)
+            q = best.basis
     return PairPath(lam1, lam2, sp, is_cx, score)
 
 

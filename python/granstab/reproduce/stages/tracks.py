@@ -41,8 +41,15 @@ def _square_root_like(x) -> bool:
     return bool(np.isfinite(x) and abs(x - 0.5) < SQUARE_ROOT_SLACK)
 
 
-def _candidate(run: RunData, track: int, birth: dict, death: dict) -> tuple[PairChoice, float, int]:
-    """(choice, life in strain, grid steps lived) of one pair born and dead in the run."""
+@dataclass(frozen=True)
+class _Candidate:
+    choice: PairChoice
+    life: float  # in strain
+    steps: int  # grid steps lived
+
+
+def _candidate(run: RunData, track: int, birth: dict, death: dict) -> _Candidate:
+    """One pair born and dead in the run."""
     xs = [birth["x_real"], birth["x_complex"], death["x_real"], death["x_complex"]]
     clean = all(_square_root_like(x) for x in xs if np.isfinite(x)) and sum(np.isfinite(xs)) >= 3
     pairs = run["pairs"]
@@ -50,7 +57,7 @@ def _candidate(run: RunData, track: int, birth: dict, death: dict) -> tuple[Pair
     lam = pairs["re"][sel] + 1j * pairs["im"][sel]
     jump = float(np.max(np.abs(np.diff(lam))) / np.max(lam.imag)) if lam.size >= 2 else np.inf
     choice = PairChoice(int(track), birth, death, bool(clean), jump)
-    return choice, death["gamma_c"] - birth["gamma_c"], int(lam.size)
+    return _Candidate(choice, death["gamma_c"] - birth["gamma_c"], int(lam.size))
 
 
 def choose_pair_track(run: RunData) -> PairChoice:
@@ -65,7 +72,7 @@ def choose_pair_track(run: RunData) -> PairChoice:
     cands = [_candidate(run, t, b, deaths[t]) for t, b in births.items() if t in deaths]
     if not cands:
         raise ValueError("Fig. 3: no pair is both born and dead within the main AQS run; raise gamma_max")
-    good = [c for c in cands if c[0].clean and c[2] >= MIN_LIFE_STEPS]
+    good = [c for c in cands if c.choice.clean and c.steps >= MIN_LIFE_STEPS]
     if good:
-        return min(good, key=lambda c: (c[0].jump, -c[1]))[0]
-    return max(cands, key=lambda c: (c[0].clean, c[1]))[0]
+        return min(good, key=lambda c: (c.choice.jump, -c.life)).choice
+    return max(cands, key=lambda c: (c.choice.clean, c.life)).choice
