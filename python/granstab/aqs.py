@@ -29,6 +29,7 @@ from .bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, summarize_even
 from .errors import InvalidInput
 from .model import Model
 from .packing import RELAX_METHODS, Packing
+from .prepare import random_packing
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
 from .stepping import step
@@ -216,8 +217,7 @@ class AQSRun:
 
     # ------------------------------------------------------------ start
     def _start(self):
-        from . import __version__
-        from .prepare import random_packing
+        from . import __version__  # the package's, read once from its metadata
 
         s = self.scene
         p = (
