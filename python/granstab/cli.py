@@ -202,9 +202,8 @@ COMMANDS = {
 }
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="granstab", description=__doc__)
-    sub = ap.add_subparsers(dest="command", required=True)
+def add_run_options(sub) -> None:
+    """The `granstab run` subcommand."""
     r = sub.add_parser("run", help="prepare a jammed packing and shear it by AQS")
     add_scene_options(r, n=128, mu=0.5)
     r.add_argument("--steps", type=_nonneg_int, default=20, help="AQS steps (default 20)")
@@ -216,6 +215,10 @@ def main(argv=None) -> int:
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"
     )
+
+
+def add_aqs_options(sub) -> None:
+    """The `granstab aqs` subcommand: scene, protocol and output."""
     a = sub.add_parser(
         "aqs",
         help="AQS shear with eigen-tracking of complex pairs, written to an HDF5 file",
@@ -274,6 +277,13 @@ def main(argv=None) -> int:
         help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)",
     )
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="granstab", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+    add_run_options(sub)
+    add_aqs_options(sub)
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
     for name, (module, help_text) in COMMANDS.items():
