@@ -283,7 +283,8 @@ class RunFile:
             group = f.get(f"states/{name}")
             if not isinstance(group, h5py.Group):
                 have = sorted(f["states"].keys()) if "states" in f else []
-                raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {have[:5]}...)")
+                listed = ", ".join(have[:5]) + (", ..." if len(have) > 5 else "")
+                raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {listed})")
             return read_state(group)
 
     def checkpoint_state(self) -> tuple[dict, PackingState]:
