@@ -8,7 +8,7 @@ import numpy as np
 
 from .._arrays import real_number
 from ..errors import InvalidInput
-from ..packing import Packing
+from ..packing import ContactTable, Packing
 from .modes import KICK_NORMS, kick_direction
 
 
@@ -37,15 +37,10 @@ class LinearHorizon:
     sliding: int
 
 
-def _contact_geometry(packing: Packing, c: dict):
-    """Unit normals n (from j to i) of the contacts, minimum image (docs/physics.md §2)."""
+def _contact_normals(packing: Packing, c: ContactTable) -> np.ndarray:
+    """Unit normals n (from j to i) of the contacts, nearest image (docs/physics.md §2)."""
     x = packing.positions
-    L, g = packing.box, packing.gamma
-    d = x[c["i"]] - x[c["j"]]
-    ny = np.round(d[:, 1] / L)
-    d[:, 1] -= ny * L
-    d[:, 0] -= ny * g * L
-    d[:, 0] -= L * np.round(d[:, 0] / L)
+    d = packing.cell.min_image(x[c.i] - x[c.j])
     return d / np.linalg.norm(d, axis=1)[:, None]
 
 
@@ -86,7 +81,7 @@ def linear_horizon(
     omega = np.sqrt(lam)
     scale = float(np.linalg.norm(coef) / abs(omega))
     c = packing.contact_table()
-    nvec = _contact_geometry(packing, c)
+    nvec = _contact_normals(packing, c)
     evec = np.column_stack([-nvec[:, 1], nvec[:, 0]])
 
     def changes(q):

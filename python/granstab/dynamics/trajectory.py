@@ -153,7 +153,7 @@ class _Recorder:
         self.n = p.n
         self.x0 = p.positions.copy()
         self.a0 = p.angles.copy()
-        self.keys = None
+        self.keys: np.ndarray | None = None  # contact keys i N + j at the last full record
         self.size = 0
         self.cols = {name: np.zeros(capacity, dtype=np.int64 if name in self.INTS else float) for name in _SERIES}
 
