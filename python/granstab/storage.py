@@ -155,6 +155,14 @@ def _replace_state(f, name: str, state: PackingState, extra: dict | None = None)
     write_state(f.create_group(path), state, **(extra or {}))
 
 
+def _fsync(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 @dataclass(frozen=True)
 class RunData:
     """A run file's contents (RunFile.read): scene and protocol attributes,
@@ -236,12 +244,9 @@ class RunFile:
         self._publish(tmp)
 
     def _publish(self, tmp: str):
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        _fsync(tmp)
         os.replace(tmp, self.path)
+        _fsync(os.path.dirname(os.path.abspath(self.path)))  # the rename itself survives a power loss
 
     # ---------------------------------------------------------------- reading
     def read(self) -> RunData:
