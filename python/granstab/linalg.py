@@ -113,7 +113,7 @@ class Factorization:
         if self.method == "faer":
             if trans != "N":
                 raise InvalidInput("trans: faer factorizations solve A x = b only")
-            return _faer(self._solver.solve, b)
+            return self._solver.solve(b)  # the core raises SingularMatrixError itself
         x = self._solver.solve(b, trans=trans)
         if not np.all(np.isfinite(x)):
             raise SingularMatrixError("matrix: numerically singular: the solution overflowed to inf or NaN")
@@ -207,20 +207,6 @@ def _metis_order(A: sp.csr_matrix, merge_rows: bool) -> np.ndarray:
     return np.argsort(rank[group], kind="stable")
 
 
-def _faer(call, *args):
-    """call(*args) on the Rust core; its refusal of a singular matrix becomes
-    SingularMatrixError (builds of the binding that say so in the message of
-    an InvalidInput included)."""
-    try:
-        return call(*args)
-    except SingularMatrixError:
-        raise
-    except ValueError as exc:
-        if "singular" not in str(exc):
-            raise
-        raise SingularMatrixError(str(exc)) from None
-
-
 def _right_hand_side(b, n: int) -> np.ndarray:
     try:
         b = np.asarray(b)
@@ -273,7 +259,7 @@ def factorize(A: SparseMatrix, method: str = "faer", ordering: str | None = None
     A = _square_matrix("A", A)
     n = A.shape[0]
     if method == "faer":
-        lu = _faer(_core.SparseLU, A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
+        lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
         return Factorization(method, ordering, n, lu, lu.nnz_factors, lu.nnz_exact)
     if ordering.startswith("metis"):
         return _factorize_static(A, ordering)
