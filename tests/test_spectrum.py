@@ -312,11 +312,11 @@ def test_bad_input_names_the_problem(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     with pytest.raises(gs.InvalidInput, match="mass_diagonal"):
         S.reduce_problem(K, m[:-1])
-    with pytest.raises(gs.InvalidInput, match="K: must be square"):
+    with pytest.raises(gs.InvalidInput, match="K: expected a square matrix"):
         S.reduce_problem(K[:-1], m)
     bad = K.copy().tolil()
     bad[3, 4] = np.nan
-    with pytest.raises(gs.InvalidInput, match="K: contains NaN"):
+    with pytest.raises(gs.InvalidInput, match="K: values must be finite"):
         S.eigs_near(bad.tocsr(), m, 0.1)
     mm = m.copy()
     mm[2] = np.nan
@@ -383,3 +383,20 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     ep = S.eigenvector(K, m, pairs[0], left=False)
     D = sheared64.dynamical_matrix()
     assert np.linalg.norm(D @ ep.right - ep.value * ep.right) < 1e-9 * abs(ep.value)
+
+
+def test_one_matrix_check_for_dense_and_sparse_k(sheared64):
+    """The spectrum's K goes through linalg.checked_matrix: a dense array is
+    the same problem as its sparse form; complex, ragged and 1-D K are refused
+    by name."""
+    K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
+    sparse = S.dense_spectrum((K, m)).eigenvalues
+    dense = S.dense_spectrum((K.toarray(), m)).eigenvalues
+    assert np.array_equal(sparse, dense)
+    for bad, message in (
+        (K.toarray() * 1j, "K: expected a real matrix"),
+        (np.ones(4), "K: expected a 2-D"),
+        (K[:-1], "K: expected a square"),
+    ):
+        with pytest.raises(gs.InvalidInput, match=message):
+            S.StabilityProblem.of(bad, m)

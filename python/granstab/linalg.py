@@ -180,7 +180,7 @@ def metis_order(A: SparseMatrix, merge_rows: bool = True) -> np.ndarray:
     A[p][:, p] has a small Cholesky-like fill. merge_rows: order the graph
     of groups of rows with identical patterns (see _node_groups) and keep
     each group together; otherwise the graph of the rows themselves."""
-    return _metis_order(_square_matrix("A", A), merge_rows)
+    return _metis_order(checked_matrix("A", A), merge_rows)
 
 
 def _metis_order(A: sp.csr_matrix, merge_rows: bool) -> np.ndarray:
@@ -222,21 +222,32 @@ def _right_hand_side(b, n: int) -> np.ndarray:
     return b
 
 
-def _square_matrix(name: str, A) -> sp.csr_matrix:
-    """A checked CSR copy of A: float64, canonical (sorted, no duplicates)."""
+def checked_matrix(name: str, A: SparseMatrix | np.ndarray, *, dense: bool = False) -> sp.csr_matrix:
+    """A checked CSR copy of the square real matrix A (any scipy.sparse
+    format; with `dense`, a 2-D array too): float64, canonical (sorted, no
+    duplicates), finite. Raises InvalidInput naming `name` and the fault."""
     if not sp.issparse(A):
-        raise InvalidInput(f"{name}: expected a scipy.sparse matrix, got {type(A).__name__}")
+        if not dense:
+            raise InvalidInput(f"{name}: expected a scipy.sparse matrix, got {type(A).__name__}")
+        a = np.asarray(A)
+        if a.dtype.kind not in "biuf":
+            raise InvalidInput(f"{name}: expected a real matrix, got dtype {a.dtype}")
+        if a.ndim != 2:
+            raise InvalidInput(f"{name}: expected a 2-D matrix, got shape {a.shape}")
+        A = sp.csr_matrix(a.astype(np.float64))
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise InvalidInput(f"{name}: expected a square matrix, got shape {A.shape}")
     if A.shape[0] == 0:
-        raise InvalidInput(f"{name}: the matrix is empty")
+        raise InvalidInput(f"{name}: the matrix is empty, got shape {A.shape}")
     if not (np.issubdtype(A.dtype, np.floating) or np.issubdtype(A.dtype, np.integer)):
         raise InvalidInput(f"{name}: expected a real matrix, got dtype {A.dtype}")
     A = sp.csr_matrix(A, dtype=np.float64, copy=True)
     A.sum_duplicates()
     A.sort_indices()
     if not np.all(np.isfinite(A.data)):
-        raise InvalidInput(f"{name}: values must be finite (found NaN or inf)")
+        bad = int(np.flatnonzero(~np.isfinite(A.data))[0])
+        row = int(np.searchsorted(A.indptr, bad, side="right") - 1)
+        raise InvalidInput(f"{name}: values must be finite (found {A.data[bad]} in row {row})")
     return A
 
 
@@ -256,7 +267,7 @@ def factorize(A: SparseMatrix, method: str = "faer", ordering: str | None = None
     with static pivoting, see the module docstring). Raises
     SingularMatrixError for a singular matrix."""
     method, ordering = _method_and_ordering(method, ordering)
-    A = _square_matrix("A", A)
+    A = checked_matrix("A", A)
     n = A.shape[0]
     if method == "faer":
         lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
@@ -496,7 +507,7 @@ def shift_invert_operator(
     right-hand sides solved since (ARPACK's operator applications). It is
     ShiftInvert.dynamical at exactly sigma (no nudge); a singular
     K - sigma M raises SingularMatrixError."""
-    K = _square_matrix("K", K)
+    K = checked_matrix("K", K)
     n = K.shape[0]
     m = positive_array("mass_diagonal", mass_diagonal, (n,))
     sigma = real_number("sigma", sigma)

@@ -12,34 +12,14 @@ import scipy.sparse as sp
 
 from .._arrays import count, positive_array, real_number
 from ..errors import InvalidInput
+from ..linalg import checked_matrix
 
 #: a stiffness matrix as the solvers accept it: any scipy.sparse matrix or array, or a dense 2-D array
 MatrixLike: TypeAlias = "sp.spmatrix | sp.sparray | np.ndarray"
 
 
 def _check_matrix(K: MatrixLike) -> sp.csr_matrix:
-    if sp.issparse(K):
-        if np.iscomplexobj(K.data if hasattr(K, "data") else np.zeros(0)):
-            raise InvalidInput(f"K: must be real, got dtype {K.dtype}")
-        K = sp.csr_matrix(K, dtype=float)
-    else:
-        a = np.asarray(K)
-        if a.dtype == object or not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
-            raise InvalidInput(f"K: expected a real matrix, got dtype {a.dtype}")
-        if np.iscomplexobj(a):
-            raise InvalidInput(f"K: must be real, got dtype {a.dtype}")
-        if a.ndim != 2:
-            raise InvalidInput(f"K: expected a 2-D matrix, got shape {a.shape}")
-        K = sp.csr_matrix(a.astype(float))
-    if K.shape[0] != K.shape[1]:
-        raise InvalidInput(f"K: must be square, got shape {K.shape}")
-    if K.shape[0] == 0:
-        raise InvalidInput(f"K: empty matrix, got shape {K.shape}")
-    if not np.all(np.isfinite(K.data)):
-        bad = np.flatnonzero(~np.isfinite(K.data))[0]
-        row = int(np.searchsorted(K.indptr, bad, side="right") - 1)
-        raise InvalidInput(f"K: contains NaN or infinite entries (first in row {row}: {K.data[bad]})")
-    return K
+    return checked_matrix("K", K, dense=True)
 
 
 def _check_problem(K, mass_diagonal) -> tuple[sp.csr_matrix, np.ndarray]:
