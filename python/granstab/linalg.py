@@ -51,7 +51,7 @@ import scipy.sparse.linalg as sla
 from numpy.typing import ArrayLike
 
 from . import _core
-from ._arrays import positive_array, real_number
+from ._arrays import choice, float_array, positive_array, real_number
 from .errors import InvalidInput, SingularMatrixError
 
 #: any scipy.sparse matrix or array
@@ -107,8 +107,7 @@ class Factorization:
         faer's raise InvalidInput, a TypeError, which callers take as "no
         transposed solve"). Raises SingularMatrixError when the solution is
         not finite."""
-        if trans not in ("N", "T"):
-            raise InvalidInput(f"trans: expected 'N' or 'T', got {trans!r}")
+        choice("trans", trans, ("N", "T"))
         b = _right_hand_side(b, self.n)
         if self.method == "faer":
             if trans != "N":
@@ -207,19 +206,13 @@ def _metis_order(A: sp.csr_matrix, merge_rows: bool) -> np.ndarray:
     return np.argsort(rank[group], kind="stable")
 
 
-def _right_hand_side(b, n: int) -> np.ndarray:
+def _right_hand_side(b: ArrayLike, n: int) -> np.ndarray:
+    """b of shape (n,) or (n, k) as C-contiguous finite float64."""
     try:
-        b = np.asarray(b)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput(f"b: expected an array of numbers ({exc})") from None
-    if not (np.issubdtype(b.dtype, np.floating) or np.issubdtype(b.dtype, np.integer)):
-        raise InvalidInput(f"b: expected real numbers, got dtype {b.dtype}")
-    if b.ndim not in (1, 2) or b.shape[0] != n:
-        raise InvalidInput(f"b: expected shape ({n},) or ({n}, k), got {b.shape}")
-    b = np.ascontiguousarray(b, dtype=np.float64)
-    if not np.all(np.isfinite(b)):
-        raise InvalidInput("b: values must be finite (found NaN or inf)")
-    return b
+        columns = np.ndim(b) == 2
+    except ValueError:  # ragged: float_array names it
+        columns = False
+    return float_array("b", b, (n, None) if columns else (n,))
 
 
 def checked_matrix(name: str, A: SparseMatrix | np.ndarray, *, dense: bool = False) -> sp.csr_matrix:
