@@ -106,14 +106,18 @@ def test_runs_agree_where_they_must(quick):
 
 def test_path_dependence_is_measured_in_numbers(quick):
     out, report, _ = quick
-    path = report.path
-    assert path["reference"] == "1e-04" and set(path["against"]) == {"1e-03", "1e-05"}
-    for row in path["against"].values():
-        assert row["matched"] >= 1 and len(row["delta"]) == row["matched"]
-        assert row["max"] == max(row["delta"]) and row["median"] <= row["max"]
-        assert row["max_in_steps"] == pytest.approx(row["max"] / row["finer_step"])
+    steps, relax = report.paths["strain_step"], report.paths["relaxation"]
+    assert steps["reference"] == "1e-04" and set(steps["against"]) == {"1e-03", "1e-05"}
+    assert relax["reference"] == "damped" and set(relax["against"]) == {"fire", "newton"}
+    for path in (steps, relax):
+        for row in path["against"].values():
+            assert row["matched"] >= 1 and len(row["delta"]) == row["matched"]
+            assert row["max"] == max(row["delta"]) and row["median"] <= row["max"]
+            assert row["max_in_steps"] == pytest.approx(row["max"] / row["finer_step"])
+    # Newton finishes damped dynamics on its path: its events are the damped run's to far below the precision
+    assert relax["against"]["newton"]["max"] < 1e-2 * relax["precision"]
     text = (out / "report.md").read_text()
-    r = path["against"]["1e-05"]
+    r = steps["against"]["1e-05"]
     assert f"{r['worst_gamma']:.9f}" in text and "by up to a scan step" not in text
 
 
@@ -142,7 +146,7 @@ def test_events_match_by_kind_and_mutual_nearest_lambda():
 
 def test_report_json_round_trip():
     knob = Knob("k", "a knob", "b", "the tightest", "e", [Setting("a", 2.0, {"e": 0.5}), Setting("b", 4.0, {"e": 0})])
-    r = Report({"n": 8}, [knob], {"against": {}}, "quick", 1.0)
+    r = Report({"n": 8}, [knob], {"strain_step": {"against": {}}}, "quick", 1.0)
     back = Report.from_json(r.to_json())
     assert back == r and back.knob("k").cost_ratio(back.knob("k").settings[0]) == 0.5
     with pytest.raises(ValueError, match="schema"):

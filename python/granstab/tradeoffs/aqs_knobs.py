@@ -104,13 +104,14 @@ def match_events(a: dict, b: dict) -> list:
     return out
 
 
-def path_dependence(runs: dict, reference: str, precision: float) -> dict:
-    """How far gamma_c of the same event moves between strain-step paths:
-    for each run (label -> data) against `reference`, the events matched
-    (match_events) and |delta gamma_c| (median, max, the worst event), also
-    in steps of the finer path and in units of the bracketing precision."""
+def path_dependence(runs: dict, reference: str, precision: float, name: str) -> dict:
+    """How far gamma_c of the same event moves between paths (`name`: what
+    differs between them, e.g. the strain step): for each run (label ->
+    data) against `reference`, the events matched (match_events) and
+    |delta gamma_c| (median, max, the worst event), also in steps of the
+    finer path and in units of the bracketing precision."""
     ref = runs[reference]
-    out = {"reference": reference, "precision": precision, "lam_match": LAM_MATCH, "against": {}}
+    out = {"name": name, "reference": reference, "precision": precision, "lam_match": LAM_MATCH, "against": {}}
     for label, data in runs.items():
         if label == reference:
             continue

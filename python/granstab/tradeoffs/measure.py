@@ -112,7 +112,10 @@ def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None
         ),
     ]
     _check_scene(base, plan.n, seed)
-    path = ak.path_dependence(by_step, _label(default.dgamma), default.bracket_precision)
+    paths = {
+        "strain_step": ak.path_dependence(by_step, _label(default.dgamma), default.bracket_precision, "dγ"),
+        "relaxation": ak.path_dependence(by_method, "damped", default.bracket_precision, "relaxation"),
+    }
     base_proto = Protocol(dgamma=default.dgamma, gamma_max=ak.GAMMA_PAIRS, checkpoint_seconds=1e9)
     with stages.stage("bracketing precision"):
         knobs.append(ak.precision_knob(base, base_proto, plan.precisions, stages))
@@ -134,4 +137,4 @@ def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None
         "pair_lambda": [pair.lam.real, pair.lam.imag],
         "pair_omega_i": pair.omega_i,
     }
-    return Report(scene_info, knobs, path, plan=plan.name, seconds=time.perf_counter() - t0)
+    return Report(scene_info, knobs, paths, plan=plan.name, seconds=time.perf_counter() - t0)

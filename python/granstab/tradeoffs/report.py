@@ -72,11 +72,12 @@ def knob_table(knob: Knob) -> list[str]:
 
 
 def path_text(path: dict) -> list[str]:
-    """What the path-dependence measurement found, in numbers."""
+    """What one path-dependence measurement found, in numbers."""
+    name, ref = path["name"], path["reference"]
     out = [
-        f"Every event (birth or death of a pair) of the dγ = {path['reference']} run is matched to the event of "
-        f"the same kind on another strain-step path whose Re λ_c is its mutual nearest and agrees within "
-        f"{path['lam_match']:g} (relative); each γ_c is bracketed to {path['precision']:.0e} on its own path.",
+        f"Every event (birth or death of a pair) of the {name} = {ref} run is matched to the event of the same "
+        f"kind on the other paths whose Re λ_c is its mutual nearest and agrees within {path['lam_match']:g} "
+        f"(relative); each γ_c is bracketed to {path['precision']:.0e} on its own path.",
         "",
         "| path | events (reference, path) | matched | median \\|Δγ_c\\| | max \\|Δγ_c\\| | max in steps of the "
         "finer path | max / bracket precision | worst event |",
@@ -84,23 +85,20 @@ def path_text(path: dict) -> list[str]:
     ]
     for label, r in path["against"].items():
         worst = (
-            f"{r['worst_kind']} at γ_c = {r['worst_gamma_reference']:.9f} on the {path['reference']} path, "
+            f"{r['worst_kind']} at γ_c = {r['worst_gamma_reference']:.9f} on the {ref} path, "
             f"{r['worst_gamma']:.9f} on the {label} path"
             if r["matched"]
             else "-"
         )
         out.append(
-            f"| dγ = {label} | {r['events_reference']}, {r['events']} | {r['matched']} | {number(r['median'])} | "
+            f"| {name} = {label} | {r['events_reference']}, {r['events']} | {r['matched']} | {number(r['median'])} | "
             f"{number(r['max'])} | {number(r.get('max_in_steps', math.nan))} | "
             f"{number(r.get('max_in_precision', math.nan))} | {worst} |"
         )
-    out += [
-        "",
-        "The bracketing precision bounds γ_c on one path only: frictional AQS is path dependent (contacts "
-        "slip differently on different strain steps), so the same event sits at different strains on "
-        "different paths, by the amounts above.",
-    ]
-    return out
+    return out + [""]
+
+
+PATH_TITLES = {"strain_step": "### Strain-step paths", "relaxation": "### Relaxation paths (at the default dγ)"}
 
 
 def _markdown(report: Report) -> str:
@@ -125,8 +123,17 @@ def _markdown(report: Report) -> str:
         note = f" {knob.note[0].upper()}{knob.note[1:]}." if knob.note else ""
         lines += [f"## {knob.title}", "", f"Reference: {knob.reference} ({knob.why}).{note}", ""]
         lines += knob_table(knob) + [""]
-    lines += ["## Path dependence of γ_c", ""] + path_text(report.path)
-    lines += ["", f"![path dependence]({FILES['path']})", ""]
+    lines += [
+        "## Path dependence of γ_c",
+        "",
+        "The bracketing precision bounds γ_c on one path only: frictional AQS is path dependent (contacts slip "
+        "differently on different strain steps and under different relaxations), so the same event sits at "
+        "different strains on different paths, by the amounts measured here.",
+        "",
+    ]
+    for key, path in report.paths.items():
+        lines += [PATH_TITLES.get(key, f"### {key}"), ""] + path_text(path)
+    lines += [f"![path dependence]({FILES['path']})", ""]
     return "\n".join(lines)
 
 
@@ -177,10 +184,12 @@ def _plot_path(report: Report, file: str):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for label, r in report.path["against"].items():
-        if r["matched"]:
-            ax.semilogy(r["gamma_c"], r["delta"], "o", label=f"dγ = {label} against {report.path['reference']}")
-    ax.axhline(report.path["precision"], color="k", ls=":", label="bracketing precision")
+    for path in report.paths.values():
+        for label, r in path["against"].items():
+            if r["matched"]:
+                text = f"{path['name']} = {label} against {path['reference']}"
+                ax.semilogy(r["gamma_c"], r["delta"], "o" if path["name"] == "dγ" else "s", label=text)
+    ax.axhline(next(iter(report.paths.values()))["precision"], color="k", ls=":", label="bracketing precision")
     ax.set_xlabel("γ_c on the reference path")
     ax.set_ylabel("|Δγ_c| of the same event")
     ax.legend(fontsize=8)

@@ -8,7 +8,7 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
-SCHEMA = 1
+SCHEMA = 2
 
 
 @dataclass
@@ -54,11 +54,12 @@ class Knob:
 @dataclass
 class Report:
     """Every knob measured on one scene in one run, plus the path-dependence
-    measurement (`path`: a dict of numbers, see granstab.tradeoffs.aqs_knobs)."""
+    measurements (`paths`: "strain_step" and "relaxation", each a dict of
+    numbers from granstab.tradeoffs.aqs_knobs.path_dependence)."""
 
     scene: dict
     knobs: list
-    path: dict
+    paths: dict
     plan: str
     seconds: float = 0.0
     schema: int = SCHEMA
