@@ -10,6 +10,12 @@ random binary (0.5 / 0.7) disks at phi = 0.88, frictionless FIRE to a jammed
 state, then mu = 0.5 with histories set to random fractions of t* (so the
 Coulomb branches are all exercised). Machines here are shared and noisy:
 compare the ratios, measured in one run, rather than absolute times.
+
+The timing hooks (Core._time_forces, Core._time_stiffness) are compiled only
+with the cargo feature "bench"; build the extension with it first:
+
+    pip install -e . --config-settings=build-args="--features bench"
+    # or: maturin develop --release --features bench
 """
 
 from __future__ import annotations
@@ -162,6 +168,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="also write the raw figures to this file")
     ap.add_argument("--single", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    from granstab import _core
+
+    if not hasattr(_core.Core, "_time_forces"):
+        ap.error(
+            'this build has no timing hooks: rebuild with pip install -e . --config-settings=build-args="--features bench"'
+        )
     if args.single:
         print(json.dumps(measure(args.single, not args.no_lammps, args.steps)))
         return 0

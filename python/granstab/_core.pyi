@@ -1,5 +1,7 @@
 """Type stub of the native module (rust/python/src/lib.rs); use granstab.Packing."""
 
+from typing import TypedDict
+
 import numpy as np
 
 DYNAMICS_DT_FRACTION: float
@@ -18,30 +20,38 @@ def unwrap(wrapped: np.ndarray, images: np.ndarray, box_side: float, gamma: floa
 def reduced_gamma(gamma: float) -> float:
     """gamma reduced modulo 1 into [-1/2, 1/2], half away from zero (0.5 -> -0.5)."""
 
+class ModelArgs(TypedDict):
+    normal: str
+    tangential: str
+    tangential_stiffness: str
+    mu: float
+    kn: float
+    kt: float
+    truncate: bool
+
+def law_names() -> dict[str, list[str]]:
+    """The contact laws' names per slot: "normal", "tangential_stiffness", "tangential"."""
+
+def fire_defaults() -> dict[str, float | int | bool]:
+    """The core's FIRE 2.0 defaults by parameter name (the keywords relax_fire accepts)."""
+
 class Core:
     def __init__(
         self,
-        normal: str,
-        tangential: str,
-        stiffness: str,
-        mu: float,
-        kn: float,
-        kt: float,
-        truncate: bool,
+        *,
+        model: ModelArgs,
         positions: np.ndarray,
         angles: np.ndarray,
         velocities: np.ndarray,
-        omegas: np.ndarray,
+        angular_velocities: np.ndarray,
         radii: np.ndarray,
         masses: np.ndarray,
         inertia_factor: float,
         box_side: float,
         gamma: float,
-        skin: float,
-        threads: int,
-        ci: np.ndarray,
-        cj: np.ndarray,
-        ctau: np.ndarray,
+        contacts: tuple[np.ndarray, np.ndarray, np.ndarray],
+        skin: float | None = None,
+        threads: int | None = None,
     ) -> None: ...
     n: int
     gamma: float
@@ -63,7 +73,7 @@ class Core:
     def displace(self, dq: np.ndarray, dgamma: float) -> None: ...
     def trial_forces(self, dq: np.ndarray, dgamma: float) -> np.ndarray: ...
     def run(self, nsteps: int, dt: float, eta: float | None = None, eta_rot: float | None = None) -> None: ...
-    def relax_fire(self, tol: float, max_iter: int, dt: float | None = None, **params) -> dict: ...
+    def relax_fire(self, tol: float, max_iter: int, dt: float | None = None, **params: float | bool) -> dict: ...
     def relax_damped(self, tol: float, max_steps: int, eta: float, eta_rot: float, dt: float | None = None) -> dict: ...
     def stiffness_matrix(self, order: str, dynamical: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]: ...
     def stress(self) -> np.ndarray: ...
@@ -74,8 +84,8 @@ class Core:
     def kinetic_energy(self) -> float: ...
     def normal_energy(self) -> float: ...
     def default_dt(self, fraction: float) -> float: ...
-    def _time_forces(self, repeats: int) -> float: ...
-    def _time_stiffness(self, repeats: int) -> float: ...
+    # _time_forces(repeats) and _time_stiffness(repeats) exist only in builds
+    # with the cargo feature "bench" (see benchmarks/bench_core.py)
     def __copy__(self) -> Core: ...
 
 class SparseLU:

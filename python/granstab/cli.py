@@ -18,7 +18,7 @@ import numpy as np
 from ._arrays import count, real_number
 from .aqs import SPECTRUM_METHODS
 from .errors import InvalidInput
-from .model import Model
+from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import RELAX_METHODS
 from .prepare import random_packing
 
@@ -92,9 +92,9 @@ def add_scene_options(parser, n: int, mu: float):
     parser.add_argument("--n", type=_positive_int, default=n, help=f"number of disks (default {n})")
     parser.add_argument("--phi", type=_positive_float, default=0.88, help="packing fraction (default 0.88)")
     parser.add_argument("--mu", type=_nonneg_float, default=mu, help=f"friction coefficient (default {mu:g})")
-    parser.add_argument("--normal", default="hertz", choices=["hertz", "harmonic"])
-    parser.add_argument("--tangential", default="smooth", choices=["smooth", "abrupt", "none"])
-    parser.add_argument("--stiffness", default="mindlin", choices=["mindlin", "constant"])
+    parser.add_argument("--normal", default=Model.normal, choices=NORMAL_LAWS)
+    parser.add_argument("--tangential", default=Model.tangential, choices=TANGENTIAL_LAWS)
+    parser.add_argument("--stiffness", default=Model.tangential_stiffness, choices=TANGENTIAL_STIFFNESS)
 
 
 def aqs(args) -> int:

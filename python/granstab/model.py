@@ -5,12 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from . import _core
 from ._arrays import choice, flag, real_number
 from .errors import InvalidInput
 
-NORMAL_LAWS = ("hertz", "harmonic")
-TANGENTIAL_LAWS = ("smooth", "abrupt", "none")
-TANGENTIAL_STIFFNESS = ("mindlin", "constant")
+# The laws' names are the core's (rust/core/src/laws/*.rs), per slot.
+_LAWS = _core.law_names()
+NORMAL_LAWS = tuple(_LAWS["normal"])
+TANGENTIAL_LAWS = tuple(_LAWS["tangential"])
+TANGENTIAL_STIFFNESS = tuple(_LAWS["tangential_stiffness"])
 MODEL_ATTRS = ("normal", "tangential", "mu", "kn", "kt", "I0", "tangential_stiffness", "truncate_history")
 
 

@@ -4,9 +4,11 @@
 //! the exact sparse stability matrix, and its sparse LU (faer). No Python
 //! in here.
 //!
-//! Flow: [`model::ModelSpec`] + [`state::State`] -> [`model::AnySystem`]
-//! (a monomorphized [`system::System`]) -> forces, matrices, dynamics.
+//! Flow: [`model::ModelSpec`] + [`state::State`] -> [`model::build`] ->
+//! `Box<dyn` [`model::DynSystem`]`>` (a monomorphized [`system::System`]) ->
+//! forces, matrices, dynamics.
 
+pub mod contacts;
 pub mod error;
 pub mod geometry;
 pub mod integrate;
@@ -23,7 +25,8 @@ pub use error::{CoreError, Result};
 pub use geometry::LeBox;
 pub use integrate::{Damping, FireParams, RelaxReport};
 pub use jacobian::{Csr, Order};
-pub use model::{AnySystem, ModelSpec, NormalKind, StiffnessKind, TangentialKind};
+pub use laws::{FrictionKind, NormalKind, StiffnessKind};
+pub use model::{build, law_names, DynSystem, ModelSpec};
 pub use sparse_lu::{Ordering, SparseLu};
 pub use state::State;
 pub use system::{Options, System};

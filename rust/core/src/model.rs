@@ -1,34 +1,34 @@
-//! The scene's physics chosen at run time, and the one enum that maps it onto
-//! a monomorphized [`System`]: dispatch happens once per call, never per contact.
+//! The scene's physics chosen at run time, built into a monomorphized
+//! [`System`] behind the object-safe [`DynSystem`]: dispatch happens once per
+//! call, never per contact (the hot loops are generic over the law).
+//!
+//! The builder fills one slot after the other, each slot's file turning a
+//! name into a law: normal (laws/normal.rs) -> tangential stiffness
+//! (laws/stiffness.rs) -> friction (laws/friction.rs). Combinations:
+//! * friction "none", or mu = 0 with any friction law, is the frictionless
+//!   scene; the stiffness slot is then ignored (any stiffness name is
+//!   accepted, none is used) and so are kt and truncate;
+//! * every other combination of the slots is a valid model; unknown names
+//!   are refused with the slot's names.
 
 use crate::error::{CoreError, Result};
-use crate::laws::{Abrupt, ConstantStiffness, Frictional, Frictionless, Harmonic, Hertz, Mindlin, Smooth};
+use crate::integrate::{Damping, FireParams, RelaxReport};
+use crate::jacobian::{Csr, Order};
+use crate::laws::friction::FrictionVisitor;
+use crate::laws::normal::NormalVisitor;
+use crate::laws::stiffness::StiffnessVisitor;
+use crate::laws::{
+    ContactLaw, FrictionKind, FrictionLaw, Frictional, Frictionless, NormalKind, NormalLaw, StiffnessKind,
+    TangentialStiffness,
+};
+use crate::observables::ContactRow;
 use crate::state::State;
-use crate::system::{Options, System};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum NormalKind {
-    Hertz,
-    Harmonic,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TangentialKind {
-    Smooth,
-    Abrupt,
-    None,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StiffnessKind {
-    Mindlin,
-    Constant,
-}
+use crate::system::{Motion, Options, System};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelSpec {
     pub normal: NormalKind,
-    pub tangential: TangentialKind,
+    pub tangential: FrictionKind,
     pub stiffness: StiffnessKind,
     pub mu: f64,
     pub kn: f64,
@@ -36,18 +36,53 @@ pub struct ModelSpec {
     pub truncate: bool,
 }
 
+/// The names of every law, per slot, in the builder's order.
+pub fn law_names() -> [(&'static str, Vec<&'static str>); 3] {
+    [
+        ("normal", NormalKind::ALL.map(NormalKind::name).to_vec()),
+        (
+            "tangential_stiffness",
+            StiffnessKind::ALL.map(StiffnessKind::name).to_vec(),
+        ),
+        ("tangential", FrictionKind::ALL.map(FrictionKind::name).to_vec()),
+    ]
+}
+
 impl ModelSpec {
     /// The paper's scene: Hertz + Mindlin, smooth law, mu, k_t = 2 k_n / 7.
     pub fn paper(mu: f64) -> Self {
         Self {
             normal: NormalKind::Hertz,
-            tangential: TangentialKind::Smooth,
+            tangential: FrictionKind::Smooth,
             stiffness: StiffnessKind::Mindlin,
             mu,
             kn: 1.0,
             kt: 2.0 / 7.0,
             truncate: true,
         }
+    }
+
+    /// A model from the laws' names (validated).
+    pub fn from_names(
+        normal: &str,
+        stiffness: &str,
+        friction: &str,
+        mu: f64,
+        kn: f64,
+        kt: f64,
+        truncate: bool,
+    ) -> Result<Self> {
+        let spec = Self {
+            normal: normal.parse()?,
+            stiffness: stiffness.parse()?,
+            tangential: friction.parse()?,
+            mu,
+            kn,
+            kt,
+            truncate,
+        };
+        spec.validate()?;
+        Ok(spec)
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -57,112 +92,233 @@ impl ModelSpec {
                 format!("friction coefficient must be finite and >= 0, got {}", self.mu),
             ));
         }
-        if !(self.kn.is_finite() && self.kn > 0.0) {
-            return Err(CoreError::invalid(
-                "kn",
-                format!("must be positive and finite, got {}", self.kn),
-            ));
-        }
-        if !(self.kt.is_finite() && self.kt > 0.0) {
-            return Err(CoreError::invalid(
-                "kt",
-                format!("must be positive and finite, got {}", self.kt),
-            ));
+        for (field, k) in [("kn", self.kn), ("kt", self.kt)] {
+            if !(k.is_finite() && k > 0.0) {
+                return Err(CoreError::invalid(
+                    field,
+                    format!("must be positive and finite, got {k}"),
+                ));
+            }
         }
         Ok(())
     }
 
     /// mu = 0 with any law is the frictionless scene.
     pub fn frictional(&self) -> bool {
-        self.tangential != TangentialKind::None && self.mu > 0.0
+        self.tangential != FrictionKind::None && self.mu > 0.0
     }
 }
 
-/// A [`System`] under any of the supported contact laws.
-#[derive(Clone)]
-pub enum AnySystem {
-    HertzNone(System<Frictionless<Hertz>>),
-    HarmonicNone(System<Frictionless<Harmonic>>),
-    HertzMindlinSmooth(System<Frictional<Hertz, Mindlin, Smooth>>),
-    HertzMindlinAbrupt(System<Frictional<Hertz, Mindlin, Abrupt>>),
-    HertzConstantSmooth(System<Frictional<Hertz, ConstantStiffness, Smooth>>),
-    HertzConstantAbrupt(System<Frictional<Hertz, ConstantStiffness, Abrupt>>),
-    HarmonicMindlinSmooth(System<Frictional<Harmonic, Mindlin, Smooth>>),
-    HarmonicMindlinAbrupt(System<Frictional<Harmonic, Mindlin, Abrupt>>),
-    HarmonicConstantSmooth(System<Frictional<Harmonic, ConstantStiffness, Smooth>>),
-    HarmonicConstantAbrupt(System<Frictional<Harmonic, ConstantStiffness, Abrupt>>),
+/// A [`System`] under any contact law: every call the binding and the tests make.
+pub trait DynSystem: Send + Sync {
+    fn clone_box(&self) -> Box<dyn DynSystem>;
+    fn frictional(&self) -> bool;
+    fn n(&self) -> usize;
+    fn state(&self) -> &State;
+    fn options(&self) -> Options;
+    fn rebuilds(&self) -> u64;
+    fn pairs(&self) -> &[[u32; 2]];
+    fn forces(&self) -> &[[f64; 3]];
+    fn max_force(&self) -> f64;
+    fn contact_rows(&self) -> Vec<ContactRow>;
+    fn evaluate(&mut self, motion: Option<Motion>) -> Result<()>;
+    fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()>;
+    fn shear(&mut self, dgamma: f64) -> Result<()>;
+    fn trial_forces(&self, dq: &[[f64; 3]], dgamma: f64) -> Result<Vec<[f64; 3]>>;
+    fn set_velocities(&mut self, v: Vec<[f64; 3]>) -> Result<()>;
+    fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()>;
+    fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()>;
+    fn fire(&mut self, params: &FireParams) -> Result<RelaxReport>;
+    fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport>;
+    fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr>;
+    fn default_dt(&self, fraction: f64) -> f64;
+    fn stress(&self) -> [[f64; 2]; 2];
+    fn pressure(&self) -> f64;
+    fn particle_pressure(&self) -> Vec<f64>;
+    fn contact_numbers(&self) -> Vec<u32>;
+    fn sliding_contacts(&self) -> usize;
+    fn kinetic_energy(&self) -> f64;
+    fn normal_energy(&self) -> f64;
+    fn momentum(&self) -> [f64; 2];
 }
 
-/// Run `$body` with `$s` bound to the concrete `System` inside an [`AnySystem`].
-#[macro_export]
-macro_rules! with_system {
-    ($any:expr, $s:ident => $body:expr) => {
-        match $any {
-            $crate::model::AnySystem::HertzNone($s) => $body,
-            $crate::model::AnySystem::HarmonicNone($s) => $body,
-            $crate::model::AnySystem::HertzMindlinSmooth($s) => $body,
-            $crate::model::AnySystem::HertzMindlinAbrupt($s) => $body,
-            $crate::model::AnySystem::HertzConstantSmooth($s) => $body,
-            $crate::model::AnySystem::HertzConstantAbrupt($s) => $body,
-            $crate::model::AnySystem::HarmonicMindlinSmooth($s) => $body,
-            $crate::model::AnySystem::HarmonicMindlinAbrupt($s) => $body,
-            $crate::model::AnySystem::HarmonicConstantSmooth($s) => $body,
-            $crate::model::AnySystem::HarmonicConstantAbrupt($s) => $body,
-        }
-    };
-}
-
-impl AnySystem {
-    pub fn new(spec: &ModelSpec, state: State, options: Options) -> Result<Self> {
-        use NormalKind as N;
-        use StiffnessKind as S;
-        use TangentialKind as T;
-        spec.validate()?;
-        let (mu, truncate) = (spec.mu, spec.truncate);
-        macro_rules! frictional {
-            ($variant:ident, $n:expr, $st:expr, $f:expr) => {
-                AnySystem::$variant(System::new(
-                    Frictional {
-                        normal: $n,
-                        stiffness: $st,
-                        friction: $f,
-                        mu,
-                        truncate,
-                    },
-                    state,
-                    options,
-                )?)
-            };
-        }
-        let (hz, hm) = (Hertz { kn: spec.kn }, Harmonic { kn: spec.kn });
-        let (mi, co) = (Mindlin { kt: spec.kt }, ConstantStiffness { kt: spec.kt });
-        Ok(
-            match (spec.normal, spec.frictional(), spec.stiffness, spec.tangential) {
-                (N::Hertz, false, _, _) => {
-                    AnySystem::HertzNone(System::new(Frictionless { normal: hz }, state, options)?)
-                }
-                (N::Harmonic, false, _, _) => {
-                    AnySystem::HarmonicNone(System::new(Frictionless { normal: hm }, state, options)?)
-                }
-                (N::Hertz, true, S::Mindlin, T::Smooth) => frictional!(HertzMindlinSmooth, hz, mi, Smooth),
-                (N::Hertz, true, S::Mindlin, _) => frictional!(HertzMindlinAbrupt, hz, mi, Abrupt),
-                (N::Hertz, true, S::Constant, T::Smooth) => frictional!(HertzConstantSmooth, hz, co, Smooth),
-                (N::Hertz, true, S::Constant, _) => frictional!(HertzConstantAbrupt, hz, co, Abrupt),
-                (N::Harmonic, true, S::Mindlin, T::Smooth) => frictional!(HarmonicMindlinSmooth, hm, mi, Smooth),
-                (N::Harmonic, true, S::Mindlin, _) => frictional!(HarmonicMindlinAbrupt, hm, mi, Abrupt),
-                (N::Harmonic, true, S::Constant, T::Smooth) => frictional!(HarmonicConstantSmooth, hm, co, Smooth),
-                (N::Harmonic, true, S::Constant, _) => frictional!(HarmonicConstantAbrupt, hm, co, Abrupt),
-            },
-        )
-    }
-
-    pub fn frictional(&self) -> bool {
-        with_system!(self, s => s.is_frictional())
+impl Clone for Box<dyn DynSystem> {
+    fn clone(&self) -> Self {
+        self.clone_box()
     }
 }
 
-impl<L: crate::laws::ContactLaw> System<L> {
-    pub fn is_frictional(&self) -> bool {
+/// A displacement from outside (the integrators' own are finite by construction).
+fn check_motion(dq: &[[f64; 3]], dgamma: f64) -> Result<()> {
+    if let Some(k) = dq.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
+        return Err(CoreError::invalid(
+            "dq",
+            format!("displacement {:?} of particle {k} is not finite", dq[k]),
+        ));
+    }
+    if !dgamma.is_finite() {
+        return Err(CoreError::invalid("dgamma", format!("must be finite, got {dgamma}")));
+    }
+    Ok(())
+}
+
+impl<L: ContactLaw> DynSystem for System<L> {
+    fn clone_box(&self) -> Box<dyn DynSystem> {
+        Box::new(self.clone())
+    }
+    fn frictional(&self) -> bool {
         L::FRICTIONAL
+    }
+    fn n(&self) -> usize {
+        System::n(self)
+    }
+    fn state(&self) -> &State {
+        System::state(self)
+    }
+    fn options(&self) -> Options {
+        System::options(self)
+    }
+    fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+    fn pairs(&self) -> &[[u32; 2]] {
+        System::pairs(self)
+    }
+    fn forces(&self) -> &[[f64; 3]] {
+        System::forces(self)
+    }
+    fn max_force(&self) -> f64 {
+        System::max_force(self)
+    }
+    fn contact_rows(&self) -> Vec<ContactRow> {
+        System::contact_rows(self)
+    }
+    fn evaluate(&mut self, motion: Option<Motion>) -> Result<()> {
+        System::evaluate(self, motion)
+    }
+    fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()> {
+        check_motion(dq, dgamma)?;
+        System::displace(self, dq, dgamma)
+    }
+    fn shear(&mut self, dgamma: f64) -> Result<()> {
+        System::shear(self, dgamma)
+    }
+    fn trial_forces(&self, dq: &[[f64; 3]], dgamma: f64) -> Result<Vec<[f64; 3]>> {
+        check_motion(dq, dgamma)?;
+        System::trial_forces(self, dq, dgamma)
+    }
+    fn set_velocities(&mut self, v: Vec<[f64; 3]>) -> Result<()> {
+        System::set_velocities(self, v)
+    }
+    fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()> {
+        System::set_history(self, contacts)
+    }
+    fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()> {
+        System::run_dynamics(self, nsteps, dt, damping)
+    }
+    fn fire(&mut self, params: &FireParams) -> Result<RelaxReport> {
+        System::fire(self, params)
+    }
+    fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport> {
+        System::relax_damped(self, tol, max_steps, dt, damping)
+    }
+    fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr> {
+        System::stiffness_matrix(self, order, dynamical)
+    }
+    fn default_dt(&self, fraction: f64) -> f64 {
+        System::default_dt(self, fraction)
+    }
+    fn stress(&self) -> [[f64; 2]; 2] {
+        System::stress(self)
+    }
+    fn pressure(&self) -> f64 {
+        System::pressure(self)
+    }
+    fn particle_pressure(&self) -> Vec<f64> {
+        System::particle_pressure(self)
+    }
+    fn contact_numbers(&self) -> Vec<u32> {
+        System::contact_numbers(self)
+    }
+    fn sliding_contacts(&self) -> usize {
+        System::sliding_contacts(self)
+    }
+    fn kinetic_energy(&self) -> f64 {
+        System::kinetic_energy(self)
+    }
+    fn normal_energy(&self) -> f64 {
+        System::normal_energy(self)
+    }
+    fn momentum(&self) -> [f64; 2] {
+        System::momentum(self)
+    }
+}
+
+/// The system of `spec` (validated) over `state`: slot by slot, one generic
+/// visitor per slot, ending in one boxed `System<L>`.
+pub fn build(spec: &ModelSpec, state: State, options: Options) -> Result<Box<dyn DynSystem>> {
+    spec.validate()?;
+    spec.normal.visit(spec.kn, NormalSlot { spec, state, options })
+}
+
+fn boxed<L: ContactLaw>(law: L, state: State, options: Options) -> Result<Box<dyn DynSystem>> {
+    Ok(Box::new(System::new(law, state, options)?))
+}
+
+struct NormalSlot<'a> {
+    spec: &'a ModelSpec,
+    state: State,
+    options: Options,
+}
+
+impl NormalVisitor for NormalSlot<'_> {
+    type Output = Result<Box<dyn DynSystem>>;
+    fn visit<N: NormalLaw>(self, normal: N) -> Self::Output {
+        if !self.spec.frictional() {
+            return boxed(Frictionless { normal }, self.state, self.options);
+        }
+        let kt = self.spec.kt;
+        self.spec.stiffness.visit(kt, StiffnessSlot { normal, up: self })
+    }
+}
+
+struct StiffnessSlot<'a, N> {
+    normal: N,
+    up: NormalSlot<'a>,
+}
+
+impl<N: NormalLaw> StiffnessVisitor for StiffnessSlot<'_, N> {
+    type Output = Result<Box<dyn DynSystem>>;
+    fn visit<S: TangentialStiffness>(self, stiffness: S) -> Self::Output {
+        let friction = self.up.spec.tangential;
+        friction.visit(FrictionSlot {
+            normal: self.normal,
+            stiffness,
+            up: self.up,
+        })
+    }
+}
+
+struct FrictionSlot<'a, N, S> {
+    normal: N,
+    stiffness: S,
+    up: NormalSlot<'a>,
+}
+
+impl<N: NormalLaw, S: TangentialStiffness> FrictionVisitor for FrictionSlot<'_, N, S> {
+    type Output = Result<Box<dyn DynSystem>>;
+    fn visit<F: FrictionLaw>(self, friction: F) -> Self::Output {
+        let law = Frictional {
+            normal: self.normal,
+            stiffness: self.stiffness,
+            friction,
+            mu: self.up.spec.mu,
+            truncate: self.up.spec.truncate,
+        };
+        boxed(law, self.up.state, self.up.options)
+    }
+    fn frictionless(self) -> Self::Output {
+        // unreachable through `build` (NormalSlot handles "none"), kept total
+        boxed(Frictionless { normal: self.normal }, self.up.state, self.up.options)
     }
 }

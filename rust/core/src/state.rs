@@ -17,11 +17,84 @@ pub struct State {
     pub bx: LeBox,
 }
 
+/// Particles as users give them: angles theta and angular velocities omega
+/// (the state stores sigma theta and sigma omega).
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    pub positions: Vec<[f64; 2]>,
+    pub angles: Vec<f64>,
+    pub velocities: Vec<[f64; 2]>,
+    pub angular_velocities: Vec<f64>,
+    pub radii: Vec<f64>,
+    pub masses: Vec<f64>,
+    /// I_i = inertia_factor * m_i * sigma_i^2.
+    pub inertia_factor: f64,
+}
+
+/// Farther than this many box sides from the origin a coordinate has lost
+/// the digits that place it in the box (and its image count is inexact).
+pub const MAX_COORDINATE_IN_BOX_SIDES: f64 = 1e15;
+
+fn same_length(field: &'static str, len: usize, n: usize) -> Result<()> {
+    if len == n {
+        Ok(())
+    } else {
+        Err(CoreError::invalid(field, format!("{len} values for {n} particles")))
+    }
+}
+
 fn all_finite(v: &[[f64; 3]]) -> bool {
     v.iter().all(|p| p.iter().all(|x| x.is_finite()))
 }
 
 impl State {
+    /// The state of `p` in the box `bx`, in generalized coordinates, validated.
+    pub fn from_particles(p: Particles, bx: LeBox) -> Result<State> {
+        let n = p.positions.len();
+        same_length("angles", p.angles.len(), n)?;
+        same_length("velocities", p.velocities.len(), n)?;
+        same_length("angular_velocities", p.angular_velocities.len(), n)?;
+        same_length("radii", p.radii.len(), n)?;
+        same_length("masses", p.masses.len(), n)?;
+        let q = (0..n)
+            .map(|k| [p.positions[k][0], p.positions[k][1], p.radii[k] * p.angles[k]])
+            .collect();
+        let v = Self::generalized(&p.velocities, &p.angular_velocities, &p.radii);
+        let state = State {
+            q,
+            v,
+            radius: p.radii,
+            mass: p.masses,
+            inertia_factor: p.inertia_factor,
+            bx,
+        };
+        state.validate()?;
+        Ok(state)
+    }
+
+    /// (v_x, v_y, sigma omega) from velocities and angular velocities.
+    pub fn generalized(v: &[[f64; 2]], omega: &[f64], radius: &[f64]) -> Vec<[f64; 3]> {
+        v.iter()
+            .zip(omega)
+            .zip(radius)
+            .map(|((v, w), r)| [v[0], v[1], r * w])
+            .collect()
+    }
+
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.q.iter().map(|q| [q[0], q[1]]).collect()
+    }
+    pub fn velocities(&self) -> Vec<[f64; 2]> {
+        self.v.iter().map(|v| [v[0], v[1]]).collect()
+    }
+    /// theta = (sigma theta) / sigma.
+    pub fn angles(&self) -> Vec<f64> {
+        self.q.iter().zip(&self.radius).map(|(q, r)| q[2] / r).collect()
+    }
+    pub fn angular_velocities(&self) -> Vec<f64> {
+        self.v.iter().zip(&self.radius).map(|(v, r)| v[2] / r).collect()
+    }
+
     pub fn n(&self) -> usize {
         self.q.len()
     }
@@ -91,6 +164,16 @@ impl State {
             return Err(CoreError::invalid(
                 "I0",
                 format!("inertia factor {} must be positive and finite", self.inertia_factor),
+            ));
+        }
+        let far = MAX_COORDINATE_IN_BOX_SIDES * self.bx.l;
+        if let Some(k) = self.q.iter().position(|q| q[0].abs() > far || q[1].abs() > far) {
+            return Err(CoreError::invalid(
+                "positions",
+                format!(
+                    "particle {k} at ({:e}, {:e}) is more than {MAX_COORDINATE_IN_BOX_SIDES:e} box sides from the origin, where no digit of its place in the box is left",
+                    self.q[k][0], self.q[k][1]
+                ),
             ));
         }
         if !self.bx.gamma.is_finite() {

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
 use crate::geometry::Metric;
-use crate::laws::{ContactLaw, Tangential};
+use crate::laws::ContactLaw;
 use crate::neighbors::{candidate_pairs, BuildReference};
 use crate::state::State;
 
@@ -164,6 +164,10 @@ fn max_norm2(f: &[[f64; 3]]) -> f64 {
     m.get()
 }
 
+/// More worker threads than this are refused (a pool of 1e5 threads takes
+/// minutes to start and buys nothing: the force passes are memory bound).
+pub const MAX_THREADS: usize = 256;
+
 /// Options that trade speed for accuracy or resources (not physics).
 #[derive(Clone, Copy, Debug)]
 pub struct Options {
@@ -207,8 +211,11 @@ impl<L: ContactLaw> System<L> {
         if !(options.skin.is_finite() && options.skin >= 0.0) {
             return Err(CoreError::invalid("skin", "must be a finite non-negative length"));
         }
-        if options.threads == 0 {
-            return Err(CoreError::invalid("threads", "must be at least 1"));
+        if options.threads == 0 || options.threads > MAX_THREADS {
+            return Err(CoreError::invalid(
+                "threads",
+                format!("must be between 1 and {MAX_THREADS}, got {}", options.threads),
+            ));
         }
         let rc_max = 2.0 * state.radius.iter().cloned().fold(0.0, f64::max);
         let mut options = options;
@@ -577,69 +584,5 @@ impl<L: ContactLaw> System<L> {
         }
         self.state.v = v;
         Ok(())
-    }
-
-    /// Set the history of listed contacts (i < j); each pair must overlap.
-    pub fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()> {
-        let metric = self.state.bx.metric();
-        for &(i, j, tau) in contacts {
-            let n = self.n() as u32;
-            if i >= n || j >= n {
-                return Err(CoreError::invalid(
-                    "contacts",
-                    format!("pair ({i}, {j}) names a particle outside 0..{n}"),
-                ));
-            }
-            if i >= j {
-                return Err(CoreError::invalid(
-                    "contacts",
-                    format!("pair ({i}, {j}) must have i < j"),
-                ));
-            }
-            if !tau.is_finite() {
-                return Err(CoreError::invalid(
-                    "contacts",
-                    format!("tau of pair ({i}, {j}) is not finite"),
-                ));
-            }
-            let (iu, ju) = (i as usize, j as usize);
-            let q = &self.state.q;
-            let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu] + self.state.radius[ju]);
-            if overlap.is_none() {
-                return Err(CoreError::invalid(
-                    "contacts",
-                    format!("pair ({i}, {j}) is listed but the disks do not overlap"),
-                ));
-            }
-            if L::FRICTIONAL {
-                let k = self
-                    .pairs
-                    .binary_search(&[i, j])
-                    .expect("an overlapping pair is always a candidate");
-                L::set_tau(&mut self.hist[k], tau);
-            }
-        }
-        self.evaluate(None)
-    }
-
-    /// Visit every overlapping pair with its geometry and tangential response.
-    pub fn for_each_contact(
-        &self,
-        mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, Tangential),
-    ) {
-        let metric = self.state.bx.metric();
-        let q = &self.state.q;
-        for (k, &[i, j]) in self.pairs.iter().enumerate() {
-            let (i, j) = (i as usize, j as usize);
-            if let Some(g) = contact_geometry(&metric, &q[i], &q[j], self.reach[k]) {
-                let (fnorm, dfn) = self.law.normal(g.delta);
-                let t = if L::FRICTIONAL {
-                    self.law.response(g.delta, fnorm, dfn, &self.hist[k])
-                } else {
-                    Tangential::default()
-                };
-                f(i, j, &g, fnorm, dfn, &self.hist[k], t);
-            }
-        }
     }
 }

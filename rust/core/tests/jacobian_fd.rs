@@ -14,76 +14,102 @@
 
 mod common;
 use common::*;
-use granstab_core::{with_system, AnySystem, ModelSpec, Order, StiffnessKind, TangentialKind};
+use granstab_core::{DynSystem, FrictionKind, ModelSpec, Order, StiffnessKind};
 
 /// max |K - K_fd| over all 3N x 3N entries, relative to the stiffness scale
 /// of the scene: max |K|, or the natural sizes of the tangential derivatives,
 /// h and h |tau| / delta, if larger (at the cap dF_t/dtau vanishes and at
 /// s = 1/2 the smooth law's dF_t/d delta does, yet the FD errors there scale
 /// with them).
-fn fd_error(spec: &ModelSpec, sys: &AnySystem, eps: f64) -> f64 {
+fn fd_error(spec: &ModelSpec, sys: &dyn DynSystem, eps: f64) -> f64 {
     let h_max = if spec.frictional() {
-        with_system!(sys, s => s.contact_rows().iter().map(|r| {
-            let h = spec.kt * match spec.stiffness {
-                StiffnessKind::Mindlin => r.delta.sqrt(),
-                StiffnessKind::Constant => 1.0,
-            };
-            h * (1.0 + r.tau.abs() / r.delta)
-        }).fold(0.0, f64::max))
+        {
+            let s = sys;
+            s.contact_rows()
+                .iter()
+                .map(|r| {
+                    let h = spec.kt
+                        * match spec.stiffness {
+                            StiffnessKind::Mindlin => r.delta.sqrt(),
+                            StiffnessKind::Constant => 1.0,
+                        };
+                    h * (1.0 + r.tau.abs() / r.delta)
+                })
+                .fold(0.0, f64::max)
+        }
     } else {
         0.0
     };
-    with_system!(sys, s => {
-        let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
-        let n = s.n();
-        let mut err: f64 = 0.0;
-        for col in 0..3 * n {
-            let mut dq = vec![[0.0; 3]; n];
-            dq[col / 3][col % 3] = eps;
-            let fp = s.trial_forces(&dq, 0.0).unwrap();
-            dq[col / 3][col % 3] = -eps;
-            let fm = s.trial_forces(&dq, 0.0).unwrap();
-            for row in 0..3 * n {
-                let kfd = -(fp[row / 3][row % 3] - fm[row / 3][row % 3]) / (2.0 * eps);
-                err = err.max((kfd - k[row][col]).abs());
+    {
+        let s = sys;
+        {
+            let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
+            let n = s.n();
+            let mut err: f64 = 0.0;
+            for col in 0..3 * n {
+                let mut dq = vec![[0.0; 3]; n];
+                dq[col / 3][col % 3] = eps;
+                let fp = s.trial_forces(&dq, 0.0).unwrap();
+                dq[col / 3][col % 3] = -eps;
+                let fm = s.trial_forces(&dq, 0.0).unwrap();
+                for row in 0..3 * n {
+                    let kfd = -(fp[row / 3][row % 3] - fm[row / 3][row % 3]) / (2.0 * eps);
+                    err = err.max((kfd - k[row][col]).abs());
+                }
             }
+            let scale = max_abs(&k).max(h_max);
+            assert!(scale > 0.0);
+            err / scale
         }
-        let scale = max_abs(&k).max(h_max);
-        assert!(scale > 0.0);
-        err / scale
-    })
+    }
 }
 
 /// Set every contact's tau to s_target * t* (random sign), s_target from `s_of(k)`.
-fn set_slip(sys: &mut AnySystem, mut s_of: impl FnMut(usize) -> f64, rng: &mut Rng) {
-    with_system!(sys, s => {
-        let rows = s.contact_rows();
-        let c: Vec<(u32, u32, f64)> = rows
-            .iter()
-            .enumerate()
-            .map(|(k, r)| (r.i, r.j, s_of(k) * r.tstar * if rng.uniform() < 0.5 { -1.0 } else { 1.0 }))
-            .collect();
-        s.set_history(&c).unwrap();
-    })
+fn set_slip(sys: &mut dyn DynSystem, mut s_of: impl FnMut(usize) -> f64, rng: &mut Rng) {
+    {
+        let s = sys;
+        {
+            let rows = s.contact_rows();
+            let c: Vec<(u32, u32, f64)> = rows
+                .iter()
+                .enumerate()
+                .map(|(k, r)| {
+                    (
+                        r.i,
+                        r.j,
+                        s_of(k) * r.tstar * if rng.uniform() < 0.5 { -1.0 } else { 1.0 },
+                    )
+                })
+                .collect();
+            s.set_history(&c).unwrap();
+        }
+    }
 }
 
 /// A dense random cluster in a small box: many contacts, many images.
-fn cluster(spec: &ModelSpec, gamma: f64, seed: u64) -> AnySystem {
+fn cluster(spec: &ModelSpec, gamma: f64, seed: u64) -> Box<dyn DynSystem> {
     let mut rng = Rng::new(seed);
     let mut st = random_state(16, 0.92, gamma, &mut rng);
     // keep overlaps moderate: resolve the worst ones by a few frictionless steps
     let mut relax = build(
         &ModelSpec {
-            tangential: TangentialKind::None,
+            tangential: FrictionKind::None,
             ..*spec
         },
         st.clone(),
     );
-    with_system!(&mut relax, s => {
-        let p = granstab_core::FireParams { tol: 1e-3, max_iter: 200, ..Default::default() };
-        let _ = s.fire(&p);
-        st.q = s.state().q.clone();
-    });
+    {
+        let s = &mut relax;
+        {
+            let p = granstab_core::FireParams {
+                tol: 1e-3,
+                max_iter: 200,
+                ..Default::default()
+            };
+            let _ = s.fire(&p);
+            st.q = s.state().q.clone();
+        }
+    };
     // random angles again (FIRE moved them only slightly)
     for (k, q) in st.q.iter_mut().enumerate() {
         q[2] = st.radius[k] * rng.range(-3.0, 3.0);
@@ -101,17 +127,17 @@ fn fd_random_clusters_every_model_mu_and_strain() {
                     let mut rng = Rng::new(11 + g as u64);
                     // s = |tau|/t*: 0, inside, just below and above the cap,
                     // saturated, and (smooth law only, see `abrupt_at_cap`) exactly at it
-                    let levels: &[f64] = if spec.tangential == TangentialKind::Abrupt {
+                    let levels: &[f64] = if spec.tangential == FrictionKind::Abrupt {
                         &[0.0, 0.37, 0.8, 0.995, 1.005, 2.5]
                     } else {
                         &[0.0, 0.37, 0.8, 0.995, 1.005, 1.0, 2.5]
                     };
-                    set_slip(&mut sys, |k| levels[k % levels.len()], &mut rng);
-                    let kink = spec.frictional() && spec.tangential == TangentialKind::Smooth;
-                    let Some((eps, tol)) = step_and_tolerance(resolved_scale(&sys), kink) else {
-                        panic!("cluster overlaps too small to test: {:e}", resolved_scale(&sys));
+                    set_slip(&mut *sys, |k| levels[k % levels.len()], &mut rng);
+                    let kink = spec.frictional() && spec.tangential == FrictionKind::Smooth;
+                    let Some((eps, tol)) = step_and_tolerance(resolved_scale(&*sys), kink) else {
+                        panic!("cluster overlaps too small to test: {:e}", resolved_scale(&*sys));
                     };
-                    let err = fd_error(&spec, &sys, eps);
+                    let err = fd_error(&spec, &*sys, eps);
                     assert!(
                         err < tol,
                         "{spec:?} gamma {gamma}: relative FD error {err:.2e} (tol {tol:.1e})"
@@ -145,13 +171,19 @@ fn step_and_tolerance(scale: f64, kink: bool) -> Option<(f64, f64)> {
 }
 
 /// Smallest scale of a scene: min over contacts of delta (and t* if frictional).
-fn resolved_scale(sys: &AnySystem) -> f64 {
+fn resolved_scale(sys: &dyn DynSystem) -> f64 {
     let fr = sys.frictional();
-    with_system!(sys, s => s.contact_rows().iter().map(|r| if fr { r.delta.min(r.tstar) } else { r.delta }).fold(f64::INFINITY, f64::min))
+    {
+        let s = sys;
+        s.contact_rows()
+            .iter()
+            .map(|r| if fr { r.delta.min(r.tstar) } else { r.delta })
+            .fold(f64::INFINITY, f64::min)
+    }
 }
 
 /// One pair, j at the origin (so d carries no rounding), overlap delta, slip level s.
-fn pair(spec: &ModelSpec, delta: f64, s_level: f64, angle: f64) -> AnySystem {
+fn pair(spec: &ModelSpec, delta: f64, s_level: f64, angle: f64) -> Box<dyn DynSystem> {
     let (r1, r2) = (0.5, 0.7);
     let dist = r1 + r2 - delta;
     let st = state(
@@ -162,7 +194,7 @@ fn pair(spec: &ModelSpec, delta: f64, s_level: f64, angle: f64) -> AnySystem {
     );
     let mut sys = build(spec, st);
     let mut rng = Rng::new(5);
-    set_slip(&mut sys, |_| s_level, &mut rng);
+    set_slip(&mut *sys, |_| s_level, &mut rng);
     sys
 }
 
@@ -178,23 +210,26 @@ fn fd_single_pair_extreme_overlaps() {
                         // the smooth law is C1 but not C2 at s = 0 and s = 1: a step across either errs by O(eps)
                         let kink = (s == 0.0 || (s - 1.0).abs() < 0.05)
                             && spec.frictional()
-                            && spec.tangential == TangentialKind::Smooth;
-                        let Some((eps, tol)) = step_and_tolerance(resolved_scale(&sys), kink) else {
+                            && spec.tangential == FrictionKind::Smooth;
+                        let Some((eps, tol)) = step_and_tolerance(resolved_scale(&*sys), kink) else {
                             // only scales that double precision cannot resolve at |d| ~ 1
-                            assert!(resolved_scale(&sys) < 1e-8, "{spec:?} delta {delta:e} s {s} skipped");
+                            assert!(resolved_scale(&*sys) < 1e-8, "{spec:?} delta {delta:e} s {s} skipped");
                             skipped += 1;
                             continue;
                         };
                         // a step eps moves s = |tau|/t* by ~eps/t* + eps/delta: it must
                         // not cross the cap of the abrupt law (a one-sided derivative)
-                        let tstar = with_system!(&sys, x => x.contact_rows()[0].tstar);
+                        let tstar = {
+                            let x = &sys;
+                            x.contact_rows()[0].tstar
+                        };
                         if spec.frictional()
-                            && spec.tangential == TangentialKind::Abrupt
+                            && spec.tangential == FrictionKind::Abrupt
                             && (s - 1.0).abs() < 20.0 * eps * (1.0 / tstar + 1.0 / delta)
                         {
                             continue;
                         }
-                        let err = fd_error(&spec, &sys, eps);
+                        let err = fd_error(&spec, &*sys, eps);
                         assert!(
                             err < tol,
                             "{spec:?} delta {delta:e} s {s}: relative FD error {err:.2e} (tol {tol:.1e})"
@@ -210,26 +245,32 @@ fn fd_single_pair_extreme_overlaps() {
 
 #[test]
 fn frictionless_stiffness_is_symmetric_and_friction_breaks_symmetry() {
-    let asym = |sys: &AnySystem| -> f64 {
-        with_system!(sys, s => {
-            let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
-            let mut a: f64 = 0.0;
-            for (r, row) in k.iter().enumerate() {
-                for (c, value) in row.iter().enumerate() {
-                    a = a.max((value - k[c][r]).abs());
+    let asym = |sys: &dyn DynSystem| -> f64 {
+        {
+            let s = sys;
+            {
+                let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
+                let mut a: f64 = 0.0;
+                for (r, row) in k.iter().enumerate() {
+                    for (c, value) in row.iter().enumerate() {
+                        a = a.max((value - k[c][r]).abs());
+                    }
                 }
+                a / max_abs(&k)
             }
-            a / max_abs(&k)
-        })
+        }
     };
     for spec in all_specs(0.0, true) {
         let sys = cluster(&spec, 0.3, 3);
-        assert!(asym(&sys) < 1e-14, "{spec:?}: mu = 0 must give a symmetric K");
+        assert!(asym(&*sys) < 1e-14, "{spec:?}: mu = 0 must give a symmetric K");
     }
     let mut sys = cluster(&ModelSpec::paper(0.5), 0.3, 3);
     let mut rng = Rng::new(1);
-    set_slip(&mut sys, |_| 0.6, &mut rng);
-    assert!(asym(&sys) > 1e-3, "smooth law with history must give a non-symmetric K");
+    set_slip(&mut *sys, |_| 0.6, &mut rng);
+    assert!(
+        asym(&*sys) > 1e-3,
+        "smooth law with history must give a non-symmetric K"
+    );
 }
 
 /// Harmonic + constant stiffness + abrupt law below the cap: the only
@@ -240,7 +281,7 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     use granstab_core::NormalKind;
     let spec = ModelSpec {
         normal: NormalKind::Harmonic,
-        tangential: TangentialKind::Abrupt,
+        tangential: FrictionKind::Abrupt,
         stiffness: StiffnessKind::Constant,
         mu: 0.5,
         kn: 1.0,
@@ -250,48 +291,54 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     for &scale in &[0.0, 0.01, 0.1, 0.5] {
         let mut sys = cluster(&spec, 0.3, 21);
         let mut rng = Rng::new(2);
-        set_slip(&mut sys, |_| scale, &mut rng);
-        with_system!(&sys, s => {
-            let n = s.n();
-            let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
-            // the turning term of every contact, assembled independently
-            let mut t = vec![vec![0.0; 3 * n]; 3 * n];
-            for row in s.contact_rows() {
-                let st = s.state();
-                let (i, j) = (row.i as usize, row.j as usize);
-                let m = st.bx.metric();
-                let (dx, dy, _) = m.min_image(st.q[i][0] - st.q[j][0], st.q[i][1] - st.q[j][1]);
-                let r = (dx * dx + dy * dy).sqrt();
-                let (nx, ny) = (dx / r, dy / r);
-                let e = [-ny, nx];
-                let nn = [nx, ny];
-                // dF_i/dd gains -(ft/r) n e^T, so K_ii gains +(ft/r) n e^T
-                for a in 0..2 {
-                    for b in 0..2 {
-                        let v = row.ft / r * nn[a] * e[b];
-                        t[3 * i + a][3 * i + b] += v;
-                        t[3 * i + a][3 * j + b] -= v;
-                        t[3 * j + a][3 * i + b] -= v;
-                        t[3 * j + a][3 * j + b] += v;
+        set_slip(&mut *sys, |_| scale, &mut rng);
+        {
+            let s = &sys;
+            {
+                let n = s.n();
+                let k = s.stiffness_matrix(Order::Particle, false).unwrap().to_dense();
+                // the turning term of every contact, assembled independently
+                let mut t = vec![vec![0.0; 3 * n]; 3 * n];
+                for row in s.contact_rows() {
+                    let st = s.state();
+                    let (i, j) = (row.i as usize, row.j as usize);
+                    let m = st.bx.metric();
+                    let (dx, dy, _) = m.min_image(st.q[i][0] - st.q[j][0], st.q[i][1] - st.q[j][1]);
+                    let r = (dx * dx + dy * dy).sqrt();
+                    let (nx, ny) = (dx / r, dy / r);
+                    let e = [-ny, nx];
+                    let nn = [nx, ny];
+                    // dF_i/dd gains -(ft/r) n e^T, so K_ii gains +(ft/r) n e^T
+                    for a in 0..2 {
+                        for b in 0..2 {
+                            let v = row.ft / r * nn[a] * e[b];
+                            t[3 * i + a][3 * i + b] += v;
+                            t[3 * i + a][3 * j + b] -= v;
+                            t[3 * j + a][3 * i + b] -= v;
+                            t[3 * j + a][3 * j + b] += v;
+                        }
                     }
                 }
-            }
-            let kmax = max_abs(&k);
-            let mut worst: f64 = 0.0;
-            let mut asym: f64 = 0.0;
-            for r in 0..3 * n {
-                for c in 0..3 * n {
-                    let want = t[r][c] - t[c][r];
-                    worst = worst.max((k[r][c] - k[c][r] - want).abs());
-                    asym = asym.max((k[r][c] - k[c][r]).abs());
+                let kmax = max_abs(&k);
+                let mut worst: f64 = 0.0;
+                let mut asym: f64 = 0.0;
+                for r in 0..3 * n {
+                    for c in 0..3 * n {
+                        let want = t[r][c] - t[c][r];
+                        worst = worst.max((k[r][c] - k[c][r] - want).abs());
+                        asym = asym.max((k[r][c] - k[c][r]).abs());
+                    }
+                }
+                assert!(
+                    worst < 1e-14 * kmax,
+                    "K - K^T differs from the turning term by {worst:e}"
+                );
+                if scale == 0.0 {
+                    assert!(asym < 1e-14 * kmax, "tau = 0 must give a symmetric K");
+                } else {
+                    assert!(asym > 1e-6 * scale * kmax, "turning term must show at scale {scale}");
                 }
             }
-            assert!(worst < 1e-14 * kmax, "K - K^T differs from the turning term by {worst:e}");
-            if scale == 0.0 {
-                assert!(asym < 1e-14 * kmax, "tau = 0 must give a symmetric K");
-            } else {
-                assert!(asym > 1e-6 * scale * kmax, "turning term must show at scale {scale}");
-            }
-        });
+        };
     }
 }

@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use granstab_core::{with_system, CoreError, Csr, FireParams, ModelSpec, Order, Ordering, SparseLu, TangentialKind};
+use granstab_core::{CoreError, Csr, FireParams, FrictionKind, ModelSpec, Order, Ordering, SparseLu};
 use nalgebra::{DMatrix, DVector};
 
 const ORDERINGS: [Ordering; 2] = [Ordering::Colamd, Ordering::Amd];
@@ -104,14 +104,27 @@ fn packing_matrix(n: usize, spec: &ModelSpec, sigma: f64, seed: u64) -> Csr {
     let mut rng = Rng::new(seed);
     let st = random_state(n, 0.88, 0.0, &mut rng);
     let mut sys = build(spec, st);
-    with_system!(&mut sys, s => {
-        s.fire(&FireParams { tol: 1e-10, ..Default::default() }).unwrap();
-        s.shear(1e-3).unwrap();
-        s.fire(&FireParams { tol: 1e-10, ..Default::default() }).unwrap();
-        let k = s.stiffness_matrix(Order::Particle, false).unwrap();
-        let mass: Vec<f64> = (0..s.n()).flat_map(|p| s.state().inverse_mass(p).map(|w| 1.0 / w)).collect();
-        shifted(&k, &mass, sigma)
-    })
+    {
+        let s = &mut sys;
+        {
+            s.fire(&FireParams {
+                tol: 1e-10,
+                ..Default::default()
+            })
+            .unwrap();
+            s.shear(1e-3).unwrap();
+            s.fire(&FireParams {
+                tol: 1e-10,
+                ..Default::default()
+            })
+            .unwrap();
+            let k = s.stiffness_matrix(Order::Particle, false).unwrap();
+            let mass: Vec<f64> = (0..s.n())
+                .flat_map(|p| s.state().inverse_mass(p).map(|w| 1.0 / w))
+                .collect();
+            shifted(&k, &mass, sigma)
+        }
+    }
 }
 
 #[test]
@@ -148,7 +161,7 @@ fn random_matrices_match_a_dense_solve() {
 #[test]
 fn packing_k_minus_sigma_m_solves_to_round_off() {
     let frictionless = ModelSpec {
-        tangential: TangentialKind::None,
+        tangential: FrictionKind::None,
         ..ModelSpec::paper(0.0)
     };
     for (spec, sigma) in [

@@ -2,11 +2,14 @@
 //! error mapping and GIL release only; the physics lives in the core crate.
 //! Python callers (python/granstab/) normalize arrays before calling here.
 
+use granstab_core::contacts::contacts_from_indices;
 use granstab_core::jacobian::Order;
+use granstab_core::state::Particles;
+#[cfg(feature = "bench")]
 use granstab_core::system::Motion;
 use granstab_core::{
-    with_system, AnySystem, CoreError, Damping, FireParams, LeBox, ModelSpec, NormalKind, Options, Ordering,
-    RelaxReport, SparseLu, State, StiffnessKind, TangentialKind,
+    build, law_names, CoreError, Damping, DynSystem, FireParams, LeBox, ModelSpec, Options, Ordering, RelaxReport,
+    SparseLu, State,
 };
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
@@ -28,29 +31,19 @@ fn to_py(e: CoreError) -> PyErr {
     }
 }
 
-fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str, n: usize) -> PyResult<Vec<[f64; K]>> {
+/// Rows of K columns of a 2-d array (the number of rows is the core's to check).
+fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str) -> PyResult<Vec<[f64; K]>> {
     let v = a.as_array();
-    if v.shape() != [n, K] {
+    if v.shape()[1] != K {
         return Err(InvalidInput::new_err(format!(
-            "{field}: expected shape ({n}, {K}), got {:?}",
+            "{field}: expected shape (n, {K}), got {:?}",
             v.shape()
         )));
     }
     Ok(v.outer_iter().map(|r| std::array::from_fn(|k| r[k])).collect())
 }
 
-fn vector(a: &PyReadonlyArray1<f64>, field: &str, n: usize) -> PyResult<Vec<f64>> {
-    let v = a.as_array();
-    if v.len() != n {
-        return Err(InvalidInput::new_err(format!(
-            "{field}: expected {n} values, got {}",
-            v.len()
-        )));
-    }
-    Ok(v.to_vec())
-}
-
-fn matrix<'py>(py: Python<'py>, v: Vec<[f64; 3]>, cols: usize) -> Bound<'py, PyArray2<f64>> {
+fn matrix<'py, const K: usize>(py: Python<'py>, v: Vec<[f64; K]>, cols: usize) -> Bound<'py, PyArray2<f64>> {
     let n = v.len();
     let flat: Vec<f64> = v.into_iter().flat_map(|r| r.into_iter().take(cols)).collect();
     Array2::from_shape_vec((n, cols), flat)
@@ -67,53 +60,39 @@ fn report<'py>(py: Python<'py>, r: RelaxReport) -> PyResult<Bound<'py, PyDict>> 
     Ok(d)
 }
 
-fn parse_spec(
-    normal: &str,
-    tangential: &str,
-    stiffness: &str,
+/// The contact model, as a dict of laws' names and constants.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct ModelArgs {
+    normal: String,
+    tangential: String,
+    tangential_stiffness: String,
     mu: f64,
     kn: f64,
     kt: f64,
     truncate: bool,
-) -> PyResult<ModelSpec> {
-    let normal = match normal {
-        "hertz" => NormalKind::Hertz,
-        "harmonic" => NormalKind::Harmonic,
-        o => {
-            return Err(InvalidInput::new_err(format!(
-                "normal: unknown law {o:?} (use 'hertz' or 'harmonic')"
-            )))
-        }
-    };
-    let tangential = match tangential {
-        "smooth" => TangentialKind::Smooth,
-        "abrupt" => TangentialKind::Abrupt,
-        "none" => TangentialKind::None,
-        o => {
-            return Err(InvalidInput::new_err(format!(
-                "tangential: unknown law {o:?} (use 'smooth', 'abrupt' or 'none')"
-            )))
-        }
-    };
-    let stiffness = match stiffness {
-        "mindlin" => StiffnessKind::Mindlin,
-        "constant" => StiffnessKind::Constant,
-        o => {
-            return Err(InvalidInput::new_err(format!(
-                "tangential_stiffness: unknown {o:?} (use 'mindlin' or 'constant')"
-            )))
-        }
-    };
-    Ok(ModelSpec {
-        normal,
-        tangential,
-        stiffness,
-        mu,
-        kn,
-        kt,
-        truncate,
-    })
 }
+
+impl ModelArgs {
+    fn spec(&self) -> PyResult<ModelSpec> {
+        ModelSpec::from_names(
+            &self.normal,
+            &self.tangential_stiffness,
+            &self.tangential,
+            self.mu,
+            self.kn,
+            self.kt,
+            self.truncate,
+        )
+        .map_err(to_py)
+    }
+}
+
+type ContactArrays<'py> = (
+    PyReadonlyArray1<'py, i64>,
+    PyReadonlyArray1<'py, i64>,
+    PyReadonlyArray1<'py, f64>,
+);
 
 /// A CSR matrix as numpy arrays: (data, indices, indptr, nrows).
 type CsrArrays<'py> = (
@@ -126,79 +105,61 @@ type CsrArrays<'py> = (
 /// A packing under one contact model (see granstab.Packing for the documented face).
 #[pyclass(module = "granstab._core")]
 struct Core {
-    sys: AnySystem,
+    sys: Box<dyn DynSystem>,
 }
 
 #[pymethods]
 impl Core {
+    /// Keyword arguments only, in groups: the model (a dict), the particles,
+    /// the box, the contacts' history (i, j, tau) and the options.
     #[new]
-    #[pyo3(signature = (normal, tangential, stiffness, mu, kn, kt, truncate, positions, angles, velocities, omegas, radii, masses, inertia_factor, box_side, gamma, skin, threads, ci, cj, ctau))]
+    #[pyo3(signature = (*, model, positions, angles, velocities, angular_velocities, radii, masses, inertia_factor, box_side, gamma, contacts, skin=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        normal: &str,
-        tangential: &str,
-        stiffness: &str,
-        mu: f64,
-        kn: f64,
-        kt: f64,
-        truncate: bool,
+        model: ModelArgs,
         positions: PyReadonlyArray2<f64>,
         angles: PyReadonlyArray1<f64>,
         velocities: PyReadonlyArray2<f64>,
-        omegas: PyReadonlyArray1<f64>,
+        angular_velocities: PyReadonlyArray1<f64>,
         radii: PyReadonlyArray1<f64>,
         masses: PyReadonlyArray1<f64>,
         inertia_factor: f64,
         box_side: f64,
         gamma: f64,
-        skin: f64,
-        threads: usize,
-        ci: PyReadonlyArray1<i64>,
-        cj: PyReadonlyArray1<i64>,
-        ctau: PyReadonlyArray1<f64>,
+        contacts: ContactArrays<'_>,
+        skin: Option<f64>,
+        threads: Option<usize>,
     ) -> PyResult<Self> {
-        let spec = parse_spec(normal, tangential, stiffness, mu, kn, kt, truncate)?;
-        let n = positions.as_array().shape()[0];
-        let xy: Vec<[f64; 2]> = rows(&positions, "positions", n)?;
-        let radius = vector(&radii, "radii", n)?;
-        let theta = vector(&angles, "angles", n)?;
-        let vxy: Vec<[f64; 2]> = rows(&velocities, "velocities", n)?;
-        let omega = vector(&omegas, "angular_velocities", n)?;
-        let mass = vector(&masses, "masses", n)?;
-        // generalized coordinates: thetatilde = sigma theta (a NaN radius is refused by validation)
-        let q = (0..n).map(|p| [xy[p][0], xy[p][1], radius[p] * theta[p]]).collect();
-        let v = (0..n).map(|p| [vxy[p][0], vxy[p][1], radius[p] * omega[p]]).collect();
-        let state = State {
-            q,
-            v,
-            radius,
-            mass,
+        let spec = model.spec()?;
+        let particles = Particles {
+            positions: rows(&positions, "positions")?,
+            angles: angles.as_array().to_vec(),
+            velocities: rows(&velocities, "velocities")?,
+            angular_velocities: angular_velocities.as_array().to_vec(),
+            radii: radii.as_array().to_vec(),
+            masses: masses.as_array().to_vec(),
             inertia_factor,
-            bx: LeBox::new(box_side, gamma),
         };
-        let (ci, cj, ctau) = (ci.as_array().to_vec(), cj.as_array().to_vec(), ctau.as_array().to_vec());
-        if ci.len() != cj.len() || ci.len() != ctau.len() {
-            return Err(InvalidInput::new_err(
-                "contacts: i, j and tau must have the same length",
-            ));
-        }
-        let mut contacts = Vec::with_capacity(ci.len());
-        for k in 0..ci.len() {
-            if ci[k] < 0 || cj[k] < 0 || ci[k] >= n as i64 || cj[k] >= n as i64 {
-                return Err(InvalidInput::new_err(format!(
-                    "contacts: pair ({}, {}) names a particle outside 0..{n}",
-                    ci[k], cj[k]
-                )));
-            }
-            contacts.push((ci[k] as u32, cj[k] as u32, ctau[k]));
-        }
-        let options = Options { skin, threads };
+        let state = State::from_particles(particles, LeBox::new(box_side, gamma)).map_err(to_py)?;
+        let (ci, cj, ctau) = contacts;
+        let contacts = contacts_from_indices(
+            &ci.as_array().to_vec(),
+            &cj.as_array().to_vec(),
+            &ctau.as_array().to_vec(),
+            state.n(),
+        )
+        .map_err(to_py)?;
+        let default = Options::default();
+        let options = Options {
+            skin: skin.unwrap_or(default.skin),
+            threads: threads.unwrap_or(default.threads),
+        };
         let sys = py
             .detach(|| {
-                let mut sys = AnySystem::new(&spec, state, options)?;
+                let mut sys = build(&spec, state, options)?;
                 if !contacts.is_empty() {
-                    with_system!(&mut sys, s => s.set_history(&contacts))?;
+                    sys.set_history(&contacts)?;
                 }
                 Ok(sys)
             })
@@ -208,15 +169,15 @@ impl Core {
 
     #[getter]
     fn n(&self) -> usize {
-        with_system!(&self.sys, s => s.n())
+        self.sys.n()
     }
     #[getter]
     fn gamma(&self) -> f64 {
-        with_system!(&self.sys, s => s.state().bx.gamma)
+        self.sys.state().bx.gamma
     }
     #[getter]
     fn box_side(&self) -> f64 {
-        with_system!(&self.sys, s => s.state().bx.l)
+        self.sys.state().bx.l
     }
     #[getter]
     fn frictional(&self) -> bool {
@@ -224,59 +185,58 @@ impl Core {
     }
     #[getter]
     fn rebuilds(&self) -> u64 {
-        with_system!(&self.sys, s => s.rebuilds)
+        self.sys.rebuilds()
     }
     #[getter]
     fn skin(&self) -> f64 {
-        with_system!(&self.sys, s => s.options().skin)
+        self.sys.options().skin
     }
 
     /// (N, 2) positions, as they moved (not wrapped into the box).
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        matrix(py, with_system!(&self.sys, s => s.state().q.clone()), 2)
+        matrix(py, self.sys.state().positions(), 2)
     }
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let a: Vec<f64> =
-            with_system!(&self.sys, s => s.state().q.iter().zip(&s.state().radius).map(|(q, r)| q[2] / r).collect());
-        a.into_pyarray(py)
+        self.sys.state().angles().into_pyarray(py)
     }
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        matrix(py, with_system!(&self.sys, s => s.state().v.clone()), 2)
+        matrix(py, self.sys.state().velocities(), 2)
     }
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let a: Vec<f64> =
-            with_system!(&self.sys, s => s.state().v.iter().zip(&s.state().radius).map(|(v, r)| v[2] / r).collect());
-        a.into_pyarray(py)
+        self.sys.state().angular_velocities().into_pyarray(py)
     }
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        with_system!(&self.sys, s => s.state().radius.clone()).into_pyarray(py)
+        self.sys.state().radius.clone().into_pyarray(py)
     }
     fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        with_system!(&self.sys, s => s.state().mass.clone()).into_pyarray(py)
+        self.sys.state().mass.clone().into_pyarray(py)
     }
 
     fn set_velocities(&mut self, velocities: PyReadonlyArray2<f64>, omegas: PyReadonlyArray1<f64>) -> PyResult<()> {
-        let n = self.n();
-        let vxy: Vec<[f64; 2]> = rows(&velocities, "velocities", n)?;
-        let omega = vector(&omegas, "angular_velocities", n)?;
-        with_system!(&mut self.sys, s => {
-            let v = (0..n).map(|p| [vxy[p][0], vxy[p][1], s.state().radius[p] * omega[p]]).collect();
-            s.set_velocities(v)
-        })
-        .map_err(to_py)
+        let vxy: Vec<[f64; 2]> = rows(&velocities, "velocities")?;
+        let omega = omegas.as_array().to_vec();
+        if omega.len() != vxy.len() {
+            return Err(InvalidInput::new_err(format!(
+                "angular_velocities: {} values for {} velocities",
+                omega.len(),
+                vxy.len()
+            )));
+        }
+        let v = State::generalized(&vxy, &omega, &self.sys.state().radius);
+        self.sys.set_velocities(v).map_err(to_py)
     }
 
     /// (N, 3) generalized forces (F_x, F_y, T / sigma).
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        matrix(py, with_system!(&self.sys, s => s.forces().to_vec()), 3)
+        matrix(py, self.sys.forces().to_vec(), 3)
     }
     fn max_force(&self) -> f64 {
-        with_system!(&self.sys, s => s.max_force())
+        self.sys.max_force()
     }
 
     /// Overlapping pairs as arrays: i, j, tau, fn, ft, delta, tstar, sliding.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let rows = with_system!(&self.sys, s => s.contact_rows());
+        let rows = self.sys.contact_rows();
         let d = PyDict::new(py);
         d.set_item(
             "i",
@@ -306,18 +266,14 @@ impl Core {
 
     fn shear(&mut self, py: Python<'_>, dgamma: f64) -> PyResult<()> {
         let sys = &mut self.sys;
-        py.detach(|| with_system!(sys, s => s.shear(dgamma))).map_err(to_py)
+        py.detach(|| sys.shear(dgamma)).map_err(to_py)
     }
 
     /// Move by dq (N, 3) in generalized coordinates (x, y, sigma theta).
     fn displace(&mut self, py: Python<'_>, dq: PyReadonlyArray2<f64>, dgamma: f64) -> PyResult<()> {
-        let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
-        if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
-            return Err(InvalidInput::new_err("dq: displacements must be finite"));
-        }
+        let dq: Vec<[f64; 3]> = rows(&dq, "dq")?;
         let sys = &mut self.sys;
-        py.detach(|| with_system!(sys, s => s.displace(&dq, dgamma)))
-            .map_err(to_py)
+        py.detach(|| sys.displace(&dq, dgamma)).map_err(to_py)
     }
 
     /// Forces after a trial displacement dq (N, 3) (history advanced), the state untouched.
@@ -327,11 +283,8 @@ impl Core {
         dq: PyReadonlyArray2<f64>,
         dgamma: f64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let dq: Vec<[f64; 3]> = rows(&dq, "dq", self.n())?;
-        if !dq.iter().all(|r| r.iter().all(|x| x.is_finite())) || !dgamma.is_finite() {
-            return Err(InvalidInput::new_err("dq: displacements must be finite"));
-        }
-        let f = with_system!(&self.sys, s => s.trial_forces(&dq, dgamma)).map_err(to_py)?;
+        let dq: Vec<[f64; 3]> = rows(&dq, "dq")?;
+        let f = self.sys.trial_forces(&dq, dgamma).map_err(to_py)?;
         Ok(matrix(py, f, 3))
     }
 
@@ -343,44 +296,32 @@ impl Core {
             rotation: eta_rot.unwrap_or(e),
         });
         let sys = &mut self.sys;
-        py.detach(|| with_system!(sys, s => s.run_dynamics(nsteps, dt, damping)))
-            .map_err(to_py)
+        py.detach(|| sys.run_dynamics(nsteps, dt, damping)).map_err(to_py)
     }
 
-    #[pyo3(signature = (tol, max_iter, dt=None, abc=false, max_step=0.05, dt_max_factor=10.0, dt_min_factor=0.02, n_delay=20, f_inc=1.1, f_dec=0.5, alpha0=0.25, f_alpha=0.99))]
-    #[allow(clippy::too_many_arguments)]
+    /// FIRE 2.0; params: any field of fire_defaults() (the core's defaults).
+    #[pyo3(signature = (tol, max_iter, dt=None, **params))]
     fn relax_fire<'py>(
         &mut self,
         py: Python<'py>,
         tol: f64,
         max_iter: u64,
         dt: Option<f64>,
-        abc: bool,
-        max_step: f64,
-        dt_max_factor: f64,
-        dt_min_factor: f64,
-        n_delay: u64,
-        f_inc: f64,
-        f_dec: f64,
-        alpha0: f64,
-        f_alpha: f64,
+        params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let p = FireParams {
+        let mut p = FireParams {
             dt,
-            dt_max_factor,
-            dt_min_factor,
-            n_delay,
-            f_inc,
-            f_dec,
-            alpha0,
-            f_alpha,
-            max_step,
-            abc,
             tol,
             max_iter,
+            ..FireParams::default()
         };
+        if let Some(params) = params {
+            for (key, value) in params.iter() {
+                set_fire_param(&mut p, &key.extract::<String>()?, &value)?;
+            }
+        }
         let sys = &mut self.sys;
-        let r = py.detach(|| with_system!(sys, s => s.fire(&p))).map_err(to_py)?;
+        let r = py.detach(|| sys.fire(&p)).map_err(to_py)?;
         report(py, r)
     }
 
@@ -399,9 +340,7 @@ impl Core {
             rotation: eta_rot,
         };
         let sys = &mut self.sys;
-        let r = py
-            .detach(|| with_system!(sys, s => s.relax_damped(tol, max_steps, dt, d)))
-            .map_err(to_py)?;
+        let r = py.detach(|| sys.relax_damped(tol, max_steps, dt, d)).map_err(to_py)?;
         report(py, r)
     }
 
@@ -417,9 +356,7 @@ impl Core {
             }
         };
         let sys = &self.sys;
-        let csr = py
-            .detach(|| with_system!(sys, s => s.stiffness_matrix(order, dynamical)))
-            .map_err(to_py)?;
+        let csr = py.detach(|| sys.stiffness_matrix(order, dynamical)).map_err(to_py)?;
         Ok((
             csr.data.into_pyarray(py),
             csr.indices.into_pyarray(py),
@@ -430,64 +367,63 @@ impl Core {
 
     /// Cauchy stress (tension positive) from contact forces, 2 x 2.
     fn stress<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let s = with_system!(&self.sys, s => s.stress());
+        let s = self.sys.stress();
         Array2::from_shape_vec((2, 2), vec![s[0][0], s[0][1], s[1][0], s[1][1]])
             .expect("2x2")
             .into_pyarray(py)
     }
     fn pressure(&self) -> f64 {
-        with_system!(&self.sys, s => s.pressure())
+        self.sys.pressure()
     }
     fn particle_pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        with_system!(&self.sys, s => s.particle_pressure()).into_pyarray(py)
+        self.sys.particle_pressure().into_pyarray(py)
     }
     fn contact_numbers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        with_system!(&self.sys, s => s.contact_numbers())
+        self.sys
+            .contact_numbers()
             .into_iter()
             .map(|z| z as i64)
             .collect::<Vec<_>>()
             .into_pyarray(py)
     }
     fn sliding_contacts(&self) -> usize {
-        with_system!(&self.sys, s => s.sliding_contacts())
+        self.sys.sliding_contacts()
     }
     fn kinetic_energy(&self) -> f64 {
-        with_system!(&self.sys, s => s.kinetic_energy())
+        self.sys.kinetic_energy()
     }
     fn normal_energy(&self) -> f64 {
-        with_system!(&self.sys, s => s.normal_energy())
+        self.sys.normal_energy()
     }
     fn default_dt(&self, fraction: f64) -> f64 {
-        with_system!(&self.sys, s => s.default_dt(fraction))
+        self.sys.default_dt(fraction)
     }
-    /// Benchmark hook: seconds per force + history evaluation (zero motion,
-    /// so the state is unchanged), timed inside Rust.
+    /// Benchmark hook (cargo feature "bench"): seconds per force + history
+    /// evaluation (zero motion, so the state is unchanged), timed inside Rust.
+    #[cfg(feature = "bench")]
     fn _time_forces(&mut self, py: Python<'_>, repeats: u32) -> PyResult<f64> {
         let sys = &mut self.sys;
         py.detach(|| {
-            with_system!(sys, s => {
-                let zero = vec![[0.0; 3]; s.n()];
-                let start = std::time::Instant::now();
-                for _ in 0..repeats.max(1) {
-                    s.evaluate(Some(Motion { dq: &zero, dgamma: 0.0 }))?;
-                }
-                Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
-            })
+            let zero = vec![[0.0; 3]; sys.n()];
+            let start = std::time::Instant::now();
+            for _ in 0..repeats.max(1) {
+                sys.evaluate(Some(Motion { dq: &zero, dgamma: 0.0 }))?;
+            }
+            Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
         })
         .map_err(to_py)
     }
 
-    /// Benchmark hook: seconds per assembly of K (CSR, particle order), timed inside Rust.
+    /// Benchmark hook (cargo feature "bench"): seconds per assembly of K (CSR, particle order).
+    #[cfg(feature = "bench")]
     fn _time_stiffness(&self, py: Python<'_>, repeats: u32) -> PyResult<f64> {
         let sys = &self.sys;
         py.detach(|| {
-            with_system!(sys, s => {
-                let start = std::time::Instant::now();
-                for _ in 0..repeats.max(1) {
-                    std::hint::black_box(s.stiffness_matrix(Order::Particle, false)?);
-                }
-                Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
-            })
+            let start = std::time::Instant::now();
+            for _ in 0..repeats.max(1) {
+                std::hint::black_box(sys.stiffness_matrix(Order::Particle, false)?);
+            }
+            Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
         })
         .map_err(to_py)
     }
@@ -580,6 +516,68 @@ impl SparseLU {
     }
 }
 
+/// Set one FIRE parameter by name (the names are FireParams' fields).
+fn set_fire_param(p: &mut FireParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    match key {
+        "abc" => p.abc = value.extract()?,
+        "max_step" => p.max_step = value.extract()?,
+        "dt_max_factor" => p.dt_max_factor = value.extract()?,
+        "dt_min_factor" => p.dt_min_factor = value.extract()?,
+        "n_delay" => p.n_delay = value.extract()?,
+        "f_inc" => p.f_inc = value.extract()?,
+        "f_dec" => p.f_dec = value.extract()?,
+        "alpha0" => p.alpha0 = value.extract()?,
+        "f_alpha" => p.f_alpha = value.extract()?,
+        other => {
+            return Err(InvalidInput::new_err(format!(
+                "relax: unknown FIRE parameter {other:?} (use one of {:?})",
+                FIRE_PARAMS
+            )))
+        }
+    }
+    Ok(())
+}
+
+/// The FIRE parameters a caller may set, as `fire_defaults` lists them.
+const FIRE_PARAMS: [&str; 9] = [
+    "abc",
+    "max_step",
+    "dt_max_factor",
+    "dt_min_factor",
+    "n_delay",
+    "f_inc",
+    "f_dec",
+    "alpha0",
+    "f_alpha",
+];
+
+/// The core's FIRE defaults (FireParams::default()), by parameter name.
+#[pyfunction]
+fn fire_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let p = FireParams::default();
+    let d = PyDict::new(py);
+    d.set_item("abc", p.abc)?;
+    d.set_item("max_step", p.max_step)?;
+    d.set_item("dt_max_factor", p.dt_max_factor)?;
+    d.set_item("dt_min_factor", p.dt_min_factor)?;
+    d.set_item("n_delay", p.n_delay)?;
+    d.set_item("f_inc", p.f_inc)?;
+    d.set_item("f_dec", p.f_dec)?;
+    d.set_item("alpha0", p.alpha0)?;
+    d.set_item("f_alpha", p.f_alpha)?;
+    Ok(d)
+}
+
+/// The names of the contact laws per slot: normal, tangential_stiffness, tangential.
+#[pyfunction(name = "law_names")]
+fn py_law_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    for (slot, names) in law_names() {
+        d.set_item(slot, names)?;
+    }
+    Ok(d)
+}
+
 /// The metric of the box (side, strain), refused unless both are finite and the side positive.
 fn box_metric(box_side: f64, gamma: f64) -> PyResult<granstab_core::geometry::Metric> {
     Ok(LeBox::checked(box_side, gamma).map_err(to_py)?.metric())
@@ -587,8 +585,7 @@ fn box_metric(box_side: f64, gamma: f64) -> PyResult<granstab_core::geometry::Me
 
 /// (n, 2) rows of a float64 array, all finite.
 fn finite_rows(a: &PyReadonlyArray2<f64>, field: &str) -> PyResult<Vec<[f64; 2]>> {
-    let n = a.as_array().shape()[0];
-    let r: Vec<[f64; 2]> = rows(a, field, n)?;
+    let r: Vec<[f64; 2]> = rows(a, field)?;
     if let Some(k) = r.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
         return Err(InvalidInput::new_err(format!(
             "{field}: row {k} is {:?} (values must be finite)",
@@ -624,15 +621,13 @@ fn min_image<'py>(
     Ok(xy_array(py, out))
 }
 
+/// Wrapped positions and their image counts.
+type Wrapped<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
+
 /// Positions (n, 2) wrapped into [0, L)^2 and their image counts (n, 2), int64:
 /// positions = wrapped + nx (L, 0) + ny (g L, L), g = reduced_gamma(gamma).
 #[pyfunction]
-fn wrap<'py>(
-    py: Python<'py>,
-    positions: PyReadonlyArray2<f64>,
-    box_side: f64,
-    gamma: f64,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
+fn wrap<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, box_side: f64, gamma: f64) -> PyResult<Wrapped<'py>> {
     let m = box_metric(box_side, gamma)?;
     let xy = finite_rows(&positions, "positions")?;
     let n = xy.len();
@@ -682,6 +677,8 @@ fn reduced_gamma(gamma: f64) -> PyResult<f64> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(min_image, m)?)?;
+    m.add_function(wrap_pyfunction!(fire_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(py_law_names, m)?)?;
     m.add_function(wrap_pyfunction!(wrap, m)?)?;
     m.add_function(wrap_pyfunction!(unwrap, m)?)?;
     m.add_function(wrap_pyfunction!(reduced_gamma, m)?)?;

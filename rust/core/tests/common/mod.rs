@@ -1,7 +1,7 @@
 //! Builders shared by the physics tests.
 #![allow(dead_code)]
 
-use granstab_core::{AnySystem, LeBox, ModelSpec, NormalKind, Options, State, StiffnessKind, TangentialKind};
+use granstab_core::{DynSystem, FrictionKind, LeBox, ModelSpec, NormalKind, Options, State, StiffnessKind};
 
 /// Small deterministic generator (xorshift64*), so tests need no crates.
 pub struct Rng(u64);
@@ -25,9 +25,9 @@ impl Rng {
 pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
     let mut v = Vec::new();
     for normal in [NormalKind::Hertz, NormalKind::Harmonic] {
-        for tangential in [TangentialKind::Smooth, TangentialKind::Abrupt, TangentialKind::None] {
+        for tangential in [FrictionKind::Smooth, FrictionKind::Abrupt, FrictionKind::None] {
             for stiffness in [StiffnessKind::Mindlin, StiffnessKind::Constant] {
-                if tangential == TangentialKind::None && stiffness == StiffnessKind::Constant {
+                if tangential == FrictionKind::None && stiffness == StiffnessKind::Constant {
                     continue;
                 }
                 v.push(ModelSpec {
@@ -70,8 +70,8 @@ pub fn random_state(n: usize, phi: f64, gamma: f64, rng: &mut Rng) -> State {
     s
 }
 
-pub fn build(spec: &ModelSpec, st: State) -> AnySystem {
-    AnySystem::new(spec, st, Options::default()).expect("valid test scene")
+pub fn build(spec: &ModelSpec, st: State) -> Box<dyn DynSystem> {
+    granstab_core::build(spec, st, Options::default()).expect("valid test scene")
 }
 
 /// Max |a_ij| of a dense matrix.

@@ -3,11 +3,34 @@
 //! compiled into its own loop: a frictionless scene carries a zero-sized
 //! history and never evaluates a tangential force or a torque.
 //!
-//! Adding a law: implement [`NormalLaw`], [`TangentialStiffness`] or
-//! [`FrictionLaw`] here, add it to `model.rs`, and give it a test.
+//! One file per slot, in the order the builder (`model.rs`) fills them:
+//! [`normal`] (|F_n|(delta)) -> [`stiffness`] (h(delta)) -> [`friction`]
+//! (g(s) below the Coulomb cap, or "none"). Each file holds its laws, their
+//! names (`NAME` constants), the slot's `Kind` enum (`FromStr`, `NAMES`) and
+//! the one `match` that turns a kind into a law.
+//!
+//! Adding a law: implement the slot's trait in the slot's file, add a
+//! variant to its `Kind` (name, `ALL`, `visit`), and give it a test (see
+//! tests/laws_fd.rs). Nothing else changes: the builder, the binding and
+//! Python read the names from the slot.
+
+pub mod friction;
+pub mod normal;
+pub mod stiffness;
+
+pub use friction::{Abrupt, FrictionKind, Smooth};
+pub use normal::{Harmonic, Hertz, NormalKind};
+pub use stiffness::{ConstantStiffness, Mindlin, StiffnessKind};
+
+/// An unknown law name, refused with the slot's names.
+pub(crate) fn unknown_law(field: &'static str, name: &str, names: &[&str]) -> crate::error::CoreError {
+    crate::error::CoreError::invalid(field, format!("unknown law {name:?} (use one of {names:?})"))
+}
 
 /// Normal force magnitude |F_n|(delta) on a contact of overlap delta > 0.
 pub trait NormalLaw: Copy + Send + Sync + 'static {
+    /// The name users choose it by.
+    const NAME: &'static str;
     /// |F_n| = kn delta^(HALF_POWER / 2).
     const HALF_POWER: i32;
     fn kn(&self) -> f64;
@@ -17,49 +40,10 @@ pub trait NormalLaw: Copy + Send + Sync + 'static {
     fn energy(&self, delta: f64) -> f64;
 }
 
-/// Hertz: |F_n| = k_n delta^(3/2).
-#[derive(Clone, Copy, Debug)]
-pub struct Hertz {
-    pub kn: f64,
-}
-
-impl NormalLaw for Hertz {
-    const HALF_POWER: i32 = 3;
-    fn kn(&self) -> f64 {
-        self.kn
-    }
-    #[inline(always)]
-    fn force(&self, delta: f64) -> (f64, f64) {
-        let s = delta.sqrt();
-        (self.kn * delta * s, 1.5 * self.kn * s)
-    }
-    fn energy(&self, delta: f64) -> f64 {
-        0.4 * self.kn * delta * delta * delta.sqrt()
-    }
-}
-
-/// Harmonic: |F_n| = k_n delta.
-#[derive(Clone, Copy, Debug)]
-pub struct Harmonic {
-    pub kn: f64,
-}
-
-impl NormalLaw for Harmonic {
-    const HALF_POWER: i32 = 2;
-    fn kn(&self) -> f64 {
-        self.kn
-    }
-    #[inline(always)]
-    fn force(&self, delta: f64) -> (f64, f64) {
-        (self.kn * delta, self.kn)
-    }
-    fn energy(&self, delta: f64) -> f64 {
-        0.5 * self.kn * delta * delta
-    }
-}
-
 /// Tangential stiffness h(delta) multiplying the history tau.
 pub trait TangentialStiffness: Copy + Send + Sync + 'static {
+    /// The name users choose it by.
+    const NAME: &'static str;
     /// h = kt delta^(HALF_POWER / 2).
     const HALF_POWER: i32;
     fn kt(&self) -> f64;
@@ -67,76 +51,15 @@ pub trait TangentialStiffness: Copy + Send + Sync + 'static {
     fn stiffness(&self, delta: f64) -> (f64, f64);
 }
 
-/// Mindlin: h = k_t delta^(1/2).
-#[derive(Clone, Copy, Debug)]
-pub struct Mindlin {
-    pub kt: f64,
-}
-
-impl TangentialStiffness for Mindlin {
-    const HALF_POWER: i32 = 1;
-    fn kt(&self) -> f64 {
-        self.kt
-    }
-    #[inline(always)]
-    fn stiffness(&self, delta: f64) -> (f64, f64) {
-        let s = delta.sqrt();
-        (self.kt * s, 0.5 * self.kt / s)
-    }
-}
-
-/// Constant tangential stiffness h = k_t (harmonic tangential spring, paper §VIII).
-#[derive(Clone, Copy, Debug)]
-pub struct ConstantStiffness {
-    pub kt: f64,
-}
-
-impl TangentialStiffness for ConstantStiffness {
-    const HALF_POWER: i32 = 0;
-    fn kt(&self) -> f64 {
-        self.kt
-    }
-    #[inline(always)]
-    fn stiffness(&self, _delta: f64) -> (f64, f64) {
-        (self.kt, 0.0)
-    }
-}
-
 /// The tangential law below the Coulomb cap (|tau| < t*), as
 /// F_t = ft e with ft = -h tau g(s), s = |tau| / t*.
 /// Above the cap every law saturates at |F_t| = mu |F_n| (done in [`Frictional`]).
 pub trait FrictionLaw: Copy + Send + Sync + 'static {
+    /// The name users choose it by.
+    const NAME: &'static str;
     /// (ft, d ft / d tau, d ft / d delta) for 0 <= s < 1, given the
     /// stiffness h, dh/d delta and ds/d delta at fixed tau.
     fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64);
-}
-
-/// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
-/// continuous at s = 1 where dF_t/dtau = 0.
-#[derive(Clone, Copy, Debug)]
-pub struct Smooth;
-
-impl FrictionLaw for Smooth {
-    #[inline(always)]
-    fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64) {
-        let g = 1.0 + s - s * s;
-        let ft = -h * tau * g;
-        let dft_dtau = -h * (1.0 + 2.0 * s - 3.0 * s * s);
-        // d ft/d delta = -h' tau g - h tau g'(s) ds/d delta
-        let dft_ddelta = -dh * tau * g - h * tau * (1.0 - 2.0 * s) * ds_ddelta;
-        (ft, dft_dtau, dft_ddelta)
-    }
-}
-
-/// Cundall-Strack: a linear spring capped at mu |F_n| (g = 1 below the cap).
-#[derive(Clone, Copy, Debug)]
-pub struct Abrupt;
-
-impl FrictionLaw for Abrupt {
-    #[inline(always)]
-    fn elastic(&self, tau: f64, _s: f64, h: f64, dh: f64, _ds: f64) -> (f64, f64, f64) {
-        (-h * tau, -h, -dh * tau)
-    }
 }
 
 /// The tangential response of one contact and its derivatives.

@@ -1,0 +1,86 @@
+//! The friction slot: the tangential law g(s) below the Coulomb cap
+//! (F_t = -h tau g(s), s = |tau| / t*), or "none" (frictionless: no history,
+//! no torque). Above the cap every law saturates at mu |F_n| (laws/mod.rs).
+
+use std::str::FromStr;
+
+use super::{unknown_law, FrictionLaw};
+use crate::error::CoreError;
+
+/// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
+/// continuous at s = 1 where dF_t/dtau = 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Smooth;
+
+impl FrictionLaw for Smooth {
+    const NAME: &'static str = "smooth";
+    #[inline(always)]
+    fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64) {
+        let g = 1.0 + s - s * s;
+        let ft = -h * tau * g;
+        let dft_dtau = -h * (1.0 + 2.0 * s - 3.0 * s * s);
+        // d ft/d delta = -h' tau g - h tau g'(s) ds/d delta
+        let dft_ddelta = -dh * tau * g - h * tau * (1.0 - 2.0 * s) * ds_ddelta;
+        (ft, dft_dtau, dft_ddelta)
+    }
+}
+
+/// Cundall-Strack: a linear spring capped at mu |F_n| (g = 1 below the cap).
+#[derive(Clone, Copy, Debug)]
+pub struct Abrupt;
+
+impl FrictionLaw for Abrupt {
+    const NAME: &'static str = "abrupt";
+    #[inline(always)]
+    fn elastic(&self, tau: f64, _s: f64, h: f64, dh: f64, _ds: f64) -> (f64, f64, f64) {
+        (-h * tau, -h, -dh * tau)
+    }
+}
+
+/// A friction law chosen by name; `None` is the frictionless scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrictionKind {
+    Smooth,
+    Abrupt,
+    None,
+}
+
+/// Receives the concrete friction law, or its absence.
+pub trait FrictionVisitor {
+    type Output;
+    fn visit<F: FrictionLaw>(self, law: F) -> Self::Output;
+    fn frictionless(self) -> Self::Output;
+}
+
+impl FrictionKind {
+    pub const ALL: [FrictionKind; 3] = [FrictionKind::Smooth, FrictionKind::Abrupt, FrictionKind::None];
+    pub const NONE_NAME: &'static str = "none";
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FrictionKind::Smooth => Smooth::NAME,
+            FrictionKind::Abrupt => Abrupt::NAME,
+            FrictionKind::None => Self::NONE_NAME,
+        }
+    }
+
+    /// The law handed to `v` (`frictionless` for "none").
+    pub fn visit<V: FrictionVisitor>(self, v: V) -> V::Output {
+        match self {
+            FrictionKind::Smooth => v.visit(Smooth),
+            FrictionKind::Abrupt => v.visit(Abrupt),
+            FrictionKind::None => v.frictionless(),
+        }
+    }
+}
+
+impl FromStr for FrictionKind {
+    type Err = CoreError;
+    fn from_str(s: &str) -> Result<Self, CoreError> {
+        let names = Self::ALL.map(Self::name);
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| unknown_law("tangential", s, &names))
+    }
+}
