@@ -107,12 +107,16 @@ def test_threshold_is_monotone():
     assert S.complex_threshold(0.0) == 0.0
     # the rounding floor: a perfect equilibrium still gets c eps ||D||
     assert S.complex_threshold(1.0) >= np.finfo(float).eps
-    with pytest.raises(ValueError, match="force_scale"):
+    with pytest.raises(gs.InvalidInput, match="force_scale"):
         S.complex_threshold(1.0, 1e-12)
-    with pytest.raises(ValueError, match="force_scale"):
+    with pytest.raises(gs.InvalidInput, match="force_scale"):
         S.complex_threshold(1.0, 1e-12, 0.0)
-    with pytest.raises(ValueError, match="norm_D"):
+    with pytest.raises(gs.InvalidInput, match="norm_D"):
         S.complex_threshold(float("nan"))
+    with pytest.raises(gs.InvalidInput, match="norm_D: .*-1.0"):
+        S.complex_threshold(-1.0)
+    with pytest.raises(gs.InvalidInput, match="safety: .*0.0"):
+        S.complex_threshold(1.0, safety=0.0)
 
 
 def test_frictionless_has_no_pairs_and_frictional_sheared_has(sheared200):

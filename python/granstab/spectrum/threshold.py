@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._arrays import real_number
 from ..errors import InvalidInput
-from .checks import _real
 
 EPS = float(np.finfo(float).eps)
 
@@ -61,21 +61,19 @@ def complex_threshold(
     force_scale: the typical contact force (required when max_force > 0).
     Monotone: increasing in norm_D and max_force, decreasing in force_scale.
     """
-    norm_D = _real("norm_D", norm_D)
-    max_force = _real("max_force", max_force)
-    accuracy = _real("accuracy", accuracy)
-    safety = _real("safety", safety)
-    rounding = _real("rounding", rounding)
-    if norm_D < 0 or max_force < 0 or accuracy < 0 or safety <= 0 or rounding < 0:
-        raise InvalidInput("complex_threshold: norm_D, max_force, accuracy and rounding must be >= 0, safety > 0")
+    norm_D = real_number("norm_D", norm_D, minimum=0.0)
+    max_force = real_number("max_force", max_force, minimum=0.0)
+    accuracy = real_number("accuracy", accuracy, minimum=0.0)
+    safety = real_number("safety", safety, positive=True)
+    rounding = real_number("rounding", rounding, minimum=0.0)
     if force_scale is None:
         if max_force > 0:
-            raise InvalidInput("force_scale: required when max_force > 0 (e.g. the median contact force)")
+            raise InvalidInput(
+                f"force_scale: required when max_force > 0 (e.g. the median contact force), got None with max_force {max_force}"
+            )
         relative_force = 0.0
     else:
-        force_scale = _real("force_scale", force_scale)
-        if force_scale <= 0:
-            raise InvalidInput(f"force_scale: must be positive, got {force_scale}")
+        force_scale = real_number("force_scale", force_scale, positive=True)
         relative_force = max_force / force_scale
     return safety * norm_D * (max(rounding * EPS, accuracy) + relative_force)
 
