@@ -247,7 +247,8 @@ def _dense(prob: StabilityProblem, mode: str, band, near, k) -> np.ndarray:
 def _dense_with_vectors(prob: StabilityProblem):
     """Every eigenvalue (exact zeros included) and the unit right vectors of D
     in the full space, columns in the order of the eigenvalues."""
-    lam, w = dense_eigenpairs(prob)
+    found = dense_eigenpairs(prob)
+    lam, w = found.values, found.vectors
     z = prob.reduced.zero_modes
     u = np.zeros((prob.n_full, lam.size + z), complex)
     u[:, : lam.size] = _full(prob.reduced, prob.n_full, w)

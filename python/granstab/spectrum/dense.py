@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 
 from .problem import ProblemSource, StabilityProblem
-from .result import Spectrum, _sorted
+from .result import Spectrum, _sorted, _Unpackable
 from .threshold import SAFETY
 
 
@@ -20,12 +21,23 @@ def dense_eigenvalues(problem: StabilityProblem) -> np.ndarray:
     return sla.eigvals(problem.A.toarray(), check_finite=False, overwrite_a=True)
 
 
-def dense_eigenpairs(problem: StabilityProblem) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True, eq=False)
+class DenseEigenpairs(_Unpackable):
+    """Every eigenvalue of the reduced D and its right eigenvector in the
+    reduced scaled space (column j of `vectors` is w_j; the D-vector is
+    u = S w); unpacks as (values, vectors)."""
+
+    values: np.ndarray
+    vectors: np.ndarray
+
+
+def dense_eigenpairs(problem: StabilityProblem) -> DenseEigenpairs:
     """Eigenvalues of the reduced D and its right eigenvectors in the
     reduced scaled space (columns w, D-vector u = S w), by LAPACK."""
     if problem.n_reduced == 0:
-        return np.zeros(0, complex), np.zeros((0, 0), complex)
-    return sla.eig(problem.A.toarray(), check_finite=False, overwrite_a=True)
+        return DenseEigenpairs(np.zeros(0, complex), np.zeros((0, 0), complex))
+    values, vectors = sla.eig(problem.A.toarray(), check_finite=False, overwrite_a=True)
+    return DenseEigenpairs(values, vectors)
 
 
 def dense_spectrum(
