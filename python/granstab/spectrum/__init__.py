@@ -24,7 +24,9 @@ Modules (one job each):
   slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
              its parts (slices, merge, determinant, inertia, plan, lowest)
   census     the entry point
+  result     the records (Spectrum), which eigenvalues are pairs, growth rates
   vectors    normalization and the paper's scalar product
+  checks     argument checks (granstab._arrays's validators, the matrix check of linalg)
 """
 
 from .census import Census, census, pair_vectors
