@@ -99,6 +99,8 @@ def test_runs_agree_where_they_must(quick):
     # the dense census is exact; slicing of the whole spectrum misses nothing
     census = report.knob("census")
     assert census.setting("slicing").errors["pairs_missed"] == 0
+    # the precision knob re-brackets the run's own step: the replay is the run's, bit for bit
+    assert "replayed bit for bit: True" in report.knob("bracket_precision").note
     # the dgamma = 1e-4 run is the FIRE setting of the method knob, not a second run
     fire, step = report.knob("relax_method").setting("fire"), report.knob("dgamma").setting("1e-04")
     assert fire.values == step.values and fire.cost == step.cost

@@ -16,7 +16,7 @@ HELP = (
     "For each knob (relaxation method and tolerance, Verlet dt, AQS strain step dgamma, bracketing "
     "precision, census method, kick amplitude) the cost of each setting and the error it buys against the "
     "tightest (or reference) setting, on one scene in one run; and how far gamma_c of the same event moves "
-    "between strain-step paths. Writes DIR/report.md, report.json and two PNG plots."
+    "between strain-step paths and between relaxation methods. Writes DIR/report.md, report.json and two PNG plots."
 )
 
 
@@ -29,9 +29,11 @@ def _disks(text):
 
 def configure_parser(parser):
     parser.description = HELP
-    parser.add_argument("--n", type=_disks, default=None, help=f"disks (default {FULL.n}; {QUICK.n} with --quick)")
+    parser.add_argument(
+        "--n", type=_disks, default=None, help=f"disks (default {FULL.n} for the full plan, {QUICK.n} for --quick)"
+    )
     parser.add_argument("--out", default="granstab-tradeoffs", help="output directory (default ./granstab-tradeoffs)")
-    parser.add_argument("--quick", action="store_true", help=f"the smoke-test plan (N = {QUICK.n}, fewer settings)")
+    parser.add_argument("--quick", action="store_true", help="the smoke-test plan (fewer settings per knob)")
     parser.add_argument("--seed", type=int, default=SEED, help=f"the scene's seed (default {SEED})")
     parser.add_argument(
         "--table", metavar="REPORT_JSON", help="print the settings table of a stored report.json and exit"
