@@ -18,7 +18,7 @@ from ..packing import Packing
 from ..progress import Stages
 from ..stepping import step as aqs_step
 from ..storage import RunData, RunFile
-from .presets import PHASE_RISE
+from .presets import PHASE_RISE, RELAX, TOL
 
 
 def single_threaded_blas():
@@ -63,6 +63,17 @@ def replay(run_path: str, step: int) -> tuple[Packing, bool]:
     matches the records bit for bit."""
     _, p, same = deque(replay_steps(run_path, step), maxlen=1)[0]
     return p, same
+
+
+def relax_to_tol(p: Packing):
+    """The relaxation of every stage: RELAX to max|f| < TOL (in place)."""
+    return p.relax(RELAX, tol=TOL)
+
+
+def strain_step(p: Packing, dgamma: float) -> Packing:
+    """The next strain of the stages' own scans: stepping.step from `p`
+    itself (no rebuild from its state) with relax_to_tol."""
+    return aqs_step(p, dgamma, relax_to_tol, rebuild=False).after
 
 
 def phases(t, M):

@@ -126,6 +126,11 @@ def read_kicked_state(out) -> KickedState:
     return KickedState(a, init, final, spiral, u, late, damping, pairs, complex(a["lam_re"], a["lam_im"]))
 
 
+def late_label(late: dict, otherwise: str) -> str:
+    """How the figures name the late contact statistics of the Newtonian run (`otherwise` if there are none)."""
+    return f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late else otherwise
+
+
 def read_trajectory(out, name) -> Trajectory:
     return Trajectory.load(os.path.join(out, name))
 

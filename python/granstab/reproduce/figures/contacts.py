@@ -14,6 +14,7 @@ from .common import (
     Description,
     FigureResult,
     fmt,
+    late_label,
     new_figure,
     plateau_phases,
     read_kicked_state,
@@ -59,14 +60,6 @@ class Contacts:
     after_label: str
 
 
-def _late_label(late: dict, t_last: float) -> str:
-    return (
-        f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}"
-        if late
-        else f"t = {t_last:.0f} (end)"
-    )
-
-
 def _distributions(init, zl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(z, P(z) of the initial packing, P(z) of the contact numbers zl) on one z axis."""
     z0, f0 = contact_number_distribution(init)
@@ -103,7 +96,9 @@ def measure(out, preset: Preset) -> Contacts:
         few1=float(np.mean(zl <= FEW)),
     )
     omega_r = float(np.sqrt(ks.lam).real)
-    return Contacts(numbers, init.n, tr, omega_r, ph.t_end, ph.t_second, zz, F0, F1, _late_label(late, t[-1]))
+    return Contacts(
+        numbers, init.n, tr, omega_r, ph.t_end, ph.t_second, zz, F0, F1, late_label(late, f"t = {t[-1]:.0f} (end)")
+    )
 
 
 def draw(m: Contacts, out) -> str:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...analysis import contact_pressures, pdf, pressure_by_z
 from ..presets import Preset
-from .common import Description, FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
+from .common import Description, FigureResult, fmt, late_label, new_figure, read_kicked_state, rel, result, save_figure
 
 PAPER = (
     "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
@@ -56,7 +56,7 @@ def measure(out, preset: Preset) -> Pressures:
     late = ks.late
     p0 = contact_pressures(ks.initial)
     p1 = late["pij"] if late else contact_pressures(ks.final)
-    label = f"late: {late['t'].size} states, t = {late['t'][0]:.0f}..{late['t'][-1]:.0f}" if late else "end of the run"
+    label = late_label(late, "end of the run")
     z0, m0, _ = pressure_by_z(ks.initial)
     z1, m1 = _mean_pressure_by_z(ks)
     numbers = PressureNumbers(

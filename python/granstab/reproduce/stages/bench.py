@@ -16,7 +16,8 @@ from ...newton import mass_diagonal
 from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector, eigs_near
-from ..presets import PRESETS, RELAX, TOL, SceneSpec
+from ..presets import PRESETS, SceneSpec
+from ..runs import relax_to_tol, strain_step
 
 #: relaxed probes per bracketed event at N = 500 (root-find ~6.4 + fit ~3.5,
 #: benchmarks/bench_bracketing.py)
@@ -34,16 +35,15 @@ def _measure(n: int, spec_full: SceneSpec, bar) -> dict:
     out = {"n": n, "load_before": list(os.getloadavg())}
     t = time.perf_counter()
     p = random_packing(n, phi=spec_full.phi, seed=spec_full.seed, model=spec_full.model())
-    p.relax(RELAX, tol=TOL)
+    relax_to_tol(p)
     out["prepare"] = time.perf_counter() - t
     bar.update(1, postfix="prepared")
-    relax = []
+    step_seconds = []
     for _ in range(3):
         t = time.perf_counter()
-        p.shear(spec_full.dgamma)
-        p.relax(RELAX, tol=TOL)
-        relax.append(time.perf_counter() - t)
-    out["relax_step"] = float(np.mean(relax))
+        p = strain_step(p, spec_full.dgamma)
+        step_seconds.append(time.perf_counter() - t)
+    out["relax_step"] = float(np.mean(step_seconds))
     bar.update(1, postfix="relaxation")
     S, out["dense_spectrum"] = _timed(lambda: dense_spectrum(p))
     bar.update(1, postfix="dense spectrum")

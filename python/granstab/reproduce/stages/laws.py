@@ -17,8 +17,8 @@ from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector
 from ...state import PackingState
-from ..presets import FILES, RELAX, TOL, Preset, law_runs
-from ..runs import follow_with_bar
+from ..presets import FILES, Preset, law_runs
+from ..runs import follow_with_bar, relax_to_tol, strain_step
 
 HARMONIC_KICK_MIN_TIME = 200.0  # the harmonic kick is followed at least this long
 
@@ -61,13 +61,12 @@ def _kick_candidate(p, pairs, step: int, preset: Preset) -> KickState | None:
 def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, KickState | None]:
     sc = preset.laws
     p = random_packing(sc.n, phi=sc.phi, seed=sc.seed, model=model)
-    p.relax(RELAX, tol=TOL)
+    relax_to_tol(p)
     counts, on_same, im_rel, omax, gam = [], [], [], [], []
     best = None
     for s in range(sc.steps + 1):
         if s:
-            p.shear(sc.dgamma)
-            p.relax(RELAX, tol=TOL)
+            p = strain_step(p, sc.dgamma)
         S = dense_spectrum(p)
         pr = S.pairs()
         counts.append(pr.size)

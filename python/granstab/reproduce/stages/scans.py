@@ -14,8 +14,8 @@ from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import StabilityProblem, census, eigs_near, scalar_product
 from ...storage import RunData
-from ..presets import RELAX, TOL, SceneSpec
-from ..runs import orthonormal, read_run, replay
+from ..presets import SceneSpec
+from ..runs import orthonormal, read_run, relax_to_tol, replay, strain_step
 from .tracks import PairChoice, choose_pair_track
 
 
@@ -40,7 +40,7 @@ class DenseScan:
 
 def _dense_scan(spec: SceneSpec, prog: Stages) -> DenseScan:
     p = random_packing(spec.n, phi=spec.phi, seed=spec.seed, model=spec.model())
-    p.relax(RELAX, tol=TOL)
+    relax_to_tol(p)
     nsteps = spec.steps
     dim = 3 * spec.n
     gam = np.zeros(nsteps + 1)
@@ -50,8 +50,7 @@ def _dense_scan(spec: SceneSpec, prog: Stages) -> DenseScan:
     with prog.bar(nsteps + 1, f"N = {spec.n} scan", unit="strain") as bar:
         for s in range(nsteps + 1):
             if s:
-                p.shear(spec.dgamma)
-                p.relax(RELAX, tol=TOL)
+                p = strain_step(p, spec.dgamma)
             c = census(p, method="dense", vectors="all")
             gam[s], lams[s], vecs[s], thrs[s] = p.gamma, c.eigenvalues, c.vectors, c.threshold
             bar.update(1, postfix=f"gamma={p.gamma:.5f}")
@@ -205,8 +204,7 @@ def _near_scan(main_path: str, run: RunData, pair: PairChoice, npoints: int, pro
     with prog.bar(npoints + 1, "pair scan", unit="strain") as bar:
         for i in range(npoints + 1):
             if i:
-                p.shear(h)
-                p.relax(RELAX, tol=TOL)
+                p = strain_step(p, h)
             prob = StabilityProblem.of(p)
             sigma = float(np.interp(p.gamma, tg, tre))
             res = eigs_near(prob, None, sigma, k=min(k, 3 * p.n - 8))
