@@ -111,7 +111,8 @@ def path_dependence(runs: dict, reference: str, precision: float, name: str) -> 
     |delta gamma_c| (median, max, the worst event), also in steps of the
     finer path and in units of the bracketing precision."""
     ref = runs[reference]
-    out = {"name": name, "reference": reference, "precision": precision, "lam_match": LAM_MATCH, "against": {}}
+    against: dict = {}
+    out = {"name": name, "reference": reference, "precision": precision, "lam_match": LAM_MATCH, "against": against}
     for label, data in runs.items():
         if label == reference:
             continue
@@ -139,7 +140,7 @@ def path_dependence(runs: dict, reference: str, precision: float, name: str) -> 
                 max_in_steps=row["max"] / finer,
                 max_in_precision=row["max"] / precision,
             )
-        out["against"][label] = row
+        against[label] = row
     return out
 
 
@@ -169,6 +170,7 @@ def precision_knob(data: dict, proto: Protocol, precisions, progress) -> Knob:
     before, after, same = replay_step(data, fb["step"], proto)
     c = census(after, method="dense", vectors=True)
     k = int(np.argmin(np.abs(c.pairs.real - fb["lam_c"])))
+    assert c.vectors is not None  # asked for
     lam, u = c.pairs[k], c.vectors[:, k]
     found = {}
     bar = progress.bar(len(precisions), "bracketing precision", unit="setting") if progress else None
@@ -240,7 +242,7 @@ def census_knob(p: Packing, k: int) -> Knob:
     LAPACK: CPU seconds, pairs missed, and the largest error of those found."""
     ref = census(p, method="dense")
     want = ref.pairs
-    ways = {
+    ways: dict[str, dict] = {
         "dense": dict(method="dense"),
         "slicing": dict(method="slicing"),
         f"shift-invert k={k} near 0": dict(method="shift-invert", near=0.0, k=k),
