@@ -11,7 +11,9 @@ force-kernel thread each, as the serial runs), started
 before the clock (its start-up is timed apart). Overhead: the same sweep on
 a LocalCluster of 1 worker, (its wall time - the seconds the tasks report
 for their own runs, from DIR/progress.json) / runs, as a fraction of one
-run's seconds. One measurement each, on a shared 2-core
+run's seconds. Also the tasks' own seconds over the wall time on 2 workers
+(2.0: both workers always busy) and the load average, since other jobs on
+the cores limit the speed-up. One measurement each, on a shared 2-core
 machine: other jobs on the cores show up in every number.
 """
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -70,15 +73,19 @@ def main():
     ap.add_argument("--steps", type=int, default=10)
     args = ap.parse_args()
     s = sweep(args.n, args.runs, args.steps)
+    load0 = f"{os.getloadavg()[0]:.2f}"  # other jobs on the cores
     with tempfile.TemporaryDirectory() as d:
         t_serial, seconds = serial(s, Path(d) / "serial")
-        start2, t_two, _ = on_cluster(s, Path(d) / "two", 2)
+        start2, t_two, two_seconds = on_cluster(s, Path(d) / "two", 2)
         start1, t_one, task_seconds = on_cluster(s, Path(d) / "one", 1)
     per_run = sum(seconds) / len(seconds)
     overhead = (t_one - sum(task_seconds)) / len(task_seconds)
     print(f"{args.runs} runs, N = {args.n}, {args.steps} steps; one run {per_run:.2f} s (mean)")
     print(f"serial (one after another, this process): {t_serial:.1f} s")
     print(f"2 workers: {t_two:.1f} s (+ {start2:.1f} s cluster start): speed-up {t_serial / t_two:.2f}x")
+    # how busy the workers were kept: 2 when both always run a task, whatever else loads the cores
+    print(f"2 workers: tasks' own seconds / wall = {sum(two_seconds) / t_two:.2f}")
+    print(f"load average before/after: {load0} / {os.getloadavg()[0]:.2f}")
     print(f"1 worker: {t_one:.1f} s (+ {start1:.1f} s cluster start), the tasks' own runs {sum(task_seconds):.1f} s")
     print(f"overhead per task: {overhead:.3f} s = {100 * overhead / per_run:.1f} % of a run")
 

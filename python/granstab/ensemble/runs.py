@@ -117,7 +117,7 @@ def local_client(workers: int, threads: int | None = None):
     env = {name: str(BLAS_THREADS) for name in BLAS_ENV}
     env[THREADS_ENV] = str(threads)
     cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, env=env, dashboard_address=None, silence_logs=40
+        n_workers=workers, threads_per_worker=1, processes=True, env=env, dashboard_address=":0", silence_logs=40
     )
     return Client(cluster)
 

@@ -122,7 +122,7 @@ def _seeds(raw: dict) -> list:
     if len(given) > 1:
         raise InvalidInput("seeds: give either `seeds` or `[scene] seed`, not both")
     if not given:
-        return [0]
+        return [Scene.seed]  # the field's default
     where, value = given[0]
     if isinstance(value, dict):
         unknown = set(value) - {"count", "start"}
