@@ -67,12 +67,12 @@ impl<L: ContactLaw> System<L> {
             let (iu, ju) = (i as usize, j as usize);
             let q = &self.state.q;
             let overlap = contact_geometry(&metric, &q[iu], &q[ju], self.state.radius[iu] + self.state.radius[ju]);
-            if overlap.is_none() {
+            let Some(g) = overlap else {
                 return Err(CoreError::invalid(
                     "contacts",
                     format!("pair ({i}, {j}) is listed but the disks do not overlap"),
                 ));
-            }
+            };
             if !L::FRICTIONAL && tau != 0.0 {
                 return Err(CoreError::invalid(
                     "contacts",
@@ -84,7 +84,8 @@ impl<L: ContactLaw> System<L> {
                     .pairs
                     .binary_search(&[i, j])
                     .expect("an overlapping pair is always a candidate");
-                L::set_tau(&mut self.hist[k], tau);
+                let law = self.law;
+                law.set_tau(&mut self.hist[k], tau, g.delta);
             }
         }
         self.evaluate(None)

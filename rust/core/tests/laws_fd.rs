@@ -25,6 +25,7 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
                 &Slip {
                     tau: 0.0,
                     touching: true,
+                    sliding: false,
                 },
             )
             .tstar;
@@ -34,12 +35,25 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
                 let tau = sign * s * tstar;
                 let at = |d: f64, t: f64| {
                     let (f, df) = law.normal(d);
-                    law.response(d, f, df, &Slip { tau: t, touching: true })
+                    law.response(
+                        d,
+                        f,
+                        df,
+                        &Slip {
+                            tau: t,
+                            touching: true,
+                            sliding: false,
+                        },
+                    )
                 };
                 let t0 = at(delta, tau);
                 assert!(t0.ft.is_finite() && t0.dft_dtau.is_finite() && t0.dft_ddelta.is_finite());
                 // the force path (no derivatives) gives the same force
-                let mut hist = Slip { tau, touching: true };
+                let mut hist = Slip {
+                    tau,
+                    touching: true,
+                    sliding: false,
+                };
                 assert_eq!(
                     law.advance(delta, fnorm, &mut hist, None),
                     t0.ft,
@@ -119,6 +133,7 @@ fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
             &Slip {
                 tau: 0.0,
                 touching: true,
+                sliding: false,
             },
         )
         .tstar;
@@ -129,6 +144,7 @@ fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
         &Slip {
             tau: tstar * (1.0 - 1e-9),
             touching: true,
+            sliding: false,
         },
     );
     let above = law.response(
@@ -138,6 +154,7 @@ fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
         &Slip {
             tau: tstar * (1.0 + 1e-9),
             touching: true,
+            sliding: false,
         },
     );
     assert!(!below.sliding && above.sliding);
@@ -167,7 +184,8 @@ fn history_is_born_at_zero_advanced_truncated_and_dropped() {
         h,
         Slip {
             tau: 0.0,
-            touching: true
+            touching: true,
+            sliding: false,
         },
         "born at 0, the birth step's increment ignored"
     );
@@ -189,6 +207,7 @@ fn history_is_born_at_zero_advanced_truncated_and_dropped() {
     let mut h = Slip {
         tau: 0.0,
         touching: true,
+        sliding: false,
     };
     keep.advance(delta, f, &mut h, Some(1.0));
     assert_eq!(h.tau, 1.0, "untruncated history keeps growing");

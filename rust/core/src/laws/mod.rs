@@ -83,7 +83,16 @@ pub struct Slip {
     /// The pair was in contact at the last evaluation (so tau is advanced,
     /// not created).
     pub touching: bool,
+    /// The last advance found the contact at the Coulomb threshold (and
+    /// truncated tau to t*): sliding by construction, whatever rounding
+    /// makes of |tau| / t* afterwards (docs/physics.md §3).
+    pub sliding: bool,
 }
+
+/// A history read back from a file or a caller within this many ulps of
+/// the threshold is taken as sliding: t* written and read again comes back
+/// as the truncated value, but |tau| / t* may round to 1 - ulp.
+pub const SLIDING_ULPS: f64 = 4.0;
 
 /// A complete contact model: the one type the kernels are generic over.
 pub trait ContactLaw: Copy + Send + Sync + 'static {
@@ -107,7 +116,9 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
     fn open(hist: &mut Self::History);
     fn tau(hist: &Self::History) -> f64;
     fn touching(hist: &Self::History) -> bool;
-    fn set_tau(hist: &mut Self::History, tau: f64);
+    /// Set the history of a contact of overlap delta (the sliding flag from
+    /// |tau| / t*, within [`SLIDING_ULPS`] of the threshold).
+    fn set_tau(&self, hist: &mut Self::History, tau: f64, delta: f64);
     /// Friction coefficient (0 for frictionless scenes).
     fn mu(&self) -> f64;
 }
@@ -145,7 +156,7 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
     fn touching(_: &()) -> bool {
         false
     }
-    fn set_tau(_: &mut (), _: f64) {}
+    fn set_tau(&self, _: &mut (), _: f64, _: f64) {}
     fn mu(&self) -> f64 {
         0.0
     }
@@ -185,14 +196,14 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
         self.stiffness.kt() / (self.mu * self.normal.kn()) * half_power(delta, S::HALF_POWER - N::HALF_POWER)
     }
 
-    /// The response with derivatives.
+    /// The response with derivatives; `flagged`: the history says sliding.
     #[inline(always)]
-    fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64) -> Tangential {
+    fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64, flagged: bool) -> Tangential {
         let (h, dh) = self.stiffness.stiffness(delta);
         let per_tau = self.slip_per_tau(delta);
         let tstar = 1.0 / per_tau;
         let s = if tau == 0.0 { 0.0 } else { tau.abs() * per_tau };
-        if s >= 1.0 {
+        if flagged || s >= 1.0 {
             // Saturated: F_t = -mu |F_n| sign(tau) e, independent of tau.
             let sgn = tau.signum();
             Tangential {
@@ -234,6 +245,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
             *hist = Slip {
                 tau: 0.0,
                 touching: true,
+                sliding: false,
             };
             return 0.0;
         }
@@ -242,7 +254,9 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
         let tau = hist.tau;
         let per_tau = self.slip_per_tau(delta);
         let s = if tau == 0.0 { 0.0 } else { tau.abs() * per_tau };
-        if s >= 1.0 {
+        // a motion decides afresh; without one the flag stands (only births happen)
+        hist.sliding = s >= 1.0 || (!moved && hist.sliding);
+        if hist.sliding {
             if self.truncate && moved {
                 // Coulomb slip: keep |tau| = t*, so that a reversal unloads at once.
                 hist.tau = (1.0 / per_tau).copysign(tau);
@@ -255,7 +269,11 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
     }
     #[inline(always)]
     fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Slip) -> Tangential {
-        self.evaluate(delta, fnorm, dfn, if hist.touching { hist.tau } else { 0.0 })
+        if hist.touching {
+            self.evaluate(delta, fnorm, dfn, hist.tau, hist.sliding)
+        } else {
+            self.evaluate(delta, fnorm, dfn, 0.0, false)
+        }
     }
     #[inline(always)]
     fn open(hist: &mut Slip) {
@@ -270,8 +288,13 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
     fn touching(hist: &Slip) -> bool {
         hist.touching
     }
-    fn set_tau(hist: &mut Slip, tau: f64) {
-        *hist = Slip { tau, touching: true };
+    fn set_tau(&self, hist: &mut Slip, tau: f64, delta: f64) {
+        let s = tau.abs() * self.slip_per_tau(delta);
+        *hist = Slip {
+            tau,
+            touching: true,
+            sliding: s >= 1.0 - SLIDING_ULPS * f64::EPSILON,
+        };
     }
     fn mu(&self) -> f64 {
         self.mu
