@@ -22,7 +22,7 @@ def _label(g, varying: list[str]) -> str:
 
 def _varying(groups) -> list[str]:
     """Parameter names whose value differs between groups (seed aside)."""
-    keys = {}
+    keys: dict[str, set] = {}
     for g in groups:
         for k, v in [*g.scene.items(), *g.protocol.items()]:
             if k != "seed":

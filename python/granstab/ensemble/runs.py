@@ -85,7 +85,7 @@ def classify(sweep: Sweep, out, redo_failed: bool = False) -> dict:
     With redo_failed, corrupt files are deleted and failed runs are todo."""
     out = Path(out)
     failures = _load_failures(out)
-    states = {}
+    states: dict[str, tuple[Member, str, dict | None]] = {}
     for m in sweep.members():
         path = run_path(out, m)
         try:

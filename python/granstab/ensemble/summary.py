@@ -160,7 +160,7 @@ def load_groups(out) -> list[Group]:
     groups: dict[str, Group] = {}
     for path in sorted((Path(out) / "runs").glob("*_seed*.h5")):
         try:
-            run = RunFile(path).read()
+            run = RunFile(str(path)).read()
         except (OSError, ValueError, KeyError):
             continue  # corrupt: granstab.ensemble.runs reports it
         if not (run["checkpoint"] or {}).get("finished"):
