@@ -93,15 +93,20 @@ def test_known_pair_is_found_and_the_kick_lies_in_its_plane():
     assert np.linalg.norm(u) == pytest.approx(1.0)
     assert abs(np.sum(u * u).imag) < 1e-12 and np.sum(u * u).real >= 0
     w = kick_direction(d, lam, u)
-    # docs/physics.md §6: D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]] and w ~ (lr - li) u_r + (lr + li) u_i
+    # docs/physics.md §6: D [u_r u_i] = [u_r u_i] [[lr, li], [-li, lr]]; the paper's kick is the sum of
+    # the columns of [u_r u_i] [[lr, li], [-li, lr]], i.e. D (u_r + u_i), computed here by a matrix product
     ur, ui = u.real, u.imag
     assert np.allclose(
         d @ np.column_stack([ur, ui]),
         np.column_stack([ur, ui]) @ np.array([[lam.real, lam.imag], [-lam.imag, lam.real]]),
         atol=1e-10,
     )
+    paper = d @ (ur + ui)
+    assert np.allclose(w, paper / np.linalg.norm(paper))
+    swapped = kick_direction(d, lam, u, mode="pair-swapped")
     expected = (lam.real - lam.imag) * ur + (lam.real + lam.imag) * ui
-    assert np.allclose(w, expected / np.linalg.norm(expected))
+    assert np.allclose(swapped, expected / np.linalg.norm(expected))
+    assert not np.allclose(swapped, w)
     # the normalization makes the direction independent of the phase eig happens to return
     w2 = kick_direction(d, lam.conjugate(), np.exp(0.7j) * np.conj(u) * 3.0)
     assert np.allclose(w, w2)

@@ -51,7 +51,7 @@ def trajectory_results() -> dict[str, np.ndarray]:
     for _ in range(30):
         p.shear(2e-4)
         p.relax("fire", tol=1e-13)
-    dynamics.kick(p, dynamics.kick_direction(p), 1e-8)
+    dynamics.kick(p, dynamics.kick_direction(p, mode="pair-swapped"), 1e-8)  # the default before 0.2
     trj = dynamics.follow(p, 50.0, record_every=5.0)
     results = {f"dynamics/{name}": np.asarray(getattr(trj, name)) for name in ("t", "msd", "asd", "shear_stress")}
     results["dynamics/positions"] = p.positions

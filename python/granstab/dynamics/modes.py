@@ -8,12 +8,15 @@ right eigenvector u = u_r + i u_i of the member with li > 0,
 
 so the plane span(u_r, u_i) is invariant and D acts on it as a
 rotation-scaling. The kick sets the generalized velocities q' = (v_x, v_y,
-sigma omega) along
+sigma omega) along the paper's direction (§VI.A), the sum of the columns of
+[u_r u_i] [[lr, li], [-li, lr]]:
 
-    w = (lr - li) u_r + (lr + li) u_i
+    w = (lr + li) u_r + (lr - li) u_i = D (u_r + u_i)      (mode "pair", the default)
 
-(granstab's default; the paper's sum of the columns of [u_r u_i] B,
-(lr + li) u_r + (lr - li) u_i = D (u_r + u_i), lies in the same plane).
+The direction granstab used before (the two coefficients swapped,
+(lr - li) u_r + (lr + li) u_i) is mode "pair-swapped"; it lies in the same
+plane and excites the pair as well.
+
 Any velocity in the plane excites the growing mode: started from q = 0 the
 plane's motion is c(t) = sin(sqrt(B) t) sqrt(B)^-1 c'(0), a growing and a
 decaying spiral of equal weight, so the growth shows after a transient of a
@@ -97,6 +100,10 @@ def dominant_pair(d_or_packing, threshold: float | None = None):
     return complex(lam[k]), canonical_eigenvector(vecs[:, k])
 
 
+PAIR_MODES = ("pair", "pair-swapped")
+"""Kick directions in the plane of a complex pair: the paper's, and its coefficients swapped."""
+
+
 def kick_direction(
     d_or_packing,
     lam=None,
@@ -109,12 +116,15 @@ def kick_direction(
     """A real unit-2-norm direction of the 3N generalized velocities
     (particle order, DOF 3 i + a).
 
-    mode "pair" (default): the kick of docs/physics.md §6, (lr - li) u_r + (lr + li) u_i,
-      from `lam` and its complex eigenvector `u` (given a member with
-      Im lam < 0, its conjugate pair is used); if both are None, the pair of D
-      with the largest omega_i (dominant_pair). With canonical=True (default)
-      u is first brought to canonical_eigenvector's normalization; with
-      canonical=False it is used as given (the direction depends on u's phase).
+    mode "pair" (default): the paper's kick (docs/physics.md §6),
+      (lr + li) u_r + (lr - li) u_i, from `lam` and its complex eigenvector `u`
+      (given a member with Im lam < 0, its conjugate pair is used); if both
+      are None, the pair of D with the largest omega_i (dominant_pair). With
+      canonical=True (default) u is first brought to canonical_eigenvector's
+      normalization; with canonical=False it is used as given (the direction
+      depends on u's phase).
+    mode "pair-swapped": the same with the two coefficients swapped,
+      (lr - li) u_r + (lr + li) u_i (granstab's default before 0.2).
     mode "random": a normally distributed direction from `seed`, with the mean
       translation removed (mass-weighted when a Packing is given) so that the
       kick carries no momentum.
@@ -128,13 +138,15 @@ def kick_direction(
         return _given_direction(d_or_packing, mode)
     if isinstance(mode, numbers.Integral) and not isinstance(mode, bool):
         return _real_mode_direction(d_or_packing, int(mode))
-    if mode != "pair":
-        raise InvalidInput(f"mode: expected 'pair', 'random', an eigenvalue index or a vector, got {mode!r}")
+    if mode not in PAIR_MODES:
+        raise InvalidInput(
+            f"mode: expected one of {PAIR_MODES}, 'random', an eigenvalue index or a vector, got {mode!r}"
+        )
     if lam is None and u is None:
         lam, u = dominant_pair(d_or_packing)
     elif lam is None or u is None:
         raise InvalidInput("lam, u: give both (a complex eigenvalue and its eigenvector) or neither")
-    return _pair_direction(d_or_packing, lam, u, canonical)
+    return _pair_direction(d_or_packing, lam, u, canonical, swapped=mode == "pair-swapped")
 
 
 def _dofs(d_or_packing) -> int:
@@ -182,7 +194,7 @@ def _real_mode_direction(d_or_packing, mode: int) -> np.ndarray:
     return w if w[i] > 0 else -w
 
 
-def _pair_direction(d_or_packing, lam, u, canonical: bool) -> np.ndarray:
+def _pair_direction(d_or_packing, lam, u, canonical: bool, swapped: bool) -> np.ndarray:
     lam = complex(lam)
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
         raise InvalidInput(f"lam: must be finite, got {lam}")
@@ -198,7 +210,8 @@ def _pair_direction(d_or_packing, lam, u, canonical: bool) -> np.ndarray:
     if canonical:
         u = canonical_eigenvector(u)
     lr, li = lam.real, lam.imag
-    w = (lr - li) * u.real + (lr + li) * u.imag
+    a, b = (lr - li, lr + li) if swapped else (lr + li, lr - li)
+    w = a * u.real + b * u.imag
     nrm = np.linalg.norm(w)
     if nrm == 0 or not np.isfinite(nrm):
         raise InvalidInput("u: the kick direction vanishes (u_r = u_i = 0?)")
