@@ -317,3 +317,17 @@ def test_progress_json_counts_steps_and_time_left(tmp_path):
     prog.failed(c.name, "ConvergenceError: no")
     state = json.loads((tmp_path / "progress.json").read_text())
     assert state["failed"] == 1 and state["members"][c.name]["error"] == "ConvergenceError: no"
+
+
+def test_cli_on_a_finished_dir_writes_the_report_without_running(finished, tmp_path, monkeypatch, capsys):
+    sweep, out, paths = finished
+    copy = tmp_path / "out"
+    shutil.copytree(out / "runs", copy / "runs")
+    monkeypatch.setattr(ens_runs, "local_client", lambda *a: pytest.fail("a cluster was started"))
+    (tmp_path / "sweep.toml").write_text(SWEEP)
+    assert main(["ensemble", str(tmp_path / "sweep.toml"), "--out", str(copy), "--no-progress"]) == 0
+    assert (copy / "summary.h5").exists() and (copy / "report.md").exists()
+    capsys.readouterr()
+    assert main(["ensemble-report", str(copy)]) == 0
+    assert "# Ensemble report" in capsys.readouterr().out
+    assert main(["ensemble-report", str(tmp_path / "nothing")]) == 2
