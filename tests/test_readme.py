@@ -28,3 +28,9 @@ def test_cli_reports_bad_input_without_a_traceback(capsys):
         granstab.cli.main(["run", "--n", "32", "--mu", "-1"])
     assert exit_.value.code == 2
     assert "--mu: must be a number >= 0" in capsys.readouterr().err
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    ci = (README.parent / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert ci in README.read_text()
+    assert ".ci/lint" in ci and "pytest" in ci and "cargo test" in ci
