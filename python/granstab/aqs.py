@@ -78,6 +78,11 @@ class Protocol:
             if not lo < hi:
                 raise InvalidInput(f"band: expected (low, high) with low < high, got {self.band}")
 
+    @property
+    def steps(self) -> int:
+        """AQS steps of the whole run: gamma_max / dgamma, to the nearest whole step."""
+        return int(round(self.gamma_max / self.dgamma))
+
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)
         for how in ("bracket_workers", "checkpoint_seconds"):  # how the work is spread and saved, not what is computed
@@ -272,7 +277,7 @@ class AQSRun:
             self._checkpoint(pending, p, tracker, 0, births, n_events)
         bar = self._bar(step_no, p.gamma)
         last_ck = time.perf_counter()
-        n_steps = int(round(proto.gamma_max / proto.dgamma))
+        n_steps = proto.steps
         try:
             while step_no < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
                 step_no += 1
@@ -332,8 +337,7 @@ class AQSRun:
         return take_census(p, self.proto, [t.lam for t in tracker.tracks])
 
     def _bar(self, step, gamma):
-        total = int(round(self.proto.gamma_max / self.proto.dgamma))
-        return progress_bar(self.progress, total, "AQS", unit="step", initial=step)
+        return progress_bar(self.progress, self.proto.steps, "AQS", unit="step", initial=step)
 
     def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
         name = f"checkpoint_{step:08d}"

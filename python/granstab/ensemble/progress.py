@@ -31,8 +31,7 @@ def checkpoint_of(path) -> dict | None:
 
 def _steps(member) -> int:
     """AQS steps of a whole run (as AQSRun counts them)."""
-    p = member.protocol
-    return int(round(p.gamma_max / p.dgamma))
+    return member.protocol.steps
 
 
 class SweepProgress:
