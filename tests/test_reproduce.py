@@ -7,7 +7,6 @@ frozen record and drawn from that record only, and the report names no path
 of the machine."""
 
 import dataclasses
-import importlib
 import io
 import json
 import os
@@ -19,7 +18,7 @@ import pytest
 
 from granstab.cli import main
 from granstab.reproduce import FIGURES, FILES, PRESETS, reproduce
-from granstab.reproduce.figures import MAKERS
+from granstab.reproduce.figures import MODULES
 
 # The kicked pair's growth rate fitted to M(t) (Fig. 6) must agree with
 # omega_i = Im sqrt(lambda) of the dominant pair to this relative tolerance.
@@ -182,10 +181,6 @@ def test_report_names_no_path_of_the_machine(tiny):
             assert path not in text, f"{name} names the machine path {path}"
 
 
-def figure_module(number):
-    return importlib.import_module(MAKERS[number].__module__)
-
-
 def test_each_figure_is_measured_from_the_files_into_a_frozen_record(tiny, tmp_path):
     """measure() reads only the stage files: run again on them it gives the
     numbers the pipeline wrote into summary.json; its record is frozen; and
@@ -194,7 +189,7 @@ def test_each_figure_is_measured_from_the_files_into_a_frozen_record(tiny, tmp_p
     summary = json.loads((out / FILES["summary"]).read_text())
     preset = PRESETS["tiny"]
     for number, (png, _) in FIGURES.items():
-        module = figure_module(number)
+        module = MODULES[number]
         m = module.measure(str(out), preset)
         assert dataclasses.is_dataclass(m), number
         field = dataclasses.fields(m)[0].name

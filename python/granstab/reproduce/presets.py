@@ -95,6 +95,19 @@ class Preset:
         return dataclasses.asdict(self)
 
 
+def _paper_scenes(name: str, n: int, **settings) -> Preset:
+    """The paper's scenes with N = n disks: mu = 10 (main) and mu = 0.5
+    (second) sheared by 1e-4 to 1e-2, and its N = 10 scan for Fig. 2."""
+    return Preset(
+        name=name,
+        main=SceneSpec(n=n, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
+        second=SceneSpec(n=n, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
+        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
+        fig3_points=150,
+        **settings,
+    )
+
+
 PRESETS = {
     "tiny": Preset(
         name="tiny",
@@ -112,29 +125,8 @@ PRESETS = {
         frames_per_period=24,
         laws_follow_factor=25.0,
     ),
-    "quick": Preset(
-        name="quick",
-        main=SceneSpec(n=64, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
-        second=SceneSpec(n=64, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
-        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
-        fig3_points=150,
-        t_long_factor=100.0,
-        t_long_min=5000.0,
-        t_long_max=3e4,
-        spectra=120,
-        bench_n=500,
-    ),
-    "full": Preset(
-        name="full",
-        main=SceneSpec(n=500, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
-        second=SceneSpec(n=500, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
-        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
-        fig3_points=150,
-        t_long_factor=200.0,
-        t_long_min=2e4,
-        t_long_max=2e5,
-        spectra=120,
-    ),
+    "quick": _paper_scenes("quick", 64, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, bench_n=500),
+    "full": _paper_scenes("full", 500, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5),
 }
 
 FILES = {

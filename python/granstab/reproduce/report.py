@@ -11,7 +11,7 @@ import traceback
 import numpy as np
 
 from ..progress import Stages
-from .figures import MAKERS, FigureResult
+from .figures import MODULES, FigureResult, make_figure
 from .presets import FIGURES, FILES, FULL_TIME_ESTIMATE, PRESETS, RELAX, TOL, Preset
 from .runs import read_run
 from .stages.bench import estimate_full
@@ -42,11 +42,11 @@ def _failed(number: int, out: str, exc: Exception) -> FigureResult:
 def make_figures(preset: Preset, out: str, prog: Stages) -> tuple[list[FigureResult], list[int]]:
     """Every figure (a failed one reported in its section); (results, numbers of the failed ones)."""
     results, failed = [], []
-    bar = prog.bar(len(MAKERS), "figures", unit="figure")
-    for number, make in MAKERS.items():
+    bar = prog.bar(len(MODULES), "figures", unit="figure")
+    for number, module in MODULES.items():
         bar.set_postfix_str(f"Fig. {number}: {FIGURES[number][1]}")
         try:
-            results.append(make(out, preset))
+            results.append(make_figure(number, module, out, preset))
         except Exception as exc:  # the report is written without the figure, the run then fails
             prog.say(f"Fig. {number} FAILED: {type(exc).__name__}: {exc}\n{traceback.format_exc().rstrip()}")
             failed.append(number)

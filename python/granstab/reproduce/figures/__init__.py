@@ -2,39 +2,41 @@
 module has a `measure(out, preset)` that reads only those files and returns
 a frozen record of what the figure shows, a `draw(measurement, out)` that
 only plots it (DIR/figNN_*.png), a `describe(measurement, preset)` with the
-report's lines, and `figN(out, preset)`, the three in turn, returning the
-FigureResult the report reads."""
+report's lines and PAPER, what the paper shows; `make_figure` runs the
+three in turn and returns the FigureResult the report reads."""
 
 from __future__ import annotations
 
-from .birth import fig1
-from .common import FigureResult
-from .contact_laws import fig12
-from .contacts import fig9
-from .damping import fig11
-from .growth import fig6
-from .long_time import fig7
-from .pair_scan import fig3
-from .pressures import fig10
-from .scalar_products import fig2
-from .spiral import fig5
-from .square_root import fig4
-from .trajectory_spectrum import fig8
+from . import (
+    birth,
+    contact_laws,
+    contacts,
+    damping,
+    growth,
+    long_time,
+    pair_scan,
+    pressures,
+    scalar_products,
+    spiral,
+    square_root,
+    trajectory_spectrum,
+)
+from .common import FigureResult, make_figure
 
-MAKERS = {
-    1: fig1,
-    2: fig2,
-    3: fig3,
-    4: fig4,
-    5: fig5,
-    6: fig6,
-    7: fig7,
-    8: fig8,
-    9: fig9,
-    10: fig10,
-    11: fig11,
-    12: fig12,
+MODULES = {
+    1: birth,
+    2: scalar_products,
+    3: pair_scan,
+    4: square_root,
+    5: spiral,
+    6: growth,
+    7: long_time,
+    8: trajectory_spectrum,
+    9: contacts,
+    10: pressures,
+    11: damping,
+    12: contact_laws,
 }
-"""Figure number -> the function that measures, draws and describes it."""
+"""Figure number -> its module (measure, draw, describe, PAPER)."""
 
-__all__ = ["MAKERS", "FigureResult"]
+__all__ = ["MODULES", "FigureResult", "make_figure"]

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...spectrum import growth_rate
 from ..presets import Preset
-from .common import Description, FigureResult, fmt, fmt_pm, new_figure, read_aqs, result, save_figure, vlines
+from .common import Description, fmt, fmt_pm, new_figure, read_aqs, save_figure, vlines
 
 PAPER = (
     "Upon increasing the strain two modes with real eigenvalues coalesce at γ_c1 and a pair of "
@@ -175,8 +175,3 @@ def describe(m: Birth, preset: Preset) -> Description:
     ]
     diffs = [f"Fig. 1 uses N = {s['n']} instead of 500 (preset {preset.name})."] if s["n"] != 500 else []
     return Description(measured, diffs)
-
-
-def fig1(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(1, draw(m, out), PAPER, m.numbers, describe(m, preset))

@@ -8,6 +8,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
+from types import ModuleType
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -46,12 +47,19 @@ class Description:
     differences: list
 
 
-def result(number: int, png: str, paper: str, numbers, text: Description) -> FigureResult:
-    """A FigureResult: `numbers` a dataclass (its fields, in order, are the
-    summary's) or a dict."""
-    is_record = dataclasses.is_dataclass(numbers) and not isinstance(numbers, type)
-    nums = dataclasses.asdict(numbers) if is_record else dict(numbers)
-    return FigureResult(number, FIGURES[number][1], png, paper, list(text.measured), nums, list(text.differences))
+def make_figure(number: int, module: ModuleType, out: str, preset) -> FigureResult:
+    """Figure `number` from its module: measure, draw, describe, in turn. The
+    summary's numbers are `module.numbers(m)` where the module has one, else
+    the record's `numbers` (a dataclass: its fields, in order, are the summary's)."""
+    m = module.measure(out, preset)
+    png = module.draw(m, out)
+    summary = module.numbers(m) if hasattr(module, "numbers") else m.numbers
+    is_record = dataclasses.is_dataclass(summary) and not isinstance(summary, type)
+    nums = dataclasses.asdict(summary) if is_record else dict(summary)
+    text = module.describe(m, preset)
+    return FigureResult(
+        number, FIGURES[number][1], png, module.PAPER, list(text.measured), nums, list(text.differences)
+    )
 
 
 # ------------------------------------------------------------------ drawing

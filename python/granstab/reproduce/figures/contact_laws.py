@@ -14,7 +14,6 @@ from ...spectrum import growth_rate
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    FigureResult,
     file_attrs,
     fmt,
     fmt_pm,
@@ -23,7 +22,6 @@ from .common import (
     read_aqs,
     read_trajectory,
     rel,
-    result,
     save_figure,
 )
 
@@ -180,8 +178,3 @@ def describe(m: ContactLaws, preset: Preset) -> Description:
             "paper's linearization."
         )
     return Description(measured, diffs)
-
-
-def fig12(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(12, draw(m, out), PAPER, numbers(m), describe(m, preset))

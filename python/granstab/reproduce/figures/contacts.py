@@ -12,7 +12,6 @@ from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    FigureResult,
     fmt,
     late_label,
     new_figure,
@@ -20,7 +19,6 @@ from .common import (
     read_kicked_state,
     read_trajectory,
     rel,
-    result,
     running_mean,
     save_figure,
     vlines,
@@ -152,8 +150,3 @@ def describe(m: Contacts, preset: Preset) -> Description:
             "fluidizing, which is also why P does not rise."
         )
     return Description(measured, diffs)
-
-
-def fig9(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(9, draw(m, out), PAPER, m.numbers, describe(m, preset))

@@ -13,14 +13,12 @@ from ...spectrum import growth_rate
 from ..presets import Preset, damping_file
 from .common import (
     Description,
-    FigureResult,
     fmt,
     fmt_pm,
     new_figure,
     read_kicked_state,
     read_trajectory,
     rel,
-    result,
     save_figure,
 )
 
@@ -150,8 +148,3 @@ def describe(m: Damping, preset: Preset) -> Description:
         "and 2ω_i the growth is slower but not suppressed."
     ]
     return Description(lines, diffs)
-
-
-def fig11(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(11, draw(m, out), PAPER, numbers(m), describe(m, preset))

@@ -12,7 +12,6 @@ from ...dynamics import Trajectory
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    FigureResult,
     fmt,
     fmt_pm,
     new_figure,
@@ -20,7 +19,6 @@ from .common import (
     read_kicked_state,
     read_trajectory,
     rel,
-    result,
     save_figure,
 )
 
@@ -143,8 +141,3 @@ def describe(m: Growth, preset: Preset) -> Description:
             "small packing; the level is a property of the packing, not of the mechanism."
         )
     return Description(measured, diffs)
-
-
-def fig6(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(6, draw(m, out), PAPER, m.numbers, describe(m, preset))

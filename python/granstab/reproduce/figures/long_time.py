@@ -16,7 +16,6 @@ from ...spectrum import growth_rate
 from ..presets import FILES, Preset, newton_file
 from .common import (
     Description,
-    FigureResult,
     fmt,
     fmt_pm,
     new_figure,
@@ -25,7 +24,6 @@ from .common import (
     read_kicked_state,
     read_trajectory,
     rel,
-    result,
     running_mean,
     save_figure,
     vlines,
@@ -247,8 +245,3 @@ def describe(m: LongTime, preset: Preset) -> Description:
         else "Growth of |P − P(0)|: no fit."
     )
     return Description(lines, _differences(rows))
-
-
-def fig7(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(7, draw(m, out), PAPER, numbers(m), describe(m, preset))

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...spectrum import growth_rate
 from ..presets import FILES, Preset
-from .common import Description, FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
+from .common import Description, file_attrs, fmt, new_figure, open_h5, save_figure, vlines
 
 PAPER = (
     "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
@@ -110,8 +110,3 @@ def describe(m: PairScan, preset: Preset) -> Description:
     ]
     diffs = [f"Fig. 3 uses the main scene's N = {a['n']} instead of 500."] if a["n"] != 500 else []
     return Description(measured, diffs)
-
-
-def fig3(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(3, draw(m, out), PAPER, m.numbers, describe(m, preset))

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...analysis import contact_pressures, pdf, pressure_by_z
 from ..presets import Preset
-from .common import Description, FigureResult, fmt, late_label, new_figure, read_kicked_state, rel, result, save_figure
+from .common import Description, fmt, late_label, new_figure, read_kicked_state, rel, save_figure
 
 PAPER = (
     "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
@@ -117,8 +117,3 @@ def describe(m: Pressures, preset: Preset) -> Description:
             "run does not show (Fig. 7)."
         )
     return Description(measured, diffs)
-
-
-def fig10(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(10, draw(m, out), PAPER, m.numbers, describe(m, preset))

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..presets import FILES, Preset
-from .common import Description, FigureResult, file_attrs, fmt, new_figure, open_h5, result, save_figure, vlines
+from .common import Description, file_attrs, fmt, new_figure, open_h5, save_figure, vlines
 
 PAPER = (
     "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
@@ -120,8 +120,3 @@ def describe(m: ScalarProducts, preset: Preset) -> Description:
         "(eigenvectors of a non-symmetric matrix are not orthogonal).",
     ]
     return Description(measured, [])
-
-
-def fig2(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(2, draw(m, out), PAPER, m.numbers, describe(m, preset))

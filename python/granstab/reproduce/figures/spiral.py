@@ -12,7 +12,7 @@ from matplotlib.patches import Circle, Polygon
 
 from ...packing import Packing
 from ..presets import Preset
-from .common import Description, FigureResult, fmt, new_figure, read_kicked_state, rel, result, save_figure
+from .common import Description, fmt, new_figure, read_kicked_state, rel, save_figure
 
 PAPER = (
     "A typical image of the spiral trajectories of 500 disks in the linear response regime; the "
@@ -175,8 +175,3 @@ def describe(m: Spiral, preset: Preset) -> Description:
         f"The frames are in spiral.extxyz (OVITO; actual positions, displacements of order {fmt(amax, 2)}).",
     ]
     return Description(measured, [])
-
-
-def fig5(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(5, draw(m, out), PAPER, m.numbers, describe(m, preset))

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..presets import Preset
-from .common import Description, FigureResult, fmt_pm, new_figure, read_aqs, result, save_figure
+from .common import Description, fmt_pm, new_figure, read_aqs, save_figure
 
 PAPER = (
     "|λ_r¹ − λ_r²| ∝ |γ_c − γ|^x with x ≈ 0.5 as γ approaches γ_c1 (a) or departs beyond γ_c2 (b), "
@@ -180,8 +180,3 @@ def describe(m: SquareRoot, preset: Preset) -> Description:
             "instead of colliding continuously) or fits with few probes."
         )
     return Description(lines, diffs)
-
-
-def fig4(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(4, draw(m, out), PAPER, numbers(m), describe(m, preset))

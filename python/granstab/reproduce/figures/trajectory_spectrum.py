@@ -11,13 +11,11 @@ from ...spectrum import stored_threshold
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    FigureResult,
     fmt,
     new_figure,
     plateau_phases,
     read_kicked_state,
     read_trajectory,
-    result,
     save_figure,
     vlines,
 )
@@ -158,8 +156,3 @@ def describe(m: TrajectorySpectrum, preset: Preset) -> Description:
         after + f"; at most {n.max_pairs} (t = {n.t_max_pairs:.0f}); {n.pairs_end} at the end.",
     ]
     return Description(measured, [])
-
-
-def fig8(out, preset: Preset) -> FigureResult:
-    m = measure(out, preset)
-    return result(8, draw(m, out), PAPER, m.numbers, describe(m, preset))
