@@ -74,9 +74,10 @@ import scipy.sparse as sp
 
 from ._arrays import count
 from .errors import SingularMatrixError
+from .linalg import superlu
+from .records import Unpackable
 from .rootfind import Probe, find_event, secant_root
-from .spectrum import StabilityProblem, eigs_near, superlu
-from .spectrum.result import _Unpackable
+from .spectrum import StabilityProblem, eigs_near
 from .stepping import step as aqs_step
 from .tracking import fit_square_root, pair_overlap
 
@@ -95,7 +96,7 @@ exceeds JUMP_RATIO times the linear law fitted on that side predicts."""
 
 
 @dataclass(frozen=True)
-class EventBracket(_Unpackable):
+class EventBracket(Unpackable):
     """bracket_event's result: the bracket (lo, hi], every probe (with its
     role) and the relaxed state at hi."""
 

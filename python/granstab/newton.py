@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from ._arrays import count, real_number
 from .errors import InvalidInput
+from .linalg import superlu
 from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
 
 
@@ -44,9 +45,7 @@ class NewtonReport:
 
 
 def _default_factorize(a):
-    from .spectrum import superlu  # minimum degree on A^T + A, symmetric mode
-
-    return superlu(a)
+    return superlu(a)  # minimum degree on A^T + A, symmetric mode
 
 
 def _remove_translation(step, masses):

@@ -23,7 +23,7 @@ import numpy as np
 
 from ._arrays import choice
 from .errors import InvalidInput
-from .spectrum.result import _Unpackable
+from .records import Unpackable
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class Probe:
 
 
 @dataclass(frozen=True)
-class Bracket(_Unpackable):
+class Bracket(Unpackable):
     """find_event's result: the bracket (lo, hi] of the event, the probes in
     the order made, and the secant root of F on the bracket (the best
     estimate of gamma_c)."""

@@ -19,7 +19,7 @@ Modules (one job each):
   problem    the reduced, scaled problem (StabilityProblem)
   threshold  the complex-pair threshold
   dense      LAPACK eigenvalues of the whole reduced D (small N)
-  factor     granstab.linalg's sparse LU and shift-invert operator, on the reduced problem
+  factor     granstab.linalg's shift-invert operator on the reduced problem
   krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
   slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
              its parts (slices, merge, determinant, inertia, plan, lowest)
@@ -29,10 +29,7 @@ Modules (one job each):
   checks     argument checks (granstab._arrays's validators, the matrix check of linalg)
 """
 
-from .census import Census, census, pair_vectors
-from .checks import _count, _real
-from .dense import dense_spectrum
-from .factor import (
+from ..linalg import (  # re-exported for callers of the former spectrum.factor; their home is linalg
     METIS_FROM,
     REFINE_ABOVE,
     SINGULAR_NUDGE,
@@ -42,6 +39,9 @@ from .factor import (
     superlu,
     superlu_pivoting,
 )
+from .census import Census, census, pair_vectors
+from .checks import _count, _real
+from .dense import dense_spectrum
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import (
     PackingLike,

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ..records import Unpackable
 from .problem import ProblemSource, StabilityProblem
-from .result import Spectrum, _sorted, _Unpackable
+from .result import Spectrum, _sorted
 from .threshold import SAFETY
 
 
@@ -22,7 +23,7 @@ def dense_eigenvalues(problem: StabilityProblem) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class DenseEigenpairs(_Unpackable):
+class DenseEigenpairs(Unpackable):
     """Every eigenvalue of the reduced D and its right eigenvector in the
     reduced scaled space (column j of `vectors` is w_j; the D-vector is
     u = S w); unpacks as (values, vectors)."""

@@ -1,7 +1,6 @@
-"""The sparse LU of K - sigma M and the shift-invert operator, as the
-eigen-solvers of this package use them: granstab.linalg holds both (one
-ShiftInvert for granstab); _ShiftInvert applies it to a ReducedProblem in
-the scaled frame."""
+"""The shift-invert operator on a ReducedProblem, in the scaled frame, as
+the eigen-solvers of this package use it. The sparse LUs and the operator
+itself live in granstab.linalg (one ShiftInvert for granstab)."""
 
 from __future__ import annotations
 
@@ -9,33 +8,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..linalg import (
-    MAX_GROWTH,
-    METIS_FROM,
-    REFINE_ABOVE,
-    SINGULAR_NUDGE,
-    ZERO_SHIFT,
-    ShiftInvert,
-    default_factorize,
-    metis_superlu,
-    superlu,
-    superlu_pivoting,
-)
+from ..linalg import ShiftInvert
 from .problem import ReducedProblem
-
-__all__ = [
-    "MAX_GROWTH",
-    "METIS_FROM",
-    "REFINE_ABOVE",
-    "SINGULAR_NUDGE",
-    "ZERO_SHIFT",
-    "ShiftInvert",
-    "_ShiftInvert",
-    "default_factorize",
-    "metis_superlu",
-    "superlu",
-    "superlu_pivoting",
-]
 
 
 class _ShiftInvert(ShiftInvert):

@@ -16,16 +16,16 @@ import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
 from ..errors import ConvergenceError, InvalidInput
+from ..records import Unpackable
 from .checks import MatrixLike, _count, _real
 from .factor import _ShiftInvert
 from .problem import ProblemSource, StabilityProblem
-from .result import _Unpackable
 from .vectors import _full
 
 
 # ---------------------------------------------------------------- eigs_near
 @dataclass(frozen=True, eq=False)
-class NearResult(_Unpackable):
+class NearResult(Unpackable):
     """What eigs_near found (it unpacks as (eigenvalues, vectors, sigma))."""
 
     eigenvalues: np.ndarray  # (k,) complex, nearest the shift first

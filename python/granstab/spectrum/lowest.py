@@ -16,14 +16,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInput
+from ..linalg import metis_superlu
+from ..records import Unpackable
 from .checks import _count, _real, _tolerance
 from .determinant import parity_checks
-from .factor import metis_superlu
 from .inertia import symmetric_inertia
 from .merge import _merge
 from .plan import Planned, _plan_of, _replan
 from .problem import ProblemSource, StabilityProblem
-from .result import _sorted, _Unpackable
+from .result import _sorted
 from .slices import ALPHA, GAMMA, Slice, _height, _next_radius, _next_shift, _Slicer
 
 #: eigenvalues asked per shift by lowest_by_slicing, block size and basis / nev of its Krylov-Schur
@@ -38,7 +39,7 @@ HEIGHT_MARGIN = 1.5
 
 
 @dataclass(frozen=True, eq=False)
-class Lowest(_Unpackable):
+class Lowest(Unpackable):
     """What lowest_by_slicing found: the k lowest eigenvalues by Re lambda
     (exact zeros aside, sorted by Re then Im), whether nothing lower can be
     missing, and the details (info: shifts, radii, checks, profile)."""

@@ -15,8 +15,8 @@ import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
+from ..records import Unpackable
 from .checks import MatrixLike, _check_problem, _real
-from .result import _Unpackable
 from .threshold import SAFETY, complex_threshold
 
 
@@ -67,7 +67,7 @@ def dynamical_norm1(K: sp.spmatrix | sp.sparray, mass_diagonal: ArrayLike) -> fl
 
 # --------------------------------------------------------------- the reduction
 @dataclass(frozen=True, eq=False)
-class ReducedProblem(_Unpackable):
+class ReducedProblem(Unpackable):
     """D with the DOFs whose row and column of K are empty dropped (reduce_problem)."""
 
     K: sp.csr_matrix  # K restricted to the kept DOFs

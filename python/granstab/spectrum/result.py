@@ -3,21 +3,11 @@ which eigenvalues are complex pairs, and their growth rates."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, overload
+from typing import overload
 
 import numpy as np
-
-
-class _Unpackable:
-    """A frozen dataclass that also unpacks like the tuple it replaced
-    (`lam, vec, sigma = eigs_near(...)`), in the order of its fields."""
-
-    __dataclass_fields__: ClassVar[dict[str, Any]]
-
-    def __iter__(self) -> Iterator[Any]:
-        return iter([getattr(self, name) for name in self.__dataclass_fields__])
 
 
 def pairs_of(eigenvalues: np.ndarray, threshold: float) -> np.ndarray:
