@@ -120,7 +120,7 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
     p = prepared(n, mu)
     proto = Protocol(dgamma=coarse, gamma_max=1.0, spectrum="dense" if n <= 2000 else "shift-invert")
     relax = lambda q: q.relax("fire", tol=5e-14)
-    from granstab.bracketing import _probe
+    from granstab.bracketing import probe_pair
     from granstab.tracking import PairTracker
 
     tr = PairTracker()
@@ -148,7 +148,7 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
             for _ in range(int(round(coarse / fine))):
                 q.shear(fine)
                 relax(q)
-                pr, u_ref = _probe(q, lam_ref, u_ref)
+                pr, u_ref = probe_pair(q, lam_ref, u_ref)
                 lam_ref = pr.lam
                 if pr.complex_:
                     g_fine = q.gamma

@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from granstab.aqs import AQSRun, Protocol, Scene, take_census
-from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, _probe, bisect_event, bracket_events, summarize_event
+from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bisect_event, bracket_events, probe_pair, summarize_event
 from granstab.model import Model
 from granstab.newton import mass_diagonal
 from granstab.packing import Packing
@@ -95,7 +95,7 @@ def previous_scheme(before, gamma_after, relax, lam, u, birth):
             q.shear(gamma - left.gamma)
             relax(q)
             states[gamma] = q
-        pr, v = _probe(q, ref["lam"], ref["u"], iterations=8, tol=1e-10, block=2)
+        pr, v = probe_pair(q, ref["lam"], ref["u"], iterations=8, tol=1e-10, block=2)
         ref["lam"], ref["u"] = pr.lam, v
         return pr, v, q
 

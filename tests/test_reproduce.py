@@ -19,6 +19,7 @@ import pytest
 from granstab.cli import main
 from granstab.reproduce import FIGURES, FILES, PRESETS, reproduce
 from granstab.reproduce.figures import MODULES
+from granstab.storage import SCHEMA_VERSION
 
 # The kicked pair's growth rate fitted to M(t) (Fig. 6) must agree with
 # omega_i = Im sqrt(lambda) of the dominant pair to this relative tolerance.
@@ -213,3 +214,13 @@ def test_replays_of_the_aqs_run_are_bit_identical(tiny):
     for key in ("scan3", "dynamics"):
         with h5py.File(out / FILES[key], "r") as f:
             assert bool(f.attrs["replay_identical"]), key
+
+
+def test_every_stage_file_is_stamped_with_the_schema(tiny):
+    """reproduce's own HDF5 files are written through storage.open_file: each
+    carries the schema version that storage's readers check."""
+    out, _, _, _ = tiny
+    names = [FILES[k] for k in ("scan2", "scan3", "dynamics", "laws")]
+    for name in names:
+        with h5py.File(out / name, "r") as f:
+            assert f.attrs.get("schema") == SCHEMA_VERSION, name

@@ -158,12 +158,12 @@ def _match(h_block: np.ndarray, ref: np.ndarray):
 
 def _solve(lu, b: np.ndarray) -> np.ndarray:
     """lu.solve by blocks of 4 columns: scipy's SuperLU solve with 6 or more
-    right-hand sides was erratic and up to ~50x slower per call than with 5
-    (scipy 1.17, 3N = 1500 and 15000)."""
+    right-hand sides was erratic and far slower per call than with 5 or
+    fewer (seen with scipy 1.17; no benchmark here repeats it)."""
     return np.column_stack([lu.solve(np.asfortranarray(b[:, j : j + 4])) for j in range(0, b.shape[1], 4)])
 
 
-def _probe(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12, block: int = 6):
+def probe_pair(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12, block: int = 6):
     """The pair at this state. Block subspace iteration with (D - sigma)^-1,
     sigma = Re lam_ref, from the nearest probe's pair subspace `basis` (and
     `block - 2` fixed pseudo-random vectors) converges in a few solves of one
@@ -279,7 +279,7 @@ class _Follower:
     def __call__(self, gamma: float, role: str = "root") -> Probe:
         pool = [k for k in self.known if k[1]] or self.known
         _, _, lam, u = min(pool, key=lambda k: (abs(k[0] - gamma), k[0]))
-        pr, u_new = _probe(self.states.at(gamma), lam, u)
+        pr, u_new = probe_pair(self.states.at(gamma), lam, u)
         pr = replace(pr, role=role)
         self.known.append((gamma, pr.complex_, pr.lam, u_new))
         return pr
@@ -349,9 +349,9 @@ def bracket_events(
     """bracket_event for every event of one step, events = [(lam_ref, u_ref,
     birth), ...], sharing the step's states; `workers` threads run events
     side by side. The relaxation (Rust, the GIL released) overlaps; SuperLU
-    and the small dense algebra of a probe mostly do not, so two threads
-    gain about 1.5x in wall time on two free cores and nothing on a busy
-    machine (benchmarks/bench_bracketing.py); hence the default of 1.
+    and the small dense algebra of a probe mostly do not, so a second thread
+    gains only part of a core on two free cores and nothing on a busy
+    machine (benchmarks/README.md, "bench_bracketing.py"); hence the default of 1.
     Results in the order of `events`, identical for any number of workers."""
     count("workers", workers, minimum=1)
     states = StepStates(before, relax, after)

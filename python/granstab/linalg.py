@@ -60,7 +60,8 @@ SparseMatrix: TypeAlias = "sp.spmatrix | sp.sparray"
 #: Fill-reducing orderings of each method; the first is the default.
 #: faer: "colamd" (faer's own; supernodal kernel for large fill) or "amd" (AMD
 #: on A + A^T with faer's simplicial kernel: the least fill and the fastest
-#: solves up to 3N ~ 3e4, but 36x slower to factor than colamd at 3N = 3e5).
+#: solves up to 3N ~ 3e4, but its simplicial factorization falls far behind
+#: colamd's supernodal one at 3N = 3e5: benchmarks/README.md, "bench_lu.py").
 #: superlu: scipy's permc_spec (MMD_AT_PLUS_A suits structurally symmetric
 #: A), or "metis" / "metis-dofs": nested dissection with static pivoting
 #: (module docstring).
@@ -303,8 +304,10 @@ def superlu(A: SparseMatrix, diag_pivot_thresh: float = 0.0) -> sla.SuperLU:
 
 
 def superlu_pivoting(A: SparseMatrix) -> sla.SuperLU:
-    """SuperLU with COLAMD and partial pivoting: robust, 3x the fill; the
-    fallback of the default when its probe shows a poor backward error."""
+    """SuperLU with COLAMD and partial pivoting: robust, but COLAMD orders
+    the columns alone, so it fills more than a symmetric ordering does
+    (benchmarks/README.md, "bench_lu.py"); the fallback of the default when
+    its probe shows a poor backward error."""
     return _splu(A, permc_spec="COLAMD")
 
 

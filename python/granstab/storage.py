@@ -105,7 +105,7 @@ def read_state(group) -> PackingState:
     where = f"{group.file.filename}:{group.name}"
     try:
         arrays = {k: group[k][()] for k in group.keys()}
-        arrays.update(_read_attrs(group))
+        arrays.update(read_attrs(group))
     except (OSError, KeyError) as exc:
         raise InvalidInput(f"{where}: unreadable state ({exc})") from None
     return PackingState.from_arrays(arrays, where)
@@ -116,7 +116,8 @@ def _write_attrs(group, attrs: dict):
         group.attrs[k] = "" if v is None else v
 
 
-def _read_attrs(group) -> dict:
+def read_attrs(group) -> dict:
+    """The attributes of an HDF5 object as Python values (bytes decoded, numpy scalars as Python ones)."""
     out = {}
     for k, v in group.attrs.items():
         if isinstance(v, bytes):
@@ -268,16 +269,16 @@ class RunFile:
         return RunData(
             path=self.path,
             schema=schema_version(f, self.path),
-            scene=_read_attrs(f["scene"]),
+            scene=read_attrs(f["scene"]),
             radii=f["scene/radii"][()],
             masses=f["scene/masses"][()],
-            protocol=_read_attrs(f["protocol"]),
+            protocol=read_attrs(f["protocol"]),
             records=columns("records"),
             pairs=columns("pairs"),
             events=columns("events/table"),
             probes=columns("events/probes"),
             states=sorted(f["states"].keys()) if "states" in f else [],
-            checkpoint=None if ck is None else _read_attrs(ck),
+            checkpoint=None if ck is None else read_attrs(ck),
             tracker={} if ck is None else {k: ck[k][()] for k in ck.keys()},
         )
 

@@ -8,9 +8,8 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import h5py
-
 from ..progress import Stages, format_seconds
+from ..storage import open_file
 from .presets import FILES, PRESETS, REPORT_STAGE, Preset, damping_file, stage_estimates
 from .report import write_report
 from .runs import single_threaded_blas
@@ -90,11 +89,11 @@ def _missing(stage: Stage, out: str) -> list[str]:
     """The files of a finished stage that are not in `out` (its secondary files included)."""
     missing = [p for p in stage.outputs if not os.path.exists(p)]
     if stage.key == "dynamics" and not missing:
-        with h5py.File(stage.outputs[0], "r") as f:
+        with open_file(stage.outputs[0]) as f:
             nd = int(f.attrs["n_damped"])
         missing = [damping_file(k) for k in range(nd) if not os.path.exists(os.path.join(out, damping_file(k)))]
     if stage.key == "laws" and not missing:
-        with h5py.File(stage.outputs[0], "r") as f:
+        with open_file(stage.outputs[0]) as f:
             if "kick_step" in f.attrs and not os.path.exists(os.path.join(out, FILES["harmonic"])):
                 missing = [FILES["harmonic"]]
     return missing

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from ...dynamics import Trajectory
 from ...packing import Packing
-from ...storage import RunData, open_file, read_state
+from ...storage import RunData, open_file, read_attrs, read_state
 from ..presets import FIGURES, FILES
 from ..runs import model_of_run, phases, read_run
 
@@ -91,19 +91,6 @@ def read_aqs(out, key) -> RunData:
     return read_run(os.path.join(out, FILES[key]))
 
 
-def open_h5(path):
-    """One of the stage files, for reading (storage.open_file)."""
-    return open_file(path, "r")
-
-
-def file_attrs(f) -> dict:
-    """The attributes of an HDF5 object as Python values (bytes decoded)."""
-    out = {}
-    for k, v in f.attrs.items():
-        out[k] = v.item() if isinstance(v, np.generic) else (v.decode() if isinstance(v, bytes) else v)
-    return out
-
-
 @dataclass(frozen=True)
 class KickedState:
     """dynamics.h5: its attributes, the kicked state and the end of the long
@@ -124,8 +111,8 @@ class KickedState:
 def read_kicked_state(out) -> KickedState:
     """The dynamics stage's file (stages.dynamics)."""
     model = model_of_run(read_aqs(out, "aqs_main"))
-    with open_h5(os.path.join(out, FILES["dynamics"])) as f:
-        a = file_attrs(f)
+    with open_file(os.path.join(out, FILES["dynamics"])) as f:
+        a = read_attrs(f)
         init = Packing.from_state(read_state(f["initial"]), model)
         final = Packing.from_state(read_state(f["final"]), model)
         spiral = {k: f["spiral"][k][()] for k in f["spiral"].keys()}

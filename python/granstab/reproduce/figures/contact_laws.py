@@ -11,14 +11,13 @@ import numpy as np
 from ...analysis import GrowthFit, fit_growth
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
+from ...storage import open_file, read_attrs
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    file_attrs,
     fmt,
     fmt_pm,
     new_figure,
-    open_h5,
     read_aqs,
     read_trajectory,
     rel,
@@ -66,8 +65,8 @@ def _harmonic_kick(out, a: dict) -> HarmonicKick | None:
 
 
 def measure(out, preset: Preset) -> ContactLaws:
-    with open_h5(os.path.join(out, FILES["laws"])) as f:
-        a = file_attrs(f)
+    with open_file(os.path.join(out, FILES["laws"])) as f:
+        a = read_attrs(f)
         laws = {g: {k: f[g][k][()] for k in f[g].keys()} for g in f.keys()}
     if "hertz_smooth" in laws:
         hg, hp, src = laws["hertz_smooth"]["gamma"], laws["hertz_smooth"]["counts"], "own AQS on this scene"

@@ -13,13 +13,13 @@ import numpy as np
 from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
+from ...storage import open_file
 from ..presets import FILES, Preset, newton_file
 from .common import (
     Description,
     fmt,
     fmt_pm,
     new_figure,
-    open_h5,
     plateau_phases,
     read_kicked_state,
     read_trajectory,
@@ -109,7 +109,7 @@ def _row(tr, ph, lam: complex, step: int, efolds: float) -> KickRow:
 
 def measure(out, preset: Preset) -> LongTime:
     ks = read_kicked_state(out)
-    with open_h5(os.path.join(out, FILES["dynamics"])) as f:
+    with open_file(os.path.join(out, FILES["dynamics"])) as f:
         k_steps, k_lams, k_efolds = f["kicks_step"][()], f["kicks_lam"][()], f["kicks_efolds"][()]
     runs = []
     for k in range(int(ks.attrs["n_kicks"])):

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...spectrum import growth_rate
+from ...storage import open_file, read_attrs
 from ..presets import FILES, Preset
-from .common import Description, file_attrs, fmt, new_figure, open_h5, save_figure, vlines
+from .common import Description, fmt, new_figure, save_figure, vlines
 
 PAPER = (
     "(a) The scalar product of the two eigenvectors of a colliding pair (N = 500, μ = 10): they "
@@ -45,8 +46,8 @@ class PairScan:
 
 
 def measure(out, preset: Preset) -> PairScan:
-    with open_h5(os.path.join(out, FILES["scan3"])) as f:
-        a = file_attrs(f)
+    with open_file(os.path.join(out, FILES["scan3"])) as f:
+        a = read_attrs(f)
         g, l1, l2, sp, cx = (f[k][()] for k in ("gamma", "lam1", "lam2", "scalar_product", "complex"))
         match = f["match"][()]
     on = np.flatnonzero(cx)

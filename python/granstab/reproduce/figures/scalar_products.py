@@ -8,8 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...storage import open_file, read_attrs
 from ..presets import FILES, Preset
-from .common import Description, file_attrs, fmt, new_figure, open_h5, save_figure, vlines
+from .common import Description, fmt, new_figure, save_figure, vlines
 
 PAPER = (
     "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
@@ -43,8 +44,8 @@ class ScalarProducts:
 
 
 def measure(out, preset: Preset) -> ScalarProducts:
-    with open_h5(os.path.join(out, FILES["scan2"])) as f:
-        a = file_attrs(f)
+    with open_file(os.path.join(out, FILES["scan2"])) as f:
+        a = read_attrs(f)
         g, lam, sp, track = (f[k][()] for k in ("gamma", "eigenvalues", "scalar_products", "track"))
         partner = f["partner"][()]
     sb, sd = int(a["birth_step"]), int(a["death_step"])

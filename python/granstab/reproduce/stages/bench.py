@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...bracketing import _probe
+from ...bracketing import probe_pair
 from ...dynamics import follow, kick, kick_direction
 from ...newton import mass_diagonal
 from ...prepare import random_packing
@@ -52,7 +52,7 @@ def _measure(n: int, spec_full: SceneSpec, bar) -> dict:
     lam = complex(pairs[0]) if pairs.size else complex(S.eigenvalues.real[S.eigenvalues.size // 2])
     ep, out["eigenvector"] = _timed(lambda: eigenvector(K, m, lam, left=False))
     bar.update(1, postfix="eigenvector")
-    _, out["probe"] = _timed(lambda: _probe(p, lam, ep.right))
+    _, out["probe"] = _timed(lambda: probe_pair(p, lam, ep.right))
     bar.update(1, postfix="bracketing probe")
     _, out["eigs_near"] = _timed(lambda: eigs_near(K, m, lam.real, k=8))
     bar.update(1, postfix="eigs_near")
@@ -71,7 +71,7 @@ def stage_bench(n: int, path: str, prog: Stages, spec_full: SceneSpec) -> None:
     """Per-step costs at the full run's N, for its time estimate, into the
     JSON file `path`: a prepared packing, AQS steps (relaxation), one dense
     spectrum, one inverse-iteration eigenvector (the census does one per
-    pair), one bracketing probe (bracketing._probe: a sparse LU and a few
+    pair), one bracketing probe (bracketing.probe_pair: a sparse LU and a few
     solves), one eigs_near, and 2 x 100 time units of dynamics (full and
     sparse contact records)."""
     bar = prog.bar(7, "measurements", unit="measurement")  # updated between the timed parts

@@ -10,7 +10,6 @@ import math
 import os
 from dataclasses import dataclass
 
-import h5py
 import numpy as np
 
 from ...analysis import contact_pressures, damped_growth
@@ -19,7 +18,7 @@ from ...io import write_extxyz
 from ...packing import Packing
 from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector
-from ...storage import write_state
+from ...storage import open_file, write_state
 from ..presets import FILES, Preset, damping_file, newton_file
 from ..runs import follow_with_bar, model_of_run, phases, read_run
 from .kicks import KickCandidate, rank_kick_states
@@ -224,7 +223,7 @@ def _write_dynamics(
     frames, late contact statistics and damped runs, and every kick's pair."""
     r = ranked[0]
     c = r.candidate
-    with h5py.File(path, "w") as f:
+    with open_file(path, "w") as f:
         f.attrs.update(
             dict(
                 step=c.step,

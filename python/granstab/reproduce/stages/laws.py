@@ -8,7 +8,6 @@ import dataclasses
 import os
 from dataclasses import dataclass
 
-import h5py
 import numpy as np
 
 from ...dynamics import kick, kick_direction
@@ -17,6 +16,7 @@ from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector
 from ...state import PackingState
+from ...storage import open_file
 from ..presets import FILES, Preset, law_runs
 from ..runs import follow_with_bar, relax_to_tol, strain_step
 
@@ -120,7 +120,7 @@ def stage_laws(preset: Preset, prog: Stages, out: str) -> None:
         counts = scan.counts
         prog.say(f"  {name}: pairs at {np.count_nonzero(counts)} of {len(counts)} strains, max {max(counts)}")
     bar.close()
-    with h5py.File(os.path.join(out, FILES["laws"]), "w") as f:
+    with open_file(os.path.join(out, FILES["laws"]), "w") as f:
         f.attrs.update({k: v for k, v in dataclasses.asdict(sc).items()})
         for name, scan in res.items():
             g = f.create_group(name)

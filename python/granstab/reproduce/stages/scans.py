@@ -7,13 +7,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import h5py
 import numpy as np
 
 from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import StabilityProblem, census, eigs_near, scalar_product
-from ...storage import RunData
+from ...storage import RunData, open_file
 from ..presets import SceneSpec
 from ..runs import orthonormal, read_run, relax_to_tol, replay, strain_step
 from .tracks import PairChoice, choose_pair_track
@@ -130,7 +129,7 @@ def stage_fig2(spec: SceneSpec, path: str, prog: Stages) -> None:
     cx = np.array([abs(lams[s][track[s]].imag) > thrs[s] for s in range(count)])
     after = np.flatnonzero(~cx[sb:])
     sd = int(sb + after[0]) if after.size else -1
-    with h5py.File(path, "w") as f:
+    with open_file(path, "w") as f:
         f.attrs.update(
             dict(
                 n=spec.n,
@@ -290,7 +289,7 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages) -> None:
     path_ = _follow_pair(scan, run, pair)
     gam = scan.gamma
     on = np.flatnonzero(path_.is_complex)
-    with h5py.File(path, "w") as f:
+    with open_file(path, "w") as f:
         f.attrs.update(
             dict(
                 track=pair.track,
