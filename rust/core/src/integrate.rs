@@ -1,5 +1,6 @@
 //! Integrators. Each one moves the state through `System::displace`, so the
-//! history of every contact follows the integrator's own path.
+//! history of every contact follows the integrator's own path. FIRE 2.0
+//! lives in fire.rs.
 
 use crate::error::{CoreError, Result};
 use crate::laws::ContactLaw;
@@ -20,46 +21,6 @@ pub struct Damping {
     pub rotation: f64,
 }
 
-/// FIRE 2.0 parameters (Guenole et al. 2020, Table 1 defaults).
-#[derive(Clone, Copy, Debug)]
-pub struct FireParams {
-    /// Initial time step; None = FIRE_DT_FRACTION * 2 / omega_max.
-    pub dt: Option<f64>,
-    pub dt_max_factor: f64,
-    pub dt_min_factor: f64,
-    pub n_delay: u64,
-    pub f_inc: f64,
-    pub f_dec: f64,
-    pub alpha0: f64,
-    pub f_alpha: f64,
-    /// Largest displacement of a particle in one step (length units).
-    pub max_step: f64,
-    /// abc-FIRE correction (Echeverri Restrepo & Andric 2023): v /= 1 - (1 - alpha)^k.
-    pub abc: bool,
-    /// Converged when max_i |f_i| < tol.
-    pub tol: f64,
-    pub max_iter: u64,
-}
-
-impl Default for FireParams {
-    fn default() -> Self {
-        Self {
-            dt: None,
-            dt_max_factor: 10.0,
-            dt_min_factor: 0.02,
-            n_delay: 20,
-            f_inc: 1.1,
-            f_dec: 0.5,
-            alpha0: 0.25,
-            f_alpha: 0.99,
-            max_step: 0.05,
-            abc: false,
-            tol: 1e-13,
-            max_iter: 1_000_000,
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RelaxReport {
     pub converged: bool,
@@ -68,7 +29,7 @@ pub struct RelaxReport {
     pub dt: f64,
 }
 
-fn check_positive(field: &'static str, x: f64) -> Result<()> {
+pub(crate) fn check_positive(field: &'static str, x: f64) -> Result<()> {
     if x.is_finite() && x > 0.0 {
         Ok(())
     } else {
@@ -106,7 +67,7 @@ impl<L: ContactLaw> System<L> {
         Ok(())
     }
 
-    fn with_step(step: u64, r: Result<()>) -> Result<()> {
+    pub(crate) fn with_step(step: u64, r: Result<()>) -> Result<()> {
         r.map_err(|e| match e {
             CoreError::Unstable { message, .. } => CoreError::Unstable { step, message },
             other => other,
@@ -180,114 +141,6 @@ impl<L: ContactLaw> System<L> {
             }
         }
         Ok(())
-    }
-
-    /// FIRE 2.0 with semi-implicit Euler steps, to max_i |f_i| < tol.
-    /// Converges on forces (frictional packings have no energy). The history
-    /// follows the real displacements, including the half step back.
-    pub fn fire(&mut self, params: &FireParams) -> Result<RelaxReport> {
-        check_positive("tol", params.tol)?;
-        check_positive("max_step", params.max_step)?;
-        let dt0 = match params.dt {
-            Some(dt) => {
-                check_positive("dt", dt)?;
-                dt
-            }
-            None => self.default_dt(FIRE_DT_FRACTION),
-        };
-        let (dt_max, dt_min) = (params.dt_max_factor * dt0, params.dt_min_factor * dt0);
-        let n = self.n();
-        let inverse_mass: Vec<[f64; 3]> = (0..n).map(|p| self.state.inverse_mass(p)).collect();
-        let mut dt = dt0;
-        let mut alpha = params.alpha0;
-        let mut since_negative: u64 = 0;
-        let mut dq = vec![[0.0; 3]; n];
-        for v in self.state.v.iter_mut() {
-            *v = [0.0; 3];
-        }
-        let mut it: u64 = 0;
-        while self.max_force() >= params.tol {
-            if it >= params.max_iter {
-                return Ok(RelaxReport {
-                    converged: false,
-                    iterations: it,
-                    max_force: self.max_force(),
-                    dt,
-                });
-            }
-            it += 1;
-            // Fixed-order reductions: runs are reproducible.
-            let mut power = 0.0;
-            for (v, f) in self.state.v.iter().zip(&self.forces) {
-                power += v[0] * f[0] + v[1] * f[1] + v[2] * f[2];
-            }
-            if power > 0.0 {
-                since_negative += 1;
-                if since_negative > params.n_delay {
-                    dt = (dt * params.f_inc).min(dt_max);
-                    alpha *= params.f_alpha;
-                }
-            } else {
-                since_negative = 0;
-                if it > params.n_delay {
-                    dt = (dt * params.f_dec).max(dt_min);
-                    alpha = params.alpha0;
-                }
-                // half step back, carrying the history back along the path
-                for (d, v) in dq.iter_mut().zip(&self.state.v) {
-                    *d = [-0.5 * dt * v[0], -0.5 * dt * v[1], -0.5 * dt * v[2]];
-                }
-                Self::with_step(it, self.displace(&dq, 0.0))?;
-                for v in self.state.v.iter_mut() {
-                    *v = [0.0; 3];
-                }
-            }
-            // semi-implicit Euler: kick, mix, drift
-            for ((v, f), w) in self.state.v.iter_mut().zip(&self.forces).zip(&inverse_mass) {
-                for a in 0..3 {
-                    v[a] += dt * f[a] * w[a];
-                }
-            }
-            let (mut vv, mut ff) = (0.0, 0.0);
-            for (v, f) in self.state.v.iter().zip(&self.forces) {
-                vv += v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                ff += f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
-            }
-            let mut c_v = 1.0 - alpha;
-            let mut c_f = if ff > 0.0 { alpha * (vv / ff).sqrt() } else { 0.0 };
-            if params.abc {
-                // k = steps since the last restart, counting this one
-                let k = (since_negative + 1).min(i32::MAX as u64) as i32;
-                let abc = 1.0 - (1.0 - alpha).powi(k);
-                c_v /= abc;
-                c_f /= abc;
-            }
-            let mut vmax2: f64 = 0.0;
-            for (v, f) in self.state.v.iter_mut().zip(&self.forces) {
-                for a in 0..3 {
-                    v[a] = c_v * v[a] + c_f * f[a];
-                }
-                vmax2 = vmax2.max(v[0] * v[0] + v[1] * v[1]);
-            }
-            let step_dt = if dt * vmax2.sqrt() > params.max_step {
-                params.max_step / vmax2.sqrt()
-            } else {
-                dt
-            };
-            for (d, v) in dq.iter_mut().zip(&self.state.v) {
-                *d = [step_dt * v[0], step_dt * v[1], step_dt * v[2]];
-            }
-            Self::with_step(it, self.displace(&dq, 0.0))?;
-        }
-        for v in self.state.v.iter_mut() {
-            *v = [0.0; 3];
-        }
-        Ok(RelaxReport {
-            converged: true,
-            iterations: it,
-            max_force: self.max_force(),
-            dt,
-        })
     }
 }
 

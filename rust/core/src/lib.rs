@@ -10,6 +10,7 @@
 
 pub mod contacts;
 pub mod error;
+pub mod fire;
 pub mod geometry;
 pub mod integrate;
 pub mod jacobian;
@@ -22,8 +23,9 @@ pub mod state;
 pub mod system;
 
 pub use error::{CoreError, Result};
+pub use fire::{FireParams, FireState};
 pub use geometry::LeBox;
-pub use integrate::{Damping, FireParams, RelaxReport};
+pub use integrate::{Damping, RelaxReport};
 pub use jacobian::{Csr, Order};
 pub use laws::{FrictionKind, NormalKind, StiffnessKind};
 pub use model::{build, law_names, DynSystem, ModelSpec};

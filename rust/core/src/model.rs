@@ -12,7 +12,8 @@
 //!   are refused with the slot's names.
 
 use crate::error::{CoreError, Result};
-use crate::integrate::{Damping, FireParams, RelaxReport};
+use crate::fire::FireParams;
+use crate::integrate::{Damping, RelaxReport};
 use crate::jacobian::{Csr, Order};
 use crate::laws::friction::FrictionVisitor;
 use crate::laws::normal::NormalVisitor;
