@@ -217,6 +217,11 @@ def add_run_options(sub) -> None:
     )
 
 
+def _add_relax_option(parser, flag: str, help_text: str) -> None:
+    """A choice of relaxation method (packing.RELAX_METHODS), FIRE by default."""
+    parser.add_argument(flag, default="fire", choices=RELAX_METHODS, help=help_text)
+
+
 def add_aqs_options(sub) -> None:
     """The `granstab aqs` subcommand: scene, protocol and output."""
     a = sub.add_parser(
@@ -228,19 +233,11 @@ def add_aqs_options(sub) -> None:
     a.add_argument("--out", required=True, help="HDF5 run file (resumed if it exists)")
     add_scene_options(a, n=500, mu=10.0)
     a.add_argument("--seed", type=_nonneg_int, default=0)
-    a.add_argument(
-        "--prepare-relax",
-        default="fire",
-        choices=RELAX_METHODS,
-        help="relaxation of the frictionless preparation",
-    )
+    _add_relax_option(a, "--prepare-relax", "relaxation of the frictionless preparation")
     a.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
     a.add_argument("--gamma-max", type=_positive_float, default=1e-2, help="final strain (default 1e-2)")
-    a.add_argument(
-        "--relax",
-        default="fire",
-        choices=RELAX_METHODS,
-        help="relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)",
+    _add_relax_option(
+        a, "--relax", "relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)"
     )
     a.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
     a.add_argument(

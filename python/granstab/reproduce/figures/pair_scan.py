@@ -103,8 +103,11 @@ def describe(m: PairScan, preset: Preset) -> Description:
         f"{bool(a['replay_identical'])}); 8 eigenvalues nearest the pair's Re λ (ARPACK shift-invert) with right "
         f"eigenvectors; the pair is followed as the 2-D invariant subspace (worst overlap between neighbours "
         f"{fmt(n.min_match, 3)}).",
-        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)} "
-        f"(the sub-stepped path differs from the bracketing path, so these differ from γ_c1, γ_c2 by up to a scan step).",
+        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)}: "
+        f"{fmt(a['scan_birth'] - g1, 2)} and {fmt(a['scan_death'] - g2, 2)} from γ_c1, γ_c2 "
+        f"({(a['scan_birth'] - g1) / a['step_size']:+.2f} and {(a['scan_death'] - g2) / a['step_size']:+.2f} scan steps: "
+        "the scan's first and last complex points lie after γ_c1 and before γ_c2, within a step when the scan's "
+        "own sub-stepped path agrees with the bracketing's).",
         f"Scalar product: {fmt(n.sp_start, 3)} at the first point, {fmt(n.sp_before, 4)} at the "
         f"last real point before γ_c1, {fmt(n.sp_complex_min, 6)} (minimum) while complex; "
         f"largest Im λ = {fmt(n.max_im)}, ω_i = {fmt(m.omega_i)}.",
