@@ -10,25 +10,27 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ._arrays import count, real_number
-from .aqs import SPECTRUM_METHODS
+from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
 from .errors import InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import RELAX_METHODS
 from .prepare import random_packing
+from .spectrum import dense_spectrum
+from .storage import RunFile
 
 
 def complex_pairs(packing):
     """Number of complex-conjugate pairs of D and the largest growth rate
     omega_i = Im sqrt(lambda) (dense eigenvalues, granstab.spectrum's
     threshold: small packings only)."""
-    from .spectrum import dense_spectrum
-
     s = dense_spectrum(packing)
     rates = s.growth_rates()
     return int(rates.size), float(rates.max()) if rates.size else 0.0
@@ -98,8 +100,6 @@ def add_scene_options(parser, n: int, mu: float):
 
 
 def aqs(args) -> int:
-    from .aqs import AQSRun, Protocol, Scene
-
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
     scene = Scene(
         n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
@@ -125,10 +125,8 @@ def aqs(args) -> int:
             f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
             "(cubic cost); use --spectrum slicing or shift-invert"
         )
-    resumed = __import__("os").path.exists(args.out)
+    resumed = os.path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
-    from threadpoolctl import threadpool_limits
-
     # One BLAS thread by default: LAPACK results are then the same bits on
     # every run (resuming relies on it), and BLAS threads do not fight the
     # force kernels or other jobs for the cores.
@@ -139,8 +137,6 @@ def aqs(args) -> int:
 
 
 def inspect_text(path) -> str:
-    from .storage import RunFile
-
     d = RunFile(path).read()
     sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
     ck = d["checkpoint"] or {}
@@ -207,14 +203,26 @@ def add_run_options(sub) -> None:
     r = sub.add_parser("run", help="prepare a jammed packing and shear it by AQS")
     add_scene_options(r, n=128, mu=0.5)
     r.add_argument("--steps", type=_nonneg_int, default=20, help="AQS steps (default 20)")
-    r.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
+    r.add_argument(
+        "--dgamma", type=_positive_float, default=Protocol.dgamma, help=f"strain step (default {_sci(Protocol.dgamma)})"
+    )
     r.add_argument("--relax", default="fire", choices=["fire", "damped"], help="relaxation method")
-    r.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
+    r.add_argument(
+        "--tol",
+        type=_positive_float,
+        default=Protocol.tol,
+        help=f"equilibrium tolerance on max|f| (default {_sci(Protocol.tol)})",
+    )
     r.add_argument("--seed", type=_nonneg_int, default=0)
     r.add_argument("--threads", type=_positive_int, default=1)
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"
     )
+
+
+def _sci(x: float) -> str:
+    """A default for the help text: 1e-4, not 0.0001."""
+    return np.format_float_scientific(x, trim="-", exp_digits=1)
 
 
 def _add_relax_option(parser, flag: str, help_text: str) -> None:
@@ -234,37 +242,59 @@ def add_aqs_options(sub) -> None:
     add_scene_options(a, n=500, mu=10.0)
     a.add_argument("--seed", type=_nonneg_int, default=0)
     _add_relax_option(a, "--prepare-relax", "relaxation of the frictionless preparation")
-    a.add_argument("--dgamma", type=_positive_float, default=1e-4, help="strain step (default 1e-4)")
-    a.add_argument("--gamma-max", type=_positive_float, default=1e-2, help="final strain (default 1e-2)")
+    a.add_argument(
+        "--dgamma", type=_positive_float, default=Protocol.dgamma, help=f"strain step (default {_sci(Protocol.dgamma)})"
+    )
+    a.add_argument(
+        "--gamma-max",
+        type=_positive_float,
+        default=Protocol.gamma_max,
+        help=f"final strain (default {_sci(Protocol.gamma_max)})",
+    )
     _add_relax_option(
         a, "--relax", "relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)"
     )
-    a.add_argument("--tol", type=_positive_float, default=5e-14, help="equilibrium tolerance on max|f| (default 5e-14)")
+    a.add_argument(
+        "--tol",
+        type=_positive_float,
+        default=Protocol.tol,
+        help=f"equilibrium tolerance on max|f| (default {_sci(Protocol.tol)})",
+    )
     a.add_argument(
         "--spectrum",
-        default="dense",
+        default=Protocol.spectrum,
         choices=SPECTRUM_METHODS,
         help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
         "shift-invert (the --k eigenvalues nearest each --target)",
     )
-    a.add_argument("--k", type=_positive_int, default=20, help="eigenvalues per shift (default 20)")
+    a.add_argument("--k", type=_positive_int, default=Protocol.k, help=f"eigenvalues per shift (default {Protocol.k})")
     a.add_argument("--target", type=_option(float), action="append", help="shift-invert target (repeatable; default 0)")
     a.add_argument("--band", type=_option(float), nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
     a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
     a.add_argument(
-        "--bracket-precision", type=_positive_float, default=1e-9, help="strain precision of gamma_c (default 1e-9)"
+        "--bracket-precision",
+        type=_positive_float,
+        default=Protocol.bracket_precision,
+        help=f"strain precision of gamma_c (default {_sci(Protocol.bracket_precision)})",
     )
     a.add_argument(
         "--bracket-workers",
         type=_positive_int,
-        default=1,
-        help="threads bracketing the events of a step (default 1; results are the same for any number)",
+        default=Protocol.bracket_workers,
+        help=f"threads bracketing the events of a step (default {Protocol.bracket_workers}; "
+        "results are the same for any number)",
     )
     a.add_argument(
-        "--births", type=_nonneg_int, default=0, help="stop after this many births (default 0: run to gamma-max)"
+        "--births",
+        type=_nonneg_int,
+        default=Protocol.stop_after_births,
+        help=f"stop after this many births (default {Protocol.stop_after_births}: run to gamma-max)",
     )
     a.add_argument(
-        "--checkpoint-seconds", type=_positive_float, default=60.0, help="checkpoint interval (default 60 s)"
+        "--checkpoint-seconds",
+        type=_positive_float,
+        default=Protocol.checkpoint_seconds,
+        help=f"checkpoint interval (default {Protocol.checkpoint_seconds:g} s)",
     )
     a.add_argument("--threads", type=_positive_int, default=1, help="threads of the force kernels")
     a.add_argument(
@@ -292,7 +322,7 @@ def main(argv=None) -> int:
         if args.command == "aqs":
             return aqs(args)
         if args.command == "inspect":
-            if not __import__("os").path.exists(args.file):
+            if not os.path.exists(args.file):
                 raise ValueError(f"{args.file}: no such file")
             return inspect(args)
         return run(args)
