@@ -99,26 +99,33 @@ def add_scene_options(parser, n: int, mu: float):
     parser.add_argument("--stiffness", default=Model.tangential_stiffness, choices=TANGENTIAL_STIFFNESS)
 
 
+#: options of `granstab aqs` that are Protocol fields of the same name
+_PROTOCOL_OPTIONS = (
+    "dgamma",
+    "gamma_max",
+    "relax",
+    "tol",
+    "spectrum",
+    "k",
+    "bracket_precision",
+    "bracket_workers",
+    "checkpoint_seconds",
+)
+
+
 def aqs(args) -> int:
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
     scene = Scene(
         n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
     )
     band = None if args.band is None else tuple(args.band)
+    same_name = {name: getattr(args, name) for name in _PROTOCOL_OPTIONS}
     proto = Protocol(
-        dgamma=args.dgamma,
-        gamma_max=args.gamma_max,
-        relax=args.relax,
-        tol=args.tol,
-        spectrum=args.spectrum,
-        k=args.k,
+        **same_name,
         targets=tuple(args.target or ()),
         band=band,
         bracket=not args.no_bracket,
-        bracket_precision=args.bracket_precision,
-        bracket_workers=args.bracket_workers,
         stop_after_births=args.births,
-        checkpoint_seconds=args.checkpoint_seconds,
     )
     if args.spectrum == "dense" and args.n > 3000:
         raise InvalidInput(
@@ -203,16 +210,9 @@ def add_run_options(sub) -> None:
     r = sub.add_parser("run", help="prepare a jammed packing and shear it by AQS")
     add_scene_options(r, n=128, mu=0.5)
     r.add_argument("--steps", type=_nonneg_int, default=20, help="AQS steps (default 20)")
-    r.add_argument(
-        "--dgamma", type=_positive_float, default=Protocol.dgamma, help=f"strain step (default {_sci(Protocol.dgamma)})"
-    )
+    _protocol_option(r, "--dgamma", _positive_float, "strain step (default {})")
     r.add_argument("--relax", default="fire", choices=["fire", "damped"], help="relaxation method")
-    r.add_argument(
-        "--tol",
-        type=_positive_float,
-        default=Protocol.tol,
-        help=f"equilibrium tolerance on max|f| (default {_sci(Protocol.tol)})",
-    )
+    _protocol_option(r, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     r.add_argument("--seed", type=_nonneg_int, default=0)
     r.add_argument("--threads", type=_positive_int, default=1)
     r.add_argument(
@@ -220,9 +220,12 @@ def add_run_options(sub) -> None:
     )
 
 
-def _sci(x: float) -> str:
-    """A default for the help text: 1e-4, not 0.0001."""
-    return np.format_float_scientific(x, trim="-", exp_digits=1)
+def _protocol_option(parser, flag: str, kind, help_text: str, field: str | None = None) -> None:
+    """An option whose default is the Protocol field `field` (by default the
+    flag's name); help_text's {} shows it (1e-4 rather than 0.0001)."""
+    default = getattr(Protocol, field or flag[2:].replace("-", "_"))
+    shown = np.format_float_scientific(default, trim="-", exp_digits=1) if 0 < default < 1 else f"{default:g}"
+    parser.add_argument(flag, type=kind, default=default, help=help_text.format(shown))
 
 
 def _add_relax_option(parser, flag: str, help_text: str) -> None:
@@ -242,24 +245,12 @@ def add_aqs_options(sub) -> None:
     add_scene_options(a, n=500, mu=10.0)
     a.add_argument("--seed", type=_nonneg_int, default=0)
     _add_relax_option(a, "--prepare-relax", "relaxation of the frictionless preparation")
-    a.add_argument(
-        "--dgamma", type=_positive_float, default=Protocol.dgamma, help=f"strain step (default {_sci(Protocol.dgamma)})"
-    )
-    a.add_argument(
-        "--gamma-max",
-        type=_positive_float,
-        default=Protocol.gamma_max,
-        help=f"final strain (default {_sci(Protocol.gamma_max)})",
-    )
+    _protocol_option(a, "--dgamma", _positive_float, "strain step (default {})")
+    _protocol_option(a, "--gamma-max", _positive_float, "final strain (default {})")
     _add_relax_option(
         a, "--relax", "relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)"
     )
-    a.add_argument(
-        "--tol",
-        type=_positive_float,
-        default=Protocol.tol,
-        help=f"equilibrium tolerance on max|f| (default {_sci(Protocol.tol)})",
-    )
+    _protocol_option(a, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     a.add_argument(
         "--spectrum",
         default=Protocol.spectrum,
@@ -267,35 +258,21 @@ def add_aqs_options(sub) -> None:
         help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
         "shift-invert (the --k eigenvalues nearest each --target)",
     )
-    a.add_argument("--k", type=_positive_int, default=Protocol.k, help=f"eigenvalues per shift (default {Protocol.k})")
+    _protocol_option(a, "--k", _positive_int, "eigenvalues per shift (default {})")
     a.add_argument("--target", type=_option(float), action="append", help="shift-invert target (repeatable; default 0)")
     a.add_argument("--band", type=_option(float), nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
     a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
-    a.add_argument(
-        "--bracket-precision",
-        type=_positive_float,
-        default=Protocol.bracket_precision,
-        help=f"strain precision of gamma_c (default {_sci(Protocol.bracket_precision)})",
-    )
-    a.add_argument(
+    _protocol_option(a, "--bracket-precision", _positive_float, "strain precision of gamma_c (default {})")
+    _protocol_option(
+        a,
         "--bracket-workers",
-        type=_positive_int,
-        default=Protocol.bracket_workers,
-        help=f"threads bracketing the events of a step (default {Protocol.bracket_workers}; "
-        "results are the same for any number)",
+        _positive_int,
+        "threads bracketing the events of a step (default {}; results are the same for any number)",
     )
-    a.add_argument(
-        "--births",
-        type=_nonneg_int,
-        default=Protocol.stop_after_births,
-        help=f"stop after this many births (default {Protocol.stop_after_births}: run to gamma-max)",
+    _protocol_option(
+        a, "--births", _nonneg_int, "stop after this many births (default {}: run to gamma-max)", "stop_after_births"
     )
-    a.add_argument(
-        "--checkpoint-seconds",
-        type=_positive_float,
-        default=Protocol.checkpoint_seconds,
-        help=f"checkpoint interval (default {Protocol.checkpoint_seconds:g} s)",
-    )
+    _protocol_option(a, "--checkpoint-seconds", _positive_float, "checkpoint interval (default {} s)")
     a.add_argument("--threads", type=_positive_int, default=1, help="threads of the force kernels")
     a.add_argument(
         "--blas-threads",
