@@ -8,6 +8,7 @@ particle-interleaved order (3 i + a) or the paper's order (a N + i).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -241,17 +242,7 @@ class Packing:
     @property
     def state(self) -> PackingState:
         """Everything needed to rebuild this packing bit for bit (Packing.from_state)."""
-        return PackingState(
-            positions=self.positions,
-            angles=self.angles,
-            velocities=self.velocities,
-            angular_velocities=self.angular_velocities,
-            radii=self.radii,
-            masses=self.masses,
-            contacts=self.contacts,
-            box=self.box,
-            gamma=self.gamma,
-        )
+        return PackingState(**{f.name: getattr(self, f.name) for f in dataclasses.fields(PackingState)})
 
     @classmethod
     def from_state(cls, state: PackingState, model: Model, threads: int = 1) -> Packing:
@@ -259,19 +250,8 @@ class Packing:
         follows from them, are those of the packing the state was taken from."""
         if not isinstance(state, PackingState):
             raise InvalidInput(f"state: expected granstab.PackingState, got {type(state).__name__}")
-        return cls(
-            state.positions,
-            state.radii,
-            box=state.box,
-            gamma=state.gamma,
-            model=model,
-            angles=state.angles,
-            velocities=state.velocities,
-            masses=state.masses,
-            angular_velocities=state.angular_velocities,
-            contacts=state.contacts,
-            threads=threads,
-        )
+        fields = {f.name: getattr(state, f.name) for f in dataclasses.fields(PackingState)}
+        return cls(**fields, model=model, threads=threads)  # a state's fields are Packing's arguments of that name
 
     def copy(self) -> Packing:
         new = Packing.__new__(Packing)
