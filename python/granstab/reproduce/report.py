@@ -169,8 +169,8 @@ def _estimate_section(preset: Preset, out: str, b: dict) -> list[str]:
         f"Fig. 3 scan {est.fig3 / 60:.1f} min, dynamics (upper bound) {est.dynamics / 60:.0f} min: "
         f"**about {est.total / 3600:.1f} h** in total (the help text says {FULL_TIME_ESTIMATE}). The "
         "bracketing of the many events of an N = 500 run and the dense spectra dominate; the pipeline runs "
-        "BLAS on one thread (see single_threaded_blas), without which a shared machine makes each dense "
-        "spectrum 20-40 times slower.",
+        "BLAS on one thread (see single_threaded_blas), without which BLAS threads contending for a shared "
+        "machine's cores make each dense spectrum many times slower (measured by benchmarks/bench_dense.py).",
         "",
     ]
 

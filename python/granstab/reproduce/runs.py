@@ -25,7 +25,8 @@ def single_threaded_blas():
     """Context manager: numpy's and scipy's BLAS on one thread inside it
     (threadpoolctl; restored on exit). Dense spectra are then the same bits
     on every run, and a shared 2-core machine does not make BLAS threads spin
-    against each other (which makes dense spectra many times slower)."""
+    against each other (which makes dense spectra many times slower:
+    benchmarks/README.md, "bench_dense.py")."""
     return threadpool_limits(limits=1, user_api="blas")
 
 
