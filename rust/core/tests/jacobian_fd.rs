@@ -127,13 +127,13 @@ fn fd_random_clusters_every_model_mu_and_strain() {
                     let mut rng = Rng::new(11 + g as u64);
                     // s = |tau|/t*: 0, inside, just below and above the cap,
                     // saturated, and (smooth law only, see `abrupt_at_cap`) exactly at it
-                    let levels: &[f64] = if spec.tangential == FrictionKind::Abrupt {
+                    let levels: &[f64] = if spec.tangential.jumps_at_cap() {
                         &[0.0, 0.37, 0.8, 0.995, 1.005, 2.5]
                     } else {
                         &[0.0, 0.37, 0.8, 0.995, 1.005, 1.0, 2.5]
                     };
                     set_slip(&mut *sys, |k| levels[k % levels.len()], &mut rng);
-                    let kink = spec.frictional() && spec.tangential == FrictionKind::Smooth;
+                    let kink = spec.frictional() && !spec.tangential.jumps_at_cap();
                     let Some((eps, tol)) = step_and_tolerance(resolved_scale(&*sys), kink) else {
                         panic!("cluster overlaps too small to test: {:e}", resolved_scale(&*sys));
                     };
@@ -210,7 +210,7 @@ fn fd_single_pair_extreme_overlaps() {
                         // the smooth law is C1 but not C2 at s = 0 and s = 1: a step across either errs by O(eps)
                         let kink = (s == 0.0 || (s - 1.0).abs() < 0.05)
                             && spec.frictional()
-                            && spec.tangential == FrictionKind::Smooth;
+                            && !spec.tangential.jumps_at_cap();
                         let Some((eps, tol)) = step_and_tolerance(resolved_scale(&*sys), kink) else {
                             // only scales that double precision cannot resolve at |d| ~ 1
                             assert!(resolved_scale(&*sys) < 1e-8, "{spec:?} delta {delta:e} s {s} skipped");
@@ -224,7 +224,7 @@ fn fd_single_pair_extreme_overlaps() {
                             x.contact_rows()[0].tstar
                         };
                         if spec.frictional()
-                            && spec.tangential == FrictionKind::Abrupt
+                            && spec.tangential.jumps_at_cap()
                             && (s - 1.0).abs() < 20.0 * eps * (1.0 / tstar + 1.0 / delta)
                         {
                             continue;

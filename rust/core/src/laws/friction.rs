@@ -64,6 +64,29 @@ impl FrictionKind {
         }
     }
 
+    /// The tangential slope jumps at the cap (to 0 above it), so K there is a
+    /// one-sided derivative (tests step around it; see jacobian.rs).
+    pub fn jumps_at_cap(self) -> bool {
+        self.slope_at_cap() != 0.0
+    }
+
+    /// d g(s) s / ds at s = 1 below the cap, per unit h: 0 for a law whose
+    /// slope is continuous there.
+    fn slope_at_cap(self) -> f64 {
+        struct Slope;
+        impl FrictionVisitor for Slope {
+            type Output = f64;
+            fn visit<F: FrictionLaw>(self, law: F) -> f64 {
+                // (ft, dft/dtau, ..) at tau = s = 1 with h = 1
+                law.elastic(1.0, 1.0, 1.0, 0.0, 0.0).1
+            }
+            fn frictionless(self) -> f64 {
+                0.0
+            }
+        }
+        self.visit(Slope)
+    }
+
     /// The law handed to `v` (`frictionless` for "none").
     pub fn visit<V: FrictionVisitor>(self, v: V) -> V::Output {
         match self {
@@ -82,5 +105,20 @@ impl FromStr for FrictionKind {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| unknown_law("tangential", s, &names))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_back_and_the_cap_property_follows_the_law() {
+        for k in FrictionKind::ALL {
+            assert_eq!(k.name().parse::<FrictionKind>().unwrap(), k);
+        }
+        assert!("cundal".parse::<FrictionKind>().is_err());
+        assert!(FrictionKind::Abrupt.jumps_at_cap());
+        assert!(!FrictionKind::Smooth.jumps_at_cap() && !FrictionKind::None.jumps_at_cap());
     }
 }

@@ -24,10 +24,11 @@ impl Rng {
 /// Every model combination the core supports, with a given mu.
 pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
     let mut v = Vec::new();
-    for normal in [NormalKind::Hertz, NormalKind::Harmonic] {
-        for tangential in [FrictionKind::Smooth, FrictionKind::Abrupt, FrictionKind::None] {
-            for stiffness in [StiffnessKind::Mindlin, StiffnessKind::Constant] {
-                if tangential == FrictionKind::None && stiffness == StiffnessKind::Constant {
+    for normal in NormalKind::ALL {
+        for tangential in FrictionKind::ALL {
+            for stiffness in StiffnessKind::ALL {
+                // without friction the stiffness slot is ignored: one of them is enough
+                if tangential == FrictionKind::None && stiffness != StiffnessKind::ALL[0] {
                     continue;
                 }
                 v.push(ModelSpec {
