@@ -12,7 +12,7 @@ import pytest
 
 import granstab as gs
 from granstab.state import PackingState
-from granstab.storage import SCHEMA_VERSION, RunFile, open_file, read_state, write_state
+from granstab.storage import SCHEMA_VERSION, RunFile, open_file, read_attrs, read_state, write_state
 
 
 def new_run(path, p):
@@ -172,3 +172,22 @@ def test_state_groups_in_other_files(sheared64, tmp_path):
     with open_file(tmp_path / "dyn.h5") as f:
         assert f.attrs["schema"] == SCHEMA_VERSION
         assert read_state(f["initial"]) == sheared64.state and f["initial"].attrs["note"] == "x"
+
+
+def test_read_attrs_gives_python_values(tmp_path):
+    """read_attrs: numpy scalars become Python numbers, fixed-length byte
+    strings become str, arrays stay arrays; open_file stamps the schema."""
+    path = tmp_path / "attrs.h5"
+    with open_file(path, "w") as f:
+        f.attrs["n"] = np.int64(7)
+        f.attrs["x"] = np.float64(0.25)
+        f.attrs["word"] = np.bytes_(b"fire")
+        f.attrs["text"] = "damped"
+        f.attrs["v"] = np.arange(3.0)
+    with open_file(path) as f:
+        a = read_attrs(f)
+    assert a["schema"] == SCHEMA_VERSION and type(a["schema"]) is int
+    assert type(a["n"]) is int and a["n"] == 7
+    assert type(a["x"]) is float and a["x"] == 0.25
+    assert a["word"] == "fire" and a["text"] == "damped"
+    assert isinstance(a["v"], np.ndarray) and a["v"].tolist() == [0.0, 1.0, 2.0]
