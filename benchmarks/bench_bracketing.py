@@ -42,10 +42,10 @@ from threadpoolctl import threadpool_limits
 
 from granstab.aqs import AQSRun, Protocol, Scene, take_census
 from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bisect_event, bracket_events, probe_pair, summarize_event
+from granstab.linalg import superlu
 from granstab.model import Model
 from granstab.newton import mass_diagonal
 from granstab.packing import Packing
-from granstab.spectrum import superlu
 from granstab.storage import RunFile
 from granstab.tracking import PairTracker, fit_square_root
 
