@@ -55,7 +55,7 @@ _SERIES = (
 )
 
 
-@dataclass
+@dataclass(frozen=True)
 class Trajectory:
     """Records of `follow`, one row per record (t = 0 first).
 

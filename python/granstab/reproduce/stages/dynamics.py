@@ -108,8 +108,12 @@ def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out
     obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
     rec_dt = preset.record_interval(omega.real)
     tr = follow_with_bar(prog, f"kick {k + 1}/{count}: Newtonian run", q, t_long, record_every=rec_dt, on_frame=obs)
-    tr.spectrum_t, tr.spectrum = np.asarray(obs.t, float), obs.values
-    tr.meta.update(step=c.step, efolds=c.efolds, lam_re=lam.real, lam_im=lam.imag)
+    tr = dataclasses.replace(
+        tr,
+        spectrum_t=np.asarray(obs.t, float),
+        spectrum=obs.values,
+        meta={**tr.meta, "step": c.step, "efolds": c.efolds, "lam_re": lam.real, "lam_im": lam.imag},
+    )
     tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
     tr.save(tmp)
     try:
@@ -208,8 +212,7 @@ def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[D
             record_every=r.rec_dt,
             full_every=20,
         )
-        trd.meta["eta_value"] = eta
-        trd.meta["eta_over_eta_c"] = eta / eta_c
+        trd = dataclasses.replace(trd, meta={**trd.meta, "eta_value": eta, "eta_over_eta_c": eta / eta_c})
         trd.save(os.path.join(out, damping_file(k)))
         damped.append(DampedRun(eta, s_pred, T))
     prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{d.eta:.3g}" for d in damped))
