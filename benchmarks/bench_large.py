@@ -141,7 +141,8 @@ def solve_granstab(K, m, D, tally, ncv, tol):
 
 
 def solve_eigs_near(K, m, D, tally, ncv, tol):
-    from granstab.spectrum import default_factorize, eigs_near
+    from granstab.linalg import default_factorize
+    from granstab.spectrum import eigs_near
 
     base = default_factorize(K.shape[0])
 

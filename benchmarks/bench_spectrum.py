@@ -115,7 +115,7 @@ def main(argv=None) -> int:
         "--factorize",
         choices=["superlu", "faer"],
         default="superlu",
-        help="sparse LU: spectrum.superlu (default) or granstab.linalg.factorize(method='faer')",
+        help="sparse LU: linalg.superlu (default) or granstab.linalg.factorize(method='faer')",
     )
     ap.add_argument("--out", default=os.path.join(RESULTS, "bench_spectrum"))
     args = ap.parse_args(argv)

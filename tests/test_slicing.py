@@ -67,7 +67,7 @@ def test_determinant_sign_matches_slogdet():
         ref = np.linalg.slogdet(A.toarray())[0]
         if ref == 0:
             continue
-        facs = [spla.splu(A, permc_spec="COLAMD"), S.superlu(A), spla.splu(A, permc_spec="NATURAL")]
+        facs = [spla.splu(A, permc_spec="COLAMD"), linalg.superlu(A), spla.splu(A, permc_spec="NATURAL")]
         with contextlib.suppress(ValueError):  # a zero static pivot: that back end refuses the matrix
             facs.append(linalg.factorize(A, method="superlu", ordering="metis"))
         for fac in facs:

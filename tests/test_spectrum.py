@@ -194,7 +194,7 @@ def test_pluggable_factorization_is_used(sheared64):
 
     def factorize(A):
         calls.append(A.shape)
-        return S.superlu(A)
+        return linalg.superlu(A)
 
     lam = S.eigs_near(K, m, 0.3, k=4, factorize=factorize).eigenvalues
     assert len(calls) == 1
@@ -378,10 +378,10 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     monkeypatch.setattr(linalg, "METIS_FROM", 1)  # where default_factorize reads it
-    assert S.default_factorize(10) is not S.superlu
+    assert linalg.default_factorize(10) is not linalg.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)
-    assert S.default_factorize(10, complex_shift=True) is S.superlu  # the METIS LU is real only
+    assert linalg.default_factorize(10, complex_shift=True) is linalg.superlu  # the METIS LU is real only
     pairs = S.dense_spectrum(sheared64).pairs()
     assert pairs.size  # a complex shift still factors (by SuperLU)
     ep = S.eigenvector(K, m, pairs[0], left=False)

@@ -29,16 +29,6 @@ Modules (one job each):
   checks     argument checks (granstab._arrays's validators, the matrix check of linalg)
 """
 
-from ..linalg import (  # re-exported for callers of the former spectrum.factor; their home is linalg
-    METIS_FROM,
-    REFINE_ABOVE,
-    SINGULAR_NUDGE,
-    ZERO_SHIFT,
-    ShiftInvert,
-    default_factorize,
-    superlu,
-    superlu_pivoting,
-)
 from .census import Census, census, pair_vectors
 from .checks import _count, _real
 from .dense import dense_spectrum
@@ -74,12 +64,8 @@ __all__ = [
     "ALPHA",
     "EPS",
     "GAMMA",
-    "METIS_FROM",
-    "REFINE_ABOVE",
     "ROUNDING_CONSTANT",
     "SAFETY",
-    "SINGULAR_NUDGE",
-    "ZERO_SHIFT",
     "Census",
     "EigenPair",
     "Lowest",
@@ -87,7 +73,6 @@ __all__ = [
     "PackingLike",
     "ProblemSource",
     "ReducedProblem",
-    "ShiftInvert",
     "Slice",
     "SliceIncompleteWarning",
     "Spectrum",
@@ -97,7 +82,6 @@ __all__ = [
     "_real",
     "census",
     "complex_threshold",
-    "default_factorize",
     "dense_spectrum",
     "determinant_sign",
     "dynamical_norm1",
@@ -114,7 +98,5 @@ __all__ = [
     "scalar_product",
     "slice_spectrum",
     "stored_threshold",
-    "superlu",
-    "superlu_pivoting",
     "symmetric_inertia",
 ]
