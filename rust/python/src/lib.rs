@@ -17,13 +17,15 @@ use pyo3::import_exception;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod lebox;
+
 // The exception classes are granstab's own (python/granstab/errors.py), so
 // Python code catches one class whether the fault is found in Python or here.
 import_exception!(granstab.errors, InvalidInput);
 import_exception!(granstab.errors, SimulationError);
 import_exception!(granstab.errors, SingularMatrixError);
 
-fn to_py(e: CoreError) -> PyErr {
+pub(crate) fn to_py(e: CoreError) -> PyErr {
     match e {
         CoreError::InvalidInput { .. } => InvalidInput::new_err(e.to_string()),
         CoreError::Unstable { .. } => SimulationError::new_err(e.to_string()),
@@ -32,7 +34,7 @@ fn to_py(e: CoreError) -> PyErr {
 }
 
 /// Rows of K columns of a 2-d array (the number of rows is the core's to check).
-fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str) -> PyResult<Vec<[f64; K]>> {
+pub(crate) fn rows<const K: usize>(a: &PyReadonlyArray2<f64>, field: &str) -> PyResult<Vec<[f64; K]>> {
     let v = a.as_array();
     if v.shape()[1] != K {
         return Err(InvalidInput::new_err(format!(
@@ -578,110 +580,14 @@ fn py_law_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// The metric of the box (side, strain), refused unless both are finite and the side positive.
-fn box_metric(box_side: f64, gamma: f64) -> PyResult<granstab_core::geometry::Metric> {
-    Ok(LeBox::checked(box_side, gamma).map_err(to_py)?.metric())
-}
-
-/// (n, 2) rows of a float64 array, all finite.
-fn finite_rows(a: &PyReadonlyArray2<f64>, field: &str) -> PyResult<Vec<[f64; 2]>> {
-    let r: Vec<[f64; 2]> = rows(a, field)?;
-    if let Some(k) = r.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
-        return Err(InvalidInput::new_err(format!(
-            "{field}: row {k} is {:?} (values must be finite)",
-            r[k]
-        )));
-    }
-    Ok(r)
-}
-
-fn xy_array(py: Python<'_>, v: Vec<[f64; 2]>) -> Bound<'_, PyArray2<f64>> {
-    let n = v.len();
-    Array2::from_shape_vec((n, 2), v.into_iter().flatten().collect())
-        .expect("shape matches")
-        .into_pyarray(py)
-}
-
-/// Minimum images of the differences d (n, 2) in the box (side, strain), as the core computes them.
-#[pyfunction]
-fn min_image<'py>(
-    py: Python<'py>,
-    d: PyReadonlyArray2<f64>,
-    box_side: f64,
-    gamma: f64,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let m = box_metric(box_side, gamma)?;
-    let out = finite_rows(&d, "d")?
-        .into_iter()
-        .map(|[dx, dy]| {
-            let (x, y, _) = m.min_image(dx, dy);
-            [x, y]
-        })
-        .collect();
-    Ok(xy_array(py, out))
-}
-
-/// Wrapped positions and their image counts.
-type Wrapped<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
-
-/// Positions (n, 2) wrapped into [0, L)^2 and their image counts (n, 2), int64:
-/// positions = wrapped + nx (L, 0) + ny (g L, L), g = reduced_gamma(gamma).
-#[pyfunction]
-fn wrap<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, box_side: f64, gamma: f64) -> PyResult<Wrapped<'py>> {
-    let m = box_metric(box_side, gamma)?;
-    let xy = finite_rows(&positions, "positions")?;
-    let n = xy.len();
-    let (mut wrapped, mut images) = (Vec::with_capacity(n), Vec::with_capacity(2 * n));
-    for [x, y] in xy {
-        let (w, img) = m.wrap(x, y);
-        wrapped.push(w);
-        images.extend(img.map(|k| k as i64));
-    }
-    let images = Array2::from_shape_vec((n, 2), images).expect("shape matches");
-    Ok((xy_array(py, wrapped), images.into_pyarray(py)))
-}
-
-/// The inverse of `wrap`: wrapped (n, 2) + image counts (n, 2) -> positions.
-#[pyfunction]
-fn unwrap<'py>(
-    py: Python<'py>,
-    wrapped: PyReadonlyArray2<f64>,
-    images: PyReadonlyArray2<i64>,
-    box_side: f64,
-    gamma: f64,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let m = box_metric(box_side, gamma)?;
-    let w = finite_rows(&wrapped, "wrapped")?;
-    let img = images.as_array();
-    if img.shape() != [w.len(), 2] {
-        return Err(InvalidInput::new_err(format!(
-            "images: expected shape ({}, 2), got {:?}",
-            w.len(),
-            img.shape()
-        )));
-    }
-    let out = w
-        .into_iter()
-        .zip(img.outer_iter())
-        .map(|(p, k)| m.unwrap(p, [k[0] as f64, k[1] as f64]))
-        .collect();
-    Ok(xy_array(py, out))
-}
-
-/// gamma reduced modulo 1 into [-1/2, 1/2] (half away from zero: 0.5 -> -0.5).
-#[pyfunction]
-fn reduced_gamma(gamma: f64) -> PyResult<f64> {
-    Ok(LeBox::checked(1.0, gamma).map_err(to_py)?.reduced_gamma())
-}
-
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(min_image, m)?)?;
+    m.add_function(wrap_pyfunction!(lebox::min_image, m)?)?;
     m.add_function(wrap_pyfunction!(fire_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(py_law_names, m)?)?;
-    m.add_function(wrap_pyfunction!(wrap, m)?)?;
-    m.add_function(wrap_pyfunction!(unwrap, m)?)?;
-    m.add_function(wrap_pyfunction!(reduced_gamma, m)?)?;
+    m.add_function(wrap_pyfunction!(lebox::wrap, m)?)?;
+    m.add_function(wrap_pyfunction!(lebox::unwrap, m)?)?;
+    m.add_function(wrap_pyfunction!(lebox::reduced_gamma, m)?)?;
     m.add_class::<Core>()?;
     m.add_class::<SparseLU>()?;
     m.add("DYNAMICS_DT_FRACTION", granstab_core::integrate::DYNAMICS_DT_FRACTION)?;
