@@ -13,6 +13,13 @@
 //!     K_ji = -[[-A, -b], [c, d]], K_jj = -[[A, -b], [-c, d]].
 //! The term -(ft/r) n e^T is the turning of the tangent that the paper's
 //! Appendix drops; it is the only non-symmetric piece for a linear spring.
+//!
+//! At the cap (s = 1) K is one-sided: a contact flagged sliding (truncated
+//! to |tau| = t*) takes the derivative of the saturated force, ft_tau = 0
+//! and ft_delta = -sign(tau) mu |F_n|'. For the smooth law both sides agree
+//! (its slope vanishes at s = 1); for the abrupt law the elastic side's
+//! slope -h is not used. A history handed in within 4 ulps of t* counts as
+//! sliding (laws::SLIDING_ULPS).
 
 use nalgebra::{Matrix2, RowVector2, Vector2};
 
