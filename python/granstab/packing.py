@@ -34,6 +34,12 @@ class RelaxResult:
 RELAX_METHODS = ("fire", "damped", "newton")
 
 
+FIRE_DEFAULTS: dict = _core.fire_defaults()
+"""FIRE 2.0's parameters and their defaults, as the core defines them."""
+PAPER_ETA = 2.2e-2
+"""The paper's damping rate eta0 of its relaxation by damped dynamics."""
+
+
 @dataclass(frozen=True)
 class ContactTable:
     """Per contact (i < j, docs/physics.md §3): the tangential history tau,
@@ -335,7 +341,7 @@ class Packing:
 
     def run(self, nsteps: int, dt: float | None = None, eta: float | None = None, eta_rot: float | None = None) -> None:
         """Velocity Verlet for nsteps: Newtonian (eta None) or damped by -m eta v
-        and -I eta_rot omega (eta_rot defaults to eta; the paper's eta0 = 2.2e-2)."""
+        and -I eta_rot omega (eta_rot defaults to eta; the paper's eta0 is PAPER_ETA)."""
         nsteps = count("nsteps", nsteps)
         dt = self.default_dt() if dt is None else real_number("dt", dt, positive=True)
         eta = optional_real("eta", eta, minimum=0.0)
@@ -357,12 +363,11 @@ class Packing:
     ) -> RelaxResult:
         """Relax to max_i |f_i| < tol.
 
-        method "fire": FIRE 2.0 (Guenole et al. 2020) with its published
-          defaults; params: abc (False), max_step (0.05), dt_max_factor (10),
-          dt_min_factor (0.02), n_delay (20), f_inc (1.1), f_dec (0.5),
-          alpha0 (0.25), f_alpha (0.99).
+        method "fire": FIRE 2.0 (Guenole et al. 2020); params: any of
+          FIRE_DEFAULTS (the core's published defaults: abc, max_step,
+          dt_max_factor, dt_min_factor, n_delay, f_inc, f_dec, alpha0, f_alpha).
         method "damped": damped dynamics, the paper's protocol; params: eta
-          (2.2e-2), eta_rot (= eta).
+          (default PAPER_ETA), eta_rot (= eta).
         method "newton": `pre` ("damped" default, "fire" or None) to pre_tol
           (1e-9), then Newton steps with the exact K and a line search
           (granstab.newton); max_iter bounds the pre-relaxation, at most 100
@@ -375,18 +380,7 @@ class Packing:
         dt = optional_real("dt", dt, positive=True)
         choice("method", method, RELAX_METHODS)
         if method == "fire":
-            allowed = {
-                "abc",
-                "max_step",
-                "dt_max_factor",
-                "dt_min_factor",
-                "n_delay",
-                "f_inc",
-                "f_dec",
-                "alpha0",
-                "f_alpha",
-            }
-            unknown = set(params) - allowed
+            unknown = set(params) - set(FIRE_DEFAULTS)
             if unknown:
                 raise InvalidInput(f"relax: unknown FIRE parameters {sorted(unknown)}")
             r = self._core.relax_fire(tol, max_iter, dt, **params)
@@ -394,7 +388,7 @@ class Packing:
             unknown = set(params) - {"eta", "eta_rot"}
             if unknown:
                 raise InvalidInput(f"relax: unknown damped-dynamics parameters {sorted(unknown)}")
-            eta = real_number("eta", params.get("eta", 2.2e-2), positive=True)
+            eta = real_number("eta", params.get("eta", PAPER_ETA), positive=True)
             eta_rot = real_number("eta_rot", params.get("eta_rot", eta), positive=True)
             r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
         elif method == "newton":

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..model import Model
+from ..packing import PAPER_ETA
 
 FULL_TIME_ESTIMATE = "about 2 hours on 2 cores"
 
@@ -73,7 +74,7 @@ class Preset:
     t_long_max: float = 2e5
     spectra: int = 120  # dense spectra along the Newtonian run (Fig. 8)
     damping_factors: tuple = (0.0, 0.25, 0.5, 0.75, 1.25)  # eta / eta_c (Fig. 11)
-    eta_paper: float = 2.2e-2  # the paper's eta0, run as well
+    eta_paper: float = PAPER_ETA  # the paper's eta0, run as well
     spiral_periods: float = 6.0
     frames_per_period: int = 40
     max_ratio: float = 0.05  # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
