@@ -1,8 +1,21 @@
 """Type stub of the native module (rust/python/src/lib.rs); use granstab.Packing."""
 
-from typing import TypedDict
+from typing import Self, TypedDict, final
 
 import numpy as np
+
+__all__ = [
+    "DYNAMICS_DT_FRACTION",
+    "FIRE_DT_FRACTION",
+    "Core",
+    "SparseLU",
+    "fire_defaults",
+    "law_names",
+    "min_image",
+    "reduced_gamma",
+    "unwrap",
+    "wrap",
+]
 
 DYNAMICS_DT_FRACTION: float
 FIRE_DT_FRACTION: float
@@ -20,7 +33,7 @@ def unwrap(wrapped: np.ndarray, images: np.ndarray, box_side: float, gamma: floa
 def reduced_gamma(gamma: float) -> float:
     """gamma reduced modulo 1 into [-1/2, 1/2], half away from zero (0.5 -> -0.5)."""
 
-class ModelArgs(TypedDict):
+class _ModelArgs(TypedDict):  # the model= dict of Core (a plain dict at run time)
     normal: str
     tangential: str
     tangential_stiffness: str
@@ -35,11 +48,12 @@ def law_names() -> dict[str, list[str]]:
 def fire_defaults() -> dict[str, float | int | bool]:
     """The core's FIRE 2.0 defaults by parameter name (the keywords relax_fire accepts)."""
 
+@final
 class Core:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
-        model: ModelArgs,
+        model: _ModelArgs,
         positions: np.ndarray,
         angles: np.ndarray,
         velocities: np.ndarray,
@@ -52,7 +66,7 @@ class Core:
         contacts: tuple[np.ndarray, np.ndarray, np.ndarray],
         skin: float | None = None,
         threads: int | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     n: int
     gamma: float
     box_side: float
@@ -88,11 +102,12 @@ class Core:
     # with the cargo feature "bench" (see benchmarks/bench_core.py)
     def __copy__(self) -> Core: ...
 
+@final
 class SparseLU:
     """LU factors (faer) of the n x n matrix with CSR arrays (data, indices, indptr)."""
-    def __init__(
-        self, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int, ordering: str = "colamd"
-    ) -> None: ...
+    def __new__(
+        cls, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int, ordering: str = "colamd"
+    ) -> Self: ...
     def solve(self, b: np.ndarray) -> np.ndarray: ...
     n: int
     ordering: str
