@@ -20,6 +20,14 @@
 //! (its slope vanishes at s = 1); for the abrupt law the elastic side's
 //! slope -h is not used. A history handed in within 4 ulps of t* counts as
 //! sliding (laws::SLIDING_ULPS).
+//!
+//! K is the derivative on the branch the contact is on: it holds for
+//! perturbations that keep the contact there, |d tau| (and the change of
+//! t* with delta) below the distance t* - |tau| to the cap. As mu -> 0+ at
+//! tau = 0 that range shrinks with t* = mu |F_n| / h, yet K keeps the full
+//! elastic stiffness h: it is the exact derivative at that state, and a
+//! perturbation larger than t* slides, with a secant slope below t* h / step
+//! (tests/jacobian_extremes.rs checks both sides).
 
 use nalgebra::{Matrix2, RowVector2, Vector2};
 

@@ -1,16 +1,15 @@
-//! The stability matrix against central differences of the code's own
-//! forces + history update, for every model, at the extremes (docs/physics.md §4).
+//! The stability matrix of random clusters against central differences of
+//! the code's own forces + history update, for every model (docs/physics.md §4);
+//! a single pair at the extremes (delta, mu, s = 1, radii) is in
+//! jacobian_extremes.rs.
 //!
 //! Tolerance. A central difference with step eps errs by about
 //! eps^2 |f'''| / 6 (truncation) + u |f| / eps (rounding, u = 1.1e-16).
 //! Each case picks eps well inside the smallest scale that the step must not
 //! cross (the overlap delta, and for the abrupt law the distance of |tau| to
 //! t*), so that neither contact births nor Coulomb branches change:
-//! * moderate states (delta >= 1e-3): eps = 1e-7, both errors ~1e-8 of
-//!   max |K|, asserted below 2e-6 of max |K|;
-//! * delta = 1e-12 at |d| ~ 1: delta itself carries a rounding error ~1e-16,
-//!   i.e. 1e-4 relative, so no step resolves it better than ~1e-3; eps =
-//!   delta / 8, asserted below 2e-2 of max |K|.
+//! at the moderate overlaps of a cluster eps ~ 1e-7, both errors ~1e-8 of
+//! max |K|, asserted below 2e-6 of max |K|.
 
 mod common;
 use common::*;
@@ -154,9 +153,7 @@ fn fd_random_clusters_every_model_mu_and_strain() {
 /// (eps/scale)^2 / 24 for a smooth force (Hertz: f'''/f' = -1/(4 delta^2), over
 /// 6), but eps/scale where the smooth law is only C1 (tau = 0, where its
 /// tau |tau| term has a jump of the second derivative, and s = 1). eps balances the two; the tolerance is 30x the predicted
-/// error, at least 2e-6. None when even that cannot resolve the scale: such
-/// states are covered by the law-level test (`laws_fd.rs`), which steps
-/// delta and tau directly.
+/// error, at least 2e-6. None when even that cannot resolve the scale.
 fn step_and_tolerance(scale: f64, kink: bool) -> Option<(f64, f64)> {
     let u = f64::EPSILON;
     let (eps, predicted) = if kink {
@@ -180,67 +177,6 @@ fn resolved_scale(sys: &dyn DynSystem) -> f64 {
             .map(|r| if fr { r.delta.min(r.tstar) } else { r.delta })
             .fold(f64::INFINITY, f64::min)
     }
-}
-
-/// One pair, j at the origin (so d carries no rounding), overlap delta, slip level s.
-fn pair(spec: &ModelSpec, delta: f64, s_level: f64, angle: f64) -> Box<dyn DynSystem> {
-    let (r1, r2) = (0.5, 0.7);
-    let dist = r1 + r2 - delta;
-    let st = state(
-        vec![[dist * angle.cos(), dist * angle.sin(), 0.3], [0.0, 0.0, -0.2]],
-        vec![r1, r2],
-        6.0,
-        0.0,
-    );
-    let mut sys = build(spec, st);
-    let mut rng = Rng::new(5);
-    set_slip(&mut *sys, |_| s_level, &mut rng);
-    sys
-}
-
-#[test]
-fn fd_single_pair_extreme_overlaps() {
-    let (mut checked, mut skipped) = (0, 0);
-    for &mu in &[0.0, 0.5, 10.0, 1e6] {
-        for truncate in [true, false] {
-            for spec in all_specs(mu, truncate) {
-                for &delta in &[1e-12f64, 1e-9, 1e-6, 1e-3, 0.1] {
-                    for &s in &[0.0, 0.5, 0.999, 1.001, 1.0, 3.0] {
-                        let sys = pair(&spec, delta, s, 0.7);
-                        // the smooth law is C1 but not C2 at s = 0 and s = 1: a step across either errs by O(eps)
-                        let kink = (s == 0.0 || (s - 1.0).abs() < 0.05)
-                            && spec.frictional()
-                            && !spec.tangential.jumps_at_cap();
-                        let Some((eps, tol)) = step_and_tolerance(resolved_scale(&*sys), kink) else {
-                            // only scales that double precision cannot resolve at |d| ~ 1
-                            assert!(resolved_scale(&*sys) < 1e-8, "{spec:?} delta {delta:e} s {s} skipped");
-                            skipped += 1;
-                            continue;
-                        };
-                        // a step eps moves s = |tau|/t* by ~eps/t* + eps/delta: it must
-                        // not cross the cap of the abrupt law (a one-sided derivative)
-                        let tstar = {
-                            let x = &sys;
-                            x.contact_rows()[0].tstar
-                        };
-                        if spec.frictional()
-                            && spec.tangential.jumps_at_cap()
-                            && (s - 1.0).abs() < 20.0 * eps * (1.0 / tstar + 1.0 / delta)
-                        {
-                            continue;
-                        }
-                        let err = fd_error(&spec, &*sys, eps);
-                        assert!(
-                            err < tol,
-                            "{spec:?} delta {delta:e} s {s}: relative FD error {err:.2e} (tol {tol:.1e})"
-                        );
-                        checked += 1;
-                    }
-                }
-            }
-        }
-    }
-    assert!(checked > 3 * skipped, "checked {checked}, skipped {skipped}");
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Builders shared by the physics tests.
 #![allow(dead_code)]
 
+pub mod fd;
+
 use granstab_core::{DynSystem, FrictionKind, LeBox, ModelSpec, NormalKind, Options, State, StiffnessKind};
 
 /// Small deterministic generator (xorshift64*), so tests need no crates.
