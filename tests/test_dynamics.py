@@ -80,7 +80,9 @@ def test_thread_count_does_not_change_results(jammed64):
 
 def test_contacts_round_trip_restores_the_state(sheared64):
     p = sheared64
-    q = gs.Packing(p.positions, p.radii, p.box, p.gamma, p.model, angles=p.angles, contacts=p.contacts)
+    args = (p.wrapped_positions(), p.radii, p.box, p.gamma, p.model)
+    q = gs.Packing(*args, angles=p.angles, contacts=p.contacts, images=p.images)
+    np.testing.assert_array_equal(q.positions, p.positions)
     np.testing.assert_array_equal(q.forces(), p.forces())
     np.testing.assert_array_equal(q.contacts[2], p.contacts[2])
     np.testing.assert_array_equal(q.stiffness_matrix().toarray(), p.stiffness_matrix().toarray())

@@ -120,9 +120,12 @@ def test_files_without_a_schema_read_as_version_1_and_newer_ones_are_refused(she
     d = RunFile(old).read()
     assert d.schema == 1 and d.checkpoint["step"] == 7
     ck, state = RunFile(old).checkpoint_state()
-    assert state == sheared64.state and gs.Model.from_attrs(d.scene) == gs.Model(
-        kt=sheared64.model.tangential_stiffness_constant
-    )
+    # version 1 holds unwrapped positions: read back wrapped, equal to rounding
+    now = sheared64.state
+    assert np.array_equal(state.images, now.images) and np.any(now.images != 0)
+    assert np.max(np.abs(state.positions - now.positions)) <= 4 * np.finfo(float).eps * sheared64.box
+    assert dataclasses.replace(state, positions=now.positions) == now
+    assert gs.Model.from_attrs(d.scene) == gs.Model(kt=sheared64.model.tangential_stiffness_constant)
     newer = tmp_path / "newer.h5"
     shutil.copyfile(old, newer)
     with h5py.File(newer, "a") as f:

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._arrays import float_array, index_array, real_number
-from .errors import InvalidInput
+from ._arrays import float_array, real_number
+from .state import image_counts
 
 
 @dataclass(frozen=True)
@@ -53,8 +53,4 @@ class Box:
     def unwrap(self, wrapped, images) -> np.ndarray:
         """The inverse of wrap."""
         w = float_array("wrapped", wrapped, (None, 2))
-        img = np.asarray(images)
-        if img.shape != w.shape:
-            raise InvalidInput(f"images: expected shape {w.shape}, got {img.shape}")
-        img = np.column_stack([index_array("images x", img[:, 0]), index_array("images y", img[:, 1])])
-        return _core.unwrap(w, img, self.L, self.gamma)
+        return _core.unwrap(w, image_counts(images, w.shape[0]), self.L, self.gamma)

@@ -19,7 +19,7 @@ from ._arrays import choice, count, float_array, index_array, optional_real, pos
 from .box import Box
 from .errors import ConvergenceError, InvalidInput
 from .model import Model
-from .state import PackingState
+from .state import PackingState, image_counts
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,8 @@ class Packing:
     overlapping pairs not listed start with tau = 0.
     skin: Verlet skin of the contact list; threads: worker threads of the
     force passes (results do not depend on it).
+    images: optional (N, 2) integer image counts: the particles sit at
+    positions + nx a1 + ny a2 (Box.unwrap), e.g. a state's wrapped positions.
     """
 
     def __init__(
@@ -90,6 +92,7 @@ class Packing:
         angular_velocities=None,
         skin: float = 0.2,
         threads: int = 1,
+        images=None,
     ):
         model = Model() if model is None else model
         if not isinstance(model, Model):
@@ -112,6 +115,7 @@ class Packing:
                 "so that a pair meets only one periodic image"
             )
         gamma = real_number("gamma", gamma)
+        images = None if images is None else image_counts(images, n)
         skin = real_number("skin", skin, minimum=0.0)
         threads = count("threads", threads, minimum=1)
         if contacts is None:
@@ -150,6 +154,7 @@ class Packing:
             box_side=box,
             gamma=gamma,
             contacts=(ci, cj, ctau),
+            images=images,
             skin=skin,
             threads=threads,
         )
@@ -175,8 +180,14 @@ class Packing:
 
     @property
     def positions(self) -> np.ndarray:
-        """(N, 2), as the particles moved (not wrapped; see wrapped_positions)."""
+        """(N, 2), as the particles moved, continuous in time (unwrapped:
+        wrapped_positions() + images . lattice, docs/physics.md §2)."""
         return self._core.positions()
+
+    @property
+    def images(self) -> np.ndarray:
+        """(N, 2) int64 image counts (nx, ny) of wrapped_positions()."""
+        return self._core.images()
 
     @property
     def threads(self) -> int:
@@ -218,9 +229,9 @@ class Packing:
         return Box(self.box, self.gamma)
 
     def wrapped_positions(self) -> np.ndarray:
-        """Positions wrapped into [0, L)^2 by the core's Lees-Edwards wrap
-        (Box.wrap; Box.unwrap with the image counts gives them back)."""
-        return self.cell.wrap(self.positions)[0]
+        """Positions in the primary cell [0, L)^2, as the core stores them
+        (Box.unwrap with `images` gives `positions`)."""
+        return self._core.wrapped_positions()
 
     def generalized_velocities(self) -> np.ndarray:
         """(N, 3) velocities of q: (v_x, v_y, sigma omega)."""
@@ -231,7 +242,7 @@ class Packing:
         histories start at zero unless keep_history."""
         contacts = self.contacts if keep_history and model.frictional else None
         return Packing(
-            self.positions,
+            self.wrapped_positions(),
             self.radii,
             self.box,
             self.gamma,
@@ -243,12 +254,14 @@ class Packing:
             angular_velocities=self.angular_velocities,
             skin=self._core.skin,
             threads=self._threads,
+            images=self.images,
         )
 
     @property
     def state(self) -> PackingState:
         """Everything needed to rebuild this packing bit for bit (Packing.from_state)."""
-        return PackingState(**{f.name: getattr(self, f.name) for f in dataclasses.fields(PackingState)})
+        parts = {f.name: getattr(self, f.name) for f in dataclasses.fields(PackingState) if f.name != "positions"}
+        return PackingState(positions=self.wrapped_positions(), **parts)
 
     @classmethod
     def from_state(cls, state: PackingState, model: Model, threads: int = 1) -> Packing:

@@ -11,10 +11,19 @@ import numpy as np
 from ._arrays import float_array, index_array, real_number
 from .errors import InvalidInput
 
-ARRAY_FIELDS = ("positions", "angles", "velocities", "angular_velocities", "radii", "masses")
+ARRAY_FIELDS = ("positions", "images", "angles", "velocities", "angular_velocities", "radii", "masses")
 CONTACT_FIELDS = ("contact_i", "contact_j", "contact_tau")
 SCALAR_FIELDS = ("box", "gamma")
 """The names of a state's parts as they are stored (granstab.storage)."""
+
+
+def image_counts(images, n: int) -> np.ndarray:
+    """(n, 2) int64 image counts (integral floats accepted), checked; the
+    message names `images`."""
+    img = np.asarray(images)
+    if img.shape != (n, 2):
+        raise InvalidInput(f"images: expected shape ({n}, 2), got {img.shape}")
+    return np.column_stack([index_array("images x", img[:, 0]), index_array("images y", img[:, 1])])
 
 
 def _frozen(a) -> np.ndarray:
@@ -25,11 +34,13 @@ def _frozen(a) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class PackingState:
-    """Positions (N, 2) as the particles moved, angles (N,), velocities
-    (N, 2), angular velocities (N,), radii (N,), masses (N,), the
-    tangential history of every contact as (i, j, tau) with i < j, the box
-    side L and the strain gamma. Arrays are read-only copies; two states are
-    equal when every array and number is equal bit for bit."""
+    """Positions (N, 2) in the primary cell as the core stores them, their
+    int64 image counts (N, 2) (the particles moved to positions + images .
+    lattice, Box.unwrap; None: zeros), angles (N,), velocities (N, 2),
+    angular velocities (N,), radii (N,), masses (N,), the tangential history
+    of every contact as (i, j, tau) with i < j, the box side L and the
+    strain gamma. Arrays are read-only copies; two states are equal when
+    every array and number is equal bit for bit."""
 
     positions: np.ndarray
     angles: np.ndarray
@@ -40,13 +51,17 @@ class PackingState:
     contacts: tuple
     box: float
     gamma: float
+    images: np.ndarray | None = None
 
     def __post_init__(self):
         n = float_array("positions", self.positions, (None, 2)).shape[0]
         shapes = {"positions": (n, 2), "velocities": (n, 2)}
+        images = np.zeros((n, 2), dtype=np.int64) if self.images is None else image_counts(self.images, n)
+        object.__setattr__(self, "images", _frozen(images))
         for name in ARRAY_FIELDS:
-            arr = float_array(name, getattr(self, name), shapes.get(name, (n,)))
-            object.__setattr__(self, name, _frozen(arr))
+            if name != "images":
+                arr = float_array(name, getattr(self, name), shapes.get(name, (n,)))
+                object.__setattr__(self, name, _frozen(arr))
         try:
             i, j, tau = self.contacts
         except (TypeError, ValueError):
@@ -80,12 +95,15 @@ class PackingState:
 
     @classmethod
     def from_arrays(cls, arrays, where: str = "state") -> PackingState:
-        """The inverse of as_arrays; a missing part is an InvalidInput naming `where`."""
-        missing = [k for k in ARRAY_FIELDS + CONTACT_FIELDS + SCALAR_FIELDS if k not in arrays]
+        """The inverse of as_arrays; a missing part is an InvalidInput naming
+        `where` (missing images: zeros, the positions as given)."""
+        needed = [k for k in ARRAY_FIELDS + CONTACT_FIELDS + SCALAR_FIELDS if k != "images"]
+        missing = [k for k in needed if k not in arrays]
         if missing:
             raise InvalidInput(f"{where}: not a packing state, missing {missing}")
         return cls(
             positions=arrays["positions"],
+            images=arrays.get("images"),
             angles=arrays["angles"],
             velocities=arrays["velocities"],
             angular_velocities=arrays["angular_velocities"],

@@ -20,16 +20,18 @@ Layout (h5py; every group readable with any HDF5 tool):
   /states/<name>   full states (groups with datasets and attrs)
   /checkpoint      attrs: step, name of its state; the tracker's state
 
-A state group (write_state / read_state) holds the datasets positions,
-angles, velocities, angular_velocities, radii, masses, contact_i, contact_j,
+A state group (write_state / read_state) holds the datasets positions
+(wrapped into the primary cell), images (their int64 image counts), angles, velocities, angular_velocities, radii, masses, contact_i, contact_j,
 contact_tau and the attrs box, gamma (granstab.state.PackingState). Files
-from before the `schema` attribute are version 1; a file of a newer version
+from before the `schema` attribute are version 1; their states have no
+images and unwrapped positions, wrapped on reading. A file of a newer version
 than SCHEMA_VERSION is refused (its layout may mean something else).
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import shutil
 from dataclasses import dataclass
@@ -37,11 +39,12 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
+from .box import Box
 from .errors import InvalidInput
 from .state import PackingState
 
 FORMAT = "granstab-aqs-1"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 """Version of the HDF5 layout written here (run files, state groups)."""
 
 
@@ -101,14 +104,18 @@ def write_state(group, state: PackingState, **attrs) -> None:
 
 def read_state(group) -> PackingState:
     """The PackingState in an h5py group written by write_state (or by any
-    granstab that wrote schema version 1)."""
+    granstab that wrote schema version 1: its positions are wrapped here)."""
     where = f"{group.file.filename}:{group.name}"
     try:
         arrays = {k: group[k][()] for k in group.keys()}
         arrays.update(read_attrs(group))
     except (OSError, KeyError) as exc:
         raise InvalidInput(f"{where}: unreadable state ({exc})") from None
-    return PackingState.from_arrays(arrays, where)
+    state = PackingState.from_arrays(arrays, where)
+    if "images" in arrays:
+        return state
+    wrapped, images = Box(state.box, state.gamma).wrap(state.positions)
+    return dataclasses.replace(state, positions=wrapped, images=images)
 
 
 def _write_attrs(group, attrs: dict):

@@ -123,6 +123,9 @@ pub trait DynSystem: Send + Sync {
     fn max_force(&self) -> f64;
     fn contact_rows(&self) -> Vec<ContactRow>;
     fn evaluate(&mut self, motion: Option<Motion>) -> Result<()>;
+    fn images(&self) -> &[[i64; 2]];
+    fn unwrapped_positions(&self) -> Vec<[f64; 2]>;
+    fn add_images(&mut self, images: &[[i64; 2]]) -> Result<()>;
     fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()>;
     fn shear(&mut self, dgamma: f64) -> Result<()>;
     fn trial_forces(&self, dq: &[[f64; 3]], dgamma: f64) -> Result<Vec<[f64; 3]>>;
@@ -196,6 +199,15 @@ impl<L: ContactLaw> DynSystem for System<L> {
     }
     fn evaluate(&mut self, motion: Option<Motion>) -> Result<()> {
         System::evaluate(self, motion)
+    }
+    fn images(&self) -> &[[i64; 2]] {
+        System::images(self)
+    }
+    fn unwrapped_positions(&self) -> Vec<[f64; 2]> {
+        System::unwrapped_positions(self)
+    }
+    fn add_images(&mut self, images: &[[i64; 2]]) -> Result<()> {
+        System::add_images(self, images)
     }
     fn displace(&mut self, dq: &[[f64; 3]], dgamma: f64) -> Result<()> {
         check_motion(dq, dgamma)?;

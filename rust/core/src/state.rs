@@ -3,6 +3,8 @@
 
 use crate::error::{CoreError, Result};
 use crate::geometry::LeBox;
+use crate::laws::ContactLaw;
+use crate::system::System;
 
 #[derive(Clone, Debug)]
 pub struct State {
@@ -189,6 +191,81 @@ impl State {
                     2.0 * dmax
                 ),
             ));
+        }
+        Ok(())
+    }
+}
+
+/// Wrapped positions and image counts (docs/physics.md §2): the state holds
+/// positions in the primary cell, the system their image counts.
+impl<L: ContactLaw> System<L> {
+    /// Particles that left the primary cell [0, L)^2 are wrapped back and
+    /// their image counts updated; the list reference moves with them so the
+    /// skin test sees no jump. When the integer part of the strain changes,
+    /// a2 = (g L, L) loses or gains a1: nx takes it over, so that the
+    /// unwrapped positions stay continuous.
+    pub(crate) fn wrap_into_cell(&mut self) {
+        let round = self.state.bx.gamma.round();
+        if round != self.image_round {
+            let change = (round - self.image_round) as i64;
+            for img in &mut self.images {
+                img[0] += img[1] * change;
+            }
+            self.image_round = round;
+        }
+        let m = self.state.bx.metric();
+        let dg = self.state.bx.gamma - self.reference.gamma;
+        let cell = 0.0..m.l;
+        let particles = self.state.q.iter_mut().zip(&mut self.images);
+        for ((q, img), r) in particles.zip(&mut self.reference.xy) {
+            if cell.contains(&q[0]) && cell.contains(&q[1]) {
+                continue;
+            }
+            let (w, k) = m.wrap(q[0], q[1]);
+            let (sx, sy) = (q[0] - w[0], q[1] - w[1]);
+            (q[0], q[1]) = (w[0], w[1]);
+            img[0] += k[0] as i64;
+            img[1] += k[1] as i64;
+            // u = q - r - dg r_y (BuildReference::still_valid) unchanged
+            r[1] -= sy;
+            r[0] -= sx - dg * sy;
+        }
+    }
+
+    /// Image counts of the particles (see the field `images`).
+    pub fn images(&self) -> &[[i64; 2]] {
+        &self.images
+    }
+
+    /// Positions as the particles moved: wrapped + nx a1 + ny a2.
+    pub fn unwrapped_positions(&self) -> Vec<[f64; 2]> {
+        let m = self.state.bx.metric();
+        let q = &self.state.q;
+        q.iter()
+            .zip(&self.images)
+            .map(|(q, k)| m.unwrap([q[0], q[1]], [k[0] as f64, k[1] as f64]))
+            .collect()
+    }
+
+    /// Add image counts to those found by the wrap: the state's positions
+    /// were wrapped with these counts (a state read back bit for bit).
+    pub fn add_images(&mut self, images: &[[i64; 2]]) -> Result<()> {
+        if images.len() != self.n() {
+            return Err(CoreError::invalid(
+                "images",
+                format!("{} image counts for {} particles", images.len(), self.n()),
+            ));
+        }
+        for (k, (a, b)) in self.images.iter_mut().zip(images).enumerate() {
+            match (a[0].checked_add(b[0]), a[1].checked_add(b[1])) {
+                (Some(x), Some(y)) => *a = [x, y],
+                _ => {
+                    return Err(CoreError::invalid(
+                        "images",
+                        format!("image counts {b:?} of particle {k} overflow"),
+                    ))
+                }
+            }
         }
         Ok(())
     }

@@ -197,6 +197,11 @@ pub struct System<L: ContactLaw> {
     pub(crate) reference: BuildReference,
     options: Options,
     rc_max: f64,
+    /// Image counts (nx, ny) of each particle: unwrapped = q + nx a1 + ny a2,
+    /// a2 = (g L, L) with g = gamma - `image_round` (docs/physics.md §2).
+    pub(crate) images: Vec<[i64; 2]>,
+    /// The integer part of the strain the image counts refer to.
+    pub(crate) image_round: f64,
     pub(crate) forces: Vec<[f64; 3]>,
     pub(crate) pair_force: Vec<PairForce>,
     max_force: f64,
@@ -231,6 +236,8 @@ impl<L: ContactLaw> System<L> {
             None
         };
         let n = state.n();
+        let image_round = state.bx.gamma.round();
+        let reference = BuildReference::new(&state.q, state.bx.gamma);
         let mut sys = System {
             law,
             state,
@@ -239,15 +246,18 @@ impl<L: ContactLaw> System<L> {
             hist: Vec::new(),
             adj_ptr: vec![0; n + 1],
             adj: Vec::new(),
-            reference: BuildReference::default(),
+            reference,
             options,
             rc_max,
+            images: vec![[0; 2]; n],
+            image_round,
             forces: vec![[0.0; 3]; n],
             pair_force: Vec::new(),
             max_force: 0.0,
             pool,
             rebuilds: 0,
         };
+        sys.wrap_into_cell();
         sys.rebuild();
         sys.evaluate(None).map_err(|_| {
             CoreError::invalid(
@@ -548,7 +558,11 @@ impl<L: ContactLaw> System<L> {
         if !self.reference.still_valid(umax, dg, self.options.skin, self.rc_max) {
             self.rebuild();
         }
-        self.evaluate(Some(motion))
+        // wrapped after the evaluation: the image rows the history rule
+        // reads must be those the motion was measured in
+        let evaluated = self.evaluate(Some(motion));
+        self.wrap_into_cell();
+        evaluated
     }
 
     /// Affine shear step: x_i += dgamma * y_i, gamma += dgamma (docs/physics.md §6).

@@ -236,7 +236,7 @@ fn history_in_dynamics_follows_the_kinematic_rule() {
         ..ModelSpec::paper(1e6)
     }; // never slides
     let run = |dt: f64| -> f64 {
-        let st = state(vec![[1.15, 0.05, 0.0], [0.0, 0.0, 0.0]], vec![0.5, 0.7], 6.0, 0.0);
+        let st = state(vec![[4.15, 3.05, 0.0], [3.0, 3.0, 0.0]], vec![0.5, 0.7], 6.0, 0.0);
         let mut st = st;
         st.v = vec![[-0.002, 0.03, 0.05], [0.001, -0.02, -0.04]];
         let mut sys = build(&spec, st);

@@ -108,3 +108,23 @@ pub(crate) fn unwrap<'py>(
 pub(crate) fn reduced_gamma(gamma: f64) -> PyResult<f64> {
     Ok(LeBox::checked(1.0, gamma).map_err(to_py)?.reduced_gamma())
 }
+
+/// Image counts (n, 2) as rows; the shape is checked.
+pub(crate) fn image_rows(a: &PyReadonlyArray2<i64>, n: usize) -> PyResult<Vec<[i64; 2]>> {
+    let a = a.as_array();
+    if a.shape() != [n, 2] {
+        return Err(InvalidInput::new_err(format!(
+            "images: expected shape ({n}, 2), got {:?}",
+            a.shape()
+        )));
+    }
+    Ok(a.outer_iter().map(|k| [k[0], k[1]]).collect())
+}
+
+/// Image counts as an (n, 2) int64 array.
+pub(crate) fn image_array<'py>(py: Python<'py>, images: &[[i64; 2]]) -> Bound<'py, PyArray2<i64>> {
+    let flat: Vec<i64> = images.iter().flatten().copied().collect();
+    Array2::from_shape_vec((images.len(), 2), flat)
+        .expect("shape matches")
+        .into_pyarray(py)
+}

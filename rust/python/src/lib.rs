@@ -115,7 +115,7 @@ impl Core {
     /// Keyword arguments only, in groups: the model (a dict), the particles,
     /// the box, the contacts' history (i, j, tau) and the options.
     #[new]
-    #[pyo3(signature = (*, model, positions, angles, velocities, angular_velocities, radii, masses, inertia_factor, box_side, gamma, contacts, skin=None, threads=None))]
+    #[pyo3(signature = (*, model, positions, angles, velocities, angular_velocities, radii, masses, inertia_factor, box_side, gamma, contacts, images=None, skin=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -130,6 +130,7 @@ impl Core {
         box_side: f64,
         gamma: f64,
         contacts: ContactArrays<'_>,
+        images: Option<PyReadonlyArray2<i64>>,
         skin: Option<f64>,
         threads: Option<usize>,
     ) -> PyResult<Self> {
@@ -152,6 +153,7 @@ impl Core {
             state.n(),
         )
         .map_err(to_py)?;
+        let images = images.map(|a| lebox::image_rows(&a, state.n())).transpose()?;
         let default = Options::default();
         let options = Options {
             skin: skin.unwrap_or(default.skin),
@@ -160,6 +162,9 @@ impl Core {
         let sys = py
             .detach(|| {
                 let mut sys = build(&spec, state, options)?;
+                if let Some(images) = &images {
+                    sys.add_images(images)?;
+                }
                 if !contacts.is_empty() {
                     sys.set_history(&contacts)?;
                 }
@@ -194,9 +199,17 @@ impl Core {
         self.sys.options().skin
     }
 
-    /// (N, 2) positions, as they moved (not wrapped into the box).
+    /// (N, 2) positions, as they moved: wrapped + nx a1 + ny a2.
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix(py, self.sys.unwrapped_positions(), 2)
+    }
+    /// (N, 2) positions in the primary cell [0, L)^2, as the core stores them.
+    fn wrapped_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         matrix(py, self.sys.state().positions(), 2)
+    }
+    /// (N, 2) int64 image counts (nx, ny) of the wrapped positions.
+    fn images<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
+        lebox::image_array(py, self.sys.images())
     }
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.sys.state().angles().into_pyarray(py)
