@@ -91,9 +91,10 @@ def test_contacts_round_trip_restores_the_state(sheared64):
 def test_wrapped_positions_are_images_in_the_primary_cell(sheared64):
     p = sheared64.copy()
     w = p.wrapped_positions()
-    L, g = p.box, p.gamma - round(p.gamma)
-    assert np.all((w[:, 1] >= 0) & (w[:, 1] < L))
-    sx = (w[:, 0] - g * w[:, 1]) / L
-    assert np.all((sx >= -1e-12) & (sx < 1 + 1e-12))
+    L = p.box
+    # the primary cell is the square [0, L)^2 (docs/physics.md §2); images restore the positions
+    assert np.all((w >= 0) & (w < L))
+    assert np.issubdtype(p.images.dtype, np.integer) and p.images.shape == (p.n, 2)
+    np.testing.assert_allclose(p.cell.unwrap(w, p.images), p.positions, rtol=0, atol=1e-12 * L)
     q = gs.Packing(w, p.radii, p.box, p.gamma, p.model, angles=p.angles, contacts=p.contacts)
     np.testing.assert_allclose(q.forces(), p.forces(), atol=1e-15)
