@@ -102,6 +102,7 @@ fn check_pair(spec: &ModelSpec, sys: &dyn DynSystem, along_y: bool, s: f64) -> f
             order,
             len,
             natural,
+            geometry_round: 0.0,
         }
         .check(sys);
         worst = worst.max(err);
@@ -187,6 +188,7 @@ fn elastic_side_at_the_cap_has_the_laws_slope() {
                         order: 1,
                         len,
                         natural,
+                        geometry_round: 0.0,
                     }
                     .check(&*at_cap);
                     assert!(
@@ -252,6 +254,7 @@ fn vanishing_friction_keeps_the_elastic_slope_below_t_star() {
                 order: 1,
                 len: r.tstar,
                 natural,
+                geometry_round: 0.0,
             };
             assert!(col.check(&*sys).0 <= 1.0, "{spec:?} delta {delta:e}: steps below t*");
             let coarse = pow2_floor(64.0 * r.tstar);

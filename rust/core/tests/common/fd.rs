@@ -7,7 +7,8 @@
 //! ~8 u |f_row| / h for forces computed to a few ulps. Steps in the
 //! generalized coordinates are exact when the coordinate is 0 or the step
 //! is a power of two at least its ulp ([`exact_step`]), so no rounding
-//! enters through the positions.
+//! enters through the positions; otherwise the pair vectors' rounding
+//! u |q| adds u |q| / h times the block scale.
 
 use granstab_core::{DynSystem, Order};
 
@@ -32,6 +33,13 @@ pub fn exact_step(len: f64, q: f64, p: i32) -> f64 {
         "no exact step resolves scale {len:e} at coordinate {q:e}"
     );
     h
+}
+
+/// The step for generic positions, where the pair vector carries a rounding
+/// error ~u q: h balances truncation (h/len)^p against u q / h.
+pub fn rounded_step(len: f64, q: f64, p: i32) -> f64 {
+    let want = (len.powi(p) * U * q).powf(1.0 / (p as f64 + 1.0)).min(len / 64.0);
+    exact_step(len, q, p).max(pow2_floor(want))
 }
 
 /// Forces (and the sliding flags of the contacts) after moving dof by dx.
@@ -63,6 +71,9 @@ pub struct Column<'a> {
     pub len: f64,
     /// Stiffness floor of every block (e.g. the tangential stiffness).
     pub natural: f64,
+    /// Absolute rounding of the pair vectors (u times the coordinates), 0
+    /// when every step is exact.
+    pub geometry_round: f64,
 }
 
 impl Column<'_> {
@@ -87,7 +98,7 @@ impl Column<'_> {
             kfd[row] = -(fp[row] - fm[row]) / width;
             let block = block_scale(self.k, row / 3, self.dof / 3).max(self.natural);
             let trunc = (self.h / self.len).powi(self.order) * block;
-            let round = 8.0 * U * fp[row].abs().max(fm[row].abs()) / self.h;
+            let round = (8.0 * U * fp[row].abs().max(fm[row].abs()) + self.geometry_round * block) / self.h;
             let tol = 10.0 * (trunc + round) + 1e-12 * block;
             let err = (kfd[row] - self.k[row][self.dof]).abs();
             let ratio = if err == 0.0 { 0.0 } else { err / tol };
