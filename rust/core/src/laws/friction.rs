@@ -4,7 +4,7 @@
 
 use std::str::FromStr;
 
-use super::{unknown_law, FrictionLaw};
+use super::{parse_law, FrictionLaw};
 use crate::error::CoreError;
 
 /// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
@@ -100,11 +100,7 @@ impl FrictionKind {
 impl FromStr for FrictionKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, CoreError> {
-        let names = Self::ALL.map(Self::name);
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| unknown_law("tangential", s, &names))
+        parse_law("tangential", s, &Self::ALL, Self::name)
     }
 }
 

@@ -22,9 +22,18 @@ pub use friction::{Abrupt, FrictionKind, Smooth};
 pub use normal::{Harmonic, Hertz, NormalKind};
 pub use stiffness::{ConstantStiffness, Mindlin, StiffnessKind};
 
-/// An unknown law name, refused with the slot's names.
-pub(crate) fn unknown_law(field: &'static str, name: &str, names: &[&str]) -> crate::error::CoreError {
-    crate::error::CoreError::invalid(field, format!("unknown law {name:?} (use one of {names:?})"))
+/// The kind in `all` whose name is `s`; an unknown name is refused under
+/// `field` with the slot's names (every slot's `FromStr`).
+pub(crate) fn parse_law<K: Copy>(
+    field: &'static str,
+    s: &str,
+    all: &[K],
+    name: fn(K) -> &'static str,
+) -> Result<K, crate::error::CoreError> {
+    all.iter().copied().find(|&k| name(k) == s).ok_or_else(|| {
+        let names: Vec<&str> = all.iter().map(|&k| name(k)).collect();
+        crate::error::CoreError::invalid(field, format!("unknown law {s:?} (use one of {names:?})"))
+    })
 }
 
 /// Normal force magnitude |F_n|(delta) on a contact of overlap delta > 0.

@@ -2,7 +2,7 @@
 
 use std::str::FromStr;
 
-use super::{unknown_law, NormalLaw};
+use super::{parse_law, NormalLaw};
 use crate::error::CoreError;
 
 /// Hertz: |F_n| = k_n delta^(3/2).
@@ -83,10 +83,6 @@ impl NormalKind {
 impl FromStr for NormalKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, CoreError> {
-        let names = Self::ALL.map(Self::name);
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| unknown_law("normal", s, &names))
+        parse_law("normal", s, &Self::ALL, Self::name)
     }
 }

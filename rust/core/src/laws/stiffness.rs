@@ -4,7 +4,7 @@
 
 use std::str::FromStr;
 
-use super::{unknown_law, TangentialStiffness};
+use super::{parse_law, TangentialStiffness};
 use crate::error::CoreError;
 
 /// Mindlin: h = k_t delta^(1/2).
@@ -79,10 +79,6 @@ impl StiffnessKind {
 impl FromStr for StiffnessKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, CoreError> {
-        let names = Self::ALL.map(Self::name);
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| unknown_law("tangential_stiffness", s, &names))
+        parse_law("tangential_stiffness", s, &Self::ALL, Self::name)
     }
 }
