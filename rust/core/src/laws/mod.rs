@@ -110,8 +110,18 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
     /// Per-pair history: [`Slip`] or `()` (zero-sized: frictionless scenes store nothing).
     type History: Copy + Default + Send + Sync + std::fmt::Debug + 'static;
 
-    fn normal(&self, delta: f64) -> (f64, f64);
-    fn normal_energy(&self, delta: f64) -> f64;
+    /// The normal law (every model has one).
+    type Normal: NormalLaw;
+    fn normal_law(&self) -> &Self::Normal;
+
+    /// (|F_n|, d|F_n|/d delta) of the normal law.
+    #[inline(always)]
+    fn normal(&self, delta: f64) -> (f64, f64) {
+        self.normal_law().force(delta)
+    }
+    fn normal_energy(&self, delta: f64) -> f64 {
+        self.normal_law().energy(delta)
+    }
 
     /// Advance the history of a contact of overlap delta by the kinematic
     /// increment `dtau` (a contact not touching before is born with tau = 0),
@@ -141,13 +151,11 @@ pub struct Frictionless<N: NormalLaw> {
 impl<N: NormalLaw> ContactLaw for Frictionless<N> {
     const FRICTIONAL: bool = false;
     type History = ();
+    type Normal = N;
 
     #[inline(always)]
-    fn normal(&self, delta: f64) -> (f64, f64) {
-        self.normal.force(delta)
-    }
-    fn normal_energy(&self, delta: f64) -> f64 {
-        self.normal.energy(delta)
+    fn normal_law(&self) -> &N {
+        &self.normal
     }
     #[inline(always)]
     fn advance(&self, _: f64, _: f64, _: &mut (), _: Option<f64>) -> f64 {
@@ -240,13 +248,11 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
 impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Frictional<N, S, F> {
     const FRICTIONAL: bool = true;
     type History = Slip;
+    type Normal = N;
 
     #[inline(always)]
-    fn normal(&self, delta: f64) -> (f64, f64) {
-        self.normal.force(delta)
-    }
-    fn normal_energy(&self, delta: f64) -> f64 {
-        self.normal.energy(delta)
+    fn normal_law(&self) -> &N {
+        &self.normal
     }
     #[inline(always)]
     fn advance(&self, delta: f64, fnorm: f64, hist: &mut Slip, dtau: Option<f64>) -> f64 {
