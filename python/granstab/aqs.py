@@ -32,7 +32,7 @@ from .packing import RELAX_METHODS, Packing
 from .prepare import random_packing
 from .progress import Stages, progress_bar
 from .spectrum import StabilityProblem, census, growth_rate, pair_vectors
-from .stepping import step
+from .stepping import STEP_RELAX_METHODS, Relaxation, step
 from .storage import RunData, RunFile
 from .tracking import PairTracker
 
@@ -45,7 +45,7 @@ class Protocol:
 
     dgamma: float = 1e-4
     gamma_max: float = 1e-2
-    relax: str = "fire"  # "fire" | "damped" | "newton"
+    relax: str = "tangent"  # stepping.STEP_RELAX_METHODS: "tangent" | "fire" | "damped" | "newton"
     tol: float = 5e-14
     spectrum: str = "dense"  # "dense" | "slicing" | "shift-invert" | "none"
     k: int = 20  # eigenvalues per shift (shift-invert, slicing)
@@ -61,7 +61,7 @@ class Protocol:
     def __post_init__(self):
         for name in ("dgamma", "gamma_max", "tol", "bracket_precision"):
             real_number(name, getattr(self, name), positive=True)
-        choice("relax", self.relax, RELAX_METHODS)
+        choice("relax", self.relax, STEP_RELAX_METHODS)
         choice("spectrum", self.spectrum, SPECTRUM_METHODS)
         count("k", self.k, minimum=2)
         if self.bracket_precision >= self.dgamma:
@@ -215,10 +215,11 @@ class AQSRun:
         self._initial = packing
 
     # -------------------------------------------------------- relaxation
-    def _relax(self, p):
-        if self.proto.relax == "newton":
-            return p.relax("newton", tol=self.proto.tol)
-        return p.relax(self.proto.relax, tol=self.proto.tol)
+    def _relax_start(self, p):
+        """The prepared state with friction on (an equilibrium already: every
+        history is zero); "tangent" needs a state before a step, so FIRE."""
+        method = "fire" if self.proto.relax == "tangent" else self.proto.relax
+        return p.relax(method, tol=self.proto.tol)
 
     # ------------------------------------------------------------ start
     def _start(self):
@@ -267,7 +268,7 @@ class AQSRun:
         if fresh:
             # step 0: the prepared state, relaxed (friction just switched on)
             t = time.perf_counter()
-            r = self._relax(p)
+            r = self._relax_start(p)
             t_relax = time.perf_counter() - t
             census = self._census(p, tracker)
             m = tracker.match(census.pairs, census.vectors)
@@ -281,13 +282,13 @@ class AQSRun:
         try:
             while step_no < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
                 step_no += 1
-                s = step(p, proto.dgamma, self._relax, threads=self.scene.threads)
-                before, p, r = s.before, s.after, s.relaxation
+                s = step(p, proto.dgamma, Relaxation(proto.relax, proto.tol), threads=self.scene.threads)
+                p, r = s.after, s.relaxation
                 census = self._census(p, tracker)
                 m = tracker.match(census.pairs, census.vectors)
                 born_at = [p.gamma] * len(census.pairs)
                 t3 = time.perf_counter()
-                n_events = self._events(step_no, before, p, m, census, born_at, pending, n_events, tracker.next_id)
+                n_events = self._events(step_no, s, m, census, born_at, pending, n_events, tracker.next_id)
                 births += len(m.born)
                 tracker.apply(m, census.pairs, census.vectors, born_at)
                 t4 = time.perf_counter()
@@ -306,17 +307,18 @@ class AQSRun:
         return self.file.read()
 
     # -------------------------------------------------------------- helpers
-    def _events(self, step, before, p, m, census, born_at, pending, n_events, next_id) -> int:
-        """Rows for the births and deaths of one step, each bracketed (when the
-        protocol says so) from the state `before` the step; born_at is
-        updated with the bracketed strains; new tracks are numbered from
-        next_id on. Returns the next event index."""
-        proto, g_step = self.proto, (before.gamma, p.gamma)
+    def _events(self, step, s, m, census, born_at, pending, n_events, next_id) -> int:
+        """Rows for the births and deaths of the AQS step `s`, each bracketed
+        (when the protocol says so) from the state before the step with the
+        step's own relaxation; born_at is updated with the bracketed strains;
+        new tracks are numbered from next_id on. Returns the next event index."""
+        proto, before, p = self.proto, s.before, s.after
+        g_step = (before.gamma, p.gamma)
         requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
         requests += [(t.lam, t.vector, False) for t in m.died]
         if proto.bracket and requests:
             found = bracket_events(
-                before, p.gamma, proto.bracket_precision, self._relax, requests, after=p, workers=proto.bracket_workers
+                before, p.gamma, proto.bracket_precision, s.relax, requests, after=p, workers=proto.bracket_workers
             )
         else:
             found = [(before.gamma, p.gamma, [], None)] * len(requests)

@@ -67,19 +67,17 @@ from __future__ import annotations
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from ._arrays import count
-from .errors import SingularMatrixError
-from .linalg import superlu
 from .records import Unpackable
 from .rootfind import Probe, find_event, secant_root
-from .spectrum import StabilityProblem, eigs_near
+from .spectrum import StabilityProblem, complex_threshold, force_scale, mass_vector
+from .spectrum.pair import PairSolver, arpack_pair, subspace_pair
 from .stepping import step as aqs_step
-from .tracking import fit_square_root, pair_overlap
+from .tracking import fit_square_root
 
 FIT_WINDOW = (0.5, 100.0)
 """Distances |g - gamma_c| of the exponent fits, in units of the bracket
@@ -106,105 +104,35 @@ class EventBracket(Unpackable):
     state: object
 
 
-def _classified(gamma, mean, gap2, thr) -> Probe:
+def _classified(gamma, mean, gap2, thr, role="root") -> Probe:
     """A Probe from the pair's mean eigenvalue and its Delta."""
     delta = math.sqrt(abs(gap2))
     if gap2 < -4.0 * thr * thr:
-        return Probe(gamma, True, complex(mean, 0.5 * delta), delta, gap2)
-    return Probe(gamma, False, complex(mean), delta, gap2)
+        return Probe(gamma, True, complex(mean, 0.5 * delta), delta, gap2, role)
+    return Probe(gamma, False, complex(mean), delta, gap2, role)
 
 
-def _probe_eigs(p, prob: StabilityProblem, lam_ref: complex, u_ref: np.ndarray, thr: float):
-    """Fallback probe: the eigenvalues of D nearest Re lam_ref by ARPACK
-    shift-invert; the pair is the complex one that overlaps u_ref best."""
-    lam, vec, _ = eigs_near(prob, None, lam_ref.real, min(8, prob.n_full - 2))
-    best, score = None, 0.0
-    for a in range(lam.size):
-        if lam[a].imag > thr:
-            s_ = pair_overlap(u_ref, vec[:, a])
-            if s_ > score:
-                best, score = a, s_
-    if best is not None and score > 0.3:
-        return _classified(p.gamma, lam[best].real, -((2.0 * lam[best].imag) ** 2), thr), vec[:, best]
-    real = lam[np.abs(lam.imag) <= thr].real
-    if real.size < 2:
-        return Probe(p.gamma, False, complex(lam_ref.real), float("nan")), u_ref
-    two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
-    return _classified(p.gamma, two.mean(), (two[0] - two[1]) ** 2, thr), u_ref
+def _real_basis(u) -> np.ndarray:
+    """(n, 2) real columns spanning a pair: (Re u, Im u) of a complex vector, or the columns given."""
+    u = np.asarray(u)
+    return np.column_stack([u.real, u.imag]) if u.ndim == 1 else np.asarray(u, float)
 
 
-def _match(h_block: np.ndarray, ref: np.ndarray):
-    """The pair among the Ritz values of the block: the two-dimensional
-    invariant subspace of h_block (of a complex-conjugate pair, or of two
-    real Ritz values) nearest the reference subspace `ref` (block
-    coordinates). Each candidate is the null space of the real quadratic
-    (h - w_a)(h - w_b), which stays well conditioned where the pair's two
-    eigenvectors coalesce (at gamma_c) and eigenvectors would not. Returns
-    its orthonormal basis C in block coordinates."""
-    w = np.linalg.eigvals(h_block)
-    pairs = [(2.0 * w[a].real, abs(w[a]) ** 2) for a in range(w.size) if w[a].imag > 0]
-    real = sorted(w[a].real for a in range(w.size) if w[a].imag == 0)
-    pairs += [(x + y, x * y) for i, x in enumerate(real) for y in real[i + 1 :]]
-    eye = np.eye(h_block.shape[0])
-    h2 = h_block @ h_block
-    best, score = None, -1.0
-    for trace, det in pairs:
-        c = np.linalg.svd(h2 - trace * h_block + det * eye)[2][-2:].T
-        s_ = float(np.sum((c.T @ ref) ** 2))
-        if s_ > score:
-            best, score = c, s_
-    return best
+def _state_threshold(q, norm: float) -> float:
+    """The complex-pair threshold of state q (its residual and force scale; the event's bound of ||D||)."""
+    return complex_threshold(norm, q.max_force(), force_scale(q))
 
 
-def _solve(lu, b: np.ndarray) -> np.ndarray:
-    """lu.solve by blocks of 4 columns: scipy's SuperLU solve with 6 or more
-    right-hand sides was erratic and far slower per call than with 5 or
-    fewer (seen with scipy 1.17; no benchmark here repeats it)."""
-    return np.column_stack([lu.solve(np.asfortranarray(b[:, j : j + 4])) for j in range(0, b.shape[1], 4)])
-
-
-def probe_pair(p, lam_ref: complex, basis: np.ndarray, iterations: int = 12, tol: float = 1e-12, block: int = 6):
-    """The pair at this state. Block subspace iteration with (D - sigma)^-1,
-    sigma = Re lam_ref, from the nearest probe's pair subspace `basis` (and
-    `block - 2` fixed pseudo-random vectors) converges in a few solves of one
-    real LU to the `block` eigenvalues nearest sigma; the pair is the
-    two-dimensional invariant subspace among them nearest `basis` (in a
-    crowded spectrum a third eigenvalue is often nearer sigma than one of the
-    two colliding ones: the two nearest are then the wrong pair). Its 2 x 2
-    Rayleigh-Ritz matrix gives Delta. The residual must be small because
-    Delta's error is of its order times the pair's scale, and near gamma_c
-    Delta itself is ~ precision times its slope. Falls back to ARPACK
-    (_probe_eigs) if the pair does not converge. Returns (Probe, basis as a
-    complex vector u_r + i u_i)."""
-    prob = StabilityProblem.of(p)  # the census's reduction and threshold
-    thr, norm = prob.threshold(), prob.norm
-    live, kr, m = prob.reduced.kept, prob.reduced.K, prob.reduced.mass
-    sigma = lam_ref.real if abs(lam_ref.real) > 1e-9 * norm else -1e-9 * norm
-    b = np.column_stack([basis.real, basis.imag])[live] if np.iscomplexobj(basis) else basis[live]
-    ref, _ = np.linalg.qr(b)
-    extra = np.random.default_rng(0).standard_normal((live.size, max(0, min(block, live.size) - 2)))
-    x, _ = np.linalg.qr(np.column_stack([ref, extra]))
-    try:
-        lu = superlu((kr - sigma * sp.diags(m)).tocsc())
-    except SingularMatrixError:
-        return _probe_eigs(p, prob, lam_ref, basis, thr)
-    res = np.inf
-    for _ in range(iterations):
-        x, _ = np.linalg.qr(_solve(lu, m[:, None] * x))
-        dx = (kr @ x) / m[:, None]
-        c = _match(x.T @ dx, x.T @ ref)
-        if c is None:
-            break
-        h = c.T @ (x.T @ dx) @ c
-        res = float(np.linalg.norm(dx @ c - x @ (c @ h)) / max(float(np.linalg.norm(h)), 1e-300))
-        if res < tol:
-            break
-    if not res < 1e-9:
-        return _probe_eigs(p, prob, lam_ref, basis, thr)
-    full = np.zeros((prob.n_full, 2))
-    full[live] = x @ c
-    gap2 = (h[0, 0] - h[1, 1]) ** 2 + 4.0 * h[0, 1] * h[1, 0]
-    return _classified(p.gamma, 0.5 * (h[0, 0] + h[1, 1]), float(gap2), thr), full[:, 0] + 1j * full[:, 1]
+def probe_pair(p, lam_ref: complex, basis) -> tuple[Probe, np.ndarray]:
+    """The pair at the state p alone (no event around it): subspace iteration
+    with p's own LU from `basis` (a complex pair vector u_r + i u_i or two
+    real columns), then ARPACK if that does not converge. Returns (Probe,
+    the pair's basis as a complex vector b_1 + i b_2)."""
+    prob = StabilityProblem.of(p)
+    start = _real_basis(basis)
+    est = subspace_pair(prob, lam_ref.real, start) or arpack_pair(prob, complex(lam_ref), start, prob.threshold())
+    pr = _classified(p.gamma, est.mean, est.gap2, prob.threshold())
+    return pr, est.basis[:, 0] + 1j * est.basis[:, 1]
 
 
 def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
@@ -241,6 +169,18 @@ class StepStates:
         self.capacity = max(2, int(max_particles // before.n))
         self._lock = threading.Lock()
         self._busy: dict[float, threading.Event] = {}
+        self._problems: dict[float, StabilityProblem] = {}
+
+    def problem(self, gamma: float) -> StabilityProblem:
+        """The StabilityProblem of the state at gamma (kept: only the step's
+        ends are asked for, as the events' reference states)."""
+        with self._lock:
+            prob = self._problems.get(gamma)
+        if prob is None:
+            prob = StabilityProblem.of(self.at(gamma))
+            with self._lock:
+                self._problems.setdefault(gamma, prob)
+        return prob
 
     def at(self, gamma: float):
         with self._lock:
@@ -263,25 +203,39 @@ class StepStates:
 
 
 class _Follower:
-    """One event's probes of the pair. Each new probe starts its subspace
-    iteration from the complex probe nearest in strain (the census vector
+    """One event's probes of the pair. Each new probe starts from the pair's
+    subspace at the complex probe nearest in strain (the census vector
     before any): complex pairs are few and unambiguous, so the pair's
     identity is carried from the census along the complex side and across
     gamma_c, where the pair's subspace is continuous. A real-side reference
     would not do: two real modes that are not the pair can be matched at the
     far end of the step (a third eigenvalue nearer than the partner), and
-    every probe started from there would follow them. Deterministic."""
+    every probe started from there would follow them. The solver is
+    spectrum.PairSolver (the probe's own LU on the event's one METIS order,
+    from the nearest probe's block); its fallbacks a fresh block on the
+    reduced problem, then ARPACK.
+    Deterministic."""
 
     def __init__(self, states: StepStates, gamma: float, lam_ref: complex, u_ref):
         self.states = states
-        self.known = [(gamma, True, complex(lam_ref), u_ref)]
+        self.known = [(gamma, True, complex(lam_ref), _real_basis(u_ref), None)]
+        ref = states.at(gamma)
+        self.norm, self.mass = states.problem(gamma).norm, mass_vector(ref)
+        self.solver = PairSolver(ref.stiffness_matrix())
+        self.methods: dict[str, int] = {}
 
     def __call__(self, gamma: float, role: str = "root") -> Probe:
         pool = [k for k in self.known if k[1]] or self.known
-        _, _, lam, u = min(pool, key=lambda k: (abs(k[0] - gamma), k[0]))
-        pr, u_new = probe_pair(self.states.at(gamma), lam, u)
-        pr = replace(pr, role=role)
-        self.known.append((gamma, pr.complex_, pr.lam, u_new))
+        _, _, lam, start, context = min(pool, key=lambda k: (abs(k[0] - gamma), k[0]))
+        q = self.states.at(gamma)
+        thr = _state_threshold(q, self.norm)
+        est = self.solver.solve(q.stiffness_matrix(), self.mass, lam.real, self.norm, start, context)
+        if est is None:
+            prob = StabilityProblem.of(q)
+            est = subspace_pair(prob, lam.real, start) or arpack_pair(prob, lam, start, thr)
+        self.methods[est.method] = self.methods.get(est.method, 0) + 1
+        pr = _classified(gamma, est.mean, est.gap2, thr, role)
+        self.known.append((gamma, pr.complex_, pr.lam, est.basis, est.context))
         return pr
 
 

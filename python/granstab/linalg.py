@@ -254,29 +254,43 @@ def _method_and_ordering(method, ordering) -> tuple[str, str]:
     return method, ordering
 
 
-def factorize(A: SparseMatrix, method: str = "faer", ordering: str | None = None) -> Factorization:
+def factorize(
+    A: SparseMatrix, method: str = "faer", ordering: str | None = None, *, permutation: ArrayLike | None = None
+) -> Factorization:
     """LU factors of the square sparse matrix A (any scipy.sparse format).
     method "faer" (orderings "colamd", "amd") or "superlu" (scipy permc_spec,
     default "MMD_AT_PLUS_A"; or "metis" / "metis-dofs": nested dissection
-    with static pivoting, see the module docstring). Raises
-    SingularMatrixError for a singular matrix."""
+    with static pivoting, see the module docstring). permutation: with
+    "metis", an order computed before (metis_order of a matrix with the
+    same pattern, e.g. the previous state's: the pattern changes only with
+    the contact list), so that many factorizations pay for one ordering.
+    Raises SingularMatrixError for a singular matrix."""
     method, ordering = _method_and_ordering(method, ordering)
     A = checked_matrix("A", A)
+    if permutation is not None:
+        if not ordering.startswith("metis"):
+            raise InvalidInput(
+                f"permutation: only for the static-pivot orderings 'metis', 'metis-dofs', got {ordering!r}"
+            )
+        permutation = np.asarray(permutation)
+        if permutation.shape != (A.shape[0],) or not np.array_equal(np.sort(permutation), np.arange(A.shape[0])):
+            raise InvalidInput(f"permutation: expected a permutation of range({A.shape[0]})")
     n = A.shape[0]
     if method == "faer":
         lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
         return Factorization(method, ordering, n, lu, lu.nnz_factors, lu.nnz_exact)
     if ordering.startswith("metis"):
-        return _factorize_static(A, ordering)
+        return _factorize_static(A, ordering, permutation)
     lu = _splu(A, permc_spec=ordering)
     return Factorization(method, ordering, n, lu, lu.L.nnz + lu.U.nnz, True)
 
 
-def _factorize_static(A: sp.csr_matrix, ordering: str) -> Factorization:
-    """SuperLU with a METIS order and static pivots, checked by a probe:
-    refined when its backward error is above REFINE_ABOVE, replaced by faer's
-    partial pivoting when refinement does not bring it below 1e3 times that."""
-    perm = _metis_order(A, merge_rows=ordering == "metis")
+def _factorize_static(A: sp.csr_matrix, ordering: str, perm: np.ndarray | None = None) -> Factorization:
+    """SuperLU with a METIS order (`perm`, else computed) and static pivots,
+    checked by a probe: refined when its backward error is above
+    REFINE_ABOVE, replaced by faer's partial pivoting when refinement does
+    not bring it below 1e3 times that."""
+    perm = _metis_order(A, merge_rows=ordering == "metis") if perm is None else perm
     lu = _StaticLU(A, perm)  # SingularMatrixError for a column without any pivot
     probe = np.random.default_rng(7919).standard_normal(A.shape[0])
     error = lu.backward_error(probe)

@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._arrays import count, real_number
-from .errors import InvalidInput
+from .errors import InvalidInput, SingularMatrixError
 from .linalg import superlu
 from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
 
@@ -58,6 +58,23 @@ def _remove_translation(step, masses):
     s[moving, :2] -= (w * s[moving, :2]).sum(axis=0) / w.sum()
 
 
+@dataclass(frozen=True, eq=False)
+class Factorization:
+    """The LU of K + eps M of one state on its DOFs with stiffness (`live`)."""
+
+    lu: object
+    live: np.ndarray
+
+
+def factor_state(packing, regularization: float = 1e-12, factorize=None) -> Factorization:
+    """Factorization of `packing`'s regularized K, for newton_relax(start=...).
+    Raises SingularMatrixError where even the regularized K is singular."""
+    lu, live, reason = _factor(packing, mass_diagonal(packing), regularization, factorize or _default_factorize)
+    if lu is None:
+        raise SingularMatrixError(f"K of the state: {reason}")
+    return Factorization(lu, live)
+
+
 def _factor(packing, mdiag, regularization, factorize):
     """LU of K + eps M on the DOFs that have stiffness (rows or columns)."""
     k = packing.stiffness_matrix().tocsr()
@@ -81,12 +98,15 @@ def newton_relax(
     regularization: float = 1e-12,
     max_halvings: int = 30,
     factorize=None,
+    start=None,
     **pre_params,
 ) -> NewtonReport:
     """Relax `packing` in place to max|f| < tol: `pre` ("fire", "damped" or
     None) to pre_tol, then Newton steps with a backtracking line search on
-    |f|_2 (Armijo). Returns a NewtonReport; never raises on non-convergence
-    (the caller decides), but reports why it stopped."""
+    |f|_2 (Armijo). start: a `Factorization` of a nearby state's K (e.g. the
+    state before an AQS step) for the first chord steps. Returns a
+    NewtonReport; never raises on non-convergence (the caller decides), but
+    reports why it stopped."""
     tol = real_number("tol", tol, positive=True)
     pre_tol = real_number("pre_tol", pre_tol, positive=True)
     max_iter = count("max_iter", max_iter)
@@ -96,6 +116,8 @@ def newton_relax(
     if pre not in (None, "fire", "damped"):
         raise InvalidInput(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
     newton = _Newton(packing, regularization, max_halvings, _default_factorize if factorize is None else factorize)
+    if start is not None:
+        newton.lu, newton.live = start.lu, start.live
     if pre is not None and packing.max_force() >= max(tol, pre_tol):
         r = packing.relax(pre, tol=max(tol, pre_tol), max_iter=pre_max_iter, check=False, **pre_params)
         newton.pre_iterations = r.iterations
