@@ -95,7 +95,7 @@ def previous_scheme(before, gamma_after, relax, lam, u, birth):
             q.shear(gamma - left.gamma)
             relax(q)
             states[gamma] = q
-        pr, v = probe_pair(q, ref["lam"], ref["u"], iterations=8, tol=1e-10, block=2)
+        pr, v = probe_pair(q, ref["lam"], ref["u"])
         ref["lam"], ref["u"] = pr.lam, v
         return pr, v, q
 

@@ -205,7 +205,7 @@ def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(
     eps = 1e-2: the pair's invariant subspace is the one nearest the
     reference, and it is found to 1e-7 even where its two eigenvectors
     become parallel."""
-    from granstab.bracketing import _match
+    from granstab.spectrum.pair import match_pair as _match
 
     rng = np.random.default_rng(1)
     s = np.eye(6) + 0.2 * rng.standard_normal((6, 6))
@@ -228,3 +228,100 @@ def test_precision_below_float_spacing_ends():
     for method in ("brent", "bisect"):
         lo, hi, probes, _ = find_event(0.08, 0.18, ev, True, 1e-30, method=method)
         assert hi - lo < 1e-15 and abs(lo - GAMMA_C1) < 1e-15 and len(probes) < 70
+
+
+@pytest.fixture(scope="module")
+def birth_step_tangent():
+    """The birth step of `birth_step`'s scene under the default AQS
+    relaxation ("tangent"): the step relaxation bound to the state before."""
+    from granstab.stepping import Relaxation, step
+
+    p = gs.random_packing(24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+    p.relax("fire", tol=5e-14)
+    proto = Protocol(dgamma=2e-4, gamma_max=1.0)
+    tr = PairTracker()
+    c = take_census(p, proto)
+    tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
+    for _ in range(80):
+        s = step(p, proto.dgamma, Relaxation("tangent", proto.tol))
+        p = s.after
+        c = take_census(p, proto)
+        m = tr.match(c.pairs, c.vectors)
+        if m.born:
+            return s, c.pairs[m.born[0]], c.vectors[m.born[0]]
+        tr.apply(m, c.pairs, c.vectors, [p.gamma] * c.pairs.size)
+    pytest.fail("no birth within 80 steps")
+
+
+def test_probes_agree_with_an_independent_solve_of_each_state(birth_step_tangent):
+    """Every probe of a bracketed event (spectrum.PairSolver: the state's own
+    LU on the event's METIS order, from the nearest probe's block) against
+    subspace iteration on the reduced problem from the census vector and a
+    fresh random block (the earlier probe solver): same classification
+    everywhere; Delta within 1e-8 relative on the complex side and within
+    the square-root window of gamma_c (far out on the real side the "pair"
+    is two real modes among many, and which two the block holds depends on
+    its start: there the event needs only the classification); the probes'
+    classification brackets gamma_c."""
+    from granstab.bracketing import _classified
+    from granstab.spectrum import StabilityProblem
+    from granstab.spectrum.pair import PAIR_TOL, subspace_pair
+
+    s, lam, u = birth_step_tangent
+    states = StepStates(s.before, s.relax, s.after)
+    b = bracket_event(s.before, s.after.gamma, PRECISION, s.relax, lam, u, True, states)
+    assert len(b.probes) >= 6
+    start = np.column_stack([u.real, u.imag])
+    compared = 0
+    for pr in b.probes:
+        prob = StabilityProblem.of(states.at(pr.gamma))
+        ref = subspace_pair(prob, lam.real, start, iterations=30)
+        assert ref is not None
+        want = _classified(pr.gamma, ref.mean, ref.gap2, prob.threshold())
+        assert pr.complex_ == want.complex_, pr
+        if pr.complex_ or abs(pr.gamma - b.hi) <= 1.5 * FIT_WINDOW[1] * PRECISION:
+            # relative 1e-8, above the floor of a squared difference of eigenvalues
+            # known to PAIR_TOL of |lambda| (Delta near gamma_c is that small)
+            assert abs(pr.gap2 - want.gap2) <= 1e-8 * abs(want.gap2) + PAIR_TOL * abs(want.lam) ** 2, (pr, want.gap2)
+            compared += 1
+    assert compared >= 5
+    at = {pr.gamma: pr for pr in b.probes}
+    assert not at[b.lo].complex_ and at[b.hi].complex_ and b.hi - b.lo <= PRECISION
+
+
+def test_pair_solver_finds_the_dense_eigenvalues_of_every_pair(birth_step_tangent):
+    """PairSolver at a state with pairs, started from each pair's census
+    vector: mean = Re lambda and Delta = -(2 Im lambda)^2 of LAPACK's
+    eigenvalues (to 1e-10 of |lambda| and 1e-8 of Delta)."""
+    from granstab.spectrum import StabilityProblem, mass_vector
+    from granstab.spectrum.pair import PairSolver
+
+    s, _, _ = birth_step_tangent
+    p = s.after
+    c = take_census(p, Protocol())
+    assert c.pairs.size >= 1
+    prob = StabilityProblem.of(p)
+    lam_dense = np.linalg.eigvals(prob.A.toarray())
+    solver = PairSolver(p.stiffness_matrix())
+    for lam, u in zip(c.pairs, c.vectors):
+        est = solver.solve(p.stiffness_matrix(), mass_vector(p), lam.real, prob.norm, np.column_stack([u.real, u.imag]))
+        assert est is not None
+        exact = lam_dense[np.argmin(np.abs(lam_dense - lam))]
+        assert abs(est.mean - exact.real) <= 1e-10 * abs(exact)
+        assert abs(est.gap2 + (2 * exact.imag) ** 2) <= 1e-8 * (2 * exact.imag) ** 2
+
+
+def test_step_states_at_the_step_end_is_the_main_step(birth_step_tangent):
+    """Delta is one function of the strain: the probe at the step's end,
+    relaxed from `before` by the step's own relaxation, is the main step's
+    state (to the rounding of g1 - g0 against dgamma; bracketing hands the
+    main step's state itself to StepStates), and a probe computed twice is
+    the same bit for bit."""
+    s, _, _ = birth_step_tangent
+    states = StepStates(s.before, s.relax)
+    end = states.at(s.after.gamma)
+    assert np.abs(end.positions - s.after.positions).max() < 1e-12
+    assert end.contacts[0].tolist() == s.after.contacts[0].tolist()
+    assert StepStates(s.before, s.relax, s.after).at(s.after.gamma) is s.after
+    g = s.before.gamma + 0.37 * (s.after.gamma - s.before.gamma)
+    assert StepStates(s.before, s.relax).at(g).state == states.at(g).state

@@ -282,3 +282,32 @@ def test_the_superlu_defaults_refuse_a_singular_matrix_by_class():
         with pytest.raises(gs.SingularMatrixError, match="singular"):
             lu(singular)
     assert np.allclose(linalg.superlu(sp.csc_matrix(np.array([[2.0, 1.0], [1.0, 3.0]]))).solve(np.ones(2)), [0.4, 0.2])
+
+
+@pytest.mark.parametrize(
+    ("method", "ordering"), [("faer", "colamd"), ("faer", "amd"), ("superlu", None), ("superlu", "metis")]
+)
+def test_factorize_refuses_a_packings_own_k(sheared200, method, ordering):
+    """K itself is singular (the two translations; rattlers): every back end
+    raises SingularMatrixError (an exact zero pivot, or the probe's growth), never a solution of
+    norm 1e17 (issue of the factorization contract)."""
+    K = sheared200.stiffness_matrix()
+    with pytest.raises(gs.SingularMatrixError, match="singular"):
+        factorize(K, method, ordering)
+
+
+def test_a_reused_metis_order_gives_the_same_solve(sheared200):
+    """factorize(..., permutation=metis_order(...)) of a matrix with the same
+    pattern equals the factorization that orders it itself; a permutation
+    that is not one is refused by name."""
+    K = sheared200.stiffness_matrix()
+    m = (sheared200.masses[:, None] * np.array([1.0, 1.0, sheared200.model.I0])).ravel()
+    A = K - 0.05 * sp.diags(m)
+    b = np.random.default_rng(3).standard_normal(A.shape[0])
+    own = factorize(A, "superlu", "metis").solve(b)
+    reused = factorize(A, "superlu", "metis", permutation=metis_order(A)).solve(b)
+    assert np.array_equal(own, reused)
+    with pytest.raises(gs.InvalidInput, match="permutation"):
+        factorize(A, "superlu", "metis", permutation=np.zeros(A.shape[0], int))
+    with pytest.raises(gs.InvalidInput, match="permutation"):
+        factorize(A, "faer", permutation=metis_order(A))

@@ -68,3 +68,41 @@ def test_preparation_is_reproducible_from_the_seed():
     assert a.max_force() < 5e-14  # the paper's tolerance, frictionless
     assert a.model.frictional and np.all(a.contacts[2] == 0.0)  # friction on, zero history
     assert a.contacts[0].size > 64  # jammed: a contact network
+
+
+def _tangent_step(p, dgamma, **kw):
+    from granstab.stepping import TangentRelax
+
+    q = p.copy()
+    relax = TangentRelax(p, 5e-14, **kw)
+    q.shear(dgamma)
+    return q, relax(q)
+
+
+def test_tangent_relaxation_reaches_the_tolerance_in_few_newton_steps(stepped):
+    """From a relaxed state, one AQS step of 1e-4 relaxed along the linear
+    response: max|f| < 5e-14 in a few dozen chord steps at most, bit-identical
+    when repeated from the same PackingState (as every AQS step starts), and
+    the equilibrium of FIRE's path to ~1e-6 in the stress (the two paths
+    differ by the history they accumulate, not by the state)."""
+    p = stepped.copy()
+    p.relax("fire", tol=5e-14)
+    p = gs.Packing.from_state(p.state, p.model)
+    q, r = _tangent_step(p, 1e-4)
+    assert r.converged and r.method == "tangent" and q.max_force() < 5e-14 and r.iterations <= 40
+    again, _ = _tangent_step(gs.Packing.from_state(p.state, p.model), 1e-4)
+    assert again.state == q.state
+    f = p.copy()
+    f.shear(1e-4)
+    f.relax("fire", tol=5e-14)
+    assert abs(q.shear_stress() - f.shear_stress()) <= 1e-6 * abs(f.shear_stress())
+    assert np.abs(q.positions - f.positions).max() < 1e-6
+
+
+def test_tangent_relaxation_falls_back_to_fire(stepped):
+    """With a Newton budget of one step, FIRE finishes from there: still an
+    equilibrium to the tolerance, with the iterations of both counted."""
+    p = stepped.copy()
+    p.relax("fire", tol=5e-14)
+    q, r = _tangent_step(p, 1e-4, max_iter=1)
+    assert r.converged and q.max_force() < 5e-14 and r.iterations > 1

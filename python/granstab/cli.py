@@ -24,6 +24,7 @@ from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import RELAX_METHODS
 from .prepare import random_packing
 from .spectrum import dense_spectrum
+from .stepping import STEP_RELAX_METHODS
 from .storage import RunFile
 
 
@@ -228,9 +229,9 @@ def _protocol_option(parser, flag: str, kind, help_text: str, field: str | None 
     parser.add_argument(flag, type=kind, default=default, help=help_text.format(shown))
 
 
-def _add_relax_option(parser, flag: str, help_text: str) -> None:
-    """A choice of relaxation method (packing.RELAX_METHODS), FIRE by default."""
-    parser.add_argument(flag, default="fire", choices=RELAX_METHODS, help=help_text)
+def _add_relax_option(parser, flag: str, help_text: str, choices=RELAX_METHODS, default: str = "fire") -> None:
+    """A choice of relaxation method (packing.RELAX_METHODS by default, FIRE by default)."""
+    parser.add_argument(flag, default=default, choices=choices, help=help_text.format(default))
 
 
 def add_aqs_options(sub) -> None:
@@ -248,7 +249,12 @@ def add_aqs_options(sub) -> None:
     _protocol_option(a, "--dgamma", _positive_float, "strain step (default {})")
     _protocol_option(a, "--gamma-max", _positive_float, "final strain (default {})")
     _add_relax_option(
-        a, "--relax", "relaxation after each step (damped: the paper's; newton: damped + exact-K finisher)"
+        a,
+        "--relax",
+        "relaxation after each step (default {}: Newton along the linear response of the state before the "
+        "step; damped: the paper's; newton: damped + exact-K finisher)",
+        choices=STEP_RELAX_METHODS,
+        default=Protocol.relax,
     )
     _protocol_option(a, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     a.add_argument(

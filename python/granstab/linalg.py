@@ -275,6 +275,10 @@ def factorize(
         permutation = np.asarray(permutation)
         if permutation.shape != (A.shape[0],) or not np.array_equal(np.sort(permutation), np.arange(A.shape[0])):
             raise InvalidInput(f"permutation: expected a permutation of range({A.shape[0]})")
+    return _solves_or_raise(_factorize(A, method, ordering, permutation), A)
+
+
+def _factorize(A: sp.csr_matrix, method: str, ordering: str, permutation) -> Factorization:
     n = A.shape[0]
     if method == "faer":
         lu = _core.SparseLU(A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64), n, ordering)
@@ -283,6 +287,42 @@ def factorize(
         return _factorize_static(A, ordering, permutation)
     lu = _splu(A, permc_spec=ordering)
     return Factorization(method, ordering, n, lu, lu.L.nnz + lu.U.nnz, True)
+
+
+#: ||x|| ||A|| / ||b|| of a probe solve above which a matrix counts as singular
+#: (a condition number ~1e12: as good as singular in double precision; a
+#: packing's own K, with its exact zero modes, gives ~1e16).
+MAX_GROWTH = 1e12
+#: backward error of a probe solve above which factors count as failed.
+MAX_BACKWARD_ERROR = 1e-6
+
+
+def _solves_or_raise(fac: Factorization, A: sp.csr_matrix) -> Factorization:
+    """fac, once a random probe b shows that its solve is finite, does not
+    blow up (growth ||x|| ||A|| / ||b|| below MAX_GROWTH) and solves A x = b
+    (backward error below MAX_BACKWARD_ERROR); SingularMatrixError otherwise,
+    with the number of empty rows and columns (each a known null direction).
+    The growth is what catches a singular K: its tiny pivots give a huge x
+    that still has a tiny backward error."""
+    probe = np.random.default_rng(7919).standard_normal(A.shape[0])
+    with np.errstate(all="ignore"):
+        try:
+            x = fac._solver.solve(probe)
+        except SingularMatrixError:
+            x = np.full(A.shape[0], np.nan)
+        finite = bool(np.all(np.isfinite(x)))
+        anorm = float(abs(A).sum(axis=1).max())
+        growth = float(np.abs(x).max() * anorm / np.abs(probe).max()) if finite else np.inf
+        error = backward_error(A, x, probe, anorm) if finite else np.inf
+    if not (growth <= MAX_GROWTH and error <= MAX_BACKWARD_ERROR):
+        empty_rows = int(np.count_nonzero(np.diff(A.indptr) == 0))
+        empty_cols = int(A.shape[0] - np.count_nonzero(np.bincount(A.indices, minlength=A.shape[0])))
+        known = f"; {empty_rows} empty rows and {empty_cols} empty columns" if empty_rows or empty_cols else ""
+        raise SingularMatrixError(
+            f"matrix: numerically singular: a probe solve grows by {growth:.1e} (limit {MAX_GROWTH:g}) "
+            f"with backward error {error:.1e}{known}"
+        )
+    return fac
 
 
 def _factorize_static(A: sp.csr_matrix, ordering: str, perm: np.ndarray | None = None) -> Factorization:
@@ -362,9 +402,8 @@ def default_factorize(n: int, complex_shift: bool = False) -> Callable[[SparseMa
 ZERO_SHIFT = 1e-8
 #: a factorization reported singular is retried at sigma - SINGULAR_NUDGE * 10^a * ||D||, a = 0, 1, 2.
 SINGULAR_NUDGE = 1e-8
-#: ||C^-1 b|| ||C|| / ||b|| of a random probe b above which C = K - sigma M counts
-#: as singular (a condition number ~1e12: the shift is on an eigenvalue).
-MAX_GROWTH = 1e12
+#: a probe growth above MAX_GROWTH makes C = K - sigma M count as singular in
+#: ShiftInvert too: the shift is on an eigenvalue.
 
 
 def _is_singular_error(exc: Exception) -> bool:
