@@ -218,7 +218,10 @@ class _Follower:
 
     def __init__(self, states: StepStates, gamma: float, lam_ref: complex, u_ref):
         self.states = states
-        self.known = [(gamma, True, complex(lam_ref), _real_basis(u_ref), None)]
+        # (strain, complex?, eigenvalue, the pair's basis, its converged block) of every probe so far
+        self.known: list[tuple[float, bool, complex, np.ndarray, np.ndarray | None]] = [
+            (gamma, True, complex(lam_ref), _real_basis(u_ref), None)
+        ]
         ref = states.at(gamma)
         self.norm, self.mass = states.problem(gamma).norm, mass_vector(ref)
         self.solver = PairSolver(ref.stiffness_matrix())

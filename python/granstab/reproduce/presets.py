@@ -17,7 +17,8 @@ FULL_TIME_ESTIMATE = "about 2 hours on 2 cores"
 
 TOL = 5e-14  # equilibrium tolerance of every relaxation (the paper's)
 PHASE_RISE = 10.0  # second instability: smoothed M stays above this many times the plateau level
-RELAX = "fire"
+RELAX = "fire"  # the stages' own relaxations (scans, kicked states)
+AQS_RELAX = "tangent"  # the AQS runs' (granstab.aqs.Protocol's default)
 
 #: threads bracketing the events of a step: the cores there are, up to 2
 #: (the results are the same for any number; more contend for memory).

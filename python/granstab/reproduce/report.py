@@ -12,7 +12,7 @@ import numpy as np
 
 from ..progress import Stages
 from .figures import MODULES, FigureResult, make_figure
-from .presets import FIGURES, FILES, FULL_TIME_ESTIMATE, PRESETS, RELAX, TOL, Preset
+from .presets import AQS_RELAX, FIGURES, FILES, FULL_TIME_ESTIMATE, PRESETS, RELAX, TOL, Preset
 from .runs import read_run
 from .stages.bench import estimate_full
 
@@ -75,7 +75,7 @@ def _header(preset: Preset) -> list[str]:
     lines += _scene_rows(preset)
     lines += [
         "",
-        f"All relaxations: {RELAX.upper()} to max|f| < {TOL:g}; spectra: dense LAPACK of the reduced D "
+        f"Relaxations to max|f| < {TOL:g}: the AQS steps {AQS_RELAX}, the other stages {RELAX.upper()}; spectra: dense LAPACK of the reduced D "
         "(threshold for a complex pair from rounding and the residual force, granstab.spectrum); events bracketed "
         "by bisection to 1e-9 in strain.",
         "",

@@ -16,6 +16,7 @@ from ..dynamics import follow
 from ..model import Model
 from ..packing import Packing
 from ..progress import Stages
+from ..stepping import Relaxation
 from ..stepping import step as aqs_step
 from ..storage import RunData, RunFile
 from .presets import PHASE_RISE, RELAX, TOL
@@ -54,7 +55,7 @@ def replay_steps(run_path: str, stop: int | None = None) -> Iterator[tuple[int, 
     last = len(rec["gamma"]) - 1 if stop is None else stop
     for step in range(last + 1):
         if step:
-            p = aqs_step(p, dgamma, lambda q: q.relax(method, tol=tol)).after
+            p = aqs_step(p, dgamma, Relaxation(method, tol)).after
         same = bool(p.shear_stress() == rec["sigma_xy"][step] and p.pressure() == rec["pressure"][step])
         yield step, p, same
 

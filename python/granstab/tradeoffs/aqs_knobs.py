@@ -18,7 +18,7 @@ from ..bracketing import EVENT_BIRTH, bracket_events, summarize_event
 from ..model import Model
 from ..packing import Packing
 from ..spectrum import census
-from ..stepping import step
+from ..stepping import Relaxation, step
 from ..storage import RunFile
 from .result import Knob, Setting
 
@@ -29,9 +29,9 @@ LAM_MATCH = 1e-3
 and their Re lambda_c agree within this fraction (and are mutual nearest)."""
 
 
-def relax_of(proto: Protocol):
+def relax_of(proto: Protocol) -> Relaxation:
     """The relaxation AQSRun applies after each step of `proto`."""
-    return lambda q: q.relax(proto.relax, tol=proto.tol)
+    return Relaxation(proto.relax, proto.tol)
 
 
 def run_aqs(scene: Scene, proto: Protocol, path: str, progress) -> dict:
@@ -146,9 +146,9 @@ def path_dependence(runs: dict, reference: str, precision: float, name: str) -> 
 
 # ------------------------------------------------------------ one event
 def replay_step(data: dict, step_no: int, proto: Protocol):
-    """(before, after) of step `step_no` of a run, recomputed from its initial
-    state with granstab.stepping.step as AQSRun made it, and whether the
-    replay equals the records bit for bit."""
+    """The AQSStep `step_no` of a run, recomputed from its initial state with
+    granstab.stepping.step as AQSRun made it, and whether the replay equals
+    the records bit for bit."""
     rf = RunFile(data["path"])
     model = Model.from_attrs(data["scene"])
     p = Packing.from_state(rf.state("initial"), model)
@@ -158,7 +158,7 @@ def replay_step(data: dict, step_no: int, proto: Protocol):
     s = step(p, proto.dgamma, relax)
     rec = data["records"]
     same = bool(s.after.shear_stress() == rec["sigma_xy"][step_no] and s.after.pressure() == rec["pressure"][step_no])
-    return s.before, s.after, same
+    return s, same
 
 
 def precision_knob(data: dict, proto: Protocol, precisions, progress) -> Knob:
@@ -167,7 +167,8 @@ def precision_knob(data: dict, proto: Protocol, precisions, progress) -> Knob:
     fb = first_birth(data)
     if fb["index"] < 0:
         raise ValueError(f"precision knob: the run at dgamma = {proto.dgamma:g} has no birth up to {GAMMA_PAIRS}")
-    before, after, same = replay_step(data, fb["step"], proto)
+    s, same = replay_step(data, fb["step"], proto)
+    before, after = s.before, s.after
     c = census(after, method="dense", vectors=True)
     k = int(np.argmin(np.abs(c.pairs.real - fb["lam_c"])))
     assert c.vectors is not None  # asked for
@@ -176,7 +177,7 @@ def precision_knob(data: dict, proto: Protocol, precisions, progress) -> Knob:
     bar = progress.bar(len(precisions), "bracketing precision", unit="setting") if progress else None
     for prec in precisions:
         t = time.process_time()
-        b = bracket_events(before, after.gamma, prec, relax_of(proto), [(lam, u, True)], after=after)[0]
+        b = bracket_events(before, after.gamma, prec, s.relax, [(lam, u, True)], after=after)[0]
         cpu = time.process_time() - t
         lo, hi, probes, _ = b
         row = summarize_event(EVENT_BIRTH, 0, fb["step"], lo, hi, probes, (before.gamma, after.gamma), precision=prec)
@@ -217,7 +218,7 @@ def tolerance_knob(p: Packing, dgamma: float, method: str, tols) -> Knob:
         q = p.copy()
         q.shear(dgamma)
         t = time.process_time()
-        r = q.relax(method, tol=tol)
+        r = Relaxation(method, tol).bind(p)(q)
         cpu = time.process_time() - t
         c = census(q, method="dense")
         runs[tol] = (cpu, r.iterations, q.shear_stress(), c.eigenvalues, int(c.pairs.size))

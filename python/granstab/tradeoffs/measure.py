@@ -24,7 +24,7 @@ class Plan:
     name: str
     n: int
     dgammas: tuple = (1e-3, 1e-4, 1e-5)
-    methods: tuple = ("fire", "damped", "newton")
+    methods: tuple = ("tangent", "fire", "damped", "newton")
     precisions: tuple = (1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
     tols: tuple = (1e-6, 1e-8, 1e-10, 1e-12, 5e-14)
     dt_fractions: tuple = (0.2, 0.1, 0.05, 0.025)

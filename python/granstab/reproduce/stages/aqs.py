@@ -10,7 +10,7 @@ import numpy as np
 from ...aqs import AQSRun, Protocol, Scene
 from ...progress import Stages
 from ...storage import RunFile
-from ..presets import BRACKET_WORKERS, RELAX, TOL, SceneSpec
+from ..presets import AQS_RELAX, BRACKET_WORKERS, TOL, SceneSpec
 
 
 def stage_aqs(spec: SceneSpec, path: str, prog: Stages) -> None:
@@ -19,7 +19,7 @@ def stage_aqs(spec: SceneSpec, path: str, prog: Stages) -> None:
     proto = Protocol(
         dgamma=spec.dgamma,
         gamma_max=spec.gamma_max,
-        relax=RELAX,
+        relax=AQS_RELAX,
         tol=TOL,
         spectrum="dense",
         bracket=True,
