@@ -190,12 +190,12 @@ def test_static_pivoting_solves_inside_the_spectrum_like_superlu(sheared1000, or
 def test_static_pivoting_falls_back_to_partial_pivoting(sheared200, monkeypatch):
     K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
     A = K - 0.1 * sp.diags(m)
-    monkeypatch.setattr(linalg, "REFINE_ABOVE", 1e-40)  # every probe is now "poor"
+    monkeypatch.setattr(linalg.factorization, "REFINE_ABOVE", 1e-40)  # every probe is now "poor"
     lu = factorize(A, "superlu", "metis")
     assert (lu.method, lu.ordering) == ("faer", "colamd")
     b = np.ones(A.shape[0])
     assert np.max(np.abs(A @ lu.solve(b) - b)) < 1e-10
-    monkeypatch.setattr(linalg, "REFINE_ABOVE", 1.0)
+    monkeypatch.setattr(linalg.factorization, "REFINE_ABOVE", 1.0)
     assert not factorize(A, "superlu", "metis").refined
 
 
@@ -241,17 +241,17 @@ def test_transposed_solves(sheared200, monkeypatch):
     b = np.random.default_rng(3).standard_normal(A.shape[0])
     ref = sla.spsolve(A.T.tocsc(), b)
     for ordering in ("MMD_AT_PLUS_A", "metis"):
-        x = factorize(A, "superlu", ordering).solve(b, trans="T")
+        x = factorize(A, "superlu", ordering).solve_transposed(b)
         assert np.max(np.abs(x - ref)) <= 1e-9 * np.max(np.abs(ref)), ordering
     # a threshold just under this probe's backward error turns refinement on
-    monkeypatch.setattr(linalg, "REFINE_ABOVE", 0.5 * factorize(A, "superlu", "metis").backward_error)
+    monkeypatch.setattr(linalg.factorization, "REFINE_ABOVE", 0.5 * factorize(A, "superlu", "metis").backward_error)
     lu = factorize(A, "superlu", "metis")
     assert lu.refined and lu.method == "superlu"
-    assert np.max(np.abs(lu.solve(b, trans="T") - ref)) <= 1e-9 * np.max(np.abs(ref))
-    with pytest.raises(gs.InvalidInput, match="trans"):
-        factorize(A, "faer").solve(b, trans="T")
-    with pytest.raises(gs.InvalidInput, match="trans"):
-        lu.solve(b, trans="H")
+    assert np.max(np.abs(lu.solve_transposed(b) - ref)) <= 1e-9 * np.max(np.abs(ref))
+    faer = factorize(A, "faer")
+    assert lu.transposed and not faer.transposed  # the capability is explicit
+    with pytest.raises(gs.InvalidInput, match="solve_transposed"):
+        faer.solve_transposed(b)
 
 
 def test_one_shift_invert_in_both_frames_and_exact_only_when_asked(sheared200):

@@ -377,7 +377,7 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     must be the same as with SuperLU."""
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     ref = S.eigs_near(K, m, 0.2, k=6).eigenvalues
-    monkeypatch.setattr(linalg, "METIS_FROM", 1)  # where default_factorize reads it
+    monkeypatch.setattr(linalg.backends, "METIS_FROM", 1)  # where default_factorize reads it
     assert linalg.default_factorize(10) is not linalg.superlu
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)

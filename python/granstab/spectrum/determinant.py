@@ -13,64 +13,26 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
 
-from ..errors import InvalidInput
+from ..linalg import superlu_determinant_sign
 
 #: a real eigenvalue nearer a shift than this (relative to ||D||) makes its sign check inconclusive.
 AMBIGUOUS = 1e-9
 
 
-def _permutation_parity(p: np.ndarray) -> int:
-    """0 for an even permutation, 1 for an odd one: n - (number of cycles), mod 2."""
-    n = int(p.size)
-    if n == 0:
-        return 0
-    g = sp.csr_matrix((np.ones(n), (np.arange(n), np.asarray(p))), shape=(n, n))
-    cycles = connected_components(g, directed=True, connection="weak")[0]
-    return (n - cycles) % 2
-
-
-def _superlu_of(fac):
-    """The scipy SuperLU object whose determinant equals that of the factored
-    matrix (through granstab.linalg.Factorization and its symmetric METIS
-    permutation, which leaves the determinant unchanged), or None."""
-    for _ in range(3):
-        if isinstance(fac, spla.SuperLU):
-            return fac
-        if hasattr(fac, "lu") and hasattr(fac, "perm"):  # linalg._StaticLU: A[p][:, p]
-            fac = fac.lu
-        elif hasattr(fac, "_solver"):  # linalg.Factorization
-            fac = fac._solver
-        else:
-            return None
-    return fac if isinstance(fac, spla.SuperLU) else None
-
-
 def determinant_sign(factorization: Any) -> int | None:
     """sign det(C) (+1 or -1; 0 for a zero pivot) of a matrix C from its sparse
-    LU: a _ShiftInvert (then C = K_r - shift M_r), a scipy SuperLU, a
-    granstab.linalg.Factorization on SuperLU, or anything with a
-    `determinant_sign()` method. SuperLU factors Pr C Pc = L U with L unit
-    lower triangular, so sign det C = sign(perm_r) sign(perm_c) prod sign U_ii.
-    None when the factorization does not expose its factors (faer)."""
+    LU: a ShiftInvert (then C = K_r - shift M_r), a granstab.linalg
+    Factorization, or a scipy SuperLU. None when the factorization does not
+    expose its factors (faer)."""
     fac = getattr(factorization, "fac", factorization)
+    if isinstance(fac, spla.SuperLU):
+        return superlu_determinant_sign(fac)
     if hasattr(fac, "determinant_sign"):
-        return int(fac.determinant_sign())
-    lu = _superlu_of(fac)
-    if lu is None:
-        return None
-    d = lu.U.diagonal()
-    if np.iscomplexobj(d):
-        raise InvalidInput(
-            f"factorization: the determinant sign is defined for real matrices only, got dtype {d.dtype}"
-        )
-    if not np.all(np.isfinite(d)) or np.any(d == 0):
-        return 0
-    odd = int(np.count_nonzero(d < 0)) + _permutation_parity(lu.perm_r) + _permutation_parity(lu.perm_c)
-    return -1 if odd % 2 else 1
+        sign = fac.determinant_sign()
+        return None if sign is None else int(sign)
+    return None
 
 
 def parity_checks(

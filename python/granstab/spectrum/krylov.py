@@ -162,8 +162,8 @@ def eigenvector(
     by inverse iteration with the fixed complex shift lam (one complex sparse
     LU; a real factorization when lam is real: a plugged-in `factorize` must
     accept complex matrices for complex lam, which the default SuperLU does).
-    The left vector reuses the same LU (solve with trans='T'; skipped if the
-    factorization has no such option).
+    The left vector reuses the same LU (its transposed solve; skipped where
+    the factorization has none: Factorization.transposed).
     Stops when ||D u - lambda u|| <= tol * ||D||. lam must be closer to the
     wanted eigenvalue than to any other (take it from a spectrum: the rate of
     convergence is |lambda - lam| / |lambda' - lam| per step)."""
@@ -183,7 +183,7 @@ def eigenvector(
     w = rng.standard_normal(si.n).astype(dtype)
     w /= np.linalg.norm(w)
     y = None
-    if left:
+    if left and si.transposed:
         y = rng.standard_normal(si.n).astype(dtype)
         y /= np.linalg.norm(y)
     value = complex(si.shift)
@@ -193,11 +193,8 @@ def eigenvector(
         w = si(w)
         w /= np.linalg.norm(w)
         if y is not None:
-            try:
-                y = si.solve_transposed(y)
-                y /= np.linalg.norm(y)
-            except TypeError:
-                y = None
+            y = si.solve_transposed(y)
+            y /= np.linalg.norm(y)
         Aw = A @ w
         if y is not None and abs(y @ w) > 0:
             value = complex((y @ Aw) / (y @ w))
