@@ -26,6 +26,7 @@ Modules (one job each):
   census     the entry point
   result     the records (Spectrum), which eigenvalues are pairs, growth rates
   vectors    normalization and the paper's scalar product
+  pair       one pair followed through nearby states (the bracketing probes)
   checks     argument checks (granstab._arrays's validators, the matrix check of linalg)
 """
 
