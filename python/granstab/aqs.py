@@ -198,7 +198,10 @@ class AQSRun:
     """An AQS run bound to its HDF5 file. `run()` starts it or resumes it.
     progress: True, a bar on stderr (tqdm on a terminal, a line every 30 s
     otherwise); a granstab.progress.Stages, a bar of its current stage;
-    False, silent."""
+    False, silent. on_step: callable(step, packing, record) after each step
+    is recorded (record: that step's row, a dict of RECORD_COLUMNS), e.g. a
+    granstab.io.StepFrames trajectory; a resumed run calls it again from
+    the step after its checkpoint."""
 
     def __init__(
         self,
@@ -207,12 +210,14 @@ class AQSRun:
         protocol: Protocol | None = None,
         progress: bool | Stages = True,
         packing=None,
+        on_step=None,
     ):
         self.file = RunFile(path)
         self.scene = scene or Scene()
         self.proto = protocol or Protocol()
         self.progress = progress
         self._initial = packing
+        self._on_step = on_step
 
     # -------------------------------------------------------- relaxation
     def _relax(self, p):
@@ -273,6 +278,7 @@ class AQSRun:
             m = tracker.match(census.pairs, census.vectors)
             tracker.apply(m, census.pairs, census.vectors, [float("nan")] * len(census.pairs))
             pending.add_step(0, p, r, census, tracker, 0.0, t_relax, 0.0)
+            self._recorded(0, p, pending)
             pending.states["initial"] = (p.state, {"step": 0})
             self._checkpoint(pending, p, tracker, 0, births, n_events)
         bar = self._bar(step_no, p.gamma)
@@ -292,6 +298,7 @@ class AQSRun:
                 tracker.apply(m, census.pairs, census.vectors, born_at)
                 t4 = time.perf_counter()
                 pending.add_step(step_no, p, r, census, tracker, s.seconds_shear, s.seconds_relax, t4 - t3)
+                self._recorded(step_no, p, pending)
                 if bar is not None:
                     bar.update(
                         1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}"
@@ -330,6 +337,10 @@ class AQSRun:
             pending.add_event(kind, track, step, lo, hi, probes, g_step, state, n_events, proto.bracket_precision)
             n_events += 1
         return n_events
+
+    def _recorded(self, step, p, pending):
+        if self._on_step is not None:
+            self._on_step(step, p, {k: v[-1] for k, v in pending.records.items()})
 
     def _census(self, p, tracker) -> StepCensus:
         if self.proto.spectrum == "none":

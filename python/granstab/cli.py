@@ -20,6 +20,7 @@ from threadpoolctl import threadpool_limits
 from ._arrays import count, real_number
 from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
 from .errors import InvalidInput
+from .io import StepFrames
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import RELAX_METHODS
 from .prepare import random_packing
@@ -137,8 +138,13 @@ def aqs(args) -> int:
     # One BLAS thread by default: LAPACK results are then the same bits on
     # every run (resuming relies on it), and BLAS threads do not fight the
     # force kernels or other jobs for the cores.
+    frames = None if args.trajectory is None else StepFrames(args.trajectory, args.trajectory_every)
     with threadpool_limits(limits=args.blas_threads, user_api="blas"):
-        AQSRun(args.out, scene, proto, progress=not args.no_progress).run()
+        try:
+            AQSRun(args.out, scene, proto, progress=not args.no_progress, on_step=frames).run()
+        finally:
+            if frames is not None:
+                frames.close()
     print(inspect_text(args.out))
     return 0
 
@@ -281,6 +287,14 @@ def add_aqs_options(sub) -> None:
         help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)",
     )
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
+    a.add_argument(
+        "--trajectory",
+        metavar="FILE.gsd",
+        help="also write the states as a GSD trajectory (HOOMD schema: OVITO, freud), the step's record under log/",
+    )
+    a.add_argument(
+        "--trajectory-every", type=_positive_int, default=1, metavar="K", help="a frame every K steps (default 1)"
+    )
 
 
 def main(argv=None) -> int:

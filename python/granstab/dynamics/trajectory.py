@@ -4,6 +4,7 @@ and `spectrum` callables for spectra along the run."""
 
 from __future__ import annotations
 
+import os
 import time as _time
 from dataclasses import dataclass, field
 
@@ -11,6 +12,7 @@ import numpy as np
 
 from .._arrays import count, real_number
 from ..errors import InvalidInput, SimulationError
+from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
 from ..spectrum import census
@@ -213,6 +215,7 @@ def follow(
     frame_every: int = 1,
     stop=None,
     progress=False,
+    trajectory=None,
 ) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
@@ -236,6 +239,9 @@ def follow(
       imaginary parts of the eigenvalues of D at the current state.
     on_frame: callable(packing, t), every `frame_every` records (t = 0
       included), e.g. to write extended-XYZ frames with granstab.io.
+    trajectory: a GSD file (granstab.io.GSDWriter; overwritten) that gets a
+      frame every `frame_every` records (t = 0 included): the state, its
+      time step, and the record's values (t, msd, ...) under log/.
     stop: callable(packing, row) -> bool with row the latest record (a dict
       of the Trajectory's fields); True ends the run after that record.
     progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
@@ -258,6 +264,8 @@ def follow(
     full_every = count("full_every", full_every, minimum=1)
     if stop is not None and not callable(stop):
         raise InvalidInput("stop: expected a callable(packing, row) or None")
+    if trajectory is not None and not isinstance(trajectory, str | os.PathLike):
+        raise InvalidInput(f"trajectory: expected a file name or None, got {type(trajectory).__name__}")
 
     total = int(round(time / dt))
     if total < 1:
@@ -282,7 +290,10 @@ def follow(
     run = _Run(
         packing, -(-total // chunk) + 1, meta, full_every, (spectrum, spectrum_every), (on_frame, frame_every), stop
     )
-    return run.advance(total, chunk, progress)
+    if trajectory is None:
+        return run.advance(total, chunk, progress)
+    with GSDWriter(trajectory) as run.frames:
+        return run.advance(total, chunk, progress)
 
 
 class _Run:
@@ -295,6 +306,7 @@ class _Run:
         self.rec = _Recorder(packing, capacity)
         self.spec_t: list[float] = []
         self.spec: list[np.ndarray] = []
+        self.frames: GSDWriter | None = None
 
     def observe(self, index: int, t: float) -> bool:
         """Record the state at time t (the index-th record); True to stop."""
@@ -304,6 +316,8 @@ class _Run:
             self.spec.append(np.asarray(self.spectrum(self.packing)))
         if self.on_frame is not None and index % self.frame_every == 0:
             self.on_frame(self.packing, t)
+        if self.frames is not None and index % self.frame_every == 0:
+            self.frames.append(self.packing, int(round(t / self.meta["dt"])), self.rec.row(k))
         return bool(self.stop(self.packing, self.rec.row(k))) if self.stop is not None else False
 
     def result(self, steps: int, seconds: float, stopped: bool) -> Trajectory:

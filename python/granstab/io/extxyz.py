@@ -8,8 +8,8 @@ import os
 
 import numpy as np
 
-from .errors import InvalidInput
-from .packing import Packing
+from ..errors import InvalidInput
+from ..packing import Packing
 
 PROPERTIES = "species:S:1:pos:R:3:radius:R:1:angle:R:1:force:R:3:torque_over_sigma:R:1:z:I:1"
 
