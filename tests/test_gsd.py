@@ -171,7 +171,7 @@ def test_aqs_and_follow_write_trajectories(tmp_path, capsys):
     assert got[-1].state == final
     p = gs.Packing.from_state(got[-1].state, gs.Model(mu=10.0))
     p.set_velocities(np.full((p.n, 2), 1e-5))
-    tr = dynamics.follow(p, 10.0, record_every=1.0, frame_every=3, trajectory=tmp_path / "follow.gsd")
+    tr = dynamics.follow(p, 10.0, record_every=1.0, trajectory=tmp_path / "follow.gsd", trajectory_every=3)
     kicked = read_gsd(tmp_path / "follow.gsd")
     assert len(kicked) == (len(tr) - 1) // 3 + 1
     assert [f.log["t"] for f in kicked] == list(tr.t[::3]) and kicked[1].log["msd"] == tr.msd[3]

@@ -224,3 +224,23 @@ def test_every_stage_file_is_stamped_with_the_schema(tiny):
     for name in names:
         with h5py.File(out / name, "r") as f:
             assert f.attrs.get("schema") == SCHEMA_VERSION, name
+
+
+def test_scenes_are_gsd_trajectories_and_the_run_exports(tiny, tmp_path):
+    """The spiral and long-time scenes beside their other files, as GSD, and
+    the main AQS run exported (granstab export) frame by frame."""
+    from granstab.io import read_extxyz, read_gsd
+    from granstab.io.export import export_run
+    from granstab.storage import RunFile
+
+    out = tiny[0]
+    spiral = read_gsd(out / "spiral.gsd")
+    xyz = read_extxyz(out / FILES["spiral_xyz"])
+    assert len(spiral) == len(xyz) >= 2
+    for g, x in zip(spiral, xyz):
+        assert float(x["info"]["time"]) == pytest.approx(g.log["t"], rel=1e-5)
+    long_time = read_gsd(out / "traj_newton.gsd")
+    assert len(long_time) >= 10 and long_time[0].log["t"] == 0.0
+    run = out / FILES["aqs_main"]
+    n = export_run(run, tmp_path / "main.gsd")
+    assert n == len(read_gsd(tmp_path / "main.gsd")) >= len(RunFile(run).read().states) - 1

@@ -3,7 +3,8 @@
 granstab run      prepare a jammed packing, shear it by AQS, print a table
 granstab aqs      the paper's AQS experiment with eigen-tracking of complex
                   pairs, event bracketing and an HDF5 file that resumes
-granstab inspect  summary of an AQS run file (events, strains, growth rates)
+granstab inspect  summary of an AQS run file (events, strains, growth rates), --plot
+granstab export   its states as a GSD or extended-XYZ trajectory
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
 from .errors import InvalidInput
 from .io import StepFrames
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
+from .overview import plot_run
 from .packing import RELAX_METHODS
 from .prepare import random_packing
 from .spectrum import dense_spectrum
@@ -198,6 +200,8 @@ def inspect_text(path) -> str:
 
 def inspect(args) -> int:
     print(inspect_text(args.file))
+    if args.plot is not None:
+        print(f"  plot: {plot_run(args.file, args.plot or None)}")
     return 0
 
 
@@ -208,6 +212,7 @@ COMMANDS = {
     "ensemble": ("granstab.ensemble.command", "run a sweep of AQS runs on Dask (local or a cluster), then its report"),
     "ensemble-report": ("granstab.ensemble.report_command", "statistics and plots of an ensemble directory"),
     "tradeoffs": ("granstab.tradeoffs.command", "what each speed/accuracy knob costs and the error it buys (report)"),
+    "export": ("granstab.io.export", "a run file's states as a GSD (OVITO, freud, HOOMD) or extended-XYZ trajectory"),
 }
 
 
@@ -304,6 +309,14 @@ def main(argv=None) -> int:
     add_aqs_options(sub)
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
+    i.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        metavar="PNG",
+        help="also draw sigma_xy, P, pairs and max omega_i against gamma, births and deaths marked "
+        "(default PNG: the run file's name with .png)",
+    )
     for name, (module, help_text) in COMMANDS.items():
         importlib.import_module(module).configure_parser(sub.add_parser(name, help=help_text))
     args = ap.parse_args(argv)

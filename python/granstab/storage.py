@@ -300,6 +300,12 @@ class RunFile:
                 raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {listed})")
             return read_state(group)
 
+    def state_attrs(self, name: str) -> dict:
+        """The attributes stored with the state `name` (step, or event and kind)."""
+        self.state(name)  # the same error as state() when there is none
+        with open_file(self.path) as f:
+            return read_attrs(f[f"states/{name}"])
+
     def checkpoint_state(self) -> tuple[dict, PackingState]:
         """The checkpoint's attributes and the state it names."""
         ck = self.read().checkpoint

@@ -216,6 +216,7 @@ def follow(
     stop=None,
     progress=False,
     trajectory=None,
+    trajectory_every: int = 1,
 ) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
@@ -240,8 +241,8 @@ def follow(
     on_frame: callable(packing, t), every `frame_every` records (t = 0
       included), e.g. to write extended-XYZ frames with granstab.io.
     trajectory: a GSD file (granstab.io.GSDWriter; overwritten) that gets a
-      frame every `frame_every` records (t = 0 included): the state, its
-      time step, and the record's values (t, msd, ...) under log/.
+      frame every `trajectory_every` records (t = 0 included): the state,
+      its time step, and the record's values (t, msd, ...) under log/.
     stop: callable(packing, row) -> bool with row the latest record (a dict
       of the Trajectory's fields); True ends the run after that record.
     progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
@@ -262,6 +263,7 @@ def follow(
         raise InvalidInput("on_frame: expected a callable(packing, t) or None")
     frame_every = count("frame_every", frame_every, minimum=1)
     full_every = count("full_every", full_every, minimum=1)
+    trajectory_every = count("trajectory_every", trajectory_every, minimum=1)
     if stop is not None and not callable(stop):
         raise InvalidInput("stop: expected a callable(packing, row) or None")
     if trajectory is not None and not isinstance(trajectory, str | os.PathLike):
@@ -292,6 +294,7 @@ def follow(
     )
     if trajectory is None:
         return run.advance(total, chunk, progress)
+    run.trajectory_every = trajectory_every
     with GSDWriter(trajectory) as run.frames:
         return run.advance(total, chunk, progress)
 
@@ -307,6 +310,7 @@ class _Run:
         self.spec_t: list[float] = []
         self.spec: list[np.ndarray] = []
         self.frames: GSDWriter | None = None
+        self.trajectory_every = 1
 
     def observe(self, index: int, t: float) -> bool:
         """Record the state at time t (the index-th record); True to stop."""
@@ -316,7 +320,7 @@ class _Run:
             self.spec.append(np.asarray(self.spectrum(self.packing)))
         if self.on_frame is not None and index % self.frame_every == 0:
             self.on_frame(self.packing, t)
-        if self.frames is not None and index % self.frame_every == 0:
+        if self.frames is not None and index % self.trajectory_every == 0:
             self.frames.append(self.packing, int(round(t / self.meta["dt"])), self.rec.row(k))
         return bool(self.stop(self.packing, self.rec.row(k))) if self.stop is not None else False
 

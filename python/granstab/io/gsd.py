@@ -44,6 +44,8 @@ from ..state import PackingState
 
 TYPES = ("S", "L")
 """Particle type names: S for disks of the smallest radius, L for the others."""
+STATE_VALUES = ("gamma", "sigma_xy", "pressure", "max_force", "z")
+"""The per-frame values every frame computes from its packing (log/<name>)."""
 STATE_LOG = "granstab/"
 """Prefix, under log/, of the exact state (PackingState.as_arrays names)."""
 
@@ -102,14 +104,8 @@ def gsd_frame(packing: Packing, step: int = 0, log: dict | None = None) -> gsd.h
     p.angmom = 2.0 * np.column_stack([-q[:, 3] * spin, np.zeros(n), np.zeros(n), q[:, 0] * spin])
     forces = packing.forces()
     z = packing.contact_numbers()
-    values = {
-        "gamma": state.gamma,
-        "sigma_xy": packing.shear_stress(),
-        "pressure": packing.pressure(),
-        "max_force": packing.max_force(),
-        "z": float(z.mean()),
-        **(log or {}),
-    }
+    values = dict(zip(STATE_VALUES, (state.gamma, packing.shear_stress(), packing.pressure(), packing.max_force())))
+    values.update({"z": float(z.mean()), **(log or {})})
     f.log = {k: np.atleast_1d(np.asarray(v)) for k, v in values.items()}
     f.log["particles/force"] = np.column_stack([forces[:, :2], np.zeros(n)])
     f.log["particles/torque"] = np.column_stack([np.zeros((n, 2)), forces[:, 2] * r])

@@ -14,7 +14,7 @@ import numpy as np
 
 from ...analysis import contact_pressures, damped_growth
 from ...dynamics import kick, kick_direction, spectrum_dense
-from ...io import write_extxyz
+from ...io import GSDWriter, write_extxyz
 from ...packing import Packing
 from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector
@@ -24,7 +24,13 @@ from ..runs import follow_with_bar, model_of_run, phases, read_run
 from .kicks import KickCandidate, rank_kick_states
 
 LATE_FRACTION = 0.3  # contact statistics over the last 30 % of the Newtonian run
-XYZ_FRAMES = 120  # spiral frames written to spiral.extxyz, at most
+XYZ_FRAMES = 120  # spiral frames written to spiral.extxyz and spiral.gsd, at most
+LONG_FRAMES = 400  # frames of a long Newtonian run in its GSD trajectory, about
+
+
+def gsd_beside(path: str) -> str:
+    """The GSD trajectory written beside a trajectory file (x.h5 -> x.gsd)."""
+    return os.path.splitext(path)[0] + ".gsd"
 
 
 class _Observer:
@@ -107,14 +113,24 @@ def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out
     kick(q, w, preset.kick_amplitude)
     obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
     rec_dt = preset.record_interval(omega.real)
-    tr = follow_with_bar(prog, f"kick {k + 1}/{count}: Newtonian run", q, t_long, record_every=rec_dt, on_frame=obs)
+    tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
+    every = max(1, int(t_long / rec_dt / LONG_FRAMES))
+    tr = follow_with_bar(
+        prog,
+        f"kick {k + 1}/{count}: Newtonian run",
+        q,
+        t_long,
+        record_every=rec_dt,
+        on_frame=obs,
+        trajectory=gsd_beside(tmp),
+        trajectory_every=every,
+    )
     tr = dataclasses.replace(
         tr,
         spectrum_t=np.asarray(obs.t, float),
         spectrum=obs.values,
         meta={**tr.meta, "step": c.step, "efolds": c.efolds, "lam_re": lam.real, "lam_im": lam.imag},
     )
-    tmp = os.path.join(out, f"traj_newton_candidate{k}.h5")
     tr.save(tmp)
     try:
         ph = phases(tr.t, tr.msd)
@@ -164,13 +180,15 @@ def _spiral_frames(r: KickedRun, preset: Preset, out: str, prog: Stages) -> Spir
         if t >= ts0 - 1e-9:
             if len(frames_t) % xyz_every == 0:
                 write_extxyz(pk, xyz, append=True, time=f"{t:.6g}")
+                frames_gsd.append(pk, len(frames_t), {"t": t})
             frames_t.append(t)
             frames_x.append(pk.positions.copy())
             frames_a.append(pk.angles.copy())
 
     q2 = r.p0.copy()
     kick(q2, r.w, preset.kick_amplitude)
-    follow_with_bar(prog, "spiral frames", q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
+    with GSDWriter(gsd_beside(xyz)) as frames_gsd:
+        follow_with_bar(prog, "spiral frames", q2, ts1, record_every=frame_dt, on_frame=grab, full_every=10**9)
     return SpiralFrames(ts0, ts1, np.array(frames_t), np.array(frames_x), np.array(frames_a))
 
 
@@ -279,6 +297,7 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages) -> No
     ranked = [runs[primary]] + [r for k, r in enumerate(runs) if k != primary]
     for slot, r in enumerate(ranked):
         os.replace(r.tmp, os.path.join(out, newton_file(slot)))
+        os.replace(gsd_beside(r.tmp), gsd_beside(os.path.join(out, newton_file(slot))))
     prog.say(f"  primary state (Figs. 5, 6, 8-11): step {ranked[0].candidate.step}")
     spiral = _spiral_frames(ranked[0], preset, out, prog)
     damped = _damped_runs(ranked[0], preset, out, prog)
