@@ -27,7 +27,8 @@ import time
 from pathlib import Path
 
 from granstab.ensemble import Sweep, run
-from granstab.ensemble.runs import local_client, run_member, run_path
+from granstab.ensemble.cluster import local_client
+from granstab.ensemble.runs import run_member, run_path
 
 
 def sweep(n: int, runs: int, steps: int) -> Sweep:

@@ -17,6 +17,7 @@ import pytest
 from granstab import InvalidInput
 from granstab.cli import main
 from granstab.ensemble import Sweep, run
+from granstab.ensemble import cluster as ens_cluster
 from granstab.ensemble import runs as ens_runs
 from granstab.ensemble.summary import bootstrap, summarize
 
@@ -32,12 +33,14 @@ dgamma = 1e-3
 gamma_max = 1e-2
 checkpoint_seconds = 0.001
 """
+# its N = 16 members only: the same run files, in half the time
+SWEEP_16 = SWEEP.replace("n = [16, 32]", "n = 16")
 TIMING = ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
 
 
 @pytest.fixture(scope="module")
 def client():
-    c = ens_runs.local_client(2)
+    c = ens_cluster.local_client(2)
     yield c
     cluster = c.cluster
     c.close()
@@ -112,7 +115,7 @@ def _worker_threads():
     from threadpoolctl import threadpool_info
 
     blas = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
-    return blas, os.environ[ens_runs.THREADS_ENV]
+    return blas, os.environ[ens_cluster.THREADS_ENV]
 
 
 def test_local_cluster_workers_do_not_oversubscribe_the_cores(client):
@@ -181,7 +184,7 @@ def test_rerun_of_a_finished_dir_does_no_work(finished, monkeypatch):
     def no_cluster(workers):
         raise AssertionError("a cluster was started for a finished sweep")
 
-    monkeypatch.setattr(ens_runs, "local_client", no_cluster)
+    monkeypatch.setattr(ens_cluster, "local_client", no_cluster)
     assert run(sweep, out, progress=False) == paths
     assert {p: os.stat(p).st_mtime_ns for p in paths} == before
 
@@ -323,7 +326,7 @@ def test_cli_on_a_finished_dir_writes_the_report_without_running(finished, tmp_p
     sweep, out, paths = finished
     copy = tmp_path / "out"
     shutil.copytree(out / "runs", copy / "runs")
-    monkeypatch.setattr(ens_runs, "local_client", lambda *a: pytest.fail("a cluster was started"))
+    monkeypatch.setattr(ens_cluster, "local_client", lambda *a: pytest.fail("a cluster was started"))
     (tmp_path / "sweep.toml").write_text(SWEEP)
     assert main(["ensemble", str(tmp_path / "sweep.toml"), "--out", str(copy), "--no-progress"]) == 0
     assert (copy / "summary.h5").exists() and (copy / "report.md").exists()
@@ -331,3 +334,135 @@ def test_cli_on_a_finished_dir_writes_the_report_without_running(finished, tmp_p
     assert main(["ensemble-report", str(copy)]) == 0
     assert "# Ensemble report" in capsys.readouterr().out
     assert main(["ensemble-report", str(tmp_path / "nothing")]) == 2
+
+
+def _inet_sockets(root) -> dict:
+    """pid -> local (host, port, status) of every inet socket of `root` and
+    its descendants (one scan of the machine's table: cheaper than one per
+    process)."""
+    import psutil
+
+    try:
+        tree = {root.pid, *(p.pid for p in root.children(recursive=True))}
+    except psutil.NoSuchProcess:
+        return {}
+    out: dict = {pid: set() for pid in tree}
+    for c in psutil.net_connections(kind="inet"):
+        if c.pid in tree and c.laddr:
+            out[c.pid].add((c.laddr.ip, c.laddr.port, c.status))
+    return out
+
+
+def test_default_ensemble_binds_every_socket_to_loopback(tmp_path):
+    """`granstab ensemble` as a user runs it: every socket of the command and
+    of the processes it starts (scheduler, nannies, workers, dashboard),
+    sampled while it runs, is on a loopback address."""
+    psutil = pytest.importorskip("psutil")
+    import subprocess
+    import sys
+
+    (tmp_path / "sweep.toml").write_text(SWEEP_16)
+    argv = ["-m", "granstab.cli", "ensemble", str(tmp_path / "sweep.toml"), "--out", str(tmp_path / "o")]
+    proc = subprocess.Popen([sys.executable, *argv, "--no-progress", "--no-report"], stderr=subprocess.PIPE, text=True)
+    root, seen, busiest = psutil.Process(proc.pid), set(), 0
+    while proc.poll() is None:
+        snapshot = _inet_sockets(root)
+        listening = {pid for pid, socks in snapshot.items() if any(s[2] == psutil.CONN_LISTEN for s in socks)}
+        busiest = max(busiest, len(listening))
+        seen |= {s for socks in snapshot.values() for s in socks}
+        time.sleep(0.2)
+    err = proc.stderr.read()
+    assert proc.wait() == 0, err
+    outside = {s for s in seen if not ens_cluster.is_loopback(s[0])}
+    assert not outside, f"sockets off loopback: {sorted(outside)}"
+    # the sampling saw the cluster: the command's process and both workers listening, the dashboard among them
+    assert busiest >= 3, f"{busiest} listening processes seen"
+    (port,) = [int(w.split(":")[-1].split("/")[0]) for w in err.split() if w.startswith("http://127.0.0.1:")]
+    assert ("127.0.0.1", port, psutil.CONN_LISTEN) in seen
+
+
+def test_loopback_dashboard_and_unencrypted_addresses():
+    assert all(ens_cluster.is_loopback(h) for h in ("127.0.0.1", "127.3.0.9", "::1", "::ffff:127.0.0.1", "localhost"))
+    assert not any(ens_cluster.is_loopback(h) for h in ("0.0.0.0", "::", "10.0.0.1", "head"))
+    assert ens_cluster.dashboard_address("0.0.0.0:8787") == "0.0.0.0:8787"
+    assert "not encrypted" in ens_cluster.unencrypted_warning("tcp://head:8786")
+    assert "not encrypted" in ens_cluster.unencrypted_warning("10.1.2.3:8786")
+    for quiet in ("tls://head:8786", "tcp://127.0.0.1:8786", "tcp://[::1]:8786", "localhost:8786"):
+        assert ens_cluster.unencrypted_warning(quiet) is None, quiet
+    for bad in (":8787", "8787", "host:port", "127.0.0.1:99999"):
+        with pytest.raises(InvalidInput, match="--dashboard"):
+            ens_cluster.dashboard_address(bad)
+
+
+def _certificate(d) -> tuple[str, str]:
+    """A self-signed certificate and its key (PEM files), the CA of itself."""
+    import shutil as sh
+    import subprocess
+
+    if sh.which("openssl") is None:
+        pytest.skip("no openssl command to make test certificates")
+    cert, key = str(d / "cert.pem"), str(d / "key.pem")
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
+        + ["-keyout", key, "-out", cert, "-days", "1", "-subj", "/CN=granstab-test"],
+        check=True,
+        capture_output=True,
+    )
+    return cert, key
+
+
+def test_sweep_on_a_tls_scheduler_equals_the_default_run(finished, tmp_path, capsys):
+    from distributed import Security
+
+    sweep, out, paths = finished
+    cert, key = _certificate(tmp_path)
+    roles = {
+        f"tls_{r}_{kind}": f for r in ("client", "scheduler", "worker") for kind, f in (("cert", cert), ("key", key))
+    }
+    c = ens_cluster.local_client(2, security=Security(require_encryption=True, tls_ca_file=cert, **roles))
+    try:
+        address = c.scheduler.address
+        assert address.startswith("tls://127.0.0.1:")
+        (tmp_path / "sweep.toml").write_text(SWEEP_16)
+        argv = [
+            "ensemble",
+            str(tmp_path / "sweep.toml"),
+            "--out",
+            str(tmp_path / "tls"),
+            "--no-progress",
+            "--no-report",
+        ]
+        tls = ["--scheduler", address, "--tls-ca-file", cert, "--tls-cert", cert, "--tls-key", key]
+        assert main([*argv, *tls]) == 0
+        done = sorted((tmp_path / "tls" / "runs").glob("*.h5"))
+        assert len(done) == 2
+        for p in done:
+            _assert_same_run(p, out / "runs" / p.name)
+        # without certificates the address is refused before connecting
+        assert main([*argv, "--scheduler", address]) == 2
+        assert "--tls-ca-file" in capsys.readouterr().err
+        # certificates from dask's config, as a cluster's users set them once
+        import dask
+
+        with dask.config.set(dict(zip(ens_cluster.TLS_CONFIG, (cert, cert, key)))):
+            client = ens_cluster.connect(address)
+            assert client.submit(sum, [1, 2]).result() == 3
+            client.close()
+    finally:
+        local = c.cluster
+        c.close()
+        local.close()
+
+
+def test_cluster_options_refused_by_name(tmp_path, capsys):
+    (tmp_path / "sweep.toml").write_text(SWEEP)
+    argv = ["ensemble", str(tmp_path / "sweep.toml"), "--out", str(tmp_path / "o"), "--no-progress"]
+    for extra, name in (
+        (["--scheduler", "tcp://127.0.0.1:1", "--dashboard", "127.0.0.1:0"], "--dashboard"),
+        (["--tls-cert", "c.pem"], "--tls-cert"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--tls-ca-file", "c.pem"], "tls://"),
+        (["--scheduler", "tls://127.0.0.1:1", "--tls-ca-file", "no.pem", "--tls-cert", "no.pem"], "no such file"),
+        (["--dashboard", ":8787"], "--dashboard"),
+    ):
+        assert main([*argv, *extra]) == 2
+        assert name in capsys.readouterr().err

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from .cluster import DEFAULT_DASHBOARD, TLS_CONFIG
 from .runs import DEFAULT_RETRIES, DEFAULT_WORKERS
 
 
@@ -18,7 +19,12 @@ def configure_parser(parser):
     parser.add_argument("sweep", help="sweep file (TOML)")
     parser.add_argument("--out", required=True, help="output directory")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler (tcp://host:8786)")
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask scheduler (tls://host:8786 with certificates; tcp:// is unencrypted: "
+        "see docs/ensemble.md)",
+    )
     where.add_argument(
         "--workers",
         type=int,
@@ -30,6 +36,18 @@ def configure_parser(parser):
         type=int,
         help="force-kernel threads per worker of the local cluster (default: cores // workers)",
     )
+    parser.add_argument(
+        "--dashboard",
+        metavar="HOST:PORT",
+        help=f"where the local cluster's dashboard listens (default {DEFAULT_DASHBOARD}: this machine only, a free "
+        "port; 0.0.0.0:8787 exposes it to the network); its address is printed",
+    )
+    for option, what, key in zip(
+        ("--tls-ca-file", "--tls-cert", "--tls-key"), ("CA certificate", "client certificate", "client key"), TLS_CONFIG
+    ):
+        parser.add_argument(
+            option, metavar="FILE", help=f"{what} for a tls:// scheduler (default: dask's config {key})"
+        )
     parser.add_argument(
         "--redo-failed", action="store_true", help="recompute corrupt run files and retry the runs that failed"
     )
@@ -45,6 +63,8 @@ def configure_parser(parser):
 
 def run_command(args) -> int:
     from .._arrays import count
+    from ..errors import InvalidInput
+    from .cluster import connect, dashboard_address
     from .runs import run
     from .summary import summarize
     from .sweep import Sweep
@@ -57,9 +77,12 @@ def run_command(args) -> int:
     print(f"# granstab ensemble: {len(members)} runs into {args.out}", file=sys.stderr)
     client = None
     if args.scheduler:
-        from dask.distributed import Client
-
-        client = Client(args.scheduler)
+        if args.dashboard is not None:
+            raise InvalidInput("--dashboard: for the local cluster; a scheduler of your own has its own dashboard")
+        client = connect(args.scheduler, args.tls_ca_file, args.tls_cert, args.tls_key)
+    elif any(v is not None for v in (args.tls_ca_file, args.tls_cert, args.tls_key)):
+        raise InvalidInput("--tls-ca-file, --tls-cert, --tls-key: for a tls:// --scheduler only")
+    dashboard = DEFAULT_DASHBOARD if args.dashboard is None else dashboard_address(args.dashboard)
     try:
         paths = run(
             sweep,
@@ -70,6 +93,7 @@ def run_command(args) -> int:
             redo_failed=args.redo_failed,
             retries=retries,
             progress=not args.no_progress,
+            dashboard=dashboard,
         )
     finally:
         if client is not None:

@@ -22,18 +22,11 @@ import time
 import uuid
 from pathlib import Path
 
+from . import cluster
+from .cluster import BLAS_THREADS, DEFAULT_DASHBOARD, THREADS_ENV
 from .progress import SweepProgress, checkpoint_of
 from .sweep import Member, Sweep
 
-# Force-kernel threads of a task, set in the worker's environment (the
-# LocalCluster sets it; on a cluster of your own, see docs/ensemble.md).
-THREADS_ENV = "GRANSTAB_THREADS"
-# The BLAS/LAPACK libraries read these when numpy is first imported.
-BLAS_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-# One BLAS thread, as `granstab aqs` by default: the dense spectra are then
-# the same bits in every process, which resuming and the equality with a
-# serial run rely on.
-BLAS_THREADS = 1
 DEFAULT_WORKERS = 2  # processes of the LocalCluster
 DEFAULT_RETRIES = 2  # of a task that raised (a killed worker's task is rescheduled regardless)
 FAILURES = "failures.json"
@@ -106,22 +99,6 @@ def classify(sweep: Sweep, out, redo_failed: bool = False) -> dict:
     return states
 
 
-def local_client(workers: int, threads: int | None = None):
-    """A LocalCluster of `workers` processes, one task each, the cores
-    shared between them: BLAS at BLAS_THREADS, force kernels at `threads`
-    (default cores // workers; small packings run faster on 1). The env
-    reaches the worker processes before they import numpy."""
-    from dask.distributed import Client, LocalCluster
-
-    threads = max(1, (os.cpu_count() or 1) // workers) if threads is None else threads
-    env = {name: str(BLAS_THREADS) for name in BLAS_ENV}
-    env[THREADS_ENV] = str(threads)
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, env=env, dashboard_address=":0", silence_logs=40
-    )
-    return Client(cluster)
-
-
 def run(
     sweep: Sweep,
     out,
@@ -131,31 +108,37 @@ def run(
     redo_failed: bool = False,
     retries: int = DEFAULT_RETRIES,
     progress: bool = True,
+    dashboard: str = DEFAULT_DASHBOARD,
 ) -> list[Path]:
     """Run every member of the sweep not yet finished; return the paths of
     the finished run files, in the sweep's order. client: a
     dask.distributed.Client (default: a LocalCluster of `workers`
     processes, DEFAULT_WORKERS by default, with `threads` force-kernel
-    threads each, closed at the end). Failed and corrupt runs are
-    reported on stderr and in DIR/progress.json and DIR/failures.json."""
+    threads each and its dashboard on `dashboard`, printed on stderr,
+    closed at the end: granstab.ensemble.cluster.local_client). Failed
+    and corrupt runs are reported on stderr and in DIR/progress.json and
+    DIR/failures.json."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     states = classify(sweep, out, redo_failed)
     todo = [m for m, state, _ in states.values() if state == "todo"]
     failures = {name: info["error"] for name, (m, state, info) in states.items() if state in ("corrupt", "failed")}
-    prog = SweepProgress(out, states, {name: run_path(out, m) for name, (m, _, _) in states.items()}, progress)
     own = client is None and bool(todo)
     if own:
-        client = local_client(workers or DEFAULT_WORKERS, threads)
+        client = cluster.local_client(workers or DEFAULT_WORKERS, threads, dashboard)
+        print(f"# granstab ensemble: {cluster.dashboard_note(client)}", file=sys.stderr)
     try:
-        if todo:
-            failures.update(_execute(client, todo, out, retries, prog))
+        prog = SweepProgress(out, states, {name: run_path(out, m) for name, (m, _, _) in states.items()}, progress)
+        try:
+            if todo:
+                failures.update(_execute(client, todo, out, retries, prog))
+        finally:
+            prog.close()
     finally:
-        prog.close()
         if own:
-            cluster = client.cluster
+            local = client.cluster
             client.close()
-            cluster.close()
+            local.close()
     _write_json(out / FAILURES, {k: v for k, v in failures.items() if states[k][1] != "corrupt"})
     for name, error in failures.items():
         print(f"granstab ensemble: {name} failed: {error}", file=sys.stderr)
