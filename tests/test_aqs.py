@@ -13,9 +13,10 @@ import pytest
 
 from granstab.aqs import Protocol
 from granstab.cli import main
+from granstab.schema import TIMING_COLUMNS
 from granstab.storage import RunFile
 
-TIMINGS = {"t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket"}
+TIMINGS = set(TIMING_COLUMNS)
 # A small frictional scene in which complex pairs are born within 1e-2 of strain.
 SCENE = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "2"]
 PROTO = ["--dgamma", "2e-4", "--gamma-max", "1.6e-2", "--checkpoint-seconds", "0.3", "--no-progress"]
@@ -38,7 +39,7 @@ def same_results(a, b):
             if col in TIMINGS:
                 continue
             x, y = ra[group][col], rb[group][col]
-            assert x.shape == y.shape and np.array_equal(x, y, equal_nan=True), f"{group}/{col} differs"
+            assert x.shape == y.shape and np.array_equal(x, y, equal_nan=x.dtype.kind in "fc"), f"{group}/{col} differs"
     return ra
 
 

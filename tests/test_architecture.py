@@ -9,34 +9,38 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "python" / "granstab"
 
 
-def module_name(path: pathlib.Path) -> str:
-    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+def module_name(path: pathlib.Path, package: pathlib.Path = PACKAGE) -> str:
+    parts = path.relative_to(package.parent).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def import_graph() -> dict[str, set[str]]:
-    """Module -> the granstab modules it imports anywhere in its body. An
-    import of a name from a package counts as an import of the submodule of
-    that name when there is one; a module's own ancestor packages are not
-    edges (Python imports them first anyway)."""
-    modules = {module_name(p): p for p in PACKAGE.rglob("*.py")}
+def import_graph(package: pathlib.Path = PACKAGE) -> dict[str, set[str]]:
+    """Module -> the modules of `package` it imports anywhere in its body.
+    `from P import name` is an import of the submodule P.name when there is
+    one (compiled ones, known by their .pyi stub, included), else of P
+    itself: its __init__ must have run to define `name`. Edges to a
+    module's own ancestor packages count (`from .. import x` inside the
+    package needs the package's __init__ to have got that far: a cycle)."""
+    modules = {module_name(p, package): p for p in package.rglob("*.py")}
+    known = set(modules) | {module_name(p, package) for p in package.rglob("*.pyi")}
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
-        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        home = name if path.name == "__init__.py" else name.rpartition(".")[0]
         targets: set[str] = set()
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 targets.update(a.name for a in node.names)
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
-                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = home.split(".")[: len(home.split(".")) - node.level + 1]
                     source = ".".join(base + ([node.module] if node.module else []))
                 else:
                     source = node.module or ""
-                targets.add(source)
-                targets.update(f"{source}.{a.name}" for a in node.names)
-        ancestors = {".".join(name.split(".")[:k]) for k in range(1, name.count(".") + 1)}
-        graph[name] = {t for t in targets if t in modules and t != name and t not in ancestors}
+                subs = {f"{source}.{a.name}" for a in node.names}
+                targets.update(subs & known)
+                if subs - known:
+                    targets.add(source)
+        graph[name] = {t for t in targets if t in modules and t != name}
     return graph
 
 
@@ -67,9 +71,27 @@ def test_the_checker_finds_a_cycle():
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
 
+def test_the_graph_sees_a_cycle_through_the_package_init(tmp_path):
+    """A submodule that reads a name from its own package's __init__ (which
+    imports that submodule) is a cycle; reading a sibling module through
+    `from . import sibling`, a compiled one included, is not."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("from .sub import run\nfrom ._native import f\n__version__ = '1'\n")
+    (pkg / "_native.pyi").write_text("def f() -> None: ...\n")
+    (pkg / "sub" / "__init__.py").write_text("from .run import run\n")
+    (pkg / "sub" / "run.py").write_text("from .. import _native\nrun = 1\n")
+    (pkg / "helper.py").write_text("x = 1\n")
+    assert find_cycle(import_graph(pkg)) is None
+    (pkg / "sub" / "run.py").write_text("from .. import _native\nfrom .. import __version__\nrun = 1\n")
+    assert find_cycle(import_graph(pkg)) == ["pkg", "pkg.sub.run", "pkg"]
+    (pkg / "sub" / "run.py").write_text("def later():\n    from pkg import __version__\n")
+    assert find_cycle(import_graph(pkg)) == ["pkg", "pkg.sub.run", "pkg"]
+
+
 def test_no_import_cycle():
     graph = import_graph()
-    assert graph.get("granstab.aqs"), "the graph must see the package's imports"
+    assert graph.get("granstab.aqs.run"), "the graph must see the package's imports"
     cycle = find_cycle(graph)
     assert cycle is None, " -> ".join(cycle or [])
 

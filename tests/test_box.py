@@ -15,9 +15,11 @@ STRAINS = [0.0, 0.3, 0.5, -0.5, 1.5, 2.5, -7.25, 1e3 + 0.5]
 
 
 def nearest_image(d, L, gamma):
-    """Brute force over the images n1 a1 + n2 a2, |n| <= 4, with the unreduced strain."""
+    """Brute force over the images n1 a1 + n2 a2 with the unreduced strain:
+    |n2| <= 4 and n1 within 4 of the -n2 round(gamma) that undoes a2's tilt."""
     best = None
-    for n1, n2 in itertools.product(range(-4, 5), repeat=2):
+    for k1, n2 in itertools.product(range(-4, 5), repeat=2):
+        n1 = k1 - n2 * round(gamma)
         x = d - n1 * np.array([L, 0.0]) - n2 * np.array([gamma * L, L])
         if best is None or x @ x < best @ best:
             best = x
@@ -42,10 +44,13 @@ def test_min_image_is_the_nearest_image(gamma):
     d = np.random.default_rng(7).uniform(-2 * L, 2 * L, (200, 2))
     # differences whose nearest image is unique (closer than 0.45 L)
     got = b.min_image(d)
+    qualified = 0
     for row, g in zip(d, got):
         want = nearest_image(row, L, gamma)
         if np.hypot(*want) < 0.45 * L:
             np.testing.assert_allclose(g, want, atol=1e-12 * max(1.0, abs(gamma)) * L)
+            qualified += 1
+    assert qualified >= 80, f"only {qualified} of 200 differences had a unique nearest image"
     np.testing.assert_array_equal(b.min_image(d[0]), got[0])
 
 

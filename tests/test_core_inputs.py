@@ -1,8 +1,6 @@
 """Inputs the core refuses (quickly, naming the field and the value), and the
 facts it exports to Python: the laws' names and the FIRE defaults."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -14,15 +12,6 @@ from granstab.model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS
 def pair_packing(model=None, **kw):
     """Two overlapping disks in a box of side 6."""
     return gs.Packing([[0.0, 0.0], [1.1, 0.2]], [0.5, 0.7], 6.0, model=model, **kw)
-
-
-def refused_quickly(call, *words):
-    start = time.perf_counter()
-    with pytest.raises(gs.InvalidInput) as info:
-        call()
-    assert time.perf_counter() - start < 1.0
-    for w in words:
-        assert w in str(info.value), f"{w!r} not in {info.value}"
 
 
 def test_law_names_come_from_the_core():
@@ -81,16 +70,16 @@ def test_unknown_law_names_the_slot_and_the_choices():
         )
 
 
-def test_too_many_threads_are_refused_quickly():
+def test_too_many_threads_are_refused_quickly(refused_quickly):
     refused_quickly(lambda: pair_packing(threads=100000), "threads", "100000")
 
 
-def test_duplicate_contacts_are_refused():
+def test_duplicate_contacts_are_refused(refused_quickly):
     i, j, tau = np.array([0, 0]), np.array([1, 1]), np.array([0.001, 0.002])
     refused_quickly(lambda: pair_packing(contacts=(i, j, tau)), "contacts", "(0, 1)", "twice")
 
 
-def test_history_given_to_a_frictionless_model_is_refused():
+def test_history_given_to_a_frictionless_model_is_refused(refused_quickly):
     m = gs.Model(tangential="none")
     contacts = (np.array([0]), np.array([1]), np.array([0.001]))
     refused_quickly(lambda: pair_packing(m, contacts=contacts), "contacts", "frictionless", "0.001")
@@ -99,5 +88,5 @@ def test_history_given_to_a_frictionless_model_is_refused():
     assert pair_packing(m, contacts=p.contacts).max_force() == p.max_force()
 
 
-def test_positions_far_outside_the_box_are_refused_by_name():
+def test_positions_far_outside_the_box_are_refused_by_name(refused_quickly):
     refused_quickly(lambda: gs.Packing([[0.0, 0.0], [1e300, 0.2]], [0.5, 0.7], 6.0), "positions", "particle 1", "1e300")

@@ -20,6 +20,7 @@ from granstab.ensemble import Sweep, run
 from granstab.ensemble import cluster as ens_cluster
 from granstab.ensemble import runs as ens_runs
 from granstab.ensemble.summary import bootstrap, summarize
+from granstab.schema import TIMING_COLUMNS
 
 pytest.importorskip("dask.distributed")
 
@@ -35,7 +36,7 @@ checkpoint_seconds = 0.001
 """
 # its N = 16 members only: the same run files, in half the time
 SWEEP_16 = SWEEP.replace("n = [16, 32]", "n = 16")
-TIMING = ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
+TIMING = TIMING_COLUMNS
 
 
 @pytest.fixture(scope="module")
@@ -76,9 +77,11 @@ def _tables(path) -> dict:
     with h5py.File(path, "r") as f:
 
         def visit(name, obj):
+            if name.split("/")[-1] in TIMING:
+                return  # their values and so their digests differ between runs
             for k, v in obj.attrs.items():
                 out[f"{name}@{k}"] = v
-            if isinstance(obj, h5py.Dataset) and name.split("/")[-1] not in TIMING:
+            if isinstance(obj, h5py.Dataset):
                 out[name] = obj[()]
 
         f.visititems(visit)

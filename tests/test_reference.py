@@ -34,4 +34,4 @@ def test_bit_identical(pair, prefix):
     assert keys, prefix
     for key in keys:
         a, b = stored[key], now[key]
-        assert a.shape == b.shape and np.array_equal(a, b, equal_nan=True), f"{key} differs"
+        assert a.shape == b.shape and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"), f"{key} differs"

@@ -7,17 +7,18 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
 import pytest
 
 import granstab as gs
+from granstab import digests
 from granstab.aqs import AQSRun, Protocol, Scene
+from granstab.schema import TIMING_COLUMNS
 from granstab.storage import RunFile
 
-TIMINGS = {"t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket"}
+TIMINGS = set(TIMING_COLUMNS)
 SCENE = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "2"]
 PROTO = ["--dgamma", "2e-4", "--gamma-max", "8e-3", "--no-progress"]
 N_STEPS = 40
@@ -101,20 +102,12 @@ def test_killed_while_writing_checkpoints_resumes_to_the_same_final_state(uninte
     for group in ("records", "pairs", "events", "probes"):
         assert set(a[group]) == set(b[group]), group
         for col in set(a[group]) - TIMINGS:
-            assert np.array_equal(a[group][col], b[group][col], equal_nan=True), f"{group}/{col}"
+            x, y = a[group][col], b[group][col]
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind in "fc"), f"{group}/{col}"
     assert a.events["kind"].size >= 1  # the run brackets events, so the probes are compared too
 
 
-def refused_quickly(call, *words):
-    t = time.perf_counter()
-    with pytest.raises(gs.InvalidInput) as info:
-        call()
-    assert time.perf_counter() - t < 1.0
-    for w in words:
-        assert w in str(info.value), (w, str(info.value))
-
-
-def test_resume_from_a_broken_file_is_refused_by_name(uninterrupted, tmp_path):
+def test_resume_from_a_broken_file_is_refused_by_name(uninterrupted, tmp_path, refused_quickly):
     scene = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
     proto = Protocol(dgamma=2e-4, gamma_max=8e-3)
     truncated = tmp_path / "truncated.h5"
@@ -125,4 +118,7 @@ def test_resume_from_a_broken_file_is_refused_by_name(uninterrupted, tmp_path):
     with h5py.File(missing, "a") as f:
         f["checkpoint"].attrs["finished"] = False
         f["checkpoint"].attrs["state"] = "checkpoint_00000077"
+    refused_quickly(AQSRun(missing, scene, proto, progress=False).run, "missing.h5", "group checkpoint is corrupt")
+    with h5py.File(missing, "a") as f:
+        digests.sign(f)  # the same fault in a file whose digests agree: the checkpoint's own check
     refused_quickly(AQSRun(missing, scene, proto, progress=False).run, "missing.h5", "checkpoint_00000077")

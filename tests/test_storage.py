@@ -4,7 +4,6 @@ with the file and the fault named."""
 
 import dataclasses
 import shutil
-import time
 
 import h5py
 import numpy as np
@@ -23,7 +22,7 @@ def new_run(path, p):
 
 def test_state_round_trip_rebuilds_the_same_packing(sheared64, tmp_path):
     f = new_run(tmp_path / "run.h5", sheared64)
-    f.commit({}, {}, {}, {}, {"s": (sheared64.state, {"step": 3})})
+    f.commit({}, {"s": (sheared64.state, {"step": 3})})
     back = gs.Packing.from_state(f.state("s"), sheared64.model)
     assert f.state("s") == sheared64.state == back.state
     for name in ("positions", "angles", "velocities", "radii", "masses"):
@@ -80,14 +79,14 @@ def test_commits_append_columns_and_replace_the_file(tmp_path):
     path = tmp_path / "run.h5"
     f = RunFile(path)
     f.create({"n": 2}, {}, np.ones(2), np.ones(2), "test")
-    f.commit({"gamma": [0.0, 1e-4]}, {}, {}, {}, {}, checkpoint={"step": 1}, tracker={"next_id": np.array([0])})
-    f.commit({"gamma": [2e-4]}, {}, {}, {}, {}, checkpoint={"step": 2}, tracker={"next_id": np.array([1])})
+    f.commit({"records": {"gamma": [0.0, 1e-4]}}, {}, checkpoint={"step": 1}, tracker={"next_id": np.array([0])})
+    f.commit({"records": {"gamma": [2e-4]}}, {}, checkpoint={"step": 2}, tracker={"next_id": np.array([1])})
     d = f.read()
     assert np.array_equal(d.records["gamma"], [0.0, 1e-4, 2e-4])
     assert d.checkpoint["step"] == 2 and d.tracker["next_id"][0] == 1 and d.schema == SCHEMA_VERSION
     assert not (tmp_path / "run.h5.tmp").exists()
     with pytest.raises(gs.InvalidInput, match="unequal length"):
-        f.commit({"a": [1], "b": [1, 2]}, {}, {}, {}, {})
+        f.commit({"records": {"a": [1], "b": [1, 2]}}, {})
     assert np.array_equal(f.read()["records"]["gamma"], [0.0, 1e-4, 2e-4])  # a failed commit changes nothing
     with h5py.File(tmp_path / "other.h5", "w") as h:
         h.attrs["format"] = "something else"
@@ -124,7 +123,8 @@ def test_files_without_a_schema_read_as_version_1_and_newer_ones_are_refused(she
     now = sheared64.state
     assert np.array_equal(state.images, now.images) and np.any(now.images != 0)
     assert np.max(np.abs(state.positions - now.positions)) <= 4 * np.finfo(float).eps * sheared64.box
-    assert dataclasses.replace(state, positions=now.positions) == now
+    assert state.contact_sliding is None  # before schema 3: the core derives the flags
+    assert dataclasses.replace(state, positions=now.positions) == dataclasses.replace(now, contact_sliding=None)
     assert gs.Model.from_attrs(d.scene) == gs.Model(kt=sheared64.model.tangential_stiffness_constant)
     newer = tmp_path / "newer.h5"
     shutil.copyfile(old, newer)
@@ -136,16 +136,7 @@ def test_files_without_a_schema_read_as_version_1_and_newer_ones_are_refused(she
         RunFile(newer).state("checkpoint_00000007")
 
 
-def refused_quickly(call, *match):
-    t = time.perf_counter()
-    with pytest.raises(gs.InvalidInput) as info:
-        call()
-    assert time.perf_counter() - t < 1.0
-    for m in match:
-        assert m in str(info.value), (m, str(info.value))
-
-
-def test_broken_run_files_are_refused_naming_the_file_and_the_fault(sheared64, tmp_path):
+def test_broken_run_files_are_refused_naming_the_file_and_the_fault(sheared64, tmp_path, refused_quickly):
     good = tmp_path / "good.h5"
     write_version_1_file(good, sheared64)
     data = good.read_bytes()

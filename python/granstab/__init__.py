@@ -6,17 +6,16 @@
 True
 """
 
-from importlib.metadata import version as _version
-
 from . import analysis, dynamics, io, linalg, prepare, spectrum, tracking
 from .aqs import AQSRun, Protocol, Scene
 from .box import Box
-from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationError, SingularMatrixError
+from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationError, SingularMatrixError, StorageError
 from .model import Model
 from .packing import Packing, RelaxResult
 from .prepare import random_packing
 from .spectrum import census
 from .state import PackingState
+from .version import __version__ as __version__  # pyproject.toml's, the one place it is written
 
 __all__ = [
     "AQSRun",
@@ -32,6 +31,7 @@ __all__ = [
     "Scene",
     "SimulationError",
     "SingularMatrixError",
+    "StorageError",
     "analysis",
     "census",
     "dynamics",
@@ -42,4 +42,3 @@ __all__ = [
     "spectrum",
     "tracking",
 ]
-__version__ = _version("granstab")  # pyproject.toml's, the one place it is written

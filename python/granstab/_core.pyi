@@ -64,6 +64,7 @@ class Core:
         box_side: float,
         gamma: float,
         contacts: tuple[np.ndarray, np.ndarray, np.ndarray],
+        sliding: np.ndarray | None = None,
         images: np.ndarray | None = None,
         skin: float | None = None,
         threads: int | None = None,

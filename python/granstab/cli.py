@@ -26,6 +26,7 @@ from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .overview import plot_run
 from .packing import RELAX_METHODS
 from .prepare import random_packing
+from .schema import TIMING_COLUMNS
 from .spectrum import dense_spectrum
 from .storage import RunFile
 
@@ -172,7 +173,7 @@ def inspect_text(path) -> str:
             f"  max residual {np.max(rec['residual']):.2e}; complex pairs per step: max {int(np.max(rec['n_pairs']))}, "
             f"last {int(rec['n_pairs'][-1])}; largest omega_i {np.max(rec['max_omega_i']):.4e}"
         )
-        t = {k: float(np.mean(rec[k])) for k in ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")}
+        t = {k: float(np.mean(rec[k])) for k in TIMING_COLUMNS}
         out.append("  mean seconds per step: " + ", ".join(f"{k[2:]} {v:.3g}" for k, v in t.items()))
     nev = len(ev.get("kind", []))
     out.append(f"  events: {nev}")

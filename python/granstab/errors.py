@@ -31,3 +31,8 @@ class SimulationError(GranstabError, RuntimeError):
 class SingularMatrixError(GranstabError, np.linalg.LinAlgError):
     """A matrix that had to be factorized is singular (or numerically so) at
     the requested shift."""
+
+
+class StorageError(GranstabError, OSError):
+    """A file could not be written (disk full, permission denied); the
+    message names the file and the cause, and the previous file is intact."""

@@ -8,6 +8,7 @@ from typing import Any
 from . import _core
 from ._arrays import choice, flag, real_number
 from .errors import InvalidInput
+from .schema import decode_value
 
 # The laws' names are the core's (rust/core/src/laws/*.rs), per slot.
 _LAWS = _core.law_names()
@@ -15,13 +16,6 @@ NORMAL_LAWS = tuple(_LAWS["normal"])
 TANGENTIAL_LAWS = tuple(_LAWS["tangential"])
 TANGENTIAL_STIFFNESS = tuple(_LAWS["tangential_stiffness"])
 MODEL_ATTRS = ("normal", "tangential", "mu", "kn", "kt", "I0", "tangential_stiffness", "truncate_history")
-
-
-def _plain(value):
-    """An HDF5 attribute as a Python value (numpy scalars and bytes unwrapped)."""
-    if isinstance(value, bytes):
-        return value.decode()
-    return value.item() if hasattr(value, "item") else value
 
 
 @dataclass(frozen=True)
@@ -78,7 +72,7 @@ class Model:
         missing = [k for k in MODEL_ATTRS if k not in attrs]
         if missing:
             raise InvalidInput(f"model attributes: missing {missing}")
-        a: dict[str, Any] = {k: _plain(attrs[k]) for k in MODEL_ATTRS}
+        a: dict[str, Any] = {k: decode_value(attrs[k]) for k in MODEL_ATTRS}
         return cls(
             normal=a["normal"],
             tangential=a["tangential"],

@@ -19,7 +19,7 @@ from ._arrays import choice, count, float_array, index_array, optional_real, pos
 from .box import Box
 from .errors import ConvergenceError, InvalidInput
 from .model import Model
-from .state import PackingState, image_counts
+from .state import PackingState, image_counts, sliding_flags
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,8 @@ class Packing:
     force passes (results do not depend on it).
     images: optional (N, 2) integer image counts: the particles sit at
     positions + nx a1 + ny a2 (Box.unwrap), e.g. a state's wrapped positions.
+    contact_sliding: optional sliding flag of each listed contact, as a
+    state stores it (None: from |tau| / t*, within 4 ulps of the threshold).
     """
 
     def __init__(
@@ -93,6 +95,7 @@ class Packing:
         skin: float = 0.2,
         threads: int = 1,
         images=None,
+        contact_sliding=None,
     ):
         model = Model() if model is None else model
         if not isinstance(model, Model):
@@ -132,6 +135,8 @@ class Packing:
                 raise InvalidInput(
                     f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}"
                 )
+        if contact_sliding is not None:
+            contact_sliding = sliding_flags(contact_sliding, ci.size)
         self.model = model
         self._threads = threads
         self._core = _core.Core(
@@ -154,6 +159,7 @@ class Packing:
             box_side=box,
             gamma=gamma,
             contacts=(ci, cj, ctau),
+            sliding=contact_sliding,
             images=images,
             skin=skin,
             threads=threads,
@@ -241,6 +247,7 @@ class Packing:
         """The same particles under another model (e.g. friction switched on):
         histories start at zero unless keep_history."""
         contacts = self.contacts if keep_history and model.frictional else None
+        sliding = self.contact_sliding if contacts is not None else None
         return Packing(
             self.wrapped_positions(),
             self.radii,
@@ -255,6 +262,7 @@ class Packing:
             skin=self._core.skin,
             threads=self._threads,
             images=self.images,
+            contact_sliding=sliding,
         )
 
     @property
@@ -285,6 +293,11 @@ class Packing:
         """(i, j, tau) of every overlapping pair, i < j (docs/physics.md §3 sign)."""
         c = self._core.contacts()
         return c["i"], c["j"], c["tau"]
+
+    @property
+    def contact_sliding(self) -> np.ndarray:
+        """The sliding flag of each pair of `contacts`, in the same order."""
+        return self._core.contacts()["sliding"]
 
     def contact_table(self) -> ContactTable:
         """Every contact's history, forces, overlap, threshold and sliding flag."""

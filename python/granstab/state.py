@@ -13,8 +13,10 @@ from .errors import InvalidInput
 
 ARRAY_FIELDS = ("positions", "images", "angles", "velocities", "angular_velocities", "radii", "masses")
 CONTACT_FIELDS = ("contact_i", "contact_j", "contact_tau")
+SLIDING_FIELD = "contact_sliding"
 SCALAR_FIELDS = ("box", "gamma")
-"""The names of a state's parts as they are stored (granstab.storage)."""
+"""The names of a state's parts as they are stored (granstab.storage);
+SLIDING_FIELD is optional (states written before schema 3 lack it)."""
 
 
 def image_counts(images, n: int) -> np.ndarray:
@@ -24,6 +26,16 @@ def image_counts(images, n: int) -> np.ndarray:
     if img.shape != (n, 2):
         raise InvalidInput(f"images: expected shape ({n}, 2), got {img.shape}")
     return np.column_stack([index_array("images x", img[:, 0]), index_array("images y", img[:, 1])])
+
+
+def sliding_flags(flags, n: int) -> np.ndarray:
+    """(n,) bool sliding flags of n contacts, checked; the message names contact_sliding."""
+    f = np.asarray(flags)
+    if f.shape != (n,):
+        raise InvalidInput(f"{SLIDING_FIELD}: expected shape ({n},) (one flag per contact), got {f.shape}")
+    if f.dtype != np.bool_ and not (f.dtype.kind in "iu" and np.isin(f, (0, 1)).all()):
+        raise InvalidInput(f"{SLIDING_FIELD}: expected booleans, got dtype {f.dtype}")
+    return f.astype(np.bool_)
 
 
 def _frozen(a) -> np.ndarray:
@@ -39,8 +51,11 @@ class PackingState:
     lattice, Box.unwrap; None: zeros), angles (N,), velocities (N, 2),
     angular velocities (N,), radii (N,), masses (N,), the tangential history
     of every contact as (i, j, tau) with i < j, the box side L and the
-    strain gamma. Arrays are read-only copies; two states are equal when
-    every array and number is equal bit for bit."""
+    strain gamma, and the sliding flag of every contact as the core held it
+    (contact_sliding; None: the core derives it from |tau| / t*, which can
+    differ for a contact within 4 ulps of its threshold). Arrays are
+    read-only copies; two states are equal when every array and number is
+    equal bit for bit."""
 
     positions: np.ndarray
     angles: np.ndarray
@@ -52,6 +67,7 @@ class PackingState:
     box: float
     gamma: float
     images: np.ndarray | None = None
+    contact_sliding: np.ndarray | None = None
 
     def __post_init__(self):
         n = float_array("positions", self.positions, (None, 2)).shape[0]
@@ -74,6 +90,8 @@ class PackingState:
         if not i.shape == j.shape == tau.shape:
             raise InvalidInput(f"contacts: i, j and tau must have the same length, got {i.size}, {j.size}, {tau.size}")
         object.__setattr__(self, "contacts", (_frozen(i), _frozen(j), _frozen(tau)))
+        if self.contact_sliding is not None:
+            object.__setattr__(self, "contact_sliding", _frozen(sliding_flags(self.contact_sliding, i.size)))
         object.__setattr__(self, "box", real_number("box", self.box, positive=True))
         object.__setattr__(self, "gamma", real_number("gamma", self.gamma))
 
@@ -90,6 +108,8 @@ class PackingState:
         """The state under its stored names (contacts as contact_i, contact_j, contact_tau)."""
         out = {name: getattr(self, name) for name in ARRAY_FIELDS}
         out.update(zip(CONTACT_FIELDS, self.contacts))
+        if self.contact_sliding is not None:
+            out[SLIDING_FIELD] = self.contact_sliding
         out.update({name: getattr(self, name) for name in SCALAR_FIELDS})
         return out
 
@@ -110,12 +130,15 @@ class PackingState:
             radii=arrays["radii"],
             masses=arrays["masses"],
             contacts=tuple(arrays[k] for k in CONTACT_FIELDS),
+            contact_sliding=arrays.get(SLIDING_FIELD),
             box=float(np.asarray(arrays["box"])),
             gamma=float(np.asarray(arrays["gamma"])),
         )
 
 
 def _same(a, b) -> bool:
+    if a is None or b is None:
+        return a is b
     if isinstance(a, tuple):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     return np.array_equal(a, b)

@@ -9,29 +9,41 @@ over the original (an atomic rename on POSIX), so a run killed at any moment
 never a torn one. Between commits the run keeps its new rows in memory; a
 resumed run recomputes them deterministically from the last checkpoint.
 
+A failed write (disk full, permission denied, a kill) leaves the previous
+file as it was and no temporary file behind; it is a StorageError naming
+the file and the cause. The names of every group, column and attribute,
+and the schema version, are granstab.schema's; every dataset and group
+carries a digest (granstab.digests) checked on every read, so a changed
+bit is an InvalidInput naming the dataset, never a resumed run.
+
 Layout (h5py; every group readable with any HDF5 tool):
   /                attrs: format, schema (version of this layout), granstab version
   /scene           attrs: n, phi, seed, model fields; datasets: radii, masses
   /protocol        attrs: the AQS options
   /records/<col>   one row per AQS step (gamma, sigma_xy, pressure, ...)
-  /pairs/<col>     one row per (step, complex pair): step, track, re, im
+  /pairs/<col>     one row per (step, complex pair): step, gamma, track, re, im, omega_i
   /events/table/<col>   one row per birth/death of a pair
-  /events/probes/<col>  bisection probes of every event
+  /events/probes/<col>  the probes of every event (schema.PROBE_COLUMNS)
   /states/<name>   full states (groups with datasets and attrs)
-  /checkpoint      attrs: step, name of its state; the tracker's state
+  /checkpoint      attrs: step, name of its state, births, events,
+                   finished, gamma; datasets: the tracker's state
 
 A state group (write_state / read_state) holds the datasets positions
-(wrapped into the primary cell), images (their int64 image counts), angles, velocities, angular_velocities, radii, masses, contact_i, contact_j,
-contact_tau and the attrs box, gamma (granstab.state.PackingState). Files
-from before the `schema` attribute are version 1; their states have no
-images and unwrapped positions, wrapped on reading. A file of a newer version
-than SCHEMA_VERSION is refused (its layout may mean something else).
+(wrapped into the primary cell), images (their int64 image counts), angles,
+velocities, angular_velocities, radii, masses, contact_i, contact_j,
+contact_tau, contact_sliding and the attrs box, gamma
+(granstab.state.PackingState). Files from before the `schema` attribute
+are version 1; their states have no images and unwrapped positions,
+wrapped on reading; states before version 3 have no sliding flags. A file
+of a newer version than SCHEMA_VERSION is refused (its layout may mean
+something else).
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import os
 import shutil
 from dataclasses import dataclass
@@ -39,13 +51,37 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
+from . import digests
 from .box import Box
-from .errors import InvalidInput
+from .errors import InvalidInput, StorageError
+from .schema import (
+    CHECKPOINT,
+    DIGESTED_SINCE,
+    FORMAT,
+    PROTOCOL,
+    SCENE,
+    SCHEMA_VERSION,
+    STATES,
+    TABLES,
+    column_array,
+    read_attrs,
+    write_attrs,
+)
 from .state import PackingState
 
-FORMAT = "granstab-aqs-1"
-SCHEMA_VERSION = 2
-"""Version of the HDF5 layout written here (run files, state groups)."""
+__all__ = [
+    "FORMAT",
+    "SCHEMA_VERSION",
+    "RunData",
+    "RunFile",
+    "open_file",
+    "read_attrs",
+    "read_state",
+    "schema_version",
+    "stamp_schema",
+    "writable_path",
+    "write_state",
+]
 
 
 # ------------------------------------------------------------ the schema
@@ -62,32 +98,109 @@ def schema_version(f, where: str) -> int:
         version = int(version)
     except (TypeError, ValueError):
         raise InvalidInput(f"{where}: schema attribute is {version!r}, not a version number") from None
-    if version > SCHEMA_VERSION:
+    if version > SCHEMA_VERSION or version < 1:
         raise InvalidInput(
-            f"{where}: written in schema version {version}, newer than this granstab reads "
-            f"(up to {SCHEMA_VERSION}); read it with a newer granstab"
+            f"{where}: written in schema version {version}, which this granstab does not read "
+            f"(it reads 1 to {SCHEMA_VERSION}); read it with a newer granstab"
         )
     return version
+
+
+def writable_path(path) -> str:
+    """`path` as a string, refused up front (InvalidInput naming it) when it
+    is empty, a directory, or in a directory that is missing or not writable."""
+    if path is None or not os.fspath(path):
+        raise InvalidInput("path: empty file name")
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InvalidInput(f"{path}: is a directory, not a file")
+    if not os.path.isdir(folder):
+        raise InvalidInput(f"{path}: directory {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InvalidInput(f"{path}: permission denied (cannot write in {folder})")
+    if os.path.exists(path) and not os.access(path, os.R_OK):
+        raise InvalidInput(f"{path}: permission denied (cannot read it)")
+    return path
 
 
 @contextlib.contextmanager
 def open_file(path, mode: str = "r"):
     """An h5py.File: for reading ("r"), a missing, truncated or corrupt file
     or a newer schema is an InvalidInput naming the file; for writing ("w"),
-    the file is stamped with SCHEMA_VERSION."""
+    the file is stamped with SCHEMA_VERSION (and a failure is a
+    StorageError naming it, see written)."""
     path = os.fspath(path)
-    if mode == "r" and not os.path.exists(path):
+    if mode != "r":
+        with written(path) as f:
+            yield f
+        return
+    if not os.path.exists(path):
         raise InvalidInput(f"{path}: no such file")
     try:
-        f = h5py.File(path, mode)
+        f = h5py.File(path, "r")
     except OSError as exc:
         raise InvalidInput(f"{path}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
     with f:
-        if mode == "r":
-            schema_version(f, path)
-        else:
-            stamp_schema(f)
+        schema_version(f, path)
         yield f
+
+
+@contextlib.contextmanager
+def written(path: str, source: str | None = None):
+    """An h5py.File open for writing at a temporary name beside `path`
+    (a copy of `source` if given, else new and stamped with the schema),
+    signed (granstab.digests), synced and renamed over `path` when the
+    block ends. On any failure, or an exception in the block, the
+    temporary file is removed and `path` is left as it was; an OSError
+    (disk full, permission denied) becomes a StorageError naming `path`
+    and the cause."""
+    path = writable_path(path)
+    tmp = path + ".tmp"
+    try:
+        if source is not None:
+            shutil.copyfile(source, tmp)
+        f = h5py.File(tmp, "a" if source is not None else "w")
+        try:
+            if source is None:
+                stamp_schema(f)
+            yield f
+            digests.sign(f)
+            f.flush()
+        finally:
+            f.close()
+        _publish(tmp, path)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, StorageError):
+            raise StorageError(f"{path}: cannot write ({_cause(exc)}); the previous file is unchanged") from None
+        raise
+
+
+def _cause(exc: OSError) -> str:
+    """The cause of a failed write in words (h5py hides the errno in its message)."""
+    if exc.errno:
+        return os.strerror(exc.errno)
+    text = str(exc)
+    for code in (errno.ENOSPC, errno.EACCES, errno.EROFS, errno.EDQUOT):
+        if os.strerror(code).lower() in text.lower():
+            return os.strerror(code)
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _publish(tmp: str, path: str) -> None:
+    _fsync(tmp)
+    os.replace(tmp, path)
+    _fsync(os.path.dirname(os.path.abspath(path)))  # the rename itself survives a power loss
+
+
+def _fsync(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def write_state(group, state: PackingState, **attrs) -> None:
@@ -99,7 +212,7 @@ def write_state(group, state: PackingState, **attrs) -> None:
             group.attrs[k] = v
         else:
             group.create_dataset(k, data=np.asarray(v))
-    _write_attrs(group, attrs)
+    write_attrs(group, attrs)
 
 
 def read_state(group) -> PackingState:
@@ -118,35 +231,16 @@ def read_state(group) -> PackingState:
     return dataclasses.replace(state, positions=wrapped, images=images)
 
 
-def _write_attrs(group, attrs: dict):
-    for k, v in attrs.items():
-        group.attrs[k] = "" if v is None else v
-
-
-def read_attrs(group) -> dict:
-    """The attributes of an HDF5 object as Python values (bytes decoded, numpy scalars as Python ones)."""
-    out = {}
-    for k, v in group.attrs.items():
-        if isinstance(v, bytes):
-            v = v.decode()
-        elif isinstance(v, np.generic):
-            v = v.item()
-        out[k] = v
-    return out
-
-
 def _append_columns(f, path: str, rows: dict):
     """Append equal-length columns under group `path`, creating them as needed."""
-    if not rows:
+    lengths = {len(v) for v in rows.values()}
+    if len(lengths) > 1:
+        raise InvalidInput(f"{path}: columns of unequal length {sorted(lengths)}")
+    if lengths <= {0}:
         return
     g = f.require_group(path)
-    lengths = {len(v) for v in rows.values()}
-    if len(lengths) != 1:
-        raise InvalidInput(f"{path}: columns of unequal length {sorted(lengths)}")
-    if lengths == {0}:
-        return
     for name, values in rows.items():
-        values = np.asarray(values)
+        values = column_array(name, values)
         if name in g:
             d = g[name]
             old = d.shape[0]
@@ -157,26 +251,19 @@ def _append_columns(f, path: str, rows: dict):
 
 
 def _replace_state(f, name: str, state: PackingState, extra: dict | None = None):
-    path = f"states/{name}"
+    path = f"{STATES}/{name}"
     if path in f:
         del f[path]
     write_state(f.create_group(path), state, **(extra or {}))
-
-
-def _fsync(path: str) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 @dataclass(frozen=True)
 class RunData:
     """A run file's contents (RunFile.read): scene and protocol attributes,
     radii and masses, the columns of records, pairs, events and probes, the
-    names of its states, the checkpoint's attributes (None before the first)
-    and the tracker's state. Also readable as run["records"] etc."""
+    names of its states, the checkpoint's attributes (None before the first),
+    the tracker's state and the number of digests checked (0 for files
+    before schema 3). Also readable as run["records"] etc."""
 
     path: str
     schema: int
@@ -191,6 +278,7 @@ class RunData:
     states: list
     checkpoint: dict | None
     tracker: dict
+    digests_checked: int = 0
 
     def __getitem__(self, key: str):
         if key not in self.__dataclass_fields__:
@@ -201,101 +289,91 @@ class RunData:
 class RunFile:
     """The HDF5 file of one AQS run, written by whole-file replacement."""
 
-    def __init__(self, path: str):
+    def __init__(self, path):
+        if path is None or not os.fspath(path):
+            raise InvalidInput("path: empty file name")
         self.path = os.fspath(path)
 
     def exists(self) -> bool:
         return os.path.exists(self.path)
 
     def create(self, scene: dict, protocol: dict, radii, masses, version: str):
-        tmp = self.path + ".tmp"
-        with open_file(tmp, "w") as f:
+        with written(self.path) as f:
             f.attrs["format"] = FORMAT
             f.attrs["granstab_version"] = version
-            s = f.create_group("scene")
-            _write_attrs(s, scene)
+            s = f.create_group(SCENE)
+            write_attrs(s, scene)
             s.create_dataset("radii", data=radii)
             s.create_dataset("masses", data=masses)
-            _write_attrs(f.create_group("protocol"), protocol)
-            f.flush()
-        self._publish(tmp)
+            write_attrs(f.create_group(PROTOCOL), protocol)
 
     def commit(
         self,
-        records: dict,
-        pairs: dict,
-        events: dict,
-        probes: dict,
+        tables: dict,
         states: dict,
         checkpoint: dict | None = None,
         tracker: dict | None = None,
     ):
-        """Append rows and states ({name: (PackingState, attrs)}) in one atomic
-        file replacement."""
-        tmp = self.path + ".tmp"
-        shutil.copyfile(self.path, tmp)
-        with h5py.File(tmp, "a") as f:
-            _append_columns(f, "records", records)
-            _append_columns(f, "pairs", pairs)
-            _append_columns(f, "events/table", events)
-            _append_columns(f, "events/probes", probes)
+        """Append rows ({"records": columns, "pairs": ..., "events": ...,
+        "probes": ...}) and states ({name: (PackingState, attrs)}) in one
+        atomic file replacement."""
+        with written(self.path, source=self.path) as f:
+            for table, rows in tables.items():
+                _append_columns(f, TABLES[table], rows)
             for name, (state, extra) in states.items():
                 _replace_state(f, name, state, extra)
             if checkpoint is not None:
-                if "checkpoint" in f:
-                    del f["checkpoint"]
-                c = f.create_group("checkpoint")
-                _write_attrs(c, checkpoint)
+                if CHECKPOINT in f:
+                    del f[CHECKPOINT]
+                c = f.create_group(CHECKPOINT)
+                write_attrs(c, checkpoint)
                 for k, v in (tracker or {}).items():
                     c.create_dataset(k, data=np.asarray(v))
-            f.flush()
-        self._publish(tmp)
-
-    def _publish(self, tmp: str):
-        _fsync(tmp)
-        os.replace(tmp, self.path)
-        _fsync(os.path.dirname(os.path.abspath(self.path)))  # the rename itself survives a power loss
 
     # ---------------------------------------------------------------- reading
     def read(self) -> RunData:
-        """The whole run (states by name only; see state). A file that is not
-        a complete run file is an InvalidInput naming it and what is wrong."""
+        """The whole run (states by name only; see state), its digests
+        checked. A file that is not a complete run file, or whose contents
+        do not match their digests, is an InvalidInput naming it and what
+        is wrong."""
         with open_file(self.path) as f:
             if f.attrs.get("format") != FORMAT:
                 raise InvalidInput(f"{self.path}: not a granstab AQS run file (format {f.attrs.get('format')!r})")
+            version = schema_version(f, self.path)
+            checked = digests.verify(f, self.path) if version >= DIGESTED_SINCE else 0
             try:
-                return self._contents(f)
+                return self._contents(f, version, checked)
             except (OSError, KeyError) as exc:
                 raise InvalidInput(f"{self.path}: incomplete or corrupt run file ({exc})") from None
 
-    def _contents(self, f) -> RunData:
+    def _contents(self, f, version: int, checked: int) -> RunData:
         def columns(path):
             return {k: f[path][k][()] for k in f[path].keys()} if path in f else {}
 
-        ck = f.get("checkpoint")
+        ck = f.get(CHECKPOINT)
         return RunData(
             path=self.path,
-            schema=schema_version(f, self.path),
-            scene=read_attrs(f["scene"]),
-            radii=f["scene/radii"][()],
-            masses=f["scene/masses"][()],
-            protocol=read_attrs(f["protocol"]),
-            records=columns("records"),
-            pairs=columns("pairs"),
-            events=columns("events/table"),
-            probes=columns("events/probes"),
-            states=sorted(f["states"].keys()) if "states" in f else [],
+            schema=version,
+            scene=read_attrs(f[SCENE]),
+            radii=f[f"{SCENE}/radii"][()],
+            masses=f[f"{SCENE}/masses"][()],
+            protocol=read_attrs(f[PROTOCOL]),
+            **{table: columns(path) for table, path in TABLES.items()},
+            states=sorted(f[STATES].keys()) if STATES in f else [],
             checkpoint=None if ck is None else read_attrs(ck),
             tracker={} if ck is None else {k: ck[k][()] for k in ck.keys()},
+            digests_checked=checked,
         )
 
     def state(self, name: str) -> PackingState:
         """The state stored under `name` (an InvalidInput naming the file and
         the states it has if there is none)."""
         with open_file(self.path) as f:
-            group = f.get(f"states/{name}")
+            if schema_version(f, self.path) >= DIGESTED_SINCE:
+                digests.verify(f, self.path)
+            group = f.get(f"{STATES}/{name}")
             if not isinstance(group, h5py.Group):
-                have = sorted(f["states"].keys()) if "states" in f else []
+                have = sorted(f[STATES].keys()) if STATES in f else []
                 listed = ", ".join(have[:5]) + (", ..." if len(have) > 5 else "")
                 raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {listed})")
             return read_state(group)

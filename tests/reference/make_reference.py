@@ -19,11 +19,11 @@ import numpy as np
 HERE = pathlib.Path(__file__).parent
 # A frictional scene in which complex pairs are born and bracketed within 80 steps.
 AQS_ARGS = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "2", "--dgamma", "2e-4", "--gamma-max", "1.6e-2"]
-TIMINGS = {"t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket"}
 
 
 def aqs_results(workdir: pathlib.Path) -> dict[str, np.ndarray]:
     """Every non-timing column of the run file, and the final state."""
+    from granstab.schema import TABLES, TIMING_COLUMNS
     from granstab.storage import RunFile
 
     out = workdir / "run.h5"
@@ -32,10 +32,10 @@ def aqs_results(workdir: pathlib.Path) -> dict[str, np.ndarray]:
     run = RunFile(str(out))
     data = run.read()
     results = {}
-    for group in ("records", "pairs", "events", "probes"):
+    for group in TABLES:
         for column, values in data[group].items():
-            if column not in TIMINGS:
-                results[f"aqs/{group}/{column}"] = np.asarray(values)
+            if column not in TIMING_COLUMNS:
+                results[f"aqs/{group}/{column}"] = np.asarray(values, dtype=values.dtype.str)  # without h5py's metadata
     final = run.state(data["checkpoint"]["state"]).as_arrays()
     for key in ("positions", "angles", "contact_i", "contact_j", "contact_tau"):
         results[f"aqs/final/{key}"] = np.asarray(final[key])

@@ -15,6 +15,7 @@ from ..errors import InvalidInput, SimulationError
 from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
+from ..schema import decode_value
 from ..spectrum import census
 
 
@@ -128,9 +129,7 @@ class Trajectory:
             for k, v in f.attrs.items():
                 if k in ("format", "schema", "_none"):
                     continue
-                if isinstance(v, np.generic):
-                    v = v.item()
-                meta[k] = None if k in none else v
+                meta[k] = None if k in none else decode_value(v)
             series = {name: f[name][()] for name in _SERIES}
             spec = [f["spectrum"][k][()] for k in sorted(f["spectrum"].keys())]
             return cls(

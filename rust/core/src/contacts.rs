@@ -34,7 +34,24 @@ pub fn contacts_from_indices(i: &[i64], j: &[i64], tau: &[f64], n: usize) -> Res
 
 impl<L: ContactLaw> System<L> {
     /// Set the history of listed contacts (i < j); each pair must overlap.
+    /// The sliding flags follow from |tau| / t* (see [`System::restore_history`]).
     pub fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()> {
+        self.restore_history(contacts, None)
+    }
+
+    /// Set the history of listed contacts with their sliding flags as they
+    /// were read (`sliding[k]` for `contacts[k]`): a contact a few ulps below
+    /// its threshold stays elastic and one truncated to it stays sliding, as
+    /// in the run the history was taken from. None: flags from |tau| / t*.
+    pub fn restore_history(&mut self, contacts: &[(u32, u32, f64)], sliding: Option<&[bool]>) -> Result<()> {
+        if let Some(flags) = sliding {
+            if flags.len() != contacts.len() {
+                return Err(CoreError::invalid(
+                    "contacts",
+                    format!("{} sliding flags for {} contacts", flags.len(), contacts.len()),
+                ));
+            }
+        }
         let metric = self.state.bx.metric();
         let mut keys: Vec<(u32, u32)> = contacts.iter().map(|&(i, j, _)| (i, j)).collect();
         keys.sort_unstable();
@@ -44,7 +61,7 @@ impl<L: ContactLaw> System<L> {
                 format!("pair ({}, {}) is listed twice", w[0].0, w[0].1),
             ));
         }
-        for &(i, j, tau) in contacts {
+        for (c, &(i, j, tau)) in contacts.iter().enumerate() {
             let n = self.n() as u32;
             if i >= n || j >= n {
                 return Err(CoreError::invalid(
@@ -85,7 +102,7 @@ impl<L: ContactLaw> System<L> {
                     .binary_search(&[i, j])
                     .expect("an overlapping pair is always a candidate");
                 let law = self.law;
-                law.set_tau(&mut self.hist[k], tau, g.delta);
+                law.set_tau(&mut self.hist[k], tau, g.delta, sliding.map(|f| f[c]));
             }
         }
         self.evaluate(None)

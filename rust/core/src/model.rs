@@ -131,6 +131,7 @@ pub trait DynSystem: Send + Sync {
     fn trial_forces(&self, dq: &[[f64; 3]], dgamma: f64) -> Result<Vec<[f64; 3]>>;
     fn set_velocities(&mut self, v: Vec<[f64; 3]>) -> Result<()>;
     fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()>;
+    fn restore_history(&mut self, contacts: &[(u32, u32, f64)], sliding: Option<&[bool]>) -> Result<()>;
     fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()>;
     fn fire(&mut self, params: &FireParams) -> Result<RelaxReport>;
     fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport>;
@@ -225,6 +226,9 @@ impl<L: ContactLaw> DynSystem for System<L> {
     }
     fn set_history(&mut self, contacts: &[(u32, u32, f64)]) -> Result<()> {
         System::set_history(self, contacts)
+    }
+    fn restore_history(&mut self, contacts: &[(u32, u32, f64)], sliding: Option<&[bool]>) -> Result<()> {
+        System::restore_history(self, contacts, sliding)
     }
     fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()> {
         System::run_dynamics(self, nsteps, dt, damping)

@@ -74,3 +74,32 @@ fn abrupt_law_gives_sliding_contacts_no_tangential_slope() {
     assert!(copy.contact_rows()[0].sliding);
     assert_eq!(copy.forces(), sys.forces());
 }
+
+#[test]
+fn stored_sliding_flags_are_restored_as_they_were() {
+    // a contact a few ulps below its threshold is elastic; the 4-ulp rule of
+    // a bare (i, j, tau) would call it sliding, the stored flag keeps it so
+    let spec = ModelSpec::paper(0.5);
+    let st = state(vec![[1.1, 0.2, 0.0], [0.0, 0.0, 0.0]], vec![0.5, 0.7], 6.0, 0.0);
+    let mut sys = build(&spec, st);
+    sys.set_history(&[(0, 1, 0.0)]).unwrap();
+    let tstar = sys.contact_rows()[0].tstar;
+    let below = tstar * (1.0 - 2.0 * f64::EPSILON);
+    let mut bare = build(&spec, sys.state().clone());
+    bare.set_history(&[(0, 1, below)]).unwrap();
+    assert!(
+        bare.contact_rows()[0].sliding,
+        "the 4-ulp rule no longer applies to bare histories"
+    );
+    let mut flagged = build(&spec, sys.state().clone());
+    flagged.restore_history(&[(0, 1, below)], Some(&[false])).unwrap();
+    assert!(!flagged.contact_rows()[0].sliding);
+    assert_ne!(flagged.forces(), bare.forces());
+    flagged.restore_history(&[(0, 1, below)], Some(&[true])).unwrap();
+    assert!(flagged.contact_rows()[0].sliding);
+    assert_eq!(flagged.forces(), bare.forces());
+    let err = flagged
+        .restore_history(&[(0, 1, below)], Some(&[true, false]))
+        .unwrap_err();
+    assert!(err.to_string().contains("2 sliding flags for 1 contacts"), "{err}");
+}

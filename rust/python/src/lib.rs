@@ -113,9 +113,10 @@ struct Core {
 #[pymethods]
 impl Core {
     /// Keyword arguments only, in groups: the model (a dict), the particles,
-    /// the box, the contacts' history (i, j, tau) and the options.
+    /// the box, the contacts' history (i, j, tau) with their sliding flags
+    /// as stored (None: from |tau| / t*) and the options.
     #[new]
-    #[pyo3(signature = (*, model, positions, angles, velocities, angular_velocities, radii, masses, inertia_factor, box_side, gamma, contacts, images=None, skin=None, threads=None))]
+    #[pyo3(signature = (*, model, positions, angles, velocities, angular_velocities, radii, masses, inertia_factor, box_side, gamma, contacts, sliding=None, images=None, skin=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -130,6 +131,7 @@ impl Core {
         box_side: f64,
         gamma: f64,
         contacts: ContactArrays<'_>,
+        sliding: Option<PyReadonlyArray1<bool>>,
         images: Option<PyReadonlyArray2<i64>>,
         skin: Option<f64>,
         threads: Option<usize>,
@@ -153,6 +155,7 @@ impl Core {
             state.n(),
         )
         .map_err(to_py)?;
+        let sliding = sliding.map(|a| a.as_array().to_vec());
         let images = images.map(|a| lebox::image_rows(&a, state.n())).transpose()?;
         let default = Options::default();
         let options = Options {
@@ -166,7 +169,7 @@ impl Core {
                     sys.add_images(images)?;
                 }
                 if !contacts.is_empty() {
-                    sys.set_history(&contacts)?;
+                    sys.restore_history(&contacts, sliding.as_deref())?;
                 }
                 Ok(sys)
             })

@@ -135,9 +135,10 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
     fn open(hist: &mut Self::History);
     fn tau(hist: &Self::History) -> f64;
     fn touching(hist: &Self::History) -> bool;
-    /// Set the history of a contact of overlap delta (the sliding flag from
-    /// |tau| / t*, within [`SLIDING_ULPS`] of the threshold).
-    fn set_tau(&self, hist: &mut Self::History, tau: f64, delta: f64);
+    /// Set the history of a contact of overlap delta. `sliding`: the flag as
+    /// stored with tau; None (histories that did not keep it): from |tau| / t*,
+    /// within [`SLIDING_ULPS`] of the threshold.
+    fn set_tau(&self, hist: &mut Self::History, tau: f64, delta: f64, sliding: Option<bool>);
     /// Friction coefficient (0 for frictionless scenes).
     fn mu(&self) -> f64;
 }
@@ -173,7 +174,7 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
     fn touching(_: &()) -> bool {
         false
     }
-    fn set_tau(&self, _: &mut (), _: f64, _: f64) {}
+    fn set_tau(&self, _: &mut (), _: f64, _: f64, _: Option<bool>) {}
     fn mu(&self) -> f64 {
         0.0
     }
@@ -303,12 +304,12 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
     fn touching(hist: &Slip) -> bool {
         hist.touching
     }
-    fn set_tau(&self, hist: &mut Slip, tau: f64, delta: f64) {
-        let s = tau.abs() * self.slip_per_tau(delta);
+    fn set_tau(&self, hist: &mut Slip, tau: f64, delta: f64, sliding: Option<bool>) {
+        let near_threshold = || tau.abs() * self.slip_per_tau(delta) >= 1.0 - SLIDING_ULPS * f64::EPSILON;
         *hist = Slip {
             tau,
             touching: true,
-            sliding: s >= 1.0 - SLIDING_ULPS * f64::EPSILON,
+            sliding: sliding.unwrap_or_else(near_threshold),
         };
     }
     fn mu(&self) -> f64 {

@@ -1,0 +1,102 @@
+"""What an AQS run computes: the scene (Scene) and the protocol (Protocol),
+validated on construction; their attributes are what a run file stores
+and what a resumed run must match."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._arrays import choice, count, float_array, real_number
+from ..errors import InvalidInput
+from ..model import Model
+from ..packing import RELAX_METHODS
+
+SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """AQS options. Every speed/accuracy trade is here (benchmarks/bench_aqs.py)."""
+
+    dgamma: float = 1e-4
+    gamma_max: float = 1e-2
+    relax: str = "fire"  # "fire" | "damped" | "newton"
+    tol: float = 5e-14
+    spectrum: str = "dense"  # "dense" | "slicing" | "shift-invert" | "none"
+    k: int = 20  # eigenvalues per shift (shift-invert, slicing)
+    targets: tuple = ()  # shifts for "shift-invert" (default: 0 and the tracked pairs)
+    band: tuple | None = None  # Re-lambda band of the slicing census (None: all)
+    bracket: bool = True
+    bracket_precision: float = 1e-9
+    bracket_workers: int = 1  # threads for the events of one step (results identical for any number)
+    stop_after_births: int = 0  # 0: run to gamma_max
+    checkpoint_seconds: float = 60.0
+    min_overlap: float = 0.5
+
+    def __post_init__(self):
+        for name in ("dgamma", "gamma_max", "tol", "bracket_precision"):
+            real_number(name, getattr(self, name), positive=True)
+        choice("relax", self.relax, RELAX_METHODS)
+        choice("spectrum", self.spectrum, SPECTRUM_METHODS)
+        count("k", self.k, minimum=2)
+        if self.bracket_precision >= self.dgamma:
+            raise InvalidInput(
+                f"bracket_precision: must be finer than dgamma ({self.dgamma}), got {self.bracket_precision}"
+            )
+        count("bracket_workers", self.bracket_workers, minimum=1)
+        count("stop_after_births", self.stop_after_births)
+        real_number("checkpoint_seconds", self.checkpoint_seconds, minimum=0.0)
+        real_number("min_overlap", self.min_overlap, positive=True, below=1.0)
+        float_array("targets", self.targets, (None,))
+        if self.band is not None:
+            lo, hi = float_array("band", self.band, (2,))
+            if not lo < hi:
+                raise InvalidInput(f"band: expected (low, high) with low < high, got {self.band}")
+
+    @property
+    def steps(self) -> int:
+        """AQS steps of the whole run: gamma_max / dgamma, to the nearest whole step."""
+        return int(round(self.gamma_max / self.dgamma))
+
+    def attrs(self) -> dict:
+        d = dataclasses.asdict(self)
+        for how in ("bracket_workers", "checkpoint_seconds"):  # how the work is spread and saved, not what is computed
+            d.pop(how)
+        d["targets"] = np.asarray(self.targets, float)
+        d["band"] = np.asarray(self.band if self.band is not None else [], float)
+        return d
+
+
+@dataclass(frozen=True)
+class Scene:
+    """The AQS run's packing: n disks at packing fraction phi from `seed`
+    (granstab.random_packing, relaxed by `prepare_relax`) under `model`;
+    `threads` of the force passes (not part of the results)."""
+
+    n: int = 500
+    phi: float = 0.88
+    seed: int = 0
+    model: Model = field(default_factory=Model)
+    prepare_relax: str = "fire"
+    threads: int = 1
+
+    def __post_init__(self):
+        count("n", self.n, minimum=2)
+        real_number("phi", self.phi, positive=True, below=1.0)
+        count("seed", self.seed)
+        if not isinstance(self.model, Model):
+            raise InvalidInput(f"model: expected granstab.Model, got {type(self.model).__name__}")
+        choice("prepare_relax", self.prepare_relax, RELAX_METHODS)
+        count("threads", self.threads, minimum=1)
+
+    def attrs(self) -> dict:
+        return {
+            "n": self.n,
+            "phi": self.phi,
+            "seed": self.seed,
+            "prepare_relax": self.prepare_relax,
+            **self.model.to_attrs(),
+        }

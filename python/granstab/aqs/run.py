@@ -1,0 +1,195 @@
+"""The AQS loop and its resume (AQSRun): step, relax, census, tracking,
+bracketing of events, rows and checkpoints into the run file.
+
+Reproducibility: every step starts from a Packing rebuilt from the previous
+step's state (positions, angles, velocities, contact histories with their
+sliding flags), so the run does not depend on when checkpoints were
+written, and a run resumed from its last checkpoint ends with the same
+records, bit for bit.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events
+from ..errors import InvalidInput
+from ..model import Model
+from ..packing import Packing
+from ..prepare import random_packing
+from ..progress import Stages, progress_bar
+from ..schema import checkpoint_name
+from ..stepping import step
+from ..storage import RunData, RunFile
+from ..tracking import PairTracker
+from ..version import __version__
+from .census import StepCensus, step_census
+from .protocol import Protocol, Scene
+from .rows import PendingRows
+
+
+class AQSRun:
+    """An AQS run bound to its HDF5 file. `run()` starts it or resumes it.
+    progress: True, a bar on stderr (tqdm on a terminal, a line every 30 s
+    otherwise); a granstab.progress.Stages, a bar of its current stage;
+    False, silent. on_step: callable(step, packing, record) after each step
+    is recorded (record: that step's row, a dict of schema.RECORD_COLUMNS),
+    e.g. a granstab.io.StepFrames trajectory; a resumed run calls it again
+    from the step after its checkpoint."""
+
+    def __init__(
+        self,
+        path,
+        scene: Scene | None = None,
+        protocol: Protocol | None = None,
+        progress: bool | Stages = True,
+        packing=None,
+        on_step=None,
+    ):
+        self.file = RunFile(path)
+        self.scene = scene or Scene()
+        self.proto = protocol or Protocol()
+        self.progress = progress
+        self._initial = packing
+        self._on_step = on_step
+
+    # -------------------------------------------------------- relaxation
+    def _relax(self, p):
+        return p.relax(self.proto.relax, tol=self.proto.tol)
+
+    # ------------------------------------------------------------ start
+    def _start(self):
+        s = self.scene
+        p = (
+            self._initial
+            if self._initial is not None
+            else random_packing(s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
+        )
+        self.file.create(s.attrs(), self.proto.attrs(), p.radii, p.masses, __version__)
+        return p
+
+    def _check_same(self, data):
+        want_s, want_p = self.scene.attrs(), self.proto.attrs()
+        for name, want, got in (("scene", want_s, data["scene"]), ("protocol", want_p, data["protocol"])):
+            for key, v in want.items():
+                g = got.get(key)
+                same = np.array_equal(np.asarray(v), np.asarray(g)) if isinstance(v, np.ndarray) else v == g
+                if not same:
+                    raise InvalidInput(
+                        f"{self.file.path}: exists with {name} {key} = {g!r}, not {v!r}; "
+                        "use another output file (or delete it) to start a new run"
+                    )
+
+    def run(self) -> RunData:
+        proto = self.proto
+        data = self.file.read() if self.file.exists() else None
+        if data is not None:
+            self._check_same(data)
+        if data is not None and data["checkpoint"] is not None:
+            ck, state = self.file.checkpoint_state()
+            p = Packing.from_state(state, Model.from_attrs(data["scene"]), threads=self.scene.threads)
+            tracker = PairTracker.from_state(data["tracker"], proto.min_overlap)
+            step_no, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
+            fresh = False
+            if ck.get("finished"):
+                return self.file.read()
+        else:  # new, or killed before its first checkpoint
+            p = self._start()
+            step_no, births, n_events = 0, 0, 0
+            tracker = PairTracker(proto.min_overlap)
+            fresh = True
+        pending = PendingRows()
+        if fresh:
+            # step 0: the prepared state, relaxed (friction just switched on)
+            t = time.perf_counter()
+            r = self._relax(p)
+            t_relax = time.perf_counter() - t
+            census = self._census(p, tracker)
+            m = tracker.match(census.pairs, census.vectors)
+            tracker.apply(m, census.pairs, census.vectors, [float("nan")] * len(census.pairs))
+            pending.add_step(0, p, r, census, tracker, 0.0, t_relax, 0.0)
+            self._recorded(0, p, pending)
+            pending.states["initial"] = (p.state, {"step": 0})
+            self._checkpoint(pending, p, tracker, 0, births, n_events)
+        bar = self._bar(step_no)
+        last_ck = time.perf_counter()
+        n_steps = proto.steps
+        try:
+            while step_no < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
+                step_no += 1
+                s = step(p, proto.dgamma, self._relax, threads=self.scene.threads)
+                before, p, r = s.before, s.after, s.relaxation
+                census = self._census(p, tracker)
+                m = tracker.match(census.pairs, census.vectors)
+                born_at = [p.gamma] * len(census.pairs)
+                t3 = time.perf_counter()
+                n_events = self._events(step_no, before, p, m, census, born_at, pending, n_events, tracker.next_id)
+                births += len(m.born)
+                tracker.apply(m, census.pairs, census.vectors, born_at)
+                t4 = time.perf_counter()
+                pending.add_step(step_no, p, r, census, tracker, s.seconds_shear, s.seconds_relax, t4 - t3)
+                self._recorded(step_no, p, pending)
+                if bar is not None:
+                    bar.update(
+                        1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}"
+                    )
+                if time.perf_counter() - last_ck > proto.checkpoint_seconds:
+                    self._checkpoint(pending, p, tracker, step_no, births, n_events)
+                    last_ck = time.perf_counter()
+            self._checkpoint(pending, p, tracker, step_no, births, n_events, finished=True)
+        finally:
+            if bar is not None:
+                bar.close()
+        return self.file.read()
+
+    # -------------------------------------------------------------- helpers
+    def _events(self, step, before, p, m, census, born_at, pending, n_events, next_id) -> int:
+        """Rows for the births and deaths of one step, each bracketed (when the
+        protocol says so) from the state `before` the step; born_at is
+        updated with the bracketed strains; new tracks are numbered from
+        next_id on. Returns the next event index."""
+        proto, g_step = self.proto, (before.gamma, p.gamma)
+        requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
+        requests += [(t.lam, t.vector, False) for t in m.died]
+        if proto.bracket and requests:
+            found = bracket_events(
+                before, p.gamma, proto.bracket_precision, self._relax, requests, after=p, workers=proto.bracket_workers
+            )
+        else:
+            found = [(before.gamma, p.gamma, [], None)] * len(requests)
+        for k, (lo, hi, probes, state) in enumerate(found):
+            if k < len(m.born):
+                kind, track = EVENT_BIRTH, next_id + k
+                if probes:
+                    born_at[m.born[k]] = 0.5 * (lo + hi)
+            else:
+                kind, track = EVENT_DEATH, m.died[k - len(m.born)].id
+            pending.add_event(kind, track, step, lo, hi, probes, g_step, state, n_events, proto.bracket_precision)
+            n_events += 1
+        return n_events
+
+    def _recorded(self, step, p, pending):
+        if self._on_step is not None:
+            self._on_step(step, p, {k: v[-1] for k, v in pending.tables["records"].items()})
+
+    def _census(self, p, tracker) -> StepCensus:
+        return step_census(p, self.proto, tracker.tracks)
+
+    def _bar(self, step):
+        return progress_bar(self.progress, self.proto.steps, "AQS", unit="step", initial=step)
+
+    def _checkpoint(self, pending, p, tracker, step, births, n_events, finished=False):
+        name = checkpoint_name(step)
+        pending.states[name] = (p.state, {"step": step})
+        ck = {
+            "step": step,
+            "state": name,
+            "births": births,
+            "events": n_events,
+            "finished": bool(finished),
+            "gamma": p.gamma,
+        }
+        self.file.commit(pending.tables, pending.states, checkpoint=ck, tracker=tracker.state())
+        pending.clear()
