@@ -382,7 +382,7 @@ class RunFile:
         """The attributes stored with the state `name` (step, or event and kind)."""
         self.state(name)  # the same error as state() when there is none
         with open_file(self.path) as f:
-            return read_attrs(f[f"states/{name}"])
+            return read_attrs(f[f"{STATES}/{name}"])
 
     def checkpoint_state(self) -> tuple[dict, PackingState]:
         """The checkpoint's attributes and the state it names."""

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..aqs import RECORD_COLUMNS
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import Packing
+from ..schema import RECORD_COLUMNS
 from ..state import PackingState
 from ..storage import RunData, RunFile
 from .extxyz import write_extxyz
