@@ -110,7 +110,7 @@ def gsd_frame(packing: Packing, step: int = 0, log: dict | None = None) -> gsd.h
     f.log["particles/force"] = np.column_stack([forces[:, :2], np.zeros(n)])
     f.log["particles/torque"] = np.column_stack([np.zeros((n, 2)), forces[:, 2] * r])
     f.log["particles/contact_number"] = z
-    f.log.update({STATE_LOG + k: np.atleast_1d(np.asarray(v)) for k, v in state.as_arrays().items()})
+    f.log.update({STATE_LOG + k: np.atleast_1d(_gsd_array(v)) for k, v in state.as_arrays().items()})
     return f
 
 
@@ -187,6 +187,12 @@ def read_gsd(path) -> list[GSDFrame]:
         raise InvalidInput(f"{path}: not a GSD file of the HOOMD schema ({exc})") from None
     with traj:
         return [_read_frame(frame, f"{path}: frame {k}") for k, frame in enumerate(traj)]
+
+
+def _gsd_array(value) -> np.ndarray:
+    """GSD has no boolean chunks: flags (contact_sliding) as uint8 0/1."""
+    a = np.asarray(value)
+    return a.astype(np.uint8) if a.dtype == np.bool_ else a
 
 
 def _read_frame(frame, where: str) -> GSDFrame:
