@@ -113,3 +113,51 @@ def flag(name: str, value) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise InvalidInput(f"{name}: expected True or False, got {value!r}")
     return bool(value)
+
+
+FIRE_LIMITS = {
+    "max_step": dict(positive=True),
+    "dt_max_factor": dict(minimum=1.0),
+    "dt_min_factor": dict(positive=True, below=1.0 + 1e-12),
+    "f_inc": dict(minimum=1.0),
+    "f_dec": dict(positive=True, below=1.0),
+    "alpha0": dict(positive=True, below=1.0),
+    "f_alpha": dict(positive=True, below=1.0 + 1e-12),
+}
+"""The ranges in which FIRE 2.0's parameters keep it a descent (dt factors,
+mixing factors); n_delay is a count and abc a flag."""
+MAX_DELAY = 1_000_000
+
+
+def fire_params(params: dict) -> dict:
+    """FIRE's parameters checked (names as the core's FIRE defaults)."""
+    out = {}
+    for name, value in params.items():
+        if name == "abc":
+            out[name] = flag(name, value)
+        elif name == "n_delay":
+            out[name] = count(name, value, maximum=MAX_DELAY)
+        elif name in FIRE_LIMITS:
+            out[name] = real_number(name, value, **FIRE_LIMITS[name])
+        else:
+            raise InvalidInput(
+                f"relax: unknown FIRE parameter {name!r} (known: {sorted(FIRE_LIMITS) + ['abc', 'n_delay']})"
+            )
+    return out
+
+
+def newton_params(params: dict) -> dict:
+    """Newton's own numeric parameters checked (the others pass through)."""
+    out = dict(params)
+    if "pre_tol" in params:
+        out["pre_tol"] = real_number("pre_tol", params["pre_tol"], positive=True)
+    if "regularization" in params:
+        out["regularization"] = real_number("regularization", params["regularization"], minimum=0.0)
+    if "max_halvings" in params:
+        out["max_halvings"] = count("max_halvings", params["max_halvings"], maximum=200)
+    for name in ("eta", "eta_rot"):
+        if name in params:
+            out[name] = real_number(name, params[name], positive=True)
+    if "abc" in params:
+        out["abc"] = flag("abc", params["abc"])
+    return out

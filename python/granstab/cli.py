@@ -20,15 +20,16 @@ from threadpoolctl import threadpool_limits
 
 from ._arrays import count, real_number
 from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
-from .errors import InvalidInput
+from .errors import GranstabError, InvalidInput
 from .io import StepFrames
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .overview import plot_run
 from .packing import RELAX_METHODS
 from .prepare import random_packing
+from .runcheck import check_run
 from .schema import TIMING_COLUMNS
 from .spectrum import dense_spectrum
-from .storage import RunFile
+from .storage import RunFile, writable_path
 
 
 def complex_pairs(packing):
@@ -136,6 +137,7 @@ def aqs(args) -> int:
             f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
             "(cubic cost); use --spectrum slicing or shift-invert"
         )
+    writable_path(args.out)
     resumed = os.path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
     # One BLAS thread by default: LAPACK results are then the same bits on
@@ -153,7 +155,11 @@ def aqs(args) -> int:
 
 
 def inspect_text(path) -> str:
-    d = RunFile(path).read()
+    """The run file's summary, after every check of granstab.runcheck (a
+    file that fails one is refused by name, never summarized)."""
+    run_file = RunFile(path)
+    d = run_file.read()
+    checks = check_run(run_file)[1].lines(d.schema) if d.checkpoint is not None else ["  checks: no checkpoint yet"]
     sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
     ck = d["checkpoint"] or {}
     out = [
@@ -162,6 +168,7 @@ def inspect_text(path) -> str:
         f"({sc['tangential_stiffness']}), mu = {sc['mu']}",
         f"  protocol: dgamma = {pr['dgamma']}, gamma_max = {pr['gamma_max']}, relax = {pr['relax']} to {pr['tol']}, "
         f"spectrum = {pr['spectrum']}, bracketing = {bool(pr['bracket'])} to {pr['bracket_precision']}",
+        *checks,
     ]
     nrec = len(rec.get("gamma", []))
     if nrec:
@@ -331,9 +338,17 @@ def main(argv=None) -> int:
                 raise ValueError(f"{args.file}: no such file")
             return inspect(args)
         return run(args)
-    except (ValueError, TypeError, OSError, KeyError) as exc:
-        print(f"granstab: error: {exc}", file=sys.stderr)
-        return 2
+    except (GranstabError, ValueError, TypeError, OSError, KeyError) as exc:
+        print(f"granstab: error: {_one_line(exc)}", file=sys.stderr)
+        return 2 if isinstance(exc, InvalidInput) or not isinstance(exc, GranstabError) else 1
+    except KeyboardInterrupt:
+        print("granstab: interrupted (the run file holds the last checkpoint)", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception's message on one line (h5py's and the OS's can span several)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -9,15 +9,26 @@ particle-interleaved order (3 i + a) or the paper's order (a N + i).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from . import _core
-from ._arrays import choice, count, float_array, index_array, optional_real, positive_array, real_number
+from ._arrays import (
+    choice,
+    count,
+    fire_params,
+    float_array,
+    index_array,
+    newton_params,
+    optional_real,
+    positive_array,
+    real_number,
+)
 from .box import Box
-from .errors import ConvergenceError, InvalidInput
+from .errors import ConvergenceError, InvalidInput, SimulationError
 from .model import Model
 from .state import PackingState, image_counts, sliding_flags
 
@@ -409,7 +420,7 @@ class Packing:
             unknown = set(params) - set(FIRE_DEFAULTS)
             if unknown:
                 raise InvalidInput(f"relax: unknown FIRE parameters {sorted(unknown)}")
-            r = self._core.relax_fire(tol, max_iter, dt, **params)
+            r = self._core.relax_fire(tol, max_iter, dt, **fire_params(params))
         elif method == "damped":
             unknown = set(params) - {"eta", "eta_rot"}
             if unknown:
@@ -424,6 +435,7 @@ class Packing:
             unknown = set(params) - allowed
             if unknown:
                 raise InvalidInput(f"relax: unknown Newton parameters {sorted(unknown)}")
+            params = newton_params(params)
             rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
             r = {
                 "converged": rep.converged,
@@ -436,6 +448,11 @@ class Packing:
                     f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
                     f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)"
                 )
+        if not (math.isfinite(r["max_force"]) and np.isfinite(self.wrapped_positions()).all()):
+            raise SimulationError(
+                f"relax ({method}): the state became non-finite after {r['iterations']} iterations "
+                f"(max|f| = {r['max_force']}); check the parameters"
+            )
         result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)
         if check and not result.converged:
             raise ConvergenceError(

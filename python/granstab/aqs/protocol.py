@@ -9,12 +9,37 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._arrays import choice, count, float_array, real_number
+from .._arrays import choice, count, flag, float_array, real_number
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import RELAX_METHODS
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
+
+
+MAX_SEED = 2**63 - 1
+"""Seeds are stored as HDF5 int64 attributes."""
+STEP_ROUNDING = 1e-9
+"""gamma_max / dgamma may differ from a whole number by this much (relative):
+the decimal strains users type are not exact in binary."""
+
+
+def whole_steps(dgamma: float, gamma_max: float) -> int:
+    """The number of AQS steps, n = gamma_max / dgamma, which must be a whole
+    number (to STEP_ROUNDING) of at least 1: the run ends after n steps of
+    dgamma, at n dgamma = gamma_max up to the rounding of the sum. Anything
+    else is an InvalidInput naming both (a run would otherwise stop short
+    of gamma_max or overshoot it)."""
+    ratio = gamma_max / dgamma
+    n = round(ratio)
+    if ratio < 1 - STEP_ROUNDING:
+        raise InvalidInput(f"dgamma: {dgamma} is larger than gamma_max ({gamma_max}); the run would take no step")
+    if abs(ratio - n) > STEP_ROUNDING * ratio:
+        raise InvalidInput(
+            f"gamma_max: {gamma_max} is not a whole number of dgamma = {dgamma} steps (ratio {ratio:.6g}); "
+            f"use gamma_max = {max(n, 1) * dgamma:g} or a dgamma that divides it"
+        )
+    return int(n)
 
 
 @dataclass(frozen=True)
@@ -42,7 +67,9 @@ class Protocol:
         choice("relax", self.relax, RELAX_METHODS)
         choice("spectrum", self.spectrum, SPECTRUM_METHODS)
         count("k", self.k, minimum=2)
-        if self.bracket_precision >= self.dgamma:
+        whole_steps(self.dgamma, self.gamma_max)
+        flag("bracket", self.bracket)
+        if self.bracket and self.bracket_precision >= self.dgamma:
             raise InvalidInput(
                 f"bracket_precision: must be finer than dgamma ({self.dgamma}), got {self.bracket_precision}"
             )
@@ -58,8 +85,8 @@ class Protocol:
 
     @property
     def steps(self) -> int:
-        """AQS steps of the whole run: gamma_max / dgamma, to the nearest whole step."""
-        return int(round(self.gamma_max / self.dgamma))
+        """AQS steps of the whole run (whole_steps: gamma_max is a whole number of dgamma)."""
+        return whole_steps(self.dgamma, self.gamma_max)
 
     def attrs(self) -> dict:
         d = dataclasses.asdict(self)
@@ -86,7 +113,7 @@ class Scene:
     def __post_init__(self):
         count("n", self.n, minimum=2)
         real_number("phi", self.phi, positive=True, below=1.0)
-        count("seed", self.seed)
+        count("seed", self.seed, maximum=MAX_SEED)
         if not isinstance(self.model, Model):
             raise InvalidInput(f"model: expected granstab.Model, got {type(self.model).__name__}")
         choice("prepare_relax", self.prepare_relax, RELAX_METHODS)

@@ -10,6 +10,8 @@ records, bit for bit.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import time
 
 import numpy as np
@@ -20,9 +22,11 @@ from ..model import Model
 from ..packing import Packing
 from ..prepare import random_packing
 from ..progress import Stages, progress_bar
+from ..runcheck import check_checkpoint, check_equilibrium
+from ..runlock import exclusive_writer
 from ..schema import checkpoint_name
 from ..stepping import step
-from ..storage import RunData, RunFile
+from ..storage import RunData, RunFile, writable_path
 from ..tracking import PairTracker
 from ..version import __version__
 from .census import StepCensus, step_census
@@ -83,13 +87,26 @@ class AQSRun:
                     )
 
     def run(self) -> RunData:
+        """Start or resume the run, as the only writer of its file (a second
+        writer is refused, see granstab.runlock); a resumed file must pass
+        every check of granstab.runcheck first."""
+        writable_path(self.file.path)
+        with exclusive_writer(self.file.path):
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.file.path + ".tmp")  # left by a writer that was killed
+            return self._run()
+
+    def _run(self) -> RunData:
         proto = self.proto
         data = self.file.read() if self.file.exists() else None
         if data is not None:
             self._check_same(data)
         if data is not None and data["checkpoint"] is not None:
-            ck, state = self.file.checkpoint_state()
+            check_checkpoint(data)
+            ck = data.checkpoint
+            state = self.file.state(ck["state"])
             p = Packing.from_state(state, Model.from_attrs(data["scene"]), threads=self.scene.threads)
+            check_equilibrium(self.file.path, p, proto.tol)
             tracker = PairTracker.from_state(data["tracker"], proto.min_overlap)
             step_no, births, n_events = int(ck["step"]), int(ck["births"]), int(ck["events"])
             fresh = False

@@ -1,0 +1,270 @@
+"""Nothing lost, nothing silently wrong: one writer per run file, every
+changed bit or value of a run file refused by name on inspect and resume,
+bad relaxation parameters refused, failed writes that leave the old file
+and nothing else, and protocols that end where they say."""
+
+import errno
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import granstab as gs
+from granstab import digests
+from granstab.aqs import AQSRun, Protocol, Scene
+from granstab.cli import main
+from granstab.runlock import exclusive_writer, lock_path
+from granstab.storage import RunFile
+
+SCENE = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+PROTO = Protocol(dgamma=2e-4, gamma_max=2e-3)
+CLI_RUN = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "2", "--dgamma", "2e-4", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    path = tmp_path_factory.mktemp("faults") / "finished.h5"
+    AQSRun(path, SCENE, PROTO, progress=False).run()
+    return path
+
+
+@pytest.fixture(scope="module")
+def checkpointed(finished, tmp_path_factory):
+    """A run file with a checkpoint half-way: the finished run's file as a
+    run twice as long, killed half-way, leaves it."""
+    path = tmp_path_factory.mktemp("faults") / "checkpointed.h5"
+    path.write_bytes(finished.read_bytes())
+    with h5py.File(path, "a") as f:
+        f["protocol"].attrs["gamma_max"] = 2 * PROTO.gamma_max
+        f["checkpoint"].attrs["finished"] = False
+        digests.sign(f)
+    return path
+
+
+def one_error_line(err: str) -> bool:
+    """stderr ends in exactly one line of granstab's error, with no traceback."""
+    lines = err.strip().splitlines()
+    return "Traceback" not in err and err.count("granstab: error") == 1 and lines[-1].startswith("granstab: error:")
+
+
+# ------------------------------------------------------------ item 1: one writer
+def test_a_second_writer_is_refused_naming_the_file_and_the_holder(tmp_path, refused_quickly):
+    path = tmp_path / "run.h5"
+    with exclusive_writer(str(path)):
+        err = refused_quickly(AQSRun(path, SCENE, PROTO, progress=False).run, "run.h5", f"pid {os.getpid()}")
+        assert "another process" in str(err)
+    assert not os.path.exists(lock_path(str(path)))  # released and removed
+    assert not path.exists()  # refused before any work
+
+
+CONCURRENT = r"""
+import sys
+from granstab.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_concurrent_writers_never_corrupt_a_file(tmp_path):
+    """20 tries of two `granstab aqs` on one file at once: one runs, the
+    other is refused (exit 2) or finds the run finished; every file is
+    complete, passes its checks and holds each step once."""
+    for k in range(20):
+        out = tmp_path / f"run{k}.h5"
+        argv = [sys.executable, "-c", CONCURRENT, "aqs", "--out", str(out), *CLI_RUN, "--gamma-max", "1e-3"]
+        env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+        procs = [
+            subprocess.Popen(argv, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env) for _ in "ab"
+        ]
+        results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+        codes = sorted(code for code, _ in results)
+        assert codes in ([0, 0], [0, 2]), results
+        for code, err in results:
+            if code == 2:
+                assert "another process" in err and str(out) in err and one_error_line(err), err
+        d = RunFile(out).read()
+        assert np.array_equal(d.records["step"], np.arange(6)) and d.checkpoint["finished"]
+        assert not os.path.exists(f"{out}.tmp") and not os.path.exists(lock_path(str(out)))
+
+
+# --------------------------------------------------- item 2: checked data
+def objects(path):
+    """(name, is_dataset, attribute or None) for every dataset and every attribute of the file."""
+    found = []
+    with h5py.File(path, "r") as f:
+        for name, obj in [("/", f)] + _members(f):
+            if isinstance(obj, h5py.Dataset):
+                found.append((name, True, None))
+            found += [(name, False, a) for a in obj.attrs]
+    return found
+
+
+def _members(f):
+    out = []
+    f.visititems(lambda name, obj: out.append((name, obj)))
+    return out
+
+
+def spoil(path, name, is_dataset, attr):
+    """Flip one bit of a dataset's first element, or set a wrong attribute value."""
+    with h5py.File(path, "a") as f:
+        obj = f[name]
+        if is_dataset:
+            data = obj[()]
+            raw = np.array(data).reshape(-1).view(np.uint8).copy() if np.ndim(data) else None
+            if raw is None or raw.size == 0:
+                obj.attrs["spoiled"] = 1  # an empty dataset: spoil its attributes instead
+                return
+            raw[0] ^= 1
+            obj[...] = raw.view(np.asarray(data).dtype).reshape(np.shape(data))
+        else:
+            value = obj.attrs[attr]
+            if isinstance(value, (str, bytes)):
+                obj.attrs[attr] = (value.decode() if isinstance(value, bytes) else value) + "x"
+            elif np.ndim(value):
+                obj.attrs[attr] = np.append(np.asarray(value, float)[::-1], 1.0)
+            else:
+                obj.attrs[attr] = np.asarray(value).astype(float) + 1.5
+
+
+@pytest.mark.parametrize("which", ["finished", "checkpointed"])
+def test_every_spoiled_dataset_and_attribute_is_refused_by_name(which, request, tmp_path, capsys):
+    source = request.getfixturevalue(which)
+    targets = objects(source)
+    assert len(targets) > 100
+    for k, (name, is_dataset, attr) in enumerate(targets):
+        bad = tmp_path / f"bad{k}.h5"
+        bad.write_bytes(source.read_bytes())
+        spoil(bad, name, is_dataset, attr)
+        assert main(["inspect", str(bad)]) == 2, (name, attr)
+        err = capsys.readouterr().err
+        where = name.strip("/") or "/"
+        assert str(bad) in err and where in err and one_error_line(err), (name, attr, err)
+        with pytest.raises(gs.InvalidInput, match=where.replace("/", ".")):
+            AQSRun(bad, SCENE, PROTO, progress=False).run()
+        bad.unlink()
+
+
+@pytest.mark.parametrize(
+    "attr, value, words",
+    [
+        ("step", -5, "step = -5"),
+        ("step", 10**6, "step = 1000000"),
+        ("events", 3, "events = 3"),
+        ("births", 7, "births = 7"),
+        ("finished", True, "finished at step"),
+    ],
+)
+def test_checkpoint_attributes_are_checked_against_the_records(checkpointed, tmp_path, attr, value, words):
+    """A checkpoint written wrongly by a writer whose digests agree."""
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(checkpointed.read_bytes())
+    with h5py.File(bad, "a") as f:
+        f["checkpoint"].attrs[attr] = value
+        digests.sign(f)
+    proto = Protocol(dgamma=2e-4, gamma_max=2 * PROTO.gamma_max)
+    with pytest.raises(gs.InvalidInput, match=words):
+        AQSRun(bad, SCENE, proto, progress=False).run()
+    assert main(["inspect", str(bad)]) == 2
+
+
+def test_a_state_out_of_equilibrium_is_not_resumed(checkpointed, tmp_path, capsys):
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(checkpointed.read_bytes())
+    with h5py.File(bad, "a") as f:
+        name = f["checkpoint"].attrs["state"]
+        x = f[f"states/{name}/positions"]
+        x[0, 0] = np.nextafter(np.nextafter(x[0, 0], 1.0), 1.0) + 1e-9
+        digests.sign(f)
+    with pytest.raises(gs.InvalidInput, match="not in equilibrium"):
+        AQSRun(bad, SCENE, Protocol(dgamma=2e-4, gamma_max=2 * PROTO.gamma_max), progress=False).run()
+    assert main(["inspect", str(bad)]) == 2
+
+
+def test_inspect_reports_the_checks(finished, capsys):
+    assert main(["inspect", str(finished)]) == 0
+    out = capsys.readouterr().out
+    assert "digests verified" in out and "consistent with 11 records" in out and "in equilibrium" in out
+
+
+# --------------------------------------------------- item 3: FIRE parameters
+@pytest.mark.parametrize("name", ["alpha0", "f_alpha", "f_inc", "f_dec", "max_step", "dt_max_factor"])
+def test_non_finite_fire_parameters_are_refused(name, refused_quickly):
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    refused_quickly(lambda: p.relax("fire", **{name: float("nan")}), name, "finite")
+    refused_quickly(lambda: p.relax("fire", n_delay=-3), "n_delay")
+    refused_quickly(lambda: p.relax("newton", regularization=float("nan")), "regularization")
+
+
+# ----------------------------------------------- items 7 and 11: clean failures
+def test_disk_full_leaves_the_old_file_and_no_temporary(finished, tmp_path, monkeypatch, capsys):
+    import granstab.storage as st
+
+    path = tmp_path / "run.h5"
+    path.write_bytes(finished.read_bytes())
+    before = path.read_bytes()
+
+    def full(*args, **kw):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(st.digests, "sign", full)  # the write of the new copy fails
+    with pytest.raises(gs.StorageError, match="No space left on device.*previous file is unchanged"):
+        RunFile(path).commit({"records": {"gamma": [1.0]}}, {})
+    assert path.read_bytes() == before and not (tmp_path / "run.h5.tmp").exists()
+    monkeypatch.setattr(st.shutil, "copyfile", full)
+    argv = ["aqs", "--out", str(tmp_path / "new.h5"), *CLI_RUN, "--gamma-max", "1e-3"]
+    monkeypatch.setattr(st.digests, "sign", full)
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert one_error_line(err) and "new.h5" in err and "No space left" in err
+    assert sorted(os.listdir(tmp_path)) == ["run.h5"]
+
+
+@pytest.mark.parametrize(
+    "out, words",
+    [("", "empty file name"), ("missing/dir/run.h5", "does not exist"), (".", "is a directory")],
+)
+def test_unusable_output_paths_are_named_with_their_cause(tmp_path, monkeypatch, capsys, out, words):
+    monkeypatch.chdir(tmp_path)
+    assert main(["aqs", "--out", out, *CLI_RUN, "--gamma-max", "1e-3"]) == 2
+    err = capsys.readouterr().err
+    assert words in err and one_error_line(err), err
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_read_only_directory_is_named(tmp_path, capsys):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        if os.access(ro, os.W_OK):  # root ignores the mode bits: a read-only bind mount would be needed
+            pytest.skip("running as root: permissions are not enforced")
+        assert main(["aqs", "--out", str(ro / "run.h5"), *CLI_RUN, "--gamma-max", "1e-3"]) == 2
+        assert "permission denied" in capsys.readouterr().err
+    finally:
+        ro.chmod(0o755)
+
+
+def test_a_seed_beyond_int64_is_refused(refused_quickly):
+    refused_quickly(lambda: Scene(seed=10**23), "seed", "<=")
+
+
+# ------------------------------------------------- items 9 and 10: the protocol
+def test_the_step_count_is_exact_or_refused(refused_quickly):
+    refused_quickly(lambda: Protocol(dgamma=1.0, gamma_max=2e-3), "dgamma", "larger than gamma_max")
+    refused_quickly(lambda: Protocol(dgamma=1e-3, gamma_max=1.5e-3), "gamma_max", "whole number")
+    refused_quickly(lambda: Protocol(dgamma=3e-4, gamma_max=1e-3), "gamma_max", "whole number")
+    assert Protocol(dgamma=1e-3, gamma_max=1e-2).steps == 10
+    assert Protocol(dgamma=2e-4, gamma_max=1.6e-2).steps == 80  # decimal strains: 80.00000000000001
+
+
+def test_the_last_step_lands_on_gamma_max(finished):
+    gamma = RunFile(finished).read().records["gamma"]
+    assert gamma.size == PROTO.steps + 1 and abs(gamma[-1] - PROTO.gamma_max) <= 16 * np.finfo(float).eps
+
+
+def test_bracketing_precision_is_checked_only_when_bracketing(refused_quickly):
+    assert Protocol(dgamma=1e-12, gamma_max=1e-11, bracket=False).steps == 10
+    refused_quickly(lambda: Protocol(dgamma=1e-12, gamma_max=1e-11), "bracket_precision")
