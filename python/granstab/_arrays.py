@@ -115,7 +115,7 @@ def flag(name: str, value) -> bool:
     return bool(value)
 
 
-FIRE_LIMITS = {
+FIRE_LIMITS: dict[str, dict] = {
     "max_step": dict(positive=True),
     "dt_max_factor": dict(minimum=1.0),
     "dt_min_factor": dict(positive=True, below=1.0 + 1e-12),
@@ -131,7 +131,7 @@ MAX_DELAY = 1_000_000
 
 def fire_params(params: dict) -> dict:
     """FIRE's parameters checked (names as the core's FIRE defaults)."""
-    out = {}
+    out: dict[str, object] = {}
     for name, value in params.items():
         if name == "abc":
             out[name] = flag(name, value)

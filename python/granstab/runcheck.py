@@ -45,8 +45,8 @@ def planned_steps(protocol: dict) -> int:
     return whole_steps(float(protocol["dgamma"]), float(protocol["gamma_max"]))
 
 
-def check_checkpoint(data: RunData) -> None:
-    """The checkpoint's attributes against the records and events."""
+def check_checkpoint(data: RunData) -> dict:
+    """The checkpoint's attributes, checked against the records and events."""
     ck, where = data.checkpoint, f"{data.path}: checkpoint"
     if ck is None:
         raise InvalidInput(f"{data.path}: no checkpoint yet")
@@ -75,6 +75,7 @@ def check_checkpoint(data: RunData) -> None:
     stop = int(data.protocol.get("stop_after_births", 0))
     if ck["finished"] and not (step == steps or (stop and births >= stop)):
         raise InvalidInput(f"{where} says finished at step {step} of {steps}")
+    return ck
 
 
 def check_equilibrium(path: str, packing, tol: float) -> float:
@@ -92,9 +93,9 @@ def check_run(run: RunFile) -> tuple[RunData, RunChecks]:
     from .packing import Packing
 
     data = run.read()
-    check_checkpoint(data)
-    packing = Packing.from_state(run.state(data.checkpoint["state"]), Model.from_attrs(data.scene))
+    ck = check_checkpoint(data)
+    packing = Packing.from_state(run.state(ck["state"]), Model.from_attrs(data.scene))
     tol = float(data.protocol["tol"])
     f = check_equilibrium(run.path, packing, tol)
     n_events = len(data.events.get("index", []))
-    return data, RunChecks(data.digests_checked, data.checkpoint["step"], len(data.records["step"]), n_events, f, tol)
+    return data, RunChecks(data.digests_checked, ck["step"], len(data.records["step"]), n_events, f, tol)

@@ -102,8 +102,7 @@ class AQSRun:
         if data is not None:
             self._check_same(data)
         if data is not None and data["checkpoint"] is not None:
-            check_checkpoint(data)
-            ck = data.checkpoint
+            ck = check_checkpoint(data)
             state = self.file.state(ck["state"])
             p = Packing.from_state(state, Model.from_attrs(data["scene"]), threads=self.scene.threads)
             check_equilibrium(self.file.path, p, proto.tol)
