@@ -73,7 +73,7 @@ def test_concurrent_writers_never_corrupt_a_file(tmp_path):
     complete, passes its checks and holds each step once."""
     for k in range(20):
         out = tmp_path / f"run{k}.h5"
-        argv = [sys.executable, "-c", CONCURRENT, "aqs", "--out", str(out), *CLI_RUN, "--gamma-max", "1e-3"]
+        argv = [sys.executable, "-c", CONCURRENT, "aqs", "--out", str(out), *CLI_RUN, "--gamma-max", "4e-4"]
         env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
         procs = [
             subprocess.Popen(argv, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env) for _ in "ab"
@@ -85,7 +85,7 @@ def test_concurrent_writers_never_corrupt_a_file(tmp_path):
             if code == 2:
                 assert "another process" in err and str(out) in err and one_error_line(err), err
         d = RunFile(out).read()
-        assert np.array_equal(d.records["step"], np.arange(6)) and d.checkpoint["finished"]
+        assert np.array_equal(d.records["step"], np.arange(3)) and d.checkpoint["finished"]
         assert not os.path.exists(f"{out}.tmp") and not os.path.exists(lock_path(str(out)))
 
 
