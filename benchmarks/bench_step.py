@@ -27,7 +27,7 @@ import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
-import granstab.aqs as aqs_module
+import granstab.aqs.run as aqs_module
 from granstab.aqs import AQSRun, Protocol, Scene
 
 
@@ -39,7 +39,7 @@ class PhaseClock:
         self.peer: dict[int, float] = {}
         self.step = 0
         self.peer_every = peer_every
-        self._orig = {name: getattr(aqs_module, name) for name in ("step", "take_census", "bracket_events")}
+        self._orig = {name: getattr(aqs_module, name) for name in ("step", "step_census", "bracket_events")}
 
     def _timed(self, phase, fn):
         def wrapper(*args, **kw):
@@ -52,7 +52,7 @@ class PhaseClock:
         return wrapper
 
     def __enter__(self):
-        orig_step, orig_census = self._orig["step"], self._orig["take_census"]
+        orig_step, orig_census = self._orig["step"], self._orig["step_census"]
 
         def step(*args, **kw):
             self.step += 1
@@ -67,7 +67,7 @@ class PhaseClock:
                 self.peer[self.step] = time.process_time() - t
             return out
 
-        aqs_module.step, aqs_module.take_census = step, census
+        aqs_module.step, aqs_module.step_census = step, census
         aqs_module.bracket_events = self._timed("bracket", self._orig["bracket_events"])
         return self
 

@@ -3,7 +3,8 @@
 granstab run      prepare a jammed packing, shear it by AQS, print a table
 granstab aqs      the paper's AQS experiment with eigen-tracking of complex
                   pairs, event bracketing and an HDF5 file that resumes
-granstab inspect  summary of an AQS run file (events, strains, growth rates)
+granstab inspect  summary of an AQS run file (events, strains, growth rates), --plot
+granstab export   its states as a GSD or extended-XYZ trajectory
 """
 
 from __future__ import annotations
@@ -19,13 +20,17 @@ from threadpoolctl import threadpool_limits
 
 from ._arrays import count, real_number
 from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
-from .errors import InvalidInput
+from .errors import GranstabError, InvalidInput
+from .io import StepFrames
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
+from .overview import plot_run
 from .packing import RELAX_METHODS
 from .prepare import random_packing
+from .runcheck import check_run
+from .schema import TIMING_COLUMNS
 from .spectrum import dense_spectrum
 from .stepping import STEP_RELAX_METHODS
-from .storage import RunFile
+from .storage import RunFile, writable_path
 
 
 def complex_pairs(packing):
@@ -133,19 +138,29 @@ def aqs(args) -> int:
             f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
             "(cubic cost); use --spectrum slicing or shift-invert"
         )
+    writable_path(args.out)
     resumed = os.path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
     # One BLAS thread by default: LAPACK results are then the same bits on
     # every run (resuming relies on it), and BLAS threads do not fight the
     # force kernels or other jobs for the cores.
+    frames = None if args.trajectory is None else StepFrames(args.trajectory, args.trajectory_every)
     with threadpool_limits(limits=args.blas_threads, user_api="blas"):
-        AQSRun(args.out, scene, proto, progress=not args.no_progress).run()
+        try:
+            AQSRun(args.out, scene, proto, progress=not args.no_progress, on_step=frames).run()
+        finally:
+            if frames is not None:
+                frames.close()
     print(inspect_text(args.out))
     return 0
 
 
 def inspect_text(path) -> str:
-    d = RunFile(path).read()
+    """The run file's summary, after every check of granstab.runcheck (a
+    file that fails one is refused by name, never summarized)."""
+    run_file = RunFile(path)
+    d = run_file.read()
+    checks = check_run(run_file)[1].lines(d.schema) if d.checkpoint is not None else ["  checks: no checkpoint yet"]
     sc, pr, rec, ev, pairs = d["scene"], d["protocol"], d["records"], d["events"], d["pairs"]
     ck = d["checkpoint"] or {}
     out = [
@@ -154,6 +169,7 @@ def inspect_text(path) -> str:
         f"({sc['tangential_stiffness']}), mu = {sc['mu']}",
         f"  protocol: dgamma = {pr['dgamma']}, gamma_max = {pr['gamma_max']}, relax = {pr['relax']} to {pr['tol']}, "
         f"spectrum = {pr['spectrum']}, bracketing = {bool(pr['bracket'])} to {pr['bracket_precision']}",
+        *checks,
     ]
     nrec = len(rec.get("gamma", []))
     if nrec:
@@ -165,7 +181,7 @@ def inspect_text(path) -> str:
             f"  max residual {np.max(rec['residual']):.2e}; complex pairs per step: max {int(np.max(rec['n_pairs']))}, "
             f"last {int(rec['n_pairs'][-1])}; largest omega_i {np.max(rec['max_omega_i']):.4e}"
         )
-        t = {k: float(np.mean(rec[k])) for k in ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")}
+        t = {k: float(np.mean(rec[k])) for k in TIMING_COLUMNS}
         out.append("  mean seconds per step: " + ", ".join(f"{k[2:]} {v:.3g}" for k, v in t.items()))
     nev = len(ev.get("kind", []))
     out.append(f"  events: {nev}")
@@ -193,6 +209,8 @@ def inspect_text(path) -> str:
 
 def inspect(args) -> int:
     print(inspect_text(args.file))
+    if args.plot is not None:
+        print(f"  plot: {plot_run(args.file, args.plot or None)}")
     return 0
 
 
@@ -203,6 +221,7 @@ COMMANDS = {
     "ensemble": ("granstab.ensemble.command", "run a sweep of AQS runs on Dask (local or a cluster), then its report"),
     "ensemble-report": ("granstab.ensemble.report_command", "statistics and plots of an ensemble directory"),
     "tradeoffs": ("granstab.tradeoffs.command", "what each speed/accuracy knob costs and the error it buys (report)"),
+    "export": ("granstab.io.export", "a run file's states as a GSD (OVITO, freud, HOOMD) or extended-XYZ trajectory"),
 }
 
 
@@ -287,6 +306,14 @@ def add_aqs_options(sub) -> None:
         help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)",
     )
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
+    a.add_argument(
+        "--trajectory",
+        metavar="FILE.gsd",
+        help="also write the states as a GSD trajectory (HOOMD schema: OVITO, freud), the step's record under log/",
+    )
+    a.add_argument(
+        "--trajectory-every", type=_positive_int, default=1, metavar="K", help="a frame every K steps (default 1)"
+    )
 
 
 def main(argv=None) -> int:
@@ -296,6 +323,14 @@ def main(argv=None) -> int:
     add_aqs_options(sub)
     i = sub.add_parser("inspect", help="summary of an AQS run file")
     i.add_argument("file")
+    i.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        metavar="PNG",
+        help="also draw sigma_xy, P, pairs and max omega_i against gamma, births and deaths marked "
+        "(default PNG: the run file's name with .png)",
+    )
     for name, (module, help_text) in COMMANDS.items():
         importlib.import_module(module).configure_parser(sub.add_parser(name, help=help_text))
     args = ap.parse_args(argv)
@@ -309,9 +344,17 @@ def main(argv=None) -> int:
                 raise ValueError(f"{args.file}: no such file")
             return inspect(args)
         return run(args)
-    except (ValueError, TypeError, OSError, KeyError) as exc:
-        print(f"granstab: error: {exc}", file=sys.stderr)
-        return 2
+    except (GranstabError, ValueError, TypeError, OSError, KeyError) as exc:
+        print(f"granstab: error: {_one_line(exc)}", file=sys.stderr)
+        return 2 if isinstance(exc, InvalidInput) or not isinstance(exc, GranstabError) else 1
+    except KeyboardInterrupt:
+        print("granstab: interrupted (the run file holds the last checkpoint)", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception's message on one line (h5py's and the OS's can span several)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

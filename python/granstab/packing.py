@@ -9,17 +9,28 @@ particle-interleaved order (3 i + a) or the paper's order (a N + i).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from . import _core
-from ._arrays import choice, count, float_array, index_array, optional_real, positive_array, real_number
+from ._arrays import (
+    choice,
+    count,
+    fire_params,
+    float_array,
+    index_array,
+    newton_params,
+    optional_real,
+    positive_array,
+    real_number,
+)
 from .box import Box
-from .errors import ConvergenceError, InvalidInput
+from .errors import ConvergenceError, InvalidInput, SimulationError
 from .model import Model
-from .state import PackingState, image_counts
+from .state import PackingState, image_counts, sliding_flags
 
 
 @dataclass(frozen=True)
@@ -76,6 +87,8 @@ class Packing:
     force passes (results do not depend on it).
     images: optional (N, 2) integer image counts: the particles sit at
     positions + nx a1 + ny a2 (Box.unwrap), e.g. a state's wrapped positions.
+    contact_sliding: optional sliding flag of each listed contact, as a
+    state stores it (None: from |tau| / t*, within 4 ulps of the threshold).
     """
 
     def __init__(
@@ -93,6 +106,7 @@ class Packing:
         skin: float = 0.2,
         threads: int = 1,
         images=None,
+        contact_sliding=None,
     ):
         model = Model() if model is None else model
         if not isinstance(model, Model):
@@ -132,6 +146,8 @@ class Packing:
                 raise InvalidInput(
                     f"contacts: i, j and tau must have the same length, got {ci.size}, {cj.size}, {ctau.size}"
                 )
+        if contact_sliding is not None:
+            contact_sliding = sliding_flags(contact_sliding, ci.size)
         self.model = model
         self._threads = threads
         self._core = _core.Core(
@@ -154,6 +170,7 @@ class Packing:
             box_side=box,
             gamma=gamma,
             contacts=(ci, cj, ctau),
+            sliding=contact_sliding,
             images=images,
             skin=skin,
             threads=threads,
@@ -241,6 +258,7 @@ class Packing:
         """The same particles under another model (e.g. friction switched on):
         histories start at zero unless keep_history."""
         contacts = self.contacts if keep_history and model.frictional else None
+        sliding = self.contact_sliding if contacts is not None else None
         return Packing(
             self.wrapped_positions(),
             self.radii,
@@ -255,6 +273,7 @@ class Packing:
             skin=self._core.skin,
             threads=self._threads,
             images=self.images,
+            contact_sliding=sliding,
         )
 
     @property
@@ -285,6 +304,11 @@ class Packing:
         """(i, j, tau) of every overlapping pair, i < j (docs/physics.md §3 sign)."""
         c = self._core.contacts()
         return c["i"], c["j"], c["tau"]
+
+    @property
+    def contact_sliding(self) -> np.ndarray:
+        """The sliding flag of each pair of `contacts`, in the same order."""
+        return self._core.contacts()["sliding"]
 
     def contact_table(self) -> ContactTable:
         """Every contact's history, forces, overlap, threshold and sliding flag."""
@@ -396,7 +420,7 @@ class Packing:
             unknown = set(params) - set(FIRE_DEFAULTS)
             if unknown:
                 raise InvalidInput(f"relax: unknown FIRE parameters {sorted(unknown)}")
-            r = self._core.relax_fire(tol, max_iter, dt, **params)
+            r = self._core.relax_fire(tol, max_iter, dt, **fire_params(params))
         elif method == "damped":
             unknown = set(params) - {"eta", "eta_rot"}
             if unknown:
@@ -411,6 +435,7 @@ class Packing:
             unknown = set(params) - allowed
             if unknown:
                 raise InvalidInput(f"relax: unknown Newton parameters {sorted(unknown)}")
+            params = newton_params(params)
             rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
             r = {
                 "converged": rep.converged,
@@ -423,6 +448,11 @@ class Packing:
                     f"newton: {rep.reason} (max|f| = {rep.max_force:.3e}, tol = {tol:.1e}, "
                     f"{rep.iterations} Newton steps after {rep.pre_iterations} pre-relaxation iterations)"
                 )
+        if not (math.isfinite(r["max_force"]) and np.isfinite(self.wrapped_positions()).all()):
+            raise SimulationError(
+                f"relax ({method}): the state became non-finite after {r['iterations']} iterations "
+                f"(max|f| = {r['max_force']}); check the parameters"
+            )
         result = RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], method)
         if check and not result.converged:
             raise ConvergenceError(

@@ -4,6 +4,7 @@ and `spectrum` callables for spectra along the run."""
 
 from __future__ import annotations
 
+import os
 import time as _time
 from dataclasses import dataclass, field
 
@@ -11,8 +12,10 @@ import numpy as np
 
 from .._arrays import count, real_number
 from ..errors import InvalidInput, SimulationError
+from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
+from ..schema import decode_value
 from ..spectrum import census
 
 
@@ -126,9 +129,7 @@ class Trajectory:
             for k, v in f.attrs.items():
                 if k in ("format", "schema", "_none"):
                     continue
-                if isinstance(v, np.generic):
-                    v = v.item()
-                meta[k] = None if k in none else v
+                meta[k] = None if k in none else decode_value(v)
             series = {name: f[name][()] for name in _SERIES}
             spec = [f["spectrum"][k][()] for k in sorted(f["spectrum"].keys())]
             return cls(
@@ -213,6 +214,8 @@ def follow(
     frame_every: int = 1,
     stop=None,
     progress=False,
+    trajectory=None,
+    trajectory_every: int = 1,
 ) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
@@ -236,6 +239,9 @@ def follow(
       imaginary parts of the eigenvalues of D at the current state.
     on_frame: callable(packing, t), every `frame_every` records (t = 0
       included), e.g. to write extended-XYZ frames with granstab.io.
+    trajectory: a GSD file (granstab.io.GSDWriter; overwritten) that gets a
+      frame every `trajectory_every` records (t = 0 included): the state,
+      its time step, and the record's values (t, msd, ...) under log/.
     stop: callable(packing, row) -> bool with row the latest record (a dict
       of the Trajectory's fields); True ends the run after that record.
     progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
@@ -256,8 +262,11 @@ def follow(
         raise InvalidInput("on_frame: expected a callable(packing, t) or None")
     frame_every = count("frame_every", frame_every, minimum=1)
     full_every = count("full_every", full_every, minimum=1)
+    trajectory_every = count("trajectory_every", trajectory_every, minimum=1)
     if stop is not None and not callable(stop):
         raise InvalidInput("stop: expected a callable(packing, row) or None")
+    if trajectory is not None and not isinstance(trajectory, str | os.PathLike):
+        raise InvalidInput(f"trajectory: expected a file name or None, got {type(trajectory).__name__}")
 
     total = int(round(time / dt))
     if total < 1:
@@ -282,7 +291,11 @@ def follow(
     run = _Run(
         packing, -(-total // chunk) + 1, meta, full_every, (spectrum, spectrum_every), (on_frame, frame_every), stop
     )
-    return run.advance(total, chunk, progress)
+    if trajectory is None:
+        return run.advance(total, chunk, progress)
+    run.trajectory_every = trajectory_every
+    with GSDWriter(trajectory) as run.frames:
+        return run.advance(total, chunk, progress)
 
 
 class _Run:
@@ -295,6 +308,8 @@ class _Run:
         self.rec = _Recorder(packing, capacity)
         self.spec_t: list[float] = []
         self.spec: list[np.ndarray] = []
+        self.frames: GSDWriter | None = None
+        self.trajectory_every = 1
 
     def observe(self, index: int, t: float) -> bool:
         """Record the state at time t (the index-th record); True to stop."""
@@ -304,6 +319,8 @@ class _Run:
             self.spec.append(np.asarray(self.spectrum(self.packing)))
         if self.on_frame is not None and index % self.frame_every == 0:
             self.on_frame(self.packing, t)
+        if self.frames is not None and index % self.trajectory_every == 0:
+            self.frames.append(self.packing, int(round(t / self.meta["dt"])), self.rec.row(k))
         return bool(self.stop(self.packing, self.rec.row(k))) if self.stop is not None else False
 
     def result(self, steps: int, seconds: float, stopped: bool) -> Trajectory:
