@@ -325,3 +325,14 @@ def test_step_states_at_the_step_end_is_the_main_step(birth_step_tangent):
     assert StepStates(s.before, s.relax, s.after).at(s.after.gamma) is s.after
     g = s.before.gamma + 0.37 * (s.after.gamma - s.before.gamma)
     assert StepStates(s.before, s.relax).at(g).state == states.at(g).state
+
+
+def test_tangent_probes_are_the_same_on_two_threads(birth_step_tangent):
+    """The step's one LU of K(before) serves both threads' relaxations: the
+    events come out identical for 1 and 2 workers."""
+    s, lam, u = birth_step_tangent
+    events = [(lam, u, True)] * 2
+    one = bracket_events(s.before, s.after.gamma, PRECISION, s.relax, events, after=s.after)
+    two = bracket_events(s.before, s.after.gamma, PRECISION, s.relax, events, after=s.after, workers=2)
+    for a, b in zip(one, two):
+        assert (a.lo, a.hi) == (b.lo, b.hi) and a.probes == b.probes and a.state.state == b.state.state

@@ -139,18 +139,10 @@ class PairSolver:
             lu = factorize(K - sigma * sp.diags(mass), "superlu", "metis", permutation=self.order)
         except SingularMatrixError:
             return None
-        x = self._start(start, context, K.shape[0])
-        ref = x[:, :2]
-        res, solves = math.inf, 0
-        for _ in range(self.iterations):
-            x, _ = np.linalg.qr(lu.solve(mass[:, None] * x))
-            solves += x.shape[1]
-            dx = (K @ x) / mass[:, None]
-            last, (res, y, h) = res, _pair_of(x, dx, ref)
-            if _converged(res, last):
-                break
-        if not res < PAIR_ACCEPT:
+        found = _iterate(lu, K, mass, self._start(start, context, K.shape[0]), self.iterations)
+        if found is None:
             return None
+        res, y, h, x, solves = found
         context = np.column_stack([y, _orthonormal_extension(y, x)])
         return PairEstimate(0.5 * (h[0, 0] + h[1, 1]), signed_gap(h), y, res, solves, "subspace", context)
 
@@ -164,6 +156,22 @@ class PairSolver:
         if have < self.block:
             cols.append(np.random.default_rng(0).standard_normal((n, self.block - have)))
         return np.linalg.qr(np.column_stack(cols))[0]
+
+
+def _iterate(lu, K: sp.spmatrix, mass: np.ndarray, x: np.ndarray, iterations: int):
+    """Shift-invert subspace iteration of the orthonormal block x (its first two
+    columns the pair's reference) with the LU of K - sigma M, until the pair's
+    residual converges: (residual, basis, h, block, solves), or None."""
+    ref = x[:, :2]
+    res, solves = math.inf, 0
+    for _ in range(iterations):
+        x, _ = np.linalg.qr(lu.solve(mass[:, None] * x))
+        solves += x.shape[1]
+        dx = (K @ x) / mass[:, None]
+        last, (res, y, h) = res, _pair_of(x, dx, ref)
+        if _converged(res, last):
+            break
+    return (res, y, h, x, solves) if res < PAIR_ACCEPT else None
 
 
 def _pair_of(x: np.ndarray, dx: np.ndarray, ref: np.ndarray):
@@ -190,16 +198,10 @@ def subspace_pair(prob: StabilityProblem, sigma: float, start: np.ndarray, itera
         lu = superlu((kr - sigma * sp.diags(m)).tocsc())
     except SingularMatrixError:
         return None
-    res, solves = math.inf, 0
-    for _ in range(iterations):
-        x, _ = np.linalg.qr(lu.solve(np.asfortranarray(m[:, None] * x)))
-        solves += x.shape[1]
-        dx = (kr @ x) / m[:, None]
-        last, (res, y, h) = res, _pair_of(x, dx, ref)
-        if _converged(res, last):
-            break
-    if not res < PAIR_ACCEPT:
+    found = _iterate(lu, kr, m, x, iterations)
+    if found is None:
         return None
+    res, y, h, _, solves = found
     full = np.zeros((prob.n_full, 2))
     full[live] = y
     return PairEstimate(0.5 * (h[0, 0] + h[1, 1]), signed_gap(h), full, res, solves, "subspace")
