@@ -13,13 +13,15 @@ import time
 import h5py
 import numpy as np
 import pytest
+from scipy import stats
 
 from granstab import InvalidInput
 from granstab.cli import main
 from granstab.ensemble import Sweep, run
 from granstab.ensemble import cluster as ens_cluster
 from granstab.ensemble import runs as ens_runs
-from granstab.ensemble.summary import bootstrap, summarize
+from granstab.ensemble.bootstrap import bootstrap
+from granstab.ensemble.summary import summarize
 from granstab.schema import TIMING_COLUMNS
 
 pytest.importorskip("dask.distributed")
@@ -139,6 +141,7 @@ def _direct(path) -> dict:
         g = f["records/gamma"][()]
         return {
             "gamma_c1": gc[kind == 0].min() if np.any(kind == 0) else np.nan,
+            "gamma_end": f["records/gamma"][-1],
             "births": np.sum(kind == 0) / ((g[-1] - g[0]) * 3 * n),
             "sigma_xy": f["records/sigma_xy"][()],
             "pairs_per_mode": f["records/n_pairs"][()] / (3 * n),
@@ -154,8 +157,15 @@ def test_summary_numbers_match_the_run_files(finished):
             runs = [_direct(out / "runs" / f"{m.group}_seed{k}.h5") for k in (0, 1)]
             g1 = np.array([r["gamma_c1"] for r in runs])
             assert np.allclose(g["pooled/gamma_c1"][()], g1, equal_nan=True)
-            assert g.attrs["gamma_c1_mean"] == pytest.approx(np.nanmean(g1))
             assert g.attrs["runs_with_birth"] == np.isfinite(g1).sum()
+            born = np.isfinite(g1)
+            assert g.attrs["censored_fraction"] == np.mean(~born)
+            km = stats.ecdf(
+                stats.CensoredData(uncensored=g1[born], right=[r["gamma_end"] for r in runs if np.isnan(r["gamma_c1"])])
+            ).sf
+            below = np.flatnonzero(km.probabilities <= 0.5 + 1e-12)
+            median = km.quantiles[below[0]] if below.size else np.nan
+            assert np.array_equal(g.attrs["gamma_c1_survival_median"], median, equal_nan=True)
             assert g.attrs["birth_rate"] == pytest.approx(np.mean([r["births"] for r in runs]))
             sig = np.array([r["sigma_xy"] for r in runs])
             assert np.allclose(g["curves/sigma_xy_mean"][()], sig.mean(axis=0), rtol=1e-12, atol=0)
@@ -164,13 +174,17 @@ def test_summary_numbers_match_the_run_files(finished):
             assert np.allclose(g["curves/pairs_per_mode_mean"][()], ppm)
             x = np.concatenate([r["x_real"] for r in runs])
             assert g.attrs["x_real_median"] == pytest.approx(np.median(x[np.isfinite(x)]))
-        fits = list(s["scaling"].values())
-        assert len(fits) == 1 and list(fits[0]["n"][()]) == [16, 32]
-        means = fits[0]["gamma_c1_mean"][()]
-        assert fits[0].attrs["exponent"] == pytest.approx(np.log(means[1] / means[0]) / np.log(2.0))
+        medians = [g.attrs["gamma_c1_survival_median"] for g in s["groups"].values()]
+        assert [int(g["scene"].attrs["n"]) for g in s["groups"].values()] == [16, 32]
+        fits = list(s.get("scaling", {}).values())
+        if np.all(np.isfinite(medians)):
+            assert len(fits) == 1 and list(fits[0]["n"][()]) == [16, 32]
+            assert fits[0].attrs["exponent"] == pytest.approx(np.log(medians[1] / medians[0]) / np.log(2.0))
+        else:
+            assert not fits
     report = (out / "report.md").read_text()
     assert "Finite-size scaling" in report
-    for png in ("onset", "pairs", "distributions", "stress"):
+    for png in ("survival", "pairs", "distributions", "stress"):
         assert (out / "plots" / f"{png}.png").stat().st_size > 1000
 
 
@@ -302,6 +316,30 @@ def test_sweep_members_are_the_product_of_the_lists():
     assert {m.protocol.band for m in ms} == {(-1.0, 1.0), (0.0, 2.0)}
     assert all(m.scene.model.tangential_stiffness == "constant" for m in ms)
     assert len({m.group for m in ms}) == 4
+
+
+def test_progress_shows_the_strain_of_a_running_run(client, tmp_path, monkeypatch):
+    """No checkpoint between step 0 and the end (checkpoint_seconds = 60):
+    the strain shown while the run goes on comes from the task's reports."""
+    monkeypatch.setattr(ens_runs, "POLL_SECONDS", 0.1)
+    sweep = Sweep.from_dict(
+        {"scene": {"n": 32, "mu": 10.0}, "protocol": {"dgamma": 1e-3, "gamma_max": 2e-2}, "seeds": [5]}
+    )
+    (member,) = sweep.members()
+    out, seen = tmp_path / "out", []
+    t = threading.Thread(target=run, args=(sweep, out), kwargs={"client": client, "progress": False})
+    t.start()
+    while t.is_alive():
+        try:
+            m = json.loads((out / "progress.json").read_text())["members"][member.name]
+        except (OSError, ValueError):
+            m = None
+        if m and m["state"] == "running" and 0 < m["step"] < 20:
+            seen.append((m["step"], m["gamma"]))
+        time.sleep(0.05)
+    t.join()
+    assert seen, "no intermediate step was shown"
+    assert all(g == pytest.approx(k * 1e-3) for k, g in seen)
 
 
 def test_progress_json_counts_steps_and_time_left(tmp_path):

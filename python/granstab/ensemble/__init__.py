@@ -1,7 +1,9 @@
 """Ensembles of AQS runs on Dask: a sweep of parameters and seeds
 (granstab.ensemble.sweep), its runs on a dask.distributed cluster, one run
-file each (granstab.ensemble.runs), and the statistics over them with
-bootstrap error bars (granstab.ensemble.summary). See docs/ensemble.md.
+file each (granstab.ensemble.runs), on a cluster bound to loopback or
+secured with TLS (granstab.ensemble.cluster), and the statistics over them
+(granstab.ensemble.summary: censored onsets, granstab.ensemble.onset;
+bootstrap errors, granstab.ensemble.bootstrap). See docs/ensemble.md.
 dask is imported only when runs are executed."""
 
 from .runs import run

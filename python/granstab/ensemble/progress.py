@@ -2,10 +2,11 @@
 strain reached, events found and the time left, as a granstab.progress bar
 on the terminal and in DIR/progress.json (rewritten whole at each update).
 
-Steps are counted from the run files' checkpoints (a running run shows the
-progress of its last checkpoint) and from the finished tasks' reports; the
-time left is the bar's: the steps still to do at the mean time per step
-since the sweep started."""
+Steps are counted from the run files' checkpoints before the sweep starts,
+from the steps the running tasks report as they go (Dask events,
+granstab.ensemble.runs) and from the finished tasks' reports; the time left
+is the bar's: the steps still to do at the mean time per step since the
+sweep started."""
 
 from __future__ import annotations
 
@@ -84,19 +85,16 @@ class SweepProgress:
         self.bar.set_postfix_str(self._postfix())
         self._write()
 
-    def poll(self, running: list[str]):
-        """Mark `running` as running and read their checkpoints."""
+    def poll(self, running: list[str], reported: dict):
+        """Mark `running` as running, at the step and strain each last
+        reported (reported: name -> {'step', 'gamma'})."""
         for name in running:
             r = self.runs[name]
-            if r["state"] != "queued" and r["state"] != "running":
+            if r["state"] not in ("queued", "running"):
                 continue
             r["state"] = "running"
-            try:
-                ck = checkpoint_of(r["path"])
-            except (OSError, ValueError, KeyError):  # being replaced: read it next time
-                ck = None
-            if ck is not None:
-                self._advance(name, int(ck["step"]), gamma=float(ck["gamma"]), events=int(ck["events"]))
+            if name in reported:
+                self._advance(name, int(reported[name]["step"]), gamma=float(reported[name]["gamma"]))
         self.bar.set_postfix_str(self._postfix(), refresh=False)
         self._write()
 

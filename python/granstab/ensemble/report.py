@@ -1,164 +1,132 @@
-"""DIR/report.md and its plots DIR/plots/*.png from the statistics of
-granstab.ensemble.summary (its Group objects and scaling fits; the
-numbers are also in DIR/summary.h5). Error bars and bands are the
-bootstrap errors of the summary; "spread" bands are the standard
-deviation over runs."""
+"""DIR/report.md from the statistics of granstab.ensemble.summary (its
+Group objects and scaling fits; the numbers are also in DIR/summary.h5),
+with the plots of granstab.ensemble.plots. Every sentence about the runs is
+filled from those numbers; every table entry says what it is (estimate ±
+standard error, [confidence band], spread) and is rounded to two
+significant digits of its error."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import numpy as np
+from .bootstrap import RESAMPLES
+from .onset import CONFIDENCE
+from .plots import plot
+from .summary import varying
 
 REPORT = "report.md"
-PLOTS = "plots"
+MISSING = "–"
 
 
-def _label(g, varying: list[str]) -> str:
-    keys = ["n", *[k for k in varying if k != "n"]]
-    return ", ".join(f"{k}={g.scene.get(k, g.protocol.get(k))}" for k in keys)
+def _decimals(err: float) -> int:
+    """Decimal places that show `err` to two significant digits."""
+    return 1 - math.floor(math.log10(err))
 
 
-def _varying(groups) -> list[str]:
-    """Parameter names whose value differs between groups (seed aside)."""
-    keys: dict[str, set] = {}
-    for g in groups:
-        for k, v in [*g.scene.items(), *g.protocol.items()]:
-            if k != "seed":
-                keys.setdefault(k, set()).add(str(v))
-    return sorted(k for k, vals in keys.items() if len(vals) > 1)
+def _scientific(v: float) -> bool:
+    return v != 0 and not 1e-2 <= abs(v) < 1e4
 
 
-def _fmt(v, err=None) -> str:
+def number(v: float, err: float | None = None) -> str:
+    """v to two significant digits of err; three significant digits when
+    no error is known."""
     if v is None or not math.isfinite(v):
-        return "-"
-    return f"{v:.4g}" if err is None or not math.isfinite(err) else f"{v:.4g} ± {err:.2g}"
+        return MISSING
+    if err is None or not math.isfinite(err) or err <= 0:
+        return f"{v:.3g}"
+    places = _decimals(err)
+    if _scientific(v):
+        return f"{v:.{max(0, places + math.floor(math.log10(abs(v))))}e}"
+    return f"{round(v, places):.{max(0, places)}f}"
 
 
-def _band(ax, x, mean, err, label):
-    line = ax.plot(x, mean, label=label)[0]
-    if np.all(np.isfinite(err)):
-        ax.fill_between(x, mean - err, mean + err, color=line.get_color(), alpha=0.25, lw=0)
+def spread(v: float) -> str:
+    """A spread (no error of its own): two significant digits."""
+    return f"{v:.2g}" if v is not None and math.isfinite(v) else MISSING
 
 
-def _histograms(ax, groups, labels, key):
-    """One histogram per group of pooled[key], on bins shared by all."""
-    values = {g.name: _finite(g.pooled[key]) for g in groups}
-    every = np.concatenate(list(values.values()))
-    if not every.size:
-        return
-    lo, hi = every.min(), every.max()
-    if hi == lo:  # one value: a bin around it
-        half = 0.05 * abs(lo) if lo else 0.5
-        lo, hi = lo - half, hi + half
-    bins = np.histogram_bin_edges(every, bins=min(30, max(5, every.size // 5)), range=(lo, hi))
-    for name, x in values.items():
-        if x.size:
-            ax.hist(x, bins=bins, alpha=0.5, label=labels[name])
+def with_error(v: float, err: float | None) -> str:
+    """'v ± err', err to two significant digits (or v alone)."""
+    if v is None or not math.isfinite(v) or err is None or not math.isfinite(err) or err <= 0:
+        return number(v)
+    e = f"{err:.1e}" if _scientific(v) else f"{round(err, _decimals(err)):.{max(0, _decimals(err))}f}"
+    return f"{number(v, err)} ± {e}"
 
 
-def _plot_onset(plt, groups, fits, labels, path):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
-    _histograms(a, groups, labels, "gamma_c1")
-    a.set(xlabel=r"$\gamma_{c1}$ (first birth)", ylabel="runs", title="first-birth strain")
-    for fit in fits:
-        b.errorbar(fit["n"], fit["gamma_c1_mean"], yerr=fit["gamma_c1_err"], fmt="o", capsize=3)
-        ns = np.geomspace(fit["n"].min(), fit["n"].max(), 50)
-        b.plot(
-            ns, fit["prefactor"] * ns ** fit["exponent"], label=f"N^({fit['exponent']:.2f} ± {fit['exponent_err']:.2f})"
-        )
-    b.set(xscale="log", yscale="log", xlabel="N", ylabel=r"mean $\gamma_{c1}$", title="finite-size scaling")
-    for ax in (a, b):
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def _band(lo: float, hi: float, err: float) -> str:
+    """'[lo, hi]' rounded as the estimate; an open end is '…'."""
+    show = lambda x: number(x, err) if math.isfinite(x) else "…"
+    return f"[{show(lo)}, {show(hi)}]"
 
 
-def _plot_curves(plt, groups, labels, path, panels):
-    """panels: (curve name, y label, band: 'err' or 'std')."""
-    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4))
-    for ax, (name, ylabel, band) in zip(np.atleast_1d(axes), panels):
-        for g in groups:
-            c = g.curves
-            _band(ax, c["gamma"], c[name + "_mean"], c[f"{name}_{band}"], labels[g.name])
-        ax.set(xlabel=r"$\gamma$", ylabel=ylabel)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _plot_distributions(plt, groups, labels, path):
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    for ax, (key, xlabel) in zip(
-        axes, (("x_real", "exponent (real side)"), ("x_complex", "exponent (complex side)"), ("omega_i", r"$\omega_i$"))
-    ):
-        _histograms(ax, groups, labels, key)
-        ax.set(xlabel=xlabel, ylabel="count")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _finite(x):
-    x = np.asarray(x, float)
-    return x[np.isfinite(x)]
-
-
-def plot(out, groups, fits) -> list[str]:
-    """The PNGs under DIR/plots; their names relative to DIR."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    d = Path(out) / PLOTS
-    d.mkdir(exist_ok=True)
-    labels = {g.name: _label(g, _varying(groups)) for g in groups}
-    _plot_onset(plt, groups, fits, labels, d / "onset.png")
-    _plot_curves(
-        plt,
-        groups,
-        labels,
-        d / "pairs.png",
-        [("pairs_per_mode", "complex pairs per mode", "err"), ("max_omega_i", r"largest $\omega_i$", "err")],
-    )
-    _plot_distributions(plt, groups, labels, d / "distributions.png")
-    _plot_curves(
-        plt,
-        groups,
-        labels,
-        d / "stress.png",
-        [
-            ("sigma_xy", r"$\sigma_{xy}$ (mean, spread)", "std"),
-            ("z", "z (mean ± err)", "err"),
-            ("sliding_fraction", "sliding fraction (mean ± err)", "err"),
-        ],
-    )
-    return [f"{PLOTS}/{n}" for n in ("onset.png", "pairs.png", "distributions.png", "stress.png")]
+def _onset_cells(s: dict) -> list[str]:
+    err = s["gamma_c1_survival_median_err"]
+    median = with_error(s["gamma_c1_survival_median"], err)
+    band = _band(s["gamma_c1_survival_median_lo"], s["gamma_c1_survival_median_hi"], err)
+    quartiles = f"{number(s['gamma_c1_survival_q25'], err)}, {number(s['gamma_c1_survival_q75'], err)}"
+    censored = s["runs"] - s["runs_with_birth"]
+    return [f"{censored}/{s['runs']} (γ_max {number(s['gamma_max'])})", f"{median} {band}", quartiles]
 
 
 def _group_rows(groups, labels) -> list[str]:
     head = (
-        "| group | parameters | runs | with a birth | mean γ_c1 | median γ_c1 | births / strain / mode "
-        "| deaths / strain / mode | x real (median, ±16-84 %) | x complex (median, ±16-84 %) |"
+        f"| parameters | group | runs | no birth by γ_max | γ_c1 median ± s.e. [{CONFIDENCE:.0%} band] "
+        "| γ_c1 quartiles 25%, 75% | births / strain / mode ± s.e. | deaths / strain / mode ± s.e. "
+        "| x real: median ± s.e. (spread) | x complex: median ± s.e. (spread) |"
     )
     rows = [head, "|" + "---|" * 10]
     for g in groups:
         s = g.stats
-        rows.append(
-            f"| `{g.name}` | {labels[g.name]} | {s['runs']} | {s['runs_with_birth']} "
-            f"| {_fmt(s['gamma_c1_mean'], s['gamma_c1_err'])} | {_fmt(s['gamma_c1_median'])} "
-            f"| {_fmt(s['birth_rate'], s['birth_rate_err'])} | {_fmt(s['death_rate'], s['death_rate_err'])} "
-            f"| {_fmt(s['x_real_median'], s['x_real_median_err'])} (±{_fmt(s['x_real_spread'])}) "
-            f"| {_fmt(s['x_complex_median'], s['x_complex_median_err'])} (±{_fmt(s['x_complex_spread'])}) |"
-        )
+        exps = [
+            f"{with_error(s[f'x_{k}_median'], s[f'x_{k}_median_err'])} ({spread(s[f'x_{k}_spread'])})"
+            for k in ("real", "complex")
+        ]
+        cells = [
+            labels[g.name],
+            f"`{g.name}`",
+            str(s["runs"]),
+            *_onset_cells(s),
+            with_error(s["birth_rate"], s["birth_rate_err"]),
+            with_error(s["death_rate"], s["death_rate_err"]),
+            *exps,
+        ]
+        rows.append("| " + " | ".join(cells) + " |")
     return rows
+
+
+def _scaling_lines(fits, labels_by_name) -> list[str]:
+    if not fits:
+        return ["No family of groups that differ only in N has a defined median γ_c1 at two N or more: no fit."]
+    lines = ["| N | γ_c1 median ± s.e. | b ± s.e. | resamples with every median defined |", "|---|---|---|---|"]
+    for fit in fits:
+        ns = ", ".join(str(int(n)) for n in fit["n"])
+        medians = "; ".join(
+            with_error(m, e) for m, e in zip(fit["gamma_c1_survival_median"], fit["gamma_c1_survival_median_err"])
+        )
+        b = with_error(fit["exponent"], fit["exponent_err"])
+        lines.append(f"| {ns} | {medians} | {b} | {fit['resamples_defined']:.0%} |")
+    for fit in fits:
+        if fit["left_out"]:
+            left = ", ".join(labels_by_name[name] for name in fit["left_out"])
+            lines += ["", f"Left out of the fit (median not defined): {left}."]
+    return lines
+
+
+def _intro(groups) -> list[str]:
+    runs = sum(g.stats["runs"] for g in groups)
+    censored = sum(g.stats["runs"] - g.stats["runs_with_birth"] for g in groups)
+    return [
+        f"{runs} finished runs in {len(groups)} groups (the runs of a group differ only in their seed); "
+        f"{censored} of them had no birth of a complex pair by their γ_max.",
+        "",
+        "How to read the tables: `a ± e` is an estimate and its standard error, the standard deviation "
+        f"over {RESAMPLES} bootstrap resamples of the runs of a group; `[lo, hi]` is the "
+        f"{CONFIDENCE:.0%} confidence band of the Kaplan-Meier median; `(s)` is a spread of the runs' values "
+        "(half the 16-84% range), not an error. γ_c1 is the strain of a run's first birth; a run without one "
+        "is censored at its γ_max and counted as such (Kaplan-Meier), not left out. Numbers are rounded to "
+        "two significant digits of their error; all of them are in summary.h5.",
+    ]
 
 
 def write_report(out, groups, fits) -> Path:
@@ -166,31 +134,14 @@ def write_report(out, groups, fits) -> Path:
     if not groups:
         path.write_text("# Ensemble report\n\nNo finished runs yet.\n")
         return path
-    labels = {g.name: _label(g, _varying(groups)) for g in groups}
-    lines = [
-        "# Ensemble report",
-        "",
-        f"{sum(g.stats['runs'] for g in groups)} finished runs in {len(groups)} groups "
-        "(runs of a group differ only in their seed). Errors (±) are bootstrap standard "
-        "errors over the runs of a group; the numbers are in summary.h5.",
-        "",
-        *_group_rows(groups, labels),
-        "",
-        "## Finite-size scaling of the first birth",
-        "",
-    ]
-    if fits:
-        lines += ["| groups | N | mean γ_c1 | fit γ_c1 ∝ N^b: b |", "|---|---|---|---|"]
-        for fit in fits:
-            ns = ", ".join(str(int(n)) for n in fit["n"])
-            means = ", ".join(_fmt(m, e) for m, e in zip(fit["gamma_c1_mean"], fit["gamma_c1_err"]))
-            lines.append(
-                f"| {', '.join(f'`{n}`' for n in fit['groups'])} | {ns} | {means} "
-                f"| {_fmt(fit['exponent'], fit['exponent_err'])} |"
-            )
-    else:
-        lines.append("No family of groups that differ only in N (with births) to fit.")
-    lines += ["", "## Plots", ""]
-    lines += [f"![{Path(p).stem}]({p})" for p in plot(out, groups, fits)]
+    keys = varying(groups)
+    labels = {g.name: g.label(keys) for g in groups}
+    lines = ["# Ensemble report", "", *_intro(groups), "", *_group_rows(groups, labels), ""]
+    warned = [g.warning for g in groups if g.warning is not None]
+    if warned:
+        lines += ["## Warnings", "", *[f"- {w}" for w in warned], ""]
+    lines += ["## Finite-size scaling of the first birth", "", *_scaling_lines(fits, labels), ""]
+    lines += ["## Plots", ""]
+    lines += [f"![{Path(p).stem}]({p})" for p in plot(out, groups, fits, labels)]
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -32,14 +32,39 @@ DEFAULT_RETRIES = 2  # of a task that raised (a killed worker's task is reschedu
 FAILURES = "failures.json"
 POLL_SECONDS = 2.0
 TASK_PREFIX = "granstab-run-"  # a task's Dask key: prefix, member name, a tag of the call
+# A running task's step and strain, sent as Dask events on this topic (+ the
+# call's tag) at most every REPORT_SECONDS: the progress of running runs.
+PROGRESS_TOPIC = "granstab-progress-"
+REPORT_SECONDS = 1.0
 
 
 def run_path(out, member: Member) -> Path:
     return Path(out) / "runs" / f"{member.name}.h5"
 
 
-def run_member(member: Member, path: str) -> dict:
-    """The task: start or resume one run; what it did, for the progress."""
+def _reporter(name: str, topic: str, start: dict | None):
+    """Log {name, step, gamma} on the running worker's event `topic`: now
+    (the task has started, at its checkpoint `start`), then as an AQSRun
+    on_step at most every REPORT_SECONDS."""
+    from distributed import get_worker
+
+    worker, last = get_worker(), [time.monotonic()]
+    start = start or {}
+    worker.log_event(topic, {"name": name, "step": int(start.get("step", 0)), "gamma": float(start.get("gamma", 0.0))})
+
+    def report(step, packing, record):
+        now = time.monotonic()
+        if now - last[0] >= REPORT_SECONDS:
+            last[0] = now
+            worker.log_event(topic, {"name": name, "step": int(step), "gamma": float(record["gamma"])})
+
+    return report
+
+
+def run_member(member: Member, path: str, topic: str | None = None) -> dict:
+    """The task: start or resume one run; what it did, for the progress.
+    topic: report the steps as they are done on this Dask event topic (on
+    a worker only)."""
     from threadpoolctl import threadpool_limits
 
     from ..aqs import AQSRun
@@ -48,8 +73,9 @@ def run_member(member: Member, path: str) -> dict:
     threads = int(os.environ.get(THREADS_ENV, "1"))
     before = checkpoint_of(path)
     scene = dataclasses.replace(member.scene, threads=threads)
+    on_step = None if topic is None else _reporter(member.name, topic, before)
     with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-        data = AQSRun(path, scene, member.protocol, progress=False).run()
+        data = AQSRun(path, scene, member.protocol, progress=False, on_step=on_step).run()
     ck = data["checkpoint"]
     return {
         "name": member.name,
@@ -155,14 +181,28 @@ def _finished(path) -> bool:
 
 def _execute(client, todo: list, out: Path, retries: int, prog: SweepProgress) -> dict:
     """Submit the runs, follow them to the end; name -> error of those that failed."""
-    from dask.distributed import wait
-
     # keys unique to this call: two sweeps on one scheduler may share members, never their files
     tag = uuid.uuid4().hex[:8]
+    topic = f"{PROGRESS_TOPIC}{tag}"
+    reported: dict[str, dict] = {}
+    # called on the client's event-loop thread: one dict item set per event
+    client.subscribe_topic(topic, lambda event: reported.__setitem__(event[1]["name"], event[1]))
     futures = {
-        client.submit(run_member, m, str(run_path(out, m)), key=f"{TASK_PREFIX}{m.name}-{tag}", retries=retries): m
+        client.submit(
+            run_member, m, str(run_path(out, m)), topic, key=f"{TASK_PREFIX}{m.name}-{tag}", retries=retries
+        ): m
         for m in todo
     }
+    try:
+        return _follow(client, futures, prog, reported)
+    finally:
+        client.unsubscribe_topic(topic)
+
+
+def _follow(client, futures: dict, prog: SweepProgress, reported: dict) -> dict:
+    """Wait for the runs, updating the progress; name -> error of those that failed."""
+    from dask.distributed import wait
+
     pending, failures = set(futures), {}
     while pending:
         try:
@@ -180,12 +220,14 @@ def _execute(client, todo: list, out: Path, retries: int, prog: SweepProgress) -
                 exc = f.exception()
                 failures[name] = f"{type(exc).__name__}: {exc}"
                 prog.failed(name, failures[name])
-        prog.poll(_running(client, futures, pending))
+        seen = dict(reported)
+        prog.poll([name for name in _processing(client, futures, pending) if name in seen], seen)
     return failures
 
 
-def _running(client, futures: dict, pending: set) -> list[str]:
-    """Names of the pending runs that a worker is processing."""
+def _processing(client, futures: dict, pending: set) -> list[str]:
+    """Names of the pending runs that the scheduler has given to a worker
+    (a worker may hold more than it runs: those that reported have started)."""
     try:
         keys = {k for ks in client.processing().values() for k in ks}
     except Exception:  # the scheduler is between workers: report none running
