@@ -15,7 +15,7 @@ from scipy import stats
 from granstab.ensemble import onset
 from granstab.ensemble.bootstrap import bootstrap, counts, generator
 from granstab.ensemble.report import number, with_error, write_report
-from granstab.ensemble.summary import Group, compute, in_parameter_order, scaling, write
+from granstab.ensemble.summary import Group, compute, in_parameter_order, scaling, varying, write
 from granstab.ensemble.sweep import group_hash
 
 LN2 = math.log(2.0)
@@ -212,7 +212,8 @@ def _synthetic_summary(tmp_path):
     groups = in_parameter_order(groups)
     fits = scaling(groups)
     write(tmp_path, groups, fits)
-    return write_report(tmp_path, groups, fits).read_text()
+    labels = {g.name: g.label(varying(groups)) for g in groups}
+    return write_report(tmp_path, groups, fits, labels).read_text()
 
 
 def _floats(text: str) -> list[float]:

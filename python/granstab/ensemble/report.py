@@ -13,7 +13,6 @@ from pathlib import Path
 from .bootstrap import RESAMPLES
 from .onset import CONFIDENCE
 from .plots import plot
-from .summary import varying
 
 REPORT = "report.md"
 MISSING = "–"
@@ -129,13 +128,12 @@ def _intro(groups) -> list[str]:
     ]
 
 
-def write_report(out, groups, fits) -> Path:
+def write_report(out, groups, fits, labels: dict) -> Path:
+    """DIR/report.md (labels: group name -> its parameters, as text)."""
     path = Path(out) / REPORT
     if not groups:
         path.write_text("# Ensemble report\n\nNo finished runs yet.\n")
         return path
-    keys = varying(groups)
-    labels = {g.name: g.label(keys) for g in groups}
     lines = ["# Ensemble report", "", *_intro(groups), "", *_group_rows(groups, labels), ""]
     warned = [g.warning for g in groups if g.warning is not None]
     if warned:

@@ -31,6 +31,7 @@ from ..bracketing import EVENT_BIRTH, EVENT_DEATH
 from ..storage import RunFile
 from .bootstrap import BOOTSTRAP_SEED, RESAMPLES, bootstrap, generator
 from .onset import CensoredOnsetWarning, Onsets, Survival, censoring_warning, fit_power_law, statistics
+from .report import write_report
 from .sweep import group_hash
 
 SUMMARY = "summary.h5"
@@ -289,13 +290,12 @@ def write(out, groups: list[Group], fits: list[dict]) -> Path:
 def summarize(out) -> Path:
     """DIR/summary.h5, DIR/report.md and DIR/plots/*.png from the finished
     run files under DIR/runs; returns the path of summary.h5."""
-    from .report import write_report
-
     groups = load_groups(out)
     for g in groups:
         if g.warning is not None:
             warnings.warn(g.warning, CensoredOnsetWarning, stacklevel=2)
     fits = scaling(groups)
     path = write(out, groups, fits)
-    write_report(out, groups, fits)
+    keys = varying(groups)
+    write_report(out, groups, fits, {g.name: g.label(keys) for g in groups})
     return path
