@@ -65,8 +65,8 @@ def run_command(args) -> int:
     from .._arrays import count
     from ..errors import InvalidInput
     from .cluster import connect, dashboard_address
+    from .report_command import summarize_on_terminal
     from .runs import run
-    from .summary import summarize
     from .sweep import Sweep
 
     sweep = Sweep.from_toml(args.sweep)
@@ -99,7 +99,7 @@ def run_command(args) -> int:
         if client is not None:
             client.close()
     if not args.no_report:
-        print(f"# granstab ensemble: report {summarize(args.out).parent / 'report.md'}", file=sys.stderr)
+        print(f"# granstab ensemble: report {summarize_on_terminal(args.out).parent / 'report.md'}", file=sys.stderr)
     missing = len(members) - len(paths)
     if missing:
         print(f"granstab ensemble: {missing} of {len(members)} runs not finished (see progress.json)", file=sys.stderr)

@@ -190,10 +190,9 @@ def censoring_warning(label: str, onsets: Onsets, stats: dict) -> str | None:
 
 
 def fit_power_law(n, values, replicates) -> dict:
-    """values = A n^b by least squares in log-log, and the standard error of
-    b over the replicate columns of `replicates` ((len(n), resamples): a
-    bootstrap replicate of every value) where every value is defined and
-    positive."""
+    """values = A n^b by least squares in log-log, and the error() of b over
+    the replicate columns of `replicates` ((len(n), resamples): a bootstrap
+    replicate of every value) where every value is defined and positive."""
     x = np.log(np.asarray(n, float))
     xc = x - x.mean()
     sxx = float(xc @ xc)

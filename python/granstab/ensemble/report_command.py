@@ -4,6 +4,9 @@ DIR/plots/*.png from the finished run files under DIR/runs."""
 from __future__ import annotations
 
 import os
+import sys
+import warnings
+from pathlib import Path
 
 
 def configure_parser(parser):
@@ -14,11 +17,26 @@ def configure_parser(parser):
     parser.add_argument("dir", help="ensemble directory (with runs/)")
 
 
-def run_command(args) -> int:
+def summarize_on_terminal(out) -> Path:
+    """granstab.ensemble.summary.summarize, its censoring warnings printed
+    on stderr as lines of their own (other warnings shown as usual)."""
+    from .onset import CensoredOnsetWarning
     from .summary import summarize
 
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CensoredOnsetWarning)
+        path = summarize(out)
+    for w in caught:
+        if issubclass(w.category, CensoredOnsetWarning):
+            print(f"granstab ensemble: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return path
+
+
+def run_command(args) -> int:
     if not os.path.isdir(os.path.join(args.dir, "runs")):
         raise ValueError(f"{args.dir}: not an ensemble directory (no runs/ in it)")
-    path = summarize(args.dir)
+    path = summarize_on_terminal(args.dir)
     print((path.parent / "report.md").read_text())
     return 0
