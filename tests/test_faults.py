@@ -268,3 +268,16 @@ def test_the_last_step_lands_on_gamma_max(finished):
 def test_bracketing_precision_is_checked_only_when_bracketing(refused_quickly):
     assert Protocol(dgamma=1e-12, gamma_max=1e-11, bracket=False).steps == 10
     refused_quickly(lambda: Protocol(dgamma=1e-12, gamma_max=1e-11), "bracket_precision")
+
+
+# ------------------------------------------------------ item 8: the rounding floor
+def test_a_tolerance_below_the_rounding_floor_is_refused_up_front(tmp_path, capsys, refused_quickly):
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    floor = p.force_rounding_floor()
+    assert 0 < floor < 5e-14  # the paper's tolerance is reachable
+    refused_quickly(lambda: p.relax("fire", tol=floor / 2), "tol", "rounding floor", f"{floor:.2e}")
+    out = tmp_path / "run.h5"
+    assert main(["aqs", "--out", str(out), *CLI_RUN, "--gamma-max", "4e-4", "--tol", "1e-18"]) == 2
+    err = capsys.readouterr().err
+    assert one_error_line(err) and "rounding floor" in err
+    assert sorted(os.listdir(tmp_path)) == []

@@ -52,6 +52,8 @@ def test_newton_reports_what_it_cannot_do(stepped):
     rep = newton_relax(p, tol=5e-14, pre=None, max_iter=1)
     assert not rep.converged and "max_iter" in rep.reason
     with pytest.raises(gs.ConvergenceError, match="newton"):
+        stepped.copy().relax("newton", tol=5e-14, pre=None, max_iter=1)
+    with pytest.raises(gs.InvalidInput, match="rounding floor"):  # unreachable: refused before any step
         stepped.copy().relax("newton", tol=1e-30, pre=None)
     with pytest.raises(ValueError, match="pre"):
         newton_relax(stepped.copy(), pre="nope")

@@ -76,6 +76,11 @@ class ContactTable:
         return int(self.i.size)
 
 
+ROUNDING_ULPS = 4.0
+"""A relaxation tolerance must exceed this many ulps of the largest contact
+load of a particle (Packing.force_rounding_floor)."""
+
+
 class Packing:
     """Disks with positions (N, 2), radii (N,), in a periodic square box of side
     `box` at shear strain `gamma`, under `model` (default: the paper's).
@@ -320,6 +325,31 @@ class Packing:
         """(N, 3) generalized forces (F_x, F_y, T / sigma)."""
         return self._core.forces()
 
+    def force_rounding_floor(self) -> float:
+        """The max|f| below which rounding decides: ROUNDING_ULPS ulps of the
+        largest sum of |contact force| on one particle (a force is a sum of
+        its contacts' forces, each rounded)."""
+        t = self._core.contacts()
+        if t["i"].size == 0:
+            return 0.0
+        load = np.zeros(self.n)
+        mag = np.hypot(t["fn"], t["ft"])
+        np.add.at(load, t["i"], mag)
+        np.add.at(load, t["j"], mag)
+        return ROUNDING_ULPS * np.finfo(float).eps * float(load.max())
+
+    def reachable_tolerance(self, tol) -> float:
+        """`tol` checked: a positive number above force_rounding_floor (else
+        an InvalidInput naming the floor: no relaxation can reach it)."""
+        tol = real_number("tol", tol, positive=True)
+        floor = self.force_rounding_floor()
+        if tol < floor:
+            raise InvalidInput(
+                f"tol: {tol:g} is below the rounding floor of this packing's forces ({floor:.2e}: "
+                f"{ROUNDING_ULPS:g} ulps of the largest sum of contact forces on a particle); no relaxation can reach it"
+            )
+        return tol
+
     def max_force(self) -> float:
         """max_i |f_i|, the equilibrium criterion."""
         return self._core.max_force()
@@ -412,7 +442,7 @@ class Packing:
         The two follow different paths, so frictional histories differ.
         Raises ConvergenceError when the budget runs out (unless check=False).
         """
-        tol = real_number("tol", tol, positive=True)
+        tol = self.reachable_tolerance(tol)
         max_iter = count("max_iter", max_iter)
         dt = optional_real("dt", dt, positive=True)
         choice("method", method, RELAX_METHODS)

@@ -71,6 +71,7 @@ class AQSRun:
             if self._initial is not None
             else random_packing(s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
         )
+        p.reachable_tolerance(self.proto.tol)  # refused before the file is written
         self.file.create(s.attrs(), self.proto.attrs(), p.radii, p.masses, __version__)
         return p
 

@@ -15,7 +15,7 @@ from ..errors import InvalidInput, SimulationError
 from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
-from ..schema import decode_value
+from ..schema import read_attrs
 from ..spectrum import census
 
 
@@ -126,10 +126,9 @@ class Trajectory:
                 raise InvalidInput(f"path: {path} is not a granstab trajectory file")
             none = {str(k) for k in np.atleast_1d(f.attrs["_none"])}
             meta = {}
-            for k, v in f.attrs.items():
-                if k in ("format", "schema", "_none"):
-                    continue
-                meta[k] = None if k in none else decode_value(v)
+            for k, v in read_attrs(f).items():  # the digest left out
+                if k not in ("format", "schema", "_none"):
+                    meta[k] = None if k in none else v
             series = {name: f[name][()] for name in _SERIES}
             spec = [f["spectrum"][k][()] for k in sorted(f["spectrum"].keys())]
             return cls(
