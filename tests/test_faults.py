@@ -281,3 +281,113 @@ def test_a_tolerance_below_the_rounding_floor_is_refused_up_front(tmp_path, caps
     err = capsys.readouterr().err
     assert one_error_line(err) and "rounding floor" in err
     assert sorted(os.listdir(tmp_path)) == []
+
+
+# ------------------------------------------- item 12: a command line that starts fast
+HEAVY = ("scipy", "matplotlib", "dask", "h5py", "granstab.spectrum", "granstab.bracketing")
+STARTUP = r"""
+import resource, sys
+from granstab.cli import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as exc:
+    code = exc.code
+heavy = sorted({m.split(".")[0] if not m.startswith("granstab") else m for m in sys.modules} & set(HEAVY))
+use = resource.getrusage(resource.RUSAGE_SELF)
+print("RESULT", code, use.ru_utime + use.ru_stime, ",".join(heavy), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize(
+    "argv, code",
+    [(["--help"], 0), (["aqs", "--help"], 0), (["aqs", "--out", "x.h5", "--n", "-3"], 2), (["nope"], 2)],
+)
+def test_help_and_argument_errors_import_no_heavy_module(tmp_path, argv, code):
+    script = f"HEAVY = {HEAVY!r}\n" + STARTUP
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    res = subprocess.run([sys.executable, "-c", script, *argv], capture_output=True, text=True, cwd=tmp_path, env=env)
+    line = [x for x in res.stderr.splitlines() if x.startswith("RESULT")][-1].split(" ")
+    got, cpu, heavy = int(line[1]), float(line[2]), line[3] if len(line) > 3 else ""
+    assert got == code and heavy == "", (argv, got, heavy)
+    assert cpu < 0.3, f"{argv}: {cpu:.2f} CPU seconds to start"  # 0.19 s measured (numpy and the core)
+    assert "Traceback" not in res.stderr and os.listdir(tmp_path) == []
+
+
+# --------------------------------------------------------- item 6: sizes bounded
+def test_sizes_are_bounded_before_allocation(tmp_path, refused_quickly, capsys):
+    from granstab import dynamics
+
+    big = Scene(n=10**9, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+    refused_quickly(AQSRun(tmp_path / "big.h5", big, PROTO, progress=False).run, "n = 1000000000", "TiB", "available")
+    small_limit = AQSRun(tmp_path / "lim.h5", Scene(n=2000), PROTO, progress=False, memory_limit=10**6)
+    refused_quickly(small_limit.run, "n = 2000", "2.15 GiB", "977 KiB (memory_limit)")
+    assert os.listdir(tmp_path) == []
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    refused_quickly(lambda: dynamics.follow(p, 1e9), "time = 1e+09", "GiB")
+    refused_quickly(lambda: dynamics.follow(p, 1e308), "time = 1e+308")
+    refused_quickly(lambda: Protocol(bracket_workers=100000), "bracket_workers", "<=")
+    assert main(["run", "--n", "1000000000"]) == 2
+    assert "--memory-limit" in capsys.readouterr().err
+
+
+# --------------------------------------------------------- item 12: doubtful inputs
+def test_doubtful_inputs_are_refused_or_warned(tmp_path, refused_quickly):
+    from granstab import dynamics
+
+    refused_quickly(lambda: gs.Packing(np.array([[True, False], [False, True]]), [0.1, 0.1], 3.0), "positions", "bool")
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    w = np.ones(3 * p.n) * (1 + 1j)
+    refused_quickly(lambda: dynamics.kick(p, w, 1e-8), "direction", "real numbers")
+    loose = Scene(n=3, phi=0.2, seed=1, model=gs.Model(mu=0.5))
+    with pytest.warns(UserWarning, match="not jammed"):
+        AQSRun(
+            tmp_path / "loose.h5", loose, Protocol(dgamma=1e-3, gamma_max=2e-3, spectrum="none"), progress=False
+        ).run()
+
+
+# ------------------------------------------------------------- the CLI fuzz list
+FUZZ = [
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "0"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "1e9"],
+    ["aqs", "--out", "{tmp}/a.h5", "--phi", "nan"],
+    ["aqs", "--out", "{tmp}/a.h5", "--phi", "1.5"],
+    ["aqs", "--out", "{tmp}/a.h5", "--mu", "-1"],
+    ["aqs", "--out", "{tmp}/a.h5", "--seed", "1e23"],
+    ["aqs", "--out", "{tmp}/a.h5", "--seed", "100000000000000000000000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "1", "--gamma-max", "2e-3"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "1e-3", "--gamma-max", "1.5e-3"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "0"],
+    ["aqs", "--out", "{tmp}/a.h5", "--tol", "inf"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "8", "--tol", "1e-18", "--gamma-max", "2e-4", "--dgamma", "1e-4"],
+    ["aqs", "--out", "{tmp}/a.h5", "--bracket-workers", "100000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--band", "1", "0", "--spectrum", "slicing"],
+    ["aqs", "--out", "{tmp}/a.h5", "--k", "1", "--spectrum", "shift-invert"],
+    ["aqs", "--out", "{tmp}/a.h5", "--checkpoint-seconds", "-1"],
+    ["aqs", "--out", ""],
+    ["aqs", "--out", "{tmp}/missing/a.h5"],
+    ["aqs", "--out", "{tmp}"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "100000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "100000000", "--spectrum", "none"],
+    ["run", "--n", "1000000000"],
+    ["run", "--steps", "-1"],
+    ["inspect", "{tmp}/absent.h5"],
+    ["inspect", "{tmp}/text.h5"],
+    ["inspect", "{tmp}"],
+    ["nope"],
+    [],
+]
+
+
+@pytest.mark.parametrize("argv", FUZZ, ids=[" ".join(a) or "(none)" for a in FUZZ])
+def test_no_traceback_reaches_the_user(argv, tmp_path, capsys):
+    (tmp_path / "text.h5").write_text("not hdf5")
+    before = sorted(os.listdir(tmp_path))
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2, (argv, code, err)
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(("granstab: error:", "granstab")), err
+    assert sorted(os.listdir(tmp_path)) == before, argv

@@ -30,7 +30,7 @@ def float_array(name: str, value, shape: tuple) -> np.ndarray:
             raise InvalidInput(f"{name}: expected an array of numbers ({exc})") from None
     if np.iscomplexobj(raw):
         raise InvalidInput(f"{name}: expected real numbers, got dtype {raw.dtype}")
-    if raw.dtype.kind not in "biuf":
+    if raw.dtype.kind not in "iuf":
         raise InvalidInput(f"{name}: expected an array of numbers, got dtype {raw.dtype}")
     arr = np.ascontiguousarray(raw, dtype=np.float64)
     if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):

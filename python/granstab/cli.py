@@ -16,32 +16,35 @@ import sys
 import time
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ._arrays import count, real_number
-from .aqs import SPECTRUM_METHODS, AQSRun, Protocol, Scene
+from .aqs.protocol import SPECTRUM_METHODS, Protocol, Scene
 from .errors import GranstabError, InvalidInput
-from .io import StepFrames
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
-from .overview import plot_run
 from .packing import RELAX_METHODS
-from .prepare import random_packing
-from .runcheck import check_run
 from .schema import TIMING_COLUMNS
-from .spectrum import dense_spectrum
-from .storage import RunFile, writable_path
+
+# The parser needs only the light modules above (numpy and the core): a
+# command's heavy modules (spectra, plots, Dask) are imported when it runs.
 
 
 def complex_pairs(packing):
     """Number of complex-conjugate pairs of D and the largest growth rate
     omega_i = Im sqrt(lambda) (dense eigenvalues, granstab.spectrum's
     threshold: small packings only)."""
+    from .spectrum import dense_spectrum
+
     s = dense_spectrum(packing)
     rates = s.growth_rates()
     return int(rates.size), float(rates.max()) if rates.size else 0.0
 
 
 def run(args) -> int:
+    from .budget import check_memory, dense_spectrum_bytes, packing_bytes
+    from .prepare import random_packing
+
+    dense = dense_spectrum_bytes(args.n) if args.n <= args.max_dense else 0
+    check_memory(f"--n {args.n}", packing_bytes(args.n) + dense, args.memory_limit)
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
     t0 = time.perf_counter()
     p = random_packing(args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads)
@@ -119,6 +122,12 @@ _PROTOCOL_OPTIONS = (
 
 
 def aqs(args) -> int:
+    from threadpoolctl import threadpool_limits
+
+    from .aqs.run import AQSRun
+    from .io import StepFrames
+    from .storage import writable_path
+
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
     scene = Scene(
         n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
@@ -146,7 +155,10 @@ def aqs(args) -> int:
     frames = None if args.trajectory is None else StepFrames(args.trajectory, args.trajectory_every)
     with threadpool_limits(limits=args.blas_threads, user_api="blas"):
         try:
-            AQSRun(args.out, scene, proto, progress=not args.no_progress, on_step=frames).run()
+            run = AQSRun(
+                args.out, scene, proto, progress=not args.no_progress, on_step=frames, memory_limit=args.memory_limit
+            )
+            run.run()
         finally:
             if frames is not None:
                 frames.close()
@@ -157,6 +169,9 @@ def aqs(args) -> int:
 def inspect_text(path) -> str:
     """The run file's summary, after every check of granstab.runcheck (a
     file that fails one is refused by name, never summarized)."""
+    from .runcheck import check_run
+    from .storage import RunFile
+
     run_file = RunFile(path)
     d = run_file.read()
     checks = check_run(run_file)[1].lines(d.schema) if d.checkpoint is not None else ["  checks: no checkpoint yet"]
@@ -209,6 +224,8 @@ def inspect_text(path) -> str:
 def inspect(args) -> int:
     print(inspect_text(args.file))
     if args.plot is not None:
+        from .overview import plot_run
+
         print(f"  plot: {plot_run(args.file, args.plot or None)}")
     return 0
 
@@ -236,6 +253,18 @@ def add_run_options(sub) -> None:
     r.add_argument("--threads", type=_positive_int, default=1)
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"
+    )
+    add_memory_option(r)
+
+
+def add_memory_option(parser) -> None:
+    """--memory-limit: the bound of granstab.budget's estimate."""
+    parser.add_argument(
+        "--memory-limit",
+        type=_option(int, minimum=-1),
+        default=None,
+        metavar="BYTES",
+        help="refuse scenes whose estimated memory exceeds this (default: the memory available; -1: no check)",
     )
 
 
@@ -299,6 +328,7 @@ def add_aqs_options(sub) -> None:
         default=1,
         help="BLAS/LAPACK threads of the dense spectra (default 1: bit-reproducible runs)",
     )
+    add_memory_option(a)
     a.add_argument("--no-progress", action="store_true", help="no progress bar")
     a.add_argument(
         "--trajectory",
@@ -325,8 +355,11 @@ def main(argv=None) -> int:
         help="also draw sigma_xy, P, pairs and max omega_i against gamma, births and deaths marked "
         "(default PNG: the run file's name with .png)",
     )
+    chosen = _chosen_command(sys.argv[1:] if argv is None else argv)
     for name, (module, help_text) in COMMANDS.items():
-        importlib.import_module(module).configure_parser(sub.add_parser(name, help=help_text))
+        parser = sub.add_parser(name, help=help_text)
+        if name == chosen:  # the others' modules stay unimported
+            importlib.import_module(module).configure_parser(parser)
     args = ap.parse_args(argv)
     try:
         if args.command in COMMANDS:
@@ -344,6 +377,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("granstab: interrupted (the run file holds the last checkpoint)", file=sys.stderr)
         return 130
+
+
+def _chosen_command(argv) -> str | None:
+    """The subcommand named in argv (its first word that is not an option)."""
+    words = [a for a in argv if not a.startswith("-")]
+    return words[0] if words else None
 
 
 def _one_line(exc: BaseException) -> str:

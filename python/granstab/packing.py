@@ -11,9 +11,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import _core
 from ._arrays import (
@@ -31,6 +31,9 @@ from .box import Box
 from .errors import ConvergenceError, InvalidInput, SimulationError
 from .model import Model
 from .state import PackingState, image_counts, sliding_flags
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 
 @dataclass(frozen=True)
@@ -495,6 +498,8 @@ class Packing:
     def _matrix(self, order: str, dynamical: bool) -> sp.csr_matrix:
         choice("order", order, ("particle", "paper"))
         data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical)
+        import scipy.sparse as sp  # on first use: a packing's forces need no scipy
+
         return sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
 
     def stiffness_matrix(self, order: str = "particle") -> sp.csr_matrix:

@@ -15,8 +15,33 @@ census (the complex pairs of one state, StepCensus), rows (the run file's
 columns of a step and of an event), run (the loop and its resume, AQSRun).
 """
 
-from .census import StepCensus, step_census, take_census
-from .protocol import SPECTRUM_METHODS, Protocol, Scene
-from .run import AQSRun
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .census import StepCensus, step_census, take_census
+    from .protocol import SPECTRUM_METHODS, Protocol, Scene
+    from .run import AQSRun
+
+_LAZY = {
+    "StepCensus": "granstab.aqs.census",
+    "step_census": "granstab.aqs.census",
+    "take_census": "granstab.aqs.census",
+    "SPECTRUM_METHODS": "granstab.aqs.protocol",
+    "Protocol": "granstab.aqs.protocol",
+    "Scene": "granstab.aqs.protocol",
+    "AQSRun": "granstab.aqs.run",
+}
+"""Names loaded on first use: the protocol (what the command line's options
+need) without the loop's spectra and bracketing."""
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'granstab.aqs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = ["SPECTRUM_METHODS", "AQSRun", "Protocol", "Scene", "StepCensus", "step_census", "take_census"]

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._arrays import choice, count, flag, float_array, real_number
+from ..budget import bounded_workers
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import RELAX_METHODS
@@ -73,7 +74,7 @@ class Protocol:
             raise InvalidInput(
                 f"bracket_precision: must be finer than dgamma ({self.dgamma}), got {self.bracket_precision}"
             )
-        count("bracket_workers", self.bracket_workers, minimum=1)
+        bounded_workers("bracket_workers", self.bracket_workers)
         count("stop_after_births", self.stop_after_births)
         real_number("checkpoint_seconds", self.checkpoint_seconds, minimum=0.0)
         real_number("min_overlap", self.min_overlap, positive=True, below=1.0)

@@ -13,10 +13,12 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+import warnings
 
 import numpy as np
 
 from ..bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events
+from ..budget import check_memory, dense_spectrum_bytes, packing_bytes
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import Packing
@@ -33,6 +35,9 @@ from .census import StepCensus, step_census
 from .protocol import Protocol, Scene
 from .rows import PendingRows
 
+JAMMED_Z = 3.0
+"""Below this mean contact number (isostatic for frictional disks) a scene is not jammed."""
+
 
 class AQSRun:
     """An AQS run bound to its HDF5 file. `run()` starts it or resumes it.
@@ -41,7 +46,8 @@ class AQSRun:
     False, silent. on_step: callable(step, packing, record) after each step
     is recorded (record: that step's row, a dict of schema.RECORD_COLUMNS),
     e.g. a granstab.io.StepFrames trajectory; a resumed run calls it again
-    from the step after its checkpoint."""
+    from the step after its checkpoint. memory_limit: bytes the scene may
+    take (default: the memory available; -1: no check), granstab.budget."""
 
     def __init__(
         self,
@@ -51,6 +57,7 @@ class AQSRun:
         progress: bool | Stages = True,
         packing=None,
         on_step=None,
+        memory_limit: int | None = None,
     ):
         self.file = RunFile(path)
         self.scene = scene or Scene()
@@ -58,6 +65,7 @@ class AQSRun:
         self.progress = progress
         self._initial = packing
         self._on_step = on_step
+        self.memory_limit = memory_limit
 
     # -------------------------------------------------------- relaxation
     def _relax(self, p):
@@ -66,12 +74,22 @@ class AQSRun:
     # ------------------------------------------------------------ start
     def _start(self):
         s = self.scene
+        if self._initial is None:
+            dense = dense_spectrum_bytes(s.n) if self.proto.spectrum == "dense" else 0
+            check_memory(f"n = {s.n}", packing_bytes(s.n) + dense, self.memory_limit)
         p = (
             self._initial
             if self._initial is not None
             else random_packing(s.n, phi=s.phi, seed=s.seed, model=s.model, relax=s.prepare_relax, threads=s.threads)
         )
         p.reachable_tolerance(self.proto.tol)  # refused before the file is written
+        z = float(p.contact_numbers().mean())
+        if z < JAMMED_Z:
+            warnings.warn(
+                f"scene n = {s.n}, phi = {s.phi}: mean contact number z = {z:.2f} < {JAMMED_Z:g}, "
+                "the packing is not jammed (no rigid contact network: its spectrum is that of loose disks)",
+                stacklevel=3,
+            )
         self.file.create(s.attrs(), self.proto.attrs(), p.radii, p.masses, __version__)
         return p
 

@@ -241,12 +241,10 @@ def kick(packing: Packing, direction, amplitude: float, norm: str = "max", add: 
     if not isinstance(packing, Packing):
         raise InvalidInput(f"packing: expected granstab.Packing, got {type(packing).__name__}")
     n = packing.n
-    w = np.asarray(direction, dtype=float) if not isinstance(direction, np.ndarray) else direction.astype(float)
+    w = float_array("direction", direction, (None,) * max(1, min(np.ndim(direction), 2)))  # complex refused
     if w.shape not in ((3 * n,), (n, 3)):
         raise InvalidInput(f"direction: expected {3 * n} components (or shape ({n}, 3)), got shape {w.shape}")
     w = w.reshape(n, 3)
-    if not np.all(np.isfinite(w)):
-        raise InvalidInput("direction: values must be finite (found NaN or inf)")
     amplitude = real_number("amplitude", amplitude)
     if amplitude < 0:
         raise InvalidInput(f"amplitude: must be >= 0, got {amplitude}")

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._arrays import count, real_number
+from ..budget import RECORD_BYTES, check_memory
 from ..errors import InvalidInput, SimulationError
 from ..io import GSDWriter
 from ..packing import Packing
@@ -199,6 +200,10 @@ class _Recorder:
         return {name: col[: self.size].copy() for name, col in self.cols.items()}
 
 
+MAX_STEPS = 2.0**62
+"""The core counts steps in 64 bits."""
+
+
 def follow(
     packing: Packing,
     time: float,
@@ -215,6 +220,7 @@ def follow(
     progress=False,
     trajectory=None,
     trajectory_every: int = 1,
+    memory_limit: int | None = None,
 ) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
@@ -245,6 +251,8 @@ def follow(
       of the Trajectory's fields); True ends the run after that record.
     progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
       otherwise) or a granstab.progress.Stages (a bar of its current stage).
+    memory_limit: bytes the records may take (default: the memory
+      available; -1: no check), see granstab.budget.
 
     A SimulationError of the integrator (e.g. an unstable dt) is re-raised
     with the time it happened; its `trajectory` attribute holds the records
@@ -267,10 +275,15 @@ def follow(
     if trajectory is not None and not isinstance(trajectory, str | os.PathLike):
         raise InvalidInput(f"trajectory: expected a file name or None, got {type(trajectory).__name__}")
 
+    if not time / dt < MAX_STEPS:
+        raise InvalidInput(
+            f"time = {time:g}: {time / dt:.3g} steps of dt = {dt:.3g}, more than a run can take ({MAX_STEPS:.3g})"
+        )
     total = int(round(time / dt))
     if total < 1:
         raise InvalidInput(f"time: {time} is shorter than one step (dt = {dt:.3g})")
     chunk = max(1, int(round(record_every / dt)))
+    check_memory(f"time = {time:g}", (total // chunk + 2) * RECORD_BYTES, memory_limit)
     meta = {
         "n": packing.n,
         "dt": dt,
