@@ -391,3 +391,30 @@ def test_no_traceback_reaches_the_user(argv, tmp_path, capsys):
     assert code == 2, (argv, code, err)
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(("granstab: error:", "granstab")), err
     assert sorted(os.listdir(tmp_path)) == before, argv
+
+
+def test_sweeps_and_local_workers_are_bounded(tmp_path, refused_quickly, capsys):
+    from granstab.ensemble.sweep import Sweep
+
+    toml = tmp_path / "sweep.toml"
+    toml.write_text("seeds = {count = 1000000000}\n[scene]\nn = 16\n")
+    refused_quickly(lambda: Sweep.from_toml(toml).members(), "seeds.count = 1000000000", "TiB")
+    toml.write_text("seeds = {count = 2}\n[scene]\nn = 16\n")
+    assert main(["ensemble", str(toml), "--out", str(tmp_path / "out"), "--workers", "100000"]) == 2
+    assert "--workers: must be <=" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_scale_crowded_steps_and_nonlinear_kicks_are_warned(tmp_path):
+    from granstab import dynamics
+
+    p = gs.random_packing(32, phi=0.88, seed=1, model=gs.Model(mu=10.0))
+    tiny = gs.Packing(p.wrapped_positions() * 1e-8, p.radii * 1e-8, p.box * 1e-8, model=p.model)
+    with pytest.warns(UserWarning, match="not small against this packing's contact forces"):
+        tiny.relax("fire")
+    q = p.copy()
+    dynamics.kick(q, np.random.default_rng(0).normal(size=3 * q.n), 1.0)
+    with pytest.warns(UserWarning, match="left the linear regime"):
+        dynamics.follow(q, 20.0)
+    with pytest.warns(UserWarning, match="within one step of dgamma"):
+        AQSRun(tmp_path / "coarse.h5", SCENE, Protocol(dgamma=5e-2, gamma_max=5e-2), progress=False).run()

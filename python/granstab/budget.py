@@ -19,6 +19,9 @@ DENSE_COPIES = 4
 """A dense spectrum of D (3N x 3N) holds the real matrix, its complex
 eigenvectors (two doubles each) and LAPACK's workspace: about 4 complex
 copies of 9 N^2 entries."""
+MEMBER_BYTES = 4096
+"""One member of an ensemble sweep: its scene, protocol and bookkeeping (an
+upper bound; its run file is written to disk, not held)."""
 RECORD_BYTES = 88
 """One record of granstab.dynamics.follow (its preallocated columns)."""
 
@@ -67,9 +70,10 @@ def _size(nbytes: float) -> str:
     return f"{nbytes:.3g} TiB"
 
 
-def bounded_workers(name: str, workers: int, per_core: int = 1) -> int:
-    """A worker count checked against the cores (at most per_core per core):
-    more threads than cores only wait for each other."""
+def bounded_workers(name: str, workers: int, per_core: int = 2) -> int:
+    """A worker count checked against the cores (at most per_core per core,
+    so that the defaults fit a single-core machine too): more workers than
+    that only wait for each other, and each holds its own memory."""
     from ._arrays import count
 
     cores = os.cpu_count() or 1

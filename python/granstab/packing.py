@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -79,6 +80,8 @@ class ContactTable:
         return int(self.i.size)
 
 
+COARSE_TOLERANCE = 1e-6
+"""A tolerance above this fraction of the median contact force is warned about."""
 ROUNDING_ULPS = 4.0
 """A relaxation tolerance must exceed this many ulps of the largest contact
 load of a particle (Packing.force_rounding_floor)."""
@@ -343,9 +346,20 @@ class Packing:
 
     def reachable_tolerance(self, tol) -> float:
         """`tol` checked: a positive number above force_rounding_floor (else
-        an InvalidInput naming the floor: no relaxation can reach it)."""
+        an InvalidInput naming the floor: no relaxation can reach it); a
+        warning when it is not small against the contact forces (median
+        |F_n| / tol < 1/COARSE_TOLERANCE: a scene of another scale than the
+        default tolerances were chosen for, e.g. radii of 1e-8)."""
         tol = real_number("tol", tol, positive=True)
         floor = self.force_rounding_floor()
+        fn = np.abs(self._core.contacts()["fn"])
+        if fn.size and tol > COARSE_TOLERANCE * float(np.median(fn)):
+            warnings.warn(
+                f"tol: {tol:g} is not small against this packing's contact forces (median |F_n| = "
+                f"{float(np.median(fn)):.3g}): the relaxation resolves them to less than "
+                f"{-math.log10(COARSE_TOLERANCE):.0f} digits; scale tol with the forces",
+                stacklevel=3,
+            )
         if tol < floor:
             raise InvalidInput(
                 f"tol: {tol:g} is below the rounding floor of this packing's forces ({floor:.2e}: "

@@ -35,6 +35,8 @@ from .census import StepCensus, step_census
 from .protocol import Protocol, Scene
 from .rows import PendingRows
 
+CROWDED_STEP = 4
+"""This many events in one AQS step are warned about (the step is too large)."""
 JAMMED_Z = 3.0
 """Below this mean contact number (isostatic for frictional disks) a scene is not jammed."""
 
@@ -66,6 +68,7 @@ class AQSRun:
         self._initial = packing
         self._on_step = on_step
         self.memory_limit = memory_limit
+        self._warned_crowded = False
 
     # -------------------------------------------------------- relaxation
     def _relax(self, p):
@@ -188,6 +191,13 @@ class AQSRun:
         proto, g_step = self.proto, (before.gamma, p.gamma)
         requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
         requests += [(t.lam, t.vector, False) for t in m.died]
+        if len(requests) >= CROWDED_STEP and not self._warned_crowded:
+            self._warned_crowded = True
+            warnings.warn(
+                f"step {step}: {len(requests)} births and deaths of pairs within one step of dgamma = {proto.dgamma:g}; "
+                "events that close together may be merged or missed by the tracking: use a smaller dgamma",
+                stacklevel=4,
+            )
         if proto.bracket and requests:
             found = bracket_events(
                 before, p.gamma, proto.bracket_precision, self._relax, requests, after=p, workers=proto.bracket_workers

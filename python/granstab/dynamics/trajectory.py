@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -304,10 +305,31 @@ def follow(
         packing, -(-total // chunk) + 1, meta, full_every, (spectrum, spectrum_every), (on_frame, frame_every), stop
     )
     if trajectory is None:
-        return run.advance(total, chunk, progress)
+        return _linear_or_warned(run.advance(total, chunk, progress))
     run.trajectory_every = trajectory_every
     with GSDWriter(trajectory) as run.frames:
-        return run.advance(total, chunk, progress)
+        return _linear_or_warned(run.advance(total, chunk, progress))
+
+
+NONLINEAR_BREAKS = 0.1
+"""A motion that broke this fraction of the initial contacts has left the
+linear regime of D (dynamics.linear_horizon bounds when it does)."""
+
+
+def _linear_or_warned(trj: Trajectory) -> Trajectory:
+    """The trajectory, with a warning when its motion broke many contacts
+    (a fit of it then measures no eigenvalue of D)."""
+    counts = np.asarray(trj.contacts)
+    breaks = np.asarray(trj.breaks)
+    if counts.size and counts[0] > 0:
+        broken = int(breaks[breaks > 0].sum())
+        if broken > NONLINEAR_BREAKS * counts[0]:
+            warnings.warn(
+                f"follow: {broken} contact breaks for {int(counts[0])} initial contacts: the motion left the "
+                "linear regime (kick smaller; dynamics.linear_horizon says how long a kick stays linear)",
+                stacklevel=3,
+            )
+    return trj
 
 
 class _Run:

@@ -63,6 +63,7 @@ def configure_parser(parser):
 
 def run_command(args) -> int:
     from .._arrays import count
+    from ..budget import bounded_workers
     from ..errors import InvalidInput
     from .cluster import connect, dashboard_address
     from .report_command import summarize_on_terminal
@@ -70,7 +71,10 @@ def run_command(args) -> int:
     from .sweep import Sweep
 
     sweep = Sweep.from_toml(args.sweep)
-    workers = count("--workers", args.workers, minimum=1)
+    # a local cluster's workers share this machine's cores; a scheduler's are its own
+    workers = (
+        count("--workers", args.workers, minimum=1) if args.scheduler else bounded_workers("--workers", args.workers)
+    )
     retries = count("--retries", args.retries)
     threads = None if args.threads is None else count("--threads", args.threads, minimum=1)
     members = sweep.members()

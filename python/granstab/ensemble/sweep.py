@@ -29,6 +29,7 @@ import numpy as np
 
 from .._arrays import count
 from ..aqs import Protocol, Scene
+from ..budget import MEMBER_BYTES, check_memory
 from ..errors import InvalidInput
 from ..model import Model
 
@@ -129,6 +130,7 @@ def _seeds(raw: dict) -> list:
         if unknown or "count" not in value:
             raise InvalidInput(f"{where}: expected {{count = K}} or {{count = K, start = S}}, got {value!r}")
         k = count(f"{where}.count", value["count"], minimum=1)
+        check_memory(f"{where}.count = {k}", k * MEMBER_BYTES)  # before the members are made
         s = count(f"{where}.start", value.get("start", 0))
         return list(range(s, s + k))
     values = _choices("scene", "seed", int, value)
