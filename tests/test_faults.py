@@ -200,22 +200,24 @@ def test_non_finite_fire_parameters_are_refused(name, refused_quickly):
 
 # ----------------------------------------------- items 7 and 11: clean failures
 def test_disk_full_leaves_the_old_file_and_no_temporary(finished, tmp_path, monkeypatch, capsys):
+    """ENOSPC injected where the new copy is written to disk (the tmpfs test
+    below does it for real where a file system can be mounted)."""
     import granstab.storage as st
 
     path = tmp_path / "run.h5"
     path.write_bytes(finished.read_bytes())
     before = path.read_bytes()
+    real_write = st._write_bytes
 
-    def full(*args, **kw):
+    def full(target, data):
+        real_write(target, data[: len(data) // 3])  # part of it reaches the disk, then it is full
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(st.digests, "sign", full)  # the write of the new copy fails
+    monkeypatch.setattr(st, "_write_bytes", full)
     with pytest.raises(gs.StorageError, match="No space left on device.*previous file is unchanged"):
         RunFile(path).commit({"records": {"gamma": [1.0]}}, {})
     assert path.read_bytes() == before and not (tmp_path / "run.h5.tmp").exists()
-    monkeypatch.setattr(st.shutil, "copyfile", full)
     argv = ["aqs", "--out", str(tmp_path / "new.h5"), *CLI_RUN, "--gamma-max", "1e-3"]
-    monkeypatch.setattr(st.digests, "sign", full)
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert one_error_line(err) and "new.h5" in err and "No space left" in err
@@ -417,4 +419,42 @@ def test_scale_crowded_steps_and_nonlinear_kicks_are_warned(tmp_path):
     with pytest.warns(UserWarning, match="left the linear regime"):
         dynamics.follow(q, 20.0)
     with pytest.warns(UserWarning, match="within one step of dgamma"):
-        AQSRun(tmp_path / "coarse.h5", SCENE, Protocol(dgamma=5e-2, gamma_max=5e-2), progress=False).run()
+        coarse = Protocol(dgamma=5e-2, gamma_max=5e-2, bracket=False)  # 14 events in its one step
+        AQSRun(tmp_path / "coarse.h5", SCENE, coarse, progress=False).run()
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 200 KB file system (tmpfs; needs root, else the test is skipped)."""
+    mnt = tmp_path / "tiny"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mnt)], capture_output=True)
+    if r.returncode:
+        pytest.skip(f"cannot mount a tmpfs: {r.stderr.decode().strip()}")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_a_full_disk_stops_the_run_cleanly_and_it_resumes_elsewhere(tiny_disk, tmp_path):
+    """The run fills the disk at a commit: one line naming the file and the
+    cause, exit 1, the last complete file and nothing else on the disk; that
+    file, moved to a disk with room, resumes to the run never interrupted."""
+    argv = ["aqs", *CLI_RUN, "--gamma-max", "4e-3", "--checkpoint-seconds", "1e-9"]
+    cmd = [sys.executable, "-m", "granstab.cli"]
+    full = subprocess.run([*cmd, *argv, "--out", str(tiny_disk / "run.h5")], capture_output=True, text=True)
+    assert full.returncode == 1, full.stderr
+    assert one_error_line(full.stderr) and "run.h5: cannot write (No space left on device)" in full.stderr
+    assert os.listdir(tiny_disk) == ["run.h5"]
+    kept = RunFile(tiny_disk / "run.h5").read()
+    assert 0 < kept.checkpoint["step"] < 20 and not kept.checkpoint["finished"]
+    moved = tmp_path / "moved.h5"
+    moved.write_bytes((tiny_disk / "run.h5").read_bytes())
+    assert subprocess.run([*cmd, *argv, "--out", str(moved)], capture_output=True).returncode == 0
+    whole = tmp_path / "whole.h5"
+    assert subprocess.run([*cmd, *argv, "--out", str(whole)], capture_output=True).returncode == 0
+    a, b = RunFile(moved).read(), RunFile(whole).read()
+    for column in ("gamma", "sigma_xy", "pressure", "residual", "n_pairs"):
+        assert np.array_equal(a.records[column], b.records[column]), column
+    assert RunFile(moved).state(a.checkpoint["state"]) == RunFile(whole).state(b.checkpoint["state"])

@@ -25,7 +25,8 @@ N_STEPS = 40
 
 # Runs the command line with hooks that SIGKILL the process in the middle of
 # its `at`-th commit: "state" after the first dataset of a state is written
-# into the temporary copy, "copy" when half of the file is copied to it.
+# into the new copy (in memory), "write" when half of that copy is written
+# to the temporary file on disk.
 DRIVER = r"""
 import os, signal, sys
 import granstab.storage as st
@@ -33,7 +34,7 @@ from granstab.cli import main
 
 mode, at = sys.argv[1], int(sys.argv[2])
 commits = [0]
-real_commit, real_write_state, real_copy = st.RunFile.commit, st.write_state, st.shutil.copyfile
+real_commit, real_write_state, real_write = st.RunFile.commit, st.write_state, st._write_bytes
 
 def commit(self, *args, **kw):
     commits[0] += 1
@@ -46,17 +47,16 @@ def write_state(group, state, **attrs):
         os.kill(os.getpid(), signal.SIGKILL)
     return real_write_state(group, state, **attrs)
 
-def copyfile(src, dst):
-    if mode == "copy" and commits[0] == at:
-        data = open(src, "rb").read()
-        with open(dst, "wb") as fh:
+def write_bytes(path, data):
+    if mode == "write" and commits[0] == at:
+        with open(path, "wb") as fh:
             fh.write(data[: len(data) // 2])
             fh.flush()
             os.fsync(fh.fileno())
         os.kill(os.getpid(), signal.SIGKILL)
-    return real_copy(src, dst)
+    return real_write(path, data)
 
-st.RunFile.commit, st.write_state, st.shutil.copyfile = commit, write_state, copyfile
+st.RunFile.commit, st.write_state, st._write_bytes = commit, write_state, write_bytes
 sys.exit(main(sys.argv[3:]))
 """
 
@@ -85,10 +85,12 @@ def test_killed_while_writing_checkpoints_resumes_to_the_same_final_state(uninte
     out = tmp_path / "killed.h5"
     every_step = ["--checkpoint-seconds", "1e-9"]
     steps_seen = []
-    for mode, at in (("state", 6), ("copy", 5), ("state", 4)):
+    for mode, at in (("state", 6), ("write", 5), ("state", 4)):
         r = aqs_cli(out, every_step, driver=(mode, str(at)))
         assert r.returncode == -signal.SIGKILL, (mode, r.returncode, r.stderr)
-        assert (tmp_path / "killed.h5.tmp").exists()  # it died with the new copy half written
+        # killed while writing the temporary file: it is half written; while
+        # building the new copy in memory: nothing reached the disk
+        assert (tmp_path / "killed.h5.tmp").exists() == (mode == "write")
         ck = RunFile(out).read().checkpoint  # the published file is whole
         assert not ck["finished"]
         steps_seen.append(int(ck["step"]))

@@ -14,6 +14,7 @@ import importlib
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -361,6 +362,17 @@ def main(argv=None) -> int:
         if name == chosen:  # the others' modules stay unimported
             importlib.import_module(module).configure_parser(parser)
     args = ap.parse_args(argv)
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _dispatch(args)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as the command line shows it: one line, no source."""
+    print(f"granstab: warning: {message}", file=sys.stderr)
+
+
+def _dispatch(args) -> int:
     try:
         if args.command in COMMANDS:
             return importlib.import_module(COMMANDS[args.command][0]).run_command(args)

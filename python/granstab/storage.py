@@ -2,10 +2,10 @@
 pairs, events and full states (positions, angles, velocities, contacts with
 their history) at events and checkpoints.
 
-Crash safety: the file on disk is only ever replaced whole. A commit copies
-the current file, appends to the copy, flushes it to disk and renames it
-over the original (an atomic rename on POSIX), so a run killed at any moment
-(SIGKILL included) leaves either the previous or the new complete file,
+Crash safety: the file on disk is only ever replaced whole. A commit reads
+the current file, appends to that copy in memory, writes it to a temporary
+file, flushes it to disk and renames it over the original (an atomic
+rename on POSIX), so a run killed at any moment (SIGKILL included) leaves either the previous or the new complete file,
 never a torn one. Between commits the run keeps its new rows in memory; a
 resumed run recomputes them deterministically from the last checkpoint.
 
@@ -43,9 +43,8 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import errno
+import io
 import os
-import shutil
 from dataclasses import dataclass
 
 import h5py
@@ -148,28 +147,26 @@ def open_file(path, mode: str = "r"):
 
 @contextlib.contextmanager
 def written(path: str, source: str | None = None):
-    """An h5py.File open for writing at a temporary name beside `path`
-    (a copy of `source` if given, else new and stamped with the schema),
-    signed (granstab.digests), synced and renamed over `path` when the
-    block ends. On any failure, or an exception in the block, the
-    temporary file is removed and `path` is left as it was; an OSError
-    (disk full, permission denied) becomes a StorageError naming `path`
-    and the cause."""
+    """An h5py.File open for writing (a copy of `source` if given, else new
+    and stamped with the schema), built in memory, signed (granstab.digests)
+    when the block ends, then written to a temporary name beside `path`,
+    synced and renamed over it. The disk is touched only by that plain
+    write, so a full disk or a refused write is an OSError there, never a
+    half-written HDF5 file in h5py's hands; it becomes a StorageError
+    naming `path` and the cause. On any failure, or an exception in the
+    block, `path` is left as it was and the temporary file removed."""
     path = writable_path(path)
     tmp = path + ".tmp"
     try:
-        if source is not None:
-            shutil.copyfile(source, tmp)
-        f = h5py.File(tmp, "a" if source is not None else "w")
-        try:
+        buffer = io.BytesIO(_read_bytes(source) if source is not None else b"")
+        with h5py.File(buffer, "a" if source is not None else "w") as f:
             if source is None:
                 stamp_schema(f)
             yield f
             digests.sign(f)
-            f.flush()
-        finally:
-            f.close()
-        _publish(tmp, path)
+        _write_bytes(tmp, buffer.getbuffer())
+        os.replace(tmp, path)
+        _fsync(os.path.dirname(os.path.abspath(path)))  # the rename itself survives a power loss
     except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -178,21 +175,24 @@ def written(path: str, source: str | None = None):
         raise
 
 
+def _read_bytes(path: str) -> bytes:
+    with open(path, "rb") as fh:
+        return fh.read()
+
+
+def _write_bytes(path: str, data) -> None:
+    """`data` into a new file at `path`, synced to disk."""
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def _cause(exc: OSError) -> str:
-    """The cause of a failed write in words (h5py hides the errno in its message)."""
+    """The cause of a failed write in words."""
     if exc.errno:
         return os.strerror(exc.errno)
-    text = str(exc)
-    for code in (errno.ENOSPC, errno.EACCES, errno.EROFS, errno.EDQUOT):
-        if os.strerror(code).lower() in text.lower():
-            return os.strerror(code)
-    return text.splitlines()[0] if text else type(exc).__name__
-
-
-def _publish(tmp: str, path: str) -> None:
-    _fsync(tmp)
-    os.replace(tmp, path)
-    _fsync(os.path.dirname(os.path.abspath(path)))  # the rename itself survives a power loss
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
 def _fsync(path: str) -> None:

@@ -35,7 +35,7 @@ from .census import StepCensus, step_census
 from .protocol import Protocol, Scene
 from .rows import PendingRows
 
-CROWDED_STEP = 4
+CROWDED_STEP = 8
 """This many events in one AQS step are warned about (the step is too large)."""
 JAMMED_Z = 3.0
 """Below this mean contact number (isostatic for frictional disks) a scene is not jammed."""
