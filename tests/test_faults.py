@@ -458,3 +458,12 @@ def test_a_full_disk_stops_the_run_cleanly_and_it_resumes_elsewhere(tiny_disk, t
     for column in ("gamma", "sigma_xy", "pressure", "residual", "n_pairs"):
         assert np.array_equal(a.records[column], b.records[column]), column
     assert RunFile(moved).state(a.checkpoint["state"]) == RunFile(whole).state(b.checkpoint["state"])
+
+
+def test_wrong_causes_are_named(tmp_path, refused_quickly, capsys):
+    refused_quickly(lambda: gs.random_packing(8, model="hertz"), "model", "granstab.Model")
+    text = tmp_path / "report.json"
+    text.write_text("not json")
+    assert main(["tradeoffs", "--table", str(text)]) == 2
+    err = capsys.readouterr().err
+    assert one_error_line(err) and "report.json: not a tradeoffs report.json" in err

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._arrays import choice, count, positive_array, real_number
+from .errors import InvalidInput
 from .model import Model
 from .packing import RELAX_METHODS, Packing
 
@@ -57,6 +58,8 @@ def random_packing(
     small, large = positive_array("radii", radii, (2,))
     choice("relax", relax, RELAX_METHODS)
     model = Model() if model is None else model
+    if not isinstance(model, Model):
+        raise InvalidInput(f"model: expected granstab.Model (e.g. Model(normal={model!r})), got {type(model).__name__}")
     rng = np.random.default_rng(seed)
     r = np.where(np.arange(n) % 2 == 0, small, large)
     side = box_side(r, phi)

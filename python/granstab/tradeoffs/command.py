@@ -44,8 +44,7 @@ def configure_parser(parser):
 
 def run_command(args) -> int:
     if args.table:
-        with open(args.table) as f:
-            print(settings_table(Report.from_json(f.read())))
+        print(settings_table(_stored_report(args.table)))
         return 0
     from threadpoolctl import threadpool_limits
 
@@ -61,3 +60,17 @@ def run_command(args) -> int:
     stages.say(f"finished in {format_seconds(stages.elapsed())}: {path}")
     print(settings_table(report), file=sys.stdout)
     return 0
+
+
+def _stored_report(path: str) -> Report:
+    """The report.json at `path`; unreadable or not a tradeoffs report: an
+    InvalidInput naming the file and what is wrong."""
+    from ..errors import InvalidInput
+
+    try:
+        with open(path) as f:
+            return Report.from_json(f.read())
+    except OSError as exc:
+        raise InvalidInput(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InvalidInput(f"{path}: not a tradeoffs report.json ({type(exc).__name__}: {exc})") from None
