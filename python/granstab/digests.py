@@ -52,14 +52,18 @@ def group_digest(g: h5py.Group) -> str:
     return h.hexdigest()
 
 
-def sign(obj) -> None:
-    """Set the digest of a dataset, or of a group and of every dataset and
-    group below it."""
+def sign(obj, changed=None) -> None:
+    """Set the digest of a dataset, or of a group and of what is below it:
+    every group, and every dataset without a digest or under one of the
+    paths in `changed` (None: all; a commit names the tables it appended
+    to, so that the unchanged states are not read again)."""
     if isinstance(obj, h5py.Dataset):
-        obj.attrs[STATE_DIGEST] = dataset_digest(obj)
+        stale = changed is None or STATE_DIGEST not in obj.attrs
+        if stale or any(obj.name.startswith(f"/{path.strip('/')}/") for path in changed):
+            obj.attrs[STATE_DIGEST] = dataset_digest(obj)
         return
     for member in obj.values():
-        sign(member)
+        sign(member, changed)
     obj.attrs[STATE_DIGEST] = group_digest(obj)
 
 

@@ -146,7 +146,7 @@ def open_file(path, mode: str = "r"):
 
 
 @contextlib.contextmanager
-def written(path: str, source: str | None = None):
+def written(path: str, source: str | None = None, changed=None):
     """An h5py.File open for writing (a copy of `source` if given, else new
     and stamped with the schema), built in memory, signed (granstab.digests)
     when the block ends, then written to a temporary name beside `path`,
@@ -154,7 +154,10 @@ def written(path: str, source: str | None = None):
     write, so a full disk or a refused write is an OSError there, never a
     half-written HDF5 file in h5py's hands; it becomes a StorageError
     naming `path` and the cause. On any failure, or an exception in the
-    block, `path` is left as it was and the temporary file removed."""
+    block, `path` is left as it was and the temporary file removed.
+    `changed`: the groups whose existing datasets the block modifies (the
+    others keep their digests; new datasets are signed in any case; None:
+    every dataset is signed afresh)."""
     path = writable_path(path)
     tmp = path + ".tmp"
     try:
@@ -163,7 +166,7 @@ def written(path: str, source: str | None = None):
             if source is None:
                 stamp_schema(f)
             yield f
-            digests.sign(f)
+            digests.sign(f, changed)
         _write_bytes(tmp, buffer.getbuffer())
         os.replace(tmp, path)
         _fsync(os.path.dirname(os.path.abspath(path)))  # the rename itself survives a power loss
@@ -317,7 +320,7 @@ class RunFile:
         """Append rows ({"records": columns, "pairs": ..., "events": ...,
         "probes": ...}) and states ({name: (PackingState, attrs)}) in one
         atomic file replacement."""
-        with written(self.path, source=self.path) as f:
+        with written(self.path, source=self.path, changed=[TABLES[t] for t in tables]) as f:
             for table, rows in tables.items():
                 _append_columns(f, TABLES[table], rows)
             for name, (state, extra) in states.items():
