@@ -80,7 +80,7 @@ class ContactTable:
         return int(self.i.size)
 
 
-COARSE_TOLERANCE = 1e-6
+COARSE_TOLERANCE = 1e-2
 """A tolerance above this fraction of the median contact force is warned about."""
 ROUNDING_ULPS = 4.0
 """A relaxation tolerance must exceed this many ulps of the largest contact

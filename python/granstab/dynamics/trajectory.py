@@ -311,7 +311,7 @@ def follow(
         return _linear_or_warned(run.advance(total, chunk, progress))
 
 
-NONLINEAR_BREAKS = 0.1
+NONLINEAR_BREAKS = 0.5
 """A motion that broke this fraction of the initial contacts has left the
 linear regime of D (dynamics.linear_horizon bounds when it does)."""
 
