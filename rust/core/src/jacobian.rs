@@ -14,6 +14,15 @@
 //! The term -(ft/r) n e^T is the turning of the tangent that the paper's
 //! Appendix drops; it is the only non-symmetric piece for a linear spring.
 //!
+//! `Linearization::Paper` is the Appendix's matrix: its tangential
+//! displacement is a vector t whose change is the projection
+//! dt = (1 - n n^T) dd + (rotations), so an existing t does not turn with
+//! the contact and the -(ft/r) n e^T term is absent; every other block is
+//! the exact one above (the Appendix's sign rules for the torque blocks are
+//! not followed: a uniform translation gives no torque and the two angles
+//! enter only through sigma_i theta_i + sigma_j theta_j), with the scene's own
+//! masses and I0 in D. At tau = 0 both linearizations are the same matrix.
+//!
 //! At the cap (s = 1) K is one-sided: a contact flagged sliding (truncated
 //! to |tau| = t*) takes the derivative of the saturated force, ft_tau = 0
 //! and ft_delta = -sign(tau) mu |F_n|'. For the smooth law both sides agree
@@ -45,13 +54,41 @@ pub struct PairDerivative {
     pub d: f64,
 }
 
+/// Which derivative K is: the exact one of the code's force and history
+/// update (default), or the paper's Appendix, where an existing tangential
+/// displacement does not turn with the contact (module text).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Linearization {
+    #[default]
+    Exact,
+    Paper,
+}
+
+impl std::str::FromStr for Linearization {
+    type Err = CoreError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "exact" => Ok(Linearization::Exact),
+            "paper" => Ok(Linearization::Paper),
+            o => Err(CoreError::invalid(
+                "linearization",
+                format!("unknown {o:?} (use 'exact' or 'paper')"),
+            )),
+        }
+    }
+}
+
 impl PairDerivative {
-    pub fn new(g: &ContactGeometry, fnorm: f64, dfn: f64, t: &Tangential) -> Self {
+    /// The exact derivative (TURNS = true) or the paper's, without the
+    /// turning of an existing tangential displacement (TURNS = false).
+    pub fn new<const TURNS: bool>(g: &ContactGeometry, fnorm: f64, dfn: f64, t: &Tangential) -> Self {
         let n = Vector2::new(g.n[0], g.n[1]);
         let e = Vector2::new(-g.n[1], g.n[0]);
-        let a = -dfn * n * n.transpose() + (fnorm / g.r + t.dft_dtau) * e * e.transpose()
-            - t.dft_ddelta * e * n.transpose()
-            - (t.ft / g.r) * n * e.transpose();
+        let mut a = -dfn * n * n.transpose() + (fnorm / g.r + t.dft_dtau) * e * e.transpose()
+            - t.dft_ddelta * e * n.transpose();
+        if TURNS {
+            a -= (t.ft / g.r) * n * e.transpose();
+        }
         PairDerivative {
             a,
             b: -t.dft_dtau * e,
@@ -154,7 +191,7 @@ impl<L: ContactLaw> System<L> {
     /// The derivative of every overlapping pair, and for each candidate pair
     /// its index in that list (u32::MAX when apart). Geometry comes in blocks,
     /// as in the force kernel.
-    fn pair_derivatives(&self) -> (Vec<u32>, Vec<PairDerivative>) {
+    fn pair_derivatives<const TURNS: bool>(&self) -> (Vec<u32>, Vec<PairDerivative>) {
         let npairs = self.pairs.len();
         let metric = self.state.bx.metric();
         let mut index = large_vec(npairs);
@@ -174,7 +211,7 @@ impl<L: ContactLaw> System<L> {
                     Tangential::default()
                 };
                 index[k] = derivs.len() as u32;
-                derivs.push(PairDerivative::new(&g, fnorm, dfn, &tg));
+                derivs.push(PairDerivative::new::<TURNS>(&g, fnorm, dfn, &tg));
             }
         }
         (index, derivs)
@@ -212,12 +249,25 @@ impl<L: ContactLaw> System<L> {
         row[at].1 = diag;
     }
 
-    /// Assemble K (or D = M^-1 K with `dynamical`) as CSR in the given order,
-    /// in O(contacts), writing the arrays front to back (no zero-fill pass).
-    /// Frictionless scenes store no rotational entries (those rows are empty).
+    /// The exact K (or D = M^-1 K with `dynamical`) as CSR in the given order.
     pub fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr> {
+        self.stiffness_matrix_with(order, dynamical, Linearization::Exact)
+    }
+
+    /// K (or D with `dynamical`) of the given linearization as CSR in the given order.
+    pub fn stiffness_matrix_with(&self, order: Order, dynamical: bool, linearization: Linearization) -> Result<Csr> {
+        match linearization {
+            Linearization::Exact => self.assemble::<true>(order, dynamical),
+            Linearization::Paper => self.assemble::<false>(order, dynamical),
+        }
+    }
+
+    /// Assemble K or D in O(contacts), writing the arrays front to back (no
+    /// zero-fill pass). Frictionless scenes store no rotational entries
+    /// (those rows are empty).
+    fn assemble<const TURNS: bool>(&self, order: Order, dynamical: bool) -> Result<Csr> {
         let n = self.n();
-        let (index, derivs) = self.pair_derivatives();
+        let (index, derivs) = self.pair_derivatives::<TURNS>();
         let dofs: &[usize] = if L::FRICTIONAL { &[0, 1, 2] } else { &[0, 1] };
         let nd = dofs.len();
         let nnz = (n + 2 * derivs.len()) * nd * nd;
@@ -293,7 +343,7 @@ impl<L: ContactLaw> System<L> {
     /// Upper bound on the largest |eigenvalue| of D (Gershgorin row sums):
     /// omega_max^2 <= this, for choosing stable time steps.
     pub fn omega_max_squared_bound(&self) -> f64 {
-        let (index, derivs) = self.pair_derivatives();
+        let (index, derivs) = self.pair_derivatives::<true>();
         let mut buf = Vec::new();
         let mut bound: f64 = 0.0;
         for p in 0..self.n() {

@@ -26,7 +26,7 @@ pub use error::{CoreError, Result};
 pub use fire::{FireParams, FireState};
 pub use geometry::LeBox;
 pub use integrate::{Damping, RelaxReport};
-pub use jacobian::{Csr, Order};
+pub use jacobian::{Csr, Linearization, Order};
 pub use laws::{FrictionKind, NormalKind, StiffnessKind};
 pub use model::{build, law_names, DynSystem, ModelSpec};
 pub use sparse_lu::{Ordering, SparseLu};

@@ -14,7 +14,7 @@
 use crate::error::{CoreError, Result};
 use crate::fire::FireParams;
 use crate::integrate::{Damping, RelaxReport};
-use crate::jacobian::{Csr, Order};
+use crate::jacobian::{Csr, Linearization, Order};
 use crate::laws::friction::FrictionVisitor;
 use crate::laws::normal::NormalVisitor;
 use crate::laws::stiffness::StiffnessVisitor;
@@ -136,6 +136,7 @@ pub trait DynSystem: Send + Sync {
     fn fire(&mut self, params: &FireParams) -> Result<RelaxReport>;
     fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport>;
     fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr>;
+    fn stiffness_matrix_with(&self, order: Order, dynamical: bool, linearization: Linearization) -> Result<Csr>;
     fn default_dt(&self, fraction: f64) -> f64;
     fn stress(&self) -> [[f64; 2]; 2];
     fn pressure(&self) -> f64;
@@ -241,6 +242,9 @@ impl<L: ContactLaw> DynSystem for System<L> {
     }
     fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr> {
         System::stiffness_matrix(self, order, dynamical)
+    }
+    fn stiffness_matrix_with(&self, order: Order, dynamical: bool, linearization: Linearization) -> Result<Csr> {
+        System::stiffness_matrix_with(self, order, dynamical, linearization)
     }
     fn default_dt(&self, fraction: f64) -> f64 {
         System::default_dt(self, fraction)

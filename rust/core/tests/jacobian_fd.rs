@@ -13,7 +13,7 @@
 
 mod common;
 use common::*;
-use granstab_core::{DynSystem, FrictionKind, ModelSpec, Order, StiffnessKind};
+use granstab_core::{DynSystem, FrictionKind, Linearization, ModelSpec, Order, StiffnessKind};
 
 /// max |K - K_fd| over all 3N x 3N entries, relative to the stiffness scale
 /// of the scene: max |K|, or the natural sizes of the tangential derivatives,
@@ -256,15 +256,32 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
                     }
                 }
                 let kmax = max_abs(&k);
+                // the paper's linearization is K without the turning term, and symmetric
+                let kp = s
+                    .stiffness_matrix_with(Order::Particle, false, Linearization::Paper)
+                    .unwrap()
+                    .to_dense();
                 let mut worst: f64 = 0.0;
                 let mut asym: f64 = 0.0;
+                let mut paper_off: f64 = 0.0;
+                let mut paper_asym: f64 = 0.0;
                 for r in 0..3 * n {
                     for c in 0..3 * n {
                         let want = t[r][c] - t[c][r];
                         worst = worst.max((k[r][c] - k[c][r] - want).abs());
                         asym = asym.max((k[r][c] - k[c][r]).abs());
+                        paper_off = paper_off.max((k[r][c] - kp[r][c] - t[r][c]).abs());
+                        paper_asym = paper_asym.max((kp[r][c] - kp[c][r]).abs());
                     }
                 }
+                assert!(
+                    paper_off < 1e-14 * kmax,
+                    "K_exact - K_paper differs from the turning term by {paper_off:e}"
+                );
+                assert!(
+                    paper_asym < 1e-14 * kmax,
+                    "the paper's K must be symmetric here, asymmetry {paper_asym:e}"
+                );
                 assert!(
                     worst < 1e-14 * kmax,
                     "K - K^T differs from the turning term by {worst:e}"
@@ -276,5 +293,60 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
                 }
             }
         };
+    }
+}
+
+/// Every model: at tau = 0 the paper's linearization is the exact K bit for
+/// bit; with a history they differ only in the translation blocks, by a
+/// rank-one term c n e^T per contact with c = -ft / r (the turning of the
+/// tangent): trace 0, determinant 0 and M_xy - M_yx = c in each off-diagonal block.
+#[test]
+fn paper_linearization_drops_only_the_turning_of_the_tangent() {
+    for spec in all_specs(0.5, true).into_iter().filter(|s| s.frictional()) {
+        let mut sys = cluster(&spec, 0.3, 5);
+        let mut rng = Rng::new(4);
+        let paper = |s: &dyn DynSystem| {
+            s.stiffness_matrix_with(Order::Particle, false, Linearization::Paper)
+                .unwrap()
+                .to_dense()
+        };
+        set_slip(&mut *sys, |_| 0.0, &mut rng);
+        assert_eq!(
+            common::fd::dense_k(&*sys),
+            paper(&*sys),
+            "{spec:?}: tau = 0 must give the same K"
+        );
+        set_slip(&mut *sys, |k| [0.3, 0.7, 0.95, 2.0][k % 4], &mut rng);
+        let (k, kp) = (common::fd::dense_k(&*sys), paper(&*sys));
+        let kmax = max_abs(&k);
+        let n = sys.n();
+        let rows = sys.contact_rows();
+        let mut seen = 0;
+        for row in &rows {
+            let (i, j) = (row.i as usize, row.j as usize);
+            let r = sys.state().radius[i] + sys.state().radius[j] - row.delta;
+            let m = |a: usize, b: usize| k[3 * i + a][3 * j + b] - kp[3 * i + a][3 * j + b];
+            // K_ij of the exact K has -(ft/r) n e^T more than the paper's: c = -ft/r
+            let c = -row.ft / r;
+            let tol = 1e-13 * kmax;
+            assert!((m(0, 1) - m(1, 0) - c).abs() < tol, "{spec:?}: contact {i}-{j}");
+            assert!((m(0, 0) + m(1, 1)).abs() < tol && (m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0)).abs() < tol * kmax);
+            for a in 0..3 {
+                assert_eq!(k[3 * i + a][3 * j + 2], kp[3 * i + a][3 * j + 2], "rotational column");
+                assert_eq!(k[3 * i + 2][3 * j + a], kp[3 * i + 2][3 * j + a], "rotational row");
+            }
+            seen += usize::from(c.abs() > 1e-6 * kmax);
+        }
+        assert!(
+            seen > rows.len() / 2,
+            "{spec:?}: the histories must make the turning term show"
+        );
+        // nothing else differs: each diagonal block is minus the sum of its off-diagonal ones
+        for p in 0..n {
+            for a in 0..3 {
+                let d: f64 = (0..3 * n).map(|c| k[3 * p + a][c] - kp[3 * p + a][c]).sum();
+                assert!(d.abs() < 1e-13 * kmax, "translation invariance of the difference");
+            }
+        }
     }
 }

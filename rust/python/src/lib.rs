@@ -3,7 +3,7 @@
 //! Python callers (python/granstab/) normalize arrays before calling here.
 
 use granstab_core::contacts::contacts_from_indices;
-use granstab_core::jacobian::Order;
+use granstab_core::jacobian::{Linearization, Order};
 use granstab_core::state::Particles;
 #[cfg(feature = "bench")]
 use granstab_core::system::Motion;
@@ -362,8 +362,17 @@ impl Core {
         report(py, r)
     }
 
-    /// CSR triple (data, indices, indptr, nrows) of K, or D with dynamical=True.
-    fn stiffness_matrix<'py>(&self, py: Python<'py>, order: &str, dynamical: bool) -> PyResult<CsrArrays<'py>> {
+    /// CSR triple (data, indices, indptr, nrows) of K, or D with dynamical=True,
+    /// of the linearization "exact" (default) or "paper".
+    #[pyo3(signature = (order, dynamical, linearization = "exact"))]
+    fn stiffness_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        order: &str,
+        dynamical: bool,
+        linearization: &str,
+    ) -> PyResult<CsrArrays<'py>> {
+        let linearization: Linearization = linearization.parse().map_err(to_py)?;
         let order = match order {
             "particle" => Order::Particle,
             "paper" => Order::Paper,
@@ -374,7 +383,9 @@ impl Core {
             }
         };
         let sys = &self.sys;
-        let csr = py.detach(|| sys.stiffness_matrix(order, dynamical)).map_err(to_py)?;
+        let csr = py
+            .detach(|| sys.stiffness_matrix_with(order, dynamical, linearization))
+            .map_err(to_py)?;
         Ok((
             csr.data.into_pyarray(py),
             csr.indices.into_pyarray(py),
