@@ -47,6 +47,8 @@ class RelaxResult:
 
 
 RELAX_METHODS = ("fire", "damped", "newton")
+#: the stability matrices a packing gives: the exact derivative, the paper's Appendix
+LINEARIZATIONS = ("exact", "paper")
 
 
 FIRE_DEFAULTS: dict = _core.fire_defaults()
@@ -509,18 +511,24 @@ class Packing:
         return result
 
     # ------------------------------------------------------------- matrices
-    def _matrix(self, order: str, dynamical: bool) -> sp.csr_matrix:
+    def _matrix(self, order: str, dynamical: bool, linearization: str) -> sp.csr_matrix:
         choice("order", order, ("particle", "paper"))
-        data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical)
+        choice("linearization", linearization, LINEARIZATIONS)
+        data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical, linearization)
         import scipy.sparse as sp  # on first use: a packing's forces need no scipy
 
         return sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
 
-    def stiffness_matrix(self, order: str = "particle") -> sp.csr_matrix:
-        """Exact K = -df/dq (3N x 3N), including the history's response to dq.
-        Frictionless scenes store no rotational entries (those rows are empty)."""
-        return self._matrix(order, False)
+    def stiffness_matrix(self, order: str = "particle", linearization: str = "exact") -> sp.csr_matrix:
+        """K = -df/dq (3N x 3N), including the history's response to dq.
+        linearization "exact" (default): the derivative of the code's own
+        forces and history update; "paper": the paper's Appendix, where an
+        existing tangential displacement does not turn with the contact
+        (docs/physics.md §4). Frictionless scenes store no rotational
+        entries (those rows are empty)."""
+        return self._matrix(order, False, linearization)
 
-    def dynamical_matrix(self, order: str = "particle") -> sp.csr_matrix:
-        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (docs/physics.md §4)."""
-        return self._matrix(order, True)
+    def dynamical_matrix(self, order: str = "particle", linearization: str = "exact") -> sp.csr_matrix:
+        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (docs/physics.md §4);
+        linearization as for stiffness_matrix."""
+        return self._matrix(order, True, linearization)

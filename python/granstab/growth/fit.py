@@ -30,6 +30,9 @@ MIN_EFOLDS = 1.0
 MIN_SIGNIFICANCE = 5.0
 #: largest rms misfit, relative to the envelope, of a supported fit
 MAX_MISFIT = 0.3
+#: smallest fraction of the window where the fitted form explains y to the
+#: tolerance (averaged over a period), for a supported fit
+MIN_EXPLAINED = 0.9
 
 
 @dataclass(frozen=True)
@@ -42,9 +45,11 @@ class GrowthFit:
     window: (t0, t1) of the samples fitted; points: their number;
     efolds: power |omega_i| (t1 - t0), the change of log y explained;
     misfit: rms of (y - model) / envelope in the window (goodness of fit);
+    explained: fraction of the window where the model explains y to the
+      tolerance, its residual averaged over a period (fit_growth's `tol`);
     supported: whether the data show an exponential (efolds >= MIN_EFOLDS,
-      |omega_i| >= MIN_SIGNIFICANCE errors, misfit <= MAX_MISFIT); reason:
-      why not ("" when supported);
+      |omega_i| >= MIN_SIGNIFICANCE errors, misfit <= MAX_MISFIT, explained
+      >= MIN_EXPLAINED); reason: why not ("" when supported);
     method: "linear-theory" (oscillating form) or "monotone" (no oscillation);
     model: the fitted form (callable on t); envelope_check: the envelope
       method's own fit (None when it finds too few maxima);
@@ -60,6 +65,7 @@ class GrowthFit:
     power: int
     efolds: float
     misfit: float
+    explained: float
     supported: bool
     reason: str
     method: str
@@ -167,21 +173,24 @@ def _smoothed(t, x, width):
 def _departure(t, y, fit: ModelFit, lo, hi, tol):
     """Samples where the fitted form explains y to tol_eff of its envelope,
     the residual averaged over one period or a quarter e-fold, whichever is
-    longer (noise averages out; tol_eff = max(tol, 5 x the scatter left
-    after averaging, inside [lo, hi)))."""
+    longer. tol_eff = max(tol, 5 x the noise left after averaging): the
+    noise of single samples from second differences of the residual inside
+    [lo, hi) (which cancel a smooth misfit, so a wrong form is not taken
+    for noise), over the square root of the samples averaged."""
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         rho = (y - fit(t)) / fit.envelope(t)
-    rho = np.where(np.isfinite(rho), rho, np.inf)
+    finite = np.isfinite(rho)
     width = 0.25 / max(fit.power * abs(fit.omega_i), 1e-300)
     if fit.oscillating and np.isfinite(fit.omega_r) and fit.omega_r > 0:
         width = max(width, (np.pi if fit.power == 2 else 2 * np.pi) / fit.omega_r)
     width = min(width, 0.25 * (t[hi - 1] - t[lo]))
-    smooth = _smoothed(t, np.where(np.isfinite(rho), rho, 1e300), width)
+    smooth = _smoothed(t, np.where(finite, rho, 1e300), width)
     per = np.maximum(np.searchsorted(t, t + width / 2) - np.searchsorted(t, t - width / 2), 1)
-    inside = ((rho - smooth) ** 2 / per)[lo:hi]
-    scatter = np.sqrt(np.mean(inside[np.isfinite(inside)])) if np.any(np.isfinite(inside)) else np.inf
-    tol_eff = max(tol, 5.0 * scatter)
-    return np.abs(smooth) <= tol_eff, rho
+    d2 = np.diff(rho[lo:hi], 2)
+    d2 = d2[np.isfinite(d2)]
+    sigma = 1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0) if d2.size else np.inf
+    tol_eff = max(tol, 5.0 * sigma / np.sqrt(np.median(per[lo:hi])))
+    return finite & (np.abs(smooth) <= tol_eff), rho
 
 
 def fit_growth(
@@ -222,10 +231,33 @@ def fit_growth(
             raise InvalidInput(f"window: only {inside.size} samples within {window} (at least 8 are needed)")
         lo, hi = int(inside[0]), int(inside[-1]) + 1
         omega_i0 = _line(t[lo:hi], np.log(np.maximum(np.abs(y[lo:hi]), 1e-300)))[1] / power
-    else:
-        lo, hi, omega_i0 = _coarse(t, np.abs(y), power, slack)
-    fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=window is None)
-    return _result(t, y, fit, lo, hi, tk, yk, power, tol, slack, min_points)
+        fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=False)
+        return _result(t, y, fit, lo, hi, tk, yk, power, tol, slack, min_points)
+    best = None
+    for lo, hi, omega_i0 in _candidates(t, y, power, slack, tk, yk, tol, min_points):
+        fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=True)
+        result = _result(t, y, fit, lo, hi, tk, yk, power, tol, slack, min_points)
+        # the form that explains the data over the most e-folds wins
+        score = (result.explained >= MIN_EXPLAINED, result.supported, result.efolds)
+        if best is None or score > best[0]:
+            best = (score, result)
+    assert best is not None
+    return best[1]
+
+
+def _candidates(t, y, power, slack, tk, yk, tol, min_points):
+    """First windows (lo, hi, omega_i0) to start from: the coarse stretch of
+    the running maximum, the first half, three quarters and all of the
+    record (a kick along a pair is linear from the start), and the envelope
+    method's window."""
+    lo, hi, wi = _coarse(t, np.abs(y), power, slack)
+    out = [(lo, hi, wi)] + [(0, int(f * t.size), wi) for f in (0.5, 0.75, 1.0)]
+    env = envelope_fit(tk, yk, power, None, max(tol, 0.01), slack, min_points)
+    if env is not None:
+        a, b = np.searchsorted(t, env.window[0]), np.searchsorted(t, env.window[1], side="right")
+        if b - a >= 8:
+            out.append((int(a), int(b), env.omega_i))
+    return out
 
 
 def _initial(t, y, power, lo, hi, omega_i0):
@@ -294,6 +326,9 @@ def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol, slack, min_points) 
         reasons.append(f"omega_i = {fit.omega_i:.3g} +- {fit.omega_i_err:.2g} (< {MIN_SIGNIFICANCE:g} errors from 0)")
     if not misfit <= MAX_MISFIT:
         reasons.append(f"misfit {misfit:.2g} of the envelope (> {MAX_MISFIT:g})")
+    explained = float(np.mean(_departure(t, y, fit, lo, hi, tol)[0][lo:hi]))
+    if not explained >= MIN_EXPLAINED:
+        reasons.append(f"the form explains y in {explained:.0%} of its window (< {MIN_EXPLAINED:.0%})")
     amp = fit.amplitude()
     intercept = float(np.log(amp) - power * fit.omega_i * fit.t_ref) if amp > 0 else float("-inf")
     base = GrowthFit(
@@ -306,6 +341,7 @@ def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol, slack, min_points) 
         power,
         efolds,
         misfit,
+        explained,
         not reasons,
         "; ".join(reasons),
         "linear-theory" if fit.oscillating else "monotone",

@@ -12,10 +12,11 @@ In the linear regime every coordinate is q(t) = e^{omega_i t} (a cos omega_r t
     damping both decay faster and these columns only approximate them);
   * a linear observable (P - P(0); power 1) is
       y = e^{omega_i t} (c1 cos omega_r t + c2 sin omega_r t) + c3
-          + e^{2 omega_i t} (c4 + c5 cos 2 omega_r t + c6 sin 2 omega_r t)
-          + e^{-omega_i t} (c7 cos omega_r t + c8 sin omega_r t),
-    the last bracket its second-order part (the pressure's Hessian along
-    the plane), which shifts the mean late in the linear regime.
+          + c4 e^{2 omega_i t} + e^{-omega_i t} (c5 cos omega_r t + c6 sin omega_r t),
+    c4 the mean shift of its second-order part (the pressure's Hessian
+    along the plane) late in the linear regime; that part's oscillation at
+    2 omega_r is left out, because with it (omega_i / 2, omega_r / 2) would
+    reproduce the first-order part exactly.
 Without oscillation (growth faster than any visible period) the cos and
 sin columns are dropped. The model is linear in the c's: for given
 (omega_i, omega_r) they follow from a weighted linear least-squares problem
@@ -39,7 +40,9 @@ class ModelFit:
     """(omega_i, omega_r) with standard errors; coefficients c of the
     columns of `basis`; the residual weights' reference time t_ref (the
     growing column is e^{power omega_i (t - t_ref)}); oscillating: whether
-    the cos/sin columns are present."""
+    the cos/sin columns are present; mirror: whether the decaying
+    spiral's columns are (for a growth only: the model is symmetric under
+    omega_i -> -omega_i with them, so omega_i is kept > 0)."""
 
     omega_i: float
     omega_i_err: float
@@ -50,9 +53,10 @@ class ModelFit:
     t_ref: float
     t_phase: float
     oscillating: bool
+    mirror: bool
 
     def columns(self, t) -> np.ndarray:
-        return basis(np.asarray(t, float), self.omega_i, self.omega_r, self.power, self.t_ref, self.t_phase, self.oscillating)
+        return basis(np.asarray(t, float), self.omega_i, self.omega_r, self.power, self.t_ref, self.t_phase, self.oscillating, self.mirror)
 
     def __call__(self, t) -> np.ndarray:
         """The fitted y(t)."""
@@ -71,7 +75,7 @@ class ModelFit:
         return self.amplitude() * np.exp(self.power * self.omega_i * (np.asarray(t, float) - self.t_ref))
 
 
-def basis(t, omega_i, omega_r, power, t_ref, t_phase, oscillating) -> np.ndarray:
+def basis(t, omega_i, omega_r, power, t_ref, t_phase, oscillating, mirror) -> np.ndarray:
     """Columns of the model (module text), the growing one normalized to 1
     at t_ref, the decaying one at t_phase (the window's start)."""
     g = np.exp(power * omega_i * (t - t_ref))
@@ -82,9 +86,10 @@ def basis(t, omega_i, omega_r, power, t_ref, t_phase, oscillating) -> np.ndarray
     ph = power * omega_r * (t - t_phase)
     c, s = np.cos(ph), np.sin(ph)
     if power == 2:
-        return np.column_stack([g, g * c, g * s, one, c, s, h, h * c, h * s])
-    g2, c2, s2 = g * g, np.cos(2 * ph), np.sin(2 * ph)
-    return np.column_stack([g * c, g * s, one, g2, g2 * c2, g2 * s2, h * c, h * s])
+        cols = [g, g * c, g * s, one, c, s] + ([h, h * c, h * s] if mirror else [])
+    else:
+        cols = [g * c, g * s, one, g * g] + ([h * c, h * s] if mirror else [])
+    return np.column_stack(cols)
 
 
 def _solve_linear(B, y, w):
@@ -97,23 +102,24 @@ def _solve_linear(B, y, w):
     return c, (y - B @ c) * w
 
 
-def _projected_residual(rates, t, y, w, power, t_ref, t_phase, oscillating):
-    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating)
+def _projected_residual(rates, t, y, w, power, t_ref, t_phase, oscillating, mirror):
+    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating, mirror)
     return _solve_linear(B, y, w)[1]
 
 
 def grid_start(t, y, w, power, oscillating, omega_i0, omega_r0, t_ref, t_phase):
     """The best (omega_i, omega_r) on a coarse grid around the first guesses
-    (0.4 to 1.6 times omega_i0; 0.6 to 1.6 times omega_r0), by the projected
-    residual on at most 800 samples."""
+    (0.3 to 2 times omega_i0; 0.4 to 2.5 times omega_r0), by the projected
+    residual on at most 800 samples (mirror columns for a growth)."""
+    mirror = omega_i0 > 0
     pick = np.linspace(0, t.size - 1, min(t.size, 800)).astype(int)
     ts, ys, ws = t[pick], y[pick], w[pick]
-    gi = omega_i0 * np.linspace(0.4, 1.6, 25)
-    gr = omega_r0 * np.linspace(0.6, 1.6, 51) if oscillating else np.array([omega_r0])
+    gi = omega_i0 * np.geomspace(0.3, 2.0, 25)
+    gr = omega_r0 * np.geomspace(0.4, 2.5, 61) if oscillating else np.array([omega_r0])
     best, start = np.inf, (omega_i0, omega_r0)
     for wr in gr:
         for wi in gi:
-            r = _projected_residual((wi, wr), ts, ys, ws, power, t_ref, t_phase, oscillating)
+            r = _projected_residual((wi, wr), ts, ys, ws, power, t_ref, t_phase, oscillating, mirror)
             cost = float(r @ r)
             if cost < best:
                 best, start = cost, (wi, wr)
@@ -126,11 +132,13 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
     fitted rate. Returns the fit and the weighted residuals."""
     rates = np.array(start, float)
     scale_t = max(t[-1] - t[0], 1e-300)
-    # the growing column stays finite over the window; the frequency positive
+    # the growing column stays finite over the window, the frequency
+    # positive, and a growth stays a growth (module text: mirror)
     wi_max = 300.0 / (power * scale_t)
+    mirror = rates[0] > 0
     rates[0] = np.clip(rates[0], -0.99 * wi_max, 0.99 * wi_max)
-    lower = np.array([-wi_max, 0.2 * rates[1] if oscillating else 0.0])
-    upper = np.array([wi_max, 5.0 * rates[1] if oscillating else 1.0])
+    lower = np.array([1e-9 / scale_t if mirror else -wi_max, 0.2 * rates[1] if oscillating else 0.0])
+    upper = np.array([wi_max if mirror else 0.0, 5.0 * rates[1] if oscillating else 1.0])
     for _ in range(2):
         w = 1.0 / np.exp(power * rates[0] * (t - t_ref))
         amp = np.max(np.abs(y * w))
@@ -140,7 +148,7 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
             sol = least_squares(
                 _projected_residual,
                 rates,
-                args=(t, y, w, power, t_ref, t_phase, oscillating),
+                args=(t, y, w, power, t_ref, t_phase, oscillating, mirror),
                 bounds=(lower, upper),
                 x_scale=x_scale,
                 xtol=1e-13,
@@ -150,7 +158,7 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
             rates = sol.x
         else:
             sol = least_squares(
-                lambda x: _projected_residual((x[0], rates[1]), t, y, w, power, t_ref, t_phase, False),
+                lambda x: _projected_residual((x[0], rates[1]), t, y, w, power, t_ref, t_phase, False, mirror),
                 rates[:1],
                 bounds=(lower[:1], upper[:1]),
                 x_scale=x_scale[:1],
@@ -159,9 +167,9 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
                 gtol=1e-13,
             )
             rates = np.array([sol.x[0], rates[1]])
-    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating)
+    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating, mirror)
     c, r = _solve_linear(B, y, w)
-    err = _sandwich_errors(t, w, r, rates, c, power, t_ref, t_phase, oscillating)
+    err = _sandwich_errors(t, w, r, rates, c, power, t_ref, t_phase, oscillating, mirror)
     fit = ModelFit(
         float(rates[0]),
         float(err[0]),
@@ -172,11 +180,12 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
         float(t_ref),
         float(t_phase),
         oscillating,
+        bool(mirror),
     )
     return fit, r
 
 
-def _sandwich_errors(t, w, r, rates, c, power, t_ref, t_phase, oscillating) -> np.ndarray:
+def _sandwich_errors(t, w, r, rates, c, power, t_ref, t_phase, oscillating, mirror) -> np.ndarray:
     """Standard errors of (omega_i, omega_r) from the full weighted Jacobian
     J (both rates and every coefficient): cov = (J^T J)^-1 J^T diag(r^2) J
     (J^T J)^-1, scaled by n / (n - p)."""
@@ -187,10 +196,10 @@ def _sandwich_errors(t, w, r, rates, c, power, t_ref, t_phase, oscillating) -> n
         up, dn = np.array(rates, float), np.array(rates, float)
         up[k] += h
         dn[k] -= h
-        Bu = basis(t, up[0], up[1], power, t_ref, t_phase, oscillating)
-        Bd = basis(t, dn[0], dn[1], power, t_ref, t_phase, oscillating)
+        Bu = basis(t, up[0], up[1], power, t_ref, t_phase, oscillating, mirror)
+        Bd = basis(t, dn[0], dn[1], power, t_ref, t_phase, oscillating, mirror)
         cols.append((Bu - Bd) @ c / (2 * h))
-    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating)
+    B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating, mirror)
     J = np.column_stack([*cols, B]) * w[:, None]
     n, p = J.shape
     norms = np.linalg.norm(J, axis=0)

@@ -103,6 +103,7 @@ def census(
     per_shift: int | None = None,
     tol: float = ITERATIVE_TOL,
     seed: int = 0,
+    linearization: str | None = None,
 ) -> Census:
     """Eigenvalues of D = M^-1 K of `packing` (a packing, a StabilityProblem or
     (K, mass_diagonal)): the whole spectrum (no band, near or k), the k lowest
@@ -119,15 +120,16 @@ def census(
     AQS step, makes that cheaper; None: LAPACK's); vectors="all": the right
     eigenvectors of every eigenvalue (the whole spectrum by dense LAPACK
     only). per_shift: eigenvalues per shift of the slicing (default: its own
-    choice). tol: relative accuracy of the iterative solvers. Returns a
-    Census."""
+    choice). tol: relative accuracy of the iterative solvers. linearization:
+    of a packing's K, "exact" (default) or "paper" (the Appendix's matrix,
+    Packing.stiffness_matrix). Returns a Census."""
     mode = _check_request(band, near, k, method)
     if vectors not in (True, False, "all"):
         raise InvalidInput(f"vectors: expected True, False or 'all', got {vectors!r}")
     if vectors == "all" and (mode != "whole" or method not in ("auto", "dense")):
         raise InvalidInput(f"vectors: 'all' needs the whole spectrum by the dense method, got method {method!r}")
     t0 = time.perf_counter()
-    prob = StabilityProblem.of(packing, name="packing")
+    prob = StabilityProblem.of(packing, name="packing", linearization=linearization)
     t1 = time.perf_counter()
     if per_shift is not None:
         per_shift = _count("per_shift", per_shift, 2)

@@ -30,7 +30,7 @@ class PackingLike(Protocol):
     @property
     def model(self) -> Any: ...
 
-    def stiffness_matrix(self) -> Any: ...
+    def stiffness_matrix(self, order: str = ..., linearization: str = ...) -> Any: ...
 
     def max_force(self) -> float: ...
 
@@ -164,10 +164,15 @@ class StabilityProblem:
         max_force: float | None = None,
         force_scale: float | None = None,
         name: str = "source",
+        linearization: str | None = None,
     ) -> StabilityProblem:
         """From a StabilityProblem (returned as is), a packing, a pair
         (K, mass_diagonal) or K with mass_diagonal. `name` is the caller's
-        name of `source`, for the error message."""
+        name of `source`, for the error message. linearization: of a
+        packing's K, "exact" (default) or "paper" (Packing.stiffness_matrix);
+        only with a packing."""
+        if linearization is not None and not _is_packing(source):
+            raise InvalidInput(f"linearization: only meaningful for a packing, got {type(source).__name__}")
         if isinstance(source, StabilityProblem):
             if mass_diagonal is not None:
                 raise InvalidInput("mass_diagonal: must be None when a StabilityProblem is given")
@@ -177,7 +182,8 @@ class StabilityProblem:
         if _is_packing(source):
             if mass_diagonal is not None:
                 raise InvalidInput("mass_diagonal: must be None when a packing is given")
-            raw_K, raw_m = source.stiffness_matrix(), mass_vector(source)
+            raw_K = source.stiffness_matrix(linearization=linearization or "exact")
+            raw_m = mass_vector(source)
             max_force = source.max_force() if max_force is None else max_force
             force_scale = _force_scale(source) if force_scale is None else force_scale
         elif mass_diagonal is None:
