@@ -188,7 +188,7 @@ def test_fit_window_override_and_monotone_fallback():
     # no oscillation: log y itself is fitted and omega_r is unknown
     tt = np.linspace(0, 50, 500)
     mono = fit_growth(tt, np.exp(0.3 * tt))
-    assert mono.method == "samples" and mono.omega_i == pytest.approx(0.15) and np.isnan(mono.omega_r)
+    assert mono.method == "monotone" and mono.omega_i == pytest.approx(0.15) and np.isnan(mono.omega_r)
     with pytest.raises(ValueError, match="window"):
         fit_growth(t, m, window=(10.0, 5.0))
 

@@ -22,7 +22,13 @@ def three_disks(taus):
     i, j, _ = p.contacts
     assert i.size == 3
     return gs.Packing(
-        x, r, 20.0, model=gs.Model(mu=MU), angles=[0.3, -1.1, 2.0], masses=[1.0, 1.7, 0.6], contacts=(i, j, np.array(taus))
+        x,
+        r,
+        20.0,
+        model=gs.Model(mu=MU),
+        angles=[0.3, -1.1, 2.0],
+        masses=[1.0, 1.7, 0.6],
+        contacts=(i, j, np.array(taus)),
     )
 
 

@@ -82,9 +82,10 @@ def test_errors_shrink_where_physics_says_they_must(quick):
     assert all(a > 2.5 * b for a, b in zip(rate[:-2], rate[1:-1])), rate
     energy = [s.values["energy_error_mu0"] for s in dt.settings]
     assert all(a > 2.5 * b > 0 for a, b in zip(energy[:-1], energy[1:])), energy
-    # kick amplitude: the nonlinear error falls with the kick (at least five times per decade)
+    # kick amplitude: the nonlinear error falls with the kick (at least three times per
+    # decade: the fit's window already leaves out where M departs from the linear form)
     amp = _errors(report.knob("amplitude"), "omega_i_rel")
-    assert all(a > 5 * b for a, b in zip(amp[:-2], amp[1:-1])), amp
+    assert all(a > 3 * b for a, b in zip(amp[:-2], amp[1:-1])), amp
     # bracketing: gamma_c within the two brackets of the setting and of the finest
     for s in report.knob("bracket_precision").settings:
         assert s.errors["gamma_c"] <= s.values["bound"] * (1 + 1e-9)

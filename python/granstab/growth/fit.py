@@ -15,7 +15,7 @@ not end it), refitting until the window is stable; (5) the envelope method
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -114,7 +114,8 @@ def _coarse(t, a, power, slack):
     steady stretch of log max_{t' <= t} a (a growth) or of log
     max_{t' >= t} a (a decay) that explains the most change."""
     pick = np.unique(np.linspace(0, t.size - 1, min(t.size, 400)).astype(int))
-    floor = np.max(a) * 1e-300 if np.max(a) > 0 else 1e-300
+    positive = a[a > 0]
+    floor = np.min(positive) if positive.size else 1e-300  # M(0) = 0 is no growth from -inf
     best = None
     for direction in (1, -1):
         run = np.maximum.accumulate(a[::direction])[::direction]
@@ -184,7 +185,8 @@ def _departure(t, y, fit: ModelFit, lo, hi, tol):
     if fit.oscillating and np.isfinite(fit.omega_r) and fit.omega_r > 0:
         width = max(width, (np.pi if fit.power == 2 else 2 * np.pi) / fit.omega_r)
     width = min(width, 0.25 * (t[hi - 1] - t[lo]))
-    smooth = _smoothed(t, np.where(finite, rho, 1e300), width)
+    smooth = _smoothed(t, np.where(finite, rho, 0.0), width)
+    smooth[_smoothed(t, (~finite).astype(float), width) > 0] = np.inf
     per = np.maximum(np.searchsorted(t, t + width / 2) - np.searchsorted(t, t - width / 2), 1)
     d2 = np.diff(rho[lo:hi], 2)
     d2 = d2[np.isfinite(d2)]
@@ -232,27 +234,33 @@ def fit_growth(
         lo, hi = int(inside[0]), int(inside[-1]) + 1
         omega_i0 = _line(t[lo:hi], np.log(np.maximum(np.abs(y[lo:hi]), 1e-300)))[1] / power
         fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=False)
-        return _result(t, y, fit, lo, hi, tk, yk, power, tol, slack, min_points)
+        return _with_envelope(_result(t, y, fit, lo, hi, tk, yk, power, tol), tk, yk, power, tol, slack, min_points)
     best = None
-    for lo, hi, omega_i0 in _candidates(t, y, power, slack, tk, yk, tol, min_points):
+    env = envelope_fit(tk, yk, power, None, max(tol, 0.01), slack, min_points)
+    tried = set()
+    for lo, hi, omega_i0 in _candidates(t, y, power, slack, env):
+        if (lo, hi) in tried:
+            continue
+        tried.add((lo, hi))
         fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=True)
-        result = _result(t, y, fit, lo, hi, tk, yk, power, tol, slack, min_points)
+        result = _result(t, y, fit, lo, hi, tk, yk, power, tol)
         # the form that explains the data over the most e-folds wins
-        score = (result.explained >= MIN_EXPLAINED, result.supported, result.efolds)
+        score = (result.supported, result.explained >= MIN_EXPLAINED, result.efolds)
         if best is None or score > best[0]:
             best = (score, result)
+        if result.supported and hi - lo == t.size:
+            break  # the whole record is explained: no other start can do better
     assert best is not None
-    return best[1]
+    return replace(best[1], envelope_check=env)
 
 
-def _candidates(t, y, power, slack, tk, yk, tol, min_points):
+def _candidates(t, y, power, slack, env):
     """First windows (lo, hi, omega_i0) to start from: the coarse stretch of
     the running maximum, the first half, three quarters and all of the
     record (a kick along a pair is linear from the start), and the envelope
     method's window."""
     lo, hi, wi = _coarse(t, np.abs(y), power, slack)
-    out = [(lo, hi, wi)] + [(0, int(f * t.size), wi) for f in (0.5, 0.75, 1.0)]
-    env = envelope_fit(tk, yk, power, None, max(tol, 0.01), slack, min_points)
+    out = [(0, t.size, wi), (lo, hi, wi)] + [(0, int(f * t.size), wi) for f in (0.5, 0.75)]
     if env is not None:
         a, b = np.searchsorted(t, env.window[0]), np.searchsorted(t, env.window[1], side="right")
         if b - a >= 8:
@@ -291,30 +299,31 @@ def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
     return fit, lo, hi
 
 
-#: the least-squares fit uses at most this many samples of a window (every
-#: k-th), keeping at least MIN_PER_PERIOD per oscillation period
-MAX_SAMPLES = 20000
-MIN_PER_PERIOD = 8
+#: a window longer than this is fitted first on every k-th sample (the
+#: frequency is known well enough from the grid that no alias is reached),
+#: then polished on all of them
+MAX_SAMPLES = 3000
 
 
 def _fit_on(t, y, power, osc, start, lo, hi) -> ModelFit:
-    """fit_model on [lo, hi), thinned to MAX_SAMPLES (module constants)."""
+    """fit_model on [lo, hi), thinned first when long (MAX_SAMPLES)."""
     n = hi - lo
-    stride = max(1, n // MAX_SAMPLES)
-    if osc and np.isfinite(start[1]) and start[1] > 0:
-        per_period = (np.pi / start[1]) / np.median(np.diff(t[lo:hi]))  # of cos 2 omega_r t
-        stride = max(1, min(stride, int(per_period // MIN_PER_PERIOD)))
-    idx = np.arange(lo, hi, stride)
-    if idx[-1] != hi - 1:
-        idx = np.append(idx, hi - 1)
-    return fit_model(t[idx], y[idx], power, osc, start, t[hi - 1], t[lo])[0]
+    if n > MAX_SAMPLES:
+        idx = np.unique(np.linspace(lo, hi - 1, MAX_SAMPLES).astype(int))
+        start = _rates(fit_model(t[idx], y[idx], power, osc, start, t[hi - 1], t[lo])[0])
+        return fit_model(t[lo:hi], y[lo:hi], power, osc, start, t[hi - 1], t[lo], max_nfev=15)[0]
+    return fit_model(t[lo:hi], y[lo:hi], power, osc, start, t[hi - 1], t[lo])[0]
+
+
+def _rates(fit: ModelFit) -> tuple[float, float]:
+    return fit.omega_i, fit.omega_r
 
 
 def _weights(t, power, omega_i):
     return np.exp(-power * omega_i * (t - t[-1]))
 
 
-def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol, slack, min_points) -> GrowthFit:
+def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol) -> GrowthFit:
     t0, t1 = float(t[lo]), float(t[hi - 1])
     rho = (y[lo:hi] - fit(t[lo:hi])) / fit.envelope(t[lo:hi])
     misfit = float(np.sqrt(np.mean(rho * rho)))
@@ -326,12 +335,15 @@ def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol, slack, min_points) 
         reasons.append(f"omega_i = {fit.omega_i:.3g} +- {fit.omega_i_err:.2g} (< {MIN_SIGNIFICANCE:g} errors from 0)")
     if not misfit <= MAX_MISFIT:
         reasons.append(f"misfit {misfit:.2g} of the envelope (> {MAX_MISFIT:g})")
+    scale = float(np.max(np.abs(y[lo:hi])))
+    if not fit.amplitude() <= 100 * scale:
+        reasons.append(f"cancelling terms (growing part {fit.amplitude():.2g} against max |y| = {scale:.2g})")
     explained = float(np.mean(_departure(t, y, fit, lo, hi, tol)[0][lo:hi]))
     if not explained >= MIN_EXPLAINED:
         reasons.append(f"the form explains y in {explained:.0%} of its window (< {MIN_EXPLAINED:.0%})")
     amp = fit.amplitude()
     intercept = float(np.log(amp) - power * fit.omega_i * fit.t_ref) if amp > 0 else float("-inf")
-    base = GrowthFit(
+    return GrowthFit(
         fit.omega_i,
         fit.omega_i_err,
         fit.omega_r,
@@ -352,14 +364,11 @@ def _result(t, y, fit: ModelFit, lo, hi, tk, yk, power, tol, slack, min_points) 
         (tk >= t0) & (tk <= t1),
         intercept,
     )
-    return _with_envelope(base, tk, yk, power, tol, slack, min_points)
 
 
 def _with_envelope(fit: GrowthFit, tk, yk, power, tol, slack, min_points, halve=False) -> GrowthFit:
     """fit with the envelope method's cross-check (and, for a squared linear
     observable, the rates and window of y itself: omega_i unchanged, power 1)."""
-    from dataclasses import replace
-
     check = envelope_fit(tk, yk, power, None, max(tol, 0.01), slack, min_points)
     if not halve:
         return replace(fit, envelope_check=check)

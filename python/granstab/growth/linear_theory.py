@@ -32,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lstsq
 from scipy.optimize import least_squares
 
 
@@ -56,7 +57,16 @@ class ModelFit:
     mirror: bool
 
     def columns(self, t) -> np.ndarray:
-        return basis(np.asarray(t, float), self.omega_i, self.omega_r, self.power, self.t_ref, self.t_phase, self.oscillating, self.mirror)
+        return basis(
+            np.asarray(t, float),
+            self.omega_i,
+            self.omega_r,
+            self.power,
+            self.t_ref,
+            self.t_phase,
+            self.oscillating,
+            self.mirror,
+        )
 
     def __call__(self, t) -> np.ndarray:
         """The fitted y(t)."""
@@ -97,7 +107,7 @@ def _solve_linear(B, y, w):
     Bw = B * w[:, None]
     norms = np.linalg.norm(Bw, axis=0)
     norms[norms == 0] = 1.0
-    c, *_ = np.linalg.lstsq(Bw / norms, y * w, rcond=None)
+    c = lstsq(Bw / norms, y * w, lapack_driver="gelsy", check_finite=False)[0]
     c = c / norms
     return c, (y - B @ c) * w
 
@@ -107,15 +117,19 @@ def _projected_residual(rates, t, y, w, power, t_ref, t_phase, oscillating, mirr
     return _solve_linear(B, y, w)[1]
 
 
+def _monotone_residual(x, *args):
+    return _projected_residual((x[0], 0.0), *args)
+
+
 def grid_start(t, y, w, power, oscillating, omega_i0, omega_r0, t_ref, t_phase):
     """The best (omega_i, omega_r) on a coarse grid around the first guesses
     (0.3 to 2 times omega_i0; 0.4 to 2.5 times omega_r0), by the projected
-    residual on at most 800 samples (mirror columns for a growth)."""
+    residual on at most 400 samples (mirror columns for a growth)."""
     mirror = omega_i0 > 0
-    pick = np.linspace(0, t.size - 1, min(t.size, 800)).astype(int)
+    pick = np.linspace(0, t.size - 1, min(t.size, 400)).astype(int)
     ts, ys, ws = t[pick], y[pick], w[pick]
-    gi = omega_i0 * np.geomspace(0.3, 2.0, 25)
-    gr = omega_r0 * np.geomspace(0.4, 2.5, 61) if oscillating else np.array([omega_r0])
+    gi = omega_i0 * np.geomspace(0.3, 2.0, 13)
+    gr = omega_r0 * np.geomspace(0.4, 2.5, 37) if oscillating else np.array([omega_r0])
     best, start = np.inf, (omega_i0, omega_r0)
     for wr in gr:
         for wi in gi:
@@ -126,10 +140,11 @@ def grid_start(t, y, w, power, oscillating, omega_i0, omega_r0, t_ref, t_phase):
     return start
 
 
-def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit, np.ndarray]:
+def fit_model(t, y, power, oscillating, start, t_ref, t_phase, max_nfev=60) -> tuple[ModelFit, np.ndarray]:
     """Least-squares fit from `start` = (omega_i, omega_r) on the samples
     (t, y); weights 1 / (the growing envelope), refreshed once with the
-    fitted rate. Returns the fit and the weighted residuals."""
+    fitted rate; at most max_nfev evaluations each. Returns the fit and
+    the weighted residuals."""
     rates = np.array(start, float)
     scale_t = max(t[-1] - t[0], 1e-300)
     # the growing column stays finite over the window, the frequency
@@ -137,8 +152,13 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
     wi_max = 300.0 / (power * scale_t)
     mirror = rates[0] > 0
     rates[0] = np.clip(rates[0], -0.99 * wi_max, 0.99 * wi_max)
-    lower = np.array([1e-9 / scale_t if mirror else -wi_max, 0.2 * rates[1] if oscillating else 0.0])
-    upper = np.array([wi_max if mirror else 0.0, 5.0 * rates[1] if oscillating else 1.0])
+    # at least one period of the fastest oscillation in the window (else the
+    # cos and sin columns are indistinguishable from the growth)
+    wr_min = max(0.2 * rates[1], np.pi / scale_t) if oscillating else 0.0
+    if oscillating:
+        rates[1] = max(rates[1], 1.01 * wr_min)
+    lower = np.array([1e-9 / scale_t if mirror else -wi_max, wr_min])
+    upper = np.array([wi_max if mirror else 0.0, max(5.0 * rates[1], 2 * wr_min) if oscillating else 1.0])
     for _ in range(2):
         w = 1.0 / np.exp(power * rates[0] * (t - t_ref))
         amp = np.max(np.abs(y * w))
@@ -151,20 +171,23 @@ def fit_model(t, y, power, oscillating, start, t_ref, t_phase) -> tuple[ModelFit
                 args=(t, y, w, power, t_ref, t_phase, oscillating, mirror),
                 bounds=(lower, upper),
                 x_scale=x_scale,
-                xtol=1e-13,
-                ftol=1e-13,
-                gtol=1e-13,
+                max_nfev=max_nfev,
+                xtol=1e-11,
+                ftol=1e-11,
+                gtol=1e-11,
             )
             rates = sol.x
         else:
             sol = least_squares(
-                lambda x: _projected_residual((x[0], rates[1]), t, y, w, power, t_ref, t_phase, False, mirror),
+                _monotone_residual,
                 rates[:1],
+                args=(t, y, w, power, t_ref, t_phase, False, mirror),
                 bounds=(lower[:1], upper[:1]),
                 x_scale=x_scale[:1],
-                xtol=1e-13,
-                ftol=1e-13,
-                gtol=1e-13,
+                max_nfev=max_nfev,
+                xtol=1e-11,
+                ftol=1e-11,
+                gtol=1e-11,
             )
             rates = np.array([sol.x[0], rates[1]])
     B = basis(t, rates[0], rates[1], power, t_ref, t_phase, oscillating, mirror)

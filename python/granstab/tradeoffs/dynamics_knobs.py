@@ -43,7 +43,7 @@ class Pair:
         t = time.process_time()
         tr = follow(q, EFOLDS / self.omega_i, dt=dt, record_every=record_every)
         cpu = time.process_time() - t
-        fit = fit_growth(tr.t, tr.msd, power=2.0)
+        fit = fit_growth(tr.t, tr.msd, power=2)
         return fit.omega_i, fit.omega_i_err, cpu
 
 
