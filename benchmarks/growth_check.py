@@ -63,7 +63,7 @@ def main():
         t0 = time.perf_counter()
         tr = dynamics.follow(p, total, record_every=period / 16)
         wall = time.perf_counter() - t0
-        fit = fit_growth(tr.t, tr.msd, power=2.0)
+        fit = fit_growth(tr.t, tr.msd, power=2)
         err = fit.omega_i / predicted - 1.0
         row = {
             "lam": [lam.real, lam.imag],

@@ -34,7 +34,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import granstab as gs
-from granstab.analysis import fit_growth
+from granstab.growth import fit_growth
 from granstab.dynamics import dominant_pair, follow, kick, kick_direction, linear_horizon
 from granstab.io import read_gsd
 from granstab.io.export import export_run
@@ -101,8 +101,9 @@ trajectory = follow(p, t_end, record_every=0.5, trajectory="tutorial_kick.gsd", 
 # ## 4. Fit the growth
 #
 # M(t) grows as exp(2 omega_i t) times an oscillation of period
-# pi / omega_r; `fit_growth` fits the line through its local maxima (on a
-# log scale) and the spacing of the maxima, with error bars.
+# pi / omega_r; `fit_growth` fits that linear-theory form by least squares
+# in the window where it holds, with error bars and a verdict
+# (`fit.supported`); the envelope of the local maxima is its cross-check.
 
 # %%
 fit = fit_growth(trajectory.t, trajectory.msd)
