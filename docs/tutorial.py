@@ -34,8 +34,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import granstab as gs
-from granstab.growth import fit_growth
 from granstab.dynamics import dominant_pair, follow, kick, kick_direction, linear_horizon
+from granstab.growth import fit_growth
 from granstab.io import read_gsd
 from granstab.io.export import export_run
 from granstab.overview import plot_run

@@ -198,7 +198,8 @@ def test_each_figure_is_measured_from_the_files_into_a_frozen_record(tiny, tmp_p
             setattr(m, field, None)
         numbers = module.numbers(m) if hasattr(module, "numbers") else dataclasses.asdict(m.numbers)
         # compared as JSON text: NaN (a pair still alive, no second instability) is not equal to itself
-        assert json.dumps(numbers, default=float) == json.dumps(summary[str(number)]), number
+        written = {k: v for k, v in summary[str(number)].items() if k != "claims"}
+        assert json.dumps(numbers, default=float) == json.dumps(written), number
         drawn = module.draw(m, str(tmp_path))
         assert os.path.basename(drawn) == png
         assert (tmp_path / png).read_bytes() == (out / png).read_bytes(), (
@@ -244,3 +245,39 @@ def test_scenes_are_gsd_trajectories_and_the_run_exports(tiny, tmp_path):
     run = out / FILES["aqs_main"]
     n = export_run(run, tmp_path / "main.gsd")
     assert n == len(read_gsd(tmp_path / "main.gsd")) >= len(RunFile(run).read().states) - 1
+
+
+def test_every_claim_of_the_report_holds_on_the_data_it_cites(tiny):
+    """Each sentence the report states as a comparison (reproduce.claims) is
+    in summary.json with the values it cites: every cited value that is one
+    of its figure's measured numbers equals it, the comparison holds on
+    them, and the sentence is in report.md. A claim the data contradict
+    fails here."""
+    from granstab.reproduce.claims import Claim
+
+    out, _, _, _ = tiny
+    summary = json.loads((out / FILES["summary"]).read_text())
+    report = (out / FILES["report"]).read_text()
+    checked = 0
+    for key, numbers in summary.items():
+        for c in numbers["claims"]:
+            claim = Claim(**c)
+            for name, value in claim.cites.items():
+                if name in numbers and isinstance(numbers[name], (int, float)):
+                    assert value == pytest.approx(numbers[name], rel=1e-12, nan_ok=True), (key, name)
+            assert claim.holds(), (key, claim.text)
+            assert claim.text in report, (key, claim.text)
+            checked += 1
+    assert checked >= 5
+    # the claims of the run that a referee flagged as fixed text are claims now
+    assert any("scan steps" in c["text"] for c in summary["3"]["claims"])
+    assert any("rounding" in c["text"] for c in summary["12"]["claims"])
+    assert "bisection" not in report
+
+
+def test_a_contradicted_claim_is_written_as_its_negation():
+    from granstab.reproduce.claims import compare
+
+    c = compare("a", "<", "b", "a below b", "a at or above b", a=2.0, b=1.0)
+    assert c.text == "a at or above b" and c.relation == ">=" and c.holds()
+    assert compare("a", "<", "b", "{a:g} below {b:g}", "no", a=1.0, b=2.0).text == "1 below 2"

@@ -180,7 +180,7 @@ def _departure(t, y, fit: ModelFit, lo, hi, tol):
     for noise), over the square root of the samples averaged."""
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         rho = (y - fit(t)) / fit.envelope(t)
-    finite = np.isfinite(rho)
+    finite = np.isfinite(rho) & (np.abs(rho) < 1e100)  # beyond: the form fails there anyway
     width = 0.25 / max(fit.power * abs(fit.omega_i), 1e-300)
     if fit.oscillating and np.isfinite(fit.omega_r) and fit.omega_r > 0:
         width = max(width, (np.pi if fit.power == 2 else 2 * np.pi) / fit.omega_r)

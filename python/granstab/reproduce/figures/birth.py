@@ -1,5 +1,5 @@
 """Fig. 1: the birth of a complex pair, from the second AQS run's pairs
-table and the bisection probes of its bracketed event."""
+table and the bracketing probes (Brent-Dekker) of its bracketed event."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ class BirthNumbers:
 @dataclass(frozen=True)
 class Birth:
     """The pair's eigenvalue on the AQS grid (tg, tre, tim) and at the
-    bisection probes of its birth and death (pg, pre, pim, pdel, pcx)."""
+    bracketing probes (Brent-Dekker root-find) of its birth and death (pg, pre, pim, pdel, pcx)."""
 
     numbers: BirthNumbers
     scene: dict
@@ -126,9 +126,9 @@ def _draw_column(m: Birth, a_re, a_im, col: int) -> None:
     r = (~pcx) & (pg >= lo) & (pg <= hi)
     c = pcx & (pg >= lo) & (pg <= hi)
     half = 0.5 * m.pdel[r]
-    a_re.plot(pg[r] - x0, m.pre[r] + half, "v", color="C3", ms=4, label="bisection probes, real side: λ₁, λ₂")
+    a_re.plot(pg[r] - x0, m.pre[r] + half, "v", color="C3", ms=4, label="bracketing probes, real side: λ₁, λ₂")
     a_re.plot(pg[r] - x0, m.pre[r] - half, "^", color="C3", ms=4)
-    a_re.plot(pg[c] - x0, m.pre[c], "s", mfc="none", color="C2", ms=4, label="bisection probes, complex side")
+    a_re.plot(pg[c] - x0, m.pre[c], "s", mfc="none", color="C2", ms=4, label="bracketing probes, complex side")
     a_im.plot(pg[r] - x0, 0 * pg[r], "v", color="C3", ms=4, label="probes, real side (Im = 0)")
     a_im.plot(pg[c] - x0, m.pim[c], "s", mfc="none", color="C2", ms=4, label="probes, complex side: ±Im λ")
     a_im.plot(pg[c] - x0, -m.pim[c], "s", mfc="none", color="C2", ms=4)
@@ -153,7 +153,7 @@ def draw(m: Birth, out) -> str:
     for col in range(2):
         _draw_column(m, ax[0, col], ax[1, col], col)
     ax[0, 0].set_title(f"(a) around γ_c1 (dashed); {m.scene['n']} disks, μ = {m.scene['mu']:g}", fontsize=10)
-    ax[0, 1].set_title("(b) bisection probes within one strain step", fontsize=10)
+    ax[0, 1].set_title("(b) bracketing probes (Brent-Dekker) within one strain step", fontsize=10)
     ax[0, 0].legend(fontsize=7, loc="best")
     ax[1, 0].legend(fontsize=7, loc="best")
     return save_figure(fig, out, 1)
@@ -165,7 +165,7 @@ def describe(m: Birth, preset: Preset) -> Description:
     measured = [
         f"Scene: {s['n']} disks, μ = {s['mu']:g}, φ = {s['phi']}, seed {s['seed']}; "
         f"birth of pair {m.track} (the first bracketed birth whose pair lives ≥ 3 steps).",
-        f"γ_c1 = {n.gamma_c1:.9f} ± {n.gamma_c1_err:.1e} (bisection to {m.precision:g}, {n.probes} probes), "
+        f"γ_c1 = {n.gamma_c1:.9f} ± {n.gamma_c1_err:.1e} (Brent-Dekker bracketing to {m.precision:g}, {n.probes} probes), "
         f"Re λ at the collision = {fmt(n.lam_c, 6)}.",
         f"Im λ one grid step after the birth: {fmt(n.im_first_step)}; largest ω_i = Im √λ of this pair over its "
         f"life: {fmt(n.max_omega_i)}"

@@ -12,6 +12,7 @@ from ...analysis import GrowthFit, fit_growth
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ...storage import open_file, read_attrs
+from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
     Description,
@@ -23,6 +24,9 @@ from .common import (
     rel,
     save_figure,
 )
+
+#: |Im lambda| / max |lambda| at or below this is rounding (the scaled threshold of the census)
+ROUNDING = 1e-9
 
 PAPER = (
     "With a harmonic normal force, constant tangential stiffness and the smooth Coulomb law (μ = 10, "
@@ -163,17 +167,35 @@ def describe(m: ContactLaws, preset: Preset) -> Description:
         f"{int(hp.max())}, first at γ = {fmt(_first(m.hertz_gamma, hp), 4)}).",
         f"Harmonic + constant k_t, smooth: pairs at {nums['harmonic_steps']} of {hs['counts'].size} strains (max "
         f"{int(hs['counts'].max())}, first at γ = {fmt(_first(hs['gamma'], hs['counts']), 4)}).",
-        f"Harmonic + constant k_t, abrupt (own AQS path): pairs at {nums['abrupt_steps']} strains; largest "
-        f"|Im λ|/max|λ| = {nums['abrupt_im']:.1e}. Abrupt law on the smooth law's states (same positions and "
-        f"histories): pairs at {nums['same_steps']} strains, largest |Im λ|/max|λ| = {nums['same_im']:.1e} "
-        "(rounding level; threshold 1e-9 of ||D|| scaled).",
+        f"Harmonic + constant k_t, abrupt (own AQS path): pairs at {nums['abrupt_steps']} strains.",
+        compare(
+            "abrupt_im",
+            "<=",
+            "rounding",
+            "Its largest |Im λ|/max|λ| is {abrupt_im:.1e}, at or below {rounding:.0e} (rounding).",
+            "Its largest |Im λ|/max|λ| is {abrupt_im:.1e}, above {rounding:.0e}: pairs, not rounding.",
+            abrupt_im=nums["abrupt_im"],
+            rounding=ROUNDING,
+        ),
+        f"Abrupt law on the smooth law's states (same positions and histories): pairs at {nums['same_steps']} strains.",
+        compare(
+            "same_im",
+            "<=",
+            "rounding",
+            "Their largest |Im λ|/max|λ| is {same_im:.1e}, at or below {rounding:.0e} (rounding).",
+            "Their largest |Im λ|/max|λ| is {same_im:.1e}, above {rounding:.0e}: pairs, not rounding.",
+            same_im=nums["same_im"],
+            rounding=ROUNDING,
+        ),
         _kick_line(m.kick),
     ]
     diffs = []
     if nums["abrupt_steps"] or nums["same_steps"]:
         diffs.append(
-            "Fig. 12: the abrupt law shows complex pairs at some strains. With the exact turning of the tangent "
-            "(docs/physics.md §4) its stiffness matrix has an antisymmetric part of order |F_t|/r, absent from the "
-            "paper's linearization."
+            "Fig. 12: the abrupt law shows complex pairs at some strains, where the paper has none. Two "
+            "candidate causes, neither measured by this run: the exact turning of the tangent (docs/physics.md "
+            "§4: an antisymmetric part of order |F_t|/r, absent from the paper's linearization, "
+            '`linearization="paper"`), and a contact flagged sliding, whose one-sided derivative under the '
+            "abrupt law is not symmetric."
         )
     return Description(measured, diffs)

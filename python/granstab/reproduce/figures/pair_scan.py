@@ -10,6 +10,7 @@ import numpy as np
 
 from ...spectrum import growth_rate
 from ...storage import open_file, read_attrs
+from ..claims import compare
 from ..presets import FILES, Preset
 from .common import Description, fmt, new_figure, save_figure, vlines
 
@@ -31,6 +32,8 @@ class PairScanNumbers:
     sp_complex_min: float
     max_im: float
     min_match: float
+    scan_birth_steps: float  # (scan_birth - gamma_c1) / scan step
+    scan_death_steps: float  # (scan_death - gamma_c2) / scan step
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,8 @@ def measure(out, preset: Preset) -> PairScan:
         sp_complex_min=float(sp[cx].min()) if on.size else float("nan"),
         max_im=float(np.max(l1.imag)),
         min_match=float(match.min()),
+        scan_birth_steps=float((a["scan_birth"] - a["gamma_c1"]) / a["step_size"]),
+        scan_death_steps=float((a["scan_death"] - a["gamma_c2"]) / a["step_size"]),
     )
     om = float(np.max(growth_rate(l1[cx]))) if on.size else float("nan")
     return PairScan(numbers, a, g, l1, l2, sp, cx, om)
@@ -103,11 +108,27 @@ def describe(m: PairScan, preset: Preset) -> Description:
         f"{bool(a['replay_identical'])}); 8 eigenvalues nearest the pair's Re λ (ARPACK shift-invert) with right "
         f"eigenvectors; the pair is followed as the 2-D invariant subspace (worst overlap between neighbours "
         f"{fmt(n.min_match, 3)}).",
-        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)}: "
-        f"{fmt(a['scan_birth'] - g1, 2)} and {fmt(a['scan_death'] - g2, 2)} from γ_c1, γ_c2 "
-        f"({(a['scan_birth'] - g1) / a['step_size']:+.2f} and {(a['scan_death'] - g2) / a['step_size']:+.2f} scan steps: "
-        "the scan's first and last complex points lie after γ_c1 and before γ_c2, within a step when the scan's "
-        "own sub-stepped path agrees with the bracketing's).",
+        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)}.",
+        compare(
+            "scan_birth_steps",
+            ">=",
+            "zero",
+            "Its first complex point lies {scan_birth_steps:+.2f} scan steps after γ_c1.",
+            "Its first complex point lies {scan_birth_steps:+.2f} scan steps from γ_c1, before it: the scan's "
+            "sub-stepped path meets a pair earlier than the bracketing's (or another pair, see the overlap above).",
+            scan_birth_steps=n.scan_birth_steps,
+            zero=0.0,
+        ),
+        compare(
+            "scan_death_steps",
+            "<=",
+            "zero",
+            "Its last complex point lies {scan_death_steps:+.2f} scan steps before γ_c2.",
+            "Its last complex point lies {scan_death_steps:+.2f} scan steps from γ_c2, after it: the scan's "
+            "path keeps the pair longer than the bracketing's.",
+            scan_death_steps=n.scan_death_steps,
+            zero=0.0,
+        ),
         f"Scalar product: {fmt(n.sp_start, 3)} at the first point, {fmt(n.sp_before, 4)} at the "
         f"last real point before γ_c1, {fmt(n.sp_complex_min, 6)} (minimum) while complex; "
         f"largest Im λ = {fmt(n.max_im)}, ω_i = {fmt(m.omega_i)}.",
