@@ -143,3 +143,28 @@ def test_kicked_pairs_of_real_scenes_grow_at_im_sqrt_lambda(scene, mode):
     assert fa.omega_i == pytest.approx(omega.imag, rel=1e-3)
     assert fm.omega_r == pytest.approx(omega.real, rel=1e-3)
     assert fp.omega_i == pytest.approx(omega.imag, rel=0.02)
+
+
+def test_translation_only_damping_follows_the_quadratic_pencil():
+    """Damping -m eta v on translations only (the paper's): the growth is the
+    root of s^2 + s eta P + D, not of s^2 + eta s + lambda; damping every DOF
+    gives back the scalar root; the dynamics follows the pencil; and the
+    pencil's threshold is where its growth stops."""
+    from granstab.growth import damped_growth, pencil_root, pencil_threshold
+
+    p = _scene(*SCENES[0])
+    lam, u = dominant_pair(p)
+    w = np.sqrt(complex(lam))
+    s0, d, eta = complex(w.imag, w.real), p.dynamical_matrix(), 0.5 * w.imag
+    every = pencil_root(d, eta, s0, translation_only=False)
+    assert every.real == pytest.approx(damped_growth(lam, eta)[0], rel=1e-10)
+    paper = pencil_root(d, eta, s0)
+    assert abs(paper.real - every.real) > 0.05 * w.imag, "rotational damping changes the rate here"
+    kick(p, kick_direction(p, lam, u), 1e-8)
+    tr = follow(p, 9.0 / w.imag, eta=eta, eta_rot=0.0, record_every=np.pi / w.real / 20)
+    fit = fit_growth(tr.t, tr.msd)
+    assert fit.omega_i == pytest.approx(paper.real, rel=3e-3)
+    assert abs(fit.omega_i - every.real) > 10 * abs(fit.omega_i - paper.real)
+    # the scalar threshold Im lambda / sqrt(Re lambda), and a higher one when rotations run free
+    assert pencil_threshold(d, lam, translation_only=False) == pytest.approx(lam.imag / np.sqrt(lam.real), rel=1e-9)
+    assert pencil_threshold(d, lam) > 1.2 * lam.imag / np.sqrt(lam.real)
