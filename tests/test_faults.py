@@ -200,22 +200,24 @@ def test_non_finite_fire_parameters_are_refused(name, refused_quickly):
 
 # ----------------------------------------------- items 7 and 11: clean failures
 def test_disk_full_leaves_the_old_file_and_no_temporary(finished, tmp_path, monkeypatch, capsys):
+    """ENOSPC injected where the new copy is written to disk (the tmpfs test
+    below does it for real where a file system can be mounted)."""
     import granstab.storage as st
 
     path = tmp_path / "run.h5"
     path.write_bytes(finished.read_bytes())
     before = path.read_bytes()
+    real_write = st._write_bytes
 
-    def full(*args, **kw):
+    def full(target, data):
+        real_write(target, data[: len(data) // 3])  # part of it reaches the disk, then it is full
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(st.digests, "sign", full)  # the write of the new copy fails
+    monkeypatch.setattr(st, "_write_bytes", full)
     with pytest.raises(gs.StorageError, match="No space left on device.*previous file is unchanged"):
         RunFile(path).commit({"records": {"gamma": [1.0]}}, {})
     assert path.read_bytes() == before and not (tmp_path / "run.h5.tmp").exists()
-    monkeypatch.setattr(st.shutil, "copyfile", full)
     argv = ["aqs", "--out", str(tmp_path / "new.h5"), *CLI_RUN, "--gamma-max", "1e-3"]
-    monkeypatch.setattr(st.digests, "sign", full)
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert one_error_line(err) and "new.h5" in err and "No space left" in err
@@ -268,3 +270,200 @@ def test_the_last_step_lands_on_gamma_max(finished):
 def test_bracketing_precision_is_checked_only_when_bracketing(refused_quickly):
     assert Protocol(dgamma=1e-12, gamma_max=1e-11, bracket=False).steps == 10
     refused_quickly(lambda: Protocol(dgamma=1e-12, gamma_max=1e-11), "bracket_precision")
+
+
+# ------------------------------------------------------ item 8: the rounding floor
+def test_a_tolerance_below_the_rounding_floor_is_refused_up_front(tmp_path, capsys, refused_quickly):
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    floor = p.force_rounding_floor()
+    assert 0 < floor < 5e-14  # the paper's tolerance is reachable
+    refused_quickly(lambda: p.relax("fire", tol=floor / 2), "tol", "rounding floor", f"{floor:.2e}")
+    out = tmp_path / "run.h5"
+    assert main(["aqs", "--out", str(out), *CLI_RUN, "--gamma-max", "4e-4", "--tol", "1e-18"]) == 2
+    err = capsys.readouterr().err
+    assert one_error_line(err) and "rounding floor" in err
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+# ------------------------------------------- item 12: a command line that starts fast
+HEAVY = ("scipy", "matplotlib", "dask", "h5py", "granstab.spectrum", "granstab.bracketing")
+STARTUP = r"""
+import resource, sys
+from granstab.cli import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as exc:
+    code = exc.code
+heavy = sorted({m.split(".")[0] if not m.startswith("granstab") else m for m in sys.modules} & set(HEAVY))
+use = resource.getrusage(resource.RUSAGE_SELF)
+print("RESULT", code, use.ru_utime + use.ru_stime, ",".join(heavy), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize(
+    "argv, code",
+    [(["--help"], 0), (["aqs", "--help"], 0), (["aqs", "--out", "x.h5", "--n", "-3"], 2), (["nope"], 2)],
+)
+def test_help_and_argument_errors_import_no_heavy_module(tmp_path, argv, code):
+    script = f"HEAVY = {HEAVY!r}\n" + STARTUP
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    res = subprocess.run([sys.executable, "-c", script, *argv], capture_output=True, text=True, cwd=tmp_path, env=env)
+    line = [x for x in res.stderr.splitlines() if x.startswith("RESULT")][-1].split(" ")
+    got, cpu, heavy = int(line[1]), float(line[2]), line[3] if len(line) > 3 else ""
+    assert got == code and heavy == "", (argv, got, heavy)
+    assert cpu < 0.3, f"{argv}: {cpu:.2f} CPU seconds to start"  # 0.19 s measured (numpy and the core)
+    assert "Traceback" not in res.stderr and os.listdir(tmp_path) == []
+
+
+# --------------------------------------------------------- item 6: sizes bounded
+def test_sizes_are_bounded_before_allocation(tmp_path, refused_quickly, capsys):
+    from granstab import dynamics
+
+    big = Scene(n=10**9, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+    refused_quickly(AQSRun(tmp_path / "big.h5", big, PROTO, progress=False).run, "n = 1000000000", "TiB", "available")
+    small_limit = AQSRun(tmp_path / "lim.h5", Scene(n=2000), PROTO, progress=False, memory_limit=10**6)
+    refused_quickly(small_limit.run, "n = 2000", "2.15 GiB", "977 KiB (memory_limit)")
+    assert os.listdir(tmp_path) == []
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    refused_quickly(lambda: dynamics.follow(p, 1e9), "time = 1e+09", "GiB")
+    refused_quickly(lambda: dynamics.follow(p, 1e308), "time = 1e+308")
+    refused_quickly(lambda: Protocol(bracket_workers=100000), "bracket_workers", "<=")
+    assert main(["run", "--n", "1000000000"]) == 2
+    assert "--memory-limit" in capsys.readouterr().err
+
+
+# --------------------------------------------------------- item 12: doubtful inputs
+def test_doubtful_inputs_are_refused_or_warned(tmp_path, refused_quickly):
+    from granstab import dynamics
+
+    refused_quickly(lambda: gs.Packing(np.array([[True, False], [False, True]]), [0.1, 0.1], 3.0), "positions", "bool")
+    p = gs.random_packing(16, phi=0.88, seed=1)
+    w = np.ones(3 * p.n) * (1 + 1j)
+    refused_quickly(lambda: dynamics.kick(p, w, 1e-8), "direction", "real numbers")
+    loose = Scene(n=3, phi=0.2, seed=1, model=gs.Model(mu=0.5))
+    with pytest.warns(UserWarning, match="not jammed"):
+        AQSRun(
+            tmp_path / "loose.h5", loose, Protocol(dgamma=1e-3, gamma_max=2e-3, spectrum="none"), progress=False
+        ).run()
+
+
+# ------------------------------------------------------------- the CLI fuzz list
+FUZZ = [
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "0"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "1e9"],
+    ["aqs", "--out", "{tmp}/a.h5", "--phi", "nan"],
+    ["aqs", "--out", "{tmp}/a.h5", "--phi", "1.5"],
+    ["aqs", "--out", "{tmp}/a.h5", "--mu", "-1"],
+    ["aqs", "--out", "{tmp}/a.h5", "--seed", "1e23"],
+    ["aqs", "--out", "{tmp}/a.h5", "--seed", "100000000000000000000000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "1", "--gamma-max", "2e-3"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "1e-3", "--gamma-max", "1.5e-3"],
+    ["aqs", "--out", "{tmp}/a.h5", "--dgamma", "0"],
+    ["aqs", "--out", "{tmp}/a.h5", "--tol", "inf"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "8", "--tol", "1e-18", "--gamma-max", "2e-4", "--dgamma", "1e-4"],
+    ["aqs", "--out", "{tmp}/a.h5", "--bracket-workers", "100000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--band", "1", "0", "--spectrum", "slicing"],
+    ["aqs", "--out", "{tmp}/a.h5", "--k", "1", "--spectrum", "shift-invert"],
+    ["aqs", "--out", "{tmp}/a.h5", "--checkpoint-seconds", "-1"],
+    ["aqs", "--out", ""],
+    ["aqs", "--out", "{tmp}/missing/a.h5"],
+    ["aqs", "--out", "{tmp}"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "100000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--n", "100000000", "--spectrum", "none"],
+    ["run", "--n", "1000000000"],
+    ["run", "--steps", "-1"],
+    ["inspect", "{tmp}/absent.h5"],
+    ["inspect", "{tmp}/text.h5"],
+    ["inspect", "{tmp}"],
+    ["nope"],
+    [],
+]
+
+
+@pytest.mark.parametrize("argv", FUZZ, ids=[" ".join(a) or "(none)" for a in FUZZ])
+def test_no_traceback_reaches_the_user(argv, tmp_path, capsys):
+    (tmp_path / "text.h5").write_text("not hdf5")
+    before = sorted(os.listdir(tmp_path))
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2, (argv, code, err)
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(("granstab: error:", "granstab")), err
+    assert sorted(os.listdir(tmp_path)) == before, argv
+
+
+def test_sweeps_and_local_workers_are_bounded(tmp_path, refused_quickly, capsys):
+    from granstab.ensemble.sweep import Sweep
+
+    toml = tmp_path / "sweep.toml"
+    toml.write_text("seeds = {count = 1000000000}\n[scene]\nn = 16\n")
+    refused_quickly(lambda: Sweep.from_toml(toml).members(), "seeds.count = 1000000000", "TiB")
+    toml.write_text("seeds = {count = 2}\n[scene]\nn = 16\n")
+    assert main(["ensemble", str(toml), "--out", str(tmp_path / "out"), "--workers", "100000"]) == 2
+    assert "--workers: must be <=" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_scale_crowded_steps_and_nonlinear_kicks_are_warned(tmp_path):
+    from granstab import dynamics
+
+    p = gs.random_packing(32, phi=0.88, seed=1, model=gs.Model(mu=10.0))
+    tiny = gs.Packing(p.wrapped_positions() * 1e-8, p.radii * 1e-8, p.box * 1e-8, model=p.model)
+    with pytest.warns(UserWarning, match="not small against this packing's contact forces"):
+        tiny.relax("fire")
+    q = p.copy()
+    dynamics.kick(q, np.random.default_rng(0).normal(size=3 * q.n), 1.0)
+    with pytest.warns(UserWarning, match="left the linear regime"):
+        dynamics.follow(q, 20.0)
+    with pytest.warns(UserWarning, match="within one step of dgamma"):
+        coarse = Protocol(dgamma=5e-2, gamma_max=5e-2, bracket=False)  # 14 events in its one step
+        AQSRun(tmp_path / "coarse.h5", SCENE, coarse, progress=False).run()
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 200 KB file system (tmpfs; needs root, else the test is skipped)."""
+    mnt = tmp_path / "tiny"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mnt)], capture_output=True)
+    if r.returncode:
+        pytest.skip(f"cannot mount a tmpfs: {r.stderr.decode().strip()}")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_a_full_disk_stops_the_run_cleanly_and_it_resumes_elsewhere(tiny_disk, tmp_path):
+    """The run fills the disk at a commit: one line naming the file and the
+    cause, exit 1, the last complete file and nothing else on the disk; that
+    file, moved to a disk with room, resumes to the run never interrupted."""
+    argv = ["aqs", *CLI_RUN, "--gamma-max", "4e-3", "--checkpoint-seconds", "1e-9"]
+    cmd = [sys.executable, "-m", "granstab.cli"]
+    full = subprocess.run([*cmd, *argv, "--out", str(tiny_disk / "run.h5")], capture_output=True, text=True)
+    assert full.returncode == 1, full.stderr
+    assert one_error_line(full.stderr) and "run.h5: cannot write (No space left on device)" in full.stderr
+    assert os.listdir(tiny_disk) == ["run.h5"]
+    kept = RunFile(tiny_disk / "run.h5").read()
+    assert 0 < kept.checkpoint["step"] < 20 and not kept.checkpoint["finished"]
+    moved = tmp_path / "moved.h5"
+    moved.write_bytes((tiny_disk / "run.h5").read_bytes())
+    assert subprocess.run([*cmd, *argv, "--out", str(moved)], capture_output=True).returncode == 0
+    whole = tmp_path / "whole.h5"
+    assert subprocess.run([*cmd, *argv, "--out", str(whole)], capture_output=True).returncode == 0
+    a, b = RunFile(moved).read(), RunFile(whole).read()
+    for column in ("gamma", "sigma_xy", "pressure", "residual", "n_pairs"):
+        assert np.array_equal(a.records[column], b.records[column]), column
+    assert RunFile(moved).state(a.checkpoint["state"]) == RunFile(whole).state(b.checkpoint["state"])
+
+
+def test_wrong_causes_are_named(tmp_path, refused_quickly, capsys):
+    refused_quickly(lambda: gs.random_packing(8, model="hertz"), "model", "granstab.Model")
+    text = tmp_path / "report.json"
+    text.write_text("not json")
+    assert main(["tradeoffs", "--table", str(text)]) == 2
+    err = capsys.readouterr().err
+    assert one_error_line(err) and "report.json: not a tradeoffs report.json" in err

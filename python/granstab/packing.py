@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import _core
 from ._arrays import (
@@ -32,6 +33,9 @@ from .errors import ConvergenceError, InvalidInput, SimulationError
 from .model import Model
 from .state import PackingState, image_counts, sliding_flags
 
+if TYPE_CHECKING:
+    import scipy.sparse as sp
+
 
 @dataclass(frozen=True)
 class RelaxResult:
@@ -43,6 +47,12 @@ class RelaxResult:
 
 
 RELAX_METHODS = ("fire", "damped", "newton")
+STEP_RELAX_METHODS = ("tangent", *RELAX_METHODS)
+"""The relaxations of an AQS step (granstab.stepping): the packing's own
+methods, and "tangent" (Newton along the linear response of the state
+before the step)."""
+#: the stability matrices a packing gives: the exact derivative, the paper's Appendix
+LINEARIZATIONS = ("exact", "paper")
 
 
 FIRE_DEFAULTS: dict = _core.fire_defaults()
@@ -74,6 +84,13 @@ class ContactTable:
 
     def __len__(self) -> int:
         return int(self.i.size)
+
+
+COARSE_TOLERANCE = 1e-2
+"""A tolerance above this fraction of the median contact force is warned about."""
+ROUNDING_ULPS = 4.0
+"""A relaxation tolerance must exceed this many ulps of the largest contact
+load of a particle (Packing.force_rounding_floor)."""
 
 
 class Packing:
@@ -320,6 +337,42 @@ class Packing:
         """(N, 3) generalized forces (F_x, F_y, T / sigma)."""
         return self._core.forces()
 
+    def force_rounding_floor(self) -> float:
+        """The max|f| below which rounding decides: ROUNDING_ULPS ulps of the
+        largest sum of |contact force| on one particle (a force is a sum of
+        its contacts' forces, each rounded)."""
+        t = self._core.contacts()
+        if t["i"].size == 0:
+            return 0.0
+        load = np.zeros(self.n)
+        mag = np.hypot(t["fn"], t["ft"])
+        np.add.at(load, t["i"], mag)
+        np.add.at(load, t["j"], mag)
+        return ROUNDING_ULPS * np.finfo(float).eps * float(load.max())
+
+    def reachable_tolerance(self, tol) -> float:
+        """`tol` checked: a positive number above force_rounding_floor (else
+        an InvalidInput naming the floor: no relaxation can reach it); a
+        warning when it is not small against the contact forces (median
+        |F_n| / tol < 1/COARSE_TOLERANCE: a scene of another scale than the
+        default tolerances were chosen for, e.g. radii of 1e-8)."""
+        tol = real_number("tol", tol, positive=True)
+        floor = self.force_rounding_floor()
+        fn = np.abs(self._core.contacts()["fn"])
+        if fn.size and tol > COARSE_TOLERANCE * float(np.median(fn)):
+            warnings.warn(
+                f"tol: {tol:g} is not small against this packing's contact forces (median |F_n| = "
+                f"{float(np.median(fn)):.3g}): the relaxation resolves them to less than "
+                f"{-math.log10(COARSE_TOLERANCE):.0f} digits; scale tol with the forces",
+                stacklevel=3,
+            )
+        if tol < floor:
+            raise InvalidInput(
+                f"tol: {tol:g} is below the rounding floor of this packing's forces ({floor:.2e}: "
+                f"{ROUNDING_ULPS:g} ulps of the largest sum of contact forces on a particle); no relaxation can reach it"
+            )
+        return tol
+
     def max_force(self) -> float:
         """max_i |f_i|, the equilibrium criterion."""
         return self._core.max_force()
@@ -412,7 +465,7 @@ class Packing:
         The two follow different paths, so frictional histories differ.
         Raises ConvergenceError when the budget runs out (unless check=False).
         """
-        tol = real_number("tol", tol, positive=True)
+        tol = self.reachable_tolerance(tol)
         max_iter = count("max_iter", max_iter)
         dt = optional_real("dt", dt, positive=True)
         choice("method", method, RELAX_METHODS)
@@ -462,16 +515,24 @@ class Packing:
         return result
 
     # ------------------------------------------------------------- matrices
-    def _matrix(self, order: str, dynamical: bool) -> sp.csr_matrix:
+    def _matrix(self, order: str, dynamical: bool, linearization: str) -> sp.csr_matrix:
         choice("order", order, ("particle", "paper"))
-        data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical)
+        choice("linearization", linearization, LINEARIZATIONS)
+        data, indices, indptr, nrows = self._core.stiffness_matrix(order, dynamical, linearization)
+        import scipy.sparse as sp  # on first use: a packing's forces need no scipy
+
         return sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
 
-    def stiffness_matrix(self, order: str = "particle") -> sp.csr_matrix:
-        """Exact K = -df/dq (3N x 3N), including the history's response to dq.
-        Frictionless scenes store no rotational entries (those rows are empty)."""
-        return self._matrix(order, False)
+    def stiffness_matrix(self, order: str = "particle", linearization: str = "exact") -> sp.csr_matrix:
+        """K = -df/dq (3N x 3N), including the history's response to dq.
+        linearization "exact" (default): the derivative of the code's own
+        forces and history update; "paper": the paper's Appendix, where an
+        existing tangential displacement does not turn with the contact
+        (docs/physics.md §4). Frictionless scenes store no rotational
+        entries (those rows are empty)."""
+        return self._matrix(order, False, linearization)
 
-    def dynamical_matrix(self, order: str = "particle") -> sp.csr_matrix:
-        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (docs/physics.md §4)."""
-        return self._matrix(order, True)
+    def dynamical_matrix(self, order: str = "particle", linearization: str = "exact") -> sp.csr_matrix:
+        """D = M^-1 K with M = diag(m, m, I0 m): q'' = -D q (docs/physics.md §4);
+        linearization as for stiffness_matrix."""
+        return self._matrix(order, True, linearization)

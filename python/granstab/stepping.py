@@ -20,11 +20,7 @@ from dataclasses import dataclass
 
 from ._arrays import choice, count, real_number
 from .newton import factor_state, newton_relax
-from .packing import RELAX_METHODS, Packing, RelaxResult
-
-STEP_RELAX_METHODS = ("tangent", *RELAX_METHODS)
-"""The relaxations of an AQS step: the packing's own methods, and "tangent"
-(Newton along the linear response of the state before the step)."""
+from .packing import STEP_RELAX_METHODS, Packing, RelaxResult
 
 
 class TangentRelax:

@@ -6,16 +6,18 @@ from __future__ import annotations
 
 import os
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._arrays import count, real_number
+from ..budget import RECORD_BYTES, check_memory
 from ..errors import InvalidInput, SimulationError
 from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
-from ..schema import decode_value
+from ..schema import read_attrs
 from ..spectrum import census
 
 
@@ -126,10 +128,9 @@ class Trajectory:
                 raise InvalidInput(f"path: {path} is not a granstab trajectory file")
             none = {str(k) for k in np.atleast_1d(f.attrs["_none"])}
             meta = {}
-            for k, v in f.attrs.items():
-                if k in ("format", "schema", "_none"):
-                    continue
-                meta[k] = None if k in none else decode_value(v)
+            for k, v in read_attrs(f).items():  # the digest left out
+                if k not in ("format", "schema", "_none"):
+                    meta[k] = None if k in none else v
             series = {name: f[name][()] for name in _SERIES}
             spec = [f["spectrum"][k][()] for k in sorted(f["spectrum"].keys())]
             return cls(
@@ -200,6 +201,10 @@ class _Recorder:
         return {name: col[: self.size].copy() for name, col in self.cols.items()}
 
 
+MAX_STEPS = 2.0**62
+"""The core counts steps in 64 bits."""
+
+
 def follow(
     packing: Packing,
     time: float,
@@ -216,6 +221,7 @@ def follow(
     progress=False,
     trajectory=None,
     trajectory_every: int = 1,
+    memory_limit: int | None = None,
 ) -> Trajectory:
     """Run Newtonian (eta None) or damped dynamics (-m eta v, -I eta_rot omega;
     eta_rot defaults to eta) on `packing` (changed in place) for `time` time
@@ -246,6 +252,8 @@ def follow(
       of the Trajectory's fields); True ends the run after that record.
     progress: True (a bar on stderr: tqdm on a terminal, a line every 30 s
       otherwise) or a granstab.progress.Stages (a bar of its current stage).
+    memory_limit: bytes the records may take (default: the memory
+      available; -1: no check), see granstab.budget.
 
     A SimulationError of the integrator (e.g. an unstable dt) is re-raised
     with the time it happened; its `trajectory` attribute holds the records
@@ -268,10 +276,15 @@ def follow(
     if trajectory is not None and not isinstance(trajectory, str | os.PathLike):
         raise InvalidInput(f"trajectory: expected a file name or None, got {type(trajectory).__name__}")
 
+    if not time / dt < MAX_STEPS:
+        raise InvalidInput(
+            f"time = {time:g}: {time / dt:.3g} steps of dt = {dt:.3g}, more than a run can take ({MAX_STEPS:.3g})"
+        )
     total = int(round(time / dt))
     if total < 1:
         raise InvalidInput(f"time: {time} is shorter than one step (dt = {dt:.3g})")
     chunk = max(1, int(round(record_every / dt)))
+    check_memory(f"time = {time:g}", (total // chunk + 2) * RECORD_BYTES, memory_limit)
     meta = {
         "n": packing.n,
         "dt": dt,
@@ -292,10 +305,31 @@ def follow(
         packing, -(-total // chunk) + 1, meta, full_every, (spectrum, spectrum_every), (on_frame, frame_every), stop
     )
     if trajectory is None:
-        return run.advance(total, chunk, progress)
+        return _linear_or_warned(run.advance(total, chunk, progress))
     run.trajectory_every = trajectory_every
     with GSDWriter(trajectory) as run.frames:
-        return run.advance(total, chunk, progress)
+        return _linear_or_warned(run.advance(total, chunk, progress))
+
+
+NONLINEAR_BREAKS = 0.5
+"""A motion that broke this fraction of the initial contacts has left the
+linear regime of D (dynamics.linear_horizon bounds when it does)."""
+
+
+def _linear_or_warned(trj: Trajectory) -> Trajectory:
+    """The trajectory, with a warning when its motion broke many contacts
+    (a fit of it then measures no eigenvalue of D)."""
+    counts = np.asarray(trj.contacts)
+    breaks = np.asarray(trj.breaks)
+    if counts.size and counts[0] > 0:
+        broken = int(breaks[breaks > 0].sum())
+        if broken > NONLINEAR_BREAKS * counts[0]:
+            warnings.warn(
+                f"follow: {broken} contact breaks for {int(counts[0])} initial contacts: the motion left the "
+                "linear regime (kick smaller; dynamics.linear_horizon says how long a kick stays linear)",
+                stacklevel=3,
+            )
+    return trj
 
 
 class _Run:

@@ -63,14 +63,18 @@ def configure_parser(parser):
 
 def run_command(args) -> int:
     from .._arrays import count
+    from ..budget import bounded_workers
     from ..errors import InvalidInput
     from .cluster import connect, dashboard_address
+    from .report_command import summarize_on_terminal
     from .runs import run
-    from .summary import summarize
     from .sweep import Sweep
 
     sweep = Sweep.from_toml(args.sweep)
-    workers = count("--workers", args.workers, minimum=1)
+    # a local cluster's workers share this machine's cores; a scheduler's are its own
+    workers = (
+        count("--workers", args.workers, minimum=1) if args.scheduler else bounded_workers("--workers", args.workers)
+    )
     retries = count("--retries", args.retries)
     threads = None if args.threads is None else count("--threads", args.threads, minimum=1)
     members = sweep.members()
@@ -99,7 +103,7 @@ def run_command(args) -> int:
         if client is not None:
             client.close()
     if not args.no_report:
-        print(f"# granstab ensemble: report {summarize(args.out).parent / 'report.md'}", file=sys.stderr)
+        print(f"# granstab ensemble: report {summarize_on_terminal(args.out).parent / 'report.md'}", file=sys.stderr)
     missing = len(members) - len(paths)
     if missing:
         print(f"granstab ensemble: {missing} of {len(members)} runs not finished (see progress.json)", file=sys.stderr)
