@@ -19,7 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ._arrays import choice, count, real_number
-from .newton import factor_state, newton_relax
+from .errors import SingularMatrixError
+from .newton import Factorization, factor_state, newton_relax
 from .packing import STEP_RELAX_METHODS, Packing, RelaxResult
 
 
@@ -35,20 +36,27 @@ class TangentRelax:
     probe inside it, and the relaxed state is a smooth function of the
     strain between contact changes. If Newton does not reach tol in
     `max_iter` steps (no equilibrium near the predictor: a plastic event),
-    FIRE goes on from where it stopped. Deterministic: the same `before` and
+    FIRE goes on from where it stopped (FIRE alone where K(before) has
+    nothing to factor: no contacts). Deterministic: the same `before` and
     strain give the same state, bit for bit."""
 
     def __init__(self, before, tol: float, max_iter: int = 40):
         self.tol = real_number("tol", tol, positive=True)
         self.max_iter = count("max_iter", max_iter, minimum=1)
-        self.start = factor_state(before)
+        try:
+            self.start: Factorization | None = factor_state(before)
+        except SingularMatrixError:  # no stiffness to factor (no contacts): FIRE does it all
+            self.start = None
 
     def __call__(self, packing):
-        rep = newton_relax(packing, tol=self.tol, max_iter=self.max_iter, pre=None, start=self.start)
-        if rep.converged:
-            return RelaxResult(True, rep.iterations, rep.max_force, float("nan"), "tangent")
+        iterations = 0
+        if self.start is not None:
+            rep = newton_relax(packing, tol=self.tol, max_iter=self.max_iter, pre=None, start=self.start)
+            if rep.converged:
+                return RelaxResult(True, rep.iterations, rep.max_force, float("nan"), "tangent")
+            iterations = rep.iterations
         r = packing.relax("fire", tol=self.tol)  # ConvergenceError if FIRE runs out of budget too
-        return RelaxResult(True, rep.iterations + r.iterations, r.max_force, r.dt, "tangent")
+        return RelaxResult(True, iterations + r.iterations, r.max_force, r.dt, "tangent")
 
 
 @dataclass(frozen=True)
