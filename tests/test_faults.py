@@ -467,3 +467,15 @@ def test_wrong_causes_are_named(tmp_path, refused_quickly, capsys):
     assert main(["tradeoffs", "--table", str(text)]) == 2
     err = capsys.readouterr().err
     assert one_error_line(err) and "report.json: not a tradeoffs report.json" in err
+
+
+def test_inspect_finds_any_stored_state_out_of_equilibrium(finished, tmp_path, capsys):
+    """Not only the checkpoint's: the initial state (and every event's)."""
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(finished.read_bytes())
+    name = "initial"
+    with h5py.File(bad, "a") as f:
+        f[f"states/{name}/positions"][0, 0] += 1e-6
+        digests.sign(f)
+    assert main(["inspect", str(bad)]) == 2
+    assert f"state {name} is not in equilibrium" in capsys.readouterr().err

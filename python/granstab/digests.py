@@ -67,13 +67,13 @@ def sign(obj, changed=None) -> None:
     obj.attrs[STATE_DIGEST] = group_digest(obj)
 
 
-def verify(f: h5py.File, where: str) -> int:
-    """Check every digest of an open file; a missing or wrong one is an
-    InvalidInput naming the file and the dataset or group. Returns the
-    number of objects checked."""
+def verify(f, where: str) -> int:
+    """Check every digest of an open file, or of a group and what is below
+    it; a missing or wrong one is an InvalidInput naming the file and the
+    dataset or group. Returns the number of objects checked."""
     checked = 0
-    objects = [("/", f)]
-    f.visititems(lambda name, obj: objects.append((name, obj)))
+    objects = [(f.name.lstrip("/") or "/", f)]
+    f.visititems(lambda name, obj: objects.append((obj.name.lstrip("/"), obj)))
     for name, obj in objects:
         what = "dataset" if isinstance(obj, h5py.Dataset) else "group"
         stored = obj.attrs.get(STATE_DIGEST)

@@ -34,7 +34,7 @@ class RunChecks:
         return [
             f"  checks: {digests}; checkpoint step {self.step} consistent with {self.records} records "
             f"and {self.events} events",
-            f"  checkpoint state in equilibrium: max|f| = {self.max_force:.2e} <= tol {self.tol:g}",
+            f"  every stored state in equilibrium: max|f| <= {self.max_force:.2e} <= tol {self.tol:g}",
         ]
 
 
@@ -78,24 +78,30 @@ def check_checkpoint(data: RunData) -> dict:
     return ck
 
 
-def check_equilibrium(path: str, packing, tol: float) -> float:
-    """max|f| of a checkpoint's packing; above the run's tolerance (a state
-    that was not written as relaxed) it is an InvalidInput naming the file."""
+def check_equilibrium(path: str, packing, tol: float, what: str = "the checkpoint's state") -> float:
+    """max|f| of a stored state's packing; above the run's tolerance (a state
+    that was not written as relaxed) it is an InvalidInput naming the file
+    and `what`."""
     f = packing.max_force()
     if not (math.isfinite(f) and f <= tol):
-        raise InvalidInput(f"{path}: the checkpoint's state is not in equilibrium (max|f| = {f:.3e} > tol {tol:g})")
+        raise InvalidInput(f"{path}: {what} is not in equilibrium (max|f| = {f:.3e} > tol {tol:g})")
     return f
 
 
 def check_run(run: RunFile) -> tuple[RunData, RunChecks]:
-    """Every check of a run file with a checkpoint (digests, checkpoint, equilibrium)."""
+    """Every check of a run file with a checkpoint: the digests, the
+    checkpoint against the records, and every stored state (the initial
+    one, the events', the checkpoint's) in equilibrium; max_force is the
+    largest max|f| of them."""
     from .model import Model
     from .packing import Packing
 
     data = run.read()
     ck = check_checkpoint(data)
-    packing = Packing.from_state(run.state(ck["state"]), Model.from_attrs(data.scene))
-    tol = float(data.protocol["tol"])
-    f = check_equilibrium(run.path, packing, tol)
+    model, tol = Model.from_attrs(data.scene), float(data.protocol["tol"])
+    f = 0.0
+    for name in data.states:
+        packing = Packing.from_state(run.state(name), model)
+        f = max(f, check_equilibrium(run.path, packing, tol, f"state {name}"))
     n_events = len(data.events.get("index", []))
     return data, RunChecks(data.digests_checked, ck["step"], len(data.records["step"]), n_events, f, tol)

@@ -372,13 +372,13 @@ class RunFile:
         """The state stored under `name` (an InvalidInput naming the file and
         the states it has if there is none)."""
         with open_file(self.path) as f:
-            if schema_version(f, self.path) >= DIGESTED_SINCE:
-                digests.verify(f, self.path)
             group = f.get(f"{STATES}/{name}")
             if not isinstance(group, h5py.Group):
                 have = sorted(f[STATES].keys()) if STATES in f else []
                 listed = ", ".join(have[:5]) + (", ..." if len(have) > 5 else "")
                 raise InvalidInput(f"{self.path}: no state {name!r} (the file has {len(have)}: {listed})")
+            if schema_version(f, self.path) >= DIGESTED_SINCE:
+                digests.verify(group, self.path)  # the state's own digests (read() checks the whole file)
             return read_state(group)
 
     def state_attrs(self, name: str) -> dict:
