@@ -96,8 +96,11 @@ def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
     assert a and abs(float(a.group(1)) / theory - 1) < GROWTH_TOLERANCE_A
     # the same numbers as returned
     assert numbers[6]["fit_M"] == pytest.approx(fit, rel=1e-5)
-    # damping: every run with a clear rate follows the root of s^2 + eta s + lambda = 0
-    for eta, _, predicted, measured, _ in numbers[11]["rows"]:
+    # damping: every run with a clear rate follows its prediction (the pencil's root with the paper's
+    # translation-only damping, s^2 + eta s + lambda = 0 with rotations damped too)
+    rows = numbers[11]["rows"]
+    assert any(rotations for _, rotations, *_ in rows) and not all(rotations for _, rotations, *_ in rows)
+    for eta, _, _, predicted, measured, _ in rows:
         if abs(predicted) > 0.05 * theory:
             assert measured == pytest.approx(predicted, rel=GROWTH_TOLERANCE_A), eta
 

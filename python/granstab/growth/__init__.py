@@ -11,7 +11,7 @@ phases         end of growth, plateau and second instability of M(t)
 from .envelope import EnvelopeFit, find_maxima
 from .fit import GrowthFit, fit_growth
 from .phases import Phases, growth_phases
-from .rates import damped_growth, pencil_root, pencil_threshold, undamped_growth
+from .rates import damped_growth, pencil_growth, pencil_root, pencil_threshold, undamped_growth
 
 __all__ = [
     "EnvelopeFit",
@@ -21,6 +21,7 @@ __all__ = [
     "find_maxima",
     "fit_growth",
     "growth_phases",
+    "pencil_growth",
     "pencil_root",
     "pencil_threshold",
     "undamped_growth",

@@ -244,8 +244,10 @@ def fit_growth(
         tried.add((lo, hi))
         fit, lo, hi = _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt=True)
         result = _result(t, y, fit, lo, hi, tk, yk, power, tol)
-        # the form that explains the data over the most e-folds wins
-        score = (result.supported, result.explained >= MIN_EXPLAINED, result.efolds)
+        # the form that explains the data over the most e-folds wins; of two
+        # decays, the slower (the asymptotic one, which the faster hide early on)
+        pace = result.efolds if result.omega_i > 0 else -abs(result.omega_i)
+        score = (result.supported, result.explained >= MIN_EXPLAINED, result.omega_i > 0, pace)
         if best is None or score > best[0]:
             best = (score, result)
         if result.supported and hi - lo == t.size:

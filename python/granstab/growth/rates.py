@@ -8,7 +8,7 @@ import numpy as np
 from ..errors import InvalidInput
 from ..spectrum import growth_rate as undamped_growth  # omega_i = |Im sqrt(lambda)|, Newtonian
 
-__all__ = ["damped_growth", "pencil_root", "pencil_threshold", "undamped_growth"]
+__all__ = ["damped_growth", "pencil_growth", "pencil_root", "pencil_threshold", "undamped_growth"]
 
 
 def damped_growth(lam, eta: float):
@@ -53,8 +53,25 @@ def pencil_root(d, eta: float, s0: complex, translation_only: bool = True) -> co
     if not np.isfinite(eta) or eta < 0:
         raise InvalidInput(f"eta: must be finite and >= 0, got {eta}")
     a = _companion(d, eta, translation_only).astype(complex)  # a complex shift needs a complex operator
-    vals = eigs(a, k=min(4, a.shape[0] - 2), sigma=complex(s0), return_eigenvectors=False)
+    v0 = np.ones(a.shape[0], complex)  # a fixed start: the same root to the last digit every time
+    vals = eigs(a, k=min(4, a.shape[0] - 2), sigma=complex(s0), v0=v0, return_eigenvectors=False)
     return complex(vals[np.argmin(np.abs(vals - s0))])
+
+
+def _undamped_root(lam: complex) -> complex:
+    """s = omega_i + i omega_r of the growing member of the pair lambda."""
+    w = np.sqrt(complex(lam) if complex(lam).imag >= 0 else complex(lam).conjugate())
+    return complex(w.imag, w.real)
+
+
+def pencil_growth(d, lam, eta: float, translation_only: bool = True, steps: int = 20) -> complex:
+    """The root s of the pencil (pencil_root) that the pair lambda's growing
+    mode becomes at damping eta, followed from eta = 0 in `steps` steps (so
+    that no other root is picked up on the way)."""
+    s = _undamped_root(lam)
+    for k in range(1, steps + 1):
+        s = pencil_root(d, eta * k / steps, s, translation_only)
+    return s
 
 
 def _growth_at(eta, d, start, translation_only):
@@ -70,7 +87,7 @@ def pencil_threshold(d, lam: complex, translation_only: bool = True, steps: int 
 
     lam = complex(lam)
     w = np.sqrt(lam if lam.imag >= 0 else lam.conjugate())
-    s = complex(w.imag, w.real)  # e^{st} with Re s = omega_i > 0
+    s = _undamped_root(lam)  # e^{st} with Re s = omega_i > 0
     eta_c = lam.imag / np.sqrt(lam.real) if lam.real > 0 else 4 * w.imag
     grid = np.linspace(0, 4 * abs(eta_c), steps + 1)[1:]
     prev_eta, prev_s = 0.0, s

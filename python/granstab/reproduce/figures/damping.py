@@ -1,5 +1,8 @@
-"""Fig. 11: M(t) after the same kick under several dampings, and the
-measured growth rates against the root of s^2 + eta s + lambda = 0."""
+"""Fig. 11: M(t) after the same kick under several dampings, with the
+paper's convention (translations damped only, -m eta v), against the root
+of the quadratic pencil s^2 M + s eta M_t + K; granstab's damping of every
+DOF (each mode then obeys s^2 + eta s + lambda = 0) beside it at the
+paper's eta0."""
 
 from __future__ import annotations
 
@@ -7,9 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import damped_growth, fit_growth
 from ...dynamics import Trajectory
+from ...growth import damped_growth, fit_growth, pencil_growth
 from ...spectrum import growth_rate
+from ..claims import compare
 from ..presets import Preset, damping_file
 from .common import (
     Description,
@@ -32,9 +36,10 @@ CLEAR_RATE = 0.05  # rates below this fraction of omega_i are "about 0" (no rela
 @dataclass(frozen=True)
 class DampedRun:
     eta: float
+    rotations: bool  # rotations damped too (granstab's option), else translations only (the paper's)
     eta_over_eta_c: float
-    predicted: float  # max Re s of s^2 + eta s + lambda = 0
-    measured: float  # fitted to M(t) (nan: no fit)
+    predicted: float  # Re s of the pencil root (or of s^2 + eta s + lambda = 0 with rotations)
+    measured: float  # fitted to M(t) (nan: the fit finds no exponential)
     error: float
     trajectory: Trajectory
 
@@ -43,37 +48,46 @@ class DampedRun:
 class Damping:
     runs: tuple  # DampedRun
     lam: complex
-    eta_c: float
+    eta_c: float  # the pencil's threshold, translations damped only
+    eta_c_all: float  # Im lambda / sqrt(Re lambda), every DOF damped
     eta_paper: float
+    curve: np.ndarray  # (eta, pencil rate) for panel (b)
 
 
 def measure(out, preset: Preset) -> Damping:
     ks = read_kicked_state(out)
     eta_c = float(ks.attrs["eta_c"])
+    d = ks.initial.dynamical_matrix()
     runs = []
     for k in range(int(ks.attrs["n_damped"])):
         tr = read_trajectory(out, damping_file(k))
         eta = float(tr.meta["eta_value"])
-        try:
-            f = fit_growth(tr.t, tr.msd)
-            meas, err = f.omega_i, f.omega_i_err
-        except ValueError:
-            meas, err = float("nan"), float("nan")
-        runs.append(DampedRun(eta, eta / eta_c, damped_growth(ks.lam, eta)[0], meas, err, tr))
-    return Damping(tuple(runs), ks.lam, eta_c, preset.eta_paper)
+        rotations = bool(eta > 0 and tr.meta["eta_rot"] > 0)
+        f = fit_growth(tr.t, tr.msd)
+        meas, err = (f.omega_i, f.omega_i_err) if f.supported else (float("nan"), float("nan"))
+        pred = damped_growth(ks.lam, eta)[0] if rotations else pencil_growth(d, ks.lam, eta).real
+        runs.append(DampedRun(eta, rotations, eta / eta_c, pred, meas, err, tr))
+    etas = np.linspace(0, 1.15 * max(r.eta for r in runs), 16)
+    curve = np.array([[e, pencil_growth(d, ks.lam, e).real] for e in etas])
+    return Damping(tuple(runs), ks.lam, eta_c, float(ks.attrs["eta_c_all"]), preset.eta_paper, curve)
 
 
 def _is_paper_eta(m: Damping, eta: float) -> bool:
     return abs(eta - m.eta_paper) < 1e-12
 
 
+def _label(m: Damping, r: DampedRun) -> str:
+    how = "every DOF" if r.rotations else "translations"
+    return f"η = {r.eta:.3g} ({r.eta_over_eta_c:.2f} η_c), {how}" + (" paper's η₀" if _is_paper_eta(m, r.eta) else "")
+
+
 def _draw_runs(a0, m: Damping) -> None:
     for k, r in enumerate(m.runs):
-        lab = f"η = {r.eta:.3g} ({r.eta_over_eta_c:.2f} η_c)" + (" paper's η₀" if _is_paper_eta(m, r.eta) else "")
-        a0.semilogy(r.trajectory.t, np.maximum(r.trajectory.msd, 1e-300), "-", lw=0.6, color=f"C{k}", label=lab)
+        ls = "--" if r.rotations else "-"
+        a0.semilogy(r.trajectory.t, np.maximum(r.trajectory.msd, 1e-300), ls, lw=0.6, color=f"C{k}", label=_label(m, r))
     a0.set_xlabel("t")
     a0.set_ylabel("M(t)")
-    a0.set_title("(a) M(t) after the same kick, damping −mη v, −Iη ω", fontsize=10)
+    a0.set_title("(a) M(t) after the same kick, damping −mη v (dashed: and −Iη ω)", fontsize=10)
     for h in a0.legend(fontsize=7, loc="lower right").get_lines():
         h.set_linewidth(2.0)
     allm = np.concatenate([r.trajectory.msd for r in m.runs])
@@ -83,15 +97,18 @@ def _draw_runs(a0, m: Damping) -> None:
 
 def _draw_rates(a1, m: Damping) -> None:
     omega_i = growth_rate(m.lam)
-    etas = np.linspace(0, 1.15 * max(r.eta for r in m.runs), 300)
-    rates = np.array([damped_growth(m.lam, e)[0] for e in etas])
-    a1.plot(etas, rates, "-", color="k", lw=1.2, label="max Re s, s² + ηs + λ = 0")
-    a1.plot(etas, omega_i - etas / 2, ":", color="0.4", label="ω_i − η/2")
-    eta, meas, err = (np.array([getattr(r, f) for r in m.runs]) for f in ("eta", "measured", "error"))
-    label = "measured (fit of M, envelope exp(2 rate t))"
-    a1.errorbar(eta, meas, yerr=err, fmt="o", color="C3", ms=5, capsize=3, label=label)
+    etas = np.linspace(0, m.curve[-1, 0], 300)
+    a1.plot(m.curve[:, 0], m.curve[:, 1], "-", color="k", lw=1.2, label="pencil s²M + sηM_t + K (translations)")
+    a1.plot(etas, [damped_growth(m.lam, e)[0] for e in etas], ":", color="0.4", label="s² + ηs + λ = 0 (every DOF)")
+    for rotations, marker in ((False, "o"), (True, "s")):
+        rs = [r for r in m.runs if r.rotations == rotations]
+        if rs:
+            eta, meas, err = (np.array([getattr(r, f) for r in rs]) for f in ("eta", "measured", "error"))
+            what = "every DOF" if rotations else "translations"
+            a1.errorbar(eta, meas, yerr=err, fmt=marker, color="C3", ms=5, capsize=3, label=f"measured, {what} damped")
     a1.axhline(0, color="0.7", lw=0.6)
-    a1.axvline(m.eta_c, color="C2", ls="--", lw=0.9, label=f"η_c = Im λ/√Re λ = {m.eta_c:.3g}")
+    a1.axvline(m.eta_c, color="C2", ls="--", lw=0.9, label=f"η_c (pencil) = {m.eta_c:.3g}")
+    a1.axvline(m.eta_c_all, color="C4", ls=":", lw=0.9, label=f"Im λ/√Re λ = {m.eta_c_all:.3g}")
     a1.axvline(omega_i, color="C1", ls="-.", lw=0.9, label=f"η = ω_i = {omega_i:.3g}")
     a1.set_xlabel("damping rate η")
     a1.set_ylabel("growth rate")
@@ -112,30 +129,61 @@ def _relative_error(m: Damping, r: DampedRun) -> float:
 
 
 def numbers(m: Damping) -> dict:
-    errors = [abs(e) for e in map(lambda r: _relative_error(m, r), m.runs) if np.isfinite(e)]
-    rows = [[float(x) for x in (r.eta, r.eta_over_eta_c, r.predicted, r.measured, r.error)] for r in m.runs]
-    return dict(eta_c=m.eta_c, worst_rel=max([0.0] + errors), rows=rows)
+    errors = [abs(e) for e in (_relative_error(m, r) for r in m.runs) if np.isfinite(e)]
+    rows = [
+        [float(x) for x in (r.eta, r.rotations, r.eta_over_eta_c, r.predicted, r.measured, r.error)] for r in m.runs
+    ]
+    omega_i = growth_rate(m.lam)
+    return dict(
+        eta_c=m.eta_c,
+        eta_c_all=m.eta_c_all,
+        eta_c_over_omega_i=m.eta_c / omega_i,
+        eta_c_all_over_omega_i=m.eta_c_all / omega_i,
+        worst_rel=max([0.0] + errors),
+        rows=rows,
+    )
 
 
-def describe(m: Damping, preset: Preset) -> Description:
-    omega_i, eta_c = growth_rate(m.lam), m.eta_c
+def _table(m: Damping) -> list[str]:
     lines = [
-        f"Same state and kick as Fig. 6 (ω_i = {fmt(omega_i, 5)}); damping on translations and rotations alike, "
-        f"so each mode obeys s² + ηs + λ = 0 exactly; growth stops at η_c = Im λ / √(Re λ) = {fmt(eta_c, 4)} "
-        f"({eta_c / omega_i:.3f} ω_i).",
-        "",
-        "| η | η/η_c | predicted max Re s | measured | relative error |",
-        "|---|---|---|---|---|",
+        "| η | damped | η/η_c | predicted Re s | measured | relative error |",
+        "|---|---|---|---|---|---|",
     ]
     for r in m.runs:
         err = _relative_error(m, r)
         lines.append(
-            f"| {fmt(r.eta, 4)} | {r.eta_over_eta_c:.2f} | {r.predicted:.5e} | {fmt_pm(r.measured, r.error, 5)} | "
-            + (f"{err:+.2%}" if np.isfinite(err) else "(rate ≈ 0)")
+            f"| {fmt(r.eta, 4)} | {'every DOF' if r.rotations else 'translations'} | {r.eta_over_eta_c:.2f} | "
+            f"{r.predicted:.5e} | {fmt_pm(r.measured, r.error, 5)} | "
+            + (f"{err:+.2%}" if np.isfinite(err) else "(rate ≈ 0 or no exponential)")
             + " |"
         )
-    lines.append("")
-    paper = [r for r in m.runs if _is_paper_eta(m, r.eta)]
+    return lines
+
+
+def describe(m: Damping, preset: Preset) -> Description:
+    omega_i = growth_rate(m.lam)
+    nums = numbers(m)
+    lines = [
+        f"Same state and kick as Fig. 6 (ω_i = {fmt(omega_i, 5)}). The paper's damping −mη v acts on translations "
+        f"only: the linear modes are the roots of the pencil s²M + sηM_t + K, whose growth stops at "
+        f"η_c = {fmt(m.eta_c, 4)} ({nums['eta_c_over_omega_i']:.3f} ω_i), computed by following the pair's root "
+        f"from η = 0. Damping rotations as well (granstab's option, −Iη ω) gives s² + ηs + λ = 0 and "
+        f"Im λ/√Re λ = {fmt(m.eta_c_all, 4)} ({nums['eta_c_all_over_omega_i']:.3f} ω_i).",
+        "",
+        *_table(m),
+        "",
+        compare(
+            "worst_rel",
+            "<=",
+            "limit",
+            "Where the predicted rate is clear of 0, the runs follow it to {worst_rel:.2%} (at most {limit:.0%}).",
+            "Where the predicted rate is clear of 0, the worst run departs from it by {worst_rel:.2%} "
+            "(more than {limit:.0%}).",
+            worst_rel=nums["worst_rel"],
+            limit=0.02,
+        ),
+    ]
+    paper = [r for r in m.runs if _is_paper_eta(m, r.eta) and not r.rotations]
     if paper:
         p = paper[0]
         lines.append(
@@ -143,8 +191,18 @@ def describe(m: Damping, preset: Preset) -> Description:
             f"{p.predicted:.3e}, measured {fmt(p.measured, 3)} ({'suppressed' if p.predicted < 0 else 'still growing'})."
         )
     diffs = [
-        f"Fig. 11: the paper puts the threshold at η₀ ≈ ω_i; the linear equation s² + ηs + λ = 0 puts it at "
-        f"η_c = Im λ/√Re λ ≈ 2ω_i (here {eta_c / omega_i:.3f} ω_i), and the runs follow the equation: between ω_i "
-        "and 2ω_i the growth is slower but not suppressed."
+        compare(
+            "eta_c_over_omega_i",
+            "within",
+            "one",
+            "Fig. 11: the paper puts the threshold at η₀ ≈ ω_i; with its own damping the pencil puts it at "
+            "{eta_c_over_omega_i:.2f} ω_i, within 30 % of that.",
+            "Fig. 11: the paper puts the threshold at η₀ ≈ ω_i; with its own damping (translations only) the pencil "
+            "puts it at {eta_c_over_omega_i:.2f} ω_i for this pair, and the runs follow the pencil: between ω_i and "
+            "η_c the growth is slower but not suppressed.",
+            tol=0.3,
+            eta_c_over_omega_i=nums["eta_c_over_omega_i"],
+            one=1.0,
+        )
     ]
     return Description(lines, diffs)

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import contact_pressures, damped_growth
+from ...analysis import contact_pressures
 from ...dynamics import kick, kick_direction, spectrum_dense
+from ...growth import damped_growth, pencil_growth, pencil_threshold
 from ...io import GSDWriter, write_extxyz
 from ...packing import Packing
 from ...progress import Stages
@@ -199,51 +200,63 @@ def critical_damping(lam: complex) -> float:
 
 @dataclass(frozen=True)
 class DampedRun:
-    """One damped run: its damping, the growth rate s^2 + eta s + lambda = 0 predicts, the time followed."""
+    """One damped run: its damping, whether rotations are damped too
+    (granstab's option; the paper damps translations only), the growth rate
+    the linear theory predicts (the pencil root, or s^2 + eta s + lambda = 0
+    with rotations), the time followed."""
 
     eta: float
+    rotations: bool
     predicted: float
     time: float
 
 
-def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> list[DampedRun]:
-    """The same kick under each damping of the preset (and the paper's eta0),
-    each followed until its predicted growth would end."""
+def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> tuple[list[DampedRun], float]:
+    """The same kick under each damping of the preset, in units of the
+    paper's threshold (translations damped only: the pencil's), and the
+    paper's eta0; and at eta0 granstab's damping of every DOF beside it.
+    Each is followed until its predicted growth would end. Returns the runs
+    and the threshold."""
     lam, omega = r.lam, np.sqrt(r.lam)
-    eta_c = critical_damping(lam)
+    d = r.p0.dynamical_matrix()
+    eta_c = pencil_threshold(d, lam)
     etas = sorted({float(f * eta_c) for f in preset.damping_factors} | {float(preset.eta_paper)})
+    plan = [(eta, False) for eta in etas] + [(float(preset.eta_paper), True)]
     damped = []
-    for k, eta in enumerate(etas):
-        s_pred = damped_growth(lam, eta)[0]
+    for k, (eta, rotations) in enumerate(plan):
+        s_pred = damped_growth(lam, eta)[0] if rotations else pencil_growth(d, lam, eta).real
         if s_pred > 0.05 * omega.imag:
             T = min(r.t_long, 0.95 * r.t_end * omega.imag / s_pred)
-        else:
-            T = min(max(r.t_end, 5.0 / omega.imag), r.t_long)
+        else:  # a decay: long enough for its slowest mode to show over a few e-folds
+            T = min(max(r.t_end, 5.0 / omega.imag, 8.0 / max(abs(s_pred), 1e-300)), r.t_long)
         q3 = r.p0.copy()
         kick(q3, r.w, preset.kick_amplitude)
         trd = follow_with_bar(
             prog,
-            f"damped run {k + 1}/{len(etas)} (eta = {eta:.3g})",
+            f"damped run {k + 1}/{len(plan)} (eta = {eta:.3g}{', rotations too' if rotations else ''})",
             q3,
             T,
             eta=eta if eta > 0 else None,
+            eta_rot=(eta if rotations else 0.0) if eta > 0 else None,
             record_every=r.rec_dt,
             full_every=20,
         )
         trd = dataclasses.replace(trd, meta={**trd.meta, "eta_value": eta, "eta_over_eta_c": eta / eta_c})
         trd.save(os.path.join(out, damping_file(k)))
-        damped.append(DampedRun(eta, s_pred, T))
-    prog.say(f"  damping: eta_c = {eta_c:.4g}, runs at eta = " + ", ".join(f"{d.eta:.3g}" for d in damped))
-    return damped
+        damped.append(DampedRun(eta, rotations, s_pred, T))
+    runs = ", ".join(f"{d.eta:.3g}" for d in damped)
+    prog.say(f"  damping: eta_c = {eta_c:.4g} (translations only), runs at eta = {runs}")
+    return damped, eta_c
 
 
 def _write_dynamics(
-    path: str, ranked: list[KickedRun], spiral: SpiralFrames, damped: list[DampedRun], amp: float
+    path: str, ranked: list[KickedRun], spiral: SpiralFrames, damping: tuple[list[DampedRun], float], amp: float
 ) -> None:
     """dynamics.h5: the primary state (ranked[0]) and its pair, kick, spiral
     frames, late contact statistics and damped runs, and every kick's pair."""
     r = ranked[0]
     c = r.candidate
+    damped, eta_c = damping
     with open_file(path, "w") as f:
         f.attrs.update(
             dict(
@@ -260,7 +273,8 @@ def _write_dynamics(
                 t_end_estimate=r.t_end,
                 spiral_t0=spiral.t0,
                 spiral_t1=spiral.t1,
-                eta_c=critical_damping(r.lam),
+                eta_c=eta_c,  # translations damped only (the paper's), the pencil's threshold
+                eta_c_all=critical_damping(r.lam),  # every DOF damped
                 n_damped=len(damped),
                 dt=r.dt,
                 n_kicks=len(ranked),
