@@ -22,7 +22,7 @@ from ._arrays import count, real_number
 from .aqs.protocol import SPECTRUM_METHODS, Protocol, Scene
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
-from .packing import RELAX_METHODS, STEP_RELAX_METHODS
+from .packing import FINISH_METHODS, RELAX_METHODS, STEP_RELAX_METHODS
 from .schema import TIMING_COLUMNS
 
 # The parser needs only the light modules above (numpy and the core): a
@@ -48,7 +48,9 @@ def run(args) -> int:
     check_memory(f"--n {args.n}", packing_bytes(args.n) + dense, args.memory_limit)
     model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
     t0 = time.perf_counter()
-    p = random_packing(args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads)
+    p = random_packing(
+        args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads, finish=args.prepare_finish
+    )
     print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box:.4f}, model = {model}")
     print(f"# prepared in {time.perf_counter() - t0:.2f} s (frictionless FIRE to max|f| < 1e-13, then friction on)")
     spectrum = p.n <= args.max_dense
@@ -252,6 +254,12 @@ def add_run_options(sub) -> None:
     _protocol_option(r, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     r.add_argument("--seed", type=_nonneg_int, default=0)
     r.add_argument("--threads", type=_positive_int, default=1)
+    r.add_argument(
+        "--prepare-finish",
+        default="relax",
+        choices=FINISH_METHODS,
+        help="last decades of the preparation: by FIRE (relax) or by Newton on the energy (docs/preparation.md)",
+    )
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"
     )

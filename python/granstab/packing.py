@@ -51,6 +51,9 @@ STEP_RELAX_METHODS = ("tangent", *RELAX_METHODS)
 """The relaxations of an AQS step (granstab.stepping): the packing's own
 methods, and "tangent" (Newton along the linear response of the state
 before the step)."""
+FINISH_METHODS = ("relax", "newton")
+"""How random_packing does the last decades of a preparation: by its `relax`
+itself, or by Newton steps on the frictionless energy (granstab.jamming)."""
 #: the stability matrices a packing gives: the exact derivative, the paper's Appendix
 LINEARIZATIONS = ("exact", "paper")
 
@@ -513,6 +516,17 @@ class Packing:
                 f"{result.max_force:.3e} > tol = {tol:.1e}"
             )
         return result
+
+    def fire_resume(self, tol: float, max_iter: int, state: dict | None = None) -> tuple[RelaxResult, dict]:
+        """At most max_iter FIRE steps (default parameters) towards max|f| <
+        tol, from `state` (what an earlier call returned) or from the start
+        (None), the velocities kept at both ends: a run cut into pieces
+        takes the same steps as relax("fire") (which starts and ends at
+        rest). Returns the result of this piece and the state to resume from."""
+        tol = real_number("tol", tol, positive=True)
+        max_iter = count("max_iter", max_iter)
+        r, new_state = self._core.fire_resume(tol, max_iter, state)
+        return RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], "fire"), new_state
 
     # ------------------------------------------------------------- matrices
     def _matrix(self, order: str, dynamical: bool, linearization: str) -> sp.csr_matrix:

@@ -3,12 +3,24 @@ frictionless relaxation to equilibrium, then friction switched on."""
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+
 import numpy as np
 
 from ._arrays import choice, count, positive_array, real_number
-from .errors import InvalidInput
+from .errors import ConvergenceError, InvalidInput
+from .jamming import JammingReport, minimize_energy
 from .model import Model
-from .packing import RELAX_METHODS, Packing
+from .packing import FINISH_METHODS, RELAX_METHODS, Packing
+from .progress import progress_bar
+
+FIRE_PIECE = 5000
+"""FIRE steps between two progress reports of a preparation."""
+NEWTON_SWITCH_TOL = 1e-6
+"""max|f| at which finish="newton" first hands over from `relax` to Newton
+(benchmarks/bench_prepare.py measures the choice); each failed hand-over
+lowers it by a decade."""
 
 
 def box_side(radii: np.ndarray, phi: float) -> float:
@@ -45,21 +57,43 @@ def random_packing(
     threads: int = 1,
     spatial_sort: bool = True,
     relax: str = "fire",
+    finish: str = "relax",
+    progress=None,
 ) -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
     (docs/physics.md §6): uniform random positions from `seed`, relaxation of the
     frictionless scene to max|f| < tol (default 5e-14, the paper's) by
     `relax` ("fire", "damped" or "newton"), then `model` (default: the
     paper's frictional model) with every history at zero. The same
-    arguments give the same packing, bit for bit."""
+    arguments give the same packing, bit for bit, for any `threads`.
+
+    finish "newton" (with relax "fire"): FIRE only to NEWTON_SWITCH_TOL,
+    then Newton steps on the frictionless energy
+    (granstab.jamming.minimize_energy) to tol, the result checked to be a
+    minimum (rattlers removed, K of the backbone positive definite); where
+    Newton finds no minimum to converge to, FIRE goes one decade further
+    and Newton tries again (docs/preparation.md).
+    progress: True (a bar on stderr), a granstab.progress.Stages, or None:
+    FIRE's iterations and max|f| every FIRE_PIECE steps, then one unit per
+    Newton step."""
     n = count("n", n, minimum=2)
     phi = real_number("phi", phi, positive=True, below=1.0)
     seed = count("seed", seed)
     small, large = positive_array("radii", radii, (2,))
     choice("relax", relax, RELAX_METHODS)
+    choice("finish", finish, FINISH_METHODS)
     model = Model() if model is None else model
     if not isinstance(model, Model):
         raise InvalidInput(f"model: expected granstab.Model (e.g. Model(normal={model!r})), got {type(model).__name__}")
+    p = initial_packing(n, phi, seed, (small, large), model, threads, spatial_sort)
+    jam(p, relax=relax, tol=tol, max_iter=max_iter, finish=finish, progress=progress)
+    return p.with_model(model)
+
+
+def initial_packing(n: int, phi: float, seed: int, radii, model: Model, threads: int = 1, spatial_sort: bool = True):
+    """random_packing's start: n disks, radii alternating small/large, at
+    uniform random positions from `seed` (Morton-sorted), frictionless."""
+    small, large = radii
     rng = np.random.default_rng(seed)
     r = np.where(np.arange(n) % 2 == 0, small, large)
     side = box_side(r, phi)
@@ -67,6 +101,96 @@ def random_packing(
     if spatial_sort:
         order = spatial_order(xy, side)
         xy, r = xy[order], r[order]
-    p = Packing(xy, r, box=side, model=model.frictionless(), threads=threads)
-    p.relax(relax, tol=tol, max_iter=max_iter)
-    return p.with_model(model)
+    return Packing(xy, r, box=side, model=model.frictionless(), threads=threads)
+
+
+@dataclass(frozen=True)
+class JamReport:
+    """What a preparation's relaxation did: iterations of `relax` (all
+    calls), the Newton finisher's reports (one per hand-over) and the result."""
+
+    relax_iterations: int
+    newton: tuple[JammingReport, ...]
+    max_force: float
+
+    @property
+    def newton_steps(self) -> int:
+        return sum(r.iterations for r in self.newton)
+
+    @property
+    def factorizations(self) -> int:
+        return sum(r.factorizations for r in self.newton)
+
+
+def jam(
+    p: Packing, relax: str = "fire", tol: float = 5e-14, max_iter: int = 2_000_000, finish: str = "relax", progress=None
+) -> JamReport:
+    """Relax the frictionless packing p in place to max|f| < tol, as
+    random_packing does (its arguments of the same names)."""
+    choice("finish", finish, FINISH_METHODS)
+    if finish == "newton" and relax != "fire":
+        raise InvalidInput(f"finish: 'newton' takes over from relax='fire', got relax={relax!r}")
+    bar = progress_bar(progress, None, f"prepare N = {p.n}", unit="stage")
+    try:
+        if relax != "fire":
+            r = p.relax(relax, tol=tol, max_iter=max_iter)
+            return JamReport(r.iterations, (), r.max_force)
+        return _fire_then_newton(p, tol, max_iter, bar, newton=finish == "newton")
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+class _Fire:
+    """FIRE from rest, run in pieces of FIRE_PIECE steps (the same steps as
+    one Packing.relax("fire")), each piece reported to the progress bar."""
+
+    def __init__(self, p: Packing, max_iter: int, bar):
+        self.p, self.max_iter, self.bar = p, max_iter, bar
+        self.iterations = 0
+        self.restart()
+
+    def restart(self) -> None:
+        self.state = None
+        self.p.set_velocities(np.zeros((self.p.n, 2)))
+
+    def run(self, tol: float) -> None:
+        while self.p.max_force() >= tol:
+            if self.iterations >= self.max_iter:
+                raise ConvergenceError(
+                    f"prepare: FIRE stopped after {self.iterations} iterations at max|f| = "
+                    f"{self.p.max_force():.3e} > tol = {tol:.1e}"
+                )
+            piece = min(FIRE_PIECE, self.max_iter - self.iterations)
+            r, self.state = self.p.fire_resume(tol, piece, self.state)
+            self.iterations += r.iterations
+            if self.bar is not None:
+                self.bar.update(0, postfix=f"FIRE: {self.iterations} iterations, max|f| = {r.max_force:.1e}")
+
+
+def _fire_then_newton(p: Packing, tol: float, max_iter: int, bar, newton: bool) -> JamReport:
+    """FIRE to tol or, with `newton`, to NEWTON_SWITCH_TOL and Newton on the
+    energy from there. Where Newton takes no step (K not positive definite,
+    or a step that does not lower |f|), FIRE goes on from where it was, one
+    decade further, and Newton tries again; where Newton took steps but
+    found no minimum, FIRE starts afresh from the state Newton left."""
+    fire = _Fire(p, max_iter, bar)
+    switch, reports = (NEWTON_SWITCH_TOL if newton else tol), []
+    while True:
+        fire.run(max(tol, switch))
+        if p.max_force() < tol:
+            if reports and not reports[-1].positive_definite:
+                warnings.warn(
+                    f"prepare: the packing has max|f| < {tol:.1e} but K of its backbone is not positive "
+                    "definite (a saddle of the energy, not a minimum)",
+                    stacklevel=3,
+                )
+            break
+        reports.append(minimize_energy(p, tol=tol, progress=bar))
+        if reports[-1].converged:
+            break
+        if reports[-1].iterations > 0:
+            fire.restart()
+        switch /= 10.0
+    p.set_velocities(np.zeros((p.n, 2)))
+    return JamReport(fire.iterations, tuple(reports), p.max_force())

@@ -162,44 +162,66 @@ impl FireState {
 }
 
 impl<L: ContactLaw> System<L> {
-    /// FIRE 2.0 with semi-implicit Euler steps, to max_i |f_i| < tol.
-    /// Converges on forces (frictional packings have no energy). The history
-    /// follows the real displacements, including the half step back.
+    /// FIRE 2.0 with semi-implicit Euler steps, to max_i |f_i| < tol, from
+    /// rest and back to rest. Converges on forces (frictional packings have
+    /// no energy). The history follows the real displacements, including the
+    /// half step back.
     pub fn fire(&mut self, params: &FireParams) -> Result<RelaxReport> {
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        let (report, _) = self.fire_resume(params, None)?;
+        for v in self.state.v.iter_mut() {
+            *v = [0.0; 3];
+        }
+        Ok(report)
+    }
+
+    /// FIRE from `resume` (the state a previous call returned, the
+    /// velocities left as it left them) or, with None, from the start (the
+    /// velocities as they are), for at most params.max_iter steps. The
+    /// velocities are left as they are at the end, so that a run cut into
+    /// pieces takes the same steps as one run.
+    pub fn fire_resume(&mut self, params: &FireParams, resume: Option<FireState>) -> Result<(RelaxReport, FireState)> {
         check_positive("tol", params.tol)?;
         check_positive("max_step", params.max_step)?;
-        let dt0 = match params.dt {
-            Some(dt) => {
-                check_positive("dt", dt)?;
-                dt
+        let mut fire = match resume {
+            Some(state) => {
+                check_positive("dt", state.dt)?;
+                state
             }
-            None => self.default_dt(FIRE_DT_FRACTION),
+            None => {
+                let dt0 = match params.dt {
+                    Some(dt) => {
+                        check_positive("dt", dt)?;
+                        dt
+                    }
+                    None => self.default_dt(FIRE_DT_FRACTION),
+                };
+                FireState::new(params, dt0)
+            }
         };
         let inverse_mass: Vec<[f64; 3]> = (0..self.n()).map(|p| self.state.inverse_mass(p)).collect();
         let mut dq = vec![[0.0; 3]; self.n()];
-        let mut fire = FireState::new(params, dt0);
-        for v in self.state.v.iter_mut() {
-            *v = [0.0; 3];
-        }
+        let start = fire.iterations;
         while self.max_force() >= params.tol {
-            if fire.iterations >= params.max_iter {
-                return Ok(RelaxReport {
+            if fire.iterations - start >= params.max_iter {
+                let report = RelaxReport {
                     converged: false,
-                    iterations: fire.iterations,
+                    iterations: fire.iterations - start,
                     max_force: self.max_force(),
                     dt: fire.dt,
-                });
+                };
+                return Ok((report, fire));
             }
             fire.step(self, params, &inverse_mass, &mut dq)?;
         }
-        for v in self.state.v.iter_mut() {
-            *v = [0.0; 3];
-        }
-        Ok(RelaxReport {
+        let report = RelaxReport {
             converged: true,
-            iterations: fire.iterations,
+            iterations: fire.iterations - start,
             max_force: self.max_force(),
             dt: fire.dt,
-        })
+        };
+        Ok((report, fire))
     }
 }

@@ -1,7 +1,8 @@
 //! granstab-core: the physics of frictional disks in a Lees-Edwards box
 //! (see docs/physics.md): contact laws, persistent contacts with tangential history,
 //! forces and torques, velocity Verlet / damped / FIRE 2.0 integrators, and
-//! the exact sparse stability matrix, and its sparse LU (faer). No Python
+//! the exact sparse stability matrix, its sparse LU and (for symmetric
+//! frictionless Hessians) sparse Cholesky (faer). No Python
 //! in here.
 //!
 //! Flow: [`model::ModelSpec`] + [`state::State`] -> [`model::build`] ->
@@ -18,6 +19,7 @@ pub mod laws;
 pub mod model;
 pub mod neighbors;
 pub mod observables;
+pub mod sparse_cholesky;
 pub mod sparse_lu;
 pub mod state;
 pub mod system;
@@ -29,6 +31,7 @@ pub use integrate::{Damping, RelaxReport};
 pub use jacobian::{Csr, Linearization, Order};
 pub use laws::{FrictionKind, NormalKind, StiffnessKind};
 pub use model::{build, law_names, DynSystem, ModelSpec};
+pub use sparse_cholesky::{Factorization, SparseCholesky};
 pub use sparse_lu::{Ordering, SparseLu};
 pub use state::State;
 pub use system::{Options, System};

@@ -12,7 +12,7 @@
 //!   are refused with the slot's names.
 
 use crate::error::{CoreError, Result};
-use crate::fire::FireParams;
+use crate::fire::{FireParams, FireState};
 use crate::integrate::{Damping, RelaxReport};
 use crate::jacobian::{Csr, Linearization, Order};
 use crate::laws::friction::FrictionVisitor;
@@ -134,6 +134,7 @@ pub trait DynSystem: Send + Sync {
     fn restore_history(&mut self, contacts: &[(u32, u32, f64)], sliding: Option<&[bool]>) -> Result<()>;
     fn run_dynamics(&mut self, nsteps: u64, dt: f64, damping: Option<Damping>) -> Result<()>;
     fn fire(&mut self, params: &FireParams) -> Result<RelaxReport>;
+    fn fire_resume(&mut self, params: &FireParams, resume: Option<FireState>) -> Result<(RelaxReport, FireState)>;
     fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport>;
     fn stiffness_matrix(&self, order: Order, dynamical: bool) -> Result<Csr>;
     fn stiffness_matrix_with(&self, order: Order, dynamical: bool, linearization: Linearization) -> Result<Csr>;
@@ -236,6 +237,9 @@ impl<L: ContactLaw> DynSystem for System<L> {
     }
     fn fire(&mut self, params: &FireParams) -> Result<RelaxReport> {
         System::fire(self, params)
+    }
+    fn fire_resume(&mut self, params: &FireParams, resume: Option<FireState>) -> Result<(RelaxReport, FireState)> {
+        System::fire_resume(self, params, resume)
     }
     fn relax_damped(&mut self, tol: f64, max_steps: u64, dt: Option<f64>, damping: Damping) -> Result<RelaxReport> {
         System::relax_damped(self, tol, max_steps, dt, damping)

@@ -63,12 +63,12 @@ pub struct SparseLu {
 }
 
 /// The CSR arrays, checked and converted to faer's index type.
-struct Pattern {
-    indptr: Vec<usize>,
-    indices: Vec<usize>,
+pub(crate) struct Pattern {
+    pub(crate) indptr: Vec<usize>,
+    pub(crate) indices: Vec<usize>,
 }
 
-fn check_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], data: &[f64]) -> Result<Pattern> {
+pub(crate) fn check_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], data: &[f64]) -> Result<Pattern> {
     if n == 0 {
         return Err(CoreError::invalid("n", "the matrix is empty (n = 0)"));
     }

@@ -8,8 +8,8 @@ use granstab_core::state::Particles;
 #[cfg(feature = "bench")]
 use granstab_core::system::Motion;
 use granstab_core::{
-    build, law_names, CoreError, Damping, DynSystem, FireParams, LeBox, ModelSpec, Options, Ordering, RelaxReport,
-    SparseLu, State,
+    build, law_names, CoreError, Damping, DynSystem, Factorization, FireParams, FireState, LeBox, ModelSpec, Options, Ordering,
+    RelaxReport, SparseCholesky, SparseLu, State,
 };
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
@@ -343,6 +343,29 @@ impl Core {
         report(py, r)
     }
 
+    /// FIRE for at most max_iter steps from `state` (a dict that an earlier
+    /// call returned; None: from the start), velocities kept at both ends:
+    /// pieces of a run take the same steps as the whole (default parameters).
+    /// Returns (report, state).
+    #[pyo3(signature = (tol, max_iter, state=None))]
+    fn fire_resume<'py>(
+        &mut self,
+        py: Python<'py>,
+        tol: f64,
+        max_iter: u64,
+        state: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let p = FireParams {
+            tol,
+            max_iter,
+            ..FireParams::default()
+        };
+        let resume = state.map(fire_state_from).transpose()?;
+        let sys = &mut self.sys;
+        let (r, s) = py.detach(|| sys.fire_resume(&p, resume)).map_err(to_py)?;
+        Ok((report(py, r)?, fire_state_dict(py, &s)?))
+    }
+
     #[pyo3(signature = (tol, max_steps, eta, eta_rot, dt=None))]
     fn relax_damped<'py>(
         &mut self,
@@ -545,6 +568,88 @@ impl SparseLU {
     }
 }
 
+/// Cholesky factors L L^T of a symmetric positive definite sparse matrix
+/// (see granstab.jamming); made by `sparse_cholesky`.
+#[pyclass(module = "granstab._core", frozen, name = "SparseCholesky")]
+struct PySparseCholesky {
+    llt: SparseCholesky,
+}
+
+/// The Cholesky factors of the symmetric matrix given as CSR arrays (both
+/// triangles), or None when it is not positive definite.
+#[pyfunction]
+fn sparse_cholesky(
+    py: Python<'_>,
+    data: PyReadonlyArray1<f64>,
+    indices: PyReadonlyArray1<i64>,
+    indptr: PyReadonlyArray1<i64>,
+    n: usize,
+) -> PyResult<Option<PySparseCholesky>> {
+    let (data, indices, indptr) = (
+        contiguous(&data, "data")?,
+        contiguous(&indices, "indices")?,
+        contiguous(&indptr, "indptr")?,
+    );
+    match py.detach(|| SparseCholesky::from_csr(n, indptr, indices, data)).map_err(to_py)? {
+        Factorization::Factors(llt) => Ok(Some(PySparseCholesky { llt })),
+        Factorization::NotPositiveDefinite { .. } => Ok(None),
+    }
+}
+
+#[pymethods]
+impl PySparseCholesky {
+    /// x with A x = b, for b of shape (n,).
+    fn solve<'py>(&self, py: Python<'py>, b: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.llt.n();
+        let mut x = b.as_array().to_vec();
+        if x.len() != n {
+            return Err(InvalidInput::new_err(format!(
+                "b: expected shape ({n},), got ({},)",
+                x.len()
+            )));
+        }
+        let llt = &self.llt;
+        py.detach(|| llt.solve_in_place(&mut x, 1)).map_err(to_py)?;
+        Ok(x.into_pyarray(py))
+    }
+    #[getter]
+    fn n(&self) -> usize {
+        self.llt.n()
+    }
+    /// Nonzeros of L (lower triangle, diagonal included).
+    #[getter]
+    fn nnz_factor(&self) -> usize {
+        self.llt.nnz_factor()
+    }
+}
+
+/// A FIRE state as the dict `fire_resume` returns.
+fn fire_state_dict<'py>(py: Python<'py>, s: &FireState) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("dt", s.dt)?;
+    d.set_item("dt_max", s.dt_max)?;
+    d.set_item("dt_min", s.dt_min)?;
+    d.set_item("alpha", s.alpha)?;
+    d.set_item("since_negative", s.since_negative)?;
+    d.set_item("iterations", s.iterations)?;
+    Ok(d)
+}
+
+fn fire_state_from(d: &Bound<'_, PyDict>) -> PyResult<FireState> {
+    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+        d.get_item(key)?
+            .ok_or_else(|| InvalidInput::new_err(format!("state: missing {key:?} (pass what fire_resume returned)")))
+    };
+    Ok(FireState {
+        dt: get("dt")?.extract()?,
+        dt_max: get("dt_max")?.extract()?,
+        dt_min: get("dt_min")?.extract()?,
+        alpha: get("alpha")?.extract()?,
+        since_negative: get("since_negative")?.extract()?,
+        iterations: get("iterations")?.extract()?,
+    })
+}
+
 /// Set one FIRE parameter by name (the names are FireParams' fields).
 fn set_fire_param(p: &mut FireParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
     match key {
@@ -617,6 +722,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lebox::reduced_gamma, m)?)?;
     m.add_class::<Core>()?;
     m.add_class::<SparseLU>()?;
+    m.add_class::<PySparseCholesky>()?;
+    m.add_function(wrap_pyfunction!(sparse_cholesky, m)?)?;
     m.add("DYNAMICS_DT_FRACTION", granstab_core::integrate::DYNAMICS_DT_FRACTION)?;
     m.add("FIRE_DT_FRACTION", granstab_core::integrate::FIRE_DT_FRACTION)?;
     Ok(())
