@@ -128,6 +128,4 @@ class SparseCholesky:
     n: int
     nnz_factor: int
 
-def sparse_cholesky(
-    data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int
-) -> SparseCholesky | None: ...
+def sparse_cholesky(data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int) -> SparseCholesky | None: ...

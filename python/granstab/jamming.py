@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import _core
 from ._arrays import count, real_number
 from .errors import InvalidInput
+
+if TYPE_CHECKING:  # scipy is not imported for the command line's parser (prepare is)
+    import scipy.sparse as sp
 
 MIN_CONTACTS = 3
 """Contacts a disk needs within the backbone (d + 1 in d = 2 dimensions)."""

@@ -523,9 +523,11 @@ class Packing:
         (None), the velocities kept at both ends: a run cut into pieces
         takes the same steps as relax("fire") (which starts and ends at
         rest). Returns the result of this piece and the state to resume from."""
-        tol = real_number("tol", tol, positive=True)
+        tol = self.reachable_tolerance(tol)
         max_iter = count("max_iter", max_iter)
         r, new_state = self._core.fire_resume(tol, max_iter, state)
+        if not (math.isfinite(r["max_force"]) and np.isfinite(self.wrapped_positions()).all()):
+            raise SimulationError(f"fire: the state became non-finite (max|f| = {r['max_force']})")
         return RelaxResult(r["converged"], r["iterations"], r["max_force"], r["dt"], "fire"), new_state
 
     # ------------------------------------------------------------- matrices

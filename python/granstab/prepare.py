@@ -148,6 +148,7 @@ class _Fire:
     def __init__(self, p: Packing, max_iter: int, bar):
         self.p, self.max_iter, self.bar = p, max_iter, bar
         self.iterations = 0
+        self.state: dict | None = None
         self.restart()
 
     def restart(self) -> None:
@@ -175,7 +176,8 @@ def _fire_then_newton(p: Packing, tol: float, max_iter: int, bar, newton: bool) 
     decade further, and Newton tries again; where Newton took steps but
     found no minimum, FIRE starts afresh from the state Newton left."""
     fire = _Fire(p, max_iter, bar)
-    switch, reports = (NEWTON_SWITCH_TOL if newton else tol), []
+    switch = NEWTON_SWITCH_TOL if newton else tol
+    reports: list[JammingReport] = []
     while True:
         fire.run(max(tol, switch))
         if p.max_force() < tol:

@@ -30,11 +30,15 @@ pub struct SparseCholesky {
 }
 
 /// The outcome of a factorization of a well-formed symmetric matrix.
+// one per factorization: the size of the larger variant does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum Factorization {
     Factors(SparseCholesky),
     /// A pivot was not positive: A is not positive definite (`pivot` is its
     /// index in the fill-reducing order).
-    NotPositiveDefinite { pivot: usize },
+    NotPositiveDefinite {
+        pivot: usize,
+    },
 }
 
 /// The lower triangle (row >= column) of a symmetric CSR matrix as CSC

@@ -68,7 +68,12 @@ pub(crate) struct Pattern {
     pub(crate) indices: Vec<usize>,
 }
 
-pub(crate) fn check_csr<J: Copy + TryInto<usize>>(n: usize, indptr: &[J], indices: &[J], data: &[f64]) -> Result<Pattern> {
+pub(crate) fn check_csr<J: Copy + TryInto<usize>>(
+    n: usize,
+    indptr: &[J],
+    indices: &[J],
+    data: &[f64],
+) -> Result<Pattern> {
     if n == 0 {
         return Err(CoreError::invalid("n", "the matrix is empty (n = 0)"));
     }

@@ -35,3 +35,35 @@ fn stepping_the_fire_state_by_hand_is_fire() {
     assert_eq!(fire.dt, report.dt);
     assert_eq!(a.state().q, b.state().q, "the same path, bit for bit");
 }
+
+#[test]
+fn fire_resumed_in_pieces_is_one_fire() {
+    let law = Frictional {
+        normal: Hertz { kn: 1.0 },
+        stiffness: Mindlin { kt: 2.0 / 7.0 },
+        friction: Smooth,
+        mu: 0.5,
+        truncate: true,
+    };
+    let mut rng = Rng::new(9);
+    let mut whole = System::new(law, random_state(40, 0.9, 0.1, &mut rng), Options::default()).unwrap();
+    let mut pieces = whole.clone();
+    let params = FireParams {
+        tol: 1e-10,
+        ..Default::default()
+    };
+    let report = whole.fire(&params).unwrap();
+    let piece = FireParams { max_iter: 37, ..params };
+    let (mut state, mut iterations) = (None, 0);
+    loop {
+        let (r, s) = pieces.fire_resume(&piece, state).unwrap();
+        iterations += r.iterations;
+        state = Some(s);
+        if r.converged {
+            break;
+        }
+        assert_eq!(r.iterations, 37);
+    }
+    assert_eq!(iterations, report.iterations);
+    assert_eq!(whole.state().q, pieces.state().q, "the same path, bit for bit");
+}

@@ -69,7 +69,11 @@ fn solve_error(a: &Csr, f: &SparseCholesky, rng: &mut Rng) -> f64 {
     let mut x = b;
     f.solve_in_place(&mut x, 1).unwrap();
     let scale = exact.amax();
-    x.iter().zip(exact.iter()).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max) / scale
+    x.iter()
+        .zip(exact.iter())
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
+        / scale
 }
 
 #[test]
@@ -176,7 +180,13 @@ fn malformed_or_non_symmetric_input_is_refused() {
     invalid(&empty, "n", "empty");
     let f = factors(&good);
     let mut short = vec![1.0; 5];
-    assert!(matches!(f.solve_in_place(&mut short, 1), Err(CoreError::InvalidInput { field: "b", .. })));
+    assert!(matches!(
+        f.solve_in_place(&mut short, 1),
+        Err(CoreError::InvalidInput { field: "b", .. })
+    ));
     let mut nan = vec![f64::NAN; 6];
-    assert!(matches!(f.solve_in_place(&mut nan, 1), Err(CoreError::InvalidInput { field: "b", .. })));
+    assert!(matches!(
+        f.solve_in_place(&mut nan, 1),
+        Err(CoreError::InvalidInput { field: "b", .. })
+    ));
 }

@@ -8,8 +8,8 @@ use granstab_core::state::Particles;
 #[cfg(feature = "bench")]
 use granstab_core::system::Motion;
 use granstab_core::{
-    build, law_names, CoreError, Damping, DynSystem, Factorization, FireParams, FireState, LeBox, ModelSpec, Options, Ordering,
-    RelaxReport, SparseCholesky, SparseLu, State,
+    build, law_names, CoreError, Damping, DynSystem, Factorization, FireParams, FireState, LeBox, ModelSpec, Options,
+    Ordering, RelaxReport, SparseCholesky, SparseLu, State,
 };
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
@@ -590,7 +590,10 @@ fn sparse_cholesky(
         contiguous(&indices, "indices")?,
         contiguous(&indptr, "indptr")?,
     );
-    match py.detach(|| SparseCholesky::from_csr(n, indptr, indices, data)).map_err(to_py)? {
+    match py
+        .detach(|| SparseCholesky::from_csr(n, indptr, indices, data))
+        .map_err(to_py)?
+    {
         Factorization::Factors(llt) => Ok(Some(PySparseCholesky { llt })),
         Factorization::NotPositiveDefinite { .. } => Ok(None),
     }
