@@ -17,7 +17,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::error::{CoreError, Result};
-use crate::sparse_lu::check_csr;
+use crate::sparse_lu::{check_csr, check_rhs};
 
 /// |a_ij - a_ji| above this fraction of max |a| is refused as non-symmetric.
 pub const SYMMETRY_TOLERANCE: f64 = 1e-10;
@@ -122,23 +122,7 @@ impl SparseCholesky {
     /// Overwrite b, holding `nrhs` right-hand sides of length n one after
     /// the other (column-major n x nrhs), with the solutions of A x = b.
     pub fn solve_in_place(&self, b: &mut [f64], nrhs: usize) -> Result<()> {
-        if b.len() != self.n * nrhs {
-            return Err(CoreError::invalid(
-                "b",
-                format!(
-                    "expected {} x {nrhs} = {} values, got {}",
-                    self.n,
-                    self.n * nrhs,
-                    b.len()
-                ),
-            ));
-        }
-        if let Some(k) = b.iter().position(|v| !v.is_finite()) {
-            return Err(CoreError::invalid(
-                "b",
-                format!("entry {k} is {} (values must be finite)", b[k]),
-            ));
-        }
+        check_rhs(self.n, b, nrhs)?;
         let rhs = MatMut::from_column_major_slice_mut(b, self.n, nrhs);
         let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(nrhs, Par::Seq));
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(

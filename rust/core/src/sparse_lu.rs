@@ -145,6 +145,23 @@ pub(crate) fn check_csr<J: Copy + TryInto<usize>>(
     Ok(Pattern { indptr, indices })
 }
 
+/// `nrhs` finite right-hand sides of length n, one after the other.
+pub(crate) fn check_rhs(n: usize, b: &[f64], nrhs: usize) -> Result<()> {
+    if b.len() != n * nrhs {
+        return Err(CoreError::invalid(
+            "b",
+            format!("expected {n} x {nrhs} = {} values, got {}", n * nrhs, b.len()),
+        ));
+    }
+    if let Some(k) = b.iter().position(|v| !v.is_finite()) {
+        return Err(CoreError::invalid(
+            "b",
+            format!("entry {k} is {} (values must be finite)", b[k]),
+        ));
+    }
+    Ok(())
+}
+
 fn lu_error(e: LuError) -> CoreError {
     match e {
         LuError::SymbolicSingular { index } => CoreError::singular(format!(
@@ -285,23 +302,7 @@ impl SparseLu {
     /// Overwrite b, holding `nrhs` right-hand sides of length n one after
     /// the other (column-major n x nrhs), with the solutions of A x = b.
     pub fn solve_in_place(&self, b: &mut [f64], nrhs: usize) -> Result<()> {
-        if b.len() != self.n * nrhs {
-            return Err(CoreError::invalid(
-                "b",
-                format!(
-                    "expected {} x {nrhs} = {} values, got {}",
-                    self.n,
-                    self.n * nrhs,
-                    b.len()
-                ),
-            ));
-        }
-        if let Some(k) = b.iter().position(|v| !v.is_finite()) {
-            return Err(CoreError::invalid(
-                "b",
-                format!("entry {k} is {} (values must be finite)", b[k]),
-            ));
-        }
+        check_rhs(self.n, b, nrhs)?;
         self.solve_unchecked(b, nrhs);
         // a tiny pivot can still overflow for some right-hand sides
         if b.iter().all(|v| v.is_finite()) {

@@ -5,15 +5,19 @@ use common::*;
 use granstab_core::laws::{Frictional, Hertz, Mindlin, Smooth};
 use granstab_core::{FireParams, FireState, Options, System};
 
-#[test]
-fn stepping_the_fire_state_by_hand_is_fire() {
-    let law = Frictional {
+fn paper_law() -> Frictional<Hertz, Mindlin, Smooth> {
+    Frictional {
         normal: Hertz { kn: 1.0 },
         stiffness: Mindlin { kt: 2.0 / 7.0 },
         friction: Smooth,
         mu: 0.5,
         truncate: true,
-    };
+    }
+}
+
+#[test]
+fn stepping_the_fire_state_by_hand_is_fire() {
+    let law = paper_law();
     let mut rng = Rng::new(5);
     let mut a = System::new(law, random_state(40, 0.9, 0.1, &mut rng), Options::default()).unwrap();
     let mut b = a.clone();
@@ -38,13 +42,7 @@ fn stepping_the_fire_state_by_hand_is_fire() {
 
 #[test]
 fn fire_resumed_in_pieces_is_one_fire() {
-    let law = Frictional {
-        normal: Hertz { kn: 1.0 },
-        stiffness: Mindlin { kt: 2.0 / 7.0 },
-        friction: Smooth,
-        mu: 0.5,
-        truncate: true,
-    };
+    let law = paper_law();
     let mut rng = Rng::new(9);
     let mut whole = System::new(law, random_state(40, 0.9, 0.1, &mut rng), Options::default()).unwrap();
     let mut pieces = whole.clone();
