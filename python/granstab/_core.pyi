@@ -8,11 +8,13 @@ __all__ = [
     "DYNAMICS_DT_FRACTION",
     "FIRE_DT_FRACTION",
     "Core",
+    "SparseCholesky",
     "SparseLU",
     "fire_defaults",
     "law_names",
     "min_image",
     "reduced_gamma",
+    "sparse_cholesky",
     "unwrap",
     "wrap",
 ]
