@@ -59,7 +59,7 @@ def case(n: int, finish: str, switch: float, threads: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 5000, 20000])
-    ap.add_argument("--methods", nargs="+", default=["relax", "newton"], choices=prepare.FINISH_METHODS)
+    ap.add_argument("--methods", nargs="+", default=["relax", "newton"], choices=gs.packing.FINISH_METHODS)
     ap.add_argument("--switch", type=float, nargs="+", default=[prepare.NEWTON_SWITCH_TOL])
     ap.add_argument("--threads", type=int, nargs="+", default=[1])
     args = ap.parse_args()
