@@ -110,13 +110,14 @@ def _checked(t, y, power, window, tol, slack, min_points, prominence):
 
 
 def _coarse(t, a, power, slack):
-    """Coarse (lo, hi, omega_i) from the running maximum of a = |y|: the
-    steady stretch of log max_{t' <= t} a (a growth) or of log
-    max_{t' >= t} a (a decay) that explains the most change."""
+    """Coarse (lo, hi, omega_i) from the running maximum of a = |y|, for a
+    growth (the steady stretch of log max_{t' <= t} a that explains the most
+    change) and for a decay (the same of log max_{t' >= t} a): a list of
+    both, the one explaining more first."""
     pick = np.unique(np.linspace(0, t.size - 1, min(t.size, 400)).astype(int))
     positive = a[a > 0]
     floor = np.min(positive) if positive.size else 1e-300  # M(0) = 0 is no growth from -inf
-    best = None
+    found = []
     for direction in (1, -1):
         run = np.maximum.accumulate(a[::direction])[::direction]
         z = np.log(np.maximum(run, floor))[pick]
@@ -125,10 +126,9 @@ def _coarse(t, a, power, slack):
         hi = max(hi, lo + 2)
         slope = _line(tp[lo:hi], z[lo:hi])[1] if hi - lo >= 3 else 0.0
         change = abs(slope) * (tp[hi - 1] - tp[lo])
-        if best is None or change > best[0]:
-            best = (change, pick[lo], pick[min(hi, pick.size) - 1] + 1, slope / power)
-    assert best is not None
-    return best[1], best[2], best[3]
+        found.append((change, int(pick[lo]), int(pick[min(hi, pick.size) - 1]) + 1, slope / power))
+    found.sort(key=lambda f: -f[0])
+    return [f[1:] for f in found]
 
 
 def _first_frequency(t, y, power, omega_i):
@@ -259,10 +259,13 @@ def fit_growth(
 def _candidates(t, y, power, slack, env):
     """First windows (lo, hi, omega_i0) to start from: the coarse stretch of
     the running maximum, the first half, three quarters and all of the
-    record (a kick along a pair is linear from the start), and the envelope
-    method's window."""
-    lo, hi, wi = _coarse(t, np.abs(y), power, slack)
+    record (a kick along a pair is linear from the start), for a decay its
+    last three quarters and half, and the envelope method's window."""
+    (lo, hi, wi), (dlo, dhi, dwi) = _coarse(t, np.abs(y), power, slack)
     out = [(0, t.size, wi), (lo, hi, wi)] + [(0, int(f * t.size), wi) for f in (0.5, 0.75)]
+    for w in (wi, dwi):
+        if w < 0:  # a decay: its slowest mode shows last, once the faster ones are gone
+            out += [(dlo, dhi, w)] + [(int(f * t.size), t.size, w) for f in (0.25, 0.5)]
     if env is not None:
         a, b = np.searchsorted(t, env.window[0]), np.searchsorted(t, env.window[1], side="right")
         if b - a >= 8:

@@ -9,6 +9,8 @@ import numpy as np
 
 from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
+from ...spectrum import census, growth_rate
+from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
     Description,
@@ -43,6 +45,11 @@ class GrowthNumbers:
     fit_omega_r: float
     t_end: float
     M_end: float
+    pairs_exact: int  # complex pairs of the kicked state, exact K
+    pairs_paper: int  # the same under the paper's linearization
+    omega_i_paper: float  # omega_i of the paper-linearization pair nearest the kicked one (nan: none)
+    miss_exact: float  # |fit_M - omega_i|
+    miss_paper: float  # |fit_M - omega_i_paper|
 
 
 @dataclass(frozen=True)
@@ -62,6 +69,10 @@ def measure(out, preset: Preset) -> Growth:
     tr = read_trajectory(out, FILES["newton"])
     fm, fa = fit_growth(tr.t, tr.msd), fit_growth(tr.t, tr.asd)
     ph = plateau_phases(tr)
+    exact = census(ks.initial, method="dense").pairs
+    paper = census(ks.initial, method="dense", linearization="paper").pairs
+    near = paper[np.argmin(np.abs(paper - ks.lam))] if paper.size else complex("nan")
+    omega_i_paper = float(growth_rate(near)) if paper.size else float("nan")
     numbers = GrowthNumbers(
         omega_i=float(omega.imag),
         omega_r=float(omega.real),
@@ -74,6 +85,11 @@ def measure(out, preset: Preset) -> Growth:
         fit_omega_r=fm.omega_r,
         t_end=ph.t_end,
         M_end=ph.M_end,
+        pairs_exact=int(exact.size),
+        pairs_paper=int(paper.size),
+        omega_i_paper=omega_i_paper,
+        miss_exact=abs(fm.omega_i - float(omega.imag)),
+        miss_paper=abs(fm.omega_i - omega_i_paper),
     )
     return Growth(numbers, ks.attrs, ks.lam, tr, fm, fa, ph)
 
@@ -113,10 +129,37 @@ def draw(m: Growth, out) -> str:
     return save_figure(fig, out, 6)
 
 
+def _which_k(n: GrowthNumbers):
+    """Whether the Newtonian growth tells the two linearizations apart, and if so which it follows."""
+    gap, resolution = abs(n.omega_i - n.omega_i_paper), max(2 * n.fit_M_err, n.miss_exact)
+    if not gap > resolution:
+        return compare(
+            "gap",
+            "<=",
+            "resolution",
+            "The two linearizations' ω_i differ by {gap:.2e}, within what the fit resolves ({resolution:.2e}): "
+            "the Newtonian growth cannot tell them apart here.",
+            "(unreachable)",
+            gap=gap,
+            resolution=resolution,
+        )
+    return compare(
+        "miss_exact",
+        "<",
+        "miss_paper",
+        "The Newtonian growth follows the exact K: the fitted rate is {miss_exact:.2e} from its ω_i and "
+        "{miss_paper:.2e} from the paper linearization's.",
+        "The Newtonian growth follows the paper's linearization: the fitted rate is {miss_exact:.2e} from the "
+        "exact K's ω_i and {miss_paper:.2e} from the paper linearization's.",
+        miss_exact=n.miss_exact,
+        miss_paper=n.miss_paper,
+    )
+
+
 def describe(m: Growth, preset: Preset) -> Description:
     a, lam, fm, fa, ph = m.attrs, m.lam, m.fit_m, m.fit_a, m.phases
     omega = np.sqrt(lam)
-    measured = [
+    measured: list = [
         f"Kicked state (primary, see Fig. 7): step {a['step']} of the main AQS run (γ = {fmt(a['gamma'], 5)}, "
         f"{a['n_pairs']} complex pairs, {a['efolds']:.1f} e-folds of linear regime predicted by linear_horizon); "
         f"replayed bit-identically: {bool(a['replay_identical'])}. Pair λ = {fmt(lam.real, 6)} + "
@@ -124,14 +167,24 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"max|q'| = {a['amplitude']:g}; Newtonian, dt = {fmt(a['dt'], 4)}.",
         f"growth rate from M(t): omega_i = {fm.omega_i:.6e} ± {fm.omega_i_err:.1e}; Im sqrt(lambda) = "
         f"{omega.imag:.6e}; relative error = {100 * rel(fm.omega_i, omega.imag):+.3f} % "
-        f"({fm.points} maxima, window t = {fm.window[0]:.0f}..{fm.window[1]:.0f}).",
+        f"(least squares of the linear-theory form on {fm.points} samples, window t = {fm.window[0]:.0f}.."
+        f"{fm.window[1]:.0f}, {fm.efolds:.1f} e-folds of M).",
         f"growth rate from A(t): omega_i = {fa.omega_i:.6e} ± {fa.omega_i_err:.1e}; relative error = "
         f"{100 * rel(fa.omega_i, omega.imag):+.3f} %.",
-        f"Frequency from the spacing of the maxima of M: ω_r = {fmt_pm(fm.omega_r, fm.omega_r_err, 6)} "
+        f"Frequency from the same fit of M: ω_r = {fmt_pm(fm.omega_r, fm.omega_r_err, 6)} "
         f"(Re √λ = {fmt(omega.real, 6)}, {rel(fm.omega_r, omega.real):+.3%}).",
-        f"End of the exponential growth (the log-envelope leaves its straight line by > 1 %): t_end = {ph.t_end:.0f}, "
+        f"End of the exponential growth (the linear-theory form stops explaining M to 0.2 % of its envelope): "
+        f"t_end = {ph.t_end:.0f}, "
         f"M = {fmt(ph.M_end, 3)}; M then saturates at the plateau M ≈ {fmt(ph.M_plateau, 3)} (from t = "
         f"{fmt(ph.t_plateau, 4)}; paper: growth stops at M ~ 1e-7).",
+    ]
+    n = m.numbers
+    measured += [
+        f"The paper's linearization (an existing tangential displacement does not turn, docs/physics.md §4) of "
+        f"the same state has {n.pairs_paper} complex pairs against {n.pairs_exact} with the exact K; its pair "
+        f"nearest the kicked one grows at ω_i = {fmt(n.omega_i_paper, 6)} against {fmt(n.omega_i, 6)} "
+        f"({rel(n.omega_i_paper, n.omega_i):+.3%}).",
+        _which_k(n),
     ]
     diffs = []
     if not PLATEAU_RANGE[0] <= ph.M_plateau <= PLATEAU_RANGE[1]:
