@@ -12,6 +12,7 @@ import time
 import pytest
 
 from granstab import cli
+from granstab.aqs import Protocol
 from granstab.tradeoffs import Knob, Report, Setting, command, settings_table
 from granstab.tradeoffs.aqs_knobs import match_events
 from granstab.tradeoffs.measure import _check_scene
@@ -102,16 +103,16 @@ def test_runs_agree_where_they_must(quick):
     assert census.setting("slicing").errors["pairs_missed"] == 0
     # the precision knob re-brackets the run's own step: the replay is the run's, bit for bit
     assert "replayed bit for bit: True" in report.knob("bracket_precision").note
-    # the dgamma = 1e-4 run is the FIRE setting of the method knob, not a second run
-    fire, step = report.knob("relax_method").setting("fire"), report.knob("dgamma").setting("1e-04")
-    assert fire.values == step.values and fire.cost == step.cost
+    # the dgamma = 1e-4 run is the default relaxation's (tangent) setting of the method knob, not a second run
+    default, step = report.knob("relax_method").setting(Protocol().relax), report.knob("dgamma").setting("1e-04")
+    assert default.values == step.values and default.cost == step.cost
 
 
 def test_path_dependence_is_measured_in_numbers(quick):
     out, report, _ = quick
     steps, relax = report.paths["strain_step"], report.paths["relaxation"]
     assert steps["reference"] == "1e-04" and set(steps["against"]) == {"1e-03", "1e-05"}
-    assert relax["reference"] == "damped" and set(relax["against"]) == {"fire", "newton"}
+    assert relax["reference"] == "damped" and set(relax["against"]) == {"tangent", "fire", "newton"}
     for path in (steps, relax):
         for row in path["against"].values():
             assert row["matched"] >= 1 and len(row["delta"]) == row["matched"]
