@@ -59,20 +59,20 @@ def _remove_translation(step, masses):
 
 
 @dataclass(frozen=True, eq=False)
-class Factorization:
+class StateFactorization:
     """The LU of K + eps M of one state on its DOFs with stiffness (`live`)."""
 
     lu: object
     live: np.ndarray
 
 
-def factor_state(packing, regularization: float = 1e-12, factorize=None) -> Factorization:
+def factor_state(packing, regularization: float = 1e-12, factorize=None) -> StateFactorization:
     """Factorization of `packing`'s regularized K, for newton_relax(start=...).
     Raises SingularMatrixError where even the regularized K is singular."""
     lu, live, reason = _factor(packing, mass_diagonal(packing), regularization, factorize or _default_factorize)
     if lu is None:
         raise SingularMatrixError(f"K of the state: {reason}")
-    return Factorization(lu, live)
+    return StateFactorization(lu, live)
 
 
 def _factor(packing, mdiag, regularization, factorize):
@@ -103,7 +103,7 @@ def newton_relax(
 ) -> NewtonReport:
     """Relax `packing` in place to max|f| < tol: `pre` ("fire", "damped" or
     None) to pre_tol, then Newton steps with a backtracking line search on
-    |f|_2 (Armijo). start: a `Factorization` of a nearby state's K (e.g. the
+    |f|_2 (Armijo). start: a `StateFactorization` of a nearby state's K (e.g. the
     state before an AQS step) for the first chord steps. Returns a
     NewtonReport; never raises on non-convergence (the caller decides), but
     reports why it stopped."""

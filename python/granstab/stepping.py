@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from ._arrays import choice, count, real_number
 from .errors import SingularMatrixError
-from .newton import Factorization, factor_state, newton_relax
+from .newton import StateFactorization, factor_state, newton_relax
 from .packing import STEP_RELAX_METHODS, Packing, RelaxResult
 
 
@@ -44,7 +44,7 @@ class TangentRelax:
         self.tol = real_number("tol", tol, positive=True)
         self.max_iter = count("max_iter", max_iter, minimum=1)
         try:
-            self.start: Factorization | None = factor_state(before)
+            self.start: StateFactorization | None = factor_state(before)
         except SingularMatrixError:  # no stiffness to factor (no contacts): FIRE does it all
             self.start = None
 
