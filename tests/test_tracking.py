@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from granstab.bracketing import Probe, bisect_event
-from granstab.tracking import PairTracker, fit_square_root, pair_overlap
+from granstab.spectrum.follow import pair_overlap
+from granstab.tracking import PairTracker, fit_square_root
 
 RNG = np.random.default_rng(7)
 S = np.eye(7) + 0.3 * RNG.standard_normal((7, 7))  # fixed, well conditioned mixing

@@ -2,10 +2,9 @@
 square-root law of their birth and death (paper §III.C, §V.B).
 
 A pair is identified by its right eigenvector u (unit 2-norm, complex, of the
-member with Im lambda > 0): from one step to the next the eigenvectors turn
-little, so the overlap |u_old^H u_new| of the same pair stays near 1 while
-two different modes overlap little (eigenvectors of a non-symmetric matrix
-are not orthogonal, so "little" is not 0; `min_overlap` sets the bar).
+member with Im lambda > 0) and recognised at the next step by the overlap of
+granstab.spectrum.follow (`pair_overlaps`, matched one to one); `min_overlap`
+sets the bar.
 """
 
 from __future__ import annotations
@@ -15,22 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .spectrum import growth_rate
-
-
-def pair_overlaps(U, V) -> np.ndarray:
-    """Overlaps of every pair of U (columns) with every pair of V: a pair's
-    modes are u and conj(u), so the better of |u^H v| and |u^H conj(v)| =
-    |u^T v| counts, of unit-normalized columns; in [0, 1], 1 for the same
-    pair. One matrix product each, so matching hundreds of pairs stays cheap."""
-    U, V = (np.asarray(X, complex) for X in (U, V))
-    U, V = (X[:, None] if X.ndim == 1 else X for X in (U, V))
-    U, V = U / np.linalg.norm(U, axis=0), V / np.linalg.norm(V, axis=0)
-    return np.maximum(np.abs(U.conj().T @ V), np.abs(U.T @ V))
-
-
-def pair_overlap(u: np.ndarray, v: np.ndarray) -> float:
-    """pair_overlaps of two single pairs."""
-    return float(pair_overlaps(u, v)[0, 0])
+from .spectrum.follow import one_to_one, pair_overlaps
 
 
 @dataclass
@@ -66,18 +50,9 @@ class PairTracker:
         if len(lams) == 0:
             return Matching(died=list(self.tracks))
         scores = pair_overlaps(np.column_stack([t.vector for t in self.tracks]), np.column_stack(list(vectors)))
-        used_t: set[int] = set()
-        used_p: set[int] = set()
-        continued = []
-        for flat in np.argsort(-scores, axis=None):
-            t, p = (int(i) for i in np.unravel_index(flat, scores.shape))
-            if scores[t, p] < self.min_overlap:
-                break
-            if t in used_t or p in used_p:
-                continue
-            used_t.add(t)
-            used_p.add(p)
-            continued.append((self.tracks[t], p))
+        matched = one_to_one(scores, self.min_overlap)
+        used_t, used_p = {t for t, _ in matched}, {p for _, p in matched}
+        continued = [(self.tracks[t], p) for t, p in matched]
         return Matching(
             continued=continued,
             born=[p for p in range(len(lams)) if p not in used_p],

@@ -12,15 +12,11 @@ import numpy as np
 from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import StabilityProblem, census, eigs_near, scalar_product
+from ...spectrum.follow import mode_overlaps, nearest_mode, nearest_plane
 from ...storage import RunData, open_file
 from ..presets import SceneSpec
 from ..runs import orthonormal, read_run, relax_to_tol, replay, strain_step
 from .tracks import PairChoice, choose_pair_track
-
-
-def _subspace_score(qa: np.ndarray, qb: np.ndarray) -> float:
-    """Mean squared cosine of the principal angles of two orthonormal bases (1: same plane)."""
-    return float(np.sum((qa.T @ qb) ** 2) / max(qa.shape[1], qb.shape[1]))
 
 
 # ============================================================== Fig. 2 (N = 10)
@@ -73,9 +69,9 @@ def _colliding_modes(scan: DenseScan, sb: int) -> tuple[int, int]:
     # the newborn pair at sb: the Im > 0 eigenvalue least like the pairs of sb - 1
     l_b, v_b, thr = scan.eigenvalues[sb], scan.vectors[sb], scan.thresholds[sb]
     prev, v_prev, thr_prev = scan.eigenvalues[sb - 1], scan.vectors[sb - 1], scan.thresholds[sb - 1]
-    old = [v_prev[:, j] for j in np.flatnonzero(prev.imag > thr_prev)]
+    old = v_prev[:, prev.imag > thr_prev]
     cands = np.flatnonzero(l_b.imag > thr)
-    score = [max([abs(np.vdot(o, v_b[:, j])) for o in old], default=0.0) for j in cands]
+    score = [float(mode_overlaps(old, v_b[:, j]).max(initial=0.0)) for j in cands]
     jb = int(cands[int(np.argmin(score))])
     qb = orthonormal(np.column_stack([v_b[:, jb].real, v_b[:, jb].imag]))
     real = np.flatnonzero(np.abs(prev.imag) <= thr_prev)
@@ -92,9 +88,9 @@ def _follow_mode(vecs: np.ndarray, start: int, sb: int) -> np.ndarray:
     tr = np.zeros(last + 1, int)
     tr[sb - 1] = start
     for s in range(sb, last + 1):
-        tr[s] = int(np.argmax(np.abs(vecs[s].conj().T @ vecs[s - 1][:, tr[s - 1]])))
+        tr[s] = nearest_mode(vecs[s], vecs[s - 1][:, tr[s - 1]])
     for s in range(sb - 2, -1, -1):
-        tr[s] = int(np.argmax(np.abs(vecs[s].conj().T @ vecs[s + 1][:, tr[s + 1]])))
+        tr[s] = nearest_mode(vecs[s], vecs[s + 1][:, tr[s + 1]])
     return tr
 
 
@@ -266,10 +262,9 @@ def _follow_pair(scan: NearScan, run: RunData, pair: PairChoice) -> PairPath:
         q = q_mid
         for i in direction:
             opts = _plane_options(vals[i], vecs[i], thrs[i])
-            scores = [_subspace_score(q, o.basis) for o in opts]
-            best = opts[int(np.argmax(scores))]
+            k, score[i] = nearest_plane(q, [o.basis for o in opts])
+            best = opts[k]
             lam1[i], lam2[i], sp[i], is_cx[i] = best.lam1, best.lam2, best.scalar_product, best.is_complex
-            score[i] = max(scores)
             q = best.basis
     return PairPath(lam1, lam2, sp, is_cx, score)
 
