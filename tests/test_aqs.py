@@ -123,13 +123,13 @@ def test_bad_options_are_clear_errors(tmp_path, capsys):
                 "--spectrum",
                 "dense",
                 "--n",
-                "5000",
+                "20000",
                 "--no-progress",
             ]
         )
         == 2
     )
-    assert "too large for dense" in capsys.readouterr().err
+    assert "dense eigenvalues refused" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["aqs", "--out", str(tmp_path / "b.h5"), "--dgamma", "0"])
     assert main(["inspect", str(tmp_path / "missing.h5")]) == 2

@@ -156,6 +156,6 @@ def test_bad_requests_name_the_problem(sheared, monkeypatch):
             gs.census(p, **kwargs)
     with pytest.raises(gs.InvalidInput, match="packing"):
         gs.census("not a packing")
-    monkeypatch.setattr(importlib.import_module("granstab.spectrum.census"), "DENSE_LIMIT", 10)
+    monkeypatch.setattr(importlib.import_module("granstab.budget"), "DENSE_LIMIT", 10)
     with pytest.raises(gs.InvalidInput, match="dense"):
         gs.census(p, method="dense")

@@ -6,6 +6,8 @@ import re
 import pytest
 
 import granstab.cli
+from granstab.budget import DENSE_LIMIT
+from granstab.packing import PAPER_TOL
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 
@@ -21,6 +23,14 @@ def test_cli_main_job_runs_on_a_small_scene(capsys):
     assert granstab.cli.main(["run", "--n", "32", "--steps", "2", "--tol", "1e-12"]) == 0
     out = capsys.readouterr().out
     assert "sigma_xy" in out and len(out.strip().splitlines()) == 2 + 1 + 3
+    assert f"FIRE to max|f| < {PAPER_TOL:g}" in out  # what random_packing's default does
+
+
+def test_readme_quotes_the_limits_the_code_applies():
+    """The preparation's tolerance and the dense limit, as the code has them."""
+    text = " ".join(README.read_text().split())
+    assert f"frictionless FIRE to max|f| < {PAPER_TOL:g}" in text
+    assert f"`--spectrum dense` up to 3N = {DENSE_LIMIT} degrees of freedom" in text
 
 
 def test_cli_reports_bad_input_without_a_traceback(capsys):

@@ -16,6 +16,8 @@ BYTES_PER_PARTICLE = 4096
 one disk (a few hundred doubles at z ~ 4-6 and the default skin), with the
 Python-side copies of a state: generous, so that the estimate stays a bound."""
 DENSE_COPIES = 4
+#: reduced dimension above which dense LAPACK is refused (memory and hours).
+DENSE_LIMIT = 40_000
 """A dense spectrum of D (3N x 3N) holds the real matrix, its complex
 eigenvectors (two doubles each) and LAPACK's workspace: about 4 complex
 copies of 9 N^2 entries."""
@@ -46,6 +48,17 @@ def packing_bytes(n: int) -> int:
 def dense_spectrum_bytes(n: int) -> int:
     dofs = 3 * int(n)
     return DENSE_COPIES * 16 * dofs * dofs
+
+
+def check_dense_size(dofs: int, what: str) -> None:
+    """Refuse (InvalidInput naming `what`) a dense eigendecomposition of more
+    than DENSE_LIMIT degrees of freedom: the one size rule of census(method=
+    "dense") and of the command line's --spectrum dense."""
+    if dofs > DENSE_LIMIT:
+        raise InvalidInput(
+            f"{what}: dense eigenvalues refused for {dofs} degrees of freedom (more than {DENSE_LIMIT}, "
+            "cubic cost); use slicing or shift-invert"
+        )
 
 
 def check_memory(what: str, estimate: int, limit: int | None = None) -> None:

@@ -20,9 +20,10 @@ import numpy as np
 
 from ._arrays import count, real_number
 from .aqs.protocol import SPECTRUM_METHODS, Protocol, Scene
+from .budget import DENSE_LIMIT, check_dense_size
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
-from .packing import FINISH_METHODS, RELAX_METHODS, STEP_RELAX_METHODS
+from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, STEP_RELAX_METHODS
 from .schema import TIMING_COLUMNS
 
 # The parser needs only the light modules above (numpy and the core): a
@@ -52,7 +53,10 @@ def run(args) -> int:
         args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads, finish=args.prepare_finish
     )
     print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box:.4f}, model = {model}")
-    print(f"# prepared in {time.perf_counter() - t0:.2f} s (frictionless FIRE to max|f| < 1e-13, then friction on)")
+    how = "FIRE" if args.prepare_finish == "relax" else "FIRE, then Newton on the energy,"
+    print(
+        f"# prepared in {time.perf_counter() - t0:.2f} s (frictionless {how} to max|f| < {PAPER_TOL:g}, then friction on)"
+    )
     spectrum = p.n <= args.max_dense
     head = f"{'step':>5} {'gamma':>10} {'sigma_xy':>12} {'P':>12} {'max|f|':>10} {'z':>6} {'sliding':>7} {'iters':>7}"
     print(head + (f" {'pairs':>5} {'max omega_i':>12}" if spectrum else ""))
@@ -144,11 +148,8 @@ def aqs(args) -> int:
         bracket=not args.no_bracket,
         stop_after_births=args.births,
     )
-    if args.spectrum == "dense" and args.n > 3000:
-        raise InvalidInput(
-            f"--spectrum dense: N = {args.n} is too large for dense eigenvalues "
-            "(cubic cost); use --spectrum slicing or shift-invert"
-        )
+    if args.spectrum == "dense":
+        check_dense_size(3 * args.n, f"--spectrum dense (N = {args.n})")
     writable_path(args.out)
     resumed = os.path.exists(args.out)
     print(f"# granstab aqs: {'resuming' if resumed else 'writing'} {args.out}", file=sys.stderr)
@@ -317,7 +318,7 @@ def add_aqs_options(sub) -> None:
         "--spectrum",
         default=Protocol.spectrum,
         choices=SPECTRUM_METHODS,
-        help="census of complex pairs: dense (N <= ~2000), slicing (all pairs in --band, any N), "
+        help=f"census of complex pairs: dense (up to 3N = {DENSE_LIMIT} DOFs), slicing (all pairs in --band, any N), "
         "shift-invert (the --k eigenvalues nearest each --target)",
     )
     _protocol_option(a, "--k", _positive_int, "eigenvalues per shift (default {})")

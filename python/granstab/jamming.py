@@ -31,6 +31,7 @@ import numpy as np
 from . import _core
 from ._arrays import count, real_number
 from .errors import InvalidInput
+from .packing import PAPER_TOL
 
 if TYPE_CHECKING:  # scipy is not imported for the command line's parser (prepare is)
     import scipy.sparse as sp
@@ -189,7 +190,7 @@ class _Minimizer:
         return "line search failed: no step along the Newton direction lowers the energy within FORCE_GROWTH"
 
 
-def minimize_energy(packing, tol: float = 5e-14, max_iter: int = 30, progress=None) -> JammingReport:
+def minimize_energy(packing, tol: float = PAPER_TOL, max_iter: int = 30, progress=None) -> JammingReport:
     """Bring the frictionless `packing` (in place) to a minimum of its energy
     with max|f| < tol, by Newton steps on its backbone (module docstring).
     Start close to a minimum (FIRE to 1e-6 or so). Returns a JammingReport; never raises on

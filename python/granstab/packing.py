@@ -62,6 +62,8 @@ FIRE_DEFAULTS: dict = _core.fire_defaults()
 """FIRE 2.0's parameters and their defaults, as the core defines them."""
 PAPER_ETA = 2.2e-2
 """The paper's damping rate eta0 of its relaxation by damped dynamics."""
+PAPER_TOL = 5e-14
+"""The paper's equilibrium tolerance on max|f|: the default of every relaxation."""
 
 
 @dataclass(frozen=True)
@@ -448,7 +450,7 @@ class Packing:
     def relax(
         self,
         method: str = "fire",
-        tol: float = 5e-14,
+        tol: float = PAPER_TOL,
         max_iter: int = 2_000_000,
         check: bool = True,
         dt: float | None = None,

@@ -12,7 +12,7 @@ from ._arrays import choice, count, positive_array, real_number
 from .errors import ConvergenceError, InvalidInput
 from .jamming import JammingReport, minimize_energy
 from .model import Model
-from .packing import FINISH_METHODS, RELAX_METHODS, Packing
+from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, Packing
 from .progress import progress_bar
 
 FIRE_PIECE = 5000
@@ -52,7 +52,7 @@ def random_packing(
     seed: int = 0,
     model: Model | None = None,
     radii=(0.5, 0.7),
-    tol: float = 5e-14,
+    tol: float = PAPER_TOL,
     max_iter: int = 2_000_000,
     threads: int = 1,
     spatial_sort: bool = True,
@@ -62,7 +62,7 @@ def random_packing(
 ) -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
     (docs/physics.md §6): uniform random positions from `seed`, relaxation of the
-    frictionless scene to max|f| < tol (default 5e-14, the paper's) by
+    frictionless scene to max|f| < tol (default PAPER_TOL, the paper's) by
     `relax` ("fire", "damped" or "newton"), then `model` (default: the
     paper's frictional model) with every history at zero. The same
     arguments give the same packing, bit for bit, for any `threads`.
@@ -123,7 +123,12 @@ class JamReport:
 
 
 def jam(
-    p: Packing, relax: str = "fire", tol: float = 5e-14, max_iter: int = 2_000_000, finish: str = "relax", progress=None
+    p: Packing,
+    relax: str = "fire",
+    tol: float = PAPER_TOL,
+    max_iter: int = 2_000_000,
+    finish: str = "relax",
+    progress=None,
 ) -> JamReport:
     """Relax the frictionless packing p in place to max|f| < tol, as
     random_packing does (its arguments of the same names)."""

@@ -13,7 +13,7 @@ from .._arrays import choice, count, flag, float_array, real_number
 from ..budget import bounded_workers
 from ..errors import InvalidInput
 from ..model import Model
-from ..packing import RELAX_METHODS, STEP_RELAX_METHODS
+from ..packing import PAPER_TOL, RELAX_METHODS, STEP_RELAX_METHODS
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
 
@@ -50,7 +50,7 @@ class Protocol:
     dgamma: float = 1e-4
     gamma_max: float = 1e-2
     relax: str = "tangent"  # stepping.STEP_RELAX_METHODS: "tangent" | "fire" | "damped" | "newton"
-    tol: float = 5e-14
+    tol: float = PAPER_TOL
     spectrum: str = "dense"  # "dense" | "slicing" | "shift-invert" | "none"
     k: int = 20  # eigenvalues per shift (shift-invert, slicing)
     targets: tuple = ()  # shifts for "shift-invert" (default: 0 and the tracked pairs)

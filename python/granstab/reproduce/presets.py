@@ -11,11 +11,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..model import Model
-from ..packing import PAPER_ETA
+from ..packing import PAPER_ETA, PAPER_TOL
 
 FULL_TIME_ESTIMATE = "about 2 hours on 2 cores"
 
-TOL = 5e-14  # equilibrium tolerance of every relaxation (the paper's)
+TOL = PAPER_TOL  # equilibrium tolerance of every relaxation
 PHASE_RISE = 10.0  # second instability: smoothed M stays above this many times the plateau level
 RELAX = "fire"  # the stages' own relaxations (scans, kicked states)
 AQS_RELAX = "tangent"  # the AQS runs' (granstab.aqs.Protocol's default)

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._arrays import choice
+from ..budget import check_dense_size
 from ..errors import InvalidInput
 from .checks import _band, _count, _real, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
@@ -38,8 +39,6 @@ METHODS = ("auto", "dense", "slicing", "shift-invert")
 #: reduced dimension up to which "auto" answers every request by dense LAPACK
 #: (it is exact and, at these sizes, not slower than many shift-invert solves).
 DENSE_UP_TO = 3000
-#: reduced dimension above which dense LAPACK is refused (memory and hours).
-DENSE_LIMIT = 40_000
 #: pair vectors come from LAPACK's full eigendecomposition instead of one
 #: sparse inverse iteration per pair from DENSE_VECTORS_FROM * n^1.5 expected
 #: pairs on (n reduced DOFs): the extra cost of LAPACK's vectors grows as n^3,
@@ -212,11 +211,8 @@ def _check_request(band, near, k, method) -> str:
 
 def _choose(prob: StabilityProblem, mode: str, k, method: str) -> str:
     n = prob.n_reduced
-    if method == "dense" and n > DENSE_LIMIT:
-        raise InvalidInput(
-            f"method: 'dense' refused for {n} reduced degrees of freedom (more than {DENSE_LIMIT}); "
-            "use 'slicing' or 'shift-invert'"
-        )
+    if method == "dense":
+        check_dense_size(n, "method 'dense'")
     if method == "shift-invert" and mode != "near":
         raise InvalidInput(
             "method: 'shift-invert' answers near + k only; use 'slicing' for a band, the k lowest or the whole spectrum"

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..aqs import Protocol, Scene
 from ..model import Model
-from ..packing import Packing
+from ..packing import PAPER_TOL, Packing
 from ..progress import Stages
 from ..storage import RunFile
 from . import aqs_knobs as ak
@@ -26,7 +26,7 @@ class Plan:
     dgammas: tuple = (1e-3, 1e-4, 1e-5)
     methods: tuple = ("tangent", "fire", "damped", "newton")
     precisions: tuple = (1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
-    tols: tuple = (1e-6, 1e-8, 1e-10, 1e-12, 5e-14)
+    tols: tuple = (1e-6, 1e-8, 1e-10, 1e-12, PAPER_TOL)
     dt_fractions: tuple = (0.2, 0.1, 0.05, 0.025)
     amplitudes: tuple = (1e-5, 1e-6, 1e-7, 1e-8)
     census_k: int = 20
