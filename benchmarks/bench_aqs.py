@@ -21,11 +21,9 @@ import numpy as np
 import scipy.linalg as sla
 
 import granstab as gs
+from common import RESULTS, load_packing, save_packing
 from granstab.aqs import Protocol, take_census
 from granstab.bracketing import bracket_event
-
-HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results")
 
 CENSUS_FOR_SIZE = {500: "dense", 2000: "dense", 10_000: "shift-invert", 100_000: "shift-invert"}
 
@@ -33,27 +31,17 @@ CENSUS_FOR_SIZE = {500: "dense", 2000: "dense", 10_000: "shift-invert", 100_000:
 def prepared(n: int, mu: float, seed: int = 1):
     """A jammed packing after five AQS steps of 1e-4 (histories non-zero),
     cached in benchmarks/results/."""
-    os.makedirs(RESULTS, exist_ok=True)
     path = os.path.join(RESULTS, f"aqs_packing_{n}_{mu}_{seed}.npz")
     model = gs.Model(mu=mu)
-    if os.path.exists(path):
-        d = np.load(path)
-        return gs.Packing(
-            d["x"],
-            d["r"],
-            box=float(d["box"]),
-            gamma=float(d["gamma"]),
-            model=model,
-            angles=d["a"],
-            contacts=(d["ci"], d["cj"], d["ct"]),
-        )
+    cached = load_packing(path, model)
+    if cached is not None:
+        return cached
     t = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=seed, model=model, tol=5e-14 if n <= 10_000 else 1e-10)
     for _ in range(5):
         p.shear(1e-4)
         p.relax("fire", tol=5e-14 if n <= 10_000 else 1e-12, max_iter=10_000_000)
-    i, j, tau = p.contacts
-    np.savez(path, x=p.positions, r=p.radii, box=p.box, gamma=p.gamma, a=p.angles, ci=i, cj=j, ct=tau)
+    save_packing(path, p)
     print(f"  prepared N = {n} in {time.perf_counter() - t:.1f} s")
     return p
 

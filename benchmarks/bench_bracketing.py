@@ -29,7 +29,6 @@ census before and after it. One BLAS thread throughout.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -40,6 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
+from common import parser
 from granstab.aqs import AQSRun, Protocol, Scene, take_census
 from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bisect_event, bracket_events, probe_pair, summarize_event
 from granstab.linalg import superlu
@@ -218,7 +218,7 @@ def report(all_rows, n_events):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--run", help="a recorded AQS run (bracketing off, a checkpoint at every step)")
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--mu", type=float, default=10.0)

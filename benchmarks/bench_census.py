@@ -12,7 +12,6 @@ larger packing (--big, default N = 2000, fewer steps).
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
@@ -20,6 +19,7 @@ import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
+from common import parser
 
 
 def states(n, steps, every, mu=10.0, dgamma=1e-4):
@@ -73,7 +73,7 @@ def run(n, steps, every):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--every", type=int, default=5)

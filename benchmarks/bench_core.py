@@ -30,6 +30,8 @@ import time
 
 import numpy as np
 
+from common import parser, print_rows
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -107,7 +109,7 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
                         dt=dt,
                         threads=threads,
                         mu=0.5,
-                        skin=base._core.skin,
+                        skin=base.skin,
                         repeats=3,
                     )
                     out[f"lammps_{style}_ns_t{threads}"] = r["ns_per_particle_step"]
@@ -161,8 +163,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 1_000_000])
+    ap = parser(__doc__, sizes=[1000, 10_000, 100_000, 1_000_000])
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS peer")
     ap.add_argument("--steps", type=int, default=20, help="minimum Verlet steps per timing")
     ap.add_argument("--json", help="also write the raw figures to this file")
@@ -189,10 +190,7 @@ def main(argv=None) -> int:
             return res.returncode
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(table(rows[-1:]).splitlines()[-1], file=sys.stderr, flush=True)
-    print(table(rows))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    print_rows(rows, table, args.json)
     return 0
 
 

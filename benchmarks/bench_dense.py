@@ -28,7 +28,6 @@ other jobs inflates the wall time); with threads the wall time is what counts
 
 from __future__ import annotations
 
-import argparse
 import ctypes
 import time
 
@@ -41,6 +40,7 @@ from scipy.optimize import linear_sum_assignment
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
+from common import parser
 from granstab import spectrum as S
 
 PAIR_IM = 1e-9  # |Im| / max|lambda| above which an eigenvalue is a pair member here
@@ -181,7 +181,7 @@ def measure(A: np.ndarray, reps: int, threads: list[int]) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--sizes", type=int, nargs="*", default=[500, 1000], help="particle numbers N")
     ap.add_argument("--steps", type=int, default=20, help="AQS steps of 1e-4 before measuring")
     ap.add_argument("--reps", type=int, default=3, help="rounds, alternating the order of the routes")

@@ -29,7 +29,6 @@ noisy 2-core machine. Results go to benchmarks/results/bench_dynamics.json.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
@@ -37,12 +36,12 @@ import time
 import numpy as np
 
 import granstab as gs
+from common import RESULTS, load_packing, parser, save_packing
 from granstab.analysis import contact_margins, damped_growth, fit_growth, undamped_growth
 from granstab.dynamics import dominant_pair, follow, kick, kick_direction, linear_horizon
+from granstab.packing import PAPER_ETA
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results")
-ETA0 = 2.2e-2
+ETA0 = PAPER_ETA
 
 
 def dt_fraction() -> float:
@@ -111,20 +110,11 @@ def bench_cost(sizes, repeat, time_units):
 
 # ------------------------------------------------------------ dt trade
 def unstable_packing(n: int, seed: int, min_growth: float, max_steps: int, dgamma: float):
-    os.makedirs(RESULTS, exist_ok=True)
     path = os.path.join(RESULTS, f"dynamics_unstable_{n}_{seed}.npz")
     model = gs.Model()
-    if os.path.exists(path):
-        d = np.load(path)
-        return gs.Packing(
-            d["x"],
-            d["r"],
-            box=float(d["box"]),
-            gamma=float(d["gamma"]),
-            model=model,
-            angles=d["a"],
-            contacts=(d["ci"], d["cj"], d["ct"]),
-        )
+    cached = load_packing(path, model)
+    if cached is not None:
+        return cached
     t0 = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=seed, model=model)
     for step in range(max_steps):  # noqa: B007 (reported after the loop)
@@ -138,8 +128,7 @@ def unstable_packing(n: int, seed: int, min_growth: float, max_steps: int, dgamm
             break
     else:
         raise SystemExit(f"no pair with omega_i >= {min_growth} within {max_steps} AQS steps of {dgamma}")
-    i, j, tau = p.contacts
-    np.savez(path, x=p.positions, r=p.radii, box=p.box, gamma=p.gamma, a=p.angles, ci=i, cj=j, ct=tau)
+    save_packing(path, p)
     print(f"  prepared N = {n}: pair after {step + 1} AQS steps ({time.perf_counter() - t0:.0f} s)", flush=True)
     return p
 
@@ -238,8 +227,7 @@ def bench_dt(n, seed, fractions, e_folds, min_growth, max_steps, dgamma, amplitu
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[500, 2000])
+    ap = parser(__doc__, sizes=[500, 2000])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--units", type=float, default=None, help="time units per cost measurement (default 1e6 / N)")
     ap.add_argument("--dt-n", type=int, default=500, help="N of the dt study (0: skip)")

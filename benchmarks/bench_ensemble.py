@@ -19,13 +19,13 @@ machine: other jobs on the cores show up in every number.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
 import time
 from pathlib import Path
 
+from common import parser
 from granstab.ensemble import Sweep, run
 from granstab.ensemble.cluster import local_client
 from granstab.ensemble.runs import run_member, run_path
@@ -68,7 +68,7 @@ def on_cluster(s: Sweep, out: Path, workers: int) -> tuple[float, float, list[fl
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=64)
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--steps", type=int, default=10)

@@ -41,6 +41,8 @@ import time
 
 import numpy as np
 
+from common import parser, print_rows
+
 SIGMA, K_EIG = 0.3, 50
 NCV, TOL = 70, 1e-10
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
@@ -307,8 +309,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000], help="numbers of disks N")
+    ap = parser(__doc__, sizes=[10_000, 100_000])
     ap.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS)
     ap.add_argument("--ncv", type=int, default=NCV, help="ARPACK basis size of the granstab case")
     ap.add_argument("--tol", type=float, default=TOL, help="ARPACK tolerance of the granstab case")
@@ -336,10 +337,7 @@ def main(argv=None) -> int:
                     row["agreement"][solver] = agreement(np.load(eig_path(n, solver)), ref)
         rows.append(row)
         print(table([row]), file=sys.stderr, flush=True)
-    print(table(rows))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    print_rows(rows, table, args.json)
     return 0
 
 

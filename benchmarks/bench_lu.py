@@ -32,6 +32,8 @@ import time
 
 import numpy as np
 
+from common import parser, print_rows
+
 SIGMA = 1e-3
 # (label, method, ordering); "sym" = SuperLU symmetric mode, no row pivoting preference
 CASES = [
@@ -149,8 +151,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000], help="numbers of disks N")
+    ap = parser(__doc__, sizes=[1000, 10_000, 100_000])
     ap.add_argument("--tol", type=float, default=1e-8, help="FIRE tolerance of the preparation")
     ap.add_argument("--max-iter", type=int, default=20_000, help="FIRE iterations of the preparation, per relaxation")
     ap.add_argument(
@@ -227,10 +228,7 @@ def main(argv=None) -> int:
             row["cases"].append(case)
         rows.append(row)
         print(table([row]), file=sys.stderr, flush=True)
-    print(table(rows))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    print_rows(rows, table, args.json)
     return 0
 
 

@@ -20,12 +20,12 @@ whether they do). The rows are also written to benchmarks/results/
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
 
 import granstab as gs
+from common import parser
 from granstab import prepare
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
@@ -57,8 +57,7 @@ def case(n: int, finish: str, switch: float, threads: int) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 5000, 20000])
+    ap = parser(__doc__, sizes=[1000, 2000, 5000, 20000])
     ap.add_argument("--methods", nargs="+", default=["relax", "newton"], choices=gs.packing.FINISH_METHODS)
     ap.add_argument("--switch", type=float, nargs="+", default=[prepare.NEWTON_SWITCH_TOL])
     ap.add_argument("--threads", type=int, nargs="+", default=[1])

@@ -35,12 +35,13 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import numpy as np
 
 import granstab as gs
+from common import RESULTS as ALL_RESULTS
+from common import load_packing, save_packing
 from granstab import spectrum as S
 from granstab.spectrum.result import _sorted
 from granstab.spectrum.slicing import lowest_by_slicing
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results", "slicing")
+RESULTS = os.path.join(ALL_RESULTS, "slicing")
 MU = 10.0
 STEPS = 5
 DGAMMA = 1e-4
@@ -48,31 +49,13 @@ PREP_TOL = 1e-10
 NEXT_TOL = 1e-12
 
 
-def _save(p: gs.Packing, path: str) -> None:
-    c = p.contacts
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    np.savez(path, pos=p.positions, r=p.radii, box=p.box, gamma=p.gamma, ci=c[0], cj=c[1], tau=c[2], angles=p.angles)
-
-
-def _load(path: str) -> gs.Packing:
-    d = np.load(path)
-    return gs.Packing(
-        d["pos"],
-        d["r"],
-        float(d["box"]),
-        float(d["gamma"]),
-        gs.Model(mu=MU),
-        angles=d["angles"],
-        contacts=(d["ci"], d["cj"], d["tau"]),
-    )
-
-
 def state(n: int, which: int = 0, log=print) -> gs.Packing:
     """The benchmark's packing of n disks: which = 0 after STEPS AQS steps,
     which = 1 one more step (DGAMMA, FIRE to NEXT_TOL) later. Cached."""
     path = os.path.join(RESULTS, f"state{n}_{which}.npz")
-    if os.path.exists(path):
-        return _load(path)
+    cached = load_packing(path, gs.Model(mu=MU))
+    if cached is not None:
+        return cached
     t = time.perf_counter()
     if which == 0:
         p = gs.random_packing(n, phi=0.88, seed=1, model=gs.Model(mu=MU), tol=PREP_TOL)
@@ -83,7 +66,7 @@ def state(n: int, which: int = 0, log=print) -> gs.Packing:
         p = state(n, 0, log)
         p.shear(DGAMMA)
         p.relax("fire", tol=NEXT_TOL)
-    _save(p, path)
+    save_packing(path, p)
     log(f"# prepared N = {n} state {which} in {time.perf_counter() - t:.0f} s (max|f| = {p.max_force():.1e})")
     return p
 

@@ -23,7 +23,6 @@ measured in one run. Results go to benchmarks/results/bench_spectrum.json and
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -37,10 +36,8 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import numpy as np
 
 import granstab as gs
+from common import RESULTS, load_packing, parser, save_packing
 from granstab import spectrum as S
-
-HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results")
 
 
 def protocol(n: int):
@@ -53,26 +50,16 @@ def protocol(n: int):
 
 def packing(n: int, log=print) -> gs.Packing:
     path = os.path.join(RESULTS, "packings", f"p{n}.npz")
-    if os.path.exists(path):
-        d = np.load(path)
-        return gs.Packing(
-            d["pos"],
-            d["r"],
-            float(d["box"]),
-            float(d["gamma"]),
-            gs.Model(),
-            angles=d["angles"],
-            contacts=(d["ci"], d["cj"], d["tau"]),
-        )
+    cached = load_packing(path, gs.Model())
+    if cached is not None:
+        return cached
     pr = protocol(n)
     t = time.perf_counter()
     p = gs.random_packing(n, phi=0.88, seed=1, tol=pr["tol"])
     for _ in range(pr["steps"]):
         p.shear(pr["dgamma"])
         p.relax("fire", tol=pr["tol"])
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    c = p.contacts
-    np.savez(path, pos=p.positions, r=p.radii, box=p.box, gamma=p.gamma, ci=c[0], cj=c[1], tau=c[2], angles=p.angles)
+    save_packing(path, p)
     log(f"# prepared N = {n} in {time.perf_counter() - t:.0f} s (max|f| = {p.max_force():.1e})")
     return p
 
@@ -105,7 +92,7 @@ def timed(fn):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--dense", type=int, nargs="*", default=[500, 1000, 2000], help="N for dense eigenvalues")
     ap.add_argument("--slice", type=int, nargs="*", default=[1000], help="N for slicing checked against dense")
     ap.add_argument("--big", type=int, default=10_000, help="N for slicing against extrapolated dense (0: skip)")

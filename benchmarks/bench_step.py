@@ -16,7 +16,6 @@ agreement of gamma_c with the first run's (same kind, nearest gamma_c).
 
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 import time
@@ -28,6 +27,7 @@ from threadpoolctl import threadpool_limits
 
 import granstab as gs
 import granstab.aqs.run as aqs_module
+from common import parser
 from granstab.aqs import AQSRun, Protocol, Scene
 
 
@@ -115,7 +115,7 @@ def agreement(ref_events, events, precision: float) -> str:
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--phi", type=float, default=0.86)
     ap.add_argument("--mu", type=float, default=10.0)

@@ -9,7 +9,6 @@ depend on it).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import tempfile
 import time
@@ -18,18 +17,20 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
+from common import parser
 from granstab.tradeoffs import FULL, QUICK, measure, settings_table
 
 
 def skins(base: gs.Packing) -> str:
     rng = np.random.default_rng(1)
     v = 2e-2 * rng.standard_normal((base.n, 2))
+    default = base.skin
     lines = [
         "Verlet skin, Newtonian dynamics with moving particles (2000 steps)",
-        f"{'skin':>6} {'ns/particle-step':>17} {'rebuilds':>9} {'max |dx| vs skin 0.2':>21}",
+        f"{'skin':>6} {'ns/particle-step':>17} {'rebuilds':>9} {f'max |dx| vs skin {default:g}':>21}",
     ]
     ref = None
-    for skin in (0.2, 0.05, 0.1, 0.4):
+    for skin in (default, 0.05, 0.1, 0.4):
         p = gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts, skin=skin)
         p.set_velocities(v)
         b0 = p._core.rebuilds
@@ -45,7 +46,7 @@ def skins(base: gs.Packing) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=None, help="disks (default: the plan's)")
     ap.add_argument("--quick", action="store_true", help="the quick plan")
     ap.add_argument("--out", default=None, help="where the report's run files go (default: a temporary directory)")

@@ -10,14 +10,13 @@ other eigenvalue, and how far they move.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
+from common import parser
 
 
 def compare(p0, p1):
@@ -37,7 +36,7 @@ def compare(p0, p1):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--mu", type=float, default=10.0)
     ap.add_argument("--dgamma", type=float, default=1e-4)

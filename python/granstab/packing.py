@@ -105,8 +105,9 @@ class Packing:
     contacts: optional (i, j, tau) arrays with i < j giving the tangential
     history of overlapping pairs; every listed pair must overlap, and
     overlapping pairs not listed start with tau = 0.
-    skin: Verlet skin of the contact list; threads: worker threads of the
-    force passes (results do not depend on it).
+    skin: Verlet skin of the contact list (None: the core's default,
+    `Options::default()` in rust/core/src/system.rs); threads: worker
+    threads of the force passes (results do not depend on it).
     images: optional (N, 2) integer image counts: the particles sit at
     positions + nx a1 + ny a2 (Box.unwrap), e.g. a state's wrapped positions.
     contact_sliding: optional sliding flag of each listed contact, as a
@@ -125,7 +126,7 @@ class Packing:
         masses=None,
         contacts=None,
         angular_velocities=None,
-        skin: float = 0.2,
+        skin: float | None = None,
         threads: int = 1,
         images=None,
         contact_sliding=None,
@@ -152,7 +153,7 @@ class Packing:
             )
         gamma = real_number("gamma", gamma)
         images = None if images is None else image_counts(images, n)
-        skin = real_number("skin", skin, minimum=0.0)
+        skin = None if skin is None else real_number("skin", skin, minimum=0.0)
         threads = count("threads", threads, minimum=1)
         if contacts is None:
             ci = cj = np.zeros(0, dtype=np.int64)
@@ -229,6 +230,11 @@ class Packing:
         return self._core.images()
 
     @property
+    def skin(self) -> float:
+        """Verlet skin of the contact list."""
+        return self._core.skin
+
+    @property
     def threads(self) -> int:
         """Worker threads of the force passes (results do not depend on them)."""
         return self._threads
@@ -292,7 +298,7 @@ class Packing:
             masses=self.masses,
             contacts=contacts,
             angular_velocities=self.angular_velocities,
-            skin=self._core.skin,
+            skin=self.skin,
             threads=self._threads,
             images=self.images,
             contact_sliding=sliding,
