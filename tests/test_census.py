@@ -118,13 +118,13 @@ def test_singular_shifts_are_handled(sheared):
 
 
 def test_incomplete_where_something_can_be_missing(sheared, monkeypatch):
-    real_merge = S.slicing._merge
+    real_merge = S.slicing.merge_slices
 
     def lossy(*args, **kwargs):  # a slicing that loses one eigenvalue
         lam, end, mism = real_merge(*args, **kwargs)
         return lam[1:], end, mism
 
-    monkeypatch.setattr(S.slicing, "_merge", lossy)
+    monkeypatch.setattr(S.slicing, "merge_slices", lossy)
     assert not gs.census(sheared, method="slicing").complete
     assert gs.census(sheared, method="dense").complete
 

@@ -14,7 +14,6 @@ from scipy.optimize import linear_sum_assignment
 import granstab as gs
 from granstab import linalg
 from granstab import spectrum as S
-from granstab.spectrum import factor as F
 from granstab.spectrum import lowest as LO
 from granstab.spectrum import slicing as SL
 
@@ -86,7 +85,7 @@ def test_parity_matches_dense_count_between_random_shifts(which, request):
     real = np.sort(lam.real[lam.imag == 0])
     rng = np.random.default_rng(2)
     shifts = np.sort(rng.uniform(-0.01, 0.3, 8) * prob.norm)
-    signs = [SL.determinant_sign(F._ShiftInvert(prob.reduced, a, prob.norm)) for a in shifts]
+    signs = [SL.determinant_sign(prob.reduced.shift_invert(a, prob.norm)) for a in shifts]
     counts = np.searchsorted(real, shifts)
     assert np.all(np.diff(counts) > 0) and len(set(np.diff(counts) % 2)) == 2  # both parities occur
     for i in range(len(shifts)):
@@ -139,14 +138,14 @@ def test_a_pair_above_every_disc_is_what_no_check_sees(states):
 
 def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
     prob = states[0]
-    real_merge = LO._merge
+    real_merge = LO.merge_slices
 
     def lossy(*args, **kwargs):
         lam, end, mism = real_merge(*args, **kwargs)
         drop = np.flatnonzero((lam.imag == 0) & (lam.real > 0.02 * prob.norm))
         return (np.delete(lam, drop[0]) if drop.size else lam), end, mism
 
-    monkeypatch.setattr(LO, "_merge", lossy)  # where lowest_by_slicing looks it up
+    monkeypatch.setattr(LO, "merge_slices", lossy)  # where lowest_by_slicing looks it up
     res = SL.lowest_by_slicing(prob, 150, per_shift=40, max_repairs=1)
     assert not res.complete and not res.info["parity_ok"]
     assert sum(c["ok"] is False for c in res.info["parity"]) >= 1
@@ -161,7 +160,7 @@ def test_band_parity_flags_a_missing_real_eigenvalue(states, monkeypatch):
     ref = dense_reduced(prob)
     ref = ref[(ref.real >= band[0]) & (ref.real <= band[1])]
     assert match(good.eigenvalues, ref) < 1e-9
-    real_merge = SL._merge
+    real_merge = SL.merge_slices
     mid = 0.5 * (band[0] + band[1])
 
     def lossy(*args, **kwargs):
@@ -169,7 +168,7 @@ def test_band_parity_flags_a_missing_real_eigenvalue(states, monkeypatch):
         drop = np.flatnonzero((lam.imag == 0) & (lam.real > mid))
         return (np.delete(lam, drop[0]) if drop.size else lam), end, mism
 
-    monkeypatch.setattr(SL, "_merge", lossy)
+    monkeypatch.setattr(SL, "merge_slices", lossy)
     with pytest.warns(S.SliceIncompleteWarning, match="parity"):
         bad = S.slice_spectrum(prob, band=band, k=30)
     assert not bad.complete and bad.info["repaired"] >= 1

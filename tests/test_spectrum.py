@@ -297,13 +297,13 @@ def test_slice_spectrum_frictionless_with_rattler(rattler_packing):
 
 def test_slice_spectrum_reports_a_missing_eigenvalue(sheared64, monkeypatch):
     """The completeness check must notice one eigenvalue lost in the merge."""
-    real_merge = S._merge
+    real_merge = S.slicing.merge_slices
 
     def lossy(*args, **kwargs):
         lam, end, mism = real_merge(*args, **kwargs)
         return lam[1:], end, mism
 
-    monkeypatch.setattr(S.slicing, "_merge", lossy)
+    monkeypatch.setattr(S.slicing, "merge_slices", lossy)
     with pytest.warns(S.SliceIncompleteWarning, match="found"):
         spec = S.slice_spectrum(sheared64, k=20)
     assert not spec.complete and spec.band != (-np.inf, np.inf)

@@ -16,10 +16,10 @@ null vectors of the two translations, and the complex-pair threshold, each
 computed once.
 
 Modules (one job each):
-  problem    the reduced, scaled problem (StabilityProblem)
+  problem    the reduced, scaled problem (StabilityProblem) and its
+             shift-invert operator (granstab.linalg's ShiftInvert)
   threshold  the complex-pair threshold
   dense      LAPACK eigenvalues of the whole reduced D (small N)
-  factor     granstab.linalg's shift-invert operator on the reduced problem
   krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
   slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
              its parts (slices, merge, determinant, inertia, plan, lowest)
@@ -32,7 +32,6 @@ Modules (one job each):
 """
 
 from .census import Census, census, pair_vectors
-from .checks import _count, _real
 from .dense import dense_spectrum
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import (
@@ -52,7 +51,6 @@ from .slicing import (
     Lowest,
     Slice,
     SliceIncompleteWarning,
-    _merge,
     determinant_sign,
     lowest_by_slicing,
     parity_checks,
@@ -79,9 +77,6 @@ __all__ = [
     "SliceIncompleteWarning",
     "Spectrum",
     "StabilityProblem",
-    "_count",
-    "_merge",
-    "_real",
     "census",
     "complex_threshold",
     "dense_spectrum",

@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._arrays import choice
+from .._arrays import choice, count, real_number
 from ..budget import check_dense_size
 from ..errors import InvalidInput
-from .checks import _band, _count, _real, _tolerance
+from .checks import _band, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import ProblemSource, StabilityProblem
@@ -131,9 +131,9 @@ def census(
     prob = StabilityProblem.of(packing, name="packing", linearization=linearization)
     t1 = time.perf_counter()
     if per_shift is not None:
-        per_shift = _count("per_shift", per_shift, 2)
+        per_shift = count("per_shift", per_shift, 2)
     if mode == "near":
-        near = _real("near", near)
+        near = real_number("near", near)
     if k is not None and k > prob.n_full:
         raise InvalidInput(f"k: {k} exceeds the number of eigenvalues ({prob.n_full} degrees of freedom)")
     use = _choose(prob, mode, k, method)
@@ -194,7 +194,7 @@ def pair_vectors(prob: StabilityProblem, pairs: ArrayLike) -> np.ndarray:
 def _check_request(band, near, k, method) -> str:
     choice("method", method, METHODS)
     if k is not None:
-        _count("k", k)
+        count("k", k, minimum=1)
     if band is not None:
         if near is not None or k is not None:
             raise InvalidInput(

@@ -10,7 +10,7 @@ from typing import TypeAlias
 import numpy as np
 import scipy.sparse as sp
 
-from .._arrays import count, positive_array, real_number
+from .._arrays import positive_array, real_number
 from ..errors import InvalidInput
 from ..linalg import checked_matrix
 
@@ -27,19 +27,9 @@ def _check_problem(K, mass_diagonal) -> tuple[sp.csr_matrix, np.ndarray]:
     return K, positive_array("mass_diagonal", mass_diagonal, (K.shape[0],))
 
 
-def _real(name: str, value) -> float:
-    """A finite real number (bool refused)."""
-    return real_number(name, value)
-
-
-def _count(name: str, value, minimum: int = 1) -> int:
-    """An integer (bool refused) of at least `minimum` (default 1)."""
-    return count(name, value, minimum)
-
-
 def _tolerance(value) -> float:
     """tol: a relative accuracy of the iterative solvers, in (0, 1)."""
-    tol = _real("tol", value)
+    tol = real_number("tol", value)
     if not 0 < tol < 1:
         raise InvalidInput(f"tol: must be in (0, 1), got {tol}")
     return tol

@@ -15,10 +15,11 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
+from .._arrays import count, real_number
 from ..errors import ConvergenceError, InvalidInput
+from ..linalg import ShiftInvert
 from ..records import Unpackable
-from .checks import MatrixLike, _count, _real
-from .factor import _ShiftInvert
+from .checks import MatrixLike
 from .problem import ProblemSource, StabilityProblem
 from .vectors import _full
 
@@ -66,12 +67,12 @@ def eigs_near(
     zeros of dropped DOFs (unit vectors) compete too. sigma = 0 is moved to
     -ZERO_SHIFT ||D|| (below the spectrum of a stable packing, so the zero modes
     are the nearest); a singular factorization is retried with sigma nudged
-    (see _ShiftInvert). Returns (eigenvalues, vectors, sigma_used), sorted by
+    (see ReducedProblem.shift_invert). Returns (eigenvalues, vectors, sigma_used), sorted by
     distance to sigma_used."""
     prob = StabilityProblem.of(K, mass_diagonal)
-    sigma = _real("sigma", sigma)
-    k = _count("k", k)
-    tol = _real("tol", tol)
+    sigma = real_number("sigma", sigma)
+    k = count("k", k, minimum=1)
+    tol = real_number("tol", tol)
     if tol < 0:
         raise InvalidInput(f"tol: must be >= 0, got {tol}")
     n_full, red, W, n_free, norm = prob.n_full, prob.reduced, prob.translations, prob.n_free, prob.norm
@@ -80,8 +81,8 @@ def eigs_near(
             f"k: {k} is too large; ARPACK can return at most {max(n_free - 2, 0)} eigenvalues of this "
             f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)"
         )
-    si = _ShiftInvert(red, sigma, norm, factorize, W, seed)
-    ncv = min(n_free, max(int(NCV_PER_K * k) + 1, 20)) if ncv is None else _count("ncv", ncv)
+    si = red.shift_invert(sigma, norm, factorize, W, seed)
+    ncv = min(n_free, max(int(NCV_PER_K * k) + 1, 20)) if ncv is None else count("ncv", ncv, minimum=1)
     options: dict[str, Any] = dict(tol=tol, which="LM", ncv=ncv, maxiter=maxiter)
     try:
         lam, vec = _arpack_near(si, k, np.random.default_rng(seed), W, **options)
@@ -116,7 +117,7 @@ def eigs_near(
 
 
 def _arpack_near(
-    si: _ShiftInvert, k: int, rng: np.random.Generator, W: np.ndarray | None, apply: Callable | None = None, **options
+    si: ShiftInvert, k: int, rng: np.random.Generator, W: np.ndarray | None, apply: Callable | None = None, **options
 ):
     """ARPACK (scipy.sparse.linalg.eigs) on the k eigenvalues nearest si.shift,
     with OPinv = `apply` (default si itself) and a start vector from rng
@@ -171,13 +172,13 @@ def eigenvector(
     lam = complex(lam)
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
         raise InvalidInput(f"lam: must be finite, got {lam}")
-    maxiter = _count("maxiter", maxiter)
+    maxiter = count("maxiter", maxiter, minimum=1)
     n_full, red, A, norm = prob.n_full, prob.reduced, prob.A, prob.norm
     scale = norm if norm > 0 else 1.0
     if red.K.shape[0] == 0:
         raise InvalidInput("eigenvector: K has no nonzero entry (every eigenvalue is an exact zero)")
     shift = lam.real if lam.imag == 0 else lam
-    si = _ShiftInvert(red, shift, norm, factorize, None, seed)
+    si = red.shift_invert(shift, norm, factorize, None, seed)
     dtype = complex if isinstance(si.shift, complex) else float
     rng = np.random.default_rng(seed)
     w = rng.standard_normal(si.n).astype(dtype)

@@ -15,13 +15,14 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import count, real_number
 from ..errors import InvalidInput
 from ..linalg import metis_superlu
 from ..records import Unpackable
-from .checks import _count, _real, _tolerance
+from .checks import _tolerance
 from .determinant import parity_checks
 from .inertia import symmetric_inertia
-from .merge import _merge
+from .merge import merge_slices
 from .plan import Planned, _plan_of, _replan
 from .problem import ProblemSource, StabilityProblem
 from .result import _sorted
@@ -103,7 +104,7 @@ class _LowestSlicer(_Slicer):
     def merged(self, lo: float) -> tuple[np.ndarray, float, int]:
         scale = self.prob.norm or 1.0
         match_tol = max(1e3 * self.tol * scale, 1e-9 * scale)
-        return _merge(self.slices, lo, self.prob.gershgorin[1], match_tol)
+        return merge_slices(self.slices, lo, self.prob.gershgorin[1], match_tol)
 
 
 def _lowest_radius(s: Slice) -> float:
@@ -254,22 +255,22 @@ def lowest_by_slicing(
 
 def _lowest_arguments(prob: StabilityProblem, k, per_shift, block, basis, tol, max_repairs, alpha_max):
     """lowest_by_slicing's arguments, checked: (k, nev, block, basis, tol, max_repairs, alpha_max)."""
-    k = _count("k", k)
-    block = _count("block", block)
-    max_repairs = _count("max_repairs", max_repairs, 0)
+    k = count("k", k, minimum=1)
+    block = count("block", block, minimum=1)
+    max_repairs = count("max_repairs", max_repairs, 0)
     tol = _tolerance(tol)
-    basis = _real("basis", basis)
+    basis = real_number("basis", basis)
     if basis < 1.2:
         raise InvalidInput(f"basis: must be at least 1.2 (basis / per_shift of the Krylov-Schur), got {basis}")
     if k > prob.n_free:
         raise InvalidInput(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
-    nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else _count("per_shift", per_shift, 2)
+    nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else count("per_shift", per_shift, 2)
     if nev > prob.n_free - 2 - block:
         raise InvalidInput(
             f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
             f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum"
         )
-    alpha_max = _real("alpha_max", alpha_max)
+    alpha_max = real_number("alpha_max", alpha_max)
     if not ALPHA <= alpha_max < 1:
         raise InvalidInput(f"alpha_max: must be in [ALPHA = {ALPHA}, 1), got {alpha_max}")
     return k, nev, block, basis, tol, max_repairs, alpha_max

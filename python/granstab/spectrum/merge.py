@@ -84,7 +84,7 @@ def _orphans(slices: Sequence[Slice], owners: list[Slice], cuts: list, lo: float
     return np.array(kept, complex)
 
 
-def _merge(slices: Sequence[Slice], lo: float, hi: float, match_tol: float) -> tuple[np.ndarray, float, int]:
+def merge_slices(slices: Sequence[Slice], lo: float, hi: float, match_tol: float) -> tuple[np.ndarray, float, int]:
     """Partition [lo, hi] of Re lambda into cells, one per slice of a chain of
     overlapping trusted intervals, with the cell boundaries in the widest gaps
     of the eigenvalues both neighbours found; take each cell's eigenvalues from

@@ -6,6 +6,7 @@ null vectors and the inputs of its complex-pair threshold (StabilityProblem)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeAlias, TypeGuard, cast
 
@@ -14,9 +15,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike
 
+from .._arrays import real_number
 from ..errors import InvalidInput
+from ..linalg import ShiftInvert
 from ..records import Unpackable
-from .checks import MatrixLike, _check_problem, _real
+from .checks import MatrixLike, _check_problem
 from .threshold import SAFETY, complex_threshold
 
 
@@ -74,6 +77,15 @@ class ReducedProblem(Unpackable):
     mass: np.ndarray  # M diagonal of the kept DOFs
     kept: np.ndarray  # indices (into 3N) of the kept DOFs
     zero_modes: int  # number of DOFs dropped (each an exact zero mode)
+
+    def shift_invert(
+        self, shift, norm: float, factorize: Callable | None = None, W: np.ndarray | None = None, seed: int = 0
+    ) -> ShiftInvert:
+        """granstab.linalg's ShiftInvert of this problem: calling it applies
+        (A - shift)^-1 (ShiftInvert.scaled) with the translations W projected
+        out; shift = 0 is moved below 0 and a singular shift nudged (norm:
+        the bound of ||D||)."""
+        return ShiftInvert(self.K, self.mass, shift, factorize, norm=norm, W=W, seed=seed)
 
 
 def reduce_problem(K: MatrixLike, mass_diagonal: ArrayLike) -> ReducedProblem:
@@ -197,7 +209,7 @@ class StabilityProblem:
         else:
             raw_K, raw_m = source, mass_diagonal
         K, m = _check_problem(raw_K, raw_m)
-        max_force = 0.0 if max_force is None else _real("max_force", max_force)
+        max_force = 0.0 if max_force is None else real_number("max_force", max_force)
         red = reduce_problem(K, m)
         A, s = _scaled(red)
         norm, lo, hi = _bounds(A)

@@ -16,8 +16,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError
+from ..linalg import ShiftInvert
 from .determinant import determinant_sign
-from .factor import _ShiftInvert
 from .krylov import _arpack_near, _block_krylov_schur
 from .problem import StabilityProblem
 
@@ -70,7 +70,7 @@ def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
 class _TimedOperator:
     """The shift-invert operator, timing its solves (the profile of a slicing)."""
 
-    def __init__(self, si: _ShiftInvert):
+    def __init__(self, si: ShiftInvert):
         self.si, self.seconds = si, 0.0
 
     def __call__(self, X):
@@ -103,7 +103,7 @@ def solve_slice(
     W = prob.translations if prob.translations.shape[1] else None
     tol_abs = tol * (prob.norm if prob.norm > 0 else 1.0)
     t0 = time.perf_counter()
-    si = _ShiftInvert(prob.reduced, sigma, prob.norm, factorize, W, seed + index)
+    si = prob.reduced.shift_invert(sigma, prob.norm, factorize, W, seed + index)
     det_sign = determinant_sign(si) if sign else None
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, index])

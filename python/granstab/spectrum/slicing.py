@@ -40,12 +40,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._arrays import count
 from ..errors import InvalidInput
-from .checks import MatrixLike, _band, _count, _tolerance
+from .checks import MatrixLike, _band, _tolerance
 from .determinant import AMBIGUOUS, determinant_sign, parity_checks
 from .inertia import symmetric_inertia
 from .lowest import HEIGHT_MARGIN, LOWEST_BASIS, LOWEST_BLOCK, LOWEST_PER_SHIFT, Lowest, lowest_by_slicing
-from .merge import _merge
+from .merge import merge_slices
 from .problem import ProblemSource, StabilityProblem, _is_packing
 from .result import Spectrum, _sorted
 from .slices import ALPHA, GAMMA, Slice, _next_radius, _next_shift, _Slicer, solve_slice
@@ -177,11 +178,11 @@ def _slicing_arguments(K, mass_diagonal, band, k, tol, solver, block, max_force,
     tol = _tolerance(tol)
     if solver not in ("krylov", "arpack"):
         raise InvalidInput(f"solver: expected 'krylov' or 'arpack', got {solver!r}")
-    block = _count("block", block)
+    block = count("block", block, minimum=1)
     if band is not None:
         band = _band(band)
     n_free = prob.n_free
-    k = _default_k(n_free) if k is None else _count("k", k)
+    k = _default_k(n_free) if k is None else count("k", k, minimum=1)
     if k > n_free - 2 - (block if solver == "krylov" else 0):
         raise InvalidInput(
             f"k: {k} is too large for the {n_free}-dimensional reduced problem "
@@ -204,7 +205,7 @@ def _sweep(sl: _Slicer, lo: float, hi: float, k: int, match_tol: float, first: S
         gap = sl.uncovered(lo, hi)
         if gap is None:
             if whole:
-                lam, _, _ = _merge(sl.slices, lo, hi, match_tol)
+                lam, _, _ = merge_slices(sl.slices, lo, hi, match_tol)
                 if lam.size < prob.n_free and not extended and lo > g_lo:
                     lo, extended = g_lo, True  # something below the first disc: sweep down
                     continue
@@ -217,7 +218,7 @@ def _sweep(sl: _Slicer, lo: float, hi: float, k: int, match_tol: float, first: S
         s = sl.run(_next_shift(gap, rho_est, GAMMA), k_cur)
         rho_est = _next_radius(s)
         if first is not None and s.sigma + ALPHA * s.radius > 0.5 * (g_hi + first.sigma):
-            lam, end, _ = _merge(sl.slices, lo, hi, match_tol)
+            lam, end, _ = merge_slices(sl.slices, lo, hi, match_tol)
             if lam.size == prob.n_free and sl.uncovered(lo, end) is None:
                 break
     return lo, k_cur, repaired
@@ -243,14 +244,14 @@ def _checked_merge(sl: _Slicer, lo: float, hi: float, match_tol: float, whole: b
     (eigenvalues, end of the chain, overlap mismatches, checks, repair rounds)."""
     prob = sl.prob
     scale, t = (prob.norm if prob.norm > 0 else 1.0), int(prob.translations.shape[1])
-    lam, end, mism = _merge(sl.slices, lo, hi, match_tol)
+    lam, end, mism = merge_slices(sl.slices, lo, hi, match_tol)
     checks = parity_checks([s for s in sl.slices if lo <= s.sigma < end], lam, t, scale, bottom=whole)
     failed = [s for s in sl.slices if any(c["ok"] is False and s.sigma in (c["a"], c["b"]) for c in checks)]
     if failed and not whole:
         repaired += 1
         for s in failed:
             sl.run(s.sigma, min(2 * s.nev, max(prob.n_free - 2 - sl.block, 1)))
-        lam, end, mism = _merge(sl.slices, lo, hi, match_tol)
+        lam, end, mism = merge_slices(sl.slices, lo, hi, match_tol)
         checks = parity_checks([s for s in sl.slices if lo <= s.sigma < end], lam, t, scale, bottom=False)
     return lam, end, mism, checks, repaired
 
