@@ -275,6 +275,8 @@ def test_every_claim_of_the_report_holds_on_the_data_it_cites(tiny):
             checked += 1
     assert checked >= 5
     # the claims of the run that a referee flagged as fixed text are claims now
+    for figure in (1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12):
+        assert summary[str(figure)]["claims"], f"Fig. {figure}: no sentence checked against its data"
     assert any("scan steps" in c["text"] for c in summary["3"]["claims"])
     assert any("rounding" in c["text"] for c in summary["12"]["claims"])
     assert "bisection" not in report
@@ -286,3 +288,9 @@ def test_a_contradicted_claim_is_written_as_its_negation():
     c = compare("a", "<", "b", "a below b", "a at or above b", a=2.0, b=1.0)
     assert c.text == "a at or above b" and c.relation == ">=" and c.holds()
     assert compare("a", "<", "b", "{a:g} below {b:g}", "no", a=1.0, b=2.0).text == "1 below 2"
+    near = compare("x", "near", "half", "near", "far", tol=0.1, x=0.65, half=0.5)
+    assert near.text == "far" and near.relation == "far" and near.holds()
+    # a side not measured: the when_missing sentence, which asserts exactly that
+    gone = compare("t", ">", "t0", "dies at {t:g}", "no", when_missing="alive at the end", t=float("nan"), t0=1.0)
+    assert gone.text == "alive at the end" and gone.holds()
+    assert not dataclasses.replace(gone, cites={"t": 2.0, "t0": 1.0}).holds()

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...spectrum import growth_rate
+from ..claims import compare
 from ..presets import Preset
-from .common import Description, fmt, fmt_pm, new_figure, read_aqs, save_figure, vlines
+from .common import Description, fmt, new_figure, read_aqs, save_figure, vlines
 
 PAPER = (
     "Upon increasing the strain two modes with real eigenvalues coalesce at γ_c1 and a pair of "
@@ -19,6 +20,7 @@ PAPER = (
 )
 MIN_PROBES = 6  # a bracketed birth has at least this many probes
 MIN_LIFE = 3  # grid steps the pair lives at least
+NEAR_HALF = 0.1  # a square-root exponent "is 1/2" within this
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,7 @@ class BirthNumbers:
     gamma_c2: float
     im_first_step: float
     max_omega_i: float
+    life: int  # grid steps of the pairs table on which the pair is seen
 
 
 @dataclass(frozen=True)
@@ -108,6 +111,7 @@ def measure(out, preset: Preset) -> Birth:
         gamma_c2=gc2,
         im_first_step=float(tim[first[0]]) if first.size else float("nan"),
         max_omega_i=float(np.max(growth_rate(tre + 1j * tim))) if tg.size else float("nan"),
+        life=int(tg.size),
     )
     prec = float(d["protocol"]["bracket_precision"])
     return Birth(numbers, d["scene"], track, dg, prec, g_lo, g_hi, tg, tre, tim, pg, pre, pim, pdel, pcx.astype(bool))
@@ -159,19 +163,53 @@ def draw(m: Birth, out) -> str:
     return save_figure(fig, out, 1)
 
 
+def _exponent_claim(key: str, x: float, err: float):
+    """x_real or x_complex (`key`) near the paper's 1/2, or not."""
+    head = f"Square-root fit of |λ₁ − λ₂| on the probes, {key.split('_')[1]} side: "
+    return compare(
+        key,
+        "near",
+        "half",
+        f"{head}x = {{{key}:.3f}} ± {fmt(err, 2)}, within {NEAR_HALF:g} of the paper's 1/2.",
+        f"{head}x = {{{key}:.3f}} ± {fmt(err, 2)}, more than {NEAR_HALF:g} from the paper's 1/2.",
+        tol=NEAR_HALF,
+        when_missing=f"{head}no fit.",
+        half=0.5,
+        **{key: x},
+    )
+
+
 def describe(m: Birth, preset: Preset) -> Description:
     s, n = m.scene, m.numbers
-    gc2 = n.gamma_c2
     measured = [
-        f"Scene: {s['n']} disks, μ = {s['mu']:g}, φ = {s['phi']}, seed {s['seed']}; "
-        f"birth of pair {m.track} (the first bracketed birth whose pair lives ≥ 3 steps).",
+        f"Scene: {s['n']} disks, μ = {s['mu']:g}, φ = {s['phi']}, seed {s['seed']}; birth of pair {m.track}, "
+        f"the first birth bracketed with ≥ {MIN_PROBES} probes, both square-root fits and a pair seen on ≥ "
+        f"{MIN_LIFE} grid steps (if there is none, the first bracketed birth).",
+        compare(
+            "life",
+            ">=",
+            "min_life",
+            "Its pair is seen on {life:.0f} grid steps.",
+            "Its pair is seen on {life:.0f} grid steps only: no bracketed birth's pair reaches {min_life:.0f}.",
+            life=n.life,
+            min_life=MIN_LIFE,
+        ),
         f"γ_c1 = {n.gamma_c1:.9f} ± {n.gamma_c1_err:.1e} (Brent-Dekker bracketing to {m.precision:g}, {n.probes} probes), "
         f"Re λ at the collision = {fmt(n.lam_c, 6)}.",
         f"Im λ one grid step after the birth: {fmt(n.im_first_step)}; largest ω_i = Im √λ of this pair over its "
-        f"life: {fmt(n.max_omega_i)}"
-        + (f"; it dies at γ_c2 = {gc2:.9f}." if np.isfinite(gc2) else "; it is still alive at the end of the run."),
-        f"Square-root fits of |λ₁ − λ₂| on the probes: real side x = {fmt_pm(n.x_real, n.x_real_err, 3)}, "
-        f"complex side x = {fmt_pm(n.x_complex, n.x_complex_err, 3)} (paper: 1/2).",
+        f"life: {fmt(n.max_omega_i)}.",
+        compare(
+            "gamma_c2",
+            ">",
+            "gamma_c1",
+            "The pair dies at γ_c2 = {gamma_c2:.9f}.",
+            "The pair's death is bracketed at γ_c2 = {gamma_c2:.9f}, not after its birth.",
+            when_missing="The pair is still alive at the end of the run.",
+            gamma_c2=n.gamma_c2,
+            gamma_c1=n.gamma_c1,
+        ),
+        _exponent_claim("x_real", n.x_real, n.x_real_err),
+        _exponent_claim("x_complex", n.x_complex, n.x_complex_err),
     ]
     diffs = [f"Fig. 1 uses N = {s['n']} instead of 500 (preset {preset.name})."] if s["n"] != 500 else []
     return Description(measured, diffs)

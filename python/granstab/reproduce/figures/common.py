@@ -21,6 +21,9 @@ from ..presets import FIGURES, FILES
 from ..runs import model_of_run, phases, read_run
 
 DPI = 110
+#: "a sharp increase of P" (the paper's second instability, Figs. 7 and 10):
+#: P over the last 20 % of the run above P(0) by more than this fraction
+SHARP_RISE = 0.02
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ...analysis import contact_number_distribution
 from ...dynamics import Trajectory
+from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
     Description,
@@ -42,6 +43,9 @@ class ContactNumbers:
     sliding_max: int
     few0: float
     few1: float
+    t_second: float  # onset of the second instability (nan: none)
+    z_change: float  # z over the last 20 % against the plateau's (nan: no second instability)
+    z_change_run: float  # z over the last 20 % against t = 0
 
 
 @dataclass(frozen=True)
@@ -83,15 +87,20 @@ def measure(out, preset: Preset) -> Contacts:
         plat = t >= ph.t_end
     lin = t <= ph.t_end
     tail = slice(int(0.8 * t.size), t.size)
+    z0, z_end = float(tr.z_mean[0]), float(np.nanmean(tr.z_mean[tail]))
+    z_plateau = float(np.nanmean(tr.z_mean[plat])) if plat.any() else np.nan
     numbers = ContactNumbers(
-        z0=float(tr.z_mean[0]),
-        z_plateau=float(np.nanmean(tr.z_mean[plat])) if plat.any() else np.nan,
-        z_end=float(np.nanmean(tr.z_mean[tail])),
+        z0=z0,
+        z_plateau=z_plateau,
+        z_end=z_end,
         z_min=float(np.nanmin(tr.z_mean)),
         sliding_linear=int(np.max(tr.sliding[lin])),
         sliding_max=int(np.max(tr.sliding)),
         few0=float(np.mean(zi0 <= FEW)),
         few1=float(np.mean(zl <= FEW)),
+        t_second=float(ph.t_second),
+        z_change=rel(z_end, z_plateau) if np.isfinite(ph.t_second) else float("nan"),
+        z_change_run=rel(z_end, z0),
     )
     omega_r = float(np.sqrt(ks.lam).real)
     return Contacts(
@@ -126,27 +135,65 @@ def draw(m: Contacts, out) -> str:
     return save_figure(fig, out, 9)
 
 
+def _z_claims(m: Contacts) -> list:
+    n = m.numbers
+    return [
+        compare(
+            "z_change",
+            "<",
+            "sharp_drop",
+            "z drops sharply at the second instability (t = {t_second:.0f}): {z_plateau:.4f} on the plateau → "
+            "{z_end:.4f} over the last 20 % ({z_change:+.1%}, below {sharp_drop:+.0%}), as in the paper.",
+            "z does not drop sharply at the second instability (t = {t_second:.0f}): {z_plateau:.4f} on the "
+            "plateau → {z_end:.4f} over the last 20 % ({z_change:+.1%}; the paper's sharp drop: below "
+            "{sharp_drop:+.0%}).",
+            when_missing="No second instability in this run: z goes from {z0:.4f} at t = 0 to {z_end:.4f} over the "
+            "last 20 % ({z_change_run:+.1%}).",
+            z_change=n.z_change,
+            sharp_drop=SHARP_DROP,
+            t_second=n.t_second,
+            z_plateau=n.z_plateau,
+            z_end=n.z_end,
+            z0=n.z0,
+            z_change_run=n.z_change_run,
+        ),
+        compare(
+            "sliding_linear",
+            "<=",
+            "zero",
+            "No contact is at the Coulomb threshold during the exponential growth; at most {sliding_max:.0f} at "
+            "once over the run.",
+            "Contacts at the Coulomb threshold: at most {sliding_linear:.0f} at once during the exponential growth, "
+            "{sliding_max:.0f} over the run.",
+            sliding_linear=n.sliding_linear,
+            sliding_max=n.sliding_max,
+            zero=0.0,
+        ),
+        compare(
+            "few1",
+            ">",
+            "few0",
+            f"Disks with z_i ≤ {FEW}: {{few0:.1%}} before, {{few1:.1%}} after ({m.after_label}): disks with few "
+            "contacts appear, as in the paper.",
+            f"Disks with z_i ≤ {FEW}: {{few0:.1%}} before, {{few1:.1%}} after ({m.after_label}): no more disks with "
+            "few contacts than before (the paper: they appear).",
+            few0=n.few0,
+            few1=n.few1,
+        ),
+    ]
+
+
 def describe(m: Contacts, preset: Preset) -> Description:
     n = m.numbers
-    change = rel(n.z_end, n.z0)
     measured = [
         f"z = {fmt(n.z0, 4)} at t = 0, {fmt(n.z_plateau, 4)} on average over the plateau, "
-        f"{fmt(n.z_end, 4)} on average over the last 20 % ({change:+.1%}; single records range "
-        f"down to {fmt(n.z_min, 4)}: one contact changes z by {2 / m.n:.3f}).",
-        f"Contacts at the Coulomb threshold: at most {n.sliding_linear} during the exponential growth, "
-        f"at most {n.sliding_max} over the run.",
-        f"Disks with z_i ≤ 2: {n.few0:.1%} before, {n.few1:.1%} after ({m.after_label}); "
+        f"{fmt(n.z_end, 4)} on average over the last 20 % (single records range down to {fmt(n.z_min, 4)}; one "
+        f"contact changes z by {2 / m.n:.3f}).",
+        *_z_claims(m),
         "P(z_i) before: "
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(m.z, m.before) if f > 0)
         + "; after: "
         + ", ".join(f"{int(z)}: {f:.2f}" for z, f in zip(m.z, m.after) if f > 0)
         + ".",
     ]
-    diffs = []
-    if np.isfinite(m.t_second) and change > SHARP_DROP:
-        diffs.append(
-            f"Fig. 9: z drops by {-change:.1%} after the second instability, not sharply; P(z_i) "
-            "gains only a few disks with z_i <= 2. The small packing rearranges (σ_xy drops, Fig. 7) without "
-            "fluidizing, which is also why P does not rise."
-        )
-    return Description(measured, diffs)
+    return Description(measured, [])

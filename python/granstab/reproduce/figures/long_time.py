@@ -14,8 +14,10 @@ from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ...storage import open_file
+from ..claims import compare
 from ..presets import FILES, Preset, newton_file
 from .common import (
+    SHARP_RISE,
     Description,
     fmt,
     fmt_pm,
@@ -37,6 +39,7 @@ PAPER = (
 )
 TAIL = 0.8  # "the end of the run": its last 20 %
 SMOOTHING_PERIODS = 20  # running means over this many periods 2 pi / omega_r
+STRESS_DROP = 0.1  # a rearrangement: smoothed sigma_xy falls by this fraction of its value at t = 0
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,8 @@ class KickRow:
     z_end: float
     M_final: float
     t_run: float
+    t_drop: float  # smoothed sigma_xy first STRESS_DROP below its value at t = 0 (nan: never)
+    kinetic_end: float  # kinetic energy per area over the last 20 % (bounds the kinetic part of P)
 
 
 @dataclass(frozen=True)
@@ -81,7 +86,14 @@ class LongTime:
     pressure_fit: GrowthFit | None  # fit_growth of |P - P(0)| of the primary run (None: no fit)
 
 
-def _row(tr, ph, lam: complex, step: int, efolds: float) -> KickRow:
+def stress_drop_time(tr, omega_r: float) -> float:
+    """When sigma_xy, smoothed over SMOOTHING_PERIODS periods, first falls by STRESS_DROP of its t = 0 value (nan: never)."""
+    smooth = running_mean(tr.t, tr.shear_stress, 2 * SMOOTHING_PERIODS * np.pi / omega_r)
+    below = np.flatnonzero(smooth < (1 - STRESS_DROP) * tr.shear_stress[0])
+    return float(tr.t[below[0]]) if below.size else float("nan")
+
+
+def _row(tr, ph, lam: complex, step: int, efolds: float, area: float) -> KickRow:
     om = np.sqrt(lam)
     tail = slice(int(TAIL * tr.t.size), tr.t.size)
     nan = float("nan")
@@ -104,6 +116,8 @@ def _row(tr, ph, lam: complex, step: int, efolds: float) -> KickRow:
         z_end=float(np.nanmean(tr.z_mean[tail])),
         M_final=float(np.median(tr.msd[tail])),
         t_run=float(tr.t[-1]),
+        t_drop=stress_drop_time(tr, float(om.real)),
+        kinetic_end=float(np.nanmean(tr.kinetic[tail]) / area),
     )
 
 
@@ -119,7 +133,8 @@ def measure(out, preset: Preset) -> LongTime:
         except ValueError:
             ph = None
         lam = complex(k_lams[k])
-        runs.append(KickRun(tr, ph, lam, _row(tr, ph, lam, int(k_steps[k]), float(k_efolds[k]))))
+        row = _row(tr, ph, lam, int(k_steps[k]), float(k_efolds[k]), ks.initial.cell.L**2)
+        runs.append(KickRun(tr, ph, lam, row))
     tr = runs[0].trajectory
     try:
         fp = fit_growth(tr.t, np.abs(tr.pressure - tr.pressure[0]), power=1)
@@ -187,52 +202,116 @@ def draw(m: LongTime, out) -> str:
 
 
 def numbers(m: LongTime) -> dict:
-    """The primary run's row, the growth rate of |P - P(0)|, and every row (as `lines`)."""
-    rows = [dataclasses.asdict(r.row) for r in m.runs]
+    """The primary run's row, the growth rate of |P - P(0)|, the counts the
+    claims compare, and every row (as `lines`)."""
+    rows = [r.row for r in m.runs]
     fit_p = m.pressure_fit.omega_i if m.pressure_fit else float("nan")
-    return dict(rows[0], fit_P=fit_p, lines=rows)
+    rearranged = [r for r in rows if np.isfinite(r.t_drop)]
+    return dict(
+        dataclasses.asdict(rows[0]),
+        fit_P=fit_p,
+        states=len(rows),
+        second_states=sum(np.isfinite(r.t_second) for r in rows),
+        drop_states=len(rearranged),
+        second_drop_states=sum(np.isfinite(r.t_second) for r in rearranged),
+        sharp_rise_states=sum(r.P_end > (1 + SHARP_RISE) * r.P0 for r in rearranged),
+        largest_P_rise=max((rel(r.P_end, r.P0) for r in rearranged), default=float("nan")),
+        lines=[dataclasses.asdict(r) for r in rows],
+    )
+
+
+def _fate(r: KickRow) -> str:
+    """The table's column on what follows the growth: the second instability, or a rearrangement without a plateau."""
+    drop = f"σ_xy −{STRESS_DROP:.0%} at t = {r.t_drop:.0f}" if np.isfinite(r.t_drop) else "σ_xy never falls 10 %"
+    if np.isfinite(r.t_second):
+        return f"after a plateau: onset {r.t_second:.0f} (M × 10 at {r.t_rise:.0f}); {drop}"
+    if np.isfinite(r.t_drop):
+        return f"no plateau before it (M grows on to {fmt(r.M_final, 2)}); {drop}"
+    return f"none by t = {r.t_run:.0f}"
 
 
 def _table_line(r: KickRow) -> str:
-    second = f"{r.t_second:.0f} (M × 10 at {r.t_rise:.0f})" if np.isfinite(r.t_second) else f"none by t = {r.t_run:.0f}"
     return (
         f"| step {r.step} | {r.omega_i:.4e} | {r.ratio:.3f} | {r.efolds:.1f} | "
-        f"{r.t_end:.0f}, {r.M_end:.2e} | {fmt(r.M_plateau, 3)} | "
-        + second
-        + f" | {fmt(r.sxy0, 3)} → {fmt(r.sxy_end, 3)} ({rel(r.sxy_end, r.sxy0):+.0%}) | "
+        f"{r.t_end:.0f}, {r.M_end:.2e} | {fmt(r.M_plateau, 3)} | {_fate(r)} | "
+        f"{fmt(r.sxy0, 3)} → {fmt(r.sxy_end, 3)} ({rel(r.sxy_end, r.sxy0):+.0%}) | "
         f"{fmt(r.P0, 4)} → {fmt(r.P_end, 4)} ({rel(r.P_end, r.P0):+.1%}) | "
         f"{r.z0:.3f} → {r.z_end:.3f} |"
     )
 
 
-def _differences(rows: list[KickRow]) -> list[str]:
-    second = [r for r in rows if np.isfinite(r.t_second)]
-    if not second:
-        return [
-            "Fig. 7: none of the kicked states shows a second instability within its run "
-            "(the paper's N = 500 does; small packings have fewer unstable modes to trigger)."
-        ]
-    if all(r.P_end <= r.P0 * 1.02 for r in second):
-        return [
-            "Fig. 7: after the second instability σ_xy drops as in the paper ("
-            + ", ".join(f"{rel(r.sxy_end, r.sxy0):+.0%}" for r in second)
-            + "), but P does not increase "
-            "sharply (" + ", ".join(f"{rel(r.P_end, r.P0):+.1%}" for r in second) + "). P here is the "
-            "contact (virial) pressure at fixed volume, without the kinetic part that a fluidized state adds; a "
-            "small, loosely compressed packing (φ = 0.86) that loses contacts does not gain contact pressure."
-        ]
-    return []
+def _claims(nums: dict) -> list:
+    """The states' fates against the paper's sequence: growth, plateau, second instability with a drop of sigma_xy and a sharp rise of P."""
+    drop = f"σ_xy falls by {STRESS_DROP:.0%}"
+    claims = [
+        compare(
+            "second_states",
+            ">",
+            "zero",
+            "{second_states:.0f} of the {states:.0f} states show a second instability after a plateau; the primary "
+            "state (first line, used in Figs. 5, 6, 8-11) is the first of them in rank.",
+            "No state shows a second instability after a plateau; the primary state (first line, used in Figs. 5, "
+            "6, 8-11) is the first in rank.",
+            second_states=nums["second_states"],
+            states=nums["states"],
+            zero=0.0,
+        ),
+    ]
+    if not nums["drop_states"]:
+        claims.append(
+            compare(
+                "drop_states",
+                "<=",
+                "zero",
+                f"No state rearranges within its run: in none of the {{states:.0f}} states does σ_xy fall by {STRESS_DROP:.0%}.",
+                f"{{drop_states:.0f}} of the {{states:.0f}} states rearrange ({drop}).",
+                drop_states=nums["drop_states"],
+                states=nums["states"],
+                zero=0.0,
+            )
+        )
+        return claims
+    claims += [
+        compare(
+            "second_drop_states",
+            ">=",
+            "drop_states",
+            f"Every state whose {drop} ({{drop_states:.0f}} of {{states:.0f}}) shows the second instability "
+            "after a plateau, as in the paper.",
+            f"{{drop_states:.0f}} of {{states:.0f}} states rearrange ({drop}), {{second_drop_states:.0f}} of them "
+            "after a plateau; the others' growth runs on into the rearrangement without one (the table's "
+            "column after the growth).",
+            second_drop_states=nums["second_drop_states"],
+            drop_states=nums["drop_states"],
+            states=nums["states"],
+        ),
+        compare(
+            "sharp_rise_states",
+            ">=",
+            "drop_states",
+            f"P rises by more than {SHARP_RISE:.0%} in every state that rearranges (largest rise "
+            "{largest_P_rise:+.1%}), as the paper's sharp increase.",
+            f"P rises by more than {SHARP_RISE:.0%} in {{sharp_rise_states:.0f}} of the {{drop_states:.0f}} "
+            "states that rearrange (largest rise {largest_P_rise:+.1%}): no sharp increase of P as in the "
+            "paper.",
+            sharp_rise_states=nums["sharp_rise_states"],
+            drop_states=nums["drop_states"],
+            largest_P_rise=nums["largest_P_rise"],
+        ),
+    ]
+    return claims
 
 
 def describe(m: LongTime, preset: Preset) -> Description:
     rows = [r.row for r in m.runs]
+    nums = numbers(m)
     fp, omega = m.pressure_fit, np.sqrt(m.lam)
-    lines = [
-        f"{len(rows)} kicked states of the main run ({m.why}); the primary one (first line, used in Figs. 5, 6, "
-        "8-11) is the first in rank that shows a second instability.",
+    lines: list = [
+        f"{len(rows)} kicked states of the main run ({m.why}).",
+        *_claims(nums),
         "",
-        "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | second instability "
-        "onset | σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
+        "| state | ω_i | ω_i/ω_r | e-folds (linear horizon) | end of growth t, M | plateau M | after the growth "
+        "| σ_xy: t = 0 → last 20 % | P: t = 0 → last 20 % | z: t = 0 → last 20 % |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [_table_line(r) for r in rows]
@@ -244,4 +323,9 @@ def describe(m: LongTime, preset: Preset) -> Description:
         if fp
         else "Growth of |P − P(0)|: no fit."
     )
-    return Description(lines, _differences(rows))
+    r0 = rows[0]
+    lines.append(
+        f"P is the contact (virial) pressure; the kinetic energy per area over the last 20 % of the primary run, "
+        f"an upper bound of the kinetic part, is {fmt(r0.kinetic_end, 3)} ({r0.kinetic_end / r0.P0:.1%} of P(0))."
+    )
+    return Description(lines, [])

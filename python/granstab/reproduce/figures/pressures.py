@@ -8,14 +8,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...analysis import contact_pressures, pdf, pressure_by_z
-from ..presets import Preset
-from .common import Description, fmt, late_label, new_figure, read_kicked_state, rel, save_figure
+from ..claims import compare
+from ..presets import FILES, Preset
+from .common import (
+    SHARP_RISE,
+    Description,
+    fmt,
+    late_label,
+    new_figure,
+    read_kicked_state,
+    read_trajectory,
+    rel,
+    save_figure,
+)
 
 PAPER = (
     "(a) The distribution of P_ij = r_ij·F_ij at t = 0 and after the secondary instability: the final "
     "state has a longer tail; (b) the mean P_i of the particles with z contacts is higher for all z "
     "after the nonlinear dynamics."
 )
+TAIL_RISE = 0.1  # "a longer tail": the 99th percentile of P_ij higher by more than this fraction
+HIGHER = 0.01  # the mean P_i of a contact number "higher after": by more than this fraction
 
 
 @dataclass(frozen=True)
@@ -26,6 +39,10 @@ class PressureNumbers:
     q99_1: float
     max0: float
     max1: float
+    higher: int  # contact numbers z (seen before and after) whose mean P_i is more than HIGHER higher after
+    common: int  # contact numbers seen before and after
+    P0: float  # the pressure of the Newtonian run at t = 0 ...
+    P_end: float  # ... and over its last 20 %
 
 
 @dataclass(frozen=True)
@@ -59,6 +76,9 @@ def measure(out, preset: Preset) -> Pressures:
     label = late_label(late, "end of the run")
     z0, m0, _ = pressure_by_z(ks.initial)
     z1, m1 = _mean_pressure_by_z(ks)
+    before, after = dict(zip(z0.tolist(), m0)), dict(zip(z1.tolist(), m1))
+    common = sorted(set(before) & set(after))
+    pressure = read_trajectory(out, FILES["newton"]).pressure
     numbers = PressureNumbers(
         mean0=float(p0.mean()),
         mean1=float(p1.mean()),
@@ -66,6 +86,10 @@ def measure(out, preset: Preset) -> Pressures:
         q99_1=float(np.quantile(p1, 0.99)),
         max0=float(p0.max()),
         max1=float(p1.max()),
+        higher=sum(after[z] > (1 + HIGHER) * before[z] for z in common),
+        common=len(common),
+        P0=float(pressure[0]),
+        P_end=float(np.nanmean(pressure[int(0.8 * pressure.size) :])),
     )
     return Pressures(numbers, p0, p1, z0, m0, z1, m1, label)
 
@@ -95,25 +119,50 @@ def draw(m: Pressures, out) -> str:
 
 
 def describe(m: Pressures, preset: Preset) -> Description:
-    p0, p1 = m.p0, m.p1
-    before = dict(zip(m.z0.tolist(), m.m0))
-    after = dict(zip(m.z1.tolist(), m.m1))
+    n = m.numbers
+    before, after = dict(zip(m.z0.tolist(), m.m0)), dict(zip(m.z1.tolist(), m.m1))
     common = sorted(set(before) & set(after))
-    higher = [z for z in common if after[z] > before[z]]
     measured = [
-        f"P_ij: mean {fmt(p0.mean(), 4)} → {fmt(p1.mean(), 4)} ({rel(p1.mean(), p0.mean()):+.1%}), 99th percentile "
-        f"{fmt(np.quantile(p0, 0.99), 4)} → {fmt(np.quantile(p1, 0.99), 4)}, largest {fmt(p0.max(), 4)} → "
-        f"{fmt(p1.max(), 4)} ({p0.size} contacts at t = 0; {p1.size} pooled from the {m.after_label}).",
+        f"P_ij: mean {fmt(n.mean0, 4)} → {fmt(n.mean1, 4)} ({rel(n.mean1, n.mean0):+.1%}), largest {fmt(n.max0, 4)} → "
+        f"{fmt(n.max1, 4)} ({m.p0.size} contacts at t = 0; {m.p1.size} pooled from the {m.after_label}).",
+        compare(
+            "tail_rise",
+            ">",
+            "tail_rise_min",
+            "Its 99th percentile rises by {tail_rise:+.1%}, {q99_0:.4g} → {q99_1:.4g}, more than "
+            "{tail_rise_min:.0%}: a longer tail, as in the paper.",
+            "Its 99th percentile changes by {tail_rise:+.1%}, {q99_0:.4g} → {q99_1:.4g}, not more than "
+            "{tail_rise_min:+.0%}: no longer tail (the paper: longer).",
+            tail_rise=rel(n.q99_1, n.q99_0),
+            tail_rise_min=TAIL_RISE,
+            q99_0=n.q99_0,
+            q99_1=n.q99_1,
+        ),
         "Mean P_i per z (before → after): "
         + "; ".join(f"z={z}: {fmt(before[z], 3)} → {fmt(after[z], 3)}" for z in common)
         + ".",
-        f"Higher after for {len(higher)} of {len(common)} contact numbers.",
+        compare(
+            "higher",
+            ">=",
+            "common",
+            f"Higher after by more than {HIGHER:.0%} for all {{common:.0f}} contact numbers, as in the paper.",
+            f"Higher after by more than {HIGHER:.0%} for {{higher:.0f}} of {{common:.0f}} contact numbers (the "
+            "paper: for all).",
+            higher=n.higher,
+            common=n.common,
+        ),
+        compare(
+            "P_rise",
+            ">",
+            "sharp_rise",
+            "The pressure of the Newtonian run rises by {P_rise:+.1%} ({P0:.4g} at t = 0 → {P_end:.4g} over the "
+            "last 20 %), more than {sharp_rise:.0%}, as with the paper's higher pressures.",
+            "The pressure of the Newtonian run changes by {P_rise:+.1%} ({P0:.4g} at t = 0 → {P_end:.4g} over the "
+            "last 20 %), not more than {sharp_rise:.0%} (the paper's higher pressures come with a sharp rise of P).",
+            P_rise=rel(n.P_end, n.P0),
+            sharp_rise=SHARP_RISE,
+            P0=n.P0,
+            P_end=n.P_end,
+        ),
     ]
-    diffs = []
-    if len(higher) < len(common) or p1.max() <= p0.max():
-        diffs.append(
-            "Fig. 10: the final state's P_ij tail and mean P_i per z are not uniformly higher than before; the "
-            "paper's higher pressures come with the pressure increase of its fluidized N = 500 system, which this "
-            "run does not show (Fig. 7)."
-        )
-    return Description(measured, diffs)
+    return Description(measured, [])

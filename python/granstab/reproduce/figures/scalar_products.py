@@ -9,14 +9,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...storage import open_file, read_attrs
+from ..claims import compare
 from ..presets import FILES, Preset
-from .common import Description, fmt, new_figure, save_figure, vlines
+from .common import Description, new_figure, save_figure, vlines
 
 PAPER = (
     "Scalar products between the eigenvector of a fixed mode m (m = 25) and all 29 other "
     "eigenvectors over strain for a system of 10 disks; the product reaches 1 where the two "
     "modes collide and form a complex pair."
 )
+CONJUGATE = 1e-9  # |<u|u*>| of a complex pair is 1 to rounding: within this
+ORTHOGONAL = 1e-9  # a product below this would be orthogonality
 
 
 @dataclass(frozen=True)
@@ -103,21 +106,64 @@ def draw(m: ScalarProducts, out) -> str:
     return save_figure(fig, out, 2)
 
 
+def _partner_claim(key: str, value: float, where: str, others_max: float, meaning: str):
+    """The partner's product one step outside the pair's life against every other mode's largest."""
+    return compare(
+        key,
+        ">",
+        "others_max",
+        f"⟨u^m|u^partner⟩ = {{{key}:.4f}} one step {where}, above every other mode's (largest {{others_max:.3f}}): "
+        f"{meaning}.",
+        f"⟨u^m|u^partner⟩ = {{{key}:.4f}} one step {where}, not above every other mode's (largest {{others_max:.3f}}).",
+        when_missing=f"No strain one step {where} on the scan.",
+        others_max=others_max,
+        **{key: value},
+    )
+
+
 def describe(m: ScalarProducts, preset: Preset) -> Description:
     a, n, dim = m.attrs, m.numbers, m.eigenvalues.shape[1]
     dg = float(a["dgamma"])
-    g_d, after = n.gamma_c2, n.sp_after
     measured = [
         f"N = {a['n']} (3N = {dim} modes, dense eigenvectors), μ = {a['mu']:g}, φ = {a['phi']}, seed {a['seed']}, "
         f"strain step {dg:g}; fixed mode m = {a['fixed_mode_rank']} of {dim} (by Re λ before the birth), followed by "
         "Hermitian overlap.",
-        f"Pair born at γ_c1 = {fmt(n.gamma_c1, 5)} ± {dg / 2:.0e}"
-        + (
-            f", dies at γ_c2 = {fmt(g_d, 5)} ± {dg / 2:.0e}." if np.isfinite(g_d) else ", alive at the end of the scan."
+        compare(
+            "gamma_c2",
+            ">",
+            "gamma_c1",
+            f"Pair born at γ_c1 = {{gamma_c1:.5f}} ± {dg / 2:.0e}, dies at γ_c2 = {{gamma_c2:.5f}} ± {dg / 2:.0e}.",
+            f"Pair born at γ_c1 = {{gamma_c1:.5f}} ± {dg / 2:.0e}; its death at {{gamma_c2:.5f}} is not after it.",
+            when_missing=f"Pair born at γ_c1 = {{gamma_c1:.5f}} ± {dg / 2:.0e}, alive at the end of the scan.",
+            gamma_c1=n.gamma_c1,
+            gamma_c2=n.gamma_c2,
         ),
-        f"⟨u^m|u^partner⟩ = {fmt(n.sp_before)} one step before γ_c1, min {fmt(n.sp_inside_min, 6)} while complex "
-        f"(exactly 1 for conjugates)" + (f", {fmt(after)} one step after γ_c2." if np.isfinite(after) else "."),
-        f"The other modes: median product {fmt(n.others_median, 3)}, largest {fmt(n.others_max, 3)} "
-        "(eigenvectors of a non-symmetric matrix are not orthogonal).",
+        _partner_claim(
+            "sp_before", n.sp_before, "before γ_c1", n.others_max, "the two modes align before they collide"
+        ),
+        compare(
+            "sp_inside_min",
+            "near",
+            "one",
+            "While complex the product is 1 to {conjugate:.0e} (smallest {sp_inside_min:.12f}), as for a "
+            "conjugate pair: the paper's product reaching 1.",
+            "While complex the product falls to {sp_inside_min:.12f}, more than {conjugate:.0e} from 1.",
+            tol=CONJUGATE,
+            sp_inside_min=n.sp_inside_min,
+            one=1.0,
+            conjugate=CONJUGATE,
+        ),
+        _partner_claim("sp_after", n.sp_after, "after γ_c2", n.others_max, "the modes part aligned"),
+        compare(
+            "others_median",
+            ">",
+            "orthogonal",
+            "The other modes: median product {others_median:.3g}, largest {others_max:.3g}, above {orthogonal:.0e} "
+            "(the eigenvectors of the non-symmetric D are not orthogonal).",
+            "The other modes: median product {others_median:.3g}, at most {orthogonal:.0e} (orthogonal).",
+            others_median=n.others_median,
+            others_max=n.others_max,
+            orthogonal=ORTHOGONAL,
+        ),
     ]
     return Description(measured, [])

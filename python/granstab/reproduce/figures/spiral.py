@@ -11,6 +11,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Polygon
 
 from ...packing import Packing
+from ..claims import compare
 from ..presets import Preset
 from .common import Description, fmt, new_figure, read_kicked_state, rel, save_figure
 
@@ -19,6 +20,8 @@ PAPER = (
     "particle displacements are amplified by a factor 10⁶."
 )
 SPREAD = 0.45  # amplified, 90 % of the disks move at most this far
+RATE_AGREES = 0.02  # the turning rate and the growth agree with linear theory to this (relative)
+IN_PLANE = 0.99  # "in the pair's plane": at least this fraction of the norm
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,8 @@ class SpiralNumbers:
     sense: float
     growth: float
     growth_pred: float
+    t_end: float  # end of the exponential growth (estimated by the stage)
+    largest: float  # the largest |dr| of a disk in the window
 
 
 @dataclass(frozen=True)
@@ -95,6 +100,8 @@ def measure(out, preset: Preset) -> Spiral:
         sense=float(np.mean(rates > 0)),
         growth=float(rms[last].max() / rms[first].max()),
         growth_pred=float(np.exp(omega.imag * (t[last][np.argmax(rms[last])] - t[first][np.argmax(rms[first])]))),
+        t_end=float(ks.attrs["t_end_estimate"]),
+        largest=float(np.linalg.norm(disp, axis=2).max()),
     )
     return Spiral(numbers, init, omega, ks.attrs["t_end_estimate"], t, disp, c, rates.size, aref)
 
@@ -156,22 +163,59 @@ def draw(m: Spiral, out) -> str:
 
 
 def describe(m: Spiral, preset: Preset) -> Description:
-    n, omega, t = m.numbers, m.omega, m.t
-    amax = np.abs(m.disp).max()
+    n, omega = m.numbers, m.omega
     measured = [
         f"{m.initial.n} disks, kicked along the dominant pair (ω = {fmt(omega.real, 6)} + {fmt(omega.imag, 4)} i), "
-        f"frames from t = {t[0]:.1f} to {t[-1]:.1f} ({n.periods:.1f} periods 2π/ω_r), "
-        f"before the end of the exponential growth (t ≈ {m.t_end:.0f}); displacements amplified by "
+        f"frames from t = {n.t0:.1f} to {n.t1:.1f} ({n.periods:.1f} periods 2π/ω_r); displacements amplified by "
         f"A = {n.amplification:.0e} (90 % of the disks move less than {fmt(m.aref, 2)}; the largest |Δr| is "
-        f"{fmt(amax, 3)}).",
-        f"The displacement vectors turn at {fmt(n.spiral_rate, 5)} rad per time unit (median over the {m.movers} "
-        f"largest movers; Re √λ = {fmt(omega.real, 5)}, relative difference {rel(n.spiral_rate, omega.real):+.2%}); "
-        f"{n.sense:.0%} of them turn counter-clockwise, the others clockwise (each disk traces its own growing "
-        "ellipse; the sense is set by the phase between the x and y components of its eigenvector entries).",
-        f"The rms displacement grows by {n.growth:.3f} from the first to the last period of the window "
-        f"(exp(ω_i Δt) = {n.growth_pred:.3f}).",
-        f"Projected on the pair's plane span(Re u, Im u) the generalized displacement (x, y, σθ) is a spiral "
-        f"(panel c); the plane holds {n.in_plane:.1%} of its norm (median over the frames).",
-        f"The frames are in spiral.extxyz (OVITO; actual positions, displacements of order {fmt(amax, 2)}).",
+        f"{fmt(n.largest, 3)}).",
+        compare(
+            "t1",
+            "<",
+            "t_end",
+            "The window ends before the end of the exponential growth (t_end ≈ {t_end:.0f}): linear response.",
+            "The window ends at or after the end of the exponential growth (t_end ≈ {t_end:.0f}).",
+            t1=n.t1,
+            t_end=n.t_end,
+        ),
+        compare(
+            "spiral_rate",
+            "within",
+            "omega_r",
+            f"The displacement vectors turn at {{spiral_rate:.5f}} rad per time unit (median over the {m.movers} "
+            f"largest movers), Re √λ = {{omega_r:.5f}} to {RATE_AGREES:.0%} ({rel(n.spiral_rate, n.omega_r):+.2%}).",
+            f"The displacement vectors turn at {{spiral_rate:.5f}} rad per time unit (median over the {m.movers} "
+            f"largest movers), not Re √λ = {{omega_r:.5f}} to {RATE_AGREES:.0%} ({rel(n.spiral_rate, n.omega_r):+.2%}).",
+            tol=RATE_AGREES,
+            spiral_rate=n.spiral_rate,
+            omega_r=n.omega_r,
+        ),
+        f"{n.sense:.0%} of them turn counter-clockwise, the others clockwise (the sense of a disk's ellipse is "
+        "the sign of the phase between the x and y entries of its eigenvector).",
+        compare(
+            "growth",
+            "within",
+            "growth_pred",
+            f"The rms displacement grows by {{growth:.3f}} from the first to the last period of the window, "
+            f"exp(ω_i Δt) = {{growth_pred:.3f}} to {RATE_AGREES:.0%}.",
+            f"The rms displacement grows by {{growth:.3f}} from the first to the last period of the window, not "
+            f"exp(ω_i Δt) = {{growth_pred:.3f}} to {RATE_AGREES:.0%}.",
+            tol=RATE_AGREES,
+            growth=n.growth,
+            growth_pred=n.growth_pred,
+        ),
+        compare(
+            "in_plane",
+            ">=",
+            "in_plane_min",
+            "Projected on the pair's plane span(Re u, Im u) the generalized displacement (x, y, σθ) traces the "
+            "spiral of panel (c); the plane holds {in_plane:.2%} of its norm (median over the frames; at least "
+            "{in_plane_min:.0%}).",
+            "The pair's plane span(Re u, Im u) holds only {in_plane:.2%} of the generalized displacement's norm "
+            "(median over the frames; less than {in_plane_min:.0%}): other modes take part.",
+            in_plane=n.in_plane,
+            in_plane_min=IN_PLANE,
+        ),
+        f"The frames are in spiral.extxyz (OVITO; actual positions, displacements of order {fmt(n.largest, 2)}).",
     ]
     return Description(measured, [])

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...spectrum import stored_threshold
+from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    fmt,
     new_figure,
     plateau_phases,
     read_kicked_state,
@@ -35,7 +35,10 @@ class SpectrumNumbers:
     max_pairs: int
     t_max_pairs: float
     pairs_end: int
-    mean_after: float
+    mean_after: float  # pairs on average after the second instability's onset (nan: none)
+    mean_after_end: float  # pairs on average after the end of the exponential growth
+    t_last: float  # the kicked pair is last seen (nan: not at t = 0 either)
+    t_second: float  # onset of the second instability (nan: none)
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,7 @@ def measure(out, preset: Preset) -> TrajectorySpectrum:
     alive = np.isfinite(tracked)
     gone = np.flatnonzero(~alive)
     kmax = int(np.argmax(per_spectrum))
-    after = ts > (ph.t_second if np.isfinite(ph.t_second) else ph.t_end)
+    after, after_end = ts > ph.t_second, ts > ph.t_end
     numbers = SpectrumNumbers(
         pairs0=int(per_spectrum[0]),
         t_gone=float(ts[gone[0]]) if gone.size else float("nan"),
@@ -105,8 +108,10 @@ def measure(out, preset: Preset) -> TrajectorySpectrum:
         t_max_pairs=float(ts[kmax]),
         pairs_end=int(per_spectrum[-1]),
         mean_after=float(per_spectrum[after].mean()) if after.any() else float("nan"),
+        mean_after_end=float(per_spectrum[after_end].mean()) if after_end.any() else float("nan"),
+        t_last=float(ts[np.flatnonzero(alive)[-1]]) if alive.any() else float("nan"),
+        t_second=float(ph.t_second),
     )
-    t_last = float(ts[np.flatnonzero(alive)[-1]]) if alive.any() else float("nan")
     return TrajectorySpectrum(
         numbers,
         ks.initial.n,
@@ -117,7 +122,7 @@ def measure(out, preset: Preset) -> TrajectorySpectrum:
         tracked,
         ph.t_end,
         ph.t_second,
-        t_last,
+        numbers.t_last,
     )
 
 
@@ -143,16 +148,59 @@ def draw(m: TrajectorySpectrum, out) -> str:
     return save_figure(fig, out, 8)
 
 
+def _vanishing(n: SpectrumNumbers):
+    """When the kicked pair is last seen, against the end of the exponential growth."""
+    if np.isnan(n.t_gone) and np.isfinite(n.t_last):
+        return compare(
+            "t_gone",
+            ">",
+            "t_end",
+            "",
+            "",
+            when_missing="The kicked pair is seen in every spectrum, up to t = {t_last:.0f} (t_end = {t_end:.0f}): "
+            "it outlives the growth (the paper: it vanishes as the growth ends).",
+            t_gone=n.t_gone,
+            t_end=n.t_end,
+            t_last=n.t_last,
+        )
+    return compare(
+        "t_last",
+        "<=",
+        "t_end",
+        "The kicked pair is last seen at t = {t_last:.0f}, before the end of the exponential growth "
+        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.0f}: it vanishes as the growth ends, to within "
+        "the spacing of the spectra, as in the paper.",
+        "The kicked pair is still seen at t = {t_last:.0f}, after the end of the exponential growth "
+        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.0f}: it outlives the growth (the paper: it "
+        "vanishes as the growth ends).",
+        when_missing="The kicked pair is not found in the spectrum at t = 0.",
+        t_last=n.t_last,
+        t_end=n.t_end,
+        t_gone=n.t_gone,
+    )
+
+
 def describe(m: TrajectorySpectrum, preset: Preset) -> Description:
     n = m.numbers
-    if np.isfinite(m.t_second):
-        after = f"Pairs after the second instability's onset (t > {m.t_second:.0f}): {fmt(n.mean_after, 3)} on average"
-    else:
-        after = f"No second instability; pairs after the end of the growth: {fmt(n.mean_after, 3)} on average"
     measured = [
-        f"{m.times.size} dense spectra (log- and linearly spaced in time) of D at the moving states.",
-        f"{n.pairs0} pairs at t = 0; the kicked pair is last seen at t = {fmt(m.t_last, 4)} and first missing at "
-        f"t = {fmt(n.t_gone, 4)} (end of the exponential growth: t_end = {m.t_end:.0f}).",
-        after + f"; at most {n.max_pairs} (t = {n.t_max_pairs:.0f}); {n.pairs_end} at the end.",
+        f"{m.times.size} dense spectra (log- and linearly spaced in time) of D at the moving states; {n.pairs0} "
+        f"complex pairs at t = 0.",
+        _vanishing(n),
+        compare(
+            "mean_after",
+            ">",
+            "pairs0",
+            "After the second instability's onset (t = {t_second:.0f}) D has {mean_after:.3g} pairs on average, "
+            "more than the {pairs0:.0f} at t = 0: pairs are born, as in the paper.",
+            "After the second instability's onset (t = {t_second:.0f}) D has {mean_after:.3g} pairs on average, "
+            "not more than the {pairs0:.0f} at t = 0 (the paper: many pairs are born).",
+            when_missing="No second instability in this run; after the end of the growth D has "
+            "{mean_after_end:.3g} pairs on average.",
+            mean_after=n.mean_after,
+            pairs0=n.pairs0,
+            t_second=n.t_second,
+            mean_after_end=n.mean_after_end,
+        ),
+        f"At most {n.max_pairs} pairs (t = {n.t_max_pairs:.0f}); {n.pairs_end} at the end.",
     ]
     return Description(measured, [])
