@@ -157,7 +157,7 @@ def _vanishing(n: SpectrumNumbers):
             "t_end",
             "",
             "",
-            when_missing="The kicked pair is seen in every spectrum, up to t = {t_last:.0f} (t_end = {t_end:.0f}): "
+            when_missing="The kicked pair is seen in every spectrum, up to t = {t_last:.1f} (t_end = {t_end:.0f}): "
             "it outlives the growth (the paper: it vanishes as the growth ends).",
             t_gone=n.t_gone,
             t_end=n.t_end,
@@ -167,11 +167,11 @@ def _vanishing(n: SpectrumNumbers):
         "t_last",
         "<=",
         "t_end",
-        "The kicked pair is last seen at t = {t_last:.0f}, before the end of the exponential growth "
-        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.0f}: it vanishes as the growth ends, to within "
+        "The kicked pair is last seen at t = {t_last:.1f}, before the end of the exponential growth "
+        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.1f}: it vanishes as the growth ends, to within "
         "the spacing of the spectra, as in the paper.",
-        "The kicked pair is still seen at t = {t_last:.0f}, after the end of the exponential growth "
-        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.0f}: it outlives the growth (the paper: it "
+        "The kicked pair is still seen at t = {t_last:.1f}, after the end of the exponential growth "
+        "(t_end = {t_end:.0f}), and first missing at t = {t_gone:.1f}: it outlives the growth (the paper: it "
         "vanishes as the growth ends).",
         when_missing="The kicked pair is not found in the spectrum at t = 0.",
         t_last=n.t_last,
