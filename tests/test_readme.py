@@ -44,3 +44,12 @@ def test_ci_runs_the_readme_test_command_verbatim():
     ci = (README.parent / ".ci" / "run").read_text().strip().splitlines()[-1]
     assert ci in README.read_text()
     assert ".ci/lint" in ci and "pytest" in ci and "cargo test" in ci
+
+
+def test_cli_old_option_names_still_work_with_a_warning(capsys):
+    """--stiffness (the name before the slots got one name everywhere) sets
+    --tangential-stiffness for one more version, and says so."""
+    assert granstab.cli.main(["run", "--n", "16", "--steps", "0", "--tol", "1e-10", "--stiffness", "constant"]) == 0
+    out, err = capsys.readouterr()
+    assert "tangential_stiffness='constant'" in out
+    assert "--stiffness is deprecated: use --tangential-stiffness" in err

@@ -47,7 +47,7 @@ def run(args) -> int:
 
     dense = dense_spectrum_bytes(args.n) if args.n <= args.max_dense else 0
     check_memory(f"--n {args.n}", packing_bytes(args.n) + dense, args.memory_limit)
-    model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
+    model = scene_model(args)
     t0 = time.perf_counter()
     p = random_packing(
         args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads, finish=args.prepare_finish
@@ -104,14 +104,41 @@ _positive_int = _option(int, minimum=1)
 _nonneg_int = _option(int, minimum=0)
 
 
+class _Renamed(argparse.Action):
+    """An option's old spelling: stores into the new option's dest, with a
+    DeprecationWarning naming the new spelling (accepted for one version)."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, help=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        warnings.warn(f"{option_string} is deprecated: use {self.new}", DeprecationWarning, stacklevel=1)
+        setattr(namespace, self.dest, values)
+
+
 def add_scene_options(parser, n: int, mu: float):
-    """The scene: size, density, friction and force laws."""
+    """The scene: size, density, friction and force laws (one option per slot of granstab.Model)."""
     parser.add_argument("--n", type=_positive_int, default=n, help=f"number of disks (default {n})")
     parser.add_argument("--phi", type=_positive_float, default=0.88, help="packing fraction (default 0.88)")
     parser.add_argument("--mu", type=_nonneg_float, default=mu, help=f"friction coefficient (default {mu:g})")
     parser.add_argument("--normal", default=Model.normal, choices=NORMAL_LAWS)
     parser.add_argument("--tangential", default=Model.tangential, choices=TANGENTIAL_LAWS)
-    parser.add_argument("--stiffness", default=Model.tangential_stiffness, choices=TANGENTIAL_STIFFNESS)
+    parser.add_argument("--tangential-stiffness", default=Model.tangential_stiffness, choices=TANGENTIAL_STIFFNESS)
+    parser.add_argument(
+        "--stiffness",
+        dest="tangential_stiffness",
+        choices=TANGENTIAL_STIFFNESS,
+        action=_Renamed,
+        new="--tangential-stiffness",
+    )
+
+
+def scene_model(args) -> Model:
+    """The Model of add_scene_options' options."""
+    return Model(
+        normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.tangential_stiffness
+    )
 
 
 #: options of `granstab aqs` that are Protocol fields of the same name
@@ -135,7 +162,7 @@ def aqs(args) -> int:
     from .io import StepFrames
     from .storage import writable_path
 
-    model = Model(normal=args.normal, tangential=args.tangential, mu=args.mu, tangential_stiffness=args.stiffness)
+    model = scene_model(args)
     scene = Scene(
         n=args.n, phi=args.phi, seed=args.seed, model=model, prepare_relax=args.prepare_relax, threads=args.threads
     )
@@ -375,9 +402,10 @@ def main(argv=None) -> int:
         parser = sub.add_parser(name, help=help_text)
         if name == chosen:  # the others' modules stay unimported
             importlib.import_module(module).configure_parser(parser)
-    args = ap.parse_args(argv)
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
+        warnings.filterwarnings("always", category=DeprecationWarning, module="granstab")
+        args = ap.parse_args(argv)
         return _dispatch(args)
 
 

@@ -30,11 +30,11 @@ use crate::system::{Motion, Options, System};
 pub struct ModelSpec {
     pub normal: NormalKind,
     pub tangential: FrictionKind,
-    pub stiffness: StiffnessKind,
+    pub tangential_stiffness: StiffnessKind,
     pub mu: f64,
     pub kn: f64,
     pub kt: f64,
-    pub truncate: bool,
+    pub truncate_history: bool,
 }
 
 /// The names of every law, per slot, in the builder's order.
@@ -55,32 +55,32 @@ impl ModelSpec {
         Self {
             normal: NormalKind::Hertz,
             tangential: FrictionKind::Smooth,
-            stiffness: StiffnessKind::Mindlin,
+            tangential_stiffness: StiffnessKind::Mindlin,
             mu,
             kn: 1.0,
             kt: 2.0 / 7.0,
-            truncate: true,
+            truncate_history: true,
         }
     }
 
     /// A model from the laws' names (validated).
     pub fn from_names(
         normal: &str,
-        stiffness: &str,
-        friction: &str,
+        tangential_stiffness: &str,
+        tangential: &str,
         mu: f64,
         kn: f64,
         kt: f64,
-        truncate: bool,
+        truncate_history: bool,
     ) -> Result<Self> {
         let spec = Self {
             normal: normal.parse()?,
-            stiffness: stiffness.parse()?,
-            tangential: friction.parse()?,
+            tangential_stiffness: tangential_stiffness.parse()?,
+            tangential: tangential.parse()?,
             mu,
             kn,
             kt,
-            truncate,
+            truncate_history,
         };
         spec.validate()?;
         Ok(spec)
@@ -303,7 +303,9 @@ impl NormalVisitor for NormalSlot<'_> {
             return boxed(Frictionless { normal }, self.state, self.options);
         }
         let kt = self.spec.kt;
-        self.spec.stiffness.visit(kt, StiffnessSlot { normal, up: self })
+        self.spec
+            .tangential_stiffness
+            .visit(kt, StiffnessSlot { normal, up: self })
     }
 }
 
@@ -335,10 +337,10 @@ impl<N: NormalLaw, S: TangentialStiffness> FrictionVisitor for FrictionSlot<'_, 
     fn visit<F: FrictionLaw>(self, friction: F) -> Self::Output {
         let law = Frictional {
             normal: self.normal,
-            stiffness: self.stiffness,
-            friction,
+            tangential_stiffness: self.stiffness,
+            tangential: friction,
             mu: self.up.spec.mu,
-            truncate: self.up.spec.truncate,
+            truncate_history: self.up.spec.truncate_history,
         };
         boxed(law, self.up.state, self.up.options)
     }

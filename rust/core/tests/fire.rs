@@ -2,18 +2,7 @@
 
 mod common;
 use common::*;
-use granstab_core::laws::{Frictional, Hertz, Mindlin, Smooth};
 use granstab_core::{FireParams, FireState, Options, System};
-
-fn paper_law() -> Frictional<Hertz, Mindlin, Smooth> {
-    Frictional {
-        normal: Hertz { kn: 1.0 },
-        stiffness: Mindlin { kt: 2.0 / 7.0 },
-        friction: Smooth,
-        mu: 0.5,
-        truncate: true,
-    }
-}
 
 #[test]
 fn stepping_the_fire_state_by_hand_is_fire() {

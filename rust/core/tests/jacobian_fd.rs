@@ -28,7 +28,7 @@ fn fd_error(spec: &ModelSpec, sys: &dyn DynSystem, eps: f64) -> f64 {
                 .iter()
                 .map(|r| {
                     let h = spec.kt
-                        * match spec.stiffness {
+                        * match spec.tangential_stiffness {
                             StiffnessKind::Mindlin => r.delta.sqrt(),
                             StiffnessKind::Constant => 1.0,
                         };
@@ -218,11 +218,11 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     let spec = ModelSpec {
         normal: NormalKind::Harmonic,
         tangential: FrictionKind::Abrupt,
-        stiffness: StiffnessKind::Constant,
+        tangential_stiffness: StiffnessKind::Constant,
         mu: 0.5,
         kn: 1.0,
         kt: 2.0 / 7.0,
-        truncate: true,
+        truncate_history: true,
     };
     for &scale in &[0.0, 0.01, 0.1, 0.5] {
         let mut sys = cluster(&spec, 0.3, 21);

@@ -6,6 +6,8 @@
 //! is ~1e-12 relative and rounding ~1e-10 relative: tolerance 1e-7 relative
 //! to the natural scale of each derivative.
 
+mod common;
+use common::paper_law;
 use granstab_core::laws::*;
 
 fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
@@ -85,14 +87,14 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
 
 fn with_mu<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw>(normal: N, stiffness: S, friction: F, name: &str) {
     for &mu in &[0.5, 10.0, 1e6] {
-        for truncate in [true, false] {
+        for truncate_history in [true, false] {
             check_law(
                 Frictional {
                     normal,
-                    stiffness,
-                    friction,
+                    tangential_stiffness: stiffness,
+                    tangential: friction,
                     mu,
-                    truncate,
+                    truncate_history,
                 },
                 &format!("{name} mu={mu}"),
             );
@@ -116,13 +118,7 @@ fn every_law_matches_central_differences_in_delta_and_tau() {
 
 #[test]
 fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
-    let law = Frictional {
-        normal: Hertz { kn: 1.0 },
-        stiffness: Mindlin { kt: 2.0 / 7.0 },
-        friction: Smooth,
-        mu: 0.5,
-        truncate: true,
-    };
+    let law = paper_law();
     let delta = 0.01;
     let (f, df) = law.normal(delta);
     let tstar = law
@@ -169,13 +165,7 @@ fn smooth_law_is_continuous_with_zero_slope_at_the_cap() {
 
 #[test]
 fn history_is_born_at_zero_advanced_truncated_and_dropped() {
-    let law = Frictional {
-        normal: Hertz { kn: 1.0 },
-        stiffness: Mindlin { kt: 2.0 / 7.0 },
-        friction: Smooth,
-        mu: 0.5,
-        truncate: true,
-    };
+    let law = paper_law();
     let delta = 0.01;
     let (f, df) = law.normal(delta);
     let mut h = Slip::default();
@@ -203,7 +193,10 @@ fn history_is_born_at_zero_advanced_truncated_and_dropped() {
     );
     <Frictional<Hertz, Mindlin, Smooth> as ContactLaw>::open(&mut h);
     assert_eq!(h, Slip::default());
-    let keep = Frictional { truncate: false, ..law };
+    let keep = Frictional {
+        truncate_history: false,
+        ..law
+    };
     let mut h = Slip {
         tau: 0.0,
         touching: true,

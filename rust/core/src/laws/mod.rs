@@ -180,15 +180,16 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
     }
 }
 
-/// Frictional contacts: normal law `N`, tangential stiffness `S`, friction law `F`.
+/// Frictional contacts: normal law `N`, tangential stiffness `S`, tangential (friction) law `F`;
+/// the fields are the slots of the model (`ModelSpec`, Python's `granstab.Model`).
 #[derive(Clone, Copy, Debug)]
 pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> {
     pub normal: N,
-    pub stiffness: S,
-    pub friction: F,
+    pub tangential_stiffness: S,
+    pub tangential: F,
     pub mu: f64,
     /// Truncate the history to |tau| = t* while sliding (docs/physics.md §3 default).
-    pub truncate: bool,
+    pub truncate_history: bool,
 }
 
 /// delta^(k/2) for the small k that power laws produce. Built from 1/delta
@@ -211,13 +212,13 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
     /// waits for the forces. (t* itself is only formed when needed.)
     #[inline(always)]
     fn slip_per_tau(&self, delta: f64) -> f64 {
-        self.stiffness.kt() / (self.mu * self.normal.kn()) * half_power(delta, S::HALF_POWER - N::HALF_POWER)
+        self.tangential_stiffness.kt() / (self.mu * self.normal.kn()) * half_power(delta, S::HALF_POWER - N::HALF_POWER)
     }
 
     /// The response with derivatives; `flagged`: the history says sliding.
     #[inline(always)]
     fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64, flagged: bool) -> Tangential {
-        let (h, dh) = self.stiffness.stiffness(delta);
+        let (h, dh) = self.tangential_stiffness.stiffness(delta);
         let per_tau = self.slip_per_tau(delta);
         let tstar = 1.0 / per_tau;
         let s = if tau == 0.0 { 0.0 } else { tau.abs() * per_tau };
@@ -234,7 +235,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
         } else {
             // ds/d delta = -s t*'/t* = -s (a - b) / (2 delta)
             let ds = -s * 0.5 * (N::HALF_POWER - S::HALF_POWER) as f64 / delta;
-            let (ft, dft_dtau, dft_ddelta) = self.friction.elastic(tau, s, h, dh, ds);
+            let (ft, dft_dtau, dft_ddelta) = self.tangential.elastic(tau, s, h, dh, ds);
             Tangential {
                 ft,
                 dft_dtau,
@@ -273,14 +274,14 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
         // a motion decides afresh; without one the flag stands (only births happen)
         hist.sliding = s >= 1.0 || (!moved && hist.sliding);
         if hist.sliding {
-            if self.truncate && moved {
+            if self.truncate_history && moved {
                 // Coulomb slip: keep |tau| = t*, so that a reversal unloads at once.
                 hist.tau = (1.0 / per_tau).copysign(tau);
             }
             -(self.mu * fnorm).copysign(tau)
         } else {
-            let h = self.stiffness.stiffness(delta).0;
-            self.friction.elastic(tau, s, h, 0.0, 0.0).0
+            let h = self.tangential_stiffness.stiffness(delta).0;
+            self.tangential.elastic(tau, s, h, 0.0, 0.0).0
         }
     }
     #[inline(always)]

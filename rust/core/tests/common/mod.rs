@@ -3,7 +3,19 @@
 
 pub mod fd;
 
+use granstab_core::laws::{Frictional, Hertz, Mindlin, Smooth};
 use granstab_core::{DynSystem, FrictionKind, LeBox, ModelSpec, NormalKind, Options, State, StiffnessKind};
+
+/// The paper's law as a generic kernel: Hertz, Mindlin, the smooth law, mu = 0.5.
+pub fn paper_law() -> Frictional<Hertz, Mindlin, Smooth> {
+    Frictional {
+        normal: Hertz { kn: 1.0 },
+        tangential_stiffness: Mindlin { kt: 2.0 / 7.0 },
+        tangential: Smooth,
+        mu: 0.5,
+        truncate_history: true,
+    }
+}
 
 /// Small deterministic generator (xorshift64*), so tests need no crates.
 pub struct Rng(u64);
@@ -24,7 +36,7 @@ impl Rng {
 }
 
 /// Every model combination the core supports, with a given mu.
-pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
+pub fn all_specs(mu: f64, truncate_history: bool) -> Vec<ModelSpec> {
     let mut v = Vec::new();
     for normal in NormalKind::ALL {
         for tangential in FrictionKind::ALL {
@@ -36,11 +48,11 @@ pub fn all_specs(mu: f64, truncate: bool) -> Vec<ModelSpec> {
                 v.push(ModelSpec {
                     normal,
                     tangential,
-                    stiffness,
+                    tangential_stiffness: stiffness,
                     mu,
                     kn: 1.0,
                     kt: 2.0 / 7.0,
-                    truncate,
+                    truncate_history,
                 });
             }
         }
