@@ -257,7 +257,9 @@ def _block_krylov_schur(
     counts as converged when its estimated eigenvalue error
     ||T x - theta x|| / |theta|^2 <= tol_abs. Returns (lambda, converged mask,
     restarts) for every Ritz value of the final basis, nearest sigma first (the
-    converged prefix often reaches well beyond nev)."""
+    converged prefix often reaches well beyond nev) and the final basis and
+    Rayleigh quotient (V, H) with T V = V H + residual (invariant subspaces
+    of H give those of T: SchurBasis)."""
     b = block
     m_max = basis
     V = np.empty((n, m_max + b), order="F")
@@ -286,7 +288,7 @@ def _block_krylov_schur(
             # every Ritz value, nearest first: the converged prefix may reach beyond nev
             o = order[absth[order] > 0]
             lam = sigma + 1.0 / theta[o]
-            return lam, conv[o], restarts
+            return lam, conv[o], restarts, (V[:, :m], H)
         restarts += 1
         # thick restart: keep the p wanted Schur vectors, conjugate pairs together
         p = min(m - b, nev + max((m_max - nev) // 2, b))

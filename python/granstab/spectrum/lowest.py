@@ -19,6 +19,7 @@ from .._arrays import count, real_number
 from ..errors import InvalidInput
 from ..linalg import metis_superlu
 from ..records import Unpackable
+from .certificate import Certificate, certify_below
 from .checks import _tolerance
 from .determinant import parity_checks
 from .inertia import symmetric_inertia
@@ -37,6 +38,11 @@ LOWEST_BASIS = 3.0
 #: a slice is redone with twice the vectors when its disc, at the edge of its trusted interval
 #: (height sqrt(1 - ALPHA^2) r), is lower than HEIGHT_MARGIN times the largest |Im| found near it.
 HEIGHT_MARGIN = 1.5
+#: a certified slicing covers CERTIFY_GUARD + CERTIFY_GUARD_FRACTION k eigenvalues beyond the k lowest:
+#: the deflated symmetric part's spectrum starts a few spacings below the top of the list
+#: (certificate.py), so the proof at Re lambda_k needs some eigenvalues above it in the list.
+CERTIFY_GUARD = 16
+CERTIFY_GUARD_FRACTION = 0.02
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +79,7 @@ class _LowestSlicer(_Slicer):
         factorize: Callable,
         progress: Callable | None,
         alpha_max: float = ALPHA,
+        keep_basis: bool = False,
     ):
         widen = self._widen if alpha_max > ALPHA else None
         super().__init__(
@@ -84,6 +91,7 @@ class _LowestSlicer(_Slicer):
             block=block,
             progress=progress,
             trust=widen,
+            keep_basis=keep_basis,
         )
         self.nev, self.basis_per_nev, self.alpha_max = nev, basis_per_nev, alpha_max
         self.inertia: dict[float, int | None] = {}  # floor a -> symmetric_inertia(prob, a)
@@ -201,6 +209,7 @@ def lowest_by_slicing(
     floor: bool = True,
     max_repairs: int = 3,
     alpha_max: float = ALPHA,
+    certify: bool = False,
     progress: Callable | None = None,
 ) -> Lowest:
     """The k lowest eigenvalues of D by Re lambda, the exact zeros (dropped
@@ -228,6 +237,11 @@ def lowest_by_slicing(
     found (fewer shifts; a pair much higher than its neighbours near the
     edge of a disc is then more easily missed than at ALPHA).
 
+    certify: also prove the list complete without a bound of |Im lambda|
+    (certificate.certify_below, the deflated Bendixson floor: it covers a
+    few more eigenvalues and keeps each slice's Schur vectors, n x the
+    eigenvalues found); the proof is info["certificate"].
+
     plan: a previous state's info (its shifts, radii and per_shift, e.g. the
     last AQS step's): the shifts are placed from those radii (_replan)
     instead of by the adaptive search, which then only fills what is left (a
@@ -243,14 +257,34 @@ def lowest_by_slicing(
     pending = _replan(_plan_of(plan), min(alpha_plan, alpha_max))
     planned = len(pending)
     fac = metis_superlu if factorize is None else factorize
-    sl = _LowestSlicer(prob, nev, block, basis, tol, seed, fac, progress, alpha_max)
+    sl = _LowestSlicer(prob, nev, block, basis, tol, seed, fac, progress, alpha_max, keep_basis=certify)
     if pending:
         sigma0, _, nev0 = pending.pop(0)
         s0 = sl.solve(sigma0, nev0)
     else:
         s0 = sl.solve(0.0)
-    found = _repaired_rounds(sl, s0.sigma - s0.alpha * s0.radius, k, pending, floor, max_repairs)
-    return _lowest_result(sl, found, k, planned)
+    k_cover = min(prob.n_free, k + CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k)) if certify else k
+    found = _repaired_rounds(sl, s0.sigma - s0.alpha * s0.radius, k_cover, pending, floor, max_repairs)
+    res = _lowest_result(sl, found, k, planned)
+    if certify:
+        t = time.perf_counter()
+        res.info["certificate"] = _certificate(sl, found, k)
+        res.info["certificate_s"] = time.perf_counter() - t
+    return res
+
+
+def _certificate(sl: _LowestSlicer, r: _Rounds, k: int) -> Certificate:
+    """The deflated Bendixson floor of the whole merged list at tau halfway
+    between Re lambda_k and the next larger Re in the list (or the end of the chain)."""
+    lam = r.eigenvalues
+    if lam.size < k:
+        region = (-math.inf, r.end, math.inf)
+        return Certificate("deflated-bendixson", region, None, int(lam.size), False, f"only {lam.size} of {k} found")
+    top = float(lam[k - 1].real)
+    above = lam.real[lam.real > top]
+    tau = 0.5 * (top + (float(above.min()) if above.size else r.end))
+    scale = sl.prob.norm or 1.0
+    return certify_below(sl.prob, sl.slices, lam, tau, max(1e3 * sl.tol * scale, 1e-9 * scale))
 
 
 def _lowest_arguments(prob: StabilityProblem, k, per_shift, block, basis, tol, max_repairs, alpha_max):

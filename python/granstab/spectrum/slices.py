@@ -18,6 +18,7 @@ import scipy.sparse.linalg as spla
 from ..errors import ConvergenceError
 from ..linalg import ShiftInvert
 from .determinant import determinant_sign
+from .invariant import SchurBasis
 from .krylov import _arpack_near, _block_krylov_schur
 from .problem import StabilityProblem
 
@@ -43,6 +44,7 @@ class Slice:
     nev: int = 0  # eigenvalues asked of the solver
     alpha: float = ALPHA  # trusted for Re lambda within alpha * radius of sigma
     factor_s: float = 0.0  # seconds spent factoring
+    subspace: SchurBasis | None = None  # the invariant subspace of the disc's eigenvalues (when kept)
 
 
 def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
@@ -93,13 +95,16 @@ def solve_slice(
     basis: int | None = None,
     tol: float = 1e-12,
     sign: bool = False,
+    keep_basis: bool = False,
 ) -> Slice:
     """One slice: the nev eigenvalues nearest the real shift sigma by
     shift-invert (one sparse LU of K - sigma M), and the radius of the disc
     around sigma in which that list is complete (_trust_radius). `index`
     numbers the slices of one slicing (it seeds the start vectors, so a
     slicing is reproducible). sign: also the sign of det(K_r - sigma M_r) at
-    the shift actually used (determinant_sign)."""
+    the shift actually used (determinant_sign). keep_basis: also the
+    orthonormal Schur vectors of the disc's eigenvalues (Slice.subspace; the
+    Krylov-Schur solver only)."""
     W = prob.translations if prob.translations.shape[1] else None
     tol_abs = tol * (prob.norm if prob.norm > 0 else 1.0)
     t0 = time.perf_counter()
@@ -111,7 +116,7 @@ def solve_slice(
     if solver == "krylov":
         bas = min(prob.n_free - 1, max(2 * nev, nev + 2 * block) if basis is None else basis)
         bas = max(bas, nev + block)
-        lam, ok, restarts = _block_krylov_schur(
+        lam, ok, restarts, (V, H) = _block_krylov_schur(
             op, si.n, nev, si.shift, block=block, basis=bas, tol_abs=tol_abs, rng=rng, W=W
         )
     else:
@@ -122,11 +127,23 @@ def solve_slice(
         except spla.ArpackNoConvergence as exc:
             lam = np.asarray(exc.eigenvalues)
         ok = np.ones(np.size(lam), bool)
-        restarts = 0
+        restarts, V, H = 0, None, None
     rho, inside = _trust_radius(np.asarray(lam, complex), si.shift, np.asarray(ok, bool))
+    kept = SchurBasis.of_disc(V, H, si.shift, rho) if keep_basis and V is not None and rho > 0 else None
     seconds = time.perf_counter() - t0
     return Slice(
-        float(si.shift), rho, inside, si.solves, restarts, seconds, det_sign, op.seconds, int(nev), ALPHA, t1 - t0
+        float(si.shift),
+        rho,
+        inside,
+        si.solves,
+        restarts,
+        seconds,
+        det_sign,
+        op.seconds,
+        int(nev),
+        ALPHA,
+        t1 - t0,
+        kept,
     )
 
 
@@ -177,10 +194,11 @@ class _Slicer:
         progress: Callable | None = None,
         max_slices: int | None = None,
         trust: Callable[[Slice], Slice] | None = None,
+        keep_basis: bool = False,
     ):
         self.prob, self.caller, self.factorize, self.tol, self.seed = prob, caller, factorize, tol, seed
         self.block, self.solver, self.basis, self.progress = block, solver, basis, progress
-        self.max_slices, self.trust = max_slices, trust
+        self.max_slices, self.trust, self.keep_basis = max_slices, trust, keep_basis
         self.slices: list[Slice] = []
         self.runs = 0
         self.stats: dict[str, float] = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
@@ -202,6 +220,7 @@ class _Slicer:
             basis=self.basis if basis is None else basis,
             tol=self.tol,
             sign=True,
+            keep_basis=self.keep_basis,
         )
         self.runs += 1
         st = self.stats
