@@ -199,15 +199,17 @@ def test_lowest_bad_input(states):
 
 
 def test_the_census_flags_the_blind_spot(states):
-    """Through granstab.census the same request is not claimed complete: its
-    discs are lower than Bendixson's bound of |Im lambda|, above which the
-    missed pair could sit. Whenever the census does claim completeness, its
-    list is the dense one (tests/test_census.py has states where it does)."""
+    """Through granstab.census the same request is not claimed complete: the
+    missed pair stays in the deflated matrix, whose symmetric part then has
+    eigenvalues below Re lambda_k (the deflated Bendixson floor). Whenever
+    the census does claim completeness, its list is the dense one."""
     prob = states[0]
     low = gs.census(prob, k=150, per_shift=40, method="slicing")
-    assert not low.complete and low.info["trusted_height"] < low.info["pair_height_bound"]
-    ref = np.linalg.eigvals(prob.A.toarray())
-    assert np.abs(ref.imag).max() <= low.info["pair_height_bound"]  # the bound holds
+    ref = lowest_dense(prob, 150)
+    missing = ref[np.abs(ref[:, None] - low.eigenvalues[None, :]).min(axis=1) > 1e-8]
+    assert missing.size == 2 and not low.complete
+    cert = low.certificate
+    assert cert.method == "deflated-bendixson" and cert.expected > cert.found and "below tau" in cert.reason
     high = gs.census(prob, k=150, method="slicing")
-    assert high.complete == (high.info["trusted_height"] > high.info["pair_height_bound"] and high.info["complete"])
-    assert not high.complete or match(high.eigenvalues, lowest_dense(prob, 150)) < 1e-9
+    assert high.complete and high.certificate.expected == high.certificate.found
+    assert match(high.eigenvalues, ref) < 1e-9

@@ -23,6 +23,8 @@ Modules (one job each):
   krylov     ARPACK / Krylov-Schur shift-invert, inverse-iteration eigenvectors
   slicing    spectrum slicing: every eigenvalue in a band of Re lambda, and
              its parts (slices, merge, determinant, inertia, plan, lowest)
+  invariant  the slices' invariant subspaces (Schur vectors of their discs)
+  certificate how completeness is proved (Certificate; the deflated Bendixson floor)
   census     the entry point
   result     the records (Spectrum), which eigenvalues are pairs, growth rates
   vectors    normalization and the paper's scalar product
@@ -32,6 +34,7 @@ Modules (one job each):
 """
 
 from .census import Census, census, pair_vectors
+from .certificate import Certificate
 from .dense import dense_spectrum
 from .krylov import EigenPair, NearResult, eigenvector, eigs_near
 from .problem import (
@@ -67,6 +70,7 @@ __all__ = [
     "ROUNDING_CONSTANT",
     "SAFETY",
     "Census",
+    "Certificate",
     "EigenPair",
     "Lowest",
     "NearResult",

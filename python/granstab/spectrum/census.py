@@ -7,10 +7,14 @@
 
 The result says which of them are complex pairs (Im lambda above the state's
 threshold) and whether the list is complete: `complete` is True only where
-no member of the requested set can be missing (dense LAPACK always; slicing
-when the trusted discs of its shifts cover the request and the counts
-agree; shift-invert when the k nearest lie inside the disc the solver
-certifies). The exact zeros (dropped DOFs, deflated translations) are known
+no member of the requested set can be missing, and `certificate` says how
+that was proved (certificate.Certificate): dense LAPACK always; the k lowest
+by slicing when the symmetric part deflated of the list's invariant
+subspace has no eigenvalue below Re lambda_k (the deflated Bendixson floor,
+which no complex pair can escape); the whole spectrum by slicing when the
+count equals the dimension; a band when the trusted discs are higher than
+Bendixson's bound of |Im lambda|; shift-invert when the k nearest lie
+inside the disc the solver certifies. The exact zeros (dropped DOFs, deflated translations) are known
 without solving and are part of the spectrum where a request includes them.
 """
 
@@ -27,6 +31,7 @@ from numpy.typing import ArrayLike
 from .._arrays import choice, count, real_number
 from ..budget import check_dense_size
 from ..errors import InvalidInput
+from .certificate import Certificate
 from .checks import _band, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
@@ -65,7 +70,8 @@ class Census:
       for (vectors=True), or those of every eigenvalue (vectors="all");
     complete: True only where nothing in the requested set can be missing;
     method: the solver used; request: what was asked; timings: seconds per phase;
-    problem: the StabilityProblem solved (reduction, norm, threshold inputs)."""
+    problem: the StabilityProblem solved (reduction, norm, threshold inputs);
+    certificate: how `complete` was proved, or why not (Certificate)."""
 
     eigenvalues: np.ndarray
     threshold: float
@@ -76,6 +82,7 @@ class Census:
     vectors: np.ndarray | None = None
     timings: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    certificate: Certificate | None = None
 
     @property
     def pairs(self) -> np.ndarray:
@@ -165,7 +172,8 @@ def census(
         vec = pair_vectors(prob, pairs_of(lam, thr))
     t3 = time.perf_counter()
     timings = dict(problem=t1 - t0, eigenvalues=t2 - t1, vectors=t3 - t2, total=t3 - t0)
-    return Census(lam, thr, bool(complete), use, request, prob, vec, timings, info)
+    cert = _certificate_of(prob, mode, use, band, lam, complete, info)
+    return Census(lam, thr, cert.complete, use, request, prob, vec, timings, info, cert)
 
 
 def _eigenvalues(
@@ -291,26 +299,52 @@ def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, s
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SliceIncompleteWarning)  # reported through `complete`
         if mode == "lowest":
-            res = lowest_by_slicing(prob, k, per_shift=per_shift, tol=tol, seed=seed)
-            lam, complete, info = res.eigenvalues, res.complete, res.info
-            height = float(info["height"])
-            bound = prob.pair_height_bound()
-        else:
-            bound = prob.pair_height_bound() if mode == "band" else 0.0
-            kk = per_shift
-            for _ in range(MAX_HEIGHT_RETRIES + 1):
-                s = slice_spectrum(prob, band=band, k=kk, tol=tol, seed=seed)
-                lam, complete, info = s.eigenvalues, s.complete, s.info
-                if mode == "whole":  # the count of all eigenvalues is checked: nothing can hide
-                    return lam, complete, info
-                height = _band_height(info, band)
-                if height > bound or info["k_final"] >= prob.n_free // 2:
-                    break
-                kk = 2 * info["k_final"]  # higher discs, until no pair can sit above them
+            res = lowest_by_slicing(prob, k, per_shift=per_shift, tol=tol, seed=seed, certify=True)
+            return res.eigenvalues, res.info["certificate"].complete, res.info
+        bound = prob.pair_height_bound() if mode == "band" else 0.0
+        kk = per_shift
+        for _ in range(MAX_HEIGHT_RETRIES + 1):
+            s = slice_spectrum(prob, band=band, k=kk, tol=tol, seed=seed)
+            lam, complete, info = s.eigenvalues, s.complete, s.info
+            if mode == "whole":  # the count of all eigenvalues is checked: nothing can hide
+                return lam, complete, info
+            height = _band_height(info, band)
+            if height > bound or info["k_final"] >= prob.n_free // 2:
+                break
+            kk = 2 * info["k_final"]  # higher discs, until no pair can sit above them
     # A pair higher than every disc over its Re would slip through the counts;
     # Bendixson's bound |Im lambda| <= ||(A - A^T) / 2||_2 says when none can.
     info = dict(info, pair_height_bound=bound, trusted_height=height)
     return lam, complete and height > bound, info
+
+
+def _certificate_of(prob: StabilityProblem, mode: str, use: str, band, lam: np.ndarray, complete, info) -> Certificate:
+    """The Certificate of a census result: the slicing's own for the k
+    lowest, else how `complete` was decided by the method used."""
+    inf, found = math.inf, int(lam.size)
+    if "certificate" in info:
+        return info["certificate"]
+    if use == "dense":
+        return Certificate("dense", (-inf, inf, inf), found, found, True)
+    if use == "shift-invert":
+        d = (info["sigma"] - info["radius"], info["sigma"] + info["radius"], info["radius"])
+        return Certificate(
+            "disc", d, None, found, bool(complete), "" if complete else "the k-th nearest is outside the disc"
+        )
+    if mode == "whole":
+        reason = "" if complete else f"found {info['found']} of {info['expected']} eigenvalues"
+        return Certificate("count", (-inf, inf, inf), prob.n_free, int(info["found"]), bool(complete), reason)
+    region = (float(band[0]), float(band[1]), float(info["trusted_height"]))
+    reason = (
+        ""
+        if complete
+        else (
+            "a check of the slicing failed"
+            if not info["complete"]
+            else f"the discs ({info['trusted_height']:.3g} high) are lower than Bendixson's bound {info['pair_height_bound']:.3g}"
+        )
+    )
+    return Certificate("bendixson", region, None, found, bool(complete), reason)
 
 
 def _band_height(info: dict, band) -> float:

@@ -128,19 +128,36 @@ def list_subspace(
     return np.hstack(parts), ""
 
 
+def _clear_of(lam: np.ndarray, tau: float, gap: float) -> float:
+    """tau, or, when a listed Re lambda lies within `gap` of it (a boundary
+    through an eigenvalue: which side it is on is a rounding question), the
+    middle of the nearest interval between distinct Re lambda that is wider."""
+    re = np.unique(np.concatenate([lam.real, [0.0]]))
+    if re.size == 0 or np.abs(re - tau).min() >= gap:
+        return tau
+    mids = 0.5 * (re[1:] + re[:-1])
+    wide = mids[np.diff(re) > 2 * gap]
+    return float(wide[np.argmin(np.abs(wide - tau))]) if wide.size else tau
+
+
 def certify_below(
     prob: StabilityProblem, slices: Sequence[Slice], lam: np.ndarray, tau: float, match_tol: float
 ) -> Certificate:
     """The deflated Bendixson floor (module docstring) of the list `lam` (the
     reduced problem's eigenvalues, translations and dropped DOFs aside) at
-    tau: complete when nothing else has Re lambda < tau."""
-    region = (-math.inf, float(tau), math.inf)
+    tau: complete when nothing else has Re lambda < tau. A tau within
+    1e-9 ||D|| of a listed Re lambda (or of the exact zeros) is moved to the
+    middle of the nearest gap (details["asked"] keeps the one asked)."""
+    asked = float(tau)
+    tau = _clear_of(np.asarray(lam, complex), asked, 1e-9 * (prob.norm or 1.0))
+    region = (-math.inf, tau, math.inf)
     zeros = prob.exact_zeros if tau > 0 else 0
     found = int(np.count_nonzero(lam.real < tau)) + zeros
     Y, why = list_subspace(prob, slices, np.asarray(lam, complex), match_tol)
     if Y is None:
         return Certificate("deflated-bendixson", region, None, found, False, why)
     q, details = deflated_count(prob, Y, tau)
+    details["asked"] = asked
     if q is None:
         return Certificate("deflated-bendixson", region, None, found, False, details["reason"], details)
     if q < 0:

@@ -15,7 +15,23 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .krylov import _schur_eigenvalues
+
+def _schur_eigenvalues(T: np.ndarray) -> np.ndarray:
+    """Eigenvalue at each diagonal position of a real quasi-triangular T."""
+    n = T.shape[0]
+    ev = np.diag(T).astype(complex)
+    i = 0
+    while i < n - 1:
+        if T[i + 1, i] != 0.0:
+            a, b, c, d = T[i, i], T[i, i + 1], T[i + 1, i], T[i + 1, i + 1]
+            tr, det = 0.5 * (a + d), a * d - b * c
+            disc = complex(tr * tr - det)
+            r = np.sqrt(disc)
+            ev[i], ev[i + 1] = tr + r, tr - r
+            i += 2
+        else:
+            i += 1
+    return ev
 
 
 def _never_split(select: np.ndarray, R: np.ndarray) -> np.ndarray:

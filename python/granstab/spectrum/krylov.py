@@ -20,6 +20,7 @@ from ..errors import ConvergenceError, InvalidInput
 from ..linalg import ShiftInvert
 from ..records import Unpackable
 from .checks import MatrixLike
+from .invariant import _reorder, _schur_eigenvalues
 from .problem import ProblemSource, StabilityProblem
 from .vectors import _full
 
@@ -219,24 +220,6 @@ def eigenvector(
 
 
 # ---------------------------------------------------------------- slicing
-def _schur_eigenvalues(T: np.ndarray) -> np.ndarray:
-    """Eigenvalue at each diagonal position of a real quasi-triangular T."""
-    n = T.shape[0]
-    ev = np.diag(T).astype(complex)
-    i = 0
-    while i < n - 1:
-        if T[i + 1, i] != 0.0:
-            a, b, c, d = T[i, i], T[i, i + 1], T[i + 1, i], T[i + 1, i + 1]
-            tr, det = 0.5 * (a + d), a * d - b * c
-            disc = complex(tr * tr - det)
-            r = np.sqrt(disc)
-            ev[i], ev[i + 1] = tr + r, tr - r
-            i += 2
-        else:
-            i += 1
-    return ev
-
-
 def _block_krylov_schur(
     op,
     n: int,
@@ -335,19 +318,9 @@ def _thick_restart(V: np.ndarray, G: np.ndarray, m: int, p: int, b: int) -> tupl
     T, Z = sla.schur(H, output="real", check_finite=False)
     ev = _schur_eigenvalues(T)
     pos = np.lexsort((ev.imag, ev.real, -np.abs(ev)))[:p]
-    select = np.zeros(m, dtype=np.int32)
-    select[pos] = 1
-    i = 0
-    while i < m - 1:  # never split a 2 x 2 block
-        if T[i + 1, i] != 0.0:
-            if select[i] or select[i + 1]:
-                select[i] = select[i + 1] = 1
-            i += 2
-        else:
-            i += 1
-    Ts, Zs, _, _, p, _, _, info = sla.lapack.dtrsen(select, T, Z, job="N")
-    if info != 0:
-        raise np.linalg.LinAlgError(f"Schur reordering failed (trsen info {info})")
+    select = np.zeros(m, bool)
+    select[pos] = True
+    Ts, Zs, p = _reorder(T, Z, select)
     resblock = V[:, m : m + b].copy()
     V[:, :p] = V[:, :m] @ Zs[:, :p]
     V[:, p : p + b] = resblock
