@@ -90,14 +90,14 @@ def test_removing_an_eigenvalue_by_hand_fails(case):
 
 def test_a_lossy_merge_fails_through_the_census(monkeypatch):
     prob = sheared(300, 5)
-    real_merge = LO._merge
+    real_merge = LO.merge_slices
 
     def lossy(*args, **kwargs):  # the slicing loses its lowest positive real eigenvalue
         lam, end, mism = real_merge(*args, **kwargs)
         drop = np.flatnonzero((lam.imag == 0) & (lam.real > 1e-3 * prob.norm))
         return (np.delete(lam, drop[np.argmin(lam.real[drop])]) if drop.size else lam), end, mism
 
-    monkeypatch.setattr(LO, "_merge", lossy)
+    monkeypatch.setattr(LO, "merge_slices", lossy)
     c = gs.census(prob, k=80, method="slicing")
     assert not c.complete and c.certificate.method == "deflated-bendixson"
     assert c.certificate.expected > c.certificate.found
