@@ -22,7 +22,7 @@ import scipy.linalg as sla
 
 import granstab as gs
 from common import RESULTS, load_packing, save_packing
-from granstab.aqs import Protocol, take_census
+from granstab.aqs import Protocol, step_census
 from granstab.bracketing import bracket_event
 
 CENSUS_FOR_SIZE = {500: "dense", 2000: "dense", 10_000: "shift-invert", 100_000: "shift-invert"}
@@ -55,7 +55,7 @@ def time_step(p0, method: str, census: str, k: int, repeat: int):
         t1 = time.perf_counter()
         r = p.relax(method, tol=5e-14, max_iter=50_000_000)
         t2 = time.perf_counter()
-        c = take_census(p, Protocol(spectrum=census, k=k, dgamma=1e-5, gamma_max=1e-5))
+        c = step_census(p, Protocol(spectrum=census, k=k, dgamma=1e-5, gamma_max=1e-5))
         row = {
             "shear": t1 - t0,
             "relax": t2 - t1,
@@ -112,13 +112,13 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
     from granstab.tracking import PairTracker
 
     tr = PairTracker()
-    c = take_census(p, proto)
+    c = step_census(p, proto)
     tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
     for _step in range(max_steps):
         before = p.copy()
         p.shear(coarse)
         relax(p)
-        c = take_census(p, proto)
+        c = step_census(p, proto)
         m = tr.match(c.pairs, c.vectors)
         if m.born:
             idx = m.born[0]

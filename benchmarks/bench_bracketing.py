@@ -40,7 +40,7 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from common import parser
-from granstab.aqs import AQSRun, Protocol, Scene, take_census
+from granstab.aqs import AQSRun, Protocol, Scene, step_census
 from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bisect_event, bracket_events, probe_pair, summarize_event
 from granstab.linalg import superlu
 from granstab.model import Model
@@ -75,7 +75,7 @@ def step_events(rf, data, step: int, relax):
     if after.shear_stress() != data["records"]["sigma_xy"][step]:
         raise RuntimeError(f"step {step}: the replayed state differs from the recorded one")
     proto = Protocol(dgamma=1e-4, gamma_max=1.0)
-    c0, c1 = take_census(before, proto), take_census(after, proto)
+    c0, c1 = step_census(before, proto), step_census(after, proto)
     tr = PairTracker(float(data["protocol"]["min_overlap"]))
     tr.apply(tr.match(c0.pairs, c0.vectors), c0.pairs, c0.vectors, [0.0] * c0.pairs.size)
     m = tr.match(c1.pairs, c1.vectors)

@@ -125,8 +125,8 @@ def main(argv=None) -> int:
         p = packing(n, log)
         spec, t = timed(lambda: S.dense_spectrum(p))
         dense_lam[n] = spec
-        rows["dense"][n] = dict(n=n, dim=3 * n, seconds=t, pairs=int(spec.pairs().size), threshold=spec.threshold)
-        log(f"dense   N = {n:6d} 3N = {3 * n:6d}: {t:8.1f} s, {spec.pairs().size} pairs")
+        rows["dense"][n] = dict(n=n, dim=3 * n, seconds=t, pairs=int(spec.pairs.size), threshold=spec.threshold)
+        log(f"dense   N = {n:6d} 3N = {3 * n:6d}: {t:8.1f} s, {spec.pairs.size} pairs")
     # cubic extrapolation from the largest measured dense size
     ref_n = max(rows["dense"]) if rows["dense"] else None
 
@@ -163,7 +163,7 @@ def main(argv=None) -> int:
             complete=spec.complete,
             found=info["found"],
             expected=info["expected"],
-            pairs=int(spec.pairs().size),
+            pairs=int(spec.pairs.size),
             overlap_mismatches=info["overlap_mismatches"],
             repaired=info["repaired"],
             peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -172,7 +172,7 @@ def main(argv=None) -> int:
             d = dense_lam[n]
             row["dense_seconds"] = rows["dense"][n]["seconds"]
             row["max_mismatch"] = match(spec.eigenvalues, d.eigenvalues)
-            dp, sp_ = d.pairs(), spec.pairs()
+            dp, sp_ = d.pairs, spec.pairs
             row["dense_pairs"] = int(dp.size)
             row["pairs_mismatch"] = (
                 float(np.abs(dp - sp_).max())
@@ -188,7 +188,7 @@ def main(argv=None) -> int:
         log(
             f"slice   N = {n:6d} 3N = {3 * n:6d}: {t:8.1f} s ({info['slices']} shifts, k = {info['k']}, "
             f"{info['solves']} solves, LU {info['factor_s']:.0f} s), found {info['found']}/{info['expected']}, "
-            f"{spec.pairs().size} pairs"
+            f"{spec.pairs.size} pairs"
             + (
                 f", max |lambda - dense| = {row['max_mismatch']:.1e}, pairs "
                 f"{row['dense_pairs']} (max diff {row['pairs_mismatch']:.1e})"

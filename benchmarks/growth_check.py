@@ -37,8 +37,8 @@ def main():
     name = args.state or data["checkpoint"]["state"]
     p0 = Packing.from_state(rf.state(name), Model.from_attrs(data["scene"]))
     s = spectrum.dense_spectrum(p0)
-    pairs = s.pairs()
-    order = np.argsort(-s.growth_rates())[: args.pairs]
+    pairs = s.pairs
+    order = np.argsort(-s.growth_rates)[: args.pairs]
     k, m = p0.stiffness_matrix(), spectrum.mass_vector(p0)
     print(
         f"# {args.run} state {name}: N = {p0.n}, mu = {p0.model.mu}, gamma = {p0.gamma:.6g}, "

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import granstab as gs
-from granstab.aqs import Protocol, take_census
+from granstab.aqs import Protocol, step_census, take_census
 from granstab.bracketing import (
     EVENT_BIRTH,
     EVENT_DEATH,
@@ -155,13 +155,13 @@ def birth_step():
     relax(p)
     proto = Protocol(dgamma=2e-4, gamma_max=1.0)
     tr = PairTracker()
-    c = take_census(p, proto)
+    c = step_census(p, proto)
     tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
     for _ in range(80):
         before = p.copy()
         p.shear(proto.dgamma)
         relax(p)
-        c = take_census(p, proto)
+        c = step_census(p, proto)
         m = tr.match(c.pairs, c.vectors)
         if m.born:
             return before, p, relax, c.pairs[m.born[0]], c.vectors[m.born[0]]
@@ -240,12 +240,12 @@ def birth_step_tangent():
     p.relax("fire", tol=5e-14)
     proto = Protocol(dgamma=2e-4, gamma_max=1.0)
     tr = PairTracker()
-    c = take_census(p, proto)
+    c = step_census(p, proto)
     tr.apply(tr.match(c.pairs, c.vectors), c.pairs, c.vectors, [0.0] * c.pairs.size)
     for _ in range(80):
         s = step(p, proto.dgamma, Relaxation("tangent", proto.tol))
         p = s.after
-        c = take_census(p, proto)
+        c = step_census(p, proto)
         m = tr.match(c.pairs, c.vectors)
         if m.born:
             return s, c.pairs[m.born[0]], c.vectors[m.born[0]]
@@ -298,8 +298,11 @@ def test_pair_solver_finds_the_dense_eigenvalues_of_every_pair(birth_step_tangen
 
     s, _, _ = birth_step_tangent
     p = s.after
-    c = take_census(p, Protocol())
+    c = step_census(p, Protocol())
     assert c.pairs.size >= 1
+    with pytest.warns(DeprecationWarning, match="step_census"):  # the old name, for one version
+        old = take_census(p, Protocol())
+    np.testing.assert_array_equal(old.pairs, c.pairs)
     prob = StabilityProblem.of(p)
     lam_dense = np.linalg.eigvals(prob.A.toarray())
     solver = PairSolver(p.stiffness_matrix())

@@ -526,9 +526,9 @@ def test_ready_made_scenes_of_section_viii():
     for _ in range(40):
         p.shear(2e-4)
         p.relax("fire", tol=1e-13)
-        if S.dense_spectrum(p).pairs().size:
+        if S.dense_spectrum(p).pairs.size:
             found = True
             break
     assert found, "the harmonic smooth scene should develop a complex pair"
     q = p.with_model(abrupt, keep_history=True)
-    assert S.dense_spectrum(q).pairs().size == 0
+    assert S.dense_spectrum(q).pairs.size == 0

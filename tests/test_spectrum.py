@@ -122,11 +122,11 @@ def test_threshold_is_monotone():
 def test_frictionless_has_no_pairs_and_frictional_sheared_has(sheared200):
     frictionless = sheared200.with_model(gs.Model(mu=0.0))
     spec0 = S.dense_spectrum(frictionless)
-    assert spec0.pairs().size == 0
+    assert spec0.pairs.size == 0
     # rounding leaves |Im| far below the threshold, not just below it
     assert np.abs(spec0.eigenvalues.imag).max() < 1e-3 * spec0.threshold
     spec = S.dense_spectrum(sheared200)
-    pairs = spec.pairs()
+    pairs = spec.pairs
     assert pairs.size > 0
     # each pair member has its conjugate in the list (numpy's independent eig)
     ref = full_dense(sheared200)
@@ -135,8 +135,13 @@ def test_frictionless_has_no_pairs_and_frictional_sheared_has(sheared200):
     # the genuine pairs are well separated from the threshold
     assert pairs.imag.min() > 100 * spec.threshold
     assert np.all(np.diff(pairs.real) >= 0)
-    g = spec.growth_rates()
+    g = spec.growth_rates
     assert np.allclose(g, np.sqrt(pairs).imag) and np.all(g > 0)
+    # pairs and growth_rates were methods: calling them still works, for one version
+    with pytest.warns(DeprecationWarning, match="properties"):
+        np.testing.assert_array_equal(spec.pairs(), pairs)
+    with pytest.warns(DeprecationWarning, match="properties"):
+        np.testing.assert_array_equal(spec.growth_rates(), g)
 
 
 # ------------------------------------------------------------ dense and eigs_near
@@ -217,7 +222,7 @@ def test_eigenvector_of_a_complex_pair(sheared200):
     K, m = p.stiffness_matrix(), S.mass_vector(p)
     D = p.dynamical_matrix()
     spec = S.dense_spectrum(p)
-    lam = spec.pairs()[np.argmax(spec.pairs().imag)]
+    lam = spec.pairs[np.argmax(spec.pairs.imag)]
     ep = S.eigenvector(K, m, lam)
     u = ep.right
     assert abs(np.linalg.norm(u) - 1) < 1e-12
@@ -267,8 +272,8 @@ def test_slice_spectrum_equals_dense(sheared200):
     assert spec.info["slices"] > 3
     assert match(spec.eigenvalues, ref) < 1e-9 * np.abs(ref).max()
     dense = S.dense_spectrum(p)
-    assert spec.pairs().size == dense.pairs().size > 0
-    assert np.abs(spec.pairs() - dense.pairs()).max() < 1e-9
+    assert spec.pairs.size == dense.pairs.size > 0
+    assert np.abs(spec.pairs - dense.pairs).max() < 1e-9
 
 
 def test_slice_spectrum_arpack_inner_solver(sheared64):
@@ -291,7 +296,7 @@ def test_slice_spectrum_frictionless_with_rattler(rattler_packing):
     p = rattler_packing.with_model(gs.Model(mu=0.0))
     ref = full_dense(p)
     spec = S.slice_spectrum(p, k=16, strict=True)
-    assert spec.pairs().size == 0
+    assert spec.pairs.size == 0
     assert match(spec.eigenvalues, ref) < 1e-9
 
 
@@ -382,7 +387,7 @@ def test_large_problems_use_metis_and_agree(monkeypatch, sheared64):
     got = S.eigs_near(K, m, 0.2, k=6).eigenvalues
     assert np.allclose(np.sort_complex(got), np.sort_complex(ref), rtol=1e-9, atol=1e-12)
     assert linalg.default_factorize(10, complex_shift=True) is linalg.superlu  # the METIS LU is real only
-    pairs = S.dense_spectrum(sheared64).pairs()
+    pairs = S.dense_spectrum(sheared64).pairs
     assert pairs.size  # a complex shift still factors (by SuperLU)
     ep = S.eigenvector(K, m, pairs[0], left=False)
     D = sheared64.dynamical_matrix()

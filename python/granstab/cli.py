@@ -37,7 +37,7 @@ def complex_pairs(packing):
     from .spectrum import dense_spectrum
 
     s = dense_spectrum(packing)
-    rates = s.growth_rates()
+    rates = s.growth_rates
     return int(rates.size), float(rates.max()) if rates.size else 0.0
 
 

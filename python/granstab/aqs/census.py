@@ -5,6 +5,7 @@ granstab.spectrum's census by the protocol's method."""
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,9 +26,13 @@ class StepCensus:
     seconds_spectrum: float = 0.0
 
 
-def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
-    """Complex pairs of D at the packing's state, with their eigenvectors
-    (granstab.census; `tracked`: the eigenvalues of the live tracks)."""
+def step_census(p, proto: Protocol, tracked=()) -> StepCensus:
+    """The complex pairs of D at the packing's state, with their
+    eigenvectors, by the protocol's method (granstab.census; `tracked`: the
+    eigenvalues of the live tracks); empty when the protocol computes no
+    spectrum."""
+    if proto.spectrum == "none":
+        return StepCensus(np.zeros(0, complex), [], 0.0, None)
     t0 = time.perf_counter()
     prob = StabilityProblem.of(p)
     t1 = time.perf_counter()
@@ -61,9 +66,7 @@ def _dedupe(lams, thr):
     return np.asarray(out, complex)
 
 
-def step_census(p, proto: Protocol, tracks) -> StepCensus:
-    """take_census at the packing's state, or an empty census when the
-    protocol computes no spectrum (`tracks`: the tracker's live tracks)."""
-    if proto.spectrum == "none":
-        return StepCensus(np.zeros(0, complex), [], 0.0, None)
-    return take_census(p, proto, [t.lam for t in tracks])
+def take_census(p, proto: Protocol, tracked=()) -> StepCensus:
+    """The old name of step_census, accepted for one version."""
+    warnings.warn("granstab.aqs.take_census is deprecated: use step_census", DeprecationWarning, stacklevel=2)
+    return step_census(p, proto, tracked)

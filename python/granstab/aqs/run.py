@@ -31,7 +31,7 @@ from ..stepping import Relaxation, step
 from ..storage import RunData, RunFile, writable_path
 from ..tracking import PairTracker
 from ..version import __version__
-from .census import StepCensus, step_census
+from .census import step_census
 from .protocol import Protocol, Scene
 from .rows import PendingRows
 
@@ -147,7 +147,7 @@ class AQSRun:
             t = time.perf_counter()
             r = self._relax_start(p)
             t_relax = time.perf_counter() - t
-            census = self._census(p, tracker)
+            census = step_census(p, self.proto, [t.lam for t in tracker.tracks])
             m = tracker.match(census.pairs, census.vectors)
             tracker.apply(m, census.pairs, census.vectors, [float("nan")] * len(census.pairs))
             pending.add_step(0, p, r, census, tracker, 0.0, t_relax, 0.0)
@@ -162,7 +162,7 @@ class AQSRun:
                 step_no += 1
                 s = step(p, proto.dgamma, Relaxation(proto.relax, proto.tol), threads=self.scene.threads)
                 p, r = s.after, s.relaxation
-                census = self._census(p, tracker)
+                census = step_census(p, self.proto, [t.lam for t in tracker.tracks])
                 m = tracker.match(census.pairs, census.vectors)
                 born_at = [p.gamma] * len(census.pairs)
                 t3 = time.perf_counter()
@@ -222,9 +222,6 @@ class AQSRun:
     def _recorded(self, step, p, pending):
         if self._on_step is not None:
             self._on_step(step, p, {k: v[-1] for k, v in pending.tables["records"].items()})
-
-    def _census(self, p, tracker) -> StepCensus:
-        return step_census(p, self.proto, tracker.tracks)
 
     def _bar(self, step):
         return progress_bar(self.progress, self.proto.steps, "AQS", unit="step", initial=step)

@@ -3,6 +3,7 @@ which eigenvalues are complex pairs, and their growth rates."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import overload
@@ -33,6 +34,20 @@ def growth_rate(lam: complex | np.ndarray | Sequence[complex]) -> float | np.nda
     return float(out) if out.ndim == 0 else out
 
 
+class _CallableArray(np.ndarray):
+    """An array that can still be called like the method it replaced (one
+    version): Spectrum.pairs and growth_rates were methods, as Census's are
+    properties."""
+
+    def __call__(self) -> np.ndarray:
+        warnings.warn(
+            "Spectrum.pairs and Spectrum.growth_rates are properties (as Census's): drop the ()",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.view(np.ndarray)
+
+
 @dataclass(frozen=True)
 class Spectrum:
     """Eigenvalues of D (complex, sorted by Re then Im).
@@ -54,13 +69,15 @@ class Spectrum:
     def __len__(self) -> int:
         return int(self.eigenvalues.size)
 
+    @property
     def pairs(self) -> np.ndarray:
         """The member with Im > threshold of each complex pair, sorted by Re."""
-        return pairs_of(self.eigenvalues, self.threshold)
+        return pairs_of(self.eigenvalues, self.threshold).view(_CallableArray)
 
+    @property
     def growth_rates(self) -> np.ndarray:
-        """omega_i = Im sqrt(lambda) of each pair (same order as pairs())."""
-        return growth_rate(self.pairs())
+        """omega_i = Im sqrt(lambda) of each pair (the order of `pairs`)."""
+        return growth_rate(pairs_of(self.eigenvalues, self.threshold)).view(_CallableArray)
 
     @property
     def complete(self) -> bool:

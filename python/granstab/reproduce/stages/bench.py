@@ -48,7 +48,7 @@ def _measure(n: int, spec_full: SceneSpec, bar) -> dict:
     S, out["dense_spectrum"] = _timed(lambda: dense_spectrum(p))
     bar.update(1, postfix="dense spectrum")
     K, m = p.stiffness_matrix(), mass_diagonal(p)
-    pairs = S.pairs()
+    pairs = S.pairs
     lam = complex(pairs[0]) if pairs.size else complex(S.eigenvalues.real[S.eigenvalues.size // 2])
     ep, out["eigenvector"] = _timed(lambda: eigenvector(K, m, lam, left=False))
     bar.update(1, postfix="eigenvector")

@@ -104,8 +104,8 @@ class KickedRun:
 def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out: str, prog: Stages) -> KickedRun:
     p0 = Packing.from_state(c.state, model)
     S = dense_spectrum(p0)
-    pairs = S.pairs()
-    ep = eigenvector(p0, None, pairs[int(np.argmax(S.growth_rates()))])
+    pairs = S.pairs
+    ep = eigenvector(p0, None, pairs[int(np.argmax(S.growth_rates))])
     lam, u = ep.value, ep.right
     omega = np.sqrt(lam)
     w = kick_direction(p0, lam, u)

@@ -68,15 +68,15 @@ def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, K
         if s:
             p = strain_step(p, sc.dgamma)
         S = dense_spectrum(p)
-        pr = S.pairs()
+        pr = S.pairs
         counts.append(pr.size)
-        gr = S.growth_rates()
+        gr = S.growth_rates
         omax.append(float(gr.max()) if gr.size else 0.0)
         gam.append(p.gamma)
         if name == "harmonic_smooth":
             qa = Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
             Sa = dense_spectrum(qa, max_force=0.0)
-            on_same.append(Sa.pairs().size)
+            on_same.append(Sa.pairs.size)
             im_rel.append(_im_rel(Sa))
             cand = _kick_candidate(p, pr, s, preset)
             if cand is not None and (best is None or cand.key > best.key):
@@ -92,7 +92,7 @@ def _harmonic_kick(best: KickState, smooth, preset: Preset, out: str, prog: Stag
     """Kick the dominant pair at `best`, follow it; the attributes laws.h5 records of it."""
     p = Packing.from_state(best.state, smooth)
     S = dense_spectrum(p)
-    lam0 = S.pairs()[int(np.argmax(S.growth_rates()))]
+    lam0 = S.pairs[int(np.argmax(S.growth_rates))]
     ep = eigenvector(p, None, lam0)
     om = np.sqrt(ep.value)
     q = p.copy()
