@@ -107,3 +107,46 @@ def test_no_reference_outside_the_repository():
         if pattern.search(line)
     ]
     assert not offenders, offenders
+
+
+def documented_modules(text: str) -> dict[str, list[str]]:
+    """Package -> the modules the tables of docs/architecture.md's Python
+    section list for it: the first table is granstab's, each `### `pkg``
+    heading starts the table of granstab.pkg."""
+    section = text.split("## The Python package (`python/granstab`)", 1)[1].split("\n## ", 1)[0]
+    tables: dict[str, list[str]] = {}
+    package = "granstab"
+    for line in section.splitlines():
+        if heading := re.match(r"^### `([\w.]+)`", line):
+            package = heading.group(1)
+        elif row := re.match(r"^\| `(\w+)` \| (.+) \|$", line):
+            assert row.group(2).strip(), f"{package}.{row.group(1)}: no job named"
+            tables.setdefault(package, []).append(row.group(1))
+    return tables
+
+
+def actual_modules(package: pathlib.Path = PACKAGE) -> dict[str, list[str]]:
+    """Package -> the modules and subpackages directly inside it."""
+    out = {}
+    for init in sorted(package.rglob("__init__.py")):
+        here = init.parent
+        name = module_name(init, package)
+        out[name] = sorted(
+            [p.stem for p in here.glob("*.py") if p.stem != "__init__"]
+            + [d.name for d in here.iterdir() if (d / "__init__.py").exists()]
+        )
+    return out
+
+
+def test_the_module_tables_of_the_docs_check_what_they_list():
+    text = "## The Python package (`python/granstab`)\n| `a` | job a |\n### `granstab.p`\n| `b` | job b |\n"
+    assert documented_modules(text) == {"granstab": ["a"], "granstab.p": ["b"]}
+
+
+def test_docs_name_the_job_of_every_module_once():
+    """docs/architecture.md lists every module of every package, each once,
+    with its job in one line, and no module that is not there."""
+    documented = documented_modules((ROOT / "docs" / "architecture.md").read_text())
+    for package, modules in documented.items():
+        assert len(modules) == len(set(modules)), f"{package}: listed twice: {modules}"
+    assert {p: sorted(m) for p, m in documented.items()} == actual_modules()

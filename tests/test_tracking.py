@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from granstab.bracketing import Probe, bisect_event
-from granstab.spectrum.follow import pair_overlap
+from granstab.spectrum.matching import pair_overlap
 from granstab.tracking import PairTracker, fit_square_root
 
 RNG = np.random.default_rng(7)

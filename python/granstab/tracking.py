@@ -3,7 +3,7 @@ square-root law of their birth and death (paper §III.C, §V.B).
 
 A pair is identified by its right eigenvector u (unit 2-norm, complex, of the
 member with Im lambda > 0) and recognised at the next step by the overlap of
-granstab.spectrum.follow (`pair_overlaps`, matched one to one); `min_overlap`
+granstab.spectrum.matching (`pair_overlaps`, matched one to one); `min_overlap`
 sets the bar.
 """
 
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .spectrum import growth_rate
-from .spectrum.follow import one_to_one, pair_overlaps
+from .spectrum.matching import one_to_one, pair_overlaps
 
 
 @dataclass

@@ -29,7 +29,7 @@ Modules (one job each):
   result     the records (Spectrum), which eigenvalues are pairs, growth rates
   vectors    normalization and the paper's scalar product
   pair       one pair followed through nearby states (the bracketing probes)
-  follow     a mode or pair recognised at the next state by subspace overlap
+  matching   a mode or pair recognised at the next state by subspace overlap
   checks     argument checks (granstab._arrays's validators, the matrix check of linalg)
 """
 

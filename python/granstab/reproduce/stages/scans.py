@@ -12,7 +12,7 @@ import numpy as np
 from ...prepare import random_packing
 from ...progress import Stages
 from ...spectrum import StabilityProblem, census, eigs_near, scalar_product
-from ...spectrum.follow import mode_overlaps, nearest_mode, nearest_plane
+from ...spectrum.matching import mode_overlaps, nearest_mode, nearest_plane
 from ...storage import RunData, open_file
 from ..presets import SceneSpec
 from ..runs import orthonormal, read_run, relax_to_tol, replay, strain_step
