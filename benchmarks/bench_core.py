@@ -67,7 +67,9 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
     out = dict(n=n, prepare_s=time.perf_counter() - t0, contacts=int(base.contacts[0].size))
     reps = max(1, int(2e6 // n))
     packings = {
-        t: gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts, threads=t)
+        t: gs.Packing(
+            base.positions, base.radii, base.box_side, base.gamma, base.model, contacts=base.contacts, threads=t
+        )
         for t in (1, 2)
     }
     dt = packings[1].default_dt()
@@ -102,7 +104,7 @@ def measure(n: int, lammps: bool, steps: int) -> dict:
                     r = lammps_peer.time_lammps(
                         base.positions,
                         base.radii,
-                        base.box,
+                        base.box_side,
                         base.gamma,
                         style,
                         nsteps=lsteps,

@@ -73,7 +73,7 @@ def prepare(n: int, max_iter: int | None) -> None:
         side = gs.prepare.box_side(r, 0.88)
         xy = rng.uniform(0.0, side, size=(n, 2))
         order = gs.prepare.spatial_order(xy, side)
-        p = gs.Packing(xy[order], r[order], box=side, model=gs.Model().frictionless(), threads=2)
+        p = gs.Packing(xy[order], r[order], box_side=side, model=gs.Model().frictionless(), threads=2)
         p.relax("fire", tol=1e-9, max_iter=max_iter, check=False)
         p = p.with_model(gs.Model())
     p.shear(1e-3)

@@ -31,7 +31,9 @@ def skins(base: gs.Packing) -> str:
     ]
     ref = None
     for skin in (default, 0.05, 0.1, 0.4):
-        p = gs.Packing(base.positions, base.radii, base.box, base.gamma, base.model, contacts=base.contacts, skin=skin)
+        p = gs.Packing(
+            base.positions, base.radii, base.box_side, base.gamma, base.model, contacts=base.contacts, skin=skin
+        )
         p.set_velocities(v)
         b0 = p._core.rebuilds
         t = time.perf_counter()

@@ -75,21 +75,25 @@ def test_box_agrees_with_the_core_s_overlaps(gamma):
     """The contact table's overlaps (the core's kernel) from Box.min_image,
     with pairs across the sheared face at a half-integer strain."""
     p = gs.random_packing(64, phi=0.88, seed=4)
-    q = gs.Packing(p.wrapped_positions(), p.radii, p.box, gamma, p.model)  # new images across the y faces
+    q = gs.Packing(p.wrapped_positions(), p.radii, p.box_side, gamma, p.model)  # new images across the y faces
     t = q.contact_table()
     raw = q.positions[t["i"]] - q.positions[t["j"]]
-    assert np.sum(np.abs(raw[:, 1]) > q.box / 2) >= 3  # pairs across the sheared faces
-    d = gs.Box(q.box, q.gamma).min_image(raw)
+    assert np.sum(np.abs(raw[:, 1]) > q.box_side / 2) >= 3  # pairs across the sheared faces
+    d = gs.Box(q.box_side, q.gamma).min_image(raw)
     delta = q.radii[t["i"]] + q.radii[t["j"]] - np.hypot(d[:, 0], d[:, 1])
-    np.testing.assert_allclose(delta, t["delta"], rtol=0, atol=1e-14 * q.box)
+    np.testing.assert_allclose(delta, t["delta"], rtol=0, atol=1e-14 * q.box_side)
     assert np.all(delta > 0) and t["i"].size > 32
-    assert q.cell == gs.Box(q.box, q.gamma)
+    assert q.cell == gs.Box(q.box_side, q.gamma)
     w = q.wrapped_positions()
-    assert np.all((w >= 0) & (w < q.box))
+    assert np.all((w >= 0) & (w < q.box_side))
 
 
 def test_bad_boxes_are_refused_by_name():
-    for kw, field in ((dict(L=0.0), "L"), (dict(L=-1.0), "L"), (dict(L=1.0, gamma=np.nan), "gamma")):
+    for kw, field in (
+        (dict(box_side=0.0), "box_side"),
+        (dict(box_side=-1.0), "box_side"),
+        (dict(box_side=1.0, gamma=np.nan), "gamma"),
+    ):
         with pytest.raises(gs.InvalidInput, match=field):
             gs.Box(**kw)
     b = gs.Box(1.0)
@@ -99,3 +103,20 @@ def test_bad_boxes_are_refused_by_name():
         b.wrap([[np.inf, 0.0]])
     with pytest.raises(gs.InvalidInput, match="images"):
         b.unwrap(np.zeros((2, 2)), np.zeros((3, 2), np.int64))
+
+
+def test_the_old_names_of_the_side_still_work_with_a_warning(jammed64):
+    """box_side is the side's one name; box (Packing, PackingState, the
+    keyword) and L (Box) are accepted for one version, with a warning."""
+    p = jammed64
+    with pytest.warns(DeprecationWarning, match="box_side"):
+        assert p.box == p.box_side
+    with pytest.warns(DeprecationWarning, match="box_side"):
+        assert p.state.box == p.box_side
+    with pytest.warns(DeprecationWarning, match="box_side"):
+        assert p.box_side == p.cell.L
+    with pytest.warns(DeprecationWarning, match="box_side"):
+        assert gs.Box(L=2.0) == gs.Box(2.0)
+    with pytest.warns(DeprecationWarning, match="box_side"):
+        q = gs.Packing(p.wrapped_positions(), p.radii, box=p.box_side, model=p.model)
+    assert q.box_side == p.box_side

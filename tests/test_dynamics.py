@@ -21,7 +21,7 @@ def test_relaxed_forces_balance_and_stress_is_consistent(sheared64):
     # asymmetric only because the two contact points lie delta apart:
     # sigma_xy - sigma_yx = (1/L^2) sum_c delta_c ft_c
     c = p.contact_table()
-    assert s[0, 1] - s[1, 0] == pytest.approx(np.sum(c["delta"] * c["ft"]) / p.box**2, rel=1e-6)
+    assert s[0, 1] - s[1, 0] == pytest.approx(np.sum(c["delta"] * c["ft"]) / p.box_side**2, rel=1e-6)
     assert p.pressure() == pytest.approx(p.particle_pressure().sum(), rel=1e-12)
     assert p.pressure() == pytest.approx(-0.5 * np.trace(s), rel=1e-12)
     assert p.shear_stress() > 0, "positive shear loads the packing"
@@ -70,7 +70,7 @@ def test_convergence_error_when_budget_runs_out(jammed64):
 def test_thread_count_does_not_change_results(jammed64):
     runs = []
     for threads in (1, 2):
-        p = gs.Packing(jammed64.positions, jammed64.radii, jammed64.box, model=jammed64.model, threads=threads)
+        p = gs.Packing(jammed64.positions, jammed64.radii, jammed64.box_side, model=jammed64.model, threads=threads)
         p.set_velocities(np.full((p.n, 2), 1e-3) * np.arange(p.n)[:, None] / p.n)
         p.run(300)
         runs.append((p.positions, p.forces(), p.contacts[2]))
@@ -80,7 +80,7 @@ def test_thread_count_does_not_change_results(jammed64):
 
 def test_contacts_round_trip_restores_the_state(sheared64):
     p = sheared64
-    args = (p.wrapped_positions(), p.radii, p.box, p.gamma, p.model)
+    args = (p.wrapped_positions(), p.radii, p.box_side, p.gamma, p.model)
     q = gs.Packing(*args, angles=p.angles, contacts=p.contacts, images=p.images)
     np.testing.assert_array_equal(q.positions, p.positions)
     np.testing.assert_array_equal(q.forces(), p.forces())
@@ -91,10 +91,10 @@ def test_contacts_round_trip_restores_the_state(sheared64):
 def test_wrapped_positions_are_images_in_the_primary_cell(sheared64):
     p = sheared64.copy()
     w = p.wrapped_positions()
-    L = p.box
+    L = p.box_side
     # the primary cell is the square [0, L)^2 (docs/physics.md §2); images restore the positions
     assert np.all((w >= 0) & (w < L))
     assert np.issubdtype(p.images.dtype, np.integer) and p.images.shape == (p.n, 2)
     np.testing.assert_allclose(p.cell.unwrap(w, p.images), p.positions, rtol=0, atol=1e-12 * L)
-    q = gs.Packing(w, p.radii, p.box, p.gamma, p.model, angles=p.angles, contacts=p.contacts)
+    q = gs.Packing(w, p.radii, p.box_side, p.gamma, p.model, angles=p.angles, contacts=p.contacts)
     np.testing.assert_allclose(q.forces(), p.forces(), atol=1e-15)

@@ -411,7 +411,7 @@ def test_scale_crowded_steps_and_nonlinear_kicks_are_warned(tmp_path):
     from granstab import dynamics
 
     p = gs.random_packing(32, phi=0.88, seed=1, model=gs.Model(mu=10.0))
-    tiny = gs.Packing(p.wrapped_positions() * 1e-8, p.radii * 1e-8, p.box * 1e-8, model=p.model)
+    tiny = gs.Packing(p.wrapped_positions() * 1e-8, p.radii * 1e-8, p.box_side * 1e-8, model=p.model)
     with pytest.warns(UserWarning, match="not small against this packing's contact forces"):
         tiny.relax("fire")
     q = p.copy()

@@ -304,7 +304,7 @@ def test_abrupt_law_has_no_pair_where_the_smooth_law_has_one():
         p = first_pair(32, smooth, seeds=[seed])
         lam = all_eigenvalues(p)
         assert lam.size == 3 * p.n and np.any(np.abs(lam.imag) > 1e-9 * np.abs(lam).max())
-        q = gs.Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
+        q = gs.Packing(p.positions, p.radii, p.box_side, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
         assert np.array_equal(q.contacts[2], p.contacts[2])
         lam_a = all_eigenvalues(q)
         assert np.all(np.abs(lam_a.imag) <= 1e-9 * np.abs(lam_a).max()), f"seed {seed}: abrupt law has a pair"
@@ -318,7 +318,7 @@ def test_abrupt_hertz_mindlin_can_still_have_pairs():
     found = False
     for seed in range(4):
         p = first_pair(32, gs.Model(mu=10.0), seeds=[seed])
-        q = gs.Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
+        q = gs.Packing(p.positions, p.radii, p.box_side, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
         lam = all_eigenvalues(q)
         found = np.any(np.abs(lam.imag) > 1e-6 * np.abs(lam).max())
         if found:
@@ -482,7 +482,7 @@ def test_contact_pressures_sum_to_the_pressure(sheared64):
     pij = contact_pressures(p)
     assert np.all(pij > 0), "repulsive contacts"
     # each contact counts twice in P = (1 / 4L^2) sum_i sum_j r_ij . F_ij
-    assert pij.sum() == pytest.approx(2 * p.box**2 * p.pressure(), rel=1e-12)
+    assert pij.sum() == pytest.approx(2 * p.box_side**2 * p.pressure(), rel=1e-12)
     assert np.allclose(particle_pressures(p), p.particle_pressure(), rtol=1e-12, atol=1e-18)
     z, frac = contact_number_distribution(p)
     assert frac.sum() == pytest.approx(1.0) and np.sum(z * frac) == pytest.approx(2 * len(p.contacts[0]) / p.n)

@@ -88,7 +88,7 @@ def test_hoomd_fields_describe_the_same_disks(sheared):
     p = sheared
     f = gsd_frame(p)
     pa = f.particles
-    L, g = p.box, p.cell.reduced_gamma
+    L, g = p.box_side, p.cell.reduced_gamma
     s = pa.position[:, 0] / L - g * pa.position[:, 1] / L  # fractional coordinates
     assert np.all((s >= -0.5) & (s < 0.5)) and np.all(np.abs(pa.position[:, 1]) <= L / 2)
     unwrapped = pa.position[:, :2] + pa.image[:, :1] * [L, 0] + pa.image[:, 1:2] * [g * L, L] + L / 2
@@ -114,8 +114,8 @@ def test_a_frame_without_granstabs_state_is_read_from_hoomds_fields(sheared, tmp
     assert not f.exact and f.step == 7
     s = f.state
     assert abs(s.gamma - p.gamma) < 1e-7 and s.contacts[0].size == 0
-    L = p.box
-    back = gs.Box(s.box, s.gamma).unwrap(s.positions, s.images)
+    L = p.box_side
+    back = gs.Box(s.box_side, s.gamma).unwrap(s.positions, s.images)
     np.testing.assert_allclose(back, p.positions, atol=2e-6 * L)
     np.testing.assert_allclose(s.angular_velocities, p.angular_velocities, rtol=1e-6, atol=1e-12)
     np.testing.assert_allclose(s.velocities, p.velocities, rtol=1e-6, atol=1e-12)

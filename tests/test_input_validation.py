@@ -9,7 +9,7 @@ import granstab as gs
 
 def scene(n=8, seed=0):
     rng = np.random.default_rng(seed)
-    return dict(positions=rng.uniform(0, 6, (n, 2)), radii=np.full(n, 0.5), box=6.0)
+    return dict(positions=rng.uniform(0, 6, (n, 2)), radii=np.full(n, 0.5), box_side=6.0)
 
 
 @pytest.mark.parametrize(
@@ -28,10 +28,10 @@ def scene(n=8, seed=0):
         ("angles", np.ones(3), ValueError, "angles"),
         ("velocities", np.ones((8, 2)) * np.nan, ValueError, "velocities"),
         ("positions", np.zeros((8, 2)), ValueError, "on top of each other"),
-        ("box", 1.9, ValueError, "box"),
-        ("box", -6.0, ValueError, "box"),
-        ("box", float("nan"), ValueError, "box"),
-        ("box", "6", TypeError, "box"),
+        ("box_side", 1.9, ValueError, "box"),
+        ("box_side", -6.0, ValueError, "box"),
+        ("box_side", float("nan"), ValueError, "box"),
+        ("box_side", "6", TypeError, "box"),
         ("gamma", float("inf"), ValueError, "gamma"),
         ("threads", 0, ValueError, "threads"),
     ],
@@ -67,7 +67,7 @@ def test_bad_model_names_the_field(kw, err, match):
 
 def test_repr_names_the_essentials():
     r = repr(gs.Packing(**pair_scene()))
-    assert r.startswith("Packing(n=3, box=8") and "contacts=1" in r
+    assert r.startswith("Packing(n=3, box_side=8") and "contacts=1" in r
 
 
 def test_model_defaults():
@@ -81,7 +81,7 @@ def test_model_defaults():
 
 def pair_scene():
     # particles 0 and 1 overlap, 2 is far away
-    return dict(positions=[[1.0, 1.0], [1.9, 1.0], [4.0, 4.0]], radii=[0.5, 0.5, 0.5], box=8.0)
+    return dict(positions=[[1.0, 1.0], [1.9, 1.0], [4.0, 4.0]], radii=[0.5, 0.5, 0.5], box_side=8.0)
 
 
 @pytest.mark.parametrize(
@@ -151,7 +151,7 @@ def lattice_scene(rng):
         tangential_stiffness=str(rng.choice(["mindlin", "constant"])),
         mu=float(rng.choice([0.0, 1e-9, 1e-3, 0.5, 10.0, 1e6])),
     )
-    return dict(positions=pos, radii=rad, box=side, gamma=gamma, model=model)
+    return dict(positions=pos, radii=rad, box_side=side, gamma=gamma, model=model)
 
 
 def check_consistent(p, tag):

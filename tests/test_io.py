@@ -16,7 +16,7 @@ def test_extxyz_round_trip_rebuilds_the_same_packing(sheared64, tmp_path):
     frames = read_extxyz(path)
     assert len(frames) == 2 and frames[1]["info"]["step"] == "1"
     f = frames[1]
-    L = p.box
+    L = p.box_side
     g = p.gamma - round(p.gamma)
     np.testing.assert_allclose(f["lattice"][:2, :2], [[L, 0], [g * L, L]])
     assert float(f["info"]["gamma"]) == p.gamma

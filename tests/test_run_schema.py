@@ -72,9 +72,14 @@ def pair_below_threshold():
 def test_the_sliding_flag_survives_a_run_file(tmp_path):
     p0, tau = pair_below_threshold()
     elastic = gs.Packing(
-        p0.wrapped_positions(), p0.radii, p0.box, model=p0.model, contacts=([0], [1], [tau]), contact_sliding=[False]
+        p0.wrapped_positions(),
+        p0.radii,
+        p0.box_side,
+        model=p0.model,
+        contacts=([0], [1], [tau]),
+        contact_sliding=[False],
     )
-    bare = gs.Packing(p0.wrapped_positions(), p0.radii, p0.box, model=p0.model, contacts=([0], [1], [tau]))
+    bare = gs.Packing(p0.wrapped_positions(), p0.radii, p0.box_side, model=p0.model, contacts=([0], [1], [tau]))
     assert not elastic.contact_sliding[0] and bare.contact_sliding[0]
     assert not np.array_equal(elastic.forces(), bare.forces())  # the flag changes the force
     f = RunFile(tmp_path / "run.h5")

@@ -49,7 +49,7 @@ def rattler_packing():
     """A jammed packing plus one small disk far from every other (a rattler)."""
     base = gs.random_packing(64, phi=0.88, seed=3)
     xy = base.wrapped_positions()
-    L = base.box
+    L = base.box_side
     # the point farthest from every disk centre (on a grid), periodic distances
     g = np.linspace(0, L, 60, endpoint=False)
     pts = np.array(np.meshgrid(g, g)).reshape(2, -1).T

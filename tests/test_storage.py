@@ -27,7 +27,7 @@ def test_state_round_trip_rebuilds_the_same_packing(sheared64, tmp_path):
     assert f.state("s") == sheared64.state == back.state
     for name in ("positions", "angles", "velocities", "radii", "masses"):
         assert np.array_equal(getattr(back, name), getattr(sheared64, name)), name
-    assert back.gamma == sheared64.gamma and back.box == sheared64.box
+    assert back.gamma == sheared64.gamma and back.box_side == sheared64.box_side
     for a, b in zip(back.contacts, sheared64.contacts):
         assert np.array_equal(a, b)
     assert np.array_equal(back.forces(), sheared64.forces())
@@ -108,7 +108,7 @@ def write_version_1_file(path, p):
         for k in ("positions", "angles", "velocities", "angular_velocities", "radii", "masses"):
             g[k] = getattr(p, k)
         g["contact_i"], g["contact_j"], g["contact_tau"] = p.contacts
-        g.attrs["box"], g.attrs["gamma"], g.attrs["step"] = p.box, p.gamma, 7
+        g.attrs["box"], g.attrs["gamma"], g.attrs["step"] = p.box_side, p.gamma, 7
         c = f.create_group("checkpoint")
         c.attrs["step"], c.attrs["state"] = 7, "checkpoint_00000007"
 
@@ -122,7 +122,7 @@ def test_files_without_a_schema_read_as_version_1_and_newer_ones_are_refused(she
     # version 1 holds unwrapped positions: read back wrapped, equal to rounding
     now = sheared64.state
     assert np.array_equal(state.images, now.images) and np.any(now.images != 0)
-    assert np.max(np.abs(state.positions - now.positions)) <= 4 * np.finfo(float).eps * sheared64.box
+    assert np.max(np.abs(state.positions - now.positions)) <= 4 * np.finfo(float).eps * sheared64.box_side
     assert state.contact_sliding is None  # before schema 3: the core derives the flags
     assert dataclasses.replace(state, positions=now.positions) == dataclasses.replace(now, contact_sliding=None)
     assert gs.Model.from_attrs(d.scene) == gs.Model(kt=sheared64.model.tangential_stiffness_constant)

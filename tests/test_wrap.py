@@ -24,7 +24,7 @@ def base(jammed64):
 
 def at_strain(p, gamma):
     """The same wrapped particles, images and history at another strain."""
-    args = (p.wrapped_positions(), p.radii, p.box, gamma, p.model)
+    args = (p.wrapped_positions(), p.radii, p.box_side, gamma, p.model)
     return gs.Packing(*args, angles=p.angles, contacts=p.contacts, images=p.images)
 
 
@@ -41,7 +41,7 @@ def test_the_same_packing_far_along_in_strain_has_the_same_contacts_overlaps_and
     assert q.gamma == 8 * DGAMMA + offset  # exact: the strain carries no rounding
     a, b = p.contact_table(), q.contact_table()
     assert np.array_equal(a.i, b.i) and np.array_equal(a.j, b.j), "a contact was lost or gained"
-    assert np.max(np.abs(a.delta - b.delta)) <= 1e-14 * p.box
+    assert np.max(np.abs(a.delta - b.delta)) <= 1e-14 * p.box_side
     ka, kb = p.stiffness_matrix().toarray(), q.stiffness_matrix().toarray()
     assert np.max(np.abs(ka - kb)) <= 1e-10 * np.max(np.abs(ka))
     assert q.max_force() <= 1e-12
@@ -80,9 +80,9 @@ def test_unwrapped_positions_follow_the_motion_across_faces_and_half_integer_str
         p.shear(0.03)
     assert p.gamma > 1.0
     assert np.any(p.images[:, 1] != 0) and np.any(p.images[:, 0] != 0)
-    np.testing.assert_allclose(p.positions, expected, rtol=0, atol=1e-12 * p.box)
+    np.testing.assert_allclose(p.positions, expected, rtol=0, atol=1e-12 * p.box_side)
     w = p.wrapped_positions()
-    assert np.all((w >= 0) & (w < p.box))
+    assert np.all((w >= 0) & (w < p.box_side))
     np.testing.assert_array_equal(p.cell.unwrap(w, p.images), p.positions)
 
 
@@ -102,7 +102,7 @@ def test_the_state_with_images_rebuilds_bit_for_bit(sheared64):
 
 def test_bad_image_counts_are_refused_with_the_field_named(sheared64):
     p = sheared64
-    args = (p.wrapped_positions(), p.radii, p.box)
+    args = (p.wrapped_positions(), p.radii, p.box_side)
     with pytest.raises(gs.InvalidInput, match=r"images: expected shape \(64, 2\)"):
         gs.Packing(*args, images=np.zeros((3, 2)))
     with pytest.raises(gs.InvalidInput, match="images x: expected integer"):

@@ -92,7 +92,7 @@ def particle_pressures(packing) -> np.ndarray:
     c = packing.contact_table()
     pij = contact_pressures(packing)
     n = packing.n
-    return (np.bincount(c["i"], pij, minlength=n) + np.bincount(c["j"], pij, minlength=n)) / (4 * packing.box**2)
+    return (np.bincount(c["i"], pij, minlength=n) + np.bincount(c["j"], pij, minlength=n)) / (4 * packing.box_side**2)
 
 
 def pressure_by_z(packing):

@@ -1,31 +1,45 @@
 """Box: the Lees-Edwards box of a packing (docs/physics.md §2), a square
-periodic cell of side L whose second lattice vector is tilted by the shear
+periodic cell of side L (`box_side`, the name of the side everywhere) whose second lattice vector is tilted by the shear
 strain. Every number comes from the core (granstab._core): the strain
 reduced modulo 1 (half away from zero), the minimum image and the wrap, so
 Python and Rust never disagree on which image is nearest."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _core
 from ._arrays import float_array, real_number
+from .errors import InvalidInput
 from .state import image_counts
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Box:
-    """Side L and shear strain gamma (any real: the lattice of gamma and
-    gamma +- 1 is the same)."""
+    """Side L (box_side) and shear strain gamma (any real: the lattice of
+    gamma and gamma +- 1 is the same). The keyword L= is the side's old
+    name, accepted for one version."""
 
-    L: float
+    box_side: float
     gamma: float = 0.0
 
-    def __post_init__(self):
-        object.__setattr__(self, "L", real_number("L", self.L, positive=True))
-        object.__setattr__(self, "gamma", real_number("gamma", self.gamma))
+    def __init__(self, box_side: float | None = None, gamma: float = 0.0, *, L: float | None = None):
+        if L is not None:
+            warnings.warn("Box(L=...) is deprecated: use box_side", DeprecationWarning, stacklevel=2)
+            box_side = L if box_side is None else box_side
+        if box_side is None:
+            raise InvalidInput("box_side: the side of the box is required")
+        object.__setattr__(self, "box_side", real_number("box_side", box_side, positive=True))
+        object.__setattr__(self, "gamma", real_number("gamma", gamma))
+
+    @property
+    def L(self) -> float:
+        """The old name of box_side (one version)."""
+        warnings.warn("Box.L is deprecated: use Box.box_side", DeprecationWarning, stacklevel=2)
+        return self.box_side
 
     @property
     def reduced_gamma(self) -> float:
@@ -35,22 +49,22 @@ class Box:
     @property
     def lattice(self) -> np.ndarray:
         """Rows a1 = (L, 0) and a2 = (g L, L), g the reduced strain."""
-        return np.array([[self.L, 0.0], [self.reduced_gamma * self.L, self.L]])
+        return np.array([[self.box_side, 0.0], [self.reduced_gamma * self.box_side, self.box_side]])
 
     def min_image(self, d) -> np.ndarray:
         """The nearest periodic images of the differences d (n, 2) (or one (2,))."""
         d = np.asarray(d)
         one = d.ndim == 1
         rows = float_array("d", d.reshape(1, -1) if one else d, (None, 2))
-        out = _core.min_image(rows, self.L, self.gamma)
+        out = _core.min_image(rows, self.box_side, self.gamma)
         return out[0] if one else out
 
     def wrap(self, positions) -> tuple[np.ndarray, np.ndarray]:
         """(wrapped, images): positions (n, 2) mapped into [0, L)^2, and the
         int64 image counts (nx, ny) with positions = wrapped + nx a1 + ny a2."""
-        return _core.wrap(float_array("positions", positions, (None, 2)), self.L, self.gamma)
+        return _core.wrap(float_array("positions", positions, (None, 2)), self.box_side, self.gamma)
 
     def unwrap(self, wrapped, images) -> np.ndarray:
         """The inverse of wrap."""
         w = float_array("wrapped", wrapped, (None, 2))
-        return _core.unwrap(w, image_counts(images, w.shape[0]), self.L, self.gamma)
+        return _core.unwrap(w, image_counts(images, w.shape[0]), self.box_side, self.gamma)

@@ -52,7 +52,7 @@ def run(args) -> int:
     p = random_packing(
         args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads, finish=args.prepare_finish
     )
-    print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box:.4f}, model = {model}")
+    print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box_side:.4f}, model = {model}")
     how = "FIRE" if args.prepare_finish == "relax" else "FIRE, then Newton on the energy,"
     print(
         f"# prepared in {time.perf_counter() - t0:.2f} s (frictionless {how} to max|f| < {PAPER_TOL:g}, then friction on)"

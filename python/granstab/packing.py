@@ -100,7 +100,8 @@ load of a particle (Packing.force_rounding_floor)."""
 
 class Packing:
     """Disks with positions (N, 2), radii (N,), in a periodic square box of side
-    `box` at shear strain `gamma`, under `model` (default: the paper's).
+    `box_side` at shear strain `gamma`, under `model` (default: the paper's).
+    (`box`, the side's old name, is accepted for one version.)
 
     contacts: optional (i, j, tau) arrays with i < j giving the tangential
     history of overlapping pairs; every listed pair must overlap, and
@@ -118,7 +119,7 @@ class Packing:
         self,
         positions,
         radii,
-        box,
+        box_side=None,
         gamma=0.0,
         model: Model | None = None,
         angles=None,
@@ -130,7 +131,13 @@ class Packing:
         threads: int = 1,
         images=None,
         contact_sliding=None,
+        box=None,
     ):
+        if box is not None:
+            warnings.warn("Packing(box=...) is deprecated: use box_side", DeprecationWarning, stacklevel=2)
+            box_side = box if box_side is None else box_side
+        if box_side is None:
+            raise InvalidInput("box_side: the side of the box is required")
         model = Model() if model is None else model
         if not isinstance(model, Model):
             raise InvalidInput(f"model: expected granstab.Model, got {type(model).__name__}")
@@ -145,10 +152,10 @@ class Packing:
         omegas = (
             np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
         )
-        box = real_number("box", box, positive=True)
-        if radii.max() >= box / 4.0:
+        box_side = real_number("box_side", box_side, positive=True)
+        if radii.max() >= box_side / 4.0:
             raise InvalidInput(
-                f"box: side {box} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
+                f"box_side: {box_side} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
                 "so that a pair meets only one periodic image"
             )
         gamma = real_number("gamma", gamma)
@@ -190,7 +197,7 @@ class Packing:
             radii=radii,
             masses=masses,
             inertia_factor=float(model.I0),
-            box_side=box,
+            box_side=box_side,
             gamma=gamma,
             contacts=(ci, cj, ctau),
             sliding=contact_sliding,
@@ -201,7 +208,7 @@ class Packing:
 
     def __repr__(self) -> str:
         return (
-            f"Packing(n={self.n}, box={self.box:.6g}, gamma={self.gamma:.6g}, contacts={self.contacts[0].size}, "
+            f"Packing(n={self.n}, box_side={self.box_side:.6g}, gamma={self.gamma:.6g}, contacts={self.contacts[0].size}, "
             f"max|f|={self.max_force():.2e}, model={self.model})"
         )
 
@@ -211,8 +218,15 @@ class Packing:
         return self._core.n
 
     @property
-    def box(self) -> float:
+    def box_side(self) -> float:
+        """The side L of the square cell."""
         return self._core.box_side
+
+    @property
+    def box(self) -> float:
+        """The old name of box_side (one version)."""
+        warnings.warn("Packing.box is deprecated: use Packing.box_side", DeprecationWarning, stacklevel=2)
+        return self.box_side
 
     @property
     def gamma(self) -> float:
@@ -271,7 +285,7 @@ class Packing:
     @property
     def cell(self) -> Box:
         """The Lees-Edwards box (side, strain) as a granstab.Box."""
-        return Box(self.box, self.gamma)
+        return Box(self.box_side, self.gamma)
 
     def wrapped_positions(self) -> np.ndarray:
         """Positions in the primary cell [0, L)^2, as the core stores them
@@ -290,7 +304,7 @@ class Packing:
         return Packing(
             self.wrapped_positions(),
             self.radii,
-            self.box,
+            self.box_side,
             self.gamma,
             model,
             angles=self.angles,

@@ -101,7 +101,7 @@ def initial_packing(n: int, phi: float, seed: int, radii, model: Model, threads:
     if spatial_sort:
         order = spatial_order(xy, side)
         xy, r = xy[order], r[order]
-    return Packing(xy, r, box=side, model=model.frictionless(), threads=threads)
+    return Packing(xy, r, box_side=side, model=model.frictionless(), threads=threads)
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ reads it (granstab.storage); nothing here knows about files or the core."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -16,7 +17,9 @@ CONTACT_FIELDS = ("contact_i", "contact_j", "contact_tau")
 SLIDING_FIELD = "contact_sliding"
 SCALAR_FIELDS = ("box", "gamma")
 """The names of a state's parts as they are stored (granstab.storage);
-SLIDING_FIELD is optional (states written before schema 3 lack it)."""
+SLIDING_FIELD is optional (states written before schema 3 lack it). The
+box side is stored as "box" (every schema version), its field is box_side."""
+_STORED = {"box": "box_side", "gamma": "gamma"}  # stored name -> field
 
 
 def image_counts(images, n: int) -> np.ndarray:
@@ -64,7 +67,7 @@ class PackingState:
     radii: np.ndarray
     masses: np.ndarray
     contacts: tuple
-    box: float
+    box_side: float
     gamma: float
     images: np.ndarray | None = None
     contact_sliding: np.ndarray | None = None
@@ -92,12 +95,18 @@ class PackingState:
         object.__setattr__(self, "contacts", (_frozen(i), _frozen(j), _frozen(tau)))
         if self.contact_sliding is not None:
             object.__setattr__(self, "contact_sliding", _frozen(sliding_flags(self.contact_sliding, i.size)))
-        object.__setattr__(self, "box", real_number("box", self.box, positive=True))
+        object.__setattr__(self, "box_side", real_number("box_side", self.box_side, positive=True))
         object.__setattr__(self, "gamma", real_number("gamma", self.gamma))
 
     @property
     def n(self) -> int:
         return int(self.positions.shape[0])
+
+    @property
+    def box(self) -> float:
+        """The old name of box_side (one version)."""
+        warnings.warn("PackingState.box is deprecated: use box_side", DeprecationWarning, stacklevel=2)
+        return self.box_side
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, PackingState):
@@ -110,7 +119,7 @@ class PackingState:
         out.update(zip(CONTACT_FIELDS, self.contacts))
         if self.contact_sliding is not None:
             out[SLIDING_FIELD] = self.contact_sliding
-        out.update({name: getattr(self, name) for name in SCALAR_FIELDS})
+        out.update({name: getattr(self, _STORED[name]) for name in SCALAR_FIELDS})
         return out
 
     @classmethod
@@ -131,7 +140,7 @@ class PackingState:
             masses=arrays["masses"],
             contacts=tuple(arrays[k] for k in CONTACT_FIELDS),
             contact_sliding=arrays.get(SLIDING_FIELD),
-            box=float(np.asarray(arrays["box"])),
+            box_side=float(np.asarray(arrays["box"])),
             gamma=float(np.asarray(arrays["gamma"])),
         )
 

@@ -230,7 +230,7 @@ def read_state(group) -> PackingState:
     state = PackingState.from_arrays(arrays, where)
     if "images" in arrays:
         return state
-    wrapped, images = Box(state.box, state.gamma).wrap(state.positions)
+    wrapped, images = Box(state.box_side, state.gamma).wrap(state.positions)
     return dataclasses.replace(state, positions=wrapped, images=images)
 
 

@@ -293,7 +293,7 @@ def follow(
         "record_steps": chunk,
         "full_every": full_every,
         "steps": 0,
-        "box": packing.box,
+        "box": packing.box_side,
         "gamma": packing.gamma,
         "model": repr(packing.model),
         "time": time,

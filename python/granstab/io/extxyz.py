@@ -20,7 +20,7 @@ def write_extxyz(packing: Packing, path: str | os.PathLike, append: bool = False
     a3 = (0, 0, 1); positions are wrapped into [0, L)^2 (Box.wrap, an image
     of each disk in the cell's periodic lattice). Extra keyword values go to
     the comment line."""
-    L = packing.box
+    L = packing.box_side
     (_, _), (gL, _) = packing.cell.lattice
     xy = packing.wrapped_positions()
     f = packing.forces()

@@ -52,13 +52,13 @@ STATE_LOG = "granstab/"
 
 def gsd_box(box: Box) -> np.ndarray:
     """HOOMD's box [Lx, Ly, Lz, xy, xz, yz] of a Lees-Edwards box (2D: Lz = 0)."""
-    return np.array([box.L, box.L, 0.0, box.reduced_gamma, 0.0, 0.0])
+    return np.array([box.box_side, box.box_side, 0.0, box.reduced_gamma, 0.0, 0.0])
 
 
 def hoomd_positions(wrapped, images, box: Box) -> tuple[np.ndarray, np.ndarray]:
     """(position (N, 3) float32, image (N, 3) int32) in HOOMD's convention of
     granstab's wrapped positions in [0, L)^2 and their image counts."""
-    L, g = box.L, box.reduced_gamma
+    L, g = box.box_side, box.reduced_gamma
     y = wrapped[:, 1] - 0.5 * L
     x = wrapped[:, 0] - 0.5 * L
     k = -np.floor((x - g * y) / L + 0.5)  # whole a1 that bring x - g y into [-L/2, L/2)
@@ -235,7 +235,7 @@ def _hoomd_state(frame, gamma, where: str) -> PackingState:
         radii=0.5 * p.diameter.astype(float),
         masses=p.mass.astype(float),
         contacts=(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)),
-        box=Lx,
+        box_side=Lx,
         gamma=box.gamma,
     )
 

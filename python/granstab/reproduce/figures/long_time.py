@@ -133,7 +133,7 @@ def measure(out, preset: Preset) -> LongTime:
         except ValueError:
             ph = None
         lam = complex(k_lams[k])
-        row = _row(tr, ph, lam, int(k_steps[k]), float(k_efolds[k]), ks.initial.cell.L**2)
+        row = _row(tr, ph, lam, int(k_steps[k]), float(k_efolds[k]), ks.initial.cell.box_side**2)
         runs.append(KickRun(tr, ph, lam, row))
     tr = runs[0].trajectory
     try:

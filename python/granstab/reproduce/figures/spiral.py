@@ -109,7 +109,7 @@ def measure(out, preset: Preset) -> Spiral:
 def _draw_box(axx, init: Packing, base: np.ndarray) -> None:
     """The disks at rest (wrapped into the box) and the sheared cell."""
     cell = init.cell
-    L, g = cell.L, cell.reduced_gamma
+    L, g = cell.box_side, cell.reduced_gamma
     for (bx, by), r in zip(base, init.radii):
         axx.add_patch(Circle((bx, by), r, fill=False, lw=0.5, color="0.7"))
     a1, a2 = cell.lattice

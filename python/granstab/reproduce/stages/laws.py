@@ -74,7 +74,7 @@ def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, K
         omax.append(float(gr.max()) if gr.size else 0.0)
         gam.append(p.gamma)
         if name == "harmonic_smooth":
-            qa = Packing(p.positions, p.radii, p.box, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
+            qa = Packing(p.positions, p.radii, p.box_side, p.gamma, model=abrupt, angles=p.angles, contacts=p.contacts)
             Sa = dense_spectrum(qa, max_force=0.0)
             on_same.append(Sa.pairs.size)
             im_rel.append(_im_rel(Sa))
