@@ -52,7 +52,8 @@ def scaled_matrix(n: int, steps: int) -> np.ndarray:
     for _ in range(steps):
         p.shear(1e-4)
         p.relax("fire", tol=5e-14)
-    K, m, _, _ = S.reduce_problem(p.stiffness_matrix(), S.mass_vector(p))
+    red = S.reduce_problem(p.stiffness_matrix(), S.mass_vector(p))
+    K, m = red.K, red.mass
     s = sp.diags(1.0 / np.sqrt(m))
     return np.asfortranarray((s @ sp.csr_matrix(K) @ s).toarray())
 

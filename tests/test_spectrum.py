@@ -365,14 +365,15 @@ def test_a_shift_singular_after_every_nudge_raises_singular_matrix_error(sheared
     assert issubclass(gs.SingularMatrixError, np.linalg.LinAlgError) and issubclass(gs.SingularMatrixError, ValueError)
 
 
-def test_records_are_frozen_and_unpack_like_the_tuples_they_replace(sheared64):
+def test_records_are_frozen_and_near_results_unpack(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     res = S.eigs_near(K, m, 0.2, k=4)
     lam, vec, sigma = res
     assert lam is res.eigenvalues and vec is res.vectors and sigma == res.sigma
     red = S.reduce_problem(K, m)
-    Kr, mr, kept, zeros = red
-    assert Kr is red.K and kept.size + zeros == K.shape[0] and mr.size == kept.size
+    assert red.kept.size + red.zero_modes == K.shape[0] and red.mass.size == red.kept.size
+    with pytest.raises(TypeError):
+        iter(red)  # a record with named fields, no tuple
     with pytest.raises(AttributeError):
         res.sigma = 0.0  # type: ignore[misc]
 

@@ -1,11 +1,11 @@
-"""Records that still unpack like the tuples they replaced.
+"""Records that also unpack in the order of their fields.
 
-Several results (eigs_near's NearResult, the reduced problem, a bracket of
-an event, ...) used to be plain tuples and are now frozen dataclasses with
-named fields. Callers written against the tuples (`lam, vec, sigma =
-eigs_near(...)`) keep working because these records also iterate over their
-fields in order. The base class lives here, outside any one subpackage,
-because spectrum, rootfind and bracketing all build such records.
+eigs_near's NearResult, the root-find's Bracket and bracket_event's
+EventBracket are frozen dataclasses with named fields that their callers
+(granstab.spectrum.pair, granstab.bracketing, tests) still unpack as
+tuples (`lam, vec, sigma = eigs_near(...)`); every other record is read
+by name. The base class lives outside any one subpackage because spectrum,
+rootfind and bracketing all build such records.
 """
 
 from __future__ import annotations

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..records import Unpackable
 from .problem import ProblemSource, StabilityProblem
 from .result import Spectrum, _sorted
 from .threshold import SAFETY
@@ -23,10 +22,10 @@ def dense_eigenvalues(problem: StabilityProblem) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class DenseEigenpairs(Unpackable):
+class DenseEigenpairs:
     """Every eigenvalue of the reduced D and its right eigenvector in the
     reduced scaled space (column j of `vectors` is w_j; the D-vector is
-    u = S w); unpacks as (values, vectors)."""
+    u = S w)."""
 
     values: np.ndarray
     vectors: np.ndarray

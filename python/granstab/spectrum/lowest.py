@@ -18,7 +18,6 @@ import numpy as np
 from .._arrays import count, real_number
 from ..errors import InvalidInput
 from ..linalg import metis_superlu
-from ..records import Unpackable
 from .certificate import Certificate, certify_below
 from .checks import _tolerance
 from .determinant import parity_checks
@@ -46,7 +45,7 @@ CERTIFY_GUARD_FRACTION = 0.02
 
 
 @dataclass(frozen=True, eq=False)
-class Lowest(Unpackable):
+class Lowest:
     """What lowest_by_slicing found: the k lowest eigenvalues by Re lambda
     (exact zeros aside, sorted by Re then Im), whether nothing lower can be
     missing, and the details (info: shifts, radii, checks, profile)."""

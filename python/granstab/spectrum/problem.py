@@ -18,7 +18,6 @@ from numpy.typing import ArrayLike
 from .._arrays import real_number
 from ..errors import InvalidInput
 from ..linalg import ShiftInvert
-from ..records import Unpackable
 from .checks import MatrixLike, _check_problem
 from .threshold import SAFETY, complex_threshold
 
@@ -70,7 +69,7 @@ def dynamical_norm1(K: sp.spmatrix | sp.sparray, mass_diagonal: ArrayLike) -> fl
 
 # --------------------------------------------------------------- the reduction
 @dataclass(frozen=True, eq=False)
-class ReducedProblem(Unpackable):
+class ReducedProblem:
     """D with the DOFs whose row and column of K are empty dropped (reduce_problem)."""
 
     K: sp.csr_matrix  # K restricted to the kept DOFs
