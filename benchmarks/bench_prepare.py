@@ -1,10 +1,12 @@
-"""Cost of a preparation, `granstab.random_packing(N, phi=0.86, seed=0)`, old
-(finish="relax": FIRE all the way to 5e-14, the default) against new
-(finish="newton": FIRE to NEWTON_SWITCH_TOL, then Newton on the energy), in
-one run:
+"""Cost of a preparation, `granstab.random_packing(N, phi=0.86, seed=0)`, its
+starts (start="uniform": random positions at phi; "compressed": random
+positions at DILUTE_PHI, relaxed, compressed to phi) and finishers
+(finish="relax": FIRE all the way to 5e-14; "newton": FIRE to
+NEWTON_SWITCH_TOL, then Newton on the energy) side by side, in one run:
 
-    python benchmarks/bench_prepare.py                          # N = 1e3 .. 2e4, both
-    python benchmarks/bench_prepare.py --sizes 100000 --methods newton
+    python benchmarks/bench_prepare.py                          # N = 1e3 .. 2e4, all four
+    python benchmarks/bench_prepare.py --sizes 100000 --starts compressed --methods relax
+    python benchmarks/bench_prepare.py --sizes 2000 5000 --seeds 0 1 2
     python benchmarks/bench_prepare.py --sizes 2000 20000 --switch 1e-5 1e-6 1e-7
     python benchmarks/bench_prepare.py --sizes 2000 20000 --threads 1 2
 
@@ -12,9 +14,11 @@ Each case runs what random_packing runs (prepare.initial_packing + prepare.jam)
 and reports CPU seconds (time.process_time: other jobs of a shared machine
 do not count; with --threads 2 the wall clock is what a second thread buys,
 and both are printed), per particle, FIRE iterations, Newton steps and
-factorizations, the final max|f| and the energy per particle (the two
-methods may end in different minima of the same landscape: the energy says
-whether they do). The rows are also written to benchmarks/results/
+factorizations, the final max|f|, the energy per particle (the methods may
+end in different minima of the same landscape: the energy says whether they
+do) and the check of the result (prepare.jam's, granstab.jamming.check_minimum: the
+backbone's K positive definite, every backbone disk with >= 3 backbone
+contacts, the rattlers free of force). The rows are also written to benchmarks/results/
 (git-ignored) as JSON. Machines here are shared: read the ratios of one run.
 """
 
@@ -29,17 +33,19 @@ from common import parser
 from granstab import prepare
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
-PHI, SEED, TOL = 0.86, 0.0, 5e-14
+PHI, TOL = 0.86, 5e-14
 
 
-def case(n: int, finish: str, switch: float, threads: int) -> dict:
+def case(n: int, seed: int, start: str, finish: str, switch: float, threads: int) -> dict:
     prepare.NEWTON_SWITCH_TOL = switch
     cpu, wall = time.process_time(), time.perf_counter()
-    p = prepare.initial_packing(n, PHI, int(SEED), (0.5, 0.7), gs.Model(), threads=threads)
+    p = prepare.initial_packing(n, PHI, seed, (0.5, 0.7), gs.Model(), threads=threads, start=start)
     rep = prepare.jam(p, tol=TOL, finish=finish)
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     return dict(
         n=n,
+        seed=seed,
+        start=start,
         finish=finish,
         switch=switch if finish == "newton" else None,
         threads=threads,
@@ -50,38 +56,47 @@ def case(n: int, finish: str, switch: float, threads: int) -> dict:
         newton_steps=rep.newton_steps,
         factorizations=rep.factorizations,
         hand_overs=len(rep.newton),
-        positive_definite=rep.newton[-1].positive_definite if rep.newton else None,
         max_force=rep.max_force,
         energy_per_particle=p.potential_energy() / n,
+        minimum=rep.minimum == "",
     )
 
 
 def main() -> None:
     ap = parser(__doc__, sizes=[1000, 2000, 5000, 20000])
-    ap.add_argument("--methods", nargs="+", default=["relax", "newton"], choices=gs.packing.FINISH_METHODS)
+    ap.add_argument("--starts", nargs="+", default=list(gs.packing.START_METHODS), choices=gs.packing.START_METHODS)
+    ap.add_argument("--methods", nargs="+", default=list(gs.packing.FINISH_METHODS), choices=gs.packing.FINISH_METHODS)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--switch", type=float, nargs="+", default=[prepare.NEWTON_SWITCH_TOL])
     ap.add_argument("--threads", type=int, nargs="+", default=[1])
     args = ap.parse_args()
     print(f"# load average at start: {os.getloadavg()}", flush=True)
     header = (
-        f"{'N':>7} {'finish':>7} {'switch':>7} {'thr':>3} {'cpu s':>8} {'wall s':>8} {'ms/part':>8} "
-        f"{'FIRE it':>8} {'Newton':>6} {'fact':>4} {'hand':>4} {'max|f|':>8} {'E/N':>14}"
+        f"{'N':>7} {'seed':>4} {'start':>10} {'finish':>7} {'switch':>7} {'thr':>3} {'cpu s':>8} {'wall s':>8} "
+        f"{'ms/part':>8} {'FIRE it':>8} {'Newton':>6} {'fact':>4} {'hand':>4} {'max|f|':>8} {'E/N':>14} {'min':>3}"
     )
     print(header, flush=True)
     rows = []
-    for n in args.sizes:
-        for finish in args.methods:
-            for switch in args.switch if finish == "newton" else [prepare.NEWTON_SWITCH_TOL]:
-                for threads in args.threads:
-                    r = case(n, finish, switch, threads)
-                    rows.append(r)
-                    sw = f"{r['switch']:.0e}" if r["switch"] else "-"
-                    print(
-                        f"{n:>7} {finish:>7} {sw:>7} {threads:>3} {r['cpu_s']:>8.2f} {r['wall_s']:>8.2f} "
-                        f"{r['ms_per_particle']:>8.3f} {r['fire_iterations']:>8} {r['newton_steps']:>6} "
-                        f"{r['factorizations']:>4} {r['hand_overs']:>4} {r['max_force']:>8.1e} {r['energy_per_particle']:>14.10e}",
-                        flush=True,
-                    )
+    cases = [
+        (n, seed, start, finish, switch, threads)
+        for n in args.sizes
+        for seed in args.seeds
+        for start in args.starts
+        for finish in args.methods
+        for switch in (args.switch if finish == "newton" else [prepare.NEWTON_SWITCH_TOL])
+        for threads in args.threads
+    ]
+    for c in cases:
+        r = case(*c)
+        rows.append(r)
+        sw = f"{r['switch']:.0e}" if r["switch"] else "-"
+        print(
+            f"{r['n']:>7} {r['seed']:>4} {r['start']:>10} {r['finish']:>7} {sw:>7} {r['threads']:>3} "
+            f"{r['cpu_s']:>8.2f} {r['wall_s']:>8.2f} {r['ms_per_particle']:>8.3f} {r['fire_iterations']:>8} "
+            f"{r['newton_steps']:>6} {r['factorizations']:>4} {r['hand_overs']:>4} {r['max_force']:>8.1e} "
+            f"{r['energy_per_particle']:>14.10e} {'yes' if r['minimum'] else 'NO':>3}",
+            flush=True,
+        )
     print(f"# load average at end: {os.getloadavg()}")
     os.makedirs(RESULTS, exist_ok=True)
     path = os.path.join(RESULTS, f"prepare_{int(time.time())}.json")

@@ -23,7 +23,7 @@ from .aqs.protocol import SPECTRUM_METHODS, Protocol, Scene
 from .budget import DENSE_LIMIT, check_dense_size
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
-from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, STEP_RELAX_METHODS
+from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, START_METHODS, STEP_RELAX_METHODS
 from .schema import TIMING_COLUMNS
 
 # The parser needs only the light modules above (numpy and the core): a
@@ -50,7 +50,13 @@ def run(args) -> int:
     model = scene_model(args)
     t0 = time.perf_counter()
     p = random_packing(
-        args.n, phi=args.phi, seed=args.seed, model=model, threads=args.threads, finish=args.prepare_finish
+        args.n,
+        phi=args.phi,
+        seed=args.seed,
+        model=model,
+        threads=args.threads,
+        start=args.prepare_start,
+        finish=args.prepare_finish,
     )
     print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box_side:.4f}, model = {model}")
     how = "FIRE" if args.prepare_finish == "relax" else "FIRE, then Newton on the energy,"
@@ -282,6 +288,12 @@ def add_run_options(sub) -> None:
     _protocol_option(r, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     r.add_argument("--seed", type=_nonneg_int, default=0)
     r.add_argument("--threads", type=_positive_int, default=1)
+    r.add_argument(
+        "--prepare-start",
+        default="uniform",
+        choices=START_METHODS,
+        help="start of the preparation: uniform random positions at phi, or compressed from a dilute state (docs/preparation.md)",
+    )
     r.add_argument(
         "--prepare-finish",
         default="relax",

@@ -22,6 +22,7 @@ succeeds (a true minimum, not a saddle).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -100,6 +101,23 @@ def cholesky(h: sp.csr_matrix):
         np.ascontiguousarray(h.indptr, dtype=np.int64),
         h.shape[0],
     )
+
+
+def check_minimum(packing, tol: float) -> str:
+    """Whether the frictionless `packing` is a true minimum of its energy
+    with max|f| < tol: "" if it is, else what fails. Its backbone (the
+    disks left with >= MIN_CONTACTS contacts among themselves) must exist
+    and its K, the translations removed, be positive definite (an
+    unshifted Cholesky factors it); the rattlers are out of that problem
+    and, with max|f| < tol, carry no force."""
+    if packing.max_force() >= tol:
+        return f"max|f| = {packing.max_force():.2e} is not below tol = {tol:.1e}"
+    h, _ = reduced_hessian(packing, backbone(packing))
+    if h.shape[0] == 0:
+        return "no backbone: the packing is not jammed"
+    if cholesky(h) is None:
+        return "a saddle: K of the backbone is not positive definite"
+    return ""
 
 
 def _rattler_step(packing, rattlers: np.ndarray) -> np.ndarray:
@@ -220,14 +238,12 @@ def minimize_energy(packing, tol: float = PAPER_TOL, max_iter: int = 30, progres
         _relax_rattlers(packing, alive, tol)
         converged = packing.max_force() < tol
         reason = "converged" if converged else reason
-    alive = backbone(packing)
-    h, _ = reduced_hessian(packing, alive)
-    definite = h.shape[0] > 0 and cholesky(h) is not None
+    definite = check_minimum(packing, math.inf) == ""
     return JammingReport(
         converged=converged and definite,
         iterations=len(run.history),
         factorizations=run.factorizations + 1,
-        backbone=int(alive.sum()),
+        backbone=int(backbone(packing).sum()),
         positive_definite=definite,
         max_force=packing.max_force(),
         history=tuple(run.history),

@@ -54,6 +54,9 @@ before the step)."""
 FINISH_METHODS = ("relax", "newton")
 """How random_packing does the last decades of a preparation: by its `relax`
 itself, or by Newton steps on the frictionless energy (granstab.jamming)."""
+START_METHODS = ("uniform", "compressed")
+"""Where random_packing's disks start: at uniform random positions at the
+packing fraction asked, or compressed to it from a relaxed dilute state."""
 #: the stability matrices a packing gives: the exact derivative, the paper's Appendix
 LINEARIZATIONS = ("exact", "paper")
 

@@ -3,6 +3,7 @@ frictionless relaxation to equilibrium, then friction switched on."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 
@@ -10,9 +11,9 @@ import numpy as np
 
 from ._arrays import choice, count, positive_array, real_number
 from .errors import ConvergenceError, InvalidInput
-from .jamming import JammingReport, minimize_energy
+from .jamming import JammingReport, check_minimum, minimize_energy
 from .model import Model
-from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, Packing
+from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, START_METHODS, Packing
 from .progress import progress_bar
 
 FIRE_PIECE = 5000
@@ -21,6 +22,14 @@ NEWTON_SWITCH_TOL = 1e-6
 """max|f| at which finish="newton" first hands over from `relax` to Newton
 (benchmarks/bench_prepare.py measures the choice); each failed hand-over
 lowers it by a decade."""
+DILUTE_PHI = 0.6
+"""Packing fraction at which start="compressed" places the disks at random,
+far below jamming (benchmarks/bench_prepare.py measures the choice)."""
+DILUTE_OVERLAP = 1e-2
+"""start="compressed" compresses once the largest overlap of the dilute
+state is below this fraction of the smaller radius."""
+DILUTE_PIECE = 50
+"""FIRE steps between two looks at the dilute state's largest overlap."""
 
 
 def box_side(radii: np.ndarray, phi: float) -> float:
@@ -58,10 +67,11 @@ def random_packing(
     spatial_sort: bool = True,
     relax: str = "fire",
     finish: str = "relax",
+    start: str = "uniform",
     progress=None,
 ) -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
-    (docs/physics.md §6): uniform random positions from `seed`, relaxation of the
+    (docs/physics.md §6): random positions from `seed` (`start`, below), relaxation of the
     frictionless scene to max|f| < tol (default PAPER_TOL, the paper's) by
     `relax` ("fire", "damped" or "newton"), then `model` (default: the
     paper's frictional model) with every history at zero. The same
@@ -73,6 +83,12 @@ def random_packing(
     minimum (rattlers removed, K of the backbone positive definite); where
     Newton finds no minimum to converge to, FIRE goes one decade further
     and Newton tries again (docs/preparation.md).
+    start "uniform": uniform random positions at phi; "compressed": uniform
+    random positions at DILUTE_PHI, FIRE until no overlap is larger than
+    DILUTE_OVERLAP of the smaller radius, then every position scaled with
+    the box to phi (docs/preparation.md: a start with no large-scale density
+    fluctuations to even out, which the relaxation at phi reaches in far
+    fewer iterations).
     progress: True (a bar on stderr), a granstab.progress.Stages, or None:
     FIRE's iterations and max|f| every FIRE_PIECE steps, then one unit per
     Newton step."""
@@ -82,26 +98,58 @@ def random_packing(
     small, large = positive_array("radii", radii, (2,))
     choice("relax", relax, RELAX_METHODS)
     choice("finish", finish, FINISH_METHODS)
+    choice("start", start, START_METHODS)
     model = Model() if model is None else model
     if not isinstance(model, Model):
         raise InvalidInput(f"model: expected granstab.Model (e.g. Model(normal={model!r})), got {type(model).__name__}")
-    p = initial_packing(n, phi, seed, (small, large), model, threads, spatial_sort)
+    p = initial_packing(n, phi, seed, (small, large), model, threads, spatial_sort, start)
     jam(p, relax=relax, tol=tol, max_iter=max_iter, finish=finish, progress=progress)
     return p.with_model(model)
 
 
-def initial_packing(n: int, phi: float, seed: int, radii, model: Model, threads: int = 1, spatial_sort: bool = True):
+def initial_packing(
+    n: int,
+    phi: float,
+    seed: int,
+    radii,
+    model: Model,
+    threads: int = 1,
+    spatial_sort: bool = True,
+    start: str = "uniform",
+) -> Packing:
     """random_packing's start: n disks, radii alternating small/large, at
-    uniform random positions from `seed` (Morton-sorted), frictionless."""
+    uniform random positions from `seed` (Morton-sorted), frictionless; at
+    phi itself (start "uniform") or compressed to phi from a relaxed dilute
+    state (start "compressed", random_packing)."""
+    choice("start", start, START_METHODS)
     small, large = radii
     rng = np.random.default_rng(seed)
     r = np.where(np.arange(n) % 2 == 0, small, large)
-    side = box_side(r, phi)
+    dilute = start == "compressed" and phi > DILUTE_PHI
+    side = box_side(r, DILUTE_PHI if dilute else phi)
     xy = rng.uniform(0.0, side, size=(n, 2))
     if spatial_sort:
         order = spatial_order(xy, side)
         xy, r = xy[order], r[order]
-    return Packing(xy, r, box_side=side, model=model.frictionless(), threads=threads)
+    p = Packing(xy, r, box_side=side, model=model.frictionless(), threads=threads)
+    if not dilute:
+        return p
+    _remove_overlaps(p, DILUTE_OVERLAP * min(small, large))
+    scale = box_side(r, phi) / side
+    return Packing(p.wrapped_positions() * scale, r, box_side=side * scale, model=p.model, threads=threads)
+
+
+def _remove_overlaps(p: Packing, largest: float) -> None:
+    """FIRE on the (unjammed) dilute packing p until no overlap exceeds
+    `largest`, looked at every DILUTE_PIECE steps (the pieces take the steps
+    of one run, so the state depends on the arguments only). FIRE's own
+    tolerance is the rounding floor's: it never stops FIRE first, but for a
+    state in equilibrium with overlaps (a jammed cluster), which ends it."""
+    state = None
+    while p.contact_table().delta.max(initial=0.0) > largest:
+        r, state = p.fire_resume(2.0 * p.force_rounding_floor(), DILUTE_PIECE, state)
+        if r.converged:
+            return
 
 
 @dataclass(frozen=True)
@@ -112,6 +160,7 @@ class JamReport:
     relax_iterations: int
     newton: tuple[JammingReport, ...]
     max_force: float
+    minimum: str = ""  # granstab.jamming.check_minimum of the result: "" for a true minimum
 
     @property
     def newton_steps(self) -> int:
@@ -131,7 +180,9 @@ def jam(
     progress=None,
 ) -> JamReport:
     """Relax the frictionless packing p in place to max|f| < tol, as
-    random_packing does (its arguments of the same names)."""
+    random_packing does (its arguments of the same names), and check the
+    result (granstab.jamming.check_minimum, in JamReport.minimum): a warning
+    where a packing relaxed to tol <= NEWTON_SWITCH_TOL is a saddle."""
     choice("finish", finish, FINISH_METHODS)
     if finish == "newton" and relax != "fire":
         raise InvalidInput(f"finish: 'newton' takes over from relax='fire', got relax={relax!r}")
@@ -139,11 +190,16 @@ def jam(
     try:
         if relax != "fire":
             r = p.relax(relax, tol=tol, max_iter=max_iter)
-            return JamReport(r.iterations, (), r.max_force)
-        return _fire_then_newton(p, tol, max_iter, bar, newton=finish == "newton")
+            report = JamReport(r.iterations, (), r.max_force)
+        else:
+            report = _fire_then_newton(p, tol, max_iter, bar, newton=finish == "newton")
     finally:
         if bar is not None:
             bar.close()
+    verdict = check_minimum(p, tol)
+    if verdict.startswith("a saddle") and tol <= NEWTON_SWITCH_TOL:  # above, a state not yet in a basin is no fault
+        warnings.warn(f"prepare: the packing has max|f| < {tol:.1e} but is {verdict}", stacklevel=3)
+    return dataclasses.replace(report, minimum=verdict)
 
 
 class _Fire:
@@ -186,12 +242,6 @@ def _fire_then_newton(p: Packing, tol: float, max_iter: int, bar, newton: bool) 
     while True:
         fire.run(max(tol, switch))
         if p.max_force() < tol:
-            if reports and not reports[-1].positive_definite:
-                warnings.warn(
-                    f"prepare: the packing has max|f| < {tol:.1e} but K of its backbone is not positive "
-                    "definite (a saddle of the energy, not a minimum)",
-                    stacklevel=3,
-                )
             break
         reports.append(minimize_energy(p, tol=tol, progress=bar))
         if reports[-1].converged:
