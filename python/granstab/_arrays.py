@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 
 import numpy as np
 
@@ -98,6 +99,17 @@ def count(name: str, value, minimum: int = 0, maximum: int | None = None) -> int
         raise InvalidInput(f"{name}: must be >= {minimum}, got {value}")
     if maximum is not None and value > maximum:
         raise InvalidInput(f"{name}: must be <= {maximum}, got {value}")
+    return value
+
+
+def renamed(name: str, value, old: str, old_value, where: str):
+    """The argument `name`, which `where` took as `old` before (accepted for
+    one version, with a DeprecationWarning); InvalidInput when neither is given."""
+    if old_value is not None:
+        warnings.warn(f"{where}({old}=...) is deprecated: use {name}", DeprecationWarning, stacklevel=3)
+        value = old_value if value is None else value
+    if value is None:
+        raise InvalidInput(f"{name}: required")
     return value
 
 

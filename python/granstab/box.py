@@ -12,8 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._arrays import float_array, real_number
-from .errors import InvalidInput
+from ._arrays import float_array, real_number, renamed
 from .state import image_counts
 
 
@@ -27,11 +26,7 @@ class Box:
     gamma: float = 0.0
 
     def __init__(self, box_side: float | None = None, gamma: float = 0.0, *, L: float | None = None):
-        if L is not None:
-            warnings.warn("Box(L=...) is deprecated: use box_side", DeprecationWarning, stacklevel=2)
-            box_side = L if box_side is None else box_side
-        if box_side is None:
-            raise InvalidInput("box_side: the side of the box is required")
+        box_side = renamed("box_side", box_side, "L", L, "Box")
         object.__setattr__(self, "box_side", real_number("box_side", box_side, positive=True))
         object.__setattr__(self, "gamma", real_number("gamma", gamma))
 

@@ -27,6 +27,7 @@ from ._arrays import (
     optional_real,
     positive_array,
     real_number,
+    renamed,
 )
 from .box import Box
 from .errors import ConvergenceError, InvalidInput, SimulationError
@@ -136,11 +137,7 @@ class Packing:
         contact_sliding=None,
         box=None,
     ):
-        if box is not None:
-            warnings.warn("Packing(box=...) is deprecated: use box_side", DeprecationWarning, stacklevel=2)
-            box_side = box if box_side is None else box_side
-        if box_side is None:
-            raise InvalidInput("box_side: the side of the box is required")
+        box_side = renamed("box_side", box_side, "box", box, "Packing")
         model = Model() if model is None else model
         if not isinstance(model, Model):
             raise InvalidInput(f"model: expected granstab.Model, got {type(model).__name__}")

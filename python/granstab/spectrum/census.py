@@ -37,6 +37,7 @@ from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
 from .problem import ProblemSource, StabilityProblem
 from .result import _sorted, growth_rate, pairs_of
+from .slices import disc_height
 from .slicing import ALPHA, SliceIncompleteWarning, lowest_by_slicing, slice_spectrum, solve_slice
 from .vectors import _full
 
@@ -352,4 +353,4 @@ def _band_height(info: dict, band) -> float:
     sig, rad = np.asarray(info["shifts"]), np.asarray(info["radii"])
     reach = ALPHA * rad
     over = (sig + reach >= band[0]) & (sig - reach <= band[1])
-    return float(np.min(math.sqrt(1.0 - ALPHA**2) * rad[over])) if over.any() else 0.0
+    return float(np.min(disc_height(rad[over], ALPHA))) if over.any() else 0.0

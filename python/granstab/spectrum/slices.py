@@ -8,6 +8,7 @@ The discs: slice s finds every eigenvalue with |lambda - sigma_s| < r_s
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ from .krylov import _arpack_near, _block_krylov_schur
 from .problem import StabilityProblem
 
 #: a slice with trust radius rho certifies Re lambda in [sigma - ALPHA rho, sigma + ALPHA rho]
-#: (the disc is at least sqrt(1 - ALPHA^2) rho = 0.6 rho high there).
+#: (the disc is at least disc_height(rho, ALPHA) = 0.6 rho high there).
 ALPHA = 0.8
 #: the next shift goes GAMMA * rho beyond the first uncovered point (overlap (ALPHA - GAMMA) rho).
 GAMMA = 0.65
@@ -45,6 +46,13 @@ class Slice:
     alpha: float = ALPHA  # trusted for Re lambda within alpha * radius of sigma
     factor_s: float = 0.0  # seconds spent factoring
     subspace: SchurBasis | None = None  # the invariant subspace of the disc's eigenvalues (when kept)
+
+
+def disc_height(radius, alpha: float = ALPHA):
+    """The lowest height of a disc of `radius` over the part of its diameter
+    trusted (within alpha * radius of its centre): sqrt(1 - alpha^2) radius.
+    A pair with |Im lambda| below it there cannot hide outside the disc."""
+    return math.sqrt(1.0 - alpha**2) * radius
 
 
 def _trust_radius(lam: np.ndarray, sigma: float, converged: np.ndarray):
