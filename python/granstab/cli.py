@@ -206,6 +206,7 @@ def aqs(args) -> int:
 def inspect_text(path) -> str:
     """The run file's summary, after every check of granstab.runcheck (a
     file that fails one is refused by name, never summarized)."""
+    from .bracketing import EVENT_BIRTH
     from .runcheck import check_run
     from .storage import RunFile
 
@@ -246,7 +247,7 @@ def inspect_text(path) -> str:
             for tid, om in zip(pairs["track"], pairs["omega_i"]):
                 track_omega[int(tid)] = max(track_omega.get(int(tid), 0.0), float(om))
         for k in range(nev):
-            kind = "birth" if ev["kind"][k] == 0 else "death"
+            kind = "birth" if ev["kind"][k] == EVENT_BIRTH else "death"
             err = 0.5 * (ev["gamma_hi"][k] - ev["gamma_lo"][k])
             xr = f"{ev['x_real'][k]:.3f}+-{ev['x_real_err'][k]:.3f}" if np.isfinite(ev["x_real"][k]) else "-"
             xc = f"{ev['x_complex'][k]:.3f}+-{ev['x_complex_err'][k]:.3f}" if np.isfinite(ev["x_complex"][k]) else "-"
@@ -284,7 +285,7 @@ def add_run_options(sub) -> None:
     add_scene_options(r, n=128, mu=0.5)
     r.add_argument("--steps", type=_nonneg_int, default=20, help="AQS steps (default 20)")
     _protocol_option(r, "--dgamma", _positive_float, "strain step (default {})")
-    r.add_argument("--relax", default="fire", choices=["fire", "damped"], help="relaxation method")
+    _add_relax_option(r, "--relax", "relaxation after each step (default {})")
     _protocol_option(r, "--tol", _positive_float, "equilibrium tolerance on max|f| (default {})")
     r.add_argument("--seed", type=_nonneg_int, default=0)
     r.add_argument("--threads", type=_positive_int, default=1)

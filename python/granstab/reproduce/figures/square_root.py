@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...bracketing import EVENT_BIRTH
 from ..claims import compare
 from ..presets import Preset
 from .common import Description, fmt_pm, new_figure, read_aqs, save_figure
@@ -99,7 +100,7 @@ def _plotted_events(key: str, marker: str, d, kind: int) -> list[EventFit]:
         gc, xr, xre, xc, xce = (
             float(ev[c_][k]) for c_ in ("gamma_c", "x_real", "x_real_err", "x_complex", "x_complex_err")
         )
-        kind_name = "birth" if kind == 0 else "death"
+        kind_name = "birth" if kind == EVENT_BIRTH else "death"
         out.append(EventFit(key, n, mu, kind_name, gc, xr, xre, xc, xce, int(ev["probes"][k]), marker, x, y, c))
     return out
 

@@ -8,6 +8,7 @@ import os
 import numpy as np
 
 from ...aqs import AQSRun, Protocol, Scene
+from ...bracketing import EVENT_BIRTH, EVENT_DEATH
 from ...progress import Stages
 from ...storage import RunFile
 from ..presets import AQS_RELAX, BRACKET_WORKERS, TOL, SceneSpec
@@ -28,8 +29,8 @@ def stage_aqs(spec: SceneSpec, path: str, prog: Stages) -> None:
     )
     d = AQSRun(path, scene, proto, progress=prog).run()
     ev = d["events"]
-    nb = int(np.sum(ev["kind"] == 0)) if ev else 0
-    nd = int(np.sum(ev["kind"] == 1)) if ev else 0
+    nb = int(np.sum(ev["kind"] == EVENT_BIRTH)) if ev else 0
+    nd = int(np.sum(ev["kind"] == EVENT_DEATH)) if ev else 0
     prog.say(
         f"  {os.path.basename(path)}: {spec.label()}, {spec.steps} steps, {nb} births, {nd} deaths, "
         f"largest omega_i {np.max(d['records']['max_omega_i']):.3e}"

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...bracketing import EVENT_BIRTH, EVENT_DEATH
 from ...storage import RunData
 
 SQUARE_ROOT_SLACK = 0.15  # a collision is square-root like when its fitted exponent is within this of 1/2
@@ -67,8 +68,8 @@ def choose_pair_track(run: RunData) -> PairChoice:
     step-to-step change of lambda relative to its largest Im lambda: jumps
     come from contacts opening or closing); else the longest-lived pair."""
     rows = event_rows(run)
-    births = {r["track"]: r for r in rows if r["kind"] == 0}
-    deaths = {r["track"]: r for r in rows if r["kind"] == 1}
+    births = {r["track"]: r for r in rows if r["kind"] == EVENT_BIRTH}
+    deaths = {r["track"]: r for r in rows if r["kind"] == EVENT_DEATH}
     cands = [_candidate(run, t, b, deaths[t]) for t, b in births.items() if t in deaths]
     if not cands:
         raise ValueError("Fig. 3: no pair is both born and dead within the main AQS run; raise gamma_max")
