@@ -262,13 +262,23 @@ def lowest_by_slicing(
         s0 = sl.solve(sigma0, nev0)
     else:
         s0 = sl.solve(0.0)
-    k_cover = min(prob.n_free, k + CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k)) if certify else k
-    found = _repaired_rounds(sl, s0.sigma - s0.alpha * s0.radius, k_cover, pending, floor, max_repairs)
-    res = _lowest_result(sl, found, k, planned)
-    if certify:
+    lo = s0.sigma - s0.alpha * s0.radius
+    if not certify:
+        return _lowest_result(sl, _repaired_rounds(sl, lo, k, pending, floor, max_repairs), k, planned)
+    # the proof sees every pair, so the repairs the height checks ask for wait until it fails
+    k_cover = min(prob.n_free, k + CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k))
+    proof_s = 0.0
+    found = _repaired_rounds(sl, lo, k_cover, pending, floor, 0)
+    for attempt in range(2 if max_repairs else 1):
+        if attempt:
+            found = _repaired_rounds(sl, found.lo, k_cover, pending, floor, max_repairs)
         t = time.perf_counter()
-        res.info["certificate"] = _certificate(sl, found, k)
-        res.info["certificate_s"] = time.perf_counter() - t
+        cert = _certificate(sl, found, k)
+        proof_s += time.perf_counter() - t
+        if cert.complete:
+            break
+    res = _lowest_result(sl, found, k, planned)
+    res.info.update(certificate=cert, certificate_s=proof_s, certified_after_repairs=bool(attempt))
     return res
 
 

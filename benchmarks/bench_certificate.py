@@ -1,0 +1,103 @@
+"""The certified census of the low band on the paper's scene.
+
+    python benchmarks/bench_certificate.py                       # N = 1e4, k = 3000 (about 20 minutes)
+    python benchmarks/bench_certificate.py --n 2000 --k 600      # a quick look
+
+1. the peer: scipy.linalg.eigvals of the reduced D of an N = --dense-n
+   packing (3N = 3000 by default), before and after the rest (a shared
+   machine's load drifts): wall and CPU seconds;
+2. `granstab.census(p, k=K)`: the default path a user runs (slicing with
+   the deflated Bendixson floor), its certificate (method, region, count
+   allowed, count found), pairs, and the seconds of the proof itself;
+3. with --dense-check (N <= 2000): the count of dense LAPACK eigenvalues of
+   the same state below the certificate's tau.
+
+The scene: random_packing(N, phi = 0.86, seed = 1, Model(mu = 10),
+tol = 1e-12), 10 AQS steps of 1e-4 relaxed by FIRE to 1e-12, cached in
+benchmarks/results/certificate/. One BLAS thread.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+import numpy as np
+import scipy.linalg as sla
+
+import granstab as gs
+from common import RESULTS, load_packing, parser, save_packing
+
+MODEL = gs.Model(mu=10.0)
+STEPS, DGAMMA, TOL = 10, 1e-4, 1e-12
+
+
+def scene(n: int) -> gs.Packing:
+    """The paper's scene of n disks after STEPS AQS steps (cached)."""
+    path = os.path.join(RESULTS, "certificate", f"scene{n}.npz")
+    p = load_packing(path, MODEL)
+    if p is not None:
+        return p
+    p = gs.random_packing(n, phi=0.86, seed=1, model=MODEL, tol=TOL)
+    for _ in range(STEPS):
+        p.shear(DGAMMA)
+        p.relax("fire", tol=TOL)
+    save_packing(path, p)
+    return p
+
+
+def dense_eigvals(n: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of scipy.linalg.eigvals of the reduced D at n disks."""
+    prob = gs.spectrum.StabilityProblem.of(scene(n))
+    D = prob.reduced.K.multiply(1.0 / prob.reduced.mass[:, None]).toarray()
+    t, c = time.perf_counter(), time.process_time()
+    sla.eigvals(D)
+    return time.perf_counter() - t, time.process_time() - c
+
+
+def main() -> None:
+    ap = parser(__doc__)
+    ap.add_argument("--n", type=int, default=10_000)
+    ap.add_argument("--k", type=int, default=3000)
+    ap.add_argument("--dense-n", type=int, default=1000)
+    ap.add_argument("--dense-check", action="store_true")
+    a = ap.parse_args()
+    p = scene(a.n)
+    before = dense_eigvals(a.dense_n)
+    t, c = time.perf_counter(), time.process_time()
+    res = gs.census(p, k=a.k)
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    after = dense_eigvals(a.dense_n)
+    dw, dc = 0.5 * (before[0] + after[0]), 0.5 * (before[1] + after[1])
+    cert = res.certificate
+    print(
+        f"dense eigvals N = {a.dense_n}: {before[0]:.1f} s before, {after[0]:.1f} s after (cpu {before[1]:.1f}, {after[1]:.1f})"
+    )
+    print(
+        f"census N = {a.n}, k = {a.k}: {wall:.1f} s = {wall / dw:.1f}x dense (cpu {cpu:.1f} s = {cpu / dc:.1f}x), "
+        f"method {res.method}, complete {res.complete}, pairs {res.pairs.size}"
+    )
+    print(
+        f"certificate: {cert.method}, Re lambda < {cert.region[1]:.6g}, allowed {cert.expected}, found {cert.found}"
+        f"{'' if cert.complete else ', not proved: ' + cert.reason}; proof {res.info.get('certificate_s', 0.0):.1f} s"
+    )
+    info = res.info
+    print(
+        f"slices {info['slices']}, solves {info['solves']}, factor {info['factor_s']:.1f} s, "
+        f"solve {info['solve_s']:.1f} s, orthogonalization and the rest {info['other_s']:.1f} s"
+    )
+    if a.dense_check:
+        prob = res.problem
+        lam = sla.eigvals(prob.A.toarray())
+        tau = cert.region[1]
+        print(
+            f"dense count below tau: {int(np.sum(lam.real < tau)) + prob.reduced.zero_modes} (certificate {cert.found})"
+        )
+
+
+if __name__ == "__main__":
+    main()
