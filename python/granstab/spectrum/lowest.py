@@ -26,7 +26,7 @@ from .merge import merge_slices
 from .plan import Planned, _plan_of, _replan
 from .problem import ProblemSource, StabilityProblem
 from .result import _sorted
-from .slices import ALPHA, GAMMA, Slice, _height, _next_radius, _next_shift, _Slicer
+from .slices import ALPHA, GAMMA, Slice, _height, _next_radius, _next_shift, _Slicer, disc_height
 
 #: eigenvalues asked per shift by lowest_by_slicing, block size and basis / nev of its Krylov-Schur
 #: (benchmarks/bench_slicing.py: at 3N = 3e4 the factorization is cheap against the orthogonalization
@@ -160,9 +160,9 @@ def _to_repair(sl: _LowestSlicer, lam: np.ndarray, checks: list, end: float):
         if s.sigma >= end or id(s) in bad:
             continue
         need = HEIGHT_MARGIN * _height(lam[np.abs(lam.real - s.sigma) < 2.0 * s.radius])
-        if math.sqrt(1.0 - s.alpha**2) * s.radius >= need:
+        if disc_height(s.radius, s.alpha) >= need:
             continue
-        if s.alpha > ALPHA and math.sqrt(1.0 - ALPHA**2) * s.radius >= need:
+        if s.alpha > ALPHA and disc_height(s.radius) >= need:
             lower.append(s)
         else:
             bad[id(s)] = s
@@ -358,7 +358,7 @@ def _repaired_rounds(
 
 def _lowest_result(sl: _LowestSlicer, r: _Rounds, k: int, planned: int) -> Lowest:
     heights_ok = not any(_to_repair(sl, r.eigenvalues, [], r.end))
-    height = min((math.sqrt(1.0 - s.alpha**2) * s.radius for s in sl.slices if s.sigma < r.end), default=0.0)
+    height = min((disc_height(s.radius, s.alpha) for s in sl.slices if s.sigma < r.end), default=0.0)
     parity_ok = all(c["ok"] is not False for c in r.checks)
     complete = bool(r.covered and r.floor["proven"] and parity_ok and heights_ok and r.mismatches == 0)
     order = sorted(sl.slices, key=lambda s: s.sigma)
