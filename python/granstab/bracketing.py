@@ -242,6 +242,16 @@ class _Follower:
         return pr
 
 
+def _census_end(gamma: float, lam_ref: complex) -> Probe:
+    """The probe at the step end where the pair is complex, from the
+    census's eigenvalue of that state (dense LAPACK or a certified sparse
+    solve, as exact as a probe's own solve): no second solve of a state the
+    census has just solved."""
+    lam = complex(lam_ref)
+    delta = 2.0 * abs(lam.imag)
+    return Probe(gamma, True, lam, delta, -(delta**2), "end")
+
+
 def fit_distances(n: int, precision: float) -> np.ndarray:
     """n geometrically spaced distances from gamma_c across FIT_WINDOW."""
     near, far = FIT_WINDOW[0] * precision, FIT_WINDOW[1] * precision
@@ -277,14 +287,15 @@ def bracket_event(
 ):
     """find_event for a packing: probes are states of `tree` (one sub-step
     from `before`, relaxed), the pair followed from (lam_ref, u_ref) given at
-    the step end where it is complex (after a birth, before a death). Then
+    the step end where it is complex (after a birth, before a death: that
+    end's probe is the census's, _census_end). Then
     `fit_probes` probes per side at fit_distances for the exponent fits.
     Returns (lo, hi, probes, state at hi); probes carry their role."""
     states = tree if tree is not None else StepStates(before, relax, after)
     g0, g1 = before.gamma, gamma_after
-    follow = _Follower(states, g1 if birth else g0, lam_ref, u_ref)
-    first, second = (g1, g0) if birth else (g0, g1)
-    ends = {g: follow(g, "end") for g in (first, second)}
+    g_complex, g_real = (g1, g0) if birth else (g0, g1)
+    follow = _Follower(states, g_complex, lam_ref, u_ref)
+    ends = {g_complex: _census_end(g_complex, lam_ref), g_real: follow(g_real, "end")}
     lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
     probes = [ends[g0], ends[g1]] + probes
     probes += _fit_probes(probes, root, g0, g1, fit_probes, precision, follow)

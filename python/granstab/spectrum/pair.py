@@ -60,10 +60,11 @@ class PairEstimate:
     context: np.ndarray | None = None  # (n, k) orthonormal: the basis, then the rest of the converged block
 
 
-def _converged(res: float, last: float) -> bool:
-    """Below PAIR_TOL, or below PAIR_ACCEPT and no longer falling (the
-    rounding floor of the LU's solves, 1e-13 .. 2e-12 at N = 500, is reached)."""
-    return res < PAIR_TOL or (res < PAIR_ACCEPT and res > 0.5 * last)
+def _converged(res: float, best: float) -> bool:
+    """Below PAIR_TOL, or below PAIR_ACCEPT and no longer falling below the
+    best so far (the rounding floor of the LU's solves, 1e-13 .. 3e-12 at
+    N = 500, is reached; past it the residual wanders and may rise)."""
+    return res < PAIR_TOL or (res < PAIR_ACCEPT and res > 0.5 * best)
 
 
 def signed_gap(h: np.ndarray) -> float:
@@ -161,17 +162,22 @@ class PairSolver:
 def _iterate(lu, K: sp.spmatrix, mass: np.ndarray, x: np.ndarray, iterations: int):
     """Shift-invert subspace iteration of the orthonormal block x (its first two
     columns the pair's reference) with the LU of K - sigma M, until the pair's
-    residual converges: (residual, basis, h, block, solves), or None."""
+    residual converges: the best iterate's (residual, basis, h, block) and the
+    solves spent, or None."""
     ref = x[:, :2]
-    res, solves = math.inf, 0
+    best: tuple = (math.inf,)
+    solves = 0
     for _ in range(iterations):
         x, _ = np.linalg.qr(lu.solve(mass[:, None] * x))
         solves += x.shape[1]
         dx = (K @ x) / mass[:, None]
-        last, (res, y, h) = res, _pair_of(x, dx, ref)
-        if _converged(res, last):
+        res, y, h = _pair_of(x, dx, ref)
+        done = _converged(res, best[0])
+        if res < best[0]:
+            best = (res, y, h, x)
+        if done:
             break
-    return (res, y, h, x, solves) if res < PAIR_ACCEPT else None
+    return (*best, solves) if best[0] < PAIR_ACCEPT else None
 
 
 def _pair_of(x: np.ndarray, dx: np.ndarray, ref: np.ndarray):
