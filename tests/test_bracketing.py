@@ -22,6 +22,7 @@ from granstab.bracketing import (
     fit_distances,
     summarize_event,
 )
+from granstab.stepping import Relaxation
 from granstab.tracking import PairTracker, fit_square_root
 
 PRECISION = 1e-9
@@ -188,14 +189,21 @@ def test_packing_root_find_agrees_with_bisection(birth_step):
 
 
 def test_bracket_events_is_the_same_for_any_number_of_workers(birth_step):
-    before, after, relax, lam, u = birth_step
-    events = [(lam, u, True)] * 2
+    """Worker processes rebuild the step's states from PackingState and bind
+    the relaxation to their copies: the events come out identical (FIRE)."""
+    before, after, _, lam, u = birth_step
+    before = gs.Packing.from_state(before.state, before.model)
+    relax = Relaxation("fire", 5e-14).bind(before)
+    events = [(lam, u, True)] * 3
     one = bracket_events(before, after.gamma, PRECISION, relax, events, after=after)
     two = bracket_events(before, after.gamma, PRECISION, relax, events, after=after, workers=2)
     for a, b in zip(one, two):
         assert (a.lo, a.hi) == (b.lo, b.hi) and a.probes == b.probes and a.state.state == b.state.state
+    assert len(one) == 3 and all(len(a.probes) > 5 for a in one)
     with pytest.raises(ValueError, match="workers"):
         bracket_events(before, after.gamma, PRECISION, relax, events, workers=0)
+    with pytest.raises(ValueError, match="Relaxation"):
+        bracket_events(before, after.gamma, PRECISION, lambda q: q.relax("fire"), events, workers=2)
 
 
 @pytest.mark.parametrize("eps", [1e-2, 1e-14, -1e-14])
@@ -234,7 +242,7 @@ def test_precision_below_float_spacing_ends():
 def birth_step_tangent():
     """The birth step of `birth_step`'s scene under the default AQS
     relaxation ("tangent"): the step relaxation bound to the state before."""
-    from granstab.stepping import Relaxation, step
+    from granstab.stepping import step
 
     p = gs.random_packing(24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
     p.relax("fire", tol=5e-14)
@@ -330,9 +338,9 @@ def test_step_states_at_the_step_end_is_the_main_step(birth_step_tangent):
     assert StepStates(s.before, s.relax).at(g).state == states.at(g).state
 
 
-def test_tangent_probes_are_the_same_on_two_threads(birth_step_tangent):
-    """The step's one LU of K(before) serves both threads' relaxations: the
-    events come out identical for 1 and 2 workers."""
+def test_tangent_probes_are_the_same_in_two_processes(birth_step_tangent):
+    """Each worker process factors K of its own copy of `before` (the same
+    LU, bit for bit): the events come out identical for 1 and 2 workers."""
     s, lam, u = birth_step_tangent
     events = [(lam, u, True)] * 2
     one = bracket_events(s.before, s.after.gamma, PRECISION, s.relax, events, after=s.after)

@@ -65,13 +65,18 @@ state, not a collision) has no square-root law: its exponents are left out
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ._arrays import count
+from .errors import InvalidInput, SimulationError
+from .packing import Packing
 from .records import Unpackable
 from .rootfind import Probe, find_event, secant_root
 from .spectrum import StabilityProblem, complex_threshold, force_scale, mass_vector
@@ -311,31 +316,111 @@ def bracket_events(
     *,
     after=None,
     workers: int = 1,
+    pool: EventPool | None = None,
     method: str = "brent",
     fit_probes: int = 3,
 ):
     """bracket_event for every event of one step, events = [(lam_ref, u_ref,
-    birth), ...], sharing the step's states; `workers` threads run events
-    side by side. The relaxation (Rust, the GIL released) overlaps; SuperLU
-    and the small dense algebra of a probe mostly do not, so a second thread
-    gains only part of a core on two free cores and nothing on a busy
-    machine (benchmarks/README.md, "bench_bracketing.py"); hence the default of 1.
-    Results in the order of `events`, identical for any number of workers."""
+    birth), ...], sharing the step's states. With `pool` (or `workers` > 1,
+    a pool for this call alone) the events are bracketed side by side in
+    worker processes, each rebuilding `before` and `after` from their states
+    and binding relax.relaxation to its copy (relax: a bound
+    stepping.Relaxation). Results in the order of `events`, identical for
+    any number of workers: a probe depends only on `before`, its strain and
+    its event's own sequence of probes."""
     count("workers", workers, minimum=1)
+    if pool is None and workers > 1 and len(events) > 1:
+        with EventPool(workers) as own:
+            return bracket_events(
+                before, gamma_after, precision, relax, events, after=after, pool=own, method=method,
+                fit_probes=fit_probes,
+            )  # fmt: skip
+    if pool is not None and len(events) > 1:
+        return pool.bracket(before, gamma_after, precision, relax, events, after, method, fit_probes)
     states = StepStates(before, relax, after)
-    if after is None and events:
-        states.at(gamma_after)  # shared by every event: compute it once
-
-    def one(ev):
-        lam, u, birth = ev
-        return bracket_event(
+    return [
+        bracket_event(
             before, gamma_after, precision, relax, lam, u, birth, states, method=method, fit_probes=fit_probes
         )
+        for lam, u, birth in events
+    ]
 
-    if workers == 1 or len(events) < 2:
-        return [one(ev) for ev in events]
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(one, events))
+
+class EventPool:
+    """Worker processes for the events of AQS steps (bracket_events' `pool`),
+    started once for a run: the events of a step are independent, so they
+    spread over cores with no other change. Each worker keeps the states of
+    the step it last worked on (its `before`, `after`, relaxation and
+    StepStates) and takes one event per task, which balances events of
+    unequal cost. Workers are spawned (not forked: the parent may hold
+    threads), with one BLAS thread each; a script that runs them needs the
+    usual `if __name__ == "__main__":` guard."""
+
+    def __init__(self, workers: int):
+        self.workers = count("workers", workers, minimum=1)
+        context = multiprocessing.get_context("spawn")
+        self._executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker)
+        self._steps = 0
+
+    def bracket(self, before, gamma_after, precision, relax, events, after, method, fit_probes) -> list:
+        relaxation = getattr(relax, "relaxation", None)
+        if relaxation is None:
+            raise InvalidInput("relax: worker processes need a bound stepping.Relaxation (Relaxation.bind)")
+        self._steps += 1
+        step = (os.getpid(), id(self), self._steps)  # names this step's states in the workers
+        shared = (step, before.state, None if after is None else after.state, before.model, relaxation)
+        futures = [
+            self._executor.submit(_worker_event, shared, gamma_after, precision, ev, method, fit_probes)
+            for ev in events
+        ]
+        out = []
+        for f in futures:
+            try:
+                lo, hi, probes, state = f.result()
+            except BrokenProcessPool as exc:
+                raise SimulationError(
+                    f"bracket_workers: a worker process died ({exc}); a script that brackets events in worker "
+                    'processes must run them under `if __name__ == "__main__":` (they are spawned and import it)'
+                ) from exc
+            out.append(EventBracket(lo, hi, probes, Packing.from_state(state, before.model, threads=before.threads)))
+        return out
+
+    def close(self) -> None:
+        self._executor.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self) -> EventPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+_WORKER_STEP: dict = {}  # a worker process's current step: {step: StepStates}
+
+
+def _start_worker() -> None:
+    os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
+def _worker_event(shared, gamma_after, precision, event, method, fit_probes):
+    """One event in a worker process: (lo, hi, probes, the state at hi)."""
+    step, before_state, after_state, model, relaxation = shared
+    states = _WORKER_STEP.get(step)
+    if states is None:
+        before = Packing.from_state(before_state, model)
+        after = None if after_state is None else Packing.from_state(after_state, model)
+        states = StepStates(before, relaxation.bind(before), after)
+        _WORKER_STEP.clear()
+        _WORKER_STEP[step] = states
+    lam, u, birth = event
+    b = bracket_event(
+        states.before, gamma_after, precision, states.relax, lam, u, birth, states, method=method,
+        fit_probes=fit_probes,
+    )  # fmt: skip
+    return b.lo, b.hi, b.probes, b.state.state
 
 
 EVENT_BIRTH, EVENT_DEATH = 0, 1

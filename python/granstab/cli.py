@@ -370,7 +370,7 @@ def add_aqs_options(sub) -> None:
         a,
         "--bracket-workers",
         _positive_int,
-        "threads bracketing the events of a step (default {}; results are the same for any number)",
+        "worker processes bracketing the events of a step (default {}; results are the same for any number)",
     )
     _protocol_option(
         a, "--births", _nonneg_int, "stop after this many births (default {}: run to gamma-max)", "stop_after_births"

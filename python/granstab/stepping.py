@@ -42,6 +42,7 @@ class TangentRelax:
 
     def __init__(self, before, tol: float, max_iter: int = 40):
         self.tol = real_number("tol", tol, positive=True)
+        self.relaxation = Relaxation("tangent", self.tol)  # what rebinds it to a copy of `before` (worker processes)
         self.max_iter = count("max_iter", max_iter, minimum=1)
         try:
             self.start: StateFactorization | None = factor_state(before)
@@ -73,10 +74,22 @@ class Relaxation:
         real_number("tol", self.tol, positive=True)
 
     def bind(self, before: Packing) -> Callable[[Packing], RelaxResult]:
+        """The relaxation of packings sheared from `before`; the result's
+        `relaxation` attribute is this Relaxation (so that a worker process
+        can bind it to its own copy of `before`)."""
         if self.method == "tangent":
             return TangentRelax(before, self.tol)
-        method, tol = self.method, self.tol
-        return lambda q: q.relax(method, tol=tol)
+        return _OwnRelaxation(self)
+
+
+class _OwnRelaxation:
+    """A relaxation that needs nothing of the state before the step."""
+
+    def __init__(self, relaxation: Relaxation):
+        self.relaxation = relaxation
+
+    def __call__(self, packing) -> RelaxResult:
+        return packing.relax(self.relaxation.method, tol=self.relaxation.tol)
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ class Protocol:
     band: tuple | None = None  # Re-lambda band of the slicing census (None: all)
     bracket: bool = True
     bracket_precision: float = 1e-9
-    bracket_workers: int = 1  # threads for the events of one step (results identical for any number)
+    bracket_workers: int = 1  # worker processes for the events of one step (results identical for any number)
     stop_after_births: int = 0  # 0: run to gamma_max
     checkpoint_seconds: float = 60.0
     min_overlap: float = 0.5

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from ..bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events
+from ..bracketing import EVENT_BIRTH, EVENT_DEATH, EventPool, bracket_events
 from ..budget import check_memory, dense_spectrum_bytes, packing_bytes
 from ..errors import InvalidInput
 from ..model import Model
@@ -69,6 +69,7 @@ class AQSRun:
         self._on_step = on_step
         self.memory_limit = memory_limit
         self._warned_crowded = False
+        self._pool: EventPool | None = None  # worker processes for the events of a step (bracket_workers > 1)
 
     # -------------------------------------------------------- relaxation
     def _relax_start(self, p):
@@ -119,7 +120,10 @@ class AQSRun:
         with exclusive_writer(self.file.path):
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(self.file.path + ".tmp")  # left by a writer that was killed
-            return self._run()
+            spread = self.proto.bracket and self.proto.bracket_workers > 1
+            with EventPool(self.proto.bracket_workers) if spread else contextlib.nullcontext() as pool:
+                self._pool = pool
+                return self._run()
 
     def _run(self) -> RunData:
         proto = self.proto
@@ -204,7 +208,7 @@ class AQSRun:
             )
         if proto.bracket and requests:
             found = bracket_events(
-                before, p.gamma, proto.bracket_precision, s.relax, requests, after=p, workers=proto.bracket_workers
+                before, p.gamma, proto.bracket_precision, s.relax, requests, after=p, pool=self._pool
             )
         else:
             found = [(before.gamma, p.gamma, [], None)] * len(requests)
