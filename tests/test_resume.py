@@ -1,5 +1,6 @@
 """Resuming an AQS run: killed (SIGKILL) in the middle of writing a
-checkpoint, then resumed with another thread count, it ends in the same
+checkpoint, then resumed with another thread count and its events
+bracketed in worker processes, it ends in the same
 final state (positions, angles, contact histories) and the same records as
 the run that was never interrupted. Broken run files are refused by name."""
 
@@ -95,7 +96,8 @@ def test_killed_while_writing_checkpoints_resumes_to_the_same_final_state(uninte
         assert not ck["finished"]
         steps_seen.append(int(ck["step"]))
     assert steps_seen[0] < steps_seen[1] < steps_seen[2] < N_STEPS, steps_seen
-    r = aqs_cli(out, [*every_step, "--threads", "2"])  # resumed on another thread count
+    # resumed on another thread count, its events bracketed in two worker processes
+    r = aqs_cli(out, [*every_step, "--threads", "2", "--bracket-workers", "2"])
     assert r.returncode == 0, r.stderr
     want, got = final_state(uninterrupted), final_state(out)
     assert got == want  # positions, angles, velocities, contacts (i, j, tau), box, gamma: bit for bit
@@ -107,6 +109,7 @@ def test_killed_while_writing_checkpoints_resumes_to_the_same_final_state(uninte
             x, y = a[group][col], b[group][col]
             assert np.array_equal(x, y, equal_nan=x.dtype.kind in "fc"), f"{group}/{col}"
     assert a.events["kind"].size >= 1  # the run brackets events, so the probes are compared too
+    assert np.any(b.events["step"] > steps_seen[2])  # and some of them were bracketed by the worker processes
 
 
 def test_resume_from_a_broken_file_is_refused_by_name(uninterrupted, tmp_path, refused_quickly):
