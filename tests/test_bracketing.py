@@ -4,6 +4,8 @@ AQS step of a small frictional packing with a birth."""
 
 import dataclasses
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -347,3 +349,19 @@ def test_tangent_probes_are_the_same_in_two_processes(birth_step_tangent):
     two = bracket_events(s.before, s.after.gamma, PRECISION, s.relax, events, after=s.after, workers=2)
     for a, b in zip(one, two):
         assert (a.lo, a.hi) == (b.lo, b.hi) and a.probes == b.probes and a.state.state == b.state.state
+
+
+def test_worker_processes_in_a_script_without_a_main_guard_are_refused_by_name(tmp_path):
+    """Spawned workers import the script that started them; without the
+    `__main__` guard each would run it again and die: the parent says why."""
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "import granstab as gs\n"
+        "from granstab.aqs import AQSRun, Protocol, Scene\n"
+        "scene = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))\n"
+        f"AQSRun({str(tmp_path / 'r.h5')!r}, scene, Protocol(dgamma=2e-4, gamma_max=8e-3, bracket_workers=2),"
+        " progress=False).run()\n"
+    )
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert r.returncode != 0
+    assert "SimulationError" in r.stderr and '__name__ == "__main__"' in r.stderr, r.stderr[-2000:]
