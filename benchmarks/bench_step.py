@@ -1,7 +1,7 @@
 """The cost of an AQS step against one dense eigenvalue solve of its D.
 
     python benchmarks/bench_step.py [--n 500 --phi 0.86 --mu 10 --seed 0 --dgamma 1e-4 --gamma-max 0.003]
-                                    [--relax tangent fire] [--peer-every 5]
+                                    [--relax tangent fire] [--peer-every 5] [--late-from 0.003]
 
 Runs what `granstab aqs --n N --mu MU --phi PHI --seed SEED --dgamma DG
 --gamma-max G` runs (granstab.aqs.AQSRun with the default Protocol but for
@@ -125,6 +125,7 @@ def main():
     ap.add_argument("--relax", nargs="+", default=["tangent", "fire"])
     ap.add_argument("--peer-every", type=int, default=5)
     ap.add_argument("--out-dir", help="keep the run files here (default: a temporary directory)")
+    ap.add_argument("--late-from", type=float, default=0.0, help="also the split of the steps past this strain")
     args = ap.parse_args()
     print(f"# load average before: {os.getloadavg()}")
     with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
@@ -132,26 +133,45 @@ def main():
         os.makedirs(out, exist_ok=True)
         runs = [run(args, relax, out) for relax in args.relax]
     print(f"# load average after: {os.getloadavg()}")
-    peer = np.mean([v for r in runs for v in r["peer"].values()])
     print(
         f"\nN = {args.n}, phi = {args.phi}, mu = {args.mu}, seed = {args.seed}, dgamma = {args.dgamma}, gamma_max = {args.gamma_max}"
     )
-    print(
-        f"peer: scipy.linalg.eigvals of the dense D, mean of {sum(len(r['peer']) for r in runs)} states: {peer:.3f} CPU s\n"
+    windows = [("all steps", 0.0)] + (
+        [(f"steps ending above gamma = {args.late_from:g}", args.late_from)] if args.late_from else []
     )
+    for title, g0 in windows:
+        first = int(round(g0 / args.dgamma)) + 1  # step s ends at gamma = s dgamma
+        split_table(runs, first, title)
+    print()
+    compare(runs)
+
+
+def split_table(runs, first: int, title: str) -> None:
+    """Mean CPU seconds per step of steps >= first, against the peer measured on those steps."""
+    peers = [v for r in runs for s_, v in r["peer"].items() if s_ >= first]
+    if not peers:
+        print(f"{title}: no peer measurement")
+        return
+    peer = float(np.mean(peers))
+    print(f"\n{title}: peer scipy.linalg.eigvals of the dense D, mean of {len(peers)} states: {peer:.3f} CPU s")
     print(
         "relax     steps  relax s  census s  bracket s  step s  step / eigvals  census / eigvals  events  probes/event  total CPU s"
     )
     for r in runs:
-        sp_ = r["split"]
+        keep = np.array([s_ >= first for s_ in r["steps"]])
+        sp_ = {k: v[keep] for k, v in r["split"].items()}
         step_s = sum(v.mean() for v in sp_.values())
         ev = r["data"]["events"]
+        late = np.asarray(ev["step"]) >= first
+        probes = np.asarray(ev["probes"])[late]
         print(
-            f"{r['relax']:8s} {len(r['steps']):6d} {sp_['relax'].mean():8.3f} {sp_['census'].mean():9.3f} {sp_['bracket'].mean():10.3f}"
-            f" {step_s:7.3f} {step_s / peer:15.2f} {sp_['census'].mean() / peer:17.2f} {len(ev['gamma_c']):7d}"
-            f" {np.mean(ev['probes']) if len(ev['probes']) else 0:13.2f} {r['total']:12.1f}"
+            f"{r['relax']:8s} {int(keep.sum()):6d} {sp_['relax'].mean():8.3f} {sp_['census'].mean():9.3f} {sp_['bracket'].mean():10.3f}"
+            f" {step_s:7.3f} {step_s / peer:15.2f} {sp_['census'].mean() / peer:17.2f} {int(late.sum()):7d}"
+            f" {probes.mean() if probes.size else 0:13.2f} {r['total']:12.1f}"
         )
-    print()
+
+
+def compare(runs) -> None:
     ref = runs[-1]
     for r in runs:
         ev = r["data"]["events"]
