@@ -39,7 +39,7 @@ class PhaseClock:
         self.peer: dict[int, float] = {}
         self.step = 0
         self.peer_every = peer_every
-        self._orig = {name: getattr(aqs_module, name) for name in ("step", "step_census", "bracket_events")}
+        self._orig = {name: getattr(aqs_module, name) for name in ("step", "step_census", "submit_events")}
 
     def _timed(self, phase, fn):
         def wrapper(*args, **kw):
@@ -68,7 +68,7 @@ class PhaseClock:
             return out
 
         aqs_module.step, aqs_module.step_census = step, census
-        aqs_module.bracket_events = self._timed("bracket", self._orig["bracket_events"])
+        aqs_module.submit_events = self._timed("bracket", self._orig["submit_events"])
         return self
 
     def __exit__(self, *exc):

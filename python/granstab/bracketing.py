@@ -335,15 +335,51 @@ def bracket_events(
                 before, gamma_after, precision, relax, events, after=after, pool=own, method=method,
                 fit_probes=fit_probes,
             )  # fmt: skip
-    if pool is not None and len(events) > 1:
-        return pool.bracket(before, gamma_after, precision, relax, events, after, method, fit_probes)
+    return submit_events(
+        before, gamma_after, precision, relax, events, after=after, pool=pool, method=method, fit_probes=fit_probes
+    ).result()
+
+
+def submit_events(
+    before, gamma_after: float, precision: float, relax, events, *, after=None, pool=None, method="brent", fit_probes=3
+) -> EventsInFlight:
+    """bracket_events without waiting: with a pool the events go to its
+    workers and the caller goes on (granstab.aqs takes the next step's
+    census meanwhile); without one they are bracketed here and now.
+    `.result()` gives bracket_events' list."""
+    if pool is not None and events:
+        return pool.submit(before, gamma_after, precision, relax, events, after, method, fit_probes)
     states = StepStates(before, relax, after)
-    return [
+    done = [
         bracket_event(
             before, gamma_after, precision, relax, lam, u, birth, states, method=method, fit_probes=fit_probes
         )
         for lam, u, birth in events
     ]
+    return EventsInFlight(done=done)
+
+
+class EventsInFlight:
+    """The events of one step, bracketed or on their way (submit_events)."""
+
+    def __init__(self, futures=(), model=None, threads: int = 1, done: list | None = None):
+        self._futures, self._model, self._threads, self._done = list(futures), model, threads, done
+
+    def result(self) -> list:
+        """The EventBrackets in the order submitted (waits for the workers)."""
+        if self._done is None:
+            self._done = [self._bracket(f) for f in self._futures]
+        return self._done
+
+    def _bracket(self, future) -> EventBracket:
+        try:
+            lo, hi, probes, state = future.result()
+        except BrokenProcessPool as exc:
+            raise SimulationError(
+                f"bracket_workers: a worker process died ({exc}); a script that brackets events in worker "
+                'processes must run them under `if __name__ == "__main__":` (they are spawned and import it)'
+            ) from exc
+        return EventBracket(lo, hi, probes, Packing.from_state(state, self._model, threads=self._threads))
 
 
 class EventPool:
@@ -362,7 +398,7 @@ class EventPool:
         self._executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker)
         self._steps = 0
 
-    def bracket(self, before, gamma_after, precision, relax, events, after, method, fit_probes) -> list:
+    def submit(self, before, gamma_after, precision, relax, events, after, method, fit_probes) -> EventsInFlight:
         relaxation = getattr(relax, "relaxation", None)
         if relaxation is None:
             raise InvalidInput("relax: worker processes need a bound stepping.Relaxation (Relaxation.bind)")
@@ -373,17 +409,7 @@ class EventPool:
             self._executor.submit(_worker_event, shared, gamma_after, precision, ev, method, fit_probes)
             for ev in events
         ]
-        out = []
-        for f in futures:
-            try:
-                lo, hi, probes, state = f.result()
-            except BrokenProcessPool as exc:
-                raise SimulationError(
-                    f"bracket_workers: a worker process died ({exc}); a script that brackets events in worker "
-                    'processes must run them under `if __name__ == "__main__":` (they are spawned and import it)'
-                ) from exc
-            out.append(EventBracket(lo, hi, probes, Packing.from_state(state, before.model, threads=before.threads)))
-        return out
+        return EventsInFlight(futures, before.model, before.threads)
 
     def close(self) -> None:
         self._executor.shutdown(wait=True, cancel_futures=True)

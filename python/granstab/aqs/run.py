@@ -14,10 +14,11 @@ import contextlib
 import os
 import time
 import warnings
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..bracketing import EVENT_BIRTH, EVENT_DEATH, EventPool, bracket_events
+from ..bracketing import EVENT_BIRTH, EVENT_DEATH, EventPool, EventsInFlight, submit_events
 from ..budget import check_memory, dense_spectrum_bytes, packing_bytes
 from ..errors import InvalidInput
 from ..model import Model
@@ -27,16 +28,35 @@ from ..progress import Stages, progress_bar
 from ..runcheck import check_checkpoint, check_equilibrium
 from ..runlock import exclusive_writer
 from ..schema import checkpoint_name
-from ..stepping import Relaxation, step
+from ..stepping import AQSStep, Relaxation, step
 from ..storage import RunData, RunFile, writable_path
 from ..tracking import PairTracker
 from ..version import __version__
-from .census import step_census
+from .census import StepCensus, step_census
 from .protocol import Protocol, Scene
 from .rows import PendingRows
 
 CROWDED_STEP = 8
 """This many events in one AQS step are warned about (the step is too large)."""
+
+
+@dataclass
+class _StepInFlight:
+    """An AQS step whose events are being bracketed while the run takes the
+    next step: what its rows need once they are (AQSRun._land)."""
+
+    number: int
+    step: AQSStep
+    census: StepCensus
+    kinds: list  # (EVENT_BIRTH or EVENT_DEATH, track id) of each event, in the order submitted
+    events: EventsInFlight | None  # None: not bracketed
+    born_at: list  # birth strain of each new pair (the step's end until bracketed)
+    born: list  # indices of the new pairs without a track
+    births: int = 0  # births so far, this step's included
+    new_tracks: list = field(default_factory=list)  # the tracks opened by this step, in the order of `born`
+    seconds_bracket: float = 0.0
+
+
 JAMMED_Z = 3.0
 """Below this mean contact number (isostatic for frictional disks) a scene is not jammed."""
 
@@ -159,30 +179,26 @@ class AQSRun:
             pending.states["initial"] = (p.state, {"step": 0})
             self._checkpoint(pending, p, tracker, 0, births, n_events)
         bar = self._bar(step_no)
-        last_ck = time.perf_counter()
+        self._last_ck = time.perf_counter()
         n_steps = proto.steps
+        flight: _StepInFlight | None = None
         try:
             while step_no < n_steps and not (proto.stop_after_births and births >= proto.stop_after_births):
                 step_no += 1
                 s = step(p, proto.dgamma, Relaxation(proto.relax, proto.tol), threads=self.scene.threads)
-                p, r = s.after, s.relaxation
+                p = s.after
                 census = step_census(p, self.proto, [t.lam for t in tracker.tracks])
                 m = tracker.match(census.pairs, census.vectors)
-                born_at = [p.gamma] * len(census.pairs)
-                t3 = time.perf_counter()
-                n_events = self._events(step_no, s, m, census, born_at, pending, n_events, tracker.next_id)
+                if flight is not None:  # its events were bracketed while this step relaxed and took its census
+                    n_events = self._land(flight, pending, tracker, n_events, bar)
+                t = time.perf_counter()
+                flight = self._submit(step_no, s, m, census, tracker.next_id)
                 births += len(m.born)
-                tracker.apply(m, census.pairs, census.vectors, born_at)
-                t4 = time.perf_counter()
-                pending.add_step(step_no, p, r, census, tracker, s.seconds_shear, s.seconds_relax, t4 - t3)
-                self._recorded(step_no, p, pending)
-                if bar is not None:
-                    bar.update(
-                        1, postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(census.pairs)} born={births}"
-                    )
-                if time.perf_counter() - last_ck > proto.checkpoint_seconds:
-                    self._checkpoint(pending, p, tracker, step_no, births, n_events)
-                    last_ck = time.perf_counter()
+                flight.births = births
+                flight.new_tracks = tracker.apply(m, census.pairs, census.vectors, flight.born_at)
+                flight.seconds_bracket = time.perf_counter() - t
+            if flight is not None:
+                n_events = self._land(flight, pending, tracker, n_events, bar, checkpoint=False)
             self._checkpoint(pending, p, tracker, step_no, births, n_events, finished=True)
         finally:
             if bar is not None:
@@ -190,37 +206,59 @@ class AQSRun:
         return self.file.read()
 
     # -------------------------------------------------------------- helpers
-    def _events(self, step, s, m, census, born_at, pending, n_events, next_id) -> int:
-        """Rows for the births and deaths of the AQS step `s`, each bracketed
-        (when the protocol says so) from the state before the step with the
-        step's own relaxation; born_at is updated with the bracketed strains;
-        new tracks are numbered from next_id on. Returns the next event index."""
-        proto, before, p = self.proto, s.before, s.after
-        g_step = (before.gamma, p.gamma)
+    def _submit(self, step_no, s, m, census, next_id) -> _StepInFlight:
+        """The births and deaths of the AQS step `s` sent to be bracketed (when
+        the protocol says so) from the state before the step with the step's
+        own relaxation: in the event pool's workers while the run goes on, or
+        here and now without one. New tracks are numbered from next_id on."""
+        proto = self.proto
         requests = [(census.pairs[i], census.vectors[i], True) for i in m.born]
         requests += [(t.lam, t.vector, False) for t in m.died]
         if len(requests) >= CROWDED_STEP and not self._warned_crowded:
             self._warned_crowded = True
             warnings.warn(
-                f"step {step}: {len(requests)} births and deaths of pairs within one step of dgamma = {proto.dgamma:g}; "
+                f"step {step_no}: {len(requests)} births and deaths of pairs within one step of dgamma = {proto.dgamma:g}; "
                 "events that close together may be merged or missed by the tracking: use a smaller dgamma",
                 stacklevel=4,
             )
+        kinds = [(EVENT_BIRTH, next_id + k) for k in range(len(m.born))] + [(EVENT_DEATH, t.id) for t in m.died]
+        found = None
         if proto.bracket and requests:
-            found = bracket_events(
-                before, p.gamma, proto.bracket_precision, s.relax, requests, after=p, pool=self._pool
+            after = s.after
+            found = submit_events(
+                s.before, after.gamma, proto.bracket_precision, s.relax, requests, after=after, pool=self._pool
             )
-        else:
-            found = [(before.gamma, p.gamma, [], None)] * len(requests)
-        for k, (lo, hi, probes, state) in enumerate(found):
-            if k < len(m.born):
-                kind, track = EVENT_BIRTH, next_id + k
-                if probes:
-                    born_at[m.born[k]] = 0.5 * (lo + hi)
-            else:
-                kind, track = EVENT_DEATH, m.died[k - len(m.born)].id
-            pending.add_event(kind, track, step, lo, hi, probes, g_step, state, n_events, proto.bracket_precision)
+        return _StepInFlight(step_no, s, census, kinds, found, [s.after.gamma] * len(census.pairs), list(m.born))
+
+    def _land(self, flight: _StepInFlight, pending, tracker, n_events, bar, checkpoint=True) -> int:
+        """The rows of a step in flight once its events are bracketed: the
+        events (the bracketed birth strains into the new tracks), the step's
+        record and pairs, and a checkpoint when one is due. Returns the next
+        event index."""
+        proto, s = self.proto, flight.step
+        t = time.perf_counter()
+        found = flight.events.result() if flight.events is not None else [None] * len(flight.kinds)
+        g_step = (s.before.gamma, s.after.gamma)
+        for k, ((kind, track), b) in enumerate(zip(flight.kinds, found)):
+            lo, hi, probes, state = (s.before.gamma, s.after.gamma, [], None) if b is None else b
+            if kind == EVENT_BIRTH and probes:
+                flight.new_tracks[k].born = 0.5 * (lo + hi)
+            pending.add_event(
+                kind, track, flight.number, lo, hi, probes, g_step, state, n_events, proto.bracket_precision
+            )
             n_events += 1
+        seconds = flight.seconds_bracket + time.perf_counter() - t
+        p, r = s.after, s.relaxation
+        pending.add_step(flight.number, p, r, flight.census, tracker, s.seconds_shear, s.seconds_relax, seconds)
+        self._recorded(flight.number, p, pending)
+        if bar is not None:
+            bar.update(
+                1,
+                postfix=f"gamma={p.gamma:.6f} |f|={r.max_force:.1e} pairs={len(flight.census.pairs)} born={flight.births}",
+            )
+        if checkpoint and time.perf_counter() - self._last_ck > proto.checkpoint_seconds:
+            self._checkpoint(pending, p, tracker, flight.number, flight.births, n_events)
+            self._last_ck = time.perf_counter()
         return n_events
 
     def _recorded(self, step, p, pending):
