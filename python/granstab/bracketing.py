@@ -257,6 +257,17 @@ def _census_end(gamma: float, lam_ref: complex) -> Probe:
     return Probe(gamma, True, lam, delta, -(delta**2), "end")
 
 
+def _unprobed_end(gamma: float, birth: bool) -> Probe:
+    """The step end where the pair is real, on the side the step assigns it,
+    without a Delta: not probed. That probe is the costliest of an event
+    (its start, the pair's block at the other end, is a whole step away) and
+    buys Brent one interpolation point far outside the window where Delta
+    is linear; without it the first probe bisects the step. Measured on
+    the first 6 steps of the N = 500 scene: 12% less CPU per event
+    (benchmarks/README.md, "bench_step.py"). Not part of the event's probes."""
+    return Probe(gamma, not birth, complex(math.nan), math.nan, math.nan, "end")
+
+
 def fit_distances(n: int, precision: float) -> np.ndarray:
     """n geometrically spaced distances from gamma_c across FIT_WINDOW."""
     near, far = FIT_WINDOW[0] * precision, FIT_WINDOW[1] * precision
@@ -293,16 +304,17 @@ def bracket_event(
     """find_event for a packing: probes are states of `tree` (one sub-step
     from `before`, relaxed), the pair followed from (lam_ref, u_ref) given at
     the step end where it is complex (after a birth, before a death: that
-    end's probe is the census's, _census_end). Then
+    end's probe is the census's, _census_end; the other end is not probed,
+    _unprobed_end). Then
     `fit_probes` probes per side at fit_distances for the exponent fits.
     Returns (lo, hi, probes, state at hi); probes carry their role."""
     states = tree if tree is not None else StepStates(before, relax, after)
     g0, g1 = before.gamma, gamma_after
     g_complex, g_real = (g1, g0) if birth else (g0, g1)
     follow = _Follower(states, g_complex, lam_ref, u_ref)
-    ends = {g_complex: _census_end(g_complex, lam_ref), g_real: follow(g_real, "end")}
+    ends = {g_complex: _census_end(g_complex, lam_ref), g_real: _unprobed_end(g_real, birth)}
     lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
-    probes = [ends[g0], ends[g1]] + probes
+    probes = [ends[g_complex]] + probes
     probes += _fit_probes(probes, root, g0, g1, fit_probes, precision, follow)
     return EventBracket(lo, hi, probes, states.at(hi))
 
