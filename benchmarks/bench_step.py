@@ -27,7 +27,7 @@ from threadpoolctl import threadpool_limits
 
 import granstab as gs
 import granstab.aqs.run as aqs_module
-from common import parser
+from common import aqs_scene_options, parser
 from granstab.aqs import AQSRun, Protocol, Scene
 
 
@@ -116,12 +116,7 @@ def agreement(ref_events, events, precision: float) -> str:
 
 def main():
     ap = parser(__doc__)
-    ap.add_argument("--n", type=int, default=500)
-    ap.add_argument("--phi", type=float, default=0.86)
-    ap.add_argument("--mu", type=float, default=10.0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--dgamma", type=float, default=1e-4)
-    ap.add_argument("--gamma-max", type=float, default=0.003)
+    aqs_scene_options(ap, gamma_max=0.003)
     ap.add_argument("--relax", nargs="+", default=["tangent", "fire"])
     ap.add_argument("--peer-every", type=int, default=5)
     ap.add_argument("--out-dir", help="keep the run files here (default: a temporary directory)")

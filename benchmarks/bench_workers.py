@@ -16,7 +16,6 @@ is printed). Every run must give the same events: checked.
 
 from __future__ import annotations
 
-import argparse
 import os
 import resource
 import tempfile
@@ -27,6 +26,7 @@ import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
 import granstab as gs
+from common import aqs_scene_options, parser
 from granstab.aqs import AQSRun, Protocol, Scene
 from granstab.storage import RunFile
 
@@ -52,13 +52,8 @@ def one_run(args, workers: int, path: str) -> dict:
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, default=500)
-    ap.add_argument("--phi", type=float, default=0.86)
-    ap.add_argument("--mu", type=float, default=10.0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--dgamma", type=float, default=1e-4)
-    ap.add_argument("--gamma-max", type=float, default=0.001)
+    ap = parser(__doc__)
+    aqs_scene_options(ap, gamma_max=0.001)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
     print(f"# load average before: {os.getloadavg()}, {os.cpu_count()} cores")

@@ -26,6 +26,17 @@ def parser(doc: str | None, sizes: list[int] | None = None) -> argparse.Argument
     return ap
 
 
+def aqs_scene_options(ap: argparse.ArgumentParser, gamma_max: float) -> None:
+    """The options of `granstab aqs` that set the main scene of the paper's
+    experiment (N = 500, phi = 0.86, mu = 10, seed 0, dgamma = 1e-4)."""
+    ap.add_argument("--n", type=int, default=500)
+    ap.add_argument("--phi", type=float, default=0.86)
+    ap.add_argument("--mu", type=float, default=10.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--dgamma", type=float, default=1e-4)
+    ap.add_argument("--gamma-max", type=float, default=gamma_max)
+
+
 def save_packing(path: str, p: gs.Packing) -> None:
     """p's whole state in `path` (.npz), directories made as needed."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
