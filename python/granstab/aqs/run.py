@@ -11,6 +11,7 @@ records, bit for bit.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import time
 import warnings
@@ -140,7 +141,10 @@ class AQSRun:
         with exclusive_writer(self.file.path):
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(self.file.path + ".tmp")  # left by a writer that was killed
-            spread = self.proto.bracket and self.proto.bracket_workers > 1
+            # a daemonic process (a Dask worker of an ensemble, which spreads whole runs) cannot have children
+            spread = (
+                self.proto.bracket and self.proto.bracket_workers > 1 and not multiprocessing.current_process().daemon
+            )
             with EventPool(self.proto.bracket_workers) if spread else contextlib.nullcontext() as pool:
                 self._pool = pool
                 return self._run()
