@@ -25,6 +25,7 @@ from granstab.bracketing import (
     summarize_event,
 )
 from granstab.stepping import Relaxation
+from granstab.storage import RunFile
 from granstab.tracking import PairTracker, fit_square_root
 
 PRECISION = 1e-9
@@ -365,3 +366,32 @@ def test_worker_processes_in_a_script_without_a_main_guard_are_refused_by_name(t
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
     assert r.returncode != 0
     assert "SimulationError" in r.stderr and '__name__ == "__main__"' in r.stderr, r.stderr[-2000:]
+
+
+def test_a_run_inside_a_daemonic_worker_brackets_its_events_itself(tmp_path):
+    """A daemonic process (a Dask worker of an ensemble) cannot start worker
+    processes: there the run brackets its events itself, to the same results."""
+    script = (
+        "import multiprocessing, sys\n"
+        "import granstab as gs\n"
+        "from granstab.aqs import AQSRun, Protocol, Scene\n"
+        "def member(path, workers):\n"
+        "    scene = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))\n"
+        "    AQSRun(path, scene, Protocol(dgamma=2e-4, gamma_max=8e-3, bracket_workers=workers), progress=False).run()\n"
+        "if __name__ == '__main__':\n"
+        "    ctx = multiprocessing.get_context('spawn')\n"
+        "    for path, workers in ((sys.argv[1], 1), (sys.argv[2], 2)):\n"
+        "        w = ctx.Process(target=member, args=(path, workers), daemon=True)\n"
+        "        w.start(); w.join()\n"
+        "        assert w.exitcode == 0, w.exitcode\n"
+    )
+    (tmp_path / "daemonic.py").write_text(script)
+    one, two = tmp_path / "one.h5", tmp_path / "two.h5"
+    r = subprocess.run(
+        [sys.executable, str(tmp_path / "daemonic.py"), str(one), str(two)], capture_output=True, text=True, timeout=600
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    a, b = (RunFile(str(p)).read().events for p in (one, two))
+    assert a["kind"].size >= 1
+    for col in ("gamma_lo", "gamma_hi", "x_complex", "x_real", "probes"):
+        assert np.array_equal(a[col], b[col], equal_nan=True), col
