@@ -5,6 +5,7 @@ proof failing whenever an eigenvalue is taken out of the list by hand."""
 
 import numpy as np
 import pytest
+from scipy.optimize import linear_sum_assignment
 
 import granstab as gs
 from granstab import linalg
@@ -117,3 +118,21 @@ def slicing_of(prob, k):
     s0 = sl.solve(0.0)
     r = LO._repaired_rounds(sl, s0.sigma - s0.alpha * s0.radius, k + 20, [], True, 3)
     return sl.slices, r.eigenvalues
+
+
+def test_paper_scene_at_n1000_equals_dense():
+    """The paper's scene (phi = 0.86, mu = 10) at N = 1000, as the census
+    answers it by default past DENSE_UP_TO: certified, and the list is LAPACK's."""
+    prob = sheared(1000, 1)
+    lam = np.linalg.eigvals(prob.A.toarray())
+    c = gs.census(prob, k=400, method="slicing")
+    cert = c.certificate
+    assert c.complete and cert.method == "deflated-bendixson"
+    assert cert.found == cert.expected == dense_below(prob, lam, cert.region[1])
+    ref = np.delete(lam, np.argsort(np.abs(lam))[: prob.translations.shape[1]])
+    ref = ref[np.lexsort((ref.imag, ref.real))][:400]
+    assert c.eigenvalues.size == ref.size
+    cost = np.abs(c.eigenvalues[:, None] - ref[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    assert cost[rows, cols].max() < 1e-10 * prob.norm
+    assert np.count_nonzero(ref.imag > prob.threshold(accuracy=TOL)) > 0
