@@ -9,7 +9,9 @@
 2. `granstab.census(p, k=K)`: the default path a user runs (slicing with
    the deflated Bendixson floor), its certificate (method, region, count
    allowed, count found), pairs, and the seconds of the proof itself;
-3. with --dense-check (N <= 2000): the count of dense LAPACK eigenvalues of
+3. what the proof before it would have said: the trusted discs' height
+   against Bendixson's bound of |Im lambda|;
+4. with --dense-check (N <= 2000): the count of dense LAPACK eigenvalues of
    the same state below the certificate's tau.
 
 The scene: random_packing(N, phi = 0.86, seed = 1, Model(mu = 10),
@@ -89,6 +91,11 @@ def main() -> None:
     print(
         f"slices {info['slices']}, solves {info['solves']}, factor {info['factor_s']:.1f} s, "
         f"solve {info['solve_s']:.1f} s, orthogonalization and the rest {info['other_s']:.1f} s"
+    )
+    bound = res.problem.pair_height_bound()
+    print(
+        f"Bendixson's test instead: trusted discs {info['height']:.3g} high against |Im lambda| <= {bound:.3g}, "
+        f"so complete {info['height'] > bound}"
     )
     if a.dense_check:
         prob = res.problem
