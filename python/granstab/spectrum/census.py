@@ -35,6 +35,7 @@ from .certificate import Certificate
 from .checks import _band, _tolerance
 from .dense import dense_eigenpairs, dense_eigenvalues
 from .krylov import eigenvector
+from .lowest import CERTIFIED_ALPHA_MAX
 from .problem import ProblemSource, StabilityProblem
 from .result import _sorted, growth_rate, pairs_of
 from .slices import disc_height
@@ -300,7 +301,9 @@ def _sliced(prob: StabilityProblem, mode: str, band, k, per_shift, tol: float, s
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SliceIncompleteWarning)  # reported through `complete`
         if mode == "lowest":
-            res = lowest_by_slicing(prob, k, per_shift=per_shift, tol=tol, seed=seed, certify=True)
+            res = lowest_by_slicing(
+                prob, k, per_shift=per_shift, tol=tol, seed=seed, certify=True, alpha_max=CERTIFIED_ALPHA_MAX
+            )
             return res.eigenvalues, res.info["certificate"].complete, res.info
         bound = prob.pair_height_bound() if mode == "band" else 0.0
         kk = per_shift

@@ -40,6 +40,10 @@ HEIGHT_MARGIN = 1.5
 #: a certified slicing covers CERTIFY_GUARD + CERTIFY_GUARD_FRACTION k eigenvalues beyond the k lowest:
 #: the deflated symmetric part's spectrum starts a few spacings below the top of the list
 #: (certificate.py), so the proof at Re lambda_k needs some eigenvalues above it in the list.
+#: how far out a certified slicing trusts each disc that is high enough (lowest_by_slicing's
+#: alpha_max): a pair missed near a disc's edge fails the proof and brings the repairs, so the
+#: wider trust is safe there (2 of 12 shifts fewer, -13 % CPU at N = 4000, k = 1200).
+CERTIFIED_ALPHA_MAX = 0.95
 CERTIFY_GUARD = 16
 CERTIFY_GUARD_FRACTION = 0.02
 
