@@ -198,18 +198,17 @@ def test_lowest_bad_input(states):
         SL.lowest_by_slicing(prob, 10, basis=1.0)
 
 
-def test_the_census_flags_the_blind_spot(states):
-    """Through granstab.census the same request is not claimed complete: the
-    missed pair stays in the deflated matrix, whose symmetric part then has
-    eigenvalues below Re lambda_k (the deflated Bendixson floor). Whenever
-    the census does claim completeness, its list is the dense one."""
+def test_the_census_finds_what_the_checks_miss(states):
+    """Through granstab.census the same request is proved: the missed pair
+    stays in the deflated matrix, whose symmetric part then has eigenvalues
+    below Re lambda_k (the deflated Bendixson floor), and the failed proof
+    redoes the chain with taller discs until the pair is found."""
     prob = states[0]
-    low = gs.census(prob, k=150, per_shift=40, method="slicing")
     ref = lowest_dense(prob, 150)
-    missing = ref[np.abs(ref[:, None] - low.eigenvalues[None, :]).min(axis=1) > 1e-8]
-    assert missing.size == 2 and not low.complete
-    cert = low.certificate
-    assert cert.method == "deflated-bendixson" and cert.expected > cert.found and "below tau" in cert.reason
-    high = gs.census(prob, k=150, method="slicing")
-    assert high.complete and high.certificate.expected == high.certificate.found
-    assert match(high.eigenvalues, ref) < 1e-9
+    once = SL.lowest_by_slicing(prob, 150, per_shift=40, tol=TOL, certify=True, max_repairs=0)
+    cert = once.info["certificate"]
+    assert not cert.complete and cert.expected > cert.found and "below tau" in cert.reason
+    low = gs.census(prob, k=150, per_shift=40, method="slicing")
+    assert low.complete and low.info["proof_rounds"] > 2  # raised discs
+    assert low.certificate.method == "deflated-bendixson" and low.certificate.expected == low.certificate.found
+    assert match(low.eigenvalues, ref) < 1e-9

@@ -45,6 +45,8 @@ HEIGHT_MARGIN = 1.5
 #: wider trust is safe there (2 of 12 shifts fewer, -13 % CPU at N = 4000, k = 1200).
 CERTIFIED_ALPHA_MAX = 0.95
 CERTIFY_GUARD = 16
+#: rounds in which a failed proof redoes the whole chain with twice the eigenvalues per shift
+RAISE_ROUNDS = 2
 CERTIFY_GUARD_FRACTION = 0.02
 
 
@@ -269,21 +271,34 @@ def lowest_by_slicing(
     lo = s0.sigma - s0.alpha * s0.radius
     if not certify:
         return _lowest_result(sl, _repaired_rounds(sl, lo, k, pending, floor, max_repairs), k, planned)
-    # the proof sees every pair, so the repairs the height checks ask for wait until it fails
-    k_cover = min(prob.n_free, k + CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k))
-    proof_s = 0.0
-    found = _repaired_rounds(sl, lo, k_cover, pending, floor, 0)
-    for attempt in range(2 if max_repairs else 1):
-        if attempt:
-            found = _repaired_rounds(sl, found.lo, k_cover, pending, floor, max_repairs)
+    found, cert, proof_s, rounds = _certified_rounds(sl, lo, k, pending, floor, max_repairs)
+    res = _lowest_result(sl, found, k, planned)
+    res.info.update(certificate=cert, certificate_s=proof_s, proof_rounds=rounds)
+    return res
+
+
+def _certified_rounds(sl: _LowestSlicer, lo: float, k: int, pending: list[Planned], floor: bool, max_repairs: int):
+    """Slice and prove (_certificate) until the proof holds: first without
+    repairs (the proof sees every pair, so the height checks' repairs wait
+    until it fails), then with them, then up to RAISE_ROUNDS times with every
+    slice of the chain redone with twice its eigenvalues (discs twice as
+    high, over pairs no check saw) and a guard twice as long. Returns
+    (rounds state, Certificate, seconds of the proofs, rounds taken)."""
+    n_free, guard = sl.prob.n_free, CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k)
+    proof_s, found = 0.0, None
+    for attempt in range(2 + RAISE_ROUNDS if max_repairs else 1):
+        if attempt >= 2:
+            for s in [s for s in sl.slices if found is not None and s.sigma < found.end]:
+                sl.solve(s.sigma, min(2 * s.nev, n_free - 2 - sl.block), replace=s)
+            guard *= 2
+        start = lo if found is None else found.lo
+        found = _repaired_rounds(sl, start, min(n_free, k + guard), pending, floor, max_repairs if attempt else 0)
         t = time.perf_counter()
         cert = _certificate(sl, found, k)
         proof_s += time.perf_counter() - t
         if cert.complete:
             break
-    res = _lowest_result(sl, found, k, planned)
-    res.info.update(certificate=cert, certificate_s=proof_s, certified_after_repairs=bool(attempt))
-    return res
+    return found, cert, proof_s, attempt + 1
 
 
 def _certificate(sl: _LowestSlicer, r: _Rounds, k: int) -> Certificate:
