@@ -61,7 +61,8 @@ def run(args) -> int:
     print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box_side:.4f}, model = {model}")
     how = "FIRE" if args.prepare_finish == "relax" else "FIRE, then Newton on the energy,"
     print(
-        f"# prepared in {time.perf_counter() - t0:.2f} s (frictionless {how} to max|f| < {PAPER_TOL:g}, then friction on)"
+        f"# prepared in {time.perf_counter() - t0:.2f} s ({args.prepare_start} start, frictionless {how} "
+        f"to max|f| < {PAPER_TOL:g}, then friction on)"
     )
     spectrum = p.n <= args.max_dense
     head = f"{'step':>5} {'gamma':>10} {'sigma_xy':>12} {'P':>12} {'max|f|':>10} {'z':>6} {'sliding':>7} {'iters':>7}"
