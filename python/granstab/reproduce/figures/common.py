@@ -105,6 +105,7 @@ class KickedState:
     final: Packing
     spiral: dict  # t, positions, angles
     u: np.ndarray  # the pair's right eigenvector
+    kick: np.ndarray  # the kick's direction (generalized velocities)
     late: dict  # t, z, pi, pij, pij_snapshot (empty if none)
     damping: np.ndarray
     pairs: np.ndarray
@@ -120,8 +121,8 @@ def read_kicked_state(out) -> KickedState:
         final = Packing.from_state(read_state(f["final"]), model)
         spiral = {k: f["spiral"][k][()] for k in f["spiral"].keys()}
         late = {k: f["late"][k][()] for k in f["late"].keys()} if "late" in f else {}
-        u, damping, pairs = f["u"][()], f["damping"][()], f["pairs"][()]
-    return KickedState(a, init, final, spiral, u, late, damping, pairs, complex(a["lam_re"], a["lam_im"]))
+        u, kick, damping, pairs = f["u"][()], f["kick"][()], f["damping"][()], f["pairs"][()]
+    return KickedState(a, init, final, spiral, u, kick, late, damping, pairs, complex(a["lam_re"], a["lam_im"]))
 
 
 def late_label(late: dict, otherwise: str) -> str:

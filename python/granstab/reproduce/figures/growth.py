@@ -9,6 +9,7 @@ import numpy as np
 
 from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
+from ...growth import Oscillation, fitted_oscillation, kicked_oscillation
 from ...spectrum import census, growth_rate
 from ..claims import compare
 from ..presets import FILES, Preset
@@ -30,6 +31,9 @@ PAPER = (
     "M ~ 10⁻⁷ when a few contacts break or form."
 )
 PLATEAU_RANGE = (1e-8, 1e-6)  # the paper's M ~ 1e-7, within a decade
+PHASE_AGREES = 0.02  # fitted and predicted phases of the oscillation agree to this (rad)
+PAPER_PHASE_GAP = np.pi / 2  # the paper's phi_A - phi_M (0 for M, pi/2 for A)
+PHASE_GAP_TOL = 0.1  # rad
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,15 @@ class GrowthNumbers:
     omega_i_paper: float  # omega_i of the paper-linearization pair nearest the kicked one (nan: none)
     miss_exact: float  # |fit_M - omega_i|
     miss_paper: float  # |fit_M - omega_i_paper|
+    phase_M: float  # phi of M ~ e^{2 omega_i t} (1 - depth cos(2 omega_r t + 2 phi)) in the fit
+    depth_M: float
+    phase_M_pred: float  # the same from linear theory for this kick and eigenvector
+    phase_M_miss: float  # |phase_M - phase_M_pred| modulo pi
+    phase_A: float
+    depth_A: float
+    phase_A_pred: float
+    phase_A_miss: float
+    phase_gap: float  # phase_A - phase_M modulo pi, in [0, pi)
 
 
 @dataclass(frozen=True)
@@ -63,6 +76,22 @@ class Growth:
     phases: Phases  # plateau_phases of M(t)
 
 
+def _wrapped(a: float) -> float:
+    """|a| modulo pi, in [0, pi / 2]."""
+    return float(abs((a + np.pi / 2) % np.pi - np.pi / 2))
+
+
+def _oscillations(ks, fm: GrowthFit, fa: GrowthFit) -> tuple[Oscillation, Oscillation, Oscillation, Oscillation]:
+    """(fitted M, predicted M, fitted A, predicted A): the fits' growing parts and linear theory for the kick."""
+    n = ks.initial.n
+    translations = np.tile([1.0, 1.0, 0.0], n)
+    rotations = np.repeat(1.0 / ks.initial.radii, 3) * np.tile([0.0, 0.0, 1.0], n)  # q = r theta
+    nan = Oscillation(float("nan"), float("nan"))
+    fitted = [fitted_oscillation(f.model) if f.model.oscillating and f.model.power == 2 else nan for f in (fm, fa)]
+    pred = [kicked_oscillation(ks.lam, ks.u, ks.kick, g) for g in (translations, rotations)]
+    return fitted[0], pred[0], fitted[1], pred[1]
+
+
 def measure(out, preset: Preset) -> Growth:
     ks = read_kicked_state(out)
     omega = np.sqrt(ks.lam)
@@ -73,6 +102,7 @@ def measure(out, preset: Preset) -> Growth:
     paper = census(ks.initial, method="dense", linearization="paper").pairs
     near = paper[np.argmin(np.abs(paper - ks.lam))] if paper.size else complex("nan")
     omega_i_paper = float(growth_rate(near)) if paper.size else float("nan")
+    om, pm, oa, pa = _oscillations(ks, fm, fa)
     numbers = GrowthNumbers(
         omega_i=float(omega.imag),
         omega_r=float(omega.real),
@@ -90,11 +120,20 @@ def measure(out, preset: Preset) -> Growth:
         omega_i_paper=omega_i_paper,
         miss_exact=abs(fm.omega_i - float(omega.imag)),
         miss_paper=abs(fm.omega_i - omega_i_paper),
+        phase_M=om.phase,
+        depth_M=om.depth,
+        phase_M_pred=pm.phase,
+        phase_M_miss=_wrapped(om.phase - pm.phase),
+        phase_A=oa.phase,
+        depth_A=oa.depth,
+        phase_A_pred=pa.phase,
+        phase_A_miss=_wrapped(oa.phase - pa.phase),
+        phase_gap=float((oa.phase - om.phase) % np.pi),
     )
     return Growth(numbers, ks.attrs, ks.lam, tr, fm, fa, ph)
 
 
-def _draw_series(e, g, tr, y, f, name: str, col: int, omega: complex, tmax: float) -> None:
+def _draw_series(e, g, tr, y, f, name: str, col: int, omega: complex, tmax: float, phase: float) -> None:
     """Column `col`: the early oscillation (e) and the growth on a log scale with its fit (g)."""
     period = np.pi / omega.real
     early = tr.t <= 10 * period
@@ -106,7 +145,7 @@ def _draw_series(e, g, tr, y, f, name: str, col: int, omega: complex, tmax: floa
     late = tr.t <= tmax
     g.semilogy(tr.t[late], y[late], "-", color="C0", lw=0.6, label=name)
     tt = np.linspace(0, tmax, 200)
-    fit_label = f"fit: exp(2ω_i t), ω_i = {f.omega_i:.5g} ± {f.omega_i_err:.1g}"
+    fit_label = f"fit: exp(2ω_i t), ω_i = {f.omega_i:.5g} ± {f.omega_i_err:.1g}; phase φ = {phase:.3f}"
     g.semilogy(tt, f.envelope(tt), "--", color="C3", lw=1.2, label=fit_label)
     pred = np.exp(f.intercept + 2 * omega.imag * tt)
     g.semilogy(tt, pred, ":", color="k", lw=1.2, label=f"Im √λ = {omega.imag:.5g} (same intercept)")
@@ -124,8 +163,10 @@ def draw(m: Growth, out) -> str:
     omega = np.sqrt(m.lam)
     fig, ax = new_figure(2, 2, size=(11.0, 8.0))
     tmax = min(tr.t[-1], 1.4 * max(fm.window[1], fa.window[1]))
-    for col, (y, f, name) in enumerate([(tr.msd, fm, "M(t)"), (tr.asd, fa, "A(t)")]):
-        _draw_series(ax[0, col], ax[1, col], tr, y, f, name, col, omega, tmax)
+    n = m.numbers
+    series = [(tr.msd, fm, "M(t)", n.phase_M), (tr.asd, fa, "A(t)", n.phase_A)]
+    for col, (y, f, name, phase) in enumerate(series):
+        _draw_series(ax[0, col], ax[1, col], tr, y, f, name, col, omega, tmax, phase)
     return save_figure(fig, out, 6)
 
 
@@ -156,6 +197,48 @@ def _which_k(n: GrowthNumbers):
     )
 
 
+def _phase_claim(key: str, n: GrowthNumbers):
+    name = key[-1]
+    depth = getattr(n, f"depth_{name}")
+    return compare(
+        f"phase_{name}_miss",
+        "<=",
+        "agrees",
+        f"{name}(t) oscillates during the growth as e^{{{{2ω_i t}}}} (1 − d cos(2ω_r t + 2φ)) with φ = {{{key}:.3f}}, "
+        f"d = {depth:.3f} (the fit): the phase linear theory gives for this kick and eigenvector, "
+        f"{{{key}_pred:.3f}} (to {{agrees:.2f}} rad).",
+        f"{name}(t) oscillates during the growth with φ = {{{key}:.3f}}, d = {depth:.3f} (the fit), not the phase "
+        f"linear theory gives for this kick and eigenvector, {{{key}_pred:.3f}} (to {{agrees:.2f}} rad).",
+        when_missing=f"{name}(t): no oscillation fitted.",
+        agrees=PHASE_AGREES,
+        **{
+            f"phase_{name}_miss": getattr(n, f"phase_{name}_miss"),
+            key: getattr(n, key),
+            f"{key}_pred": getattr(n, f"{key}_pred"),
+        },
+    )
+
+
+def _phase_claims(n: GrowthNumbers) -> list:
+    return [
+        _phase_claim("phase_M", n),
+        _phase_claim("phase_A", n),
+        compare(
+            "phase_gap",
+            "near",
+            "paper_gap",
+            "φ_A − φ_M = {phase_gap:.3f}, the paper's π/2 (to {gap_tol:.1f} rad).",
+            "φ_A − φ_M = {phase_gap:.3f}, not the paper's π/2 (φ = 0 for M, π/2 for A): the phases, and "
+            "whether the oscillation is a full sin² (d = 1), are those of the kicked mode's eigenvector (at t = 0 "
+            "both M and A are 0 for a velocity kick and rise as sin²(ω_r t)).",
+            tol=PHASE_GAP_TOL,
+            gap_tol=PHASE_GAP_TOL,
+            phase_gap=n.phase_gap,
+            paper_gap=PAPER_PHASE_GAP,
+        ),
+    ]
+
+
 def describe(m: Growth, preset: Preset) -> Description:
     a, lam, fm, fa, ph = m.attrs, m.lam, m.fit_m, m.fit_a, m.phases
     omega = np.sqrt(lam)
@@ -179,6 +262,8 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"{fmt(ph.t_plateau, 4)}; paper: growth stops at M ~ 1e-7).",
     ]
     n = m.numbers
+    phase = _phase_claims(n)
+    measured += phase
     measured += [
         f"The paper's linearization (an existing tangential displacement does not turn, docs/physics.md §4) of "
         f"the same state has {n.pairs_paper} complex pairs against {n.pairs_exact} with the exact K; its pair "
@@ -186,7 +271,7 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"({rel(n.omega_i_paper, n.omega_i):+.3%}).",
         _which_k(n),
     ]
-    diffs = []
+    diffs: list = [c for c in phase if c.left == "phase_gap" and c.relation != "near"]
     if not PLATEAU_RANGE[0] <= ph.M_plateau <= PLATEAU_RANGE[1]:
         diffs.append(
             f"Fig. 6: the growth saturates at M ≈ {fmt(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "
