@@ -62,7 +62,7 @@ def test_every_figure_and_the_report_exist(tiny):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, f"{png}: not a (non-trivial) PNG"
     report = out / FILES["report"]
     assert report.exists() and report.stat().st_size > 2000
-    for key in ("aqs_main", "aqs_second", "scan2", "scan3", "dynamics", "newton", "laws", "spiral_xyz"):
+    for key in ("aqs_main", "aqs_second", "scan2", "scan3", "dynamics", "newton", "single", "laws", "spiral_xyz"):
         assert (out / FILES[key]).stat().st_size > 0, key
     assert seconds < 90, f"the tiny preset should take seconds, took {seconds:.0f} CPU s"
 

@@ -63,7 +63,7 @@ def _stages(preset: Preset, out: str, prog: Stages) -> list[Stage]:
         Stage(
             "dynamics",
             "Figs. 5-11: kick, Newtonian and damped dynamics",
-            (j("dynamics"), j("newton")),
+            (j("dynamics"), j("newton"), j("single")),
             lambda: stage_dynamics(main, preset, out, prog),
         ),
         Stage(

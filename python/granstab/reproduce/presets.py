@@ -82,6 +82,8 @@ class Preset:
     bench_n: int = 0  # > 0: measure per-step costs at this N for the full-run estimate
     laws_follow_factor: float = 40.0
     kicks: int = 3  # kicked states followed for long times (Fig. 7 shows each)
+    single_efolds: float = 25.0  # Fig. 8's single-pair start: followed this many 1 / omega_i ...
+    t_single_max: float = 2e5  # ... at most this long
     laws_scene: SceneSpec | None = None  # Fig. 12's scene (default: the main one)
 
     @property
@@ -126,9 +128,10 @@ PRESETS = {
         spiral_periods=4.0,
         frames_per_period=24,
         laws_follow_factor=25.0,
+        t_single_max=4e4,
     ),
     "quick": _paper_scenes("quick", 64, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, bench_n=500),
-    "full": _paper_scenes("full", 500, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5),
+    "full": _paper_scenes("full", 500, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5, t_single_max=1e6),
 }
 
 FILES = {
@@ -138,6 +141,7 @@ FILES = {
     "scan3": "scan_fig03_pair.h5",
     "dynamics": "dynamics.h5",
     "newton": "traj_newton.h5",
+    "single": "traj_single_pair.h5",
     "laws": "laws.h5",
     "harmonic": "traj_harmonic.h5",
     "spiral_xyz": "spiral.extxyz",
@@ -213,13 +217,14 @@ def stage_estimates(preset: Preset) -> dict:
     m, f2, lw, nb = preset.main, preset.fig2, preset.laws, preset.bench_n
     laws = len(law_runs(preset))
     kick = preset.t_long_max * _follow_s(m.n) + preset.spectra * _dense_s(3 * m.n)
+    single = preset.t_single_max * _follow_s(m.n) + preset.spectra * _dense_s(3 * m.n)
     return {
         "aqs_main": m.steps * _aqs_step_s(m.n),
         "aqs_second": preset.second.steps * _aqs_step_s(preset.second.n),
         "fig2": (f2.steps + 1) * (_relax_s(f2.n) + _dense_s(3 * f2.n)),
         "fig3": m.steps / 2 * _relax_s(m.n) + (preset.fig3_points + 1) * (_relax_s(m.n) + _eigs_near_s(m.n)),
         # replay, kicked runs at their longest, and a quarter more for the spiral and damped runs
-        "dynamics": m.steps * _relax_s(m.n) + 1.25 * preset.kicks * kick,
+        "dynamics": m.steps * _relax_s(m.n) + 1.25 * preset.kicks * kick + single,
         "laws": (lw.steps + 1) * (laws * _relax_s(lw.n) + (laws + 1) * _dense_s(3 * lw.n)),
         "bench": 1.0 + 20 * _relax_s(nb) + _dense_s(3 * nb) + 200 * _follow_s(nb) if nb else 0.0,
         "report": 10.0 + 0.1 * m.n,

@@ -3,6 +3,7 @@ against omega_i = Im sqrt(lambda) of the kicked pair."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -271,7 +272,11 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"({rel(n.omega_i_paper, n.omega_i):+.3%}).",
         _which_k(n),
     ]
-    diffs: list = [c for c in phase if c.left == "phase_gap" and c.relation != "near"]
+    diffs: list = [
+        dataclasses.replace(c, text=f"Fig. 6: {c.text}")
+        for c in phase
+        if c.left == "phase_gap" and c.relation != "near"
+    ]
     if not PLATEAU_RANGE[0] <= ph.M_plateau <= PLATEAU_RANGE[1]:
         diffs.append(
             f"Fig. 6: the growth saturates at M ≈ {fmt(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "

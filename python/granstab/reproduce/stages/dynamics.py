@@ -22,7 +22,7 @@ from ...spectrum import dense_spectrum, eigenvector
 from ...storage import open_file, write_state
 from ..presets import FILES, Preset, damping_file, newton_file
 from ..runs import follow_with_bar, model_of_run, phases, read_run
-from .kicks import KickCandidate, rank_kick_states
+from .kicks import KickCandidate, fewest_pairs_state, rank_kick_states
 
 LATE_FRACTION = 0.3  # contact statistics over the last 30 % of the Newtonian run
 XYZ_FRAMES = 120  # spiral frames written to spiral.extxyz and spiral.gsd, at most
@@ -101,7 +101,12 @@ class KickedRun:
     rec_dt: float
 
 
-def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out: str, prog: Stages) -> KickedRun:
+def _kicked_run(
+    k: int, count: int, c: KickCandidate, model, preset: Preset, out: str, prog: Stages, t_long: float | None = None
+) -> KickedRun:
+    """Kick `c`'s state along its dominant pair and follow it for `t_long`
+    (default: preset.t_long_factor / omega_i within the preset's bounds);
+    k of count: the kick's place in the progress lines and its file."""
     p0 = Packing.from_state(c.state, model)
     S = dense_spectrum(p0)
     pairs = S.pairs
@@ -109,7 +114,8 @@ def _kicked_run(k: int, count: int, c: KickCandidate, model, preset: Preset, out
     lam, u = ep.value, ep.right
     omega = np.sqrt(lam)
     w = kick_direction(p0, lam, u)
-    t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
+    if t_long is None:
+        t_long = float(np.clip(preset.t_long_factor / omega.imag, preset.t_long_min, preset.t_long_max))
     q = p0.copy()
     kick(q, w, preset.kick_amplitude)
     obs = _Observer(t_long, preset.spectra, t_first=1.0 / omega.imag * 0.05)
@@ -250,10 +256,16 @@ def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> tuple[
 
 
 def _write_dynamics(
-    path: str, ranked: list[KickedRun], spiral: SpiralFrames, damping: tuple[list[DampedRun], float], amp: float
+    path: str,
+    ranked: list[KickedRun],
+    spiral: SpiralFrames,
+    damping: tuple[list[DampedRun], float],
+    amp: float,
+    single: KickedRun,
 ) -> None:
     """dynamics.h5: the primary state (ranked[0]) and its pair, kick, spiral
-    frames, late contact statistics and damped runs, and every kick's pair."""
+    frames, late contact statistics and damped runs, every kick's pair, and
+    how Fig. 8's single-pair start was chosen."""
     r = ranked[0]
     c = r.candidate
     damped, eta_c = damping
@@ -279,6 +291,11 @@ def _write_dynamics(
                 dt=r.dt,
                 n_kicks=len(ranked),
                 replay_identical=bool(c.identical),
+                single_step=single.candidate.step,
+                single_why=single.candidate.why,
+                single_n_pairs=int(single.pairs.size),
+                single_lam_re=single.lam.real,
+                single_lam_im=single.lam.imag,
             )
         )
         f["pairs"] = r.pairs
@@ -295,6 +312,20 @@ def _write_dynamics(
         f["kicks_step"] = np.array([x.candidate.step for x in ranked])
         f["kicks_lam"] = np.array([x.lam for x in ranked])
         f["kicks_efolds"] = np.array([x.candidate.efolds for x in ranked])
+
+
+def _single_pair_run(main_path: str, model, k: int, preset: Preset, out: str, prog: Stages) -> KickedRun:
+    """Fig. 8's start as the paper's: the state of the main run with the
+    fewest complex pairs (stages.kicks.fewest_pairs_state), kicked along its
+    pair and followed for preset.single_efolds / omega_i (within
+    [t_long_min, t_single_max]) into FILES["single"]; k: its number among the kicks."""
+    c = fewest_pairs_state(main_path, preset)
+    t_long = float(np.clip(preset.single_efolds / c.omega_i, preset.t_long_min, preset.t_single_max))
+    r = _kicked_run(k, k + 1, c, model, preset, out, prog, t_long=t_long)
+    path = os.path.join(out, FILES["single"])
+    os.replace(r.tmp, path)
+    os.replace(gsd_beside(r.tmp), gsd_beside(path))
+    return r
 
 
 def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages) -> None:
@@ -315,4 +346,5 @@ def stage_dynamics(main_path: str, preset: Preset, out: str, prog: Stages) -> No
     prog.say(f"  primary state (Figs. 5, 6, 8-11): step {ranked[0].candidate.step}")
     spiral = _spiral_frames(ranked[0], preset, out, prog)
     damped = _damped_runs(ranked[0], preset, out, prog)
-    _write_dynamics(os.path.join(out, FILES["dynamics"]), ranked, spiral, damped, preset.kick_amplitude)
+    single = _single_pair_run(main_path, model, len(ranked), preset, out, prog)
+    _write_dynamics(os.path.join(out, FILES["dynamics"]), ranked, spiral, damped, preset.kick_amplitude, single)

@@ -15,7 +15,7 @@ from ...progress import Stages
 from ...spectrum import eigenvector
 from ...state import PackingState
 from ..presets import Preset
-from ..runs import read_run, replay_steps
+from ..runs import read_run, replay, replay_steps
 
 DOMINANCE = 0.8  # the next pair's omega_i is at most this fraction of the dominant one's
 MIN_EFOLDS = 4.0  # e-folds of linear regime a candidate needs, to fit a growth rate
@@ -127,3 +127,26 @@ def rank_kick_states(run_path: str, preset: Preset, prog: Stages | None = None) 
         else "largest omega_i (no step met the ratio and dominance criteria)"
     )
     return [dataclasses.replace(c, why=why) for c in chosen]
+
+
+def fewest_pairs_state(run_path: str, preset: Preset) -> KickCandidate:
+    """The paper's start for Fig. 8: a state of the main AQS run with a
+    single complex pair (else with the fewest), among those the one whose
+    pair grows fastest (the shortest run to the end of its growth), as a
+    replay of the run to that step."""
+    pairs = read_run(run_path)["pairs"]
+    if not len(pairs.get("step", [])):
+        raise ValueError("dynamics: the main AQS run has no complex pair at any step")
+    steps, counts = np.unique(pairs["step"], return_counts=True)
+    fewest = steps[counts == counts.min()]
+    rate = {int(s): float(np.max(pairs["omega_i"][pairs["step"] == s])) for s in fewest}
+    step = max(rate, key=lambda s: (rate[s], -s))
+    p, identical = replay(run_path, step)
+    found = _dominant_pair(p, step, pairs, identical)
+    if found is None:
+        raise ValueError(f"dynamics: step {step} of the main AQS run has no pair in its replay")
+    why = (
+        f"the step of the main run with {int(counts.min())} complex pair(s), the fewest of any step "
+        f"({fewest.size} such steps; the one whose pair grows fastest)"
+    )
+    return dataclasses.replace(found[0], why=why)
