@@ -286,10 +286,12 @@ def _initial(t, y, power, lo, hi, omega_i0):
 
 def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
     """Fit on [lo, hi), then (adapt) move the window to where the fit holds
-    and refit, until the window is stable (at most 8 rounds)."""
+    and refit, until the window is stable (at most 8 rounds); the windows
+    are chosen on thinned fits (MAX_SAMPLES), the last one polished on all
+    its samples."""
     wi, wr, osc = _initial(t, y, power, lo, hi, omega_i0)
     start = grid_start(t[lo:hi], y[lo:hi], _weights(t[lo:hi], power, wi), power, osc, wi, wr, t[hi - 1], t[lo])
-    fit = _fit_on(t, y, power, osc, start, lo, hi)
+    fit = _fit_on(t, y, power, osc, start, lo, hi, polish=not adapt)
     if not adapt:
         return fit, lo, hi
     seen = {(lo, hi)}
@@ -300,7 +302,9 @@ def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
             break
         seen.add((nlo, nhi))
         lo, hi = nlo, nhi
-        fit = _fit_on(t, y, power, osc, (fit.omega_i, fit.omega_r), lo, hi)
+        fit = _fit_on(t, y, power, osc, (fit.omega_i, fit.omega_r), lo, hi, polish=False)
+    if hi - lo > MAX_SAMPLES:
+        fit = fit_model(t[lo:hi], y[lo:hi], power, osc, _rates(fit), t[hi - 1], t[lo], max_nfev=15)[0]
     return fit, lo, hi
 
 
@@ -310,13 +314,16 @@ def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
 MAX_SAMPLES = 3000
 
 
-def _fit_on(t, y, power, osc, start, lo, hi) -> ModelFit:
-    """fit_model on [lo, hi), thinned first when long (MAX_SAMPLES)."""
+def _fit_on(t, y, power, osc, start, lo, hi, polish: bool = True) -> ModelFit:
+    """fit_model on [lo, hi), on MAX_SAMPLES of them first when longer,
+    then (polish) on all of them."""
     n = hi - lo
     if n > MAX_SAMPLES:
         idx = np.unique(np.linspace(lo, hi - 1, MAX_SAMPLES).astype(int))
-        start = _rates(fit_model(t[idx], y[idx], power, osc, start, t[hi - 1], t[lo])[0])
-        return fit_model(t[lo:hi], y[lo:hi], power, osc, start, t[hi - 1], t[lo], max_nfev=15)[0]
+        thinned = fit_model(t[idx], y[idx], power, osc, start, t[hi - 1], t[lo])[0]
+        if not polish:
+            return thinned
+        return fit_model(t[lo:hi], y[lo:hi], power, osc, _rates(thinned), t[hi - 1], t[lo], max_nfev=15)[0]
     return fit_model(t[lo:hi], y[lo:hi], power, osc, start, t[hi - 1], t[lo])[0]
 
 
