@@ -176,6 +176,19 @@ def test_command_line_help(capsys):
     assert PRESETS["quick"].main.n <= 64 and PRESETS["full"].main.n == 500
 
 
+def test_the_full_preset_runs_the_papers_scenes():
+    """The full preset's stages: the paper's N = 500 runs, and N = 1000 for
+    Fig. 4 as a stage of its own (the smaller presets have none)."""
+    from granstab.progress import Stages
+    from granstab.reproduce.pipeline import _stages
+
+    full = PRESETS["full"]
+    assert full.large is not None and full.large.n == 1000 and full.large.steps >= 10
+    keys = [s.key for s in _stages(full, "out", Stages(enabled=False))]
+    assert keys[:3] == ["aqs_main", "aqs_second", "aqs_large"]
+    assert "aqs_large" not in [s.key for s in _stages(PRESETS["quick"], "out", Stages(enabled=False))]
+
+
 def test_report_names_no_path_of_the_machine(tiny):
     """The report and summary.json say where things are relative to their
     directory: neither the output directory nor any of its parents appears."""

@@ -13,7 +13,7 @@ paper shows, what this run measured, the figure embedded). Intermediate data
 dynamics.h5, laws.h5, spiral.extxyz for OVITO) are written into DIR, so that
 --from-existing redraws the figures without recomputing. --quick: small
 scenes (N = 10-64), 1-2 minutes. Default (full): the paper's N = 500 (mu = 10 and 0.5), 100 AQS steps
-each, long Newtonian dynamics: {FULL_TIME_ESTIMATE} (the main scene's AQS run
+each, 10 AQS steps at N = 1000 (Fig. 4's events), long Newtonian dynamics: {FULL_TIME_ESTIMATE} (the main scene's AQS run
 alone, bracketing ~50 events per step, is about 1 h of it; a --quick run measures
 again and writes the estimate into its report). Seeds are fixed: the same
 command gives the same numbers. Every stage shows its progress and time left

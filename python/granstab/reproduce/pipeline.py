@@ -73,6 +73,17 @@ def _stages(preset: Preset, out: str, prog: Stages) -> list[Stage]:
             lambda: stage_laws(preset, prog, out),
         ),
     ]
+    if preset.large is not None:
+        large = preset.large
+        stages.insert(
+            2,
+            Stage(
+                "aqs_large",
+                f"AQS, larger scene ({large.label()}) [Fig. 4]",
+                (j("aqs_large"),),
+                lambda: stage_aqs(large, j("aqs_large"), prog),
+            ),
+        )
     if preset.bench_n:
         stages.append(
             Stage(

@@ -13,7 +13,7 @@ from typing import Any
 from ..model import Model
 from ..packing import PAPER_ETA, PAPER_TOL
 
-FULL_TIME_ESTIMATE = "about 2 hours on 2 cores"
+FULL_TIME_ESTIMATE = "about 2.5 hours on 2 cores"
 
 TOL = PAPER_TOL  # equilibrium tolerance of every relaxation
 PHASE_RISE = 10.0  # second instability: smoothed M stays above this many times the plateau level
@@ -85,6 +85,7 @@ class Preset:
     single_efolds: float = 25.0  # Fig. 8's single-pair start: followed this many 1 / omega_i ...
     t_single_max: float = 2e5  # ... at most this long
     laws_scene: SceneSpec | None = None  # Fig. 12's scene (default: the main one)
+    large: SceneSpec | None = None  # a larger AQS run whose events Fig. 4 adds (the paper's N = 1000)
 
     @property
     def laws(self) -> SceneSpec:
@@ -131,12 +132,22 @@ PRESETS = {
         t_single_max=4e4,
     ),
     "quick": _paper_scenes("quick", 64, t_long_factor=100.0, t_long_min=5000.0, t_long_max=3e4, bench_n=500),
-    "full": _paper_scenes("full", 500, t_long_factor=200.0, t_long_min=2e4, t_long_max=2e5, t_single_max=1e6),
+    "full": _paper_scenes(
+        "full",
+        500,
+        t_long_factor=200.0,
+        t_long_min=2e4,
+        t_long_max=2e5,
+        t_single_max=1e6,
+        # the paper's N = 1000 for Fig. 4, over the first 10 steps (its events, not its long strain range)
+        large=SceneSpec(n=1000, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-3),
+    ),
 }
 
 FILES = {
     "aqs_main": "aqs_main.h5",
     "aqs_second": "aqs_second.h5",
+    "aqs_large": "aqs_large.h5",
     "scan2": "scan_fig02_n10.h5",
     "scan3": "scan_fig03_pair.h5",
     "dynamics": "dynamics.h5",
@@ -221,6 +232,7 @@ def stage_estimates(preset: Preset) -> dict:
     return {
         "aqs_main": m.steps * _aqs_step_s(m.n),
         "aqs_second": preset.second.steps * _aqs_step_s(preset.second.n),
+        "aqs_large": preset.large.steps * _aqs_step_s(preset.large.n) if preset.large else 0.0,
         "fig2": (f2.steps + 1) * (_relax_s(f2.n) + _dense_s(3 * f2.n)),
         "fig3": m.steps / 2 * _relax_s(m.n) + (preset.fig3_points + 1) * (_relax_s(m.n) + _eigs_near_s(m.n)),
         # replay, kicked runs at their longest, and a quarter more for the spiral and damped runs

@@ -20,12 +20,15 @@ from .stages.bench import estimate_full
 
 def _scene_rows(preset: Preset) -> list[str]:
     rows = ["| role | scene | strain grid |", "|---|---|---|"]
-    for role, sc in (
+    scenes = [
         ("main AQS run (Figs. 3, 4, 5-11, 12)", preset.main),
         ("second AQS run (Figs. 1, 4)", preset.second),
         ("dense N = 10 scan (Fig. 2)", preset.fig2),
         ("contact laws (Fig. 12)", preset.laws),
-    ):
+    ]
+    if preset.large is not None:
+        scenes.insert(2, ("larger AQS run (Fig. 4)", preset.large))
+    for role, sc in scenes:
         rows.append(f"| {role} | {sc.label()} | dγ = {sc.dgamma:g} to {sc.gamma_max:g} ({sc.steps} steps) |")
     return rows
 

@@ -17,7 +17,7 @@ PAPER = (
     "|λ_r¹ − λ_r²| ∝ |γ_c − γ|^x with x ≈ 0.5 as γ approaches γ_c1 (a) or departs beyond γ_c2 (b), "
     "for events in samples with N = 500, 1000 and μ = 0.5, 10; the solid lines have slope 0.5."
 )
-RUNS = (("aqs_main", "o"), ("aqs_second", "^"))  # run file key, marker
+RUNS = (("aqs_main", "o"), ("aqs_second", "^"), ("aqs_large", "s"))  # run file key, marker
 PLOTTED = 4  # events drawn per run and panel: at evenly spaced quantiles of their mean exponent
 NEAR_HALF = 0.1  # an exponent "near 1/2"
 MOST = 0.9  # "nearly all" the fits near 1/2: at least this fraction
@@ -119,6 +119,8 @@ def _run_exponents(d) -> RunExponents:
 def measure(out, preset: Preset) -> SquareRoot:
     runs, plotted = {}, []
     for key, marker in RUNS:
+        if key == "aqs_large" and preset.large is None:
+            continue
         d = read_aqs(out, key)
         if not d["events"]:
             continue

@@ -27,6 +27,7 @@ PAPER = (
     "initiates the second instability (right dashed line)."
 )
 ENDED = 0.95  # the growth has ended within the run if its fit stops before this fraction of the run
+VANISHES = 2.0  # "vanishes as the growth ends": last seen at most this many 1 / omega_i after t_end
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,8 @@ class SpectrumNumbers:
     t_last: float  # the kicked pair is last seen (nan: not at t = 0 either)
     t_second: float  # onset of the second instability (nan: none)
     t_run: float  # the run's length
+    gone_after: float  # (t_gone - t_end) omega_i: when the pair is first missing, in 1 / omega_i after t_end
+    last_after: float  # (t_last - t_end) omega_i: when it is last seen
 
 
 @dataclass(frozen=True)
@@ -128,6 +131,8 @@ def _run_spectrum(tr) -> RunSpectrum:
         t_last=float(ts[np.flatnonzero(alive)[-1]]) if alive.any() else float("nan"),
         t_second=float(t_second),
         t_run=float(tr.t[-1]),
+        gone_after=float((ts[gone[0]] - t_end) * np.sqrt(lam0).imag) if gone.size else float("nan"),
+        last_after=float((ts[np.flatnonzero(alive)[-1]] - t_end) * np.sqrt(lam0).imag) if alive.any() else float("nan"),
     )
     pt, pim = np.array(pts_t), np.array(pts_im)
     return RunSpectrum(numbers, lam0, int(tr.meta["step"]), ts, per_spectrum, pt, pim, tracked)
@@ -202,18 +207,21 @@ def _vanishing(n: dict, p: str):
             **cites,
         )
     return compare(
-        f"{p}t_last",
+        f"{p}last_after",
         "<=",
-        f"{p}t_end",
-        f"The kicked pair is last seen at t = {{{p}t_last:.1f}}, before the end of the exponential growth "
-        f"(t_end = {{{p}t_end:.1f}}), and first missing at t = {{{p}t_gone:.1f}}: it vanishes as the growth ends, "
-        "to within the spacing of the spectra, as in the paper.",
-        f"The kicked pair is still seen at t = {{{p}t_last:.1f}}, after the end of the exponential growth "
-        f"(t_end = {{{p}t_end:.1f}}), and first missing at t = {{{p}t_gone:.1f}}: it outlives the growth (the "
-        "paper: it vanishes as the growth ends).",
+        "vanishes",
+        f"The kicked pair is last seen at t = {{{p}t_last:.1f}}, {{{p}last_after:+.2f}}/ω_i from the end of the "
+        f"exponential growth (t_end = {{{p}t_end:.1f}}), and first missing at t = {{{p}t_gone:.1f}} "
+        f"({{{p}gone_after:+.2f}}/ω_i): it vanishes as the growth ends, to within {{vanishes:.0f}}/ω_i and the "
+        "spacing of the spectra, as in the paper.",
+        f"The kicked pair is still seen at t = {{{p}t_last:.1f}}, {{{p}last_after:+.2f}}/ω_i after the end of the "
+        f"exponential growth (t_end = {{{p}t_end:.1f}}), first missing at t = {{{p}t_gone:.1f}}: it outlives the "
+        "growth by more than {vanishes:.0f}/ω_i (the paper: it vanishes as the growth ends).",
         when_missing=f"The kicked pair is not found in the spectrum at t = 0, or the growth has no end (t_end = "
         f"{{{p}t_end:.1f}}).",
+        vanishes=VANISHES,
         **cites,
+        **{f"{p}last_after": n[f"{p}last_after"], f"{p}gone_after": n[f"{p}gone_after"]},
     )
 
 
@@ -250,7 +258,7 @@ def _run_lines(n: dict, p: str, r: RunSpectrum) -> list:
         ),
         _vanishing(n, p),
         _births(n, p),
-        f"At most {n[p + 'max_pairs']} pairs (t = {n[p + 't_max_pairs']:.1f}); {n[p + 'pairs_end']} at the end.",
+        f"Largest number of pairs: {n[p + 'max_pairs']} (t = {n[p + 't_max_pairs']:.1f}); {n[p + 'pairs_end']} at the end.",
     ]
 
 

@@ -114,9 +114,13 @@ def estimate_full(
         state before the step; the two step ends need no relaxation];
       Fig. 12: steps x (2 relaxations + 3 dense spectra);
       Fig. 3: points x (relax + eigs_near);
+      the larger AQS run (Fig. 4): its steps at the main run's cost per step
+        scaled by (N_large / N)^2.5 (dense spectra grow as N^3, relaxations
+        and events more slowly);
       dynamics: kicks x (t_long_max x follow + spectra x dense spectrum) +
         1.5 x t_long_max x follow with sparse records (spiral, damped and
-        harmonic runs)."""
+        harmonic runs) + the single-pair run (t_single_max x follow + spectra
+        x dense spectrum)."""
     full = PRESETS["full"]
     steps = full.main.steps
     scale = full.main.n / max(quick_n, 1)
@@ -125,11 +129,15 @@ def estimate_full(
     step = relax + dense + pairs * bench["eigenvector"]
     bracket = events * (PROBES_PER_EVENT * (bench["probe"] + relax) + 2 * bench["probe"])
     aqs = 2 * steps * (step + bracket)
+    if full.large is not None:
+        aqs += full.large.steps * (step + bracket) * (full.large.n / full.main.n) ** 2.5
     laws = steps * (2 * relax + 3 * dense)
     fig3 = full.fig3_points * (relax + bench["eigs_near"])
     dyn = (
         full.kicks * (full.t_long_max * bench["follow_per_time"] + full.spectra * dense)
         + 1.5 * full.t_long_max * bench["follow_per_time_light"]
+        + full.t_single_max * bench["follow_per_time"]
+        + full.spectra * dense
     )
     total = aqs + laws + fig3 + dyn + 60.0
     return FullRunEstimate(aqs, laws, fig3, dyn, total, pairs, events, bracket, step)
