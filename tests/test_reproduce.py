@@ -102,7 +102,7 @@ def test_measured_growth_agrees_with_im_sqrt_lambda(tiny):
     assert any(rotations for _, rotations, *_ in rows) and not all(rotations for _, rotations, *_ in rows)
     # (growing runs only: beyond the threshold the translation-only damping mixes in other decaying
     # modes whose beats fit_growth does not explain to its tolerance, so it flags those runs)
-    for eta, _, _, predicted, measured, _ in rows:
+    for eta, _, _, predicted, measured, *_ in rows:
         if predicted > 0.05 * theory:
             assert measured == pytest.approx(predicted, rel=GROWTH_TOLERANCE_A), eta
 

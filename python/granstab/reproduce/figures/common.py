@@ -24,6 +24,10 @@ DPI = 110
 #: "a sharp increase of P" (the paper's second instability, Figs. 7 and 10):
 #: P over the last 20 % of the run above P(0) by more than this fraction
 SHARP_RISE = 0.02
+#: a rearrangement (Figs. 7 and 11): sigma_xy, smoothed over SMOOTHING_PERIODS
+#: periods 2 pi / omega_r, falls by this fraction of its value at t = 0
+STRESS_DROP = 0.1
+SMOOTHING_PERIODS = 20
 
 
 @dataclass(frozen=True)
@@ -178,3 +182,11 @@ def fmt_pm(x, err, digits=4) -> str:
 def rel(a, b) -> float:
     """a / b - 1 (nan if b is 0)."""
     return float(a / b - 1.0) if b else float("nan")
+
+
+def stress_drop_time(tr, omega_r: float) -> float:
+    """When sigma_xy, smoothed over SMOOTHING_PERIODS periods, first falls by
+    STRESS_DROP of its t = 0 value (nan: never; records without contacts skipped)."""
+    smooth = running_mean(tr.t, tr.shear_stress, 2 * SMOOTHING_PERIODS * np.pi / omega_r)
+    below = np.flatnonzero(smooth < (1 - STRESS_DROP) * tr.shear_stress[0])
+    return float(tr.t[below[0]]) if below.size else float("nan")

@@ -16,6 +16,8 @@ from ...spectrum import growth_rate
 from ..claims import compare
 from ..presets import Preset, damping_file
 from .common import (
+    SMOOTHING_PERIODS,
+    STRESS_DROP,
     Description,
     fmt,
     fmt_pm,
@@ -23,7 +25,9 @@ from .common import (
     read_kicked_state,
     read_trajectory,
     rel,
+    running_mean,
     save_figure,
+    stress_drop_time,
 )
 
 PAPER = (
@@ -42,6 +46,7 @@ class DampedRun:
     measured: float  # fitted to M(t) (nan: the fit finds no exponential)
     error: float
     trajectory: Trajectory
+    t_drop: float  # sigma_xy first falls by STRESS_DROP (nan: never within the run)
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,8 @@ def measure(out, preset: Preset) -> Damping:
         f = fit_growth(tr.t, tr.msd)
         meas, err = (f.omega_i, f.omega_i_err) if f.supported else (float("nan"), float("nan"))
         pred = damped_growth(ks.lam, eta)[0] if rotations else pencil_growth(d, ks.lam, eta).real
-        runs.append(DampedRun(eta, rotations, eta / eta_c, pred, meas, err, tr))
+        t_drop = stress_drop_time(tr, float(np.sqrt(ks.lam).real))
+        runs.append(DampedRun(eta, rotations, eta / eta_c, pred, meas, err, tr, t_drop))
     etas = np.linspace(0, 1.15 * max(r.eta for r in runs), 16)
     curve = np.array([[e, pencil_growth(d, ks.lam, e).real] for e in etas])
     return Damping(tuple(runs), ks.lam, eta_c, float(ks.attrs["eta_c_all"]), preset.eta_paper, curve)
@@ -81,18 +87,28 @@ def _label(m: Damping, r: DampedRun) -> str:
     return f"η = {r.eta:.3g} ({r.eta_over_eta_c:.2f} η_c), {how}" + (" paper's η₀" if _is_paper_eta(m, r.eta) else "")
 
 
-def _draw_runs(a0, m: Damping) -> None:
+def _draw_runs(a0, a2, m: Damping) -> None:
+    """M(t) of every run (a), and P(t) smoothed over SMOOTHING_PERIODS periods (b)."""
+    width = 2 * SMOOTHING_PERIODS * np.pi / np.sqrt(m.lam).real
     for k, r in enumerate(m.runs):
         ls = "--" if r.rotations else "-"
-        a0.semilogy(r.trajectory.t, np.maximum(r.trajectory.msd, 1e-300), ls, lw=0.6, color=f"C{k}", label=_label(m, r))
+        tr = r.trajectory
+        pos = tr.t > 0
+        a0.loglog(tr.t[pos], np.maximum(tr.msd[pos], 1e-300), ls, lw=0.6, color=f"C{k}", label=_label(m, r))
+        ok = pos & np.isfinite(tr.pressure)
+        a2.semilogx(tr.t[ok], running_mean(tr.t[ok], tr.pressure[ok], width), ls, lw=1.2, color=f"C{k}")
     a0.set_xlabel("t")
     a0.set_ylabel("M(t)")
     a0.set_title("(a) M(t) after the same kick, damping −mη v (dashed: and −Iη ω)", fontsize=10)
-    for h in a0.legend(fontsize=7, loc="lower right").get_lines():
+    for h in a0.legend(fontsize=7, loc="upper left").get_lines():
         h.set_linewidth(2.0)
     allm = np.concatenate([r.trajectory.msd for r in m.runs])
     allm = allm[allm > 0]
     a0.set_ylim(np.quantile(allm, 0.01) * 0.1, allm.max() * 10)
+    a2.set_xlabel("t")
+    a2.set_ylabel("P")
+    a2.set_title(f"(b) pressure, running mean over {SMOOTHING_PERIODS} periods", fontsize=10)
+    a2.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
 
 
 def _draw_rates(a1, m: Damping) -> None:
@@ -112,14 +128,14 @@ def _draw_rates(a1, m: Damping) -> None:
     a1.axvline(omega_i, color="C1", ls="-.", lw=0.9, label=f"η = ω_i = {omega_i:.3g}")
     a1.set_xlabel("damping rate η")
     a1.set_ylabel("growth rate")
-    a1.set_title("(b) growth rate against damping", fontsize=10)
+    a1.set_title("(c) growth rate against damping", fontsize=10)
     a1.legend(fontsize=7)
 
 
 def draw(m: Damping, out) -> str:
-    fig, ax = new_figure(1, 2, size=(11.5, 4.8))
-    _draw_runs(ax[0, 0], m)
-    _draw_rates(ax[0, 1], m)
+    fig, ax = new_figure(1, 3, size=(16.5, 4.8))
+    _draw_runs(ax[0, 0], ax[0, 1], m)
+    _draw_rates(ax[0, 2], m)
     return save_figure(fig, out, 11)
 
 
@@ -131,10 +147,18 @@ def _relative_error(m: Damping, r: DampedRun) -> float:
 def numbers(m: Damping) -> dict:
     errors = [abs(e) for e in (_relative_error(m, r) for r in m.runs) if np.isfinite(e)]
     rows = [
-        [float(x) for x in (r.eta, r.rotations, r.eta_over_eta_c, r.predicted, r.measured, r.error)] for r in m.runs
+        [float(x) for x in (r.eta, r.rotations, r.eta_over_eta_c, r.predicted, r.measured, r.error, r.t_drop)]
+        for r in m.runs
     ]
     omega_i = growth_rate(m.lam)
+    undamped = [r for r in m.runs if r.eta == 0]
+    fate0 = bool(undamped and np.isfinite(undamped[0].t_drop))
+    growing = [r for r in m.runs if r.eta > 0 and r.predicted > CLEAR_RATE * omega_i]
     return dict(
+        undamped_rearranges=int(fate0),
+        t_drop_undamped=undamped[0].t_drop if undamped else float("nan"),
+        growing_runs=len(growing),
+        same_fate=sum(bool(np.isfinite(r.t_drop)) == fate0 for r in growing),
         eta_c=m.eta_c,
         eta_c_all=m.eta_c_all,
         eta_c_over_omega_i=m.eta_c / omega_i,
@@ -146,8 +170,8 @@ def numbers(m: Damping) -> dict:
 
 def _table(m: Damping) -> list[str]:
     lines = [
-        "| η | damped | η/η_c | predicted Re s | measured | relative error |",
-        "|---|---|---|---|---|---|",
+        f"| η | damped | η/η_c | predicted Re s | measured | relative error | σ_xy falls {STRESS_DROP:.0%} at t |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in m.runs:
         err = _relative_error(m, r)
@@ -155,9 +179,34 @@ def _table(m: Damping) -> list[str]:
             f"| {fmt(r.eta, 4)} | {'every DOF' if r.rotations else 'translations'} | {r.eta_over_eta_c:.2f} | "
             f"{r.predicted:.5e} | {fmt_pm(r.measured, r.error, 5)} | "
             + (f"{err:+.2%}" if np.isfinite(err) else "(rate ≈ 0 or no exponential)")
-            + " |"
+            + f" | {fmt(r.t_drop, 4) if np.isfinite(r.t_drop) else 'never'} (run {r.trajectory.t[-1]:.0f}) |"
         )
     return lines
+
+
+def _fate_claim(nums: dict):
+    """Below the threshold the damped runs end as the undamped one (the paper: "all the same features")."""
+    cites = dict(same_fate=nums["same_fate"], growing_runs=nums["growing_runs"])
+    if nums["undamped_rearranges"]:
+        true = (
+            "Every damped run that grows ({growing_runs:.0f}) rearranges later on as the undamped one does "
+            f"(σ_xy falls by {STRESS_DROP:.0%}; undamped at t = {nums['t_drop_undamped']:.0f}): the same features "
+            "below the threshold, as in the paper."
+        )
+    else:
+        true = (
+            "No damped run that grows ({growing_runs:.0f}) rearranges within its run, and neither does the "
+            f"undamped one (σ_xy never falls by {STRESS_DROP:.0%}): the same course below the threshold."
+        )
+    return compare(
+        "same_fate",
+        ">=",
+        "growing_runs",
+        true,
+        "Only {same_fate:.0f} of the {growing_runs:.0f} damped runs that grow end as the undamped one "
+        + ("(a rearrangement)." if nums["undamped_rearranges"] else "(no rearrangement)."),
+        **cites,
+    )
 
 
 def describe(m: Damping, preset: Preset) -> Description:
@@ -183,6 +232,7 @@ def describe(m: Damping, preset: Preset) -> Description:
             limit=0.02,
         ),
     ]
+    lines.append(_fate_claim(nums))
     paper = [r for r in m.runs if _is_paper_eta(m, r.eta) and not r.rotations]
     if paper:
         p = paper[0]

@@ -18,6 +18,8 @@ from ..claims import compare
 from ..presets import FILES, Preset, newton_file
 from .common import (
     SHARP_RISE,
+    SMOOTHING_PERIODS,
+    STRESS_DROP,
     Description,
     fmt,
     fmt_pm,
@@ -28,6 +30,7 @@ from .common import (
     rel,
     running_mean,
     save_figure,
+    stress_drop_time,
     vlines,
 )
 
@@ -38,8 +41,6 @@ PAPER = (
     "dramatic drop of σ_xy; inset: P − P(0) ~ ±exp(ω_i t)."
 )
 TAIL = 0.8  # "the end of the run": its last 20 %
-SMOOTHING_PERIODS = 20  # running means over this many periods 2 pi / omega_r
-STRESS_DROP = 0.1  # a rearrangement: smoothed sigma_xy falls by this fraction of its value at t = 0
 
 
 @dataclass(frozen=True)
@@ -84,13 +85,6 @@ class LongTime:
     mu: float
     lam: complex  # the primary pair
     pressure_fit: GrowthFit | None  # fit_growth of |P - P(0)| of the primary run (None: no fit)
-
-
-def stress_drop_time(tr, omega_r: float) -> float:
-    """When sigma_xy, smoothed over SMOOTHING_PERIODS periods, first falls by STRESS_DROP of its t = 0 value (nan: never)."""
-    smooth = running_mean(tr.t, tr.shear_stress, 2 * SMOOTHING_PERIODS * np.pi / omega_r)
-    below = np.flatnonzero(smooth < (1 - STRESS_DROP) * tr.shear_stress[0])
-    return float(tr.t[below[0]]) if below.size else float("nan")
 
 
 def _row(tr, ph, lam: complex, step: int, efolds: float, area: float) -> KickRow:

@@ -220,8 +220,10 @@ class DampedRun:
 def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> tuple[list[DampedRun], float]:
     """The same kick under each damping of the preset, in units of the
     paper's threshold (translations damped only: the pencil's), and the
-    paper's eta0; and at eta0 granstab's damping of every DOF beside it.
-    Each is followed until its predicted growth would end. Returns the runs
+    paper's eta0; and at eta0 granstab's damping of every DOF beside it. A
+    growing run is followed as long as the Newtonian one in units of its
+    growth (its plateau and second instability, with P and sigma_xy in every
+    record), a decaying one until its slowest mode shows. Returns the runs
     and the threshold."""
     lam, omega = r.lam, np.sqrt(r.lam)
     d = r.p0.dynamical_matrix()
@@ -231,8 +233,9 @@ def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> tuple[
     damped = []
     for k, (eta, rotations) in enumerate(plan):
         s_pred = damped_growth(lam, eta)[0] if rotations else pencil_growth(d, lam, eta).real
-        if s_pred > 0.05 * omega.imag:
-            T = min(r.t_long, 0.95 * r.t_end * omega.imag / s_pred)
+        growing = s_pred > 0.05 * omega.imag
+        if growing:  # as long as the Newtonian run in units of its growth: its plateau and second instability
+            T = min(preset.t_long_max, r.t_long * omega.imag / s_pred)
         else:  # a decay: long enough for its slowest mode to show over a few e-folds
             T = min(max(r.t_end, 5.0 / omega.imag, 8.0 / max(abs(s_pred), 1e-300)), r.t_long)
         q3 = r.p0.copy()
@@ -245,7 +248,7 @@ def _damped_runs(r: KickedRun, preset: Preset, out: str, prog: Stages) -> tuple[
             eta=eta if eta > 0 else None,
             eta_rot=(eta if rotations else 0.0) if eta > 0 else None,
             record_every=r.rec_dt,
-            full_every=20,
+            full_every=1 if growing else 20,  # P and sigma_xy of every record where they show the features
         )
         trd = dataclasses.replace(trd, meta={**trd.meta, "eta_value": eta, "eta_over_eta_c": eta / eta_c})
         trd.save(os.path.join(out, damping_file(k)))
