@@ -13,6 +13,7 @@ from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
     Description,
+    continuing,
     new_figure,
     plateau_phases,
     read_kicked_state,
@@ -82,18 +83,11 @@ def _track_pair(spectra, lam0):
     out = []
     lost = False
     for s in spectra:
-        if lost:
-            out.append(np.nan)
-            continue
-        c = _complex_part(s)
-        if c.size:
-            j = int(np.argmin(np.abs(c - lam0)))
-            ok = abs(c[j] - lam0) < max(0.5 * lam0.imag, 1e-3 * abs(lam0))
-            out.append(c[j].imag if ok else np.nan)
-            lost = not ok
-        else:
-            out.append(np.nan)
-            lost = True
+        if not lost:
+            c = _complex_part(s)
+            j = continuing(c, lam0)
+            lost = j is None
+        out.append(np.nan if lost or j is None else c[j].imag)
     return np.array(out)
 
 

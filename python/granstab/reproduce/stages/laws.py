@@ -27,13 +27,16 @@ HARMONIC_KICK_MIN_TIME = 200.0  # the harmonic kick is followed at least this lo
 class LawScan:
     """One contact law along its AQS scan: the strains, the number of complex
     pairs and the largest omega_i at each; for the smooth law also the pairs
-    of the abrupt law on the same states, and max|Im lambda| / max|lambda|."""
+    of the abrupt law on the same states, max|Im lambda| / max|lambda| and
+    every eigenvalue of D at each strain (Fig. 12(a) follows one pair)."""
 
     gamma: np.ndarray
     counts: np.ndarray
     max_omega_i: np.ndarray
     im_rel: np.ndarray
     on_same: np.ndarray
+    spectra: np.ndarray  # (strains, 3N) for the harmonic smooth law, else empty
+    thresholds: np.ndarray  # the complex-pair threshold of each of those spectra
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, K
     sc = preset.laws
     p = random_packing(sc.n, phi=sc.phi, seed=sc.seed, model=model)
     relax_to_tol(p)
-    counts, on_same, im_rel, omax, gam = [], [], [], [], []
+    counts, on_same, im_rel, omax, gam, spectra, thresholds = [], [], [], [], [], [], []
     best = None
     for s in range(sc.steps + 1):
         if s:
@@ -78,13 +81,18 @@ def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, K
             Sa = dense_spectrum(qa, max_force=0.0)
             on_same.append(Sa.pairs.size)
             im_rel.append(_im_rel(Sa))
+            spectra.append(S.eigenvalues)
+            thresholds.append(S.threshold)
             cand = _kick_candidate(p, pr, s, preset)
             if cand is not None and (best is None or cand.key > best.key):
                 best = cand
         elif name == "harmonic_abrupt":
             im_rel.append(_im_rel(S))
         bar.update(1, postfix=f"{name} gamma={p.gamma:.5f}")
-    scan = LawScan(np.array(gam), np.array(counts), np.array(omax), np.array(im_rel), np.array(on_same))
+    spec = np.array(spectra) if spectra else np.zeros((0, 0), complex)
+    scan = LawScan(
+        np.array(gam), np.array(counts), np.array(omax), np.array(im_rel), np.array(on_same), spec, np.array(thresholds)
+    )
     return scan, best
 
 
