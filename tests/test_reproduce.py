@@ -307,3 +307,25 @@ def test_a_contradicted_claim_is_written_as_its_negation():
     gone = compare("t", ">", "t0", "dies at {t:g}", "no", when_missing="alive at the end", t=float("nan"), t0=1.0)
     assert gone.text == "alive at the end" and gone.holds()
     assert not dataclasses.replace(gone, cites={"t": 2.0, "t0": 1.0}).holds()
+
+
+def test_fig12_follows_one_pair_from_its_birth_to_its_death():
+    """follow_pair on synthetic spectra: two real eigenvalues 1 ± sqrt(c)
+    approach (c falls), are a pair 1 ± i sqrt(-c) while c < 0, and part
+    again; a spectator eigenvalue stays real."""
+    import numpy as np
+
+    from granstab.reproduce.figures.contact_laws import follow_pair
+
+    gamma = np.arange(20) * 1e-4
+    c = 1e-4 * (np.abs(np.arange(20) - 9.5) - 4.0)  # negative for steps 6..13
+    spectra = np.array([[1 + np.sqrt(x + 0j), 1 - np.sqrt(x + 0j), 3.0] for x in c])
+    pair = follow_pair(gamma, spectra, np.full(20, 1e-9), 9, complex(spectra[9][0]))
+    assert pair.birth == pytest.approx(gamma[6]) and pair.death == pytest.approx(gamma[14])
+    assert pair.gap_near < pair.gap_far
+    inside = pair.im > 0
+    assert np.allclose(pair.re[inside], 1.0) and np.all(np.isnan(pair.lo[inside]))
+    assert np.allclose(
+        pair.hi[~inside] - pair.lo[~inside],
+        2 * np.sqrt(c[(gamma >= pair.gamma[0]) & (gamma <= pair.gamma[-1])][~inside]),
+    )
