@@ -128,7 +128,7 @@ def test_every_stage_shows_its_progress(tiny):
         r"^\[ *[0-9.]+ s\] stage (\d+)/(\d+): (.+) \.\.\. \(estimated .+; all stages ~.+ left\)$", log, re.M
     )
     n = int(starts[0][1])
-    assert [int(i) for i, _, _ in starts] == list(range(1, n + 1)) and n == 7, starts
+    assert [int(i) for i, _, _ in starts] == list(range(1, n + 1)) and n == 8, starts
     for i, _, title in starts:
         assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} done in .+: {re.escape(title)}$", log, re.M), title
         assert re.search(rf"^\[ *[0-9.]+ s\] stage {i}/{n} .+: [a-z ]+ [0-9.]+/[0-9.]+ \(100 %\) in ", log, re.M), (
@@ -136,7 +136,7 @@ def test_every_stage_shows_its_progress(tiny):
         )
     # the AQS stages count their steps
     assert re.search(rf"stage 1/{n} AQS: step 30/30 \(100 %\)", log)
-    assert "stage 7/7 figures: figure 12/12 (100 %)" in log
+    assert "stage 8/8 figures: figure 12/12 (100 %)" in log
 
 
 def strip_timings(text: str) -> str:
@@ -239,7 +239,7 @@ def test_every_stage_file_is_stamped_with_the_schema(tiny):
     """reproduce's own HDF5 files are written through storage.open_file: each
     carries the schema version that storage's readers check."""
     out, _, _, _ = tiny
-    names = [FILES[k] for k in ("scan2", "scan3", "dynamics", "laws")]
+    names = [FILES[k] for k in ("scan2", "scan3", "dynamics", "laws", "linearization")]
     for name in names:
         with h5py.File(out / name, "r") as f:
             assert f.attrs.get("schema") == SCHEMA_VERSION, name

@@ -17,6 +17,7 @@ from .stages.aqs import aqs_finished, stage_aqs
 from .stages.bench import stage_bench
 from .stages.dynamics import stage_dynamics
 from .stages.laws import stage_laws
+from .stages.linearization import stage_linearization
 from .stages.scans import stage_fig2, stage_fig3
 
 
@@ -59,6 +60,12 @@ def _stages(preset: Preset, out: str, prog: Stages) -> list[Stage]:
             "Fig. 3: strain scan across one pair's life",
             (j("scan3"),),
             lambda: stage_fig3(main, preset.fig3_points, j("scan3"), prog),
+        ),
+        Stage(
+            "linearization",
+            "the paper's linearization against the exact K over the main AQS run [Fig. 6]",
+            (j("linearization"),),
+            lambda: stage_linearization(main, j("linearization"), prog),
         ),
         Stage(
             "dynamics",

@@ -154,6 +154,7 @@ FILES = {
     "newton": "traj_newton.h5",
     "single": "traj_single_pair.h5",
     "laws": "laws.h5",
+    "linearization": "linearization.h5",
     "harmonic": "traj_harmonic.h5",
     "spiral_xyz": "spiral.extxyz",
     "bench": "bench.json",
@@ -237,6 +238,7 @@ def stage_estimates(preset: Preset) -> dict:
         "fig3": m.steps / 2 * _relax_s(m.n) + (preset.fig3_points + 1) * (_relax_s(m.n) + _eigs_near_s(m.n)),
         # replay, kicked runs at their longest, and a quarter more for the spiral and damped runs
         "dynamics": m.steps * _relax_s(m.n) + 1.25 * preset.kicks * kick + single,
+        "linearization": (m.steps + 1) * (_relax_s(m.n) + 2 * _dense_s(3 * m.n)),
         "laws": (lw.steps + 1) * (laws * _relax_s(lw.n) + (laws + 1) * _dense_s(3 * lw.n)),
         "bench": 1.0 + 20 * _relax_s(nb) + _dense_s(3 * nb) + 200 * _follow_s(nb) if nb else 0.0,
         "report": 10.0 + 0.1 * m.n,

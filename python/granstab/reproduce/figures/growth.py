@@ -4,6 +4,7 @@ against omega_i = Im sqrt(lambda) of the kicked pair."""
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +13,7 @@ from ...analysis import GrowthFit, Phases, fit_growth
 from ...dynamics import Trajectory
 from ...growth import Oscillation, fitted_oscillation, kicked_oscillation
 from ...spectrum import census, growth_rate
+from ...storage import open_file
 from ..claims import compare
 from ..presets import FILES, Preset
 from .common import (
@@ -64,6 +66,13 @@ class GrowthNumbers:
     phase_A_pred: float
     phase_A_miss: float
     phase_gap: float  # phase_A - phase_M modulo pi, in [0, pi)
+    lin_steps: int  # steps of the main AQS run compared (linearization.h5)
+    lin_differ: int  # steps at which the paper's linearization has another number of pairs
+    lin_pairs_exact: int  # pairs summed over the steps, exact K ...
+    lin_pairs_paper: int  # ... and the paper's linearization
+    lin_change_median: float  # |omega_i change| of an exact pair to the nearest paper pair, median over all
+    lin_change_max: float
+    lin_unmatched: int  # exact pairs at steps where the paper's linearization has none
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,23 @@ def _oscillations(ks, fm: GrowthFit, fa: GrowthFit) -> tuple[Oscillation, Oscill
     fitted = [fitted_oscillation(f.model) if f.model.oscillating and f.model.power == 2 else nan for f in (fm, fa)]
     pred = [kicked_oscillation(ks.lam, ks.u, ks.kick, g) for g in (translations, rotations)]
     return fitted[0], pred[0], fitted[1], pred[1]
+
+
+def _linearization_over_run(out) -> dict:
+    """The paper's linearization against the exact K at every step of the main run (stages.linearization)."""
+    with open_file(os.path.join(out, FILES["linearization"])) as f:
+        exact, paper = f["exact"][()], f["paper"][()]
+        change = f["exact_pairs"]["change"][()].real
+    ok = np.isfinite(change)
+    return dict(
+        lin_steps=int(exact.size),
+        lin_differ=int(np.sum(exact != paper)),
+        lin_pairs_exact=int(exact.sum()),
+        lin_pairs_paper=int(paper.sum()),
+        lin_change_median=float(np.median(change[ok])) if ok.any() else float("nan"),
+        lin_change_max=float(np.max(change[ok])) if ok.any() else float("nan"),
+        lin_unmatched=int(np.sum(~ok)),
+    )
 
 
 def measure(out, preset: Preset) -> Growth:
@@ -130,6 +156,7 @@ def measure(out, preset: Preset) -> Growth:
         phase_A_pred=pa.phase,
         phase_A_miss=_wrapped(oa.phase - pa.phase),
         phase_gap=float((oa.phase - om.phase) % np.pi),
+        **_linearization_over_run(out),
     )
     return Growth(numbers, ks.attrs, ks.lam, tr, fm, fa, ph)
 
@@ -240,6 +267,27 @@ def _phase_claims(n: GrowthNumbers) -> list:
     ]
 
 
+def _over_run(n: GrowthNumbers):
+    """The two linearizations over every step of the main AQS run."""
+    tail = (
+        f" (in total {n.lin_pairs_paper} pairs against {n.lin_pairs_exact}); ω_i of an exact pair changes by "
+        f"{fmt(n.lin_change_median, 2)} (median) and at most {fmt(n.lin_change_max, 2)} (relative) to the nearest "
+        f"pair of the paper's linearization; {n.lin_unmatched} exact pairs have none."
+    )
+    return compare(
+        "lin_differ",
+        "<=",
+        "zero",
+        "Over the {lin_steps:.0f} steps of the main AQS run the paper's linearization has as many pairs as "
+        "the exact K at every step" + tail,
+        "Over the {lin_steps:.0f} steps of the main AQS run the paper's linearization has another number of "
+        "pairs than the exact K at {lin_differ:.0f} steps" + tail,
+        lin_differ=n.lin_differ,
+        lin_steps=n.lin_steps,
+        zero=0.0,
+    )
+
+
 def describe(m: Growth, preset: Preset) -> Description:
     a, lam, fm, fa, ph = m.attrs, m.lam, m.fit_m, m.fit_a, m.phases
     omega = np.sqrt(lam)
@@ -271,6 +319,7 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"nearest the kicked one grows at ω_i = {fmt(n.omega_i_paper, 6)} against {fmt(n.omega_i, 6)} "
         f"({rel(n.omega_i_paper, n.omega_i):+.3%}).",
         _which_k(n),
+        _over_run(n),
     ]
     diffs: list = [
         dataclasses.replace(c, text=f"Fig. 6: {c.text}")
