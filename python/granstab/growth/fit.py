@@ -286,12 +286,12 @@ def _initial(t, y, power, lo, hi, omega_i0):
 
 def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
     """Fit on [lo, hi), then (adapt) move the window to where the fit holds
-    and refit, until the window is stable (at most 8 rounds); the windows
-    are chosen on thinned fits (MAX_SAMPLES), the last one polished on all
-    its samples."""
+    and refit, until the window is stable (at most 8 rounds); windows of
+    more than CHOSEN_THINNED samples are chosen on thinned fits (MAX_SAMPLES),
+    the last one then polished on all its samples."""
     wi, wr, osc = _initial(t, y, power, lo, hi, omega_i0)
     start = grid_start(t[lo:hi], y[lo:hi], _weights(t[lo:hi], power, wi), power, osc, wi, wr, t[hi - 1], t[lo])
-    fit = _fit_on(t, y, power, osc, start, lo, hi, polish=not adapt)
+    fit = _fit_on(t, y, power, osc, start, lo, hi, polish=not adapt or hi - lo <= CHOSEN_THINNED)
     if not adapt:
         return fit, lo, hi
     seen = {(lo, hi)}
@@ -302,8 +302,8 @@ def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
             break
         seen.add((nlo, nhi))
         lo, hi = nlo, nhi
-        fit = _fit_on(t, y, power, osc, (fit.omega_i, fit.omega_r), lo, hi, polish=False)
-    if hi - lo > MAX_SAMPLES:
+        fit = _fit_on(t, y, power, osc, (fit.omega_i, fit.omega_r), lo, hi, polish=hi - lo <= CHOSEN_THINNED)
+    if hi - lo > CHOSEN_THINNED:
         fit = fit_model(t[lo:hi], y[lo:hi], power, osc, _rates(fit), t[hi - 1], t[lo], max_nfev=15)[0]
     return fit, lo, hi
 
@@ -312,6 +312,9 @@ def _fit_window(t, y, power, lo, hi, omega_i0, tol, adapt):
 #: frequency is known well enough from the grid that no alias is reached),
 #: then polished on all of them
 MAX_SAMPLES = 3000
+#: windows longer than this are chosen on the thinned fits alone (polishing
+#: each costs a minute at 1e5 samples); shorter ones on polished fits
+CHOSEN_THINNED = 20000
 
 
 def _fit_on(t, y, power, osc, start, lo, hi, polish: bool = True) -> ModelFit:
