@@ -63,6 +63,7 @@ class FollowedPair:
     death: float  # strain after the last complex point (nan: alive at the end)
     gap_far: float  # hi - lo, WINDOW strains before the birth
     gap_near: float  # hi - lo, one strain before the birth
+    strains: int  # on which the pair is complex
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,18 @@ def _nearest_real(lam: np.ndarray, thr: float, x: float) -> tuple[float, float]:
     return float(real[k - 1]), float(real[k])
 
 
+def longest_lived(spectra, thresholds) -> tuple[int, complex] | None:
+    """(strain index, eigenvalue) of a member of the pair that stays complex
+    over the most strains of the scan (the first such; None: no pair)."""
+    best, found = -1, None
+    for k, (lam, thr) in enumerate(zip(spectra, thresholds)):
+        for z in _complex_members(lam, thr):
+            first, last, _ = _pair_life(spectra, thresholds, k, complex(z))
+            if last - first > best:
+                best, found = last - first, (k, complex(z))
+    return found
+
+
 def follow_pair(gamma, spectra, thresholds, step: int, lam0: complex) -> FollowedPair | None:
     """The pair nearest lam0 at strain index `step`, across its life, and the real pair it comes from and goes to."""
     if not len(spectra) or not _complex_members(spectra[step], thresholds[step]).size:
@@ -135,6 +148,7 @@ def follow_pair(gamma, spectra, thresholds, step: int, lam0: complex) -> Followe
         death=float(gamma[last + 1]) if last + 1 < len(spectra) else float("nan"),
         gap_far=float(gaps[before][0]) if before.sum() >= 2 else float("nan"),
         gap_near=float(gaps[before][-1]) if before.any() else float("nan"),
+        strains=last - first + 1,
     )
 
 
@@ -187,7 +201,7 @@ def _draw_pair(a_re, a_im, pair: FollowedPair | None) -> None:
     a_re.set_ylabel("Re λ")
     a_im.set_ylabel("Im λ")
     a_im.set_xlabel("strain γ")
-    a_re.set_title("(a) one eigenpair along AQS, harmonic + constant k_t, smooth law", fontsize=10)
+    a_re.set_title("(a) the longest-lived eigenpair along AQS, harmonic + constant k_t, smooth law", fontsize=10)
     a_re.legend(fontsize=7)
     a_im.legend(fontsize=7)
 
@@ -223,7 +237,7 @@ def _draw_kick(a1, kick: HarmonicKick | None) -> None:
     a1.set_xlabel("t")
     a1.set_ylabel("M(t)")
     a1.legend(fontsize=8, loc="upper left")
-    a1.set_title(f"(b) Newtonian dynamics after a kick of that pair (AQS step {kick.step})", fontsize=10)
+    a1.set_title(f"(b) Newtonian dynamics after a kick (AQS step {kick.step})", fontsize=10)
 
 
 def draw(m: ContactLaws, out) -> str:
@@ -290,13 +304,15 @@ def _pair_lines(pair: FollowedPair | None) -> list:
             "pair_gap_near",
             "<",
             "pair_gap_far",
-            "Panel (a): the kicked pair is born at γ = {pair_birth:.5f} from two real eigenvalues that approach "
+            f"Panel (a): the longest-lived pair of the harmonic smooth scan ({pair.strains} strains) is born at "
+            "γ = {pair_birth:.5f} from two real eigenvalues that approach "
             f"each other (gap {{pair_gap_far:.3g}} {WINDOW - 1} strains before, {{pair_gap_near:.3g}} one strain "
             "before), as in the paper's Fig. 12(a); largest Im λ {pair_max_im:.3g}.",
-            "Panel (a): the kicked pair is born at γ = {pair_birth:.5f}, but the two real eigenvalues nearest it do "
+            f"Panel (a): the longest-lived pair of the harmonic smooth scan ({pair.strains} strains) is born at "
+            "γ = {pair_birth:.5f}, but the two real eigenvalues nearest it do "
             f"not approach each other before (gap {{pair_gap_far:.3g}} {WINDOW - 1} strains before, "
             "{pair_gap_near:.3g} one strain before); largest Im λ {pair_max_im:.3g}.",
-            when_missing="Panel (a): the kicked pair is complex from the first strain of the scan on (no birth "
+            when_missing="Panel (a): the longest-lived pair is complex from the first strain of the scan on (no birth "
             "seen); largest Im λ {pair_max_im:.3g}.",
             pair_gap_near=pair.gap_near,
             pair_gap_far=pair.gap_far,
