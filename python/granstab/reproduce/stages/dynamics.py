@@ -102,11 +102,21 @@ class KickedRun:
 
 
 def _kicked_run(
-    k: int, count: int, c: KickCandidate, model, preset: Preset, out: str, prog: Stages, t_long: float | None = None
+    k: int,
+    count: int,
+    c: KickCandidate,
+    model,
+    preset: Preset,
+    out: str,
+    prog: Stages,
+    t_long: float | None = None,
+    with_phases: bool = True,
 ) -> KickedRun:
     """Kick `c`'s state along its dominant pair and follow it for `t_long`
     (default: preset.t_long_factor / omega_i within the preset's bounds);
-    k of count: the kick's place in the progress lines and its file."""
+    k of count: the kick's place in the progress lines and its file.
+    with_phases: find the end of the growth and the second instability
+    (a fit of M; else both nan)."""
     p0 = Packing.from_state(c.state, model)
     S = dense_spectrum(p0)
     pairs = S.pairs
@@ -139,17 +149,23 @@ def _kicked_run(
         meta={**tr.meta, "step": c.step, "efolds": c.efolds, "lam_re": lam.real, "lam_im": lam.imag},
     )
     tr.save(tmp)
+    t_end = t_second = float("nan")
     try:
-        ph = phases(tr.t, tr.msd)
-        t_end, t_second = ph.t_end, ph.t_second
+        if with_phases:
+            ph = phases(tr.t, tr.msd)
+            t_end, t_second = ph.t_end, ph.t_second
     except ValueError:
-        t_end, t_second = min(t_long, 10.0 / omega.imag), float("nan")
+        t_end = min(t_long, 10.0 / omega.imag)
     prog.say(
         f"  kick {k + 1}/{count}: step {c.step} (gamma = {p0.gamma:.5f}, {pairs.size} pairs, "
         f"{c.efolds:.1f} e-folds of linear regime), lambda = {lam.real:.6f} + {lam.imag:.3e}i, "
-        f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s: growth ends "
-        f"at t = {t_end:.0f}"
-        + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second) else ", no second instability")
+        f"omega_i = {omega.imag:.4e}; {t_long:.0f} time units in {tr.meta['seconds']:.1f} s"
+        + (
+            (f": growth ends at t = {t_end:.0f}")
+            + (f", second instability at t = {t_second:.0f}" if np.isfinite(t_second) else ", no second instability")
+            if with_phases
+            else ""
+        )
     )
     return KickedRun(
         c, p0, q, lam, u, w, pairs, ep.residual, t_long, t_end, t_second, tmp, obs.late_arrays(), tr.meta["dt"], rec_dt
@@ -324,7 +340,7 @@ def _single_pair_run(main_path: str, model, k: int, preset: Preset, out: str, pr
     [t_long_min, t_single_max]) into FILES["single"]; k: its number among the kicks."""
     c = fewest_pairs_state(main_path, preset)
     t_long = float(np.clip(preset.single_efolds / c.omega_i, preset.t_long_min, preset.t_single_max))
-    r = _kicked_run(k, k + 1, c, model, preset, out, prog, t_long=t_long)
+    r = _kicked_run(k, k + 1, c, model, preset, out, prog, t_long=t_long, with_phases=False)
     path = os.path.join(out, FILES["single"])
     os.replace(r.tmp, path)
     os.replace(gsd_beside(r.tmp), gsd_beside(path))
