@@ -152,12 +152,7 @@ class Packing:
         omegas = (
             np.zeros(n) if angular_velocities is None else float_array("angular_velocities", angular_velocities, (n,))
         )
-        box_side = real_number("box_side", box_side, positive=True)
-        if radii.max() >= box_side / 4.0:
-            raise InvalidInput(
-                f"box_side: {box_side} must exceed twice the largest diameter ({4.0 * float(radii.max()):.6g}) "
-                "so that a pair meets only one periodic image"
-            )
+        box_side = real_number("box_side", box_side, positive=True)  # its size against the radii: the core's rule
         gamma = real_number("gamma", gamma)
         images = None if images is None else image_counts(images, n)
         skin = None if skin is None else real_number("skin", skin, minimum=0.0)

@@ -24,7 +24,7 @@ impl LeBox {
     pub fn checked(l: f64, gamma: f64) -> Result<Self> {
         if !(l.is_finite() && l > 0.0) {
             return Err(CoreError::invalid(
-                "box",
+                "box_side",
                 format!("box side must be positive and finite, got {l}"),
             ));
         }

@@ -184,9 +184,9 @@ impl State {
         let dmax = 2.0 * self.radius.iter().cloned().fold(0.0, f64::max);
         if !(self.bx.l.is_finite() && self.bx.l > 2.0 * dmax) {
             return Err(CoreError::invalid(
-                "box",
+                "box_side",
                 format!(
-                    "box side {} must exceed twice the largest diameter ({}) so that a pair meets one image",
+                    "box side {} must exceed twice the largest diameter ({}) so that a pair meets only one periodic image",
                     self.bx.l,
                     2.0 * dmax
                 ),
