@@ -46,8 +46,9 @@ from granstab.linalg import superlu
 from granstab.model import Model
 from granstab.newton import mass_diagonal
 from granstab.packing import Packing
+from granstab.square_root_law import fit_square_root
 from granstab.storage import RunFile
-from granstab.tracking import PairTracker, fit_square_root
+from granstab.tracking import PairTracker
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")

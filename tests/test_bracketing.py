@@ -24,9 +24,10 @@ from granstab.bracketing import (
     fit_distances,
     summarize_event,
 )
+from granstab.square_root_law import fit_square_root
 from granstab.stepping import Relaxation
 from granstab.storage import RunFile
-from granstab.tracking import PairTracker, fit_square_root
+from granstab.tracking import PairTracker
 
 PRECISION = 1e-9
 GAMMA_C1 = 0.5 - np.sqrt(2) / 4

@@ -7,7 +7,8 @@ import pytest
 
 from granstab.bracketing import Probe, bisect_event
 from granstab.spectrum.matching import pair_overlap
-from granstab.tracking import PairTracker, fit_square_root
+from granstab.square_root_law import fit_square_root
+from granstab.tracking import PairTracker
 
 RNG = np.random.default_rng(7)
 S = np.eye(7) + 0.3 * RNG.standard_normal((7, 7))  # fixed, well conditioned mixing

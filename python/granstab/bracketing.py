@@ -81,8 +81,8 @@ from .records import Unpackable
 from .rootfind import Probe, find_event, secant_root
 from .spectrum import StabilityProblem, complex_threshold, force_scale, mass_vector
 from .spectrum.pair import PairSolver, arpack_pair, subspace_pair
+from .square_root_law import fit_square_root
 from .stepping import step as aqs_step
-from .tracking import fit_square_root
 
 FIT_WINDOW = (0.5, 100.0)
 """Distances |g - gamma_c| of the exponent fits, in units of the bracket
