@@ -13,7 +13,7 @@ from .errors import ConvergenceError, GranstabError, InvalidInput, SimulationErr
 from .version import __version__ as __version__  # pyproject.toml's, the one place it is written
 
 if TYPE_CHECKING:
-    from . import analysis, dynamics, io, linalg, prepare, spectrum, tracking
+    from . import analysis, dynamics, io, linalg, prepare, spectrum, square_root_law, tracking
     from .aqs import AQSRun, Protocol, Scene
     from .box import Box
     from .model import Model
@@ -37,7 +37,7 @@ _LAZY = {
 """Names loaded on first use (the command line starts without numpy's
 heavier neighbours: scipy, matplotlib, dask): name -> its module. The
 subpackages and modules in __all__ load on first use too."""
-_SUBMODULES = ("analysis", "dynamics", "io", "linalg", "prepare", "spectrum", "tracking")
+_SUBMODULES = ("analysis", "dynamics", "io", "linalg", "prepare", "spectrum", "square_root_law", "tracking")
 
 
 def __getattr__(name: str):
@@ -78,5 +78,6 @@ __all__ = [
     "prepare",
     "random_packing",
     "spectrum",
+    "square_root_law",
     "tracking",
 ]
