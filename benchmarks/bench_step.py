@@ -2,6 +2,7 @@
 
     python benchmarks/bench_step.py [--n 500 --phi 0.86 --mu 10 --seed 0 --dgamma 1e-4 --gamma-max 0.003]
                                     [--relax tangent fire] [--peer-every 5] [--late-from 0.003]
+                                    [--start-from RUN.h5]
 
 Runs what `granstab aqs --n N --mu MU --phi PHI --seed SEED --dgamma DG
 --gamma-max G` runs (granstab.aqs.AQSRun with the default Protocol but for
@@ -29,6 +30,7 @@ import granstab as gs
 import granstab.aqs.run as aqs_module
 from common import aqs_scene_options, parser
 from granstab.aqs import AQSRun, Protocol, Scene
+from granstab.storage import RunFile
 
 
 class PhaseClock:
@@ -82,9 +84,12 @@ def run(args, relax: str, out_dir: str) -> dict:
     path = os.path.join(out_dir, f"{relax}.h5")
     if os.path.exists(path):
         os.remove(path)
+    start = None
+    if args.start_from:  # the last checkpoint of a run file (e.g. `granstab aqs ... --no-bracket` to a late strain)
+        start = gs.Packing.from_state(RunFile(args.start_from).checkpoint_state()[1], scene.model)
     with PhaseClock(args.peer_every) as clock:
         t = time.process_time()
-        data = AQSRun(path, scene, proto, progress=False).run()
+        data = AQSRun(path, scene, proto, progress=False, packing=start).run()
         total = time.process_time() - t
     steps = sorted(s for s in clock.seconds if s >= 1)
     split = {ph: np.array([clock.seconds[s][ph] for s in steps]) for ph in ("relax", "census", "bracket")}
@@ -121,6 +126,9 @@ def main():
     ap.add_argument("--peer-every", type=int, default=5)
     ap.add_argument("--out-dir", help="keep the run files here (default: a temporary directory)")
     ap.add_argument("--late-from", type=float, default=0.0, help="also the split of the steps past this strain")
+    ap.add_argument(
+        "--start-from", help="start from the last checkpoint state of this run file (gamma-max is counted from it)"
+    )
     args = ap.parse_args()
     print(f"# load average before: {os.getloadavg()}")
     with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:

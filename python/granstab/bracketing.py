@@ -31,7 +31,7 @@ put 20 of 387 events of an N = 500 run exactly on its dyadic points, with
 exponents near 0. From `before`, Delta(g) is one function, the two step
 ends need no relaxation, states are shared between the events of a step by
 their strain (`StepStates`), and the events are independent of each other
-(`bracket_events` may run them in parallel). A resumed run reproduces
+(`bracket_events` may run them in worker processes). A resumed run reproduces
 every probe bit for bit: each depends only on `before`, on g and on the
 event's own deterministic sequence of probes.
 
@@ -39,16 +39,22 @@ Following the pair. In a crowded spectrum (hundreds of pairs at N = 500) a
 third eigenvalue is often nearer the pair's mean than one of its members,
 so the pair is not "the two eigenvalues nearest the shift": each probe
 iterates a block of six and keeps the two-dimensional invariant subspace
-nearest the reference (`_match`), the reference being the nearest probe on
-the complex side (`_Follower`).
+nearest the reference (spectrum.pair.match_pair), the reference being the
+nearest probe on the complex side (`_Follower`).
 
-Cost. The root-find needs about 6 probes inside the step where bisection
-needs 17, but not the 2-3 the straight-line picture promises: at N = 500
-Delta is linear only within ~1e-7 .. 1e-5 of gamma_c and bends, kinks or
-turns over beyond, so the first probes are mostly bisection steps into that
-window. A relaxation from `before` costs more FIRE iterations than one
-from a nearby state, so with the fit probes an event costs about what the
-earlier bisection did (benchmarks/bench_bracketing.py gives the ratios).
+Cost. A probe is one relaxation from `before` (the step's "tangent" chord
+steps on one LU of K(before), ~3 ms at N = 500), one LU of K - sigma M and
+two to five block solves (spectrum.pair.PairSolver): ~11-13 ms. An event
+takes about 11 probes: ~6 of the root-find (Delta is linear only within
+~1e-7 .. 1e-5 of gamma_c at N = 500 and bends, kinks or turns over beyond,
+so the first probes are mostly bisection steps into that window), ~4 fit
+probes and the census's value at the complex end. The real end is not
+probed (_unprobed_end), so every event's first probe bisects the step and
+the events of a step share that state. The events of a step are
+independent: `EventPool` spreads them over worker processes while the AQS
+run goes on with the next step's relaxation and census (granstab.aqs).
+benchmarks/README.md ("bench_step.py", "bench_workers.py") has the
+measurements.
 
 Exponent fits. The root-find leaves its probes within the precision of
 gamma_c and at the step ends, too near or too far for the square-root law,
