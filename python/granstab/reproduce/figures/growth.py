@@ -37,6 +37,7 @@ PLATEAU_RANGE = (1e-8, 1e-6)  # the paper's M ~ 1e-7, within a decade
 PHASE_AGREES = 0.02  # fitted and predicted phases of the oscillation agree to this (rad)
 PAPER_PHASE_GAP = np.pi / 2  # the paper's phi_A - phi_M (0 for M, pi/2 for A)
 PHASE_GAP_TOL = 0.1  # rad
+CHANGE_NEAR = 2.0  # the first contact change "at" the end of the growth: within this many 1 / omega_i
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,8 @@ class GrowthNumbers:
     lin_change_median: float  # |omega_i change| of an exact pair to the nearest paper pair, median over all
     lin_change_max: float
     lin_unmatched: int  # exact pairs at steps where the paper's linearization has none
+    t_first_change: float  # a contact first forms, breaks or reaches the Coulomb threshold (nan: never)
+    change_after_end: float  # (t_first_change - t_end) omega_i
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,13 @@ def _linearization_over_run(out) -> dict:
     )
 
 
+def _first_change(tr, t_end: float, omega_i: float) -> dict:
+    """When a contact first forms, breaks or reaches the Coulomb threshold in the Newtonian run."""
+    changed = np.flatnonzero((tr.births > 0) | (tr.breaks > 0) | (tr.sliding > 0))
+    t = float(tr.t[changed[0]]) if changed.size else float("nan")
+    return dict(t_first_change=t, change_after_end=(t - t_end) * omega_i)
+
+
 def measure(out, preset: Preset) -> Growth:
     ks = read_kicked_state(out)
     omega = np.sqrt(ks.lam)
@@ -157,6 +167,7 @@ def measure(out, preset: Preset) -> Growth:
         phase_A_miss=_wrapped(oa.phase - pa.phase),
         phase_gap=float((oa.phase - om.phase) % np.pi),
         **_linearization_over_run(out),
+        **_first_change(tr, ph.t_end, float(omega.imag)),
     )
     return Growth(numbers, ks.attrs, ks.lam, tr, fm, fa, ph)
 
@@ -320,6 +331,23 @@ def describe(m: Growth, preset: Preset) -> Description:
         f"({rel(n.omega_i_paper, n.omega_i):+.3%}).",
         _which_k(n),
         _over_run(n),
+        compare(
+            "change_after_end",
+            "near",
+            "zero",
+            "A contact first forms, breaks or reaches the Coulomb threshold at t = {t_first_change:.1f}, "
+            "{change_after_end:+.2f}/ω_i from t_end (the 0.2 % departure from linear theory; M grows by e² per "
+            "1/ω_i), within {gap:.0f}/ω_i: the growth stops as the first contacts change, as in the paper.",
+            "A contact first forms, breaks or reaches the Coulomb threshold at t = {t_first_change:.1f}, "
+            "{change_after_end:+.2f}/ω_i from t_end (the 0.2 % departure from linear theory), more than "
+            "{gap:.0f}/ω_i away: the growth does not stop with the first contact change.",
+            tol=CHANGE_NEAR,
+            when_missing="No contact forms, breaks or reaches the Coulomb threshold during the run.",
+            change_after_end=n.change_after_end,
+            t_first_change=n.t_first_change,
+            zero=0.0,
+            gap=CHANGE_NEAR,
+        ),
     ]
     diffs: list = [
         dataclasses.replace(c, text=f"Fig. 6: {c.text}")
@@ -328,8 +356,7 @@ def describe(m: Growth, preset: Preset) -> Description:
     ]
     if not PLATEAU_RANGE[0] <= ph.M_plateau <= PLATEAU_RANGE[1]:
         diffs.append(
-            f"Fig. 6: the growth saturates at M ≈ {fmt(ph.M_plateau, 2)}, not ~1e-7: where it stops is set by the first "
-            "contacts to open, close or reach the Coulomb threshold, i.e. by the overlaps and slip margins of this "
-            "small packing; the level is a property of the packing, not of the mechanism."
+            f"Fig. 6: the growth saturates at M ≈ {fmt(ph.M_plateau, 2)}, not ~1e-7 (where it stops depends on the "
+            "packing: see when the first contact changes, above)."
         )
     return Description(measured, diffs)
