@@ -41,7 +41,7 @@ from threadpoolctl import threadpool_limits
 
 from common import parser
 from granstab.aqs import AQSRun, Protocol, Scene, step_census
-from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bisect_event, bracket_events, probe_pair, summarize_event
+from granstab.bracketing import EVENT_BIRTH, EVENT_DEATH, bracket_events, probe_pair, summarize_event
 from granstab.linalg import superlu
 from granstab.model import Model
 from granstab.newton import mass_diagonal
@@ -100,8 +100,27 @@ def previous_scheme(before, gamma_after, relax, lam, u, birth):
         ref["lam"], ref["u"] = pr.lam, v
         return pr, v, q
 
-    lo, hi, probes, _ = bisect_event(before.gamma, gamma_after, before, evaluate, birth, PRECISION)
+    lo, hi, probes, _ = previous_bisection(before.gamma, gamma_after, before, evaluate, birth, PRECISION)
     return lo, hi, probes
+
+
+def previous_bisection(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
+    """Bisect (lo, hi] for the strain where a pair appears (birth) or
+    disappears (death). evaluate(left, gamma) -> (Probe, vector, state) probes
+    the system at gamma starting from the state `left` at the bracket's lower
+    end. Returns (lo, hi, probes, state at hi). The path-dependent scheme of
+    earlier versions, this benchmark's reference (granstab.rootfind.find_event
+    is the one the package uses)."""
+    probes, state_hi = [], None
+    while hi - lo > precision:
+        mid = 0.5 * (lo + hi)
+        pr, vec, state = evaluate(left, mid)
+        probes.append(pr)
+        if pr.complex_ == birth:  # the event is at or before mid
+            hi, state_hi = mid, state
+        else:
+            lo, left = mid, state
+    return lo, hi, probes, (state_hi if state_hi is not None else left)
 
 
 def previous_fits(lo, hi, probes):

@@ -5,7 +5,8 @@ families with known collisions (the two-degree-of-freedom model of paper
 import numpy as np
 import pytest
 
-from granstab.bracketing import Probe, bisect_event
+from granstab.bracketing import Probe
+from granstab.rootfind import find_event
 from granstab.spectrum.matching import pair_overlap
 from granstab.square_root_law import fit_square_root
 from granstab.tracking import PairTracker
@@ -82,13 +83,13 @@ def test_tracking_follows_identity_when_real_parts_cross():
 
 
 def synthetic_probe(lam_ref):
-    def evaluate(left, g):
-        lams, vecs, lam, _ = pairs_of(family(g))
+    def evaluate(g):
+        lams, _, lam, _ = pairs_of(family(g))
         if lams.size:
-            return Probe(g, True, complex(lams[0]), 2 * lams[0].imag), vecs[0], g
+            return Probe(g, True, complex(lams[0]), 2 * lams[0].imag)
         real = np.sort(lam.real)
         two = real[np.argsort(np.abs(real - lam_ref.real))[:2]]
-        return Probe(g, False, complex(two.mean()), abs(two[0] - two[1])), None, g
+        return Probe(g, False, complex(two.mean()), abs(two[0] - two[1]))
 
     return evaluate
 
@@ -97,7 +98,8 @@ def synthetic_probe(lam_ref):
 def test_bisection_finds_gamma_c_and_the_square_root_law(birth):
     lo, hi = (0.125, 0.15) if birth else (0.85, 0.875)
     exact = GAMMA_C1 if birth else GAMMA_C2
-    lo_, hi_, probes, _ = bisect_event(lo, hi, lo, synthetic_probe(1.5 + 0j), birth, 1e-11)
+    ends = synthetic_probe(1.5 + 0j)(lo), synthetic_probe(1.5 + 0j)(hi)
+    lo_, hi_, probes, _ = find_event(lo, hi, synthetic_probe(1.5 + 0j), birth, 1e-11, method="bisect", ends=ends)
     assert hi_ - lo_ <= 1e-11 and lo_ < exact <= hi_ + 1e-15
     g = np.array([p.gamma for p in probes])
     d = np.array([p.delta for p in probes])

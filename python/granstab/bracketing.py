@@ -74,6 +74,7 @@ import math
 import multiprocessing
 import os
 import threading
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
@@ -144,24 +145,6 @@ def probe_pair(p, lam_ref: complex, basis) -> tuple[Probe, np.ndarray]:
     est = subspace_pair(prob, lam_ref.real, start) or arpack_pair(prob, complex(lam_ref), start, prob.threshold())
     pr = _classified(p.gamma, est.mean, est.gap2, prob.threshold())
     return pr, est.basis[:, 0] + 1j * est.basis[:, 1]
-
-
-def bisect_event(lo: float, hi: float, left, evaluate, birth: bool, precision: float):
-    """Bisect (lo, hi] for the strain where a pair appears (birth) or
-    disappears (death). evaluate(left, gamma) -> (Probe, vector, state) probes
-    the system at gamma starting from the state `left` at the bracket's lower
-    end. Returns (lo, hi, probes, state at hi). (The path-dependent scheme of
-    earlier versions; `find_event` is the one used.)"""
-    probes, state_hi = [], None
-    while hi - lo > precision:
-        mid = 0.5 * (lo + hi)
-        pr, vec, state = evaluate(left, mid)
-        probes.append(pr)
-        if pr.complex_ == birth:  # the event is at or before mid
-            hi, state_hi = mid, state
-        else:
-            lo, left = mid, state
-    return lo, hi, probes, (state_hi if state_hi is not None else left)
 
 
 # ------------------------------------------------------- states and events
@@ -301,28 +284,33 @@ def bracket_event(
     lam_ref: complex,
     u_ref,
     birth: bool,
-    tree: StepStates | None = None,
+    states: StepStates | None = None,
     *,
     method: str = "brent",
     fit_probes: int = 3,
     after=None,
+    tree: StepStates | None = None,
 ):
-    """find_event for a packing: probes are states of `tree` (one sub-step
+    """find_event for a packing: probes are states of `states` (one sub-step
     from `before`, relaxed), the pair followed from (lam_ref, u_ref) given at
     the step end where it is complex (after a birth, before a death: that
     end's probe is the census's, _census_end; the other end is not probed,
     _unprobed_end). Then
     `fit_probes` probes per side at fit_distances for the exponent fits.
-    Returns (lo, hi, probes, state at hi); probes carry their role."""
-    states = tree if tree is not None else StepStates(before, relax, after)
+    Returns (lo, hi, probes, state at hi); probes carry their role.
+    (`tree`: the old name of `states`, accepted for one version.)"""
+    if tree is not None:
+        warnings.warn("bracket_event(tree=...) is deprecated: use states", DeprecationWarning, stacklevel=2)
+        states = tree if states is None else states
+    states = states if states is not None else StepStates(before, relax, after)
     g0, g1 = before.gamma, gamma_after
     g_complex, g_real = (g1, g0) if birth else (g0, g1)
     follow = _Follower(states, g_complex, lam_ref, u_ref)
     ends = {g_complex: _census_end(g_complex, lam_ref), g_real: _unprobed_end(g_real, birth)}
-    lo, hi, probes, root = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
-    probes = [ends[g_complex]] + probes
-    probes += _fit_probes(probes, root, g0, g1, fit_probes, precision, follow)
-    return EventBracket(lo, hi, probes, states.at(hi))
+    found = find_event(g0, g1, follow, birth, precision, method, ends=(ends[g0], ends[g1]))
+    probes = [ends[g_complex], *found.probes]
+    probes += _fit_probes(probes, found.root, g0, g1, fit_probes, precision, follow)
+    return EventBracket(found.lo, found.hi, probes, states.at(found.hi))
 
 
 def bracket_events(

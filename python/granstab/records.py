@@ -1,10 +1,9 @@
 """Records that also unpack in the order of their fields.
 
 eigs_near's NearResult, the root-find's Bracket and bracket_event's
-EventBracket are frozen dataclasses with named fields that their callers
-(granstab.spectrum.pair, granstab.bracketing, tests) still unpack as
-tuples (`lam, vec, sigma = eigs_near(...)`); every other record is read
-by name. The base class lives outside any one subpackage because spectrum,
+EventBracket are frozen dataclasses with named fields; the package reads
+them by name, and they still unpack as the tuples they replaced
+(`lam, vec, sigma = eigs_near(...)`) for code written against those. The base class lives outside any one subpackage because spectrum,
 rootfind and bracketing all build such records.
 """
 

@@ -244,7 +244,9 @@ class AQSRun:
         found = flight.events.result() if flight.events is not None else [None] * len(flight.kinds)
         g_step = (s.before.gamma, s.after.gamma)
         for k, ((kind, track), b) in enumerate(zip(flight.kinds, found)):
-            lo, hi, probes, state = (s.before.gamma, s.after.gamma, [], None) if b is None else b
+            lo, hi, probes, state = (
+                (s.before.gamma, s.after.gamma, [], None) if b is None else (b.lo, b.hi, b.probes, b.state)
+            )
             if kind == EVENT_BIRTH and probes:
                 flight.new_tracks[k].born = 0.5 * (lo + hi)
             pending.add_event(

@@ -218,7 +218,8 @@ def arpack_pair(prob: StabilityProblem, lam_ref: complex, start: np.ndarray, thr
     shift-invert; the pair is the complex one that overlaps `start` best
     (score > 0.3), else the two real eigenvalues nearest Re lam_ref (nan
     when there are fewer than two)."""
-    lam, vec, _ = eigs_near(prob, None, lam_ref.real, min(8, prob.n_full - 2))
+    near = eigs_near(prob, None, lam_ref.real, min(8, prob.n_full - 2))
+    lam, vec = near.eigenvalues, near.vectors
     q, _ = np.linalg.qr(start)
     best, score = None, 0.3
     for a in range(lam.size):
