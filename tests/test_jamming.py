@@ -90,7 +90,7 @@ def test_a_packing_finished_by_newton_is_a_true_minimum():
 def test_newton_preparation_is_the_same_for_any_thread_count():
     # 8000 disks have ~3 candidate pairs each: above the 16384 pairs from
     # which the core's force pass runs on the pool (system.rs PARALLEL_MIN_PAIRS)
-    kw = dict(phi=0.9, seed=3, finish="newton", tol=1e-12)  # far above jamming: FIRE is quick
+    kw = dict(phi=0.9, seed=3, start="compressed", finish="newton", tol=1e-12)  # the quicker start
     one = gs.random_packing(8000, threads=1, **kw)
     two = gs.random_packing(8000, threads=2, **kw)
     np.testing.assert_array_equal(one.wrapped_positions(), two.wrapped_positions())
