@@ -251,9 +251,9 @@ def _unprobed_end(gamma: float, birth: bool) -> Probe:
     without a Delta: not probed. That probe is the costliest of an event
     (its start, the pair's block at the other end, is a whole step away) and
     buys Brent one interpolation point far outside the window where Delta
-    is linear; without it the first probe bisects the step. Measured on
-    the first 6 steps of the N = 500 scene: 12% less CPU per event
-    (benchmarks/README.md, "bench_step.py"). Not part of the event's probes."""
+    is linear; without it the first probe bisects the step (measured with
+    the census's end: benchmarks/README.md, "bench_step.py"). Not part of
+    the event's probes."""
     return Probe(gamma, not birth, complex(math.nan), math.nan, math.nan, "end")
 
 
@@ -431,10 +431,10 @@ _WORKER_STEP: dict = {}  # a worker process's current step: {step: StepStates}
 
 
 def _start_worker() -> None:
-    os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    """One BLAS thread in the worker (numpy is loaded by now: the limit, not the environment, takes effect)."""
     from threadpoolctl import threadpool_limits
 
-    threadpool_limits(1)
+    threadpool_limits(limits=1, user_api="blas")
 
 
 def _worker_event(shared, gamma_after, precision, event, method, fit_probes):

@@ -51,8 +51,6 @@ class _StepInFlight:
     census: StepCensus
     kinds: list  # (EVENT_BIRTH or EVENT_DEATH, track id) of each event, in the order submitted
     events: EventsInFlight | None  # None: not bracketed
-    born_at: list  # birth strain of each new pair (the step's end until bracketed)
-    born: list  # indices of the new pairs without a track
     births: int = 0  # births so far, this step's included
     new_tracks: list = field(default_factory=list)  # the tracks opened by this step, in the order of `born`
     seconds_bracket: float = 0.0
@@ -199,7 +197,8 @@ class AQSRun:
                 flight = self._submit(step_no, s, m, census, tracker.next_id)
                 births += len(m.born)
                 flight.births = births
-                flight.new_tracks = tracker.apply(m, census.pairs, census.vectors, flight.born_at)
+                # the births' strains are the step's end until their brackets land (_land)
+                flight.new_tracks = tracker.apply(m, census.pairs, census.vectors, [p.gamma] * len(census.pairs))
                 flight.seconds_bracket = time.perf_counter() - t
             if flight is not None:
                 n_events = self._land(flight, pending, tracker, n_events, bar, checkpoint=False)
@@ -232,7 +231,7 @@ class AQSRun:
             found = submit_events(
                 s.before, after.gamma, proto.bracket_precision, s.relax, requests, after=after, pool=self._pool
             )
-        return _StepInFlight(step_no, s, census, kinds, found, [s.after.gamma] * len(census.pairs), list(m.born))
+        return _StepInFlight(step_no, s, census, kinds, found)
 
     def _land(self, flight: _StepInFlight, pending, tracker, n_events, bar, checkpoint=True) -> int:
         """The rows of a step in flight once its events are bracketed: the
