@@ -123,9 +123,8 @@ def bench_bracketing(n: int, mu: float, coarse: float = 1e-4, fine: float = 1e-6
         if m.born:
             idx = m.born[0]
             t = time.perf_counter()
-            lo, hi, probes, _ = bracket_event(
-                before, p.gamma, proto.bracket_precision, relax, c.pairs[idx], c.vectors[idx], birth=True
-            )
+            b = bracket_event(before, p.gamma, proto.bracket_precision, relax, c.pairs[idx], c.vectors[idx], birth=True)
+            lo, hi, probes = b.lo, b.hi, b.probes
             t_bracket = time.perf_counter() - t
             gc = 0.5 * (lo + hi)
             # uniform fine steps over the same coarse step

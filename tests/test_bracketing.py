@@ -75,8 +75,10 @@ CASES = [
 @pytest.mark.parametrize("matrix, birth, step, exact, most", CASES)
 def test_root_find_agrees_with_bisection_in_fewer_probes(matrix, birth, step, exact, most):
     ev = eigen_probe(matrix)
-    lo, hi, probes, root = find_event(*step, ev, birth, PRECISION)
-    blo, bhi, bprobes, _ = find_event(*step, ev, birth, PRECISION, method="bisect")
+    found = find_event(*step, ev, birth, PRECISION)
+    lo, hi, probes, root = found.lo, found.hi, found.probes, found.root
+    plain = find_event(*step, ev, birth, PRECISION, method="bisect")
+    blo, bhi, bprobes = plain.lo, plain.hi, plain.probes
     for a, b in ((lo, hi), (blo, bhi)):
         assert b - a <= PRECISION and a < exact <= b
     assert abs(0.5 * (lo + hi) - 0.5 * (blo + bhi)) <= PRECISION
@@ -97,12 +99,13 @@ def test_nonsmooth_and_flat_delta_fall_back_to_bisection():
         return Probe(g, gap2 < 0, complex(1.0), math.sqrt(abs(gap2)), gap2)
 
     for ev in (step_like, flat_then_kink):
-        lo, hi, probes, root = find_event(0.0, 1.0, ev, True, PRECISION)
-        assert hi - lo <= PRECISION and lo < g_c <= hi
-        assert len(probes) <= 2 + 3 * math.ceil(math.log2(1.0 / PRECISION))
+        b = find_event(0.0, 1.0, ev, True, PRECISION)
+        assert b.hi - b.lo <= PRECISION and b.lo < g_c <= b.hi
+        assert len(b.probes) <= 2 + 3 * math.ceil(math.log2(1.0 / PRECISION))
     # a jump has no square-root law: no exponents (a fit would give ~0)
-    lo, hi, probes, root = find_event(0.0, 1.0, step_like, True, PRECISION)
-    probes = list(probes) + [step_like(root + k * s) for s in fit_distances(3, PRECISION) for k in (-1, 1)]
+    b = find_event(0.0, 1.0, step_like, True, PRECISION)
+    lo, hi = b.lo, b.hi
+    probes = list(b.probes) + [step_like(b.root + k * s) for s in fit_distances(3, PRECISION) for k in (-1, 1)]
     row = summarize_event(EVENT_BIRTH, 0, 1, lo, hi, probes, (0.0, 1.0), precision=PRECISION)
     assert math.isnan(row.x_complex) and math.isnan(row.x_real)
 
@@ -116,12 +119,12 @@ def test_contradicting_ends_and_missing_delta_still_bracket():
             pr = dataclasses.replace(pr, gap2=float("nan"))
         return pr
 
-    lo, hi, _, _ = find_event(0.08, 0.18, noisy, True, PRECISION)
-    assert hi - lo <= PRECISION and lo < GAMMA_C1 <= hi
+    b = find_event(0.08, 0.18, noisy, True, PRECISION)
+    assert b.hi - b.lo <= PRECISION and b.lo < GAMMA_C1 <= b.hi
     # the end at lo claims "complex" (wrong): the step's verdict wins
     bad = Probe(0.08, True, complex(1.5, 0.1), 0.2, -0.04)
-    lo, hi, _, _ = find_event(0.08, 0.18, ev, True, PRECISION, ends=(bad, ev(0.18)))
-    assert hi - lo <= PRECISION and lo < GAMMA_C1 <= hi
+    b = find_event(0.08, 0.18, ev, True, PRECISION, ends=(bad, ev(0.18)))
+    assert b.hi - b.lo <= PRECISION and b.lo < GAMMA_C1 <= b.hi
     with pytest.raises(ValueError, match="method"):
         find_event(0.0, 1.0, ev, True, PRECISION, method="newton")
 
@@ -130,8 +133,9 @@ def test_contradicting_ends_and_missing_delta_still_bracket():
 def test_fit_probes_give_the_square_root_law_on_both_sides(birth):
     ev = eigen_probe(two_dof)
     step, exact = ((0.08, 0.18), GAMMA_C1) if birth else ((0.8, 0.9), GAMMA_C2)
-    lo, hi, probes, root = find_event(*step, ev, birth, PRECISION)
-    probes = list(probes)
+    found = find_event(*step, ev, birth, PRECISION)
+    lo, hi, root = found.lo, found.hi, found.root
+    probes = list(found.probes)
     for s in fit_distances(3, PRECISION):
         probes += [ev(root - s), ev(root + s)]
     row = summarize_event(EVENT_BIRTH if birth else EVENT_DEATH, 0, 1, lo, hi, probes, step, precision=PRECISION)
@@ -177,10 +181,10 @@ def birth_step():
 def test_packing_root_find_agrees_with_bisection(birth_step):
     before, after, relax, lam, u = birth_step
     states = StepStates(before, relax, after)
-    lo, hi, probes, q = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states)
-    blo, bhi, bprobes, _ = bracket_event(
-        before, after.gamma, PRECISION, relax, lam, u, True, states, method="bisect", fit_probes=0
-    )
+    b = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states)
+    lo, hi, probes, q = b.lo, b.hi, b.probes, b.state
+    plain = bracket_event(before, after.gamma, PRECISION, relax, lam, u, True, states, method="bisect", fit_probes=0)
+    blo, bhi, bprobes = plain.lo, plain.hi, plain.probes
     assert hi - lo <= PRECISION and bhi - blo <= PRECISION
     assert abs(0.5 * (lo + hi) - 0.5 * (blo + bhi)) <= PRECISION
     root = [p for p in probes if p.role == "root"]
@@ -238,8 +242,15 @@ def test_match_picks_the_pair_not_the_two_nearest_even_at_the_exceptional_point(
 def test_precision_below_float_spacing_ends():
     ev = eigen_probe(two_dof)
     for method in ("brent", "bisect"):
-        lo, hi, probes, _ = find_event(0.08, 0.18, ev, True, 1e-30, method=method)
-        assert hi - lo < 1e-15 and abs(lo - GAMMA_C1) < 1e-15 and len(probes) < 70
+        b = find_event(0.08, 0.18, ev, True, 1e-30, method=method)
+        assert b.hi - b.lo < 1e-15 and abs(b.lo - GAMMA_C1) < 1e-15 and len(b.probes) < 70
+
+
+def test_a_bracket_still_unpacks_with_a_deprecation_warning():
+    b = find_event(0.08, 0.18, eigen_probe(two_dof), True, PRECISION)
+    with pytest.warns(DeprecationWarning, match=r"Bracket .*\(lo, hi, probes, root\)"):
+        lo, hi, probes, root = b
+    assert (lo, hi, probes, root) == (b.lo, b.hi, b.probes, b.root)
 
 
 @pytest.fixture(scope="module")

@@ -158,7 +158,8 @@ def test_eigs_near_agrees_with_dense(sheared200, sigma):
     ref = full_dense(p)
     K, m = p.stiffness_matrix(), S.mass_vector(p)
     k = 12
-    lam, vec, used = S.eigs_near(K, m, sigma, k=k)
+    res = S.eigs_near(K, m, sigma, k=k)
+    lam, vec, used = res.eigenvalues, res.vectors, res.sigma
     assert used == sigma
     scale = np.abs(ref).max()
     for l in lam:
@@ -177,7 +178,8 @@ def test_eigs_near_zero_finds_translations_and_removed(rattler_packing):
     ref = full_dense(p)
     nzero = int(np.sum(np.abs(ref) < 1e-10))
     assert nzero >= 5  # 2 translations + 3 rattler DOFs
-    lam, vec, used = S.eigs_near(K, m, 0.0, k=nzero + 3)
+    res = S.eigs_near(K, m, 0.0, k=nzero + 3)
+    lam, vec, used = res.eigenvalues, res.vectors, res.sigma
     assert used < 0  # moved below the spectrum
     assert np.sum(np.abs(lam) < 1e-10) == nzero
     assert np.allclose(np.sort(np.abs(lam)), np.sort(np.abs(ref))[: nzero + 3], atol=1e-10)
@@ -211,7 +213,8 @@ def test_singular_shift_is_nudged():
     # K with an exactly known eigenvalue 2 (M = 1): K - 2 M is exactly singular
     K = sp.diags([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]).tocsr()
     m = np.ones(8)
-    lam, vec, used = S.eigs_near(K, m, 2.0, k=3)
+    res = S.eigs_near(K, m, 2.0, k=3)
+    lam, used = res.eigenvalues, res.sigma
     assert used != 2.0 and abs(used - 2.0) < 1e-6
     assert np.allclose(np.sort(lam.real), [1.0, 2.0, 3.0])
 
@@ -365,10 +368,11 @@ def test_a_shift_singular_after_every_nudge_raises_singular_matrix_error(sheared
     assert issubclass(gs.SingularMatrixError, np.linalg.LinAlgError) and issubclass(gs.SingularMatrixError, ValueError)
 
 
-def test_records_are_frozen_and_near_results_unpack(sheared64):
+def test_records_are_frozen_and_near_results_still_unpack_with_a_warning(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     res = S.eigs_near(K, m, 0.2, k=4)
-    lam, vec, sigma = res
+    with pytest.warns(DeprecationWarning, match=r"NearResult .*\(eigenvalues, vectors, sigma\)"):
+        lam, vec, sigma = res
     assert lam is res.eigenvalues and vec is res.vectors and sigma == res.sigma
     red = S.reduce_problem(K, m)
     assert red.kept.size + red.zero_modes == K.shape[0] and red.mass.size == red.kept.size

@@ -99,7 +99,8 @@ def test_bisection_finds_gamma_c_and_the_square_root_law(birth):
     lo, hi = (0.125, 0.15) if birth else (0.85, 0.875)
     exact = GAMMA_C1 if birth else GAMMA_C2
     ends = synthetic_probe(1.5 + 0j)(lo), synthetic_probe(1.5 + 0j)(hi)
-    lo_, hi_, probes, _ = find_event(lo, hi, synthetic_probe(1.5 + 0j), birth, 1e-11, method="bisect", ends=ends)
+    b = find_event(lo, hi, synthetic_probe(1.5 + 0j), birth, 1e-11, method="bisect", ends=ends)
+    lo_, hi_, probes = b.lo, b.hi, b.probes
     assert hi_ - lo_ <= 1e-11 and lo_ < exact <= hi_ + 1e-15
     g = np.array([p.gamma for p in probes])
     d = np.array([p.delta for p in probes])

@@ -28,7 +28,7 @@ from .vectors import _full
 # ---------------------------------------------------------------- eigs_near
 @dataclass(frozen=True, eq=False)
 class NearResult(Unpackable):
-    """What eigs_near found (it unpacks as (eigenvalues, vectors, sigma))."""
+    """What eigs_near found."""
 
     eigenvalues: np.ndarray  # (k,) complex, nearest the shift first
     vectors: np.ndarray  # (3N, k) complex right eigenvectors of D, unit 2-norm
