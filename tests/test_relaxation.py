@@ -1,11 +1,13 @@
 """Every relaxation method reaches the paper's tolerance (5e-14) after an AQS
 step, and Newton with the exact K converges in a few solves."""
 
+import inspect
+
 import numpy as np
 import pytest
 
 import granstab as gs
-from granstab.newton import newton_relax
+from granstab.newton import NEWTON_PARAMS, newton_relax
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +58,25 @@ def test_newton_reports_what_it_cannot_do(stepped):
     with pytest.raises(gs.InvalidInput, match="rounding floor"):  # unreachable: refused before any step
         stepped.copy().relax("newton", tol=1e-30, pre=None)
     with pytest.raises(ValueError, match="pre"):
-        newton_relax(stepped.copy(), pre="nope")
+        newton_relax(stepped.copy(), 5e-14, pre="nope")
     with pytest.raises(TypeError, match="unknown Newton"):
         stepped.copy().relax("newton", bogus=1)
+
+
+def test_newton_passes_its_own_settings_and_its_pre_relaxations(stepped):
+    """Packing.relax("newton") hands NEWTON_PARAMS to newton_relax (they are
+    its keywords) and the rest to the pre-relaxation, refused up front by the
+    names that relaxation takes, even where it would not run."""
+    keywords = [n for n, p in inspect.signature(newton_relax).parameters.items() if p.kind is p.POSITIONAL_OR_KEYWORD]
+    assert set(NEWTON_PARAMS) <= set(keywords) and "eta" not in keywords
+    r = stepped.copy().relax("newton", pre="fire", pre_tol=1e-8, max_step=0.05, abc=False)
+    assert r.converged
+    for pre, bad in ((None, "eta"), ("damped", "abc"), ("fire", "eta")):
+        with pytest.raises(gs.InvalidInput, match=f"unknown Newton parameters \\['{bad}'\\].*pre={pre!r}"):
+            stepped.copy().relax("newton", pre=pre, **{bad: 0.1})
+    for bad in (dict(eta=-1.0), dict(max_halvings=10**6), dict(pre="fire", f_inc=0.5)):
+        with pytest.raises(gs.InvalidInput, match=next(iter(bad)) if "pre" not in bad else "f_inc"):
+            stepped.copy().relax("newton", **bad)
 
 
 def test_preparation_is_reproducible_from_the_seed():

@@ -187,6 +187,26 @@ def test_eigs_near_zero_finds_translations_and_removed(rattler_packing):
     assert np.abs(D @ vec - vec * lam).max() < 1e-9
 
 
+def test_near_limit_is_what_eigs_near_returns_at_most(rattler_packing):
+    """The rattler's 3 DOFs are dropped (its stored zeros eliminated first),
+    so a shift-invert solve gives at most 3N - 3 - 2 - 2 eigenvalues."""
+    p = rattler_packing
+    K = p.stiffness_matrix().tocsr()
+    prob = S.StabilityProblem.of(p)
+    rattler = np.arange(3 * (p.n - 1), 3 * p.n)
+    stored_zero = sp.csr_matrix((np.array([1.0, 0.0]), np.array([0, 1]), np.array([0, 1, 2, 2])), shape=(3, 3))
+    assert S.live_dofs(stored_zero).tolist() == [0, 1]  # a stored entry counts, zero or not
+    nonzero = K.copy()
+    nonzero.eliminate_zeros()
+    assert np.array_equal(S.live_dofs(nonzero), prob.reduced.kept) and not np.isin(rattler, prob.reduced.kept).any()
+    assert prob.near_limit() == 3 * p.n - 3 - 2 - 2 and prob.near_limit(block=4) == prob.near_limit() - 4
+    assert S.eigs_near(prob, None, 0.5, k=prob.near_limit()).eigenvalues.size == prob.near_limit()
+    with pytest.raises(gs.InvalidInput, match=f"at most {prob.near_limit()} eigenvalues"):
+        S.eigs_near(prob, None, 0.5, k=prob.near_limit() + 1)
+    with pytest.raises(gs.InvalidInput, match=f"at most {prob.near_limit()}\\)"):
+        S.slice_spectrum(prob, None, k=prob.near_limit() + 1, solver="arpack")
+
+
 def test_eigs_near_is_deterministic(sheared64):
     K, m = sheared64.stiffness_matrix(), S.mass_vector(sheared64)
     a = S.eigs_near(K, m, 0.2, k=6, seed=4)

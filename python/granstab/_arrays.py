@@ -156,20 +156,3 @@ def fire_params(params: dict) -> dict:
                 f"relax: unknown FIRE parameter {name!r} (known: {sorted(FIRE_LIMITS) + ['abc', 'n_delay']})"
             )
     return out
-
-
-def newton_params(params: dict) -> dict:
-    """Newton's own numeric parameters checked (the others pass through)."""
-    out = dict(params)
-    if "pre_tol" in params:
-        out["pre_tol"] = real_number("pre_tol", params["pre_tol"], positive=True)
-    if "regularization" in params:
-        out["regularization"] = real_number("regularization", params["regularization"], minimum=0.0)
-    if "max_halvings" in params:
-        out["max_halvings"] = count("max_halvings", params["max_halvings"], maximum=200)
-    for name in ("eta", "eta_rot"):
-        if name in params:
-            out[name] = real_number(name, params[name], positive=True)
-    if "abc" in params:
-        out["abc"] = flag("abc", params["abc"])
-    return out

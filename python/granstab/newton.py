@@ -13,7 +13,7 @@ finisher moves particles by about |K^-1 f| ~ pre_tol / k_soft, so it changes
 the equilibrium by that much; `benchmarks/bench_aqs.py` measures it.
 
 K is singular (two uniform translations; rattlers and, without friction, the
-free spins have empty rows). Empty rows are dropped; the translations are
+free spins have empty rows). Those DOFs are dropped (spectrum.live_dofs); the translations are
 regularized by a tiny multiple of M (Levenberg-Marquardt), which leaves
 directions that carry force untouched to relative order `regularization`.
 """
@@ -29,7 +29,16 @@ import scipy.sparse as sp
 from ._arrays import count, real_number
 from .errors import InvalidInput, SingularMatrixError
 from .linalg import superlu
+from .spectrum import live_dofs
 from .spectrum import mass_vector as mass_diagonal  # (m, m, I0 m) per particle, docs/physics.md §4
+
+PRE_RELAXATION = "damped"
+"""The relax method that takes the state to pre_tol before the Newton steps."""
+NEWTON_PARAMS = ("pre", "pre_tol", "regularization", "max_halvings", "factorize")
+"""newton_relax's settings that Packing.relax(method="newton") passes on;
+its other parameters go to the pre-relaxation."""
+MAX_HALVINGS = 200
+"""The most step halvings a line search may be allowed."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +87,10 @@ def factor_state(packing, regularization: float = 1e-12, factorize=None) -> Stat
 def _factor(packing, mdiag, regularization, factorize):
     """LU of K + eps M on the DOFs that have stiffness (rows or columns)."""
     k = packing.stiffness_matrix().tocsr()
-    n3 = k.shape[0]
-    live = np.flatnonzero((np.diff(k.indptr) > 0) | (np.bincount(k.indices, minlength=n3) > 0))
+    # K as the core stores it: a rattler's stored zeros keep it in the LU
+    # (regularized by eps M, a zero step), whose structure, and so its
+    # rounding, is then that of every earlier run
+    live = live_dofs(k)
     kr = k[live][:, live]
     eps = regularization * float(np.abs(kr.diagonal()).max() / mdiag[live].max())
     try:
@@ -90,9 +101,9 @@ def _factor(packing, mdiag, regularization, factorize):
 
 def newton_relax(
     packing,
-    tol: float = 5e-14,
+    tol: float,
     max_iter: int = 30,
-    pre: str | None = "damped",
+    pre: str | None = PRE_RELAXATION,
     pre_tol: float = 1e-9,
     pre_max_iter: int = 2_000_000,
     regularization: float = 1e-12,
@@ -101,8 +112,8 @@ def newton_relax(
     start=None,
     **pre_params,
 ) -> NewtonReport:
-    """Relax `packing` in place to max|f| < tol: `pre` ("fire", "damped" or
-    None) to pre_tol, then Newton steps with a backtracking line search on
+    """Relax `packing` in place to max|f| < tol (Packing.relax's: PAPER_TOL
+    by default): `pre` ("fire", "damped" or None) to pre_tol, then Newton steps with a backtracking line search on
     |f|_2 (Armijo). start: a `StateFactorization` of a nearby state's K (e.g. the
     state before an AQS step) for the first chord steps. Returns a
     NewtonReport; never raises on non-convergence (the caller decides), but
@@ -110,9 +121,8 @@ def newton_relax(
     tol = real_number("tol", tol, positive=True)
     pre_tol = real_number("pre_tol", pre_tol, positive=True)
     max_iter = count("max_iter", max_iter)
-    regularization = real_number("regularization", regularization)
-    if regularization < 0:
-        raise InvalidInput("regularization: must be >= 0")
+    regularization = real_number("regularization", regularization, minimum=0.0)
+    max_halvings = count("max_halvings", max_halvings, maximum=MAX_HALVINGS)
     if pre not in (None, "fire", "damped"):
         raise InvalidInput(f"pre: expected 'fire', 'damped' or None, got {pre!r}")
     newton = _Newton(packing, regularization, max_halvings, _default_factorize if factorize is None else factorize)

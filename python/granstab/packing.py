@@ -23,7 +23,6 @@ from ._arrays import (
     fire_params,
     float_array,
     index_array,
-    newton_params,
     optional_real,
     positive_array,
     real_number,
@@ -68,6 +67,32 @@ PAPER_ETA = 2.2e-2
 """The paper's damping rate eta0 of its relaxation by damped dynamics."""
 PAPER_TOL = 5e-14
 """The paper's equilibrium tolerance on max|f|: the default of every relaxation."""
+
+
+DAMPED_PARAMS = ("eta", "eta_rot")
+"""The parameters of relax method "damped"."""
+
+
+def _damped_params(params: dict) -> dict:
+    """Damped dynamics' parameters checked (those given)."""
+    unknown = set(params) - set(DAMPED_PARAMS)
+    if unknown:
+        raise InvalidInput(f"relax: unknown damped-dynamics parameters {sorted(unknown)} (use {list(DAMPED_PARAMS)})")
+    return {name: real_number(name, value, positive=True) for name, value in params.items()}
+
+
+def _pre_params(pre, params: dict, newton_params) -> dict:
+    """The `params` of Newton's pre-relaxation `pre` (the relax method, or
+    None), checked as that method checks them; newton_params: Newton's own
+    names, for the message."""
+    takes = {"fire": tuple(FIRE_DEFAULTS), "damped": DAMPED_PARAMS}.get(pre, ())
+    unknown = set(params) - set(takes)
+    if unknown:
+        raise InvalidInput(
+            f"relax: unknown Newton parameters {sorted(unknown)} (Newton's own: {list(newton_params)}; "
+            f"its pre-relaxation pre={pre!r} takes {list(takes)})"
+        )
+    return fire_params(params) if pre == "fire" else _damped_params(params)
 
 
 @dataclass(frozen=True)
@@ -480,8 +505,9 @@ class Packing:
           (default PAPER_ETA), eta_rot (= eta).
         method "newton": `pre` ("damped" default, "fire" or None) to pre_tol
           (1e-9), then Newton steps with the exact K and a line search
-          (granstab.newton); max_iter bounds the pre-relaxation, at most 100
-          Newton steps. iterations counts both.
+          (granstab.newton); params: NEWTON_PARAMS and the pre-relaxation's
+          own; max_iter bounds the pre-relaxation, at most 100 Newton steps.
+          iterations counts both.
         The two follow different paths, so frictional histories differ.
         Raises ConvergenceError when the budget runs out (unless check=False).
         """
@@ -490,26 +516,18 @@ class Packing:
         dt = optional_real("dt", dt, positive=True)
         choice("method", method, RELAX_METHODS)
         if method == "fire":
-            unknown = set(params) - set(FIRE_DEFAULTS)
-            if unknown:
-                raise InvalidInput(f"relax: unknown FIRE parameters {sorted(unknown)}")
             r = self._core.relax_fire(tol, max_iter, dt, **fire_params(params))
         elif method == "damped":
-            unknown = set(params) - {"eta", "eta_rot"}
-            if unknown:
-                raise InvalidInput(f"relax: unknown damped-dynamics parameters {sorted(unknown)}")
-            eta = real_number("eta", params.get("eta", PAPER_ETA), positive=True)
-            eta_rot = real_number("eta_rot", params.get("eta_rot", eta), positive=True)
-            r = self._core.relax_damped(tol, max_iter, eta, eta_rot, dt)
+            damping = _damped_params(params)
+            eta = damping.get("eta", PAPER_ETA)
+            r = self._core.relax_damped(tol, max_iter, eta, damping.get("eta_rot", eta), dt)
         elif method == "newton":
-            from .newton import newton_relax
+            from .newton import NEWTON_PARAMS, PRE_RELAXATION, newton_relax
 
-            allowed = {"pre", "pre_tol", "regularization", "max_halvings", "factorize", "eta", "eta_rot", "abc"}
-            unknown = set(params) - allowed
-            if unknown:
-                raise InvalidInput(f"relax: unknown Newton parameters {sorted(unknown)}")
-            params = newton_params(params)
-            rep = newton_relax(self, tol=tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **params)
+            own = {k: v for k, v in params.items() if k in NEWTON_PARAMS}
+            rest = {k: v for k, v in params.items() if k not in NEWTON_PARAMS}
+            pre_params = _pre_params(own.get("pre", PRE_RELAXATION), rest, NEWTON_PARAMS)
+            rep = newton_relax(self, tol, max_iter=min(max_iter, 100), pre_max_iter=max_iter, **own, **pre_params)
             r = {
                 "converged": rep.converged,
                 "iterations": rep.pre_iterations + rep.iterations,

@@ -18,7 +18,7 @@ from ..io import GSDWriter
 from ..packing import Packing
 from ..progress import progress_bar
 from ..schema import read_attrs
-from ..spectrum import census
+from ..spectrum import StabilityProblem, census
 
 
 def spectrum_dense(packing: Packing) -> np.ndarray:
@@ -38,7 +38,8 @@ def spectrum_near(sigma: float, k: int = 8):
     k = count("k", k, minimum=1)
 
     def spectrum(packing: Packing) -> np.ndarray:
-        lam = census(packing, near=sigma, k=min(k, 3 * packing.n - 8), method="shift-invert").eigenvalues
+        prob = StabilityProblem.of(packing)
+        lam = census(prob, near=sigma, k=min(k, prob.near_limit()), method="shift-invert").eigenvalues
         return lam[np.argsort(lam.real, kind="stable")]
 
     return spectrum

@@ -44,6 +44,7 @@ from .problem import (
     StabilityProblem,
     dynamical_norm1,
     force_scale,
+    live_dofs,
     mass_vector,
     reduce_problem,
 )
@@ -90,6 +91,7 @@ __all__ = [
     "eigs_near",
     "force_scale",
     "growth_rate",
+    "live_dofs",
     "lowest_by_slicing",
     "mass_vector",
     "overlap",

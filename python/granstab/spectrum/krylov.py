@@ -77,9 +77,9 @@ def eigs_near(
     if tol < 0:
         raise InvalidInput(f"tol: must be >= 0, got {tol}")
     n_full, red, W, n_free, norm = prob.n_full, prob.reduced, prob.translations, prob.n_free, prob.norm
-    if k > n_free - 2:
+    if k > prob.near_limit():
         raise InvalidInput(
-            f"k: {k} is too large; ARPACK can return at most {max(n_free - 2, 0)} eigenvalues of this "
+            f"k: {k} is too large; ARPACK can return at most {prob.near_limit()} eigenvalues of this "
             f"{n_free}-dimensional reduced problem (use dense_spectrum for the whole spectrum)"
         )
     si = red.shift_invert(sigma, norm, factorize, W, seed)

@@ -106,7 +106,7 @@ class _LowestSlicer(_Slicer):
         return dataclasses.replace(s, alpha=_trust_fraction(s.radius, _height(s.lam), self.alpha_max))
 
     def solve(self, sigma: float, nev: int | None = None, replace: Slice | None = None) -> Slice:
-        nev = min(self.nev if nev is None else nev, self.prob.n_free - 2 - self.block)
+        nev = min(self.nev if nev is None else nev, self.prob.near_limit(self.block))
         basis = min(self.prob.n_free - 1, int(math.ceil(self.basis_per_nev * nev)))
         return self.run(sigma, nev, basis, replace)
 
@@ -327,10 +327,10 @@ def _lowest_arguments(prob: StabilityProblem, k, per_shift, block, basis, tol, m
     if k > prob.n_free:
         raise InvalidInput(f"k: {k} exceeds the {prob.n_free} eigenvalues left once the exact zeros are aside")
     nev = min(LOWEST_PER_SHIFT, k + 8) if per_shift is None else count("per_shift", per_shift, 2)
-    if nev > prob.n_free - 2 - block:
+    if nev > prob.near_limit(block):
         raise InvalidInput(
             f"per_shift: {nev} is too large for the {prob.n_free}-dimensional reduced problem "
-            f"(at most {max(prob.n_free - 2 - block, 0)}); use dense_spectrum"
+            f"(at most {prob.near_limit(block)}); use dense_spectrum"
         )
     alpha_max = real_number("alpha_max", alpha_max)
     if not ALPHA <= alpha_max < 1:

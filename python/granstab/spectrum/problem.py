@@ -87,20 +87,25 @@ class ReducedProblem:
         return ShiftInvert(self.K, self.mass, shift, factorize, norm=norm, W=W, seed=seed)
 
 
+def live_dofs(K: sp.csr_matrix) -> np.ndarray:
+    """The DOFs whose row or column of the CSR matrix K holds an entry, in
+    order. The others (rattlers, frictionless rotations) are decoupled: each
+    is an exact eigenvector e_j of D with eigenvalue 0 and carries no force.
+    Stored zeros count as entries: eliminate them first to drop their DOFs."""
+    n = K.shape[0]
+    return np.flatnonzero((np.diff(K.indptr) > 0) | (np.bincount(K.indices, minlength=n) > 0))
+
+
 def reduce_problem(K: MatrixLike, mass_diagonal: ArrayLike) -> ReducedProblem:
-    """Drop every DOF whose row and column of K are both empty (no nonzero
-    entry): rattlers and frictionless rotations. Each such DOF j is an exact
-    eigenvector e_j of D with eigenvalue 0, decoupled from the rest, so the
-    spectrum of D is that of the reduced D plus `zero_modes` zeros.
+    """Drop every DOF of K without a nonzero entry (live_dofs after the
+    stored zeros are eliminated), so the spectrum of D is that of the
+    reduced D plus `zero_modes` zeros.
     Returns (K_reduced, mass_reduced, kept, zero_modes)."""
     K, m = _check_problem(K, mass_diagonal)
     K = K.copy()
     K.eliminate_zeros()
     n = K.shape[0]
-    rows = np.diff(K.indptr) > 0
-    cols = np.bincount(K.indices, minlength=n) > 0
-    keep = rows | cols
-    kept = np.flatnonzero(keep)
+    kept = live_dofs(K)
     Kr = K[kept][:, kept].tocsr() if kept.size < n else K
     return ReducedProblem(Kr, m[kept], kept, int(n - kept.size))
 
@@ -227,6 +232,12 @@ class StabilityProblem:
     def n_free(self) -> int:
         """Dimension left once the translations are deflated."""
         return self.n_reduced - int(self.translations.shape[1])
+
+    def near_limit(self, block: int = 0) -> int:
+        """The most eigenvalues one shift-invert solve gives: ARPACK (eigs_near,
+        block = 0) two fewer than the free dimension, a Krylov-Schur of
+        `block` vectors per step `block` fewer again."""
+        return max(self.n_free - 2 - block, 0)
 
     @property
     def exact_zeros(self) -> int:

@@ -183,10 +183,10 @@ def _slicing_arguments(K, mass_diagonal, band, k, tol, solver, block, max_force,
         band = _band(band)
     n_free = prob.n_free
     k = _default_k(n_free) if k is None else count("k", k, minimum=1)
-    if k > n_free - 2 - (block if solver == "krylov" else 0):
+    most = prob.near_limit(block if solver == "krylov" else 0)
+    if k > most:
         raise InvalidInput(
-            f"k: {k} is too large for the {n_free}-dimensional reduced problem "
-            f"(at most {max(n_free - 2 - block, 0)}); use dense_spectrum"
+            f"k: {k} is too large for the {n_free}-dimensional reduced problem (at most {most}); use dense_spectrum"
         )
     return prob, band, k, tol, block
 
@@ -232,7 +232,7 @@ def _redo_low_discs(sl: _Slicer, lam: np.ndarray, k_cur: int) -> int | None:
     low = [s for s in sl.slices if s.radius < 2.5 * hmax]
     if not low or k_cur >= n_free // 2:
         return None
-    k_next = min(2 * k_cur, max(n_free - 2 - sl.block, 1))
+    k_next = min(2 * k_cur, max(sl.prob.near_limit(sl.block), 1))
     for s in low:
         sl.run(s.sigma, k_next)
     return k_next
@@ -250,7 +250,7 @@ def _checked_merge(sl: _Slicer, lo: float, hi: float, match_tol: float, whole: b
     if failed and not whole:
         repaired += 1
         for s in failed:
-            sl.run(s.sigma, min(2 * s.nev, max(prob.n_free - 2 - sl.block, 1)))
+            sl.run(s.sigma, min(2 * s.nev, max(prob.near_limit(sl.block), 1)))
         lam, end, mism = merge_slices(sl.slices, lo, hi, match_tol)
         checks = parity_checks([s for s in sl.slices if lo <= s.sigma < end], lam, t, scale, bottom=False)
     return lam, end, mism, checks, repaired

@@ -202,7 +202,7 @@ def _near_scan(main_path: str, run: RunData, pair: PairChoice, npoints: int, pro
                 p = strain_step(p, h)
             prob = StabilityProblem.of(p)
             sigma = float(np.interp(p.gamma, tg, tre))
-            res = eigs_near(prob, None, sigma, k=min(k, 3 * p.n - 8))
+            res = eigs_near(prob, None, sigma, k=min(k, prob.near_limit()))
             gam.append(p.gamma)
             vals.append(res.eigenvalues)
             vecs.append(res.vectors)
