@@ -5,7 +5,7 @@
                                     [--start-from RUN.h5]
 
 Runs what `granstab aqs --n N --mu MU --phi PHI --seed SEED --dgamma DG
---gamma-max G` runs (granstab.aqs.AQSRun with the default Protocol but for
+--gamma-max G --bracket-workers 1` runs (granstab.aqs.AQSRun with the default Protocol but for
 the relaxation, which is swept), one BLAS thread, and splits the CPU seconds
 of every step into relaxation (shear + relax), census and bracketing. The
 peer is `scipy.linalg.eigvals` of the dense D of the same state, timed in the
@@ -80,7 +80,8 @@ class PhaseClock:
 
 def run(args, relax: str, out_dir: str) -> dict:
     scene = Scene(n=args.n, phi=args.phi, seed=args.seed, model=gs.Model(mu=args.mu))
-    proto = Protocol(dgamma=args.dgamma, gamma_max=args.gamma_max, relax=relax)
+    # one process (its CPU seconds are the measure; bench_workers.py measures worker processes)
+    proto = Protocol(dgamma=args.dgamma, gamma_max=args.gamma_max, relax=relax, bracket_workers=1)
     path = os.path.join(out_dir, f"{relax}.h5")
     if os.path.exists(path):
         os.remove(path)

@@ -18,12 +18,15 @@ from granstab.bracketing import (
     FIT_WINDOW,
     Probe,
     StepStates,
+    _spawn_safe,
     bracket_event,
     bracket_events,
+    event_workers,
     find_event,
     fit_distances,
     summarize_event,
 )
+from granstab.budget import AUTO_WORKERS_FROM, AUTO_WORKERS_MAX, usable_cores
 from granstab.square_root_law import fit_square_root
 from granstab.stepping import Relaxation
 from granstab.storage import RunFile
@@ -407,3 +410,52 @@ def test_a_run_inside_a_daemonic_worker_brackets_its_events_itself(tmp_path):
     assert a["kind"].size >= 1
     for col in ("gamma_lo", "gamma_hi", "x_complex", "x_real", "probes"):
         assert np.array_equal(a[col], b[col], equal_nan=True), col
+
+
+def test_auto_workers_are_one_per_core_from_the_size_where_they_pay():
+    """ "auto" spawns one worker per usable core (at most AUTO_WORKERS_MAX)
+    from AUTO_WORKERS_FROM particles on, one below; an explicit count is kept."""
+    assert _spawn_safe()  # pytest's main module has its guard (or runs as -m)
+    assert event_workers("auto", AUTO_WORKERS_FROM - 1) == 1
+    assert event_workers("auto", AUTO_WORKERS_FROM) == min(usable_cores(), AUTO_WORKERS_MAX)
+    assert event_workers(3, 10) == 3
+    assert Protocol().bracket_workers == "auto"
+    with pytest.raises(gs.InvalidInput, match="bracket_workers"):
+        Protocol(bracket_workers="many")
+
+
+def test_spawning_is_safe_only_where_the_main_module_cannot_run_again(tmp_path, monkeypatch):
+    """A spawned worker imports the main file: safe with a `__main__` guard
+    or without a main file (interactive, `python -m`), not for a bare script."""
+    import types
+
+    def main_module(text):
+        m = types.ModuleType("__main__")
+        if text is not None:
+            (tmp_path / "script.py").write_text(text)
+            m.__file__ = str(tmp_path / "script.py")
+        m.__spec__ = None
+        monkeypatch.setitem(sys.modules, "__main__", m)
+
+    main_module("import granstab\nrun()\n")
+    assert not _spawn_safe() and event_workers("auto", 10**4) == 1
+    main_module("def main(): ...\nif __name__ == '__main__':\n    main()\n")
+    assert _spawn_safe()
+    main_module(None)
+    assert _spawn_safe()
+
+
+def test_an_unguarded_script_runs_with_auto_workers_serially(tmp_path):
+    """The default ("auto") never spawns from a script without the guard: it
+    runs (serially) where an explicit count is refused (the test above)."""
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "import granstab as gs\n"
+        "from granstab.aqs import AQSRun, Protocol, Scene\n"
+        f"scene = Scene(n={AUTO_WORKERS_FROM}, phi=0.86, seed=2, model=gs.Model(mu=10.0))\n"
+        f"d = AQSRun({str(tmp_path / 'r.h5')!r}, scene, Protocol(dgamma=1e-4, gamma_max=3e-4), progress=False).run()\n"
+        "print('steps', d['records']['step'].size)\n"
+    )
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "steps 4" in r.stdout, r.stdout

@@ -73,6 +73,8 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import re
+import sys
 import threading
 import warnings
 from concurrent.futures import ProcessPoolExecutor
@@ -82,6 +84,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._arrays import count
+from .budget import AUTO_WORKERS_FROM, AUTO_WORKERS_MAX, usable_cores
 from .errors import InvalidInput, SimulationError
 from .packing import Packing
 from .records import Unpackable
@@ -425,6 +428,40 @@ class EventPool:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def event_workers(workers: int | str, particles: int) -> int:
+    """The worker processes for the events of an AQS step: `workers`, or
+    for "auto" one per usable core (at most AUTO_WORKERS_MAX) from
+    AUTO_WORKERS_FROM particles on, where spawning is safe (_spawn_safe),
+    else 1. A daemonic process (a Dask worker of an ensemble, which spreads
+    whole runs instead) cannot start processes: 1 there whatever was asked.
+    The results are the same for any number."""
+    if multiprocessing.current_process().daemon:
+        return 1
+    if workers != "auto":
+        return int(workers)
+    return min(usable_cores(), AUTO_WORKERS_MAX) if particles >= AUTO_WORKERS_FROM and _spawn_safe() else 1
+
+
+def _spawn_safe() -> bool:
+    """Whether a spawned worker can import the main module without running
+    it again: an interactive session or `python -m` (no main file), or a
+    main file with an `if __name__ == "__main__":` guard. An unguarded
+    script gets no workers from "auto" (and a clear error from an explicit
+    count, EventsInFlight)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if path is None or getattr(main, "__spec__", None) is not None:
+        return True
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return _MAIN_GUARD.search(f.read()) is not None
+    except OSError:
+        return False
+
+
+_MAIN_GUARD = re.compile(r"""if\s+__name__\s*==\s*['"]__main__['"]\s*:""")
 
 
 _WORKER_STEP: dict = {}  # a worker process's current step: {step: StepStates}

@@ -91,3 +91,19 @@ def bounded_workers(name: str, workers: int, per_core: int = 2) -> int:
 
     cores = os.cpu_count() or 1
     return count(name, workers, minimum=1, maximum=per_core * cores)
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask, not the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity masks (macOS, Windows)
+        return os.cpu_count() or 1
+
+
+AUTO_WORKERS_FROM = 300
+"""bracket_workers="auto" starts worker processes from this many particles:
+below it the events of a step take less time than starting the workers
+(each imports granstab, numpy and scipy once per run)."""
+AUTO_WORKERS_MAX = 4
+"""and at most this many: a step rarely has the events to keep more busy."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from ._arrays import count, real_number
 from .aqs.protocol import SPECTRUM_METHODS, Protocol, Scene
-from .budget import DENSE_LIMIT, check_dense_size
+from .budget import AUTO_WORKERS_FROM, AUTO_WORKERS_MAX, DENSE_LIMIT, check_dense_size
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, START_METHODS, STEP_RELAX_METHODS
@@ -108,6 +108,13 @@ def _option(convert, **limits):
 _positive_float = _option(float, positive=True)
 _nonneg_float = _option(float, minimum=0.0)
 _positive_int = _option(int, minimum=1)
+
+
+def _workers_option(text: str) -> int | str:
+    """A worker count: "auto" or a positive integer."""
+    return "auto" if text == "auto" else _positive_int(text)
+
+
 _nonneg_int = _option(int, minimum=0)
 
 
@@ -367,11 +374,12 @@ def add_aqs_options(sub) -> None:
     a.add_argument("--band", type=_option(float), nargs=2, metavar=("LOW", "HIGH"), help="Re lambda band for slicing")
     a.add_argument("--no-bracket", action="store_true", help="do not bracket the births and deaths of pairs")
     _protocol_option(a, "--bracket-precision", _positive_float, "strain precision of gamma_c (default {})")
-    _protocol_option(
-        a,
+    a.add_argument(
         "--bracket-workers",
-        _positive_int,
-        "worker processes bracketing the events of a step (default {}; results are the same for any number)",
+        type=_workers_option,
+        default=Protocol.bracket_workers,
+        help="worker processes bracketing the events of a step: a number, or auto (default: one per core from "
+        f"N = {AUTO_WORKERS_FROM} on, at most {AUTO_WORKERS_MAX}; results are the same for any number)",
     )
     _protocol_option(
         a, "--births", _nonneg_int, "stop after this many births (default {}: run to gamma-max)", "stop_after_births"

@@ -57,7 +57,8 @@ class Protocol:
     band: tuple | None = None  # Re-lambda band of the slicing census (None: all)
     bracket: bool = True
     bracket_precision: float = 1e-9
-    bracket_workers: int = 1  # worker processes for the events of one step (results identical for any number)
+    # worker processes for the events of one step: "auto" (budget.event_workers) or a number; results identical for any
+    bracket_workers: int | str = "auto"
     stop_after_births: int = 0  # 0: run to gamma_max
     checkpoint_seconds: float = 60.0
     min_overlap: float = 0.5
@@ -74,7 +75,8 @@ class Protocol:
             raise InvalidInput(
                 f"bracket_precision: must be finer than dgamma ({self.dgamma}), got {self.bracket_precision}"
             )
-        bounded_workers("bracket_workers", self.bracket_workers)
+        if self.bracket_workers != "auto":
+            bounded_workers("bracket_workers", self.bracket_workers)
         count("stop_after_births", self.stop_after_births)
         real_number("checkpoint_seconds", self.checkpoint_seconds, minimum=0.0)
         real_number("min_overlap", self.min_overlap, positive=True, below=1.0)

@@ -11,7 +11,6 @@ records, bit for bit.
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
 import os
 import time
 import warnings
@@ -19,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..bracketing import EVENT_BIRTH, EVENT_DEATH, EventPool, EventsInFlight, submit_events
+from ..bracketing import EVENT_BIRTH, EVENT_DEATH, EventPool, EventsInFlight, event_workers, submit_events
 from ..budget import check_memory, dense_spectrum_bytes, packing_bytes
 from ..errors import InvalidInput
 from ..model import Model
@@ -139,11 +138,8 @@ class AQSRun:
         with exclusive_writer(self.file.path):
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(self.file.path + ".tmp")  # left by a writer that was killed
-            # a daemonic process (a Dask worker of an ensemble, which spreads whole runs) cannot have children
-            spread = (
-                self.proto.bracket and self.proto.bracket_workers > 1 and not multiprocessing.current_process().daemon
-            )
-            with EventPool(self.proto.bracket_workers) if spread else contextlib.nullcontext() as pool:
+            workers = event_workers(self.proto.bracket_workers, self.scene.n) if self.proto.bracket else 1
+            with EventPool(workers) if workers > 1 else contextlib.nullcontext() as pool:
                 self._pool = pool
                 return self._run()
 

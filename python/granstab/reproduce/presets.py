@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,10 +18,6 @@ TOL = PAPER_TOL  # equilibrium tolerance of every relaxation
 PHASE_RISE = 10.0  # second instability: smoothed M stays above this many times the plateau level
 RELAX = "fire"  # the stages' own relaxations (scans, kicked states)
 AQS_RELAX = "tangent"  # the AQS runs' (granstab.aqs.Protocol's default)
-
-#: threads bracketing the events of a step: the cores there are, up to 2
-#: (the results are the same for any number; more contend for memory).
-BRACKET_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 REPORT_STAGE = "figures and report"
 

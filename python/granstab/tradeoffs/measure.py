@@ -91,7 +91,10 @@ def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None
     t0 = time.perf_counter()
 
     def aqs(dgamma, relax):
-        proto = Protocol(dgamma=dgamma, gamma_max=ak.GAMMA_PAIRS, relax=relax, checkpoint_seconds=1e9)
+        # one process: the costs are its CPU seconds (worker processes would not be counted)
+        proto = Protocol(
+            dgamma=dgamma, gamma_max=ak.GAMMA_PAIRS, relax=relax, checkpoint_seconds=1e9, bracket_workers=1
+        )
         path = os.path.join(runs_dir, f"aqs_{relax}_{_label(dgamma)}.h5")
         return ak.run_aqs(scene, proto, path, stages), proto
 
@@ -116,7 +119,7 @@ def measure(plan: Plan, out: str, seed: int = SEED, stages: Stages | None = None
         "strain_step": ak.path_dependence(by_step, _label(default.dgamma), default.bracket_precision, "dγ"),
         "relaxation": ak.path_dependence(by_method, "damped", default.bracket_precision, "relaxation"),
     }
-    base_proto = Protocol(dgamma=default.dgamma, gamma_max=ak.GAMMA_PAIRS, checkpoint_seconds=1e9)
+    base_proto = Protocol(dgamma=default.dgamma, gamma_max=ak.GAMMA_PAIRS, checkpoint_seconds=1e9, bracket_workers=1)
     with stages.stage("bracketing precision"):
         knobs.append(ak.precision_knob(base, base_proto, plan.precisions, stages))
     state = _final_state(base)

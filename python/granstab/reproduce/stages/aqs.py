@@ -11,7 +11,7 @@ from ...aqs import AQSRun, Protocol, Scene
 from ...bracketing import EVENT_BIRTH, EVENT_DEATH
 from ...progress import Stages
 from ...storage import RunFile
-from ..presets import AQS_RELAX, BRACKET_WORKERS, TOL, SceneSpec
+from ..presets import AQS_RELAX, TOL, SceneSpec
 
 
 def stage_aqs(spec: SceneSpec, path: str, prog: Stages) -> None:
@@ -25,7 +25,6 @@ def stage_aqs(spec: SceneSpec, path: str, prog: Stages) -> None:
         spectrum="dense",
         bracket=True,
         checkpoint_seconds=120.0,
-        bracket_workers=BRACKET_WORKERS,
     )
     d = AQSRun(path, scene, proto, progress=prog).run()
     ev = d["events"]
