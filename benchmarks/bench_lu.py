@@ -69,7 +69,7 @@ def prepare(n: int, tol: float, max_iter: int, path: str) -> dict:
     p.shear(1e-3)
     second = p.relax("fire", tol=tol, max_iter=max_iter, check=False)
     K = p.stiffness_matrix()
-    m = (p.masses[:, None] * np.array([1.0, 1.0, p.model.I0])).ravel()
+    m = gs.spectrum.mass_vector(p)
     A = (K - SIGMA * sp.diags(m)).tocsr()
     A.sort_indices()
     np.savez(path, data=A.data, indices=A.indices, indptr=A.indptr, n=A.shape[0])

@@ -33,6 +33,17 @@ def test_stiffness_is_ignored_without_friction():
     assert not a.model.frictional and np.all(a.forces()[:, 2] == 0)
 
 
+def test_model_frictional_is_the_kernel_the_core_builds():
+    """Model.frictional (the core's rule) names the kernel the builder picks:
+    with history and torques, or without."""
+    for tangential in TANGENTIAL_LAWS:
+        for mu in (0.0, 0.5):
+            m = gs.Model(tangential=tangential, mu=mu)
+            assert m.frictional == (tangential != "none" and mu > 0) == pair_packing(m)._core.frictional
+    with pytest.raises(gs.InvalidInput, match='tangential: unknown law "cundal"'):
+        _core.frictional("cundal", 0.5)
+
+
 def test_fire_defaults_are_the_ones_relax_uses():
     d = _core.fire_defaults()
     assert d["n_delay"] == 20 and d["alpha0"] == 0.25 and d["abc"] is False
@@ -55,7 +66,7 @@ def test_unknown_law_names_the_slot_and_the_choices():
                 mu=0.5,
                 kn=1.0,
                 kt=0.3,
-                truncate=True,
+                truncate_history=True,
             ),
             positions=np.zeros((1, 2)),
             angles=np.zeros(1),

@@ -10,23 +10,24 @@ import scipy.sparse.linalg as sla
 import granstab as gs
 from granstab import linalg
 from granstab.linalg import ORDERINGS, factorize, metis_order, shift_invert_operator
+from granstab.spectrum import mass_vector
 
 CASES = [
     (method, ordering) for method, orderings in ORDERINGS.items() for ordering in orderings if ordering != "NATURAL"
 ]
 
 
-def mass_diagonal(p):
-    """diag M = (m, m, I0 m) per particle, interleaved like K's rows."""
-    return (p.masses[:, None] * np.array([1.0, 1.0, p.model.I0])).ravel()
+def sheared(n: int, tol: float):
+    """A jammed packing of n disks, sheared once by 1e-3 and relaxed to tol."""
+    p = gs.random_packing(n, phi=0.88, seed=1)
+    p.shear(1e-3)
+    p.relax("fire", tol=tol)
+    return p
 
 
 @pytest.fixture(scope="module")
 def sheared200():
-    p = gs.random_packing(200, phi=0.88, seed=1)
-    p.shear(1e-3)
-    p.relax("fire", tol=1e-12)
-    return p
+    return sheared(200, 1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def frictionless200():
 
 @pytest.mark.parametrize("method, ordering", CASES)
 def test_solve_agrees_with_spsolve(sheared200, method, ordering):
-    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    K, m = sheared200.stiffness_matrix(), mass_vector(sheared200)
     A = (K - 1e-3 * sp.diags(m)).tocsc()
     rng = np.random.default_rng(0)
     b = rng.standard_normal(A.shape[0])
@@ -53,7 +54,7 @@ def test_solve_agrees_with_spsolve(sheared200, method, ordering):
 
 
 def test_frictionless_k_has_empty_rows_yet_k_minus_sigma_m_solves(frictionless200):
-    K, m = frictionless200.stiffness_matrix(), mass_diagonal(frictionless200)
+    K, m = frictionless200.stiffness_matrix(), mass_vector(frictionless200)
     assert np.all(np.diff(K.indptr)[2::3] == 0)  # rotational rows are empty
     for method in ORDERINGS:
         A = K - 1e-2 * sp.diags(m)
@@ -67,7 +68,7 @@ def test_frictionless_k_has_empty_rows_yet_k_minus_sigma_m_solves(frictionless20
 @pytest.mark.parametrize("method", list(ORDERINGS))
 def test_eigs_shift_invert_matches_dense_eigenvalues(sheared200, method):
     p = sheared200
-    K, m = p.stiffness_matrix(), mass_diagonal(p)
+    K, m = p.stiffness_matrix(), mass_vector(p)
     D = sp.diags(1.0 / m) @ K
     lam = np.linalg.eigvals(D.toarray())
     # a shift inside the spectrum, away from any eigenvalue
@@ -85,7 +86,7 @@ def test_eigs_shift_invert_matches_dense_eigenvalues(sheared200, method):
 
 
 def test_operator_is_d_minus_sigma_inverse(sheared200):
-    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    K, m = sheared200.stiffness_matrix(), mass_vector(sheared200)
     op = shift_invert_operator(K, m, 0.05)
     x = np.random.default_rng(1).standard_normal(K.shape[0])
     y = op @ x
@@ -145,16 +146,13 @@ def test_core_refuses_malformed_csr():
 # ------------------------------------------------ METIS order, static pivots
 @pytest.fixture(scope="module")
 def sheared1000():
-    p = gs.random_packing(1000, phi=0.88, seed=1)
-    p.shear(1e-3)
-    p.relax("fire", tol=1e-10)
-    return p
+    return sheared(1000, 1e-10)
 
 
 def test_metis_order_is_a_permutation_keeping_particles_together(sheared200):
     K = sheared200.stiffness_matrix()
     for merge in (True, False):
-        p = metis_order(K - 1e-3 * sp.diags(mass_diagonal(sheared200)), merge_rows=merge)
+        p = metis_order(K - 1e-3 * sp.diags(mass_vector(sheared200)), merge_rows=merge)
         assert np.array_equal(np.sort(p), np.arange(K.shape[0]))
     # with merged rows the 3 DOFs of each particle in contact (their rows
     # share a pattern) are consecutive, in order; a rattler's rows do not
@@ -171,7 +169,7 @@ def test_static_pivoting_solves_inside_the_spectrum_like_superlu(sheared1000, or
     """Shifts at the bottom and in the middle of the spectrum (K - sigma M
     indefinite) and K itself plus a tiny shift: small residuals, the same
     solution as SuperLU's default (COLAMD, partial pivoting)."""
-    K, m = sheared1000.stiffness_matrix(), mass_diagonal(sheared1000)
+    K, m = sheared1000.stiffness_matrix(), mass_vector(sheared1000)
     b = np.random.default_rng(2).standard_normal((K.shape[0], 2))
     for sigma in (-1e-6, 1e-3, 0.3, 1.0):
         A = (K - sigma * sp.diags(m)).tocsc()
@@ -188,7 +186,7 @@ def test_static_pivoting_solves_inside_the_spectrum_like_superlu(sheared1000, or
 
 
 def test_static_pivoting_falls_back_to_partial_pivoting(sheared200, monkeypatch):
-    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    K, m = sheared200.stiffness_matrix(), mass_vector(sheared200)
     A = K - 0.1 * sp.diags(m)
     monkeypatch.setattr(linalg.factorization, "REFINE_ABOVE", 1e-40)  # every probe is now "poor"
     lu = factorize(A, "superlu", "metis")
@@ -220,7 +218,7 @@ def test_static_pivoting_refuses_singular_and_bad_input(frictionless200):
 def test_eigenvalues_through_metis_agree_with_scipy_default_eigs(sheared1000):
     """k = 20 nearest 0.3 at 3N = 3e3: the METIS / static-pivot operator in
     ARPACK against scipy's own shift-invert (SuperLU COLAMD, partial pivoting)."""
-    K, m = sheared1000.stiffness_matrix(), mass_diagonal(sheared1000)
+    K, m = sheared1000.stiffness_matrix(), mass_vector(sheared1000)
     D = (sp.diags(1.0 / m) @ K).tocsr()
     k, sigma = 20, 0.3
     op = shift_invert_operator(K, m, sigma, method="superlu", ordering="metis")
@@ -236,7 +234,7 @@ def test_eigenvalues_through_metis_agree_with_scipy_default_eigs(sheared1000):
 
 
 def test_transposed_solves(sheared200, monkeypatch):
-    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    K, m = sheared200.stiffness_matrix(), mass_vector(sheared200)
     A = (K - 0.3 * sp.diags(m)).tocsc()
     b = np.random.default_rng(3).standard_normal(A.shape[0])
     ref = sla.spsolve(A.T.tocsc(), b)
@@ -259,7 +257,7 @@ def test_one_shift_invert_in_both_frames_and_exact_only_when_asked(sheared200):
     (D - s)^-1 and its scaled frame (A - s)^-1 = M^1/2 (D - s)^-1 M^-1/2 agree,
     each solves D y - s y = x; K itself (singular: the translations) is
     refused at exactly 0 and factored at a shift moved below 0 otherwise."""
-    K, m = sheared200.stiffness_matrix(), mass_diagonal(sheared200)
+    K, m = sheared200.stiffness_matrix(), mass_vector(sheared200)
     si = linalg.ShiftInvert(K, m, 0.05, norm=1.0)
     x = np.random.default_rng(3).standard_normal(K.shape[0])
     y = si.dynamical(x)
@@ -301,7 +299,7 @@ def test_a_reused_metis_order_gives_the_same_solve(sheared200):
     pattern equals the factorization that orders it itself; a permutation
     that is not one is refused by name."""
     K = sheared200.stiffness_matrix()
-    m = (sheared200.masses[:, None] * np.array([1.0, 1.0, sheared200.model.I0])).ravel()
+    m = mass_vector(sheared200)
     A = K - 0.05 * sp.diags(m)
     b = np.random.default_rng(3).standard_normal(A.shape[0])
     own = factorize(A, "superlu", "metis").solve(b)

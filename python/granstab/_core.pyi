@@ -11,6 +11,7 @@ __all__ = [
     "SparseCholesky",
     "SparseLU",
     "fire_defaults",
+    "frictional",
     "law_names",
     "min_image",
     "reduced_gamma",
@@ -42,10 +43,13 @@ class _ModelArgs(TypedDict):  # the model= dict of Core (a plain dict at run tim
     mu: float
     kn: float
     kt: float
-    truncate: bool
+    truncate_history: bool
 
 def law_names() -> dict[str, list[str]]:
     """The contact laws' names per slot: "normal", "tangential_stiffness", "tangential"."""
+
+def frictional(tangential: str, mu: float) -> bool:
+    """Whether the tangential law `tangential` with coefficient mu is a frictional scene (the core's rule)."""
 
 def fire_defaults() -> dict[str, float | int | bool]:
     """The core's FIRE 2.0 defaults by parameter name (the keywords relax_fire accepts)."""

@@ -91,7 +91,8 @@ class Model:
 
     @property
     def frictional(self) -> bool:
-        return self.tangential != "none" and self.mu > 0
+        """Friction on: a tangential law other than "none" and mu > 0 (the core's rule)."""
+        return _core.frictional(self.tangential, self.mu)
 
     def frictionless(self) -> Model:
         """The same scene with friction switched off (for preparation, docs/physics.md §6)."""

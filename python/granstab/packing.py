@@ -208,7 +208,7 @@ class Packing:
                 "mu": float(model.mu),
                 "kn": float(model.kn),
                 "kt": model.tangential_stiffness_constant,
-                "truncate": model.truncate_history,
+                "truncate_history": model.truncate_history,
             },
             positions=positions,
             angles=angles,

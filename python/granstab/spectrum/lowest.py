@@ -115,9 +115,7 @@ class _LowestSlicer(_Slicer):
         self.slices = [dataclasses.replace(x, alpha=ALPHA) if x is s else x for x in self.slices]
 
     def merged(self, lo: float) -> tuple[np.ndarray, float, int]:
-        scale = self.prob.norm or 1.0
-        match_tol = max(1e3 * self.tol * scale, 1e-9 * scale)
-        return merge_slices(self.slices, lo, self.prob.gershgorin[1], match_tol)
+        return merge_slices(self.slices, lo, self.prob.gershgorin[1], self.match_tol)
 
 
 def _lowest_radius(s: Slice) -> float:
@@ -311,8 +309,7 @@ def _certificate(sl: _LowestSlicer, r: _Rounds, k: int) -> Certificate:
     top = float(lam[k - 1].real)
     above = lam.real[lam.real > top]
     tau = 0.5 * (top + (float(above.min()) if above.size else r.end))
-    scale = sl.prob.norm or 1.0
-    return certify_below(sl.prob, sl.slices, lam, tau, max(1e3 * sl.tol * scale, 1e-9 * scale))
+    return certify_below(sl.prob, sl.slices, lam, tau, sl.match_tol)
 
 
 def _lowest_arguments(prob: StabilityProblem, k, per_shift, block, basis, tol, max_repairs, alpha_max):

@@ -211,6 +211,13 @@ class _Slicer:
         self.runs = 0
         self.stats: dict[str, float] = dict(solves=0, restarts=0, factor_s=0.0, solve_s=0.0, other_s=0.0)
 
+    @property
+    def match_tol(self) -> float:
+        """How close two slices' eigenvalues are to be one eigenvalue found
+        twice: 1e3 times the solver's tolerance, at least 1e-9, of ||D||."""
+        scale = self.prob.norm or 1.0
+        return max(1e3 * self.tol * scale, 1e-9 * scale)
+
     def run(self, sigma: float, nev: int, basis: int | None = None, replace: Slice | None = None) -> Slice:
         """Solve one more slice (basis: the Krylov-Schur basis, default the
         slicer's); `replace`: a slice it supersedes."""

@@ -136,8 +136,7 @@ def slice_spectrum(
         progress=progress,
         max_slices=max_slices,
     )
-    scale = prob.norm if prob.norm > 0 else 1.0
-    match_tol = max(1e3 * tol * scale, 1e-9 * scale)
+    match_tol = sl.match_tol
     whole = band is None
     if band is None:
         s0 = sl.run(0.0, k)

@@ -1,7 +1,7 @@
 //! The history of listed contacts, as users hand it in and read it back.
 
 use crate::error::{CoreError, Result};
-use crate::laws::{ContactLaw, Tangential};
+use crate::laws::{ContactLaw, TangentialResponse};
 use crate::system::{contact_geometry, ContactGeometry, System};
 
 /// Contacts (i, j, tau) from index arrays, refused unless the three have
@@ -111,7 +111,7 @@ impl<L: ContactLaw> System<L> {
     /// Visit every overlapping pair with its geometry and tangential response.
     pub fn for_each_contact(
         &self,
-        mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, Tangential),
+        mut f: impl FnMut(usize, usize, &ContactGeometry, f64, f64, &L::History, TangentialResponse),
     ) {
         let metric = self.state.bx.metric();
         let q = &self.state.q;
@@ -122,7 +122,7 @@ impl<L: ContactLaw> System<L> {
                 let t = if L::FRICTIONAL {
                     self.law.response(g.delta, fnorm, dfn, &self.hist[k])
                 } else {
-                    Tangential::default()
+                    TangentialResponse::default()
                 };
                 f(i, j, &g, fnorm, dfn, &self.hist[k], t);
             }

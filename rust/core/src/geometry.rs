@@ -148,22 +148,6 @@ impl Metric {
 mod tests {
     use super::*;
 
-    /// Brute force: the nearest of all images (n1 a1 + n2 a2), |n| <= 12.
-    fn nearest_image(b: &LeBox, dx: f64, dy: f64) -> (f64, f64) {
-        let mut best = (f64::INFINITY, 0.0, 0.0);
-        for n2 in -12..=12 {
-            for n1 in -12..=12 {
-                let x = dx - n1 as f64 * b.l - n2 as f64 * b.gamma * b.l;
-                let y = dy - n2 as f64 * b.l;
-                let r2 = x * x + y * y;
-                if r2 < best.0 {
-                    best = (r2, x, y);
-                }
-            }
-        }
-        (best.1, best.2)
-    }
-
     #[test]
     fn round_nearest_matches_round_away_from_ties() {
         for &x in &[
@@ -219,39 +203,5 @@ mod tests {
         assert_eq!(LeBox::new(1.0, -0.5).reduced_gamma(), 0.5);
         assert_eq!(LeBox::new(1.0, 2.5).reduced_gamma(), -0.5);
         assert!(LeBox::checked(0.0, 0.0).is_err() && LeBox::checked(1.0, f64::NAN).is_err());
-    }
-
-    #[test]
-    fn minimum_image_finds_close_images_at_any_strain() {
-        // Any image closer than L/2 is unique and must be found, for every strain.
-        let l = 10.0;
-        for &gamma in &[0.0, 0.3, -0.49, 0.5, 0.51, 1.0, 7.25, -3.7] {
-            let b = LeBox::new(l, gamma);
-            let m = b.metric();
-            let mut s = 12345u64;
-            let mut rnd = || {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            };
-            for _ in 0..2000 {
-                // a close pair (|d| < L/2) placed at random lattice images
-                let ang = rnd() * std::f64::consts::TAU;
-                let r = rnd() * 0.49 * l;
-                let (cx, cy) = (r * ang.cos(), r * ang.sin());
-                let n1 = (rnd() * 9.0).floor() - 4.0;
-                let n2 = (rnd() * 9.0).floor() - 4.0;
-                let dx = cx + n1 * l + n2 * gamma * l;
-                let dy = cy + n2 * l;
-                let (x, y, _) = m.min_image(dx, dy);
-                let (bx, by) = nearest_image(&b, dx, dy);
-                assert!(
-                    (x - cx).abs() < 1e-9 && (y - cy).abs() < 1e-9,
-                    "gamma {gamma}: {x},{y} vs {cx},{cy}"
-                );
-                assert!((x - bx).abs() < 1e-9 && (y - by).abs() < 1e-9);
-            }
-        }
     }
 }

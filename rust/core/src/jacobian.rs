@@ -41,7 +41,7 @@
 use nalgebra::{Matrix2, RowVector2, Vector2};
 
 use crate::error::{CoreError, Result};
-use crate::laws::{ContactLaw, Tangential};
+use crate::laws::{ContactLaw, TangentialResponse};
 use crate::system::{ContactGeometry, GeometryBlock, System, BLOCK};
 
 /// The derivative of one contact's forces with respect to its pair vector
@@ -81,7 +81,7 @@ impl std::str::FromStr for Linearization {
 impl PairDerivative {
     /// The exact derivative (TURNS = true) or the paper's, without the
     /// turning of an existing tangential displacement (TURNS = false).
-    pub fn new<const TURNS: bool>(g: &ContactGeometry, fnorm: f64, dfn: f64, t: &Tangential) -> Self {
+    pub fn new<const TURNS: bool>(g: &ContactGeometry, fnorm: f64, dfn: f64, t: &TangentialResponse) -> Self {
         let n = Vector2::new(g.n[0], g.n[1]);
         let e = Vector2::new(-g.n[1], g.n[0]);
         let mut a = -dfn * n * n.transpose() + (fnorm / g.r + t.dft_dtau) * e * e.transpose()
@@ -208,7 +208,7 @@ impl<L: ContactLaw> System<L> {
                 let tg = if L::FRICTIONAL {
                     self.law.response(g.delta, fnorm, dfn, &self.hist[k])
                 } else {
-                    Tangential::default()
+                    TangentialResponse::default()
                 };
                 index[k] = derivs.len() as u32;
                 derivs.push(PairDerivative::new::<TURNS>(&g, fnorm, dfn, &tg));

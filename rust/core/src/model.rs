@@ -3,11 +3,13 @@
 //! call, never per contact (the hot loops are generic over the law).
 //!
 //! The builder fills one slot after the other, each slot's file turning a
-//! name into a law: normal (laws/normal.rs) -> tangential stiffness
-//! (laws/stiffness.rs) -> friction (laws/friction.rs). Combinations:
-//! * friction "none", or mu = 0 with any friction law, is the frictionless
-//!   scene; the stiffness slot is then ignored (any stiffness name is
-//!   accepted, none is used) and so are kt and truncate;
+//! name into a law: normal (laws/normal.rs) -> tangential_stiffness
+//! (laws/tangential_stiffness.rs) -> tangential, the friction law
+//! (laws/tangential.rs). Combinations:
+//! * tangential "none", or mu = 0 with any friction law, is the frictionless
+//!   scene ([`frictional`]); the tangential_stiffness slot is then ignored
+//!   (any stiffness name is accepted, none is used) and so are kt and
+//!   truncate_history;
 //! * every other combination of the slots is a valid model; unknown names
 //!   are refused with the slot's names.
 
@@ -15,12 +17,12 @@ use crate::error::{CoreError, Result};
 use crate::fire::{FireParams, FireState};
 use crate::integrate::{Damping, RelaxReport};
 use crate::jacobian::{Csr, Linearization, Order};
-use crate::laws::friction::FrictionVisitor;
 use crate::laws::normal::NormalVisitor;
-use crate::laws::stiffness::StiffnessVisitor;
+use crate::laws::tangential::TangentialVisitor;
+use crate::laws::tangential_stiffness::TangentialStiffnessVisitor;
 use crate::laws::{
-    ContactLaw, FrictionKind, FrictionLaw, Frictional, Frictionless, NormalKind, NormalLaw, StiffnessKind,
-    TangentialStiffness,
+    ContactLaw, Frictional, Frictionless, NormalKind, NormalLaw, TangentialKind, TangentialLaw, TangentialStiffness,
+    TangentialStiffnessKind,
 };
 use crate::observables::ContactRow;
 use crate::state::State;
@@ -29,8 +31,8 @@ use crate::system::{Motion, Options, System};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelSpec {
     pub normal: NormalKind,
-    pub tangential: FrictionKind,
-    pub tangential_stiffness: StiffnessKind,
+    pub tangential: TangentialKind,
+    pub tangential_stiffness: TangentialStiffnessKind,
     pub mu: f64,
     pub kn: f64,
     pub kt: f64,
@@ -43,9 +45,9 @@ pub fn law_names() -> [(&'static str, Vec<&'static str>); 3] {
         ("normal", NormalKind::ALL.map(NormalKind::name).to_vec()),
         (
             "tangential_stiffness",
-            StiffnessKind::ALL.map(StiffnessKind::name).to_vec(),
+            TangentialStiffnessKind::ALL.map(TangentialStiffnessKind::name).to_vec(),
         ),
-        ("tangential", FrictionKind::ALL.map(FrictionKind::name).to_vec()),
+        ("tangential", TangentialKind::ALL.map(TangentialKind::name).to_vec()),
     ]
 }
 
@@ -54,8 +56,8 @@ impl ModelSpec {
     pub fn paper(mu: f64) -> Self {
         Self {
             normal: NormalKind::Hertz,
-            tangential: FrictionKind::Smooth,
-            tangential_stiffness: StiffnessKind::Mindlin,
+            tangential: TangentialKind::Smooth,
+            tangential_stiffness: TangentialStiffnessKind::Mindlin,
             mu,
             kn: 1.0,
             kt: 2.0 / 7.0,
@@ -104,10 +106,15 @@ impl ModelSpec {
         Ok(())
     }
 
-    /// mu = 0 with any law is the frictionless scene.
     pub fn frictional(&self) -> bool {
-        self.tangential != FrictionKind::None && self.mu > 0.0
+        frictional(self.tangential, self.mu)
     }
+}
+
+/// Whether a scene has friction: not with tangential "none", nor with
+/// mu = 0 under any law (then no history is stored, no torque computed).
+pub fn frictional(tangential: TangentialKind, mu: f64) -> bool {
+    tangential != TangentialKind::None && mu > 0.0
 }
 
 /// A [`System`] under any contact law: every call the binding and the tests make.
@@ -305,20 +312,20 @@ impl NormalVisitor for NormalSlot<'_> {
         let kt = self.spec.kt;
         self.spec
             .tangential_stiffness
-            .visit(kt, StiffnessSlot { normal, up: self })
+            .visit(kt, TangentialStiffnessSlot { normal, up: self })
     }
 }
 
-struct StiffnessSlot<'a, N> {
+struct TangentialStiffnessSlot<'a, N> {
     normal: N,
     up: NormalSlot<'a>,
 }
 
-impl<N: NormalLaw> StiffnessVisitor for StiffnessSlot<'_, N> {
+impl<N: NormalLaw> TangentialStiffnessVisitor for TangentialStiffnessSlot<'_, N> {
     type Output = Result<Box<dyn DynSystem>>;
     fn visit<S: TangentialStiffness>(self, stiffness: S) -> Self::Output {
         let friction = self.up.spec.tangential;
-        friction.visit(FrictionSlot {
+        friction.visit(TangentialSlot {
             normal: self.normal,
             stiffness,
             up: self.up,
@@ -326,15 +333,15 @@ impl<N: NormalLaw> StiffnessVisitor for StiffnessSlot<'_, N> {
     }
 }
 
-struct FrictionSlot<'a, N, S> {
+struct TangentialSlot<'a, N, S> {
     normal: N,
     stiffness: S,
     up: NormalSlot<'a>,
 }
 
-impl<N: NormalLaw, S: TangentialStiffness> FrictionVisitor for FrictionSlot<'_, N, S> {
+impl<N: NormalLaw, S: TangentialStiffness> TangentialVisitor for TangentialSlot<'_, N, S> {
     type Output = Result<Box<dyn DynSystem>>;
-    fn visit<F: FrictionLaw>(self, friction: F) -> Self::Output {
+    fn visit<F: TangentialLaw>(self, friction: F) -> Self::Output {
         let law = Frictional {
             normal: self.normal,
             tangential_stiffness: self.stiffness,

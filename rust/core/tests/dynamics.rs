@@ -2,13 +2,13 @@
 
 mod common;
 use common::*;
-use granstab_core::{Damping, DynSystem, FireParams, FrictionKind, ModelSpec, Options, Order};
+use granstab_core::{Damping, DynSystem, FireParams, ModelSpec, Options, Order, TangentialKind};
 
 fn relaxed_frictionless(n: usize, phi: f64, seed: u64) -> granstab_core::State {
     let mut rng = Rng::new(seed);
     let st = random_state(n, phi, 0.0, &mut rng);
     let spec = ModelSpec {
-        tangential: FrictionKind::None,
+        tangential: TangentialKind::None,
         ..ModelSpec::paper(0.0)
     };
     let mut sys = build(&spec, st);
@@ -151,7 +151,7 @@ fn newtonian_dynamics_conserves_momentum_to_rounding() {
 fn frictionless_energy_drift_shrinks_as_dt_squared() {
     let st = with_random_velocities(relaxed_frictionless(200, 0.88, 5), 3e-3, 6);
     let spec = ModelSpec {
-        tangential: FrictionKind::None,
+        tangential: TangentialKind::None,
         ..ModelSpec::paper(0.0)
     };
     let drift = |dt: f64, t_end: f64| -> f64 {

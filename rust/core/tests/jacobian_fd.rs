@@ -13,7 +13,7 @@
 
 mod common;
 use common::*;
-use granstab_core::{DynSystem, FrictionKind, Linearization, ModelSpec, Order, StiffnessKind};
+use granstab_core::{DynSystem, Linearization, ModelSpec, Order, TangentialKind, TangentialStiffnessKind};
 
 /// max |K - K_fd| over all 3N x 3N entries, relative to the stiffness scale
 /// of the scene: max |K|, or the natural sizes of the tangential derivatives,
@@ -29,8 +29,8 @@ fn fd_error(spec: &ModelSpec, sys: &dyn DynSystem, eps: f64) -> f64 {
                 .map(|r| {
                     let h = spec.kt
                         * match spec.tangential_stiffness {
-                            StiffnessKind::Mindlin => r.delta.sqrt(),
-                            StiffnessKind::Constant => 1.0,
+                            TangentialStiffnessKind::Mindlin => r.delta.sqrt(),
+                            TangentialStiffnessKind::Constant => 1.0,
                         };
                     h * (1.0 + r.tau.abs() / r.delta)
                 })
@@ -92,7 +92,7 @@ fn cluster(spec: &ModelSpec, gamma: f64, seed: u64) -> Box<dyn DynSystem> {
     // keep overlaps moderate: resolve the worst ones by a few frictionless steps
     let mut relax = build(
         &ModelSpec {
-            tangential: FrictionKind::None,
+            tangential: TangentialKind::None,
             ..*spec
         },
         st.clone(),
@@ -217,8 +217,8 @@ fn linear_spring_asymmetry_is_the_turning_of_the_tangent() {
     use granstab_core::NormalKind;
     let spec = ModelSpec {
         normal: NormalKind::Harmonic,
-        tangential: FrictionKind::Abrupt,
-        tangential_stiffness: StiffnessKind::Constant,
+        tangential: TangentialKind::Abrupt,
+        tangential_stiffness: TangentialStiffnessKind::Constant,
         mu: 0.5,
         kn: 1.0,
         kt: 2.0 / 7.0,

@@ -85,7 +85,7 @@ fn check_law<L: ContactLaw<History = Slip>>(law: L, name: &str) {
     }
 }
 
-fn with_mu<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw>(normal: N, stiffness: S, friction: F, name: &str) {
+fn with_mu<N: NormalLaw, S: TangentialStiffness, F: TangentialLaw>(normal: N, stiffness: S, friction: F, name: &str) {
     for &mu in &[0.5, 10.0, 1e6] {
         for truncate_history in [true, false] {
             check_law(

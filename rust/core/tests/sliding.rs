@@ -4,11 +4,11 @@
 
 mod common;
 use common::*;
-use granstab_core::{FireParams, FrictionKind, ModelSpec, Order};
+use granstab_core::{FireParams, ModelSpec, Order, TangentialKind};
 
 #[test]
 fn every_contact_at_the_threshold_is_flagged_sliding() {
-    for tangential in [FrictionKind::Smooth, FrictionKind::Abrupt] {
+    for tangential in [TangentialKind::Smooth, TangentialKind::Abrupt] {
         let spec = ModelSpec {
             tangential,
             ..ModelSpec::paper(0.05)
@@ -50,7 +50,7 @@ fn abrupt_law_gives_sliding_contacts_no_tangential_slope() {
     // one pair truncated by a large tangential motion: K is that of the
     // saturated force, whose tau-derivative is 0, whatever |tau| / t* rounds to
     let spec = ModelSpec {
-        tangential: FrictionKind::Abrupt,
+        tangential: TangentialKind::Abrupt,
         ..ModelSpec::paper(0.5)
     };
     let st = state(vec![[1.1, 0.2, 0.0], [0.0, 0.0, 0.0]], vec![0.5, 0.7], 6.0, 0.0);

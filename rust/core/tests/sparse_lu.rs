@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use granstab_core::{CoreError, Csr, FireParams, FrictionKind, ModelSpec, Order, Ordering, SparseLu};
+use granstab_core::{CoreError, Csr, FireParams, ModelSpec, Order, Ordering, SparseLu, TangentialKind};
 use nalgebra::{DMatrix, DVector};
 
 const ORDERINGS: [Ordering; 2] = [Ordering::Colamd, Ordering::Amd];
@@ -161,7 +161,7 @@ fn random_matrices_match_a_dense_solve() {
 #[test]
 fn packing_k_minus_sigma_m_solves_to_round_off() {
     let frictionless = ModelSpec {
-        tangential: FrictionKind::None,
+        tangential: TangentialKind::None,
         ..ModelSpec::paper(0.0)
     };
     for (spec, sigma) in [

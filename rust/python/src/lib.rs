@@ -8,8 +8,8 @@ use granstab_core::state::Particles;
 #[cfg(feature = "bench")]
 use granstab_core::system::Motion;
 use granstab_core::{
-    build, law_names, CoreError, Damping, DynSystem, Factorization, FireParams, FireState, LeBox, ModelSpec, Options,
-    Ordering, RelaxReport, SparseCholesky, SparseLu, State,
+    build, frictional, law_names, CoreError, Damping, DynSystem, Factorization, FireParams, FireState, LeBox,
+    ModelSpec, Options, Ordering, RelaxReport, SparseCholesky, SparseLu, State,
 };
 use numpy::ndarray::{Array1, Array2, ShapeBuilder};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
@@ -72,7 +72,7 @@ struct ModelArgs {
     mu: f64,
     kn: f64,
     kt: f64,
-    truncate: bool,
+    truncate_history: bool,
 }
 
 impl ModelArgs {
@@ -84,7 +84,7 @@ impl ModelArgs {
             self.mu,
             self.kn,
             self.kt,
-            self.truncate,
+            self.truncate_history,
         )
         .map_err(to_py)
     }
@@ -705,6 +705,12 @@ fn fire_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// Whether the tangential law `tangential` with coefficient mu is a frictional scene (the core's rule).
+#[pyfunction(name = "frictional")]
+fn py_frictional(tangential: &str, mu: f64) -> PyResult<bool> {
+    Ok(frictional(tangential.parse().map_err(to_py)?, mu))
+}
+
 /// The names of the contact laws per slot: normal, tangential_stiffness, tangential.
 #[pyfunction(name = "law_names")]
 fn py_law_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -720,6 +726,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lebox::min_image, m)?)?;
     m.add_function(wrap_pyfunction!(fire_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(py_law_names, m)?)?;
+    m.add_function(wrap_pyfunction!(py_frictional, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::wrap, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::unwrap, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::reduced_gamma, m)?)?;

@@ -3,9 +3,11 @@
 //! compiled into its own loop: a frictionless scene carries a zero-sized
 //! history and never evaluates a tangential force or a torque.
 //!
-//! One file per slot, in the order the builder (`model.rs`) fills them:
-//! [`normal`] (|F_n|(delta)) -> [`stiffness`] (h(delta)) -> [`friction`]
-//! (g(s) below the Coulomb cap, or "none"). Each file holds its laws, their
+//! One file per slot, named as the slot (`ModelSpec`'s fields, Python's
+//! `granstab.Model`), in the order the builder (`model.rs`) fills them:
+//! [`normal`] (|F_n|(delta)) -> [`tangential_stiffness`] (h(delta)) ->
+//! [`tangential`], the friction law (g(s) below the Coulomb cap, or "none").
+//! Each file holds its laws, their
 //! names (`NAME` constants), the slot's `Kind` enum (`FromStr`, `NAMES`) and
 //! the one `match` that turns a kind into a law.
 //!
@@ -14,13 +16,13 @@
 //! tests/laws_fd.rs). Nothing else changes: the builder, the binding and
 //! Python read the names from the slot.
 
-pub mod friction;
 pub mod normal;
-pub mod stiffness;
+pub mod tangential;
+pub mod tangential_stiffness;
 
-pub use friction::{Abrupt, FrictionKind, Smooth};
 pub use normal::{Harmonic, Hertz, NormalKind};
-pub use stiffness::{ConstantStiffness, Mindlin, StiffnessKind};
+pub use tangential::{Abrupt, Smooth, TangentialKind};
+pub use tangential_stiffness::{ConstantStiffness, Mindlin, TangentialStiffnessKind};
 
 /// The kind in `all` whose name is `s`; an unknown name is refused under
 /// `field` with the slot's names (every slot's `FromStr`).
@@ -63,7 +65,7 @@ pub trait TangentialStiffness: Copy + Send + Sync + 'static {
 /// The tangential law below the Coulomb cap (|tau| < t*), as
 /// F_t = ft e with ft = -h tau g(s), s = |tau| / t*.
 /// Above the cap every law saturates at |F_t| = mu |F_n| (done in [`Frictional`]).
-pub trait FrictionLaw: Copy + Send + Sync + 'static {
+pub trait TangentialLaw: Copy + Send + Sync + 'static {
     /// The name users choose it by.
     const NAME: &'static str;
     /// (ft, d ft / d tau, d ft / d delta) for 0 <= s < 1, given the
@@ -73,7 +75,7 @@ pub trait FrictionLaw: Copy + Send + Sync + 'static {
 
 /// The tangential response of one contact and its derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Tangential {
+pub struct TangentialResponse {
     /// Signed tangential force along e on particle i (F_t = ft e).
     pub ft: f64,
     pub dft_dtau: f64,
@@ -130,7 +132,7 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
     /// no derivative is computed.
     fn advance(&self, delta: f64, fnorm: f64, hist: &mut Self::History, dtau: Option<f64>) -> f64;
     /// The tangential response at the stored history (no update).
-    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Self::History) -> Tangential;
+    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Self::History) -> TangentialResponse;
     /// The pair separated: forget the history.
     fn open(hist: &mut Self::History);
     fn tau(hist: &Self::History) -> f64;
@@ -163,8 +165,8 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
         0.0
     }
     #[inline(always)]
-    fn response(&self, _: f64, _: f64, _: f64, _: &()) -> Tangential {
-        Tangential::default()
+    fn response(&self, _: f64, _: f64, _: f64, _: &()) -> TangentialResponse {
+        TangentialResponse::default()
     }
     #[inline(always)]
     fn open(_: &mut ()) {}
@@ -183,7 +185,7 @@ impl<N: NormalLaw> ContactLaw for Frictionless<N> {
 /// Frictional contacts: normal law `N`, tangential stiffness `S`, tangential (friction) law `F`;
 /// the fields are the slots of the model (`ModelSpec`, Python's `granstab.Model`).
 #[derive(Clone, Copy, Debug)]
-pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> {
+pub struct Frictional<N: NormalLaw, S: TangentialStiffness, F: TangentialLaw> {
     pub normal: N,
     pub tangential_stiffness: S,
     pub tangential: F,
@@ -206,7 +208,7 @@ fn half_power(delta: f64, k: i32) -> f64 {
     }
 }
 
-impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
+impl<N: NormalLaw, S: TangentialStiffness, F: TangentialLaw> Frictional<N, S, F> {
     /// s = |tau| / t* = |tau| h / (mu |F_n|), with h / |F_n| = (kt/kn) delta^((b-a)/2)
     /// written from delta alone: no 0/0 as delta -> 0, and no division that
     /// waits for the forces. (t* itself is only formed when needed.)
@@ -217,7 +219,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
 
     /// The response with derivatives; `flagged`: the history says sliding.
     #[inline(always)]
-    fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64, flagged: bool) -> Tangential {
+    fn evaluate(&self, delta: f64, fnorm: f64, dfn: f64, tau: f64, flagged: bool) -> TangentialResponse {
         let (h, dh) = self.tangential_stiffness.stiffness(delta);
         let per_tau = self.slip_per_tau(delta);
         let tstar = 1.0 / per_tau;
@@ -225,7 +227,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
         if flagged || s >= 1.0 {
             // Saturated: F_t = -mu |F_n| sign(tau) e, independent of tau.
             let sgn = tau.signum();
-            Tangential {
+            TangentialResponse {
                 ft: -sgn * self.mu * fnorm,
                 dft_dtau: 0.0,
                 dft_ddelta: -sgn * self.mu * dfn,
@@ -236,7 +238,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
             // ds/d delta = -s t*'/t* = -s (a - b) / (2 delta)
             let ds = -s * 0.5 * (N::HALF_POWER - S::HALF_POWER) as f64 / delta;
             let (ft, dft_dtau, dft_ddelta) = self.tangential.elastic(tau, s, h, dh, ds);
-            Tangential {
+            TangentialResponse {
                 ft,
                 dft_dtau,
                 dft_ddelta,
@@ -247,7 +249,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> Frictional<N, S, F> {
     }
 }
 
-impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Frictional<N, S, F> {
+impl<N: NormalLaw, S: TangentialStiffness, F: TangentialLaw> ContactLaw for Frictional<N, S, F> {
     const FRICTIONAL: bool = true;
     type History = Slip;
     type Normal = N;
@@ -285,7 +287,7 @@ impl<N: NormalLaw, S: TangentialStiffness, F: FrictionLaw> ContactLaw for Fricti
         }
     }
     #[inline(always)]
-    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Slip) -> Tangential {
+    fn response(&self, delta: f64, fnorm: f64, dfn: f64, hist: &Slip) -> TangentialResponse {
         if hist.touching {
             self.evaluate(delta, fnorm, dfn, hist.tau, hist.sliding)
         } else {

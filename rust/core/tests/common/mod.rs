@@ -4,7 +4,7 @@
 pub mod fd;
 
 use granstab_core::laws::{Frictional, Hertz, Mindlin, Smooth};
-use granstab_core::{DynSystem, FrictionKind, LeBox, ModelSpec, NormalKind, Options, State, StiffnessKind};
+use granstab_core::{DynSystem, LeBox, ModelSpec, NormalKind, Options, State, TangentialKind, TangentialStiffnessKind};
 
 /// The paper's law as a generic kernel: Hertz, Mindlin, the smooth law, mu = 0.5.
 pub fn paper_law() -> Frictional<Hertz, Mindlin, Smooth> {
@@ -39,10 +39,10 @@ impl Rng {
 pub fn all_specs(mu: f64, truncate_history: bool) -> Vec<ModelSpec> {
     let mut v = Vec::new();
     for normal in NormalKind::ALL {
-        for tangential in FrictionKind::ALL {
-            for stiffness in StiffnessKind::ALL {
+        for tangential in TangentialKind::ALL {
+            for stiffness in TangentialStiffnessKind::ALL {
                 // without friction the stiffness slot is ignored: one of them is enough
-                if tangential == FrictionKind::None && stiffness != StiffnessKind::ALL[0] {
+                if tangential == TangentialKind::None && stiffness != TangentialStiffnessKind::ALL[0] {
                     continue;
                 }
                 v.push(ModelSpec {

@@ -1,5 +1,5 @@
-//! The tangential-stiffness slot: h(delta), the spring constant multiplying
-//! the history tau. Without friction (friction law "none") the slot is
+//! The `tangential_stiffness` slot: h(delta), the spring constant multiplying
+//! the history tau. Without friction (tangential "none") the slot is
 //! ignored: any stiffness name is accepted and none is used.
 
 use std::str::FromStr;
@@ -46,37 +46,37 @@ impl TangentialStiffness for ConstantStiffness {
 
 /// A tangential stiffness chosen by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StiffnessKind {
+pub enum TangentialStiffnessKind {
     Mindlin,
     Constant,
 }
 
 /// Receives the concrete stiffness (the builder's next slot).
-pub trait StiffnessVisitor {
+pub trait TangentialStiffnessVisitor {
     type Output;
     fn visit<S: TangentialStiffness>(self, law: S) -> Self::Output;
 }
 
-impl StiffnessKind {
-    pub const ALL: [StiffnessKind; 2] = [StiffnessKind::Mindlin, StiffnessKind::Constant];
+impl TangentialStiffnessKind {
+    pub const ALL: [TangentialStiffnessKind; 2] = [TangentialStiffnessKind::Mindlin, TangentialStiffnessKind::Constant];
 
     pub fn name(self) -> &'static str {
         match self {
-            StiffnessKind::Mindlin => Mindlin::NAME,
-            StiffnessKind::Constant => ConstantStiffness::NAME,
+            TangentialStiffnessKind::Mindlin => Mindlin::NAME,
+            TangentialStiffnessKind::Constant => ConstantStiffness::NAME,
         }
     }
 
     /// The stiffness with constant kt, handed to `v`.
-    pub fn visit<V: StiffnessVisitor>(self, kt: f64, v: V) -> V::Output {
+    pub fn visit<V: TangentialStiffnessVisitor>(self, kt: f64, v: V) -> V::Output {
         match self {
-            StiffnessKind::Mindlin => v.visit(Mindlin { kt }),
-            StiffnessKind::Constant => v.visit(ConstantStiffness { kt }),
+            TangentialStiffnessKind::Mindlin => v.visit(Mindlin { kt }),
+            TangentialStiffnessKind::Constant => v.visit(ConstantStiffness { kt }),
         }
     }
 }
 
-impl FromStr for StiffnessKind {
+impl FromStr for TangentialStiffnessKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, CoreError> {
         parse_law("tangential_stiffness", s, &Self::ALL, Self::name)

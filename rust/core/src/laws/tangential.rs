@@ -1,10 +1,10 @@
-//! The friction slot: the tangential law g(s) below the Coulomb cap
+//! The `tangential` slot, the friction law: g(s) below the Coulomb cap
 //! (F_t = -h tau g(s), s = |tau| / t*), or "none" (frictionless: no history,
 //! no torque). Above the cap every law saturates at mu |F_n| (laws/mod.rs).
 
 use std::str::FromStr;
 
-use super::{parse_law, FrictionLaw};
+use super::{parse_law, TangentialLaw};
 use crate::error::CoreError;
 
 /// The paper's smooth law, g(s) = 1 + s - s^2: F_t and dF_t/dtau are
@@ -12,7 +12,7 @@ use crate::error::CoreError;
 #[derive(Clone, Copy, Debug)]
 pub struct Smooth;
 
-impl FrictionLaw for Smooth {
+impl TangentialLaw for Smooth {
     const NAME: &'static str = "smooth";
     #[inline(always)]
     fn elastic(&self, tau: f64, s: f64, h: f64, dh: f64, ds_ddelta: f64) -> (f64, f64, f64) {
@@ -29,7 +29,7 @@ impl FrictionLaw for Smooth {
 #[derive(Clone, Copy, Debug)]
 pub struct Abrupt;
 
-impl FrictionLaw for Abrupt {
+impl TangentialLaw for Abrupt {
     const NAME: &'static str = "abrupt";
     #[inline(always)]
     fn elastic(&self, tau: f64, _s: f64, h: f64, dh: f64, _ds: f64) -> (f64, f64, f64) {
@@ -39,28 +39,28 @@ impl FrictionLaw for Abrupt {
 
 /// A friction law chosen by name; `None` is the frictionless scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FrictionKind {
+pub enum TangentialKind {
     Smooth,
     Abrupt,
     None,
 }
 
 /// Receives the concrete friction law, or its absence.
-pub trait FrictionVisitor {
+pub trait TangentialVisitor {
     type Output;
-    fn visit<F: FrictionLaw>(self, law: F) -> Self::Output;
+    fn visit<F: TangentialLaw>(self, law: F) -> Self::Output;
     fn frictionless(self) -> Self::Output;
 }
 
-impl FrictionKind {
-    pub const ALL: [FrictionKind; 3] = [FrictionKind::Smooth, FrictionKind::Abrupt, FrictionKind::None];
+impl TangentialKind {
+    pub const ALL: [TangentialKind; 3] = [TangentialKind::Smooth, TangentialKind::Abrupt, TangentialKind::None];
     pub const NONE_NAME: &'static str = "none";
 
     pub fn name(self) -> &'static str {
         match self {
-            FrictionKind::Smooth => Smooth::NAME,
-            FrictionKind::Abrupt => Abrupt::NAME,
-            FrictionKind::None => Self::NONE_NAME,
+            TangentialKind::Smooth => Smooth::NAME,
+            TangentialKind::Abrupt => Abrupt::NAME,
+            TangentialKind::None => Self::NONE_NAME,
         }
     }
 
@@ -74,9 +74,9 @@ impl FrictionKind {
     /// slope is continuous there.
     fn slope_at_cap(self) -> f64 {
         struct Slope;
-        impl FrictionVisitor for Slope {
+        impl TangentialVisitor for Slope {
             type Output = f64;
-            fn visit<F: FrictionLaw>(self, law: F) -> f64 {
+            fn visit<F: TangentialLaw>(self, law: F) -> f64 {
                 // (ft, dft/dtau, ..) at tau = s = 1 with h = 1
                 law.elastic(1.0, 1.0, 1.0, 0.0, 0.0).1
             }
@@ -88,16 +88,16 @@ impl FrictionKind {
     }
 
     /// The law handed to `v` (`frictionless` for "none").
-    pub fn visit<V: FrictionVisitor>(self, v: V) -> V::Output {
+    pub fn visit<V: TangentialVisitor>(self, v: V) -> V::Output {
         match self {
-            FrictionKind::Smooth => v.visit(Smooth),
-            FrictionKind::Abrupt => v.visit(Abrupt),
-            FrictionKind::None => v.frictionless(),
+            TangentialKind::Smooth => v.visit(Smooth),
+            TangentialKind::Abrupt => v.visit(Abrupt),
+            TangentialKind::None => v.frictionless(),
         }
     }
 }
 
-impl FromStr for FrictionKind {
+impl FromStr for TangentialKind {
     type Err = CoreError;
     fn from_str(s: &str) -> Result<Self, CoreError> {
         parse_law("tangential", s, &Self::ALL, Self::name)
@@ -110,11 +110,11 @@ mod tests {
 
     #[test]
     fn names_parse_back_and_the_cap_property_follows_the_law() {
-        for k in FrictionKind::ALL {
-            assert_eq!(k.name().parse::<FrictionKind>().unwrap(), k);
+        for k in TangentialKind::ALL {
+            assert_eq!(k.name().parse::<TangentialKind>().unwrap(), k);
         }
-        assert!("cundal".parse::<FrictionKind>().is_err());
-        assert!(FrictionKind::Abrupt.jumps_at_cap());
-        assert!(!FrictionKind::Smooth.jumps_at_cap() && !FrictionKind::None.jumps_at_cap());
+        assert!("cundal".parse::<TangentialKind>().is_err());
+        assert!(TangentialKind::Abrupt.jumps_at_cap());
+        assert!(!TangentialKind::Smooth.jumps_at_cap() && !TangentialKind::None.jumps_at_cap());
     }
 }
