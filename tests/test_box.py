@@ -109,11 +109,11 @@ def test_the_old_names_of_the_side_still_work_with_a_warning(jammed64):
     """box_side is the side's one name; box (Packing, PackingState, the
     keyword) and L (Box) are accepted for one version, with a warning."""
     p = jammed64
-    with pytest.warns(DeprecationWarning, match="box_side"):
+    with pytest.warns(DeprecationWarning, match=r"Packing\.box is deprecated: use Packing\.box_side"):
         assert p.box == p.box_side
-    with pytest.warns(DeprecationWarning, match="box_side"):
+    with pytest.warns(DeprecationWarning, match=r"PackingState\.box is deprecated"):
         assert p.state.box == p.box_side
-    with pytest.warns(DeprecationWarning, match="box_side"):
+    with pytest.warns(DeprecationWarning, match=r"Box\.L is deprecated"):
         assert p.box_side == p.cell.L
     with pytest.warns(DeprecationWarning, match="box_side"):
         assert gs.Box(L=2.0) == gs.Box(2.0)

@@ -102,6 +102,17 @@ def count(name: str, value, minimum: int = 0, maximum: int | None = None) -> int
     return value
 
 
+def renamed_property(owner: str, old: str, name: str) -> property:
+    """A read-only attribute `old` of class `owner`, the old name of `name`
+    (read for one version, with a DeprecationWarning)."""
+
+    def read(self):
+        warnings.warn(f"{owner}.{old} is deprecated: use {owner}.{name}", DeprecationWarning, stacklevel=2)
+        return getattr(self, name)
+
+    return property(read, doc=f"The old name of {name} (one version).")
+
+
 def renamed(name: str, value, old: str, old_value, where: str):
     """The argument `name`, which `where` took as `old` before (accepted for
     one version, with a DeprecationWarning); InvalidInput when neither is given."""

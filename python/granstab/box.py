@@ -6,13 +6,12 @@ Python and Rust never disagree on which image is nearest."""
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _core
-from ._arrays import float_array, real_number, renamed
+from ._arrays import float_array, real_number, renamed, renamed_property
 from .state import image_counts
 
 
@@ -30,11 +29,7 @@ class Box:
         object.__setattr__(self, "box_side", real_number("box_side", box_side, positive=True))
         object.__setattr__(self, "gamma", real_number("gamma", gamma))
 
-    @property
-    def L(self) -> float:
-        """The old name of box_side (one version)."""
-        warnings.warn("Box.L is deprecated: use Box.box_side", DeprecationWarning, stacklevel=2)
-        return self.box_side
+    L = renamed_property("Box", "L", "box_side")
 
     @property
     def reduced_gamma(self) -> float:

@@ -27,6 +27,7 @@ from ._arrays import (
     positive_array,
     real_number,
     renamed,
+    renamed_property,
 )
 from .box import Box
 from .errors import ConvergenceError, InvalidInput, SimulationError
@@ -242,11 +243,7 @@ class Packing:
         """The side L of the square cell."""
         return self._core.box_side
 
-    @property
-    def box(self) -> float:
-        """The old name of box_side (one version)."""
-        warnings.warn("Packing.box is deprecated: use Packing.box_side", DeprecationWarning, stacklevel=2)
-        return self.box_side
+    box = renamed_property("Packing", "box", "box_side")
 
     @property
     def gamma(self) -> float:

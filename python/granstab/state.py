@@ -4,12 +4,11 @@ reads it (granstab.storage); nothing here knows about files or the core."""
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ._arrays import float_array, index_array, real_number
+from ._arrays import float_array, index_array, real_number, renamed_property
 from .errors import InvalidInput
 
 ARRAY_FIELDS = ("positions", "images", "angles", "velocities", "angular_velocities", "radii", "masses")
@@ -102,11 +101,7 @@ class PackingState:
     def n(self) -> int:
         return int(self.positions.shape[0])
 
-    @property
-    def box(self) -> float:
-        """The old name of box_side (one version)."""
-        warnings.warn("PackingState.box is deprecated: use box_side", DeprecationWarning, stacklevel=2)
-        return self.box_side
+    box = renamed_property("PackingState", "box", "box_side")
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, PackingState):
