@@ -105,6 +105,64 @@ def test_symmetric_inertia_counts_the_symmetric_pencil(states):
     assert lam.real.min() >= h[0] - 1e-12  # Bendixson, the floor's argument
 
 
+# ------------------------------------------------------------ block Arnoldi (delayed CGS2)
+def _arnoldi_state(n=240, b=4, steps=12, seed=3):
+    """A random non-symmetric T and a block Arnoldi basis of `steps` blocks
+    built by krylov._arnoldi_block from a random start."""
+    from granstab.spectrum import krylov as KR
+
+    rng = np.random.default_rng(seed)
+    T = rng.standard_normal((n, n)) / np.sqrt(n) + np.diag(np.linspace(1.0, 3.0, n))
+    V = np.zeros((n, (steps + 1) * b), order="F")
+    G = np.zeros(((steps + 1) * b, steps * b), order="F")
+    V[:, :b] = np.linalg.qr(rng.standard_normal((n, b)))[0]
+    for j in range(steps):
+        KR._arnoldi_block(lambda X: T @ X, V, G, j * b, b, rng)
+    return KR, T, V, G, rng
+
+
+def _relation_error(T, V, G, m, b):
+    """||T V_m - V_{m+b} G|| / ||T V_m|| and ||V_m^T V_m - I|| (V_m: the first m columns)."""
+    Vm = V[:, :m]
+    rel = np.linalg.norm(T @ Vm - V[:, : m + b] @ G[: m + b, :m]) / np.linalg.norm(T @ Vm)
+    return rel, np.linalg.norm(Vm.T @ Vm - np.eye(m))
+
+
+def test_delayed_gram_schmidt_keeps_the_arnoldi_relation():
+    """Each step leaves V[:, :m+b] orthonormal and T V_m = V_{m+b} G exact, with
+    the last block's second pass (finish_cycle) folded into G."""
+    KR, T, V, G, _ = _arnoldi_state()
+    b, m = 4, 48
+    rel, orth = _relation_error(T, V, G, m, b)
+    assert rel < 1e-13 and orth < 1e-13
+    KR._finish_cycle(V, G, m, b)
+    Vc = V[:, : m + b]
+    assert np.linalg.norm(Vc.T @ Vc - np.eye(m + b)) < 1e-13
+    assert _relation_error(T, V, G, m, b)[0] < 1e-13
+
+
+@pytest.mark.parametrize("stretch, refused", [(1.0, False), (10.0, True)])
+def test_delayed_gram_schmidt_repairs_a_block_not_orthogonal(stretch, refused):
+    """A current block Q' = Q M + V_m N not orthogonal to the basis: its second
+    pass enters G (the delayed path), or, when Q' is far from orthonormal (the
+    Pythagorean Gram matrix is refused), the explicit path does; either way
+    the relation holds and the basis is orthonormal after the step."""
+    KR, T, V, G, rng = _arnoldi_state()
+    b, m = 4, 44  # the block V[:, 44:48] is the current one after 11 steps
+    c = m + b
+    V[:, c:], G[c:, :], G[:, m:] = 0.0, 0.0, 0.0  # forget the last step
+    Mi, N = np.diag([1.0, 1.0, 1.0, stretch]), 0.1 * rng.standard_normal((m, b))
+    Q = V[:, m:c].copy()
+    V[:, m:c] = Q @ np.linalg.inv(Mi) + V[:, :m] @ N  # Q' = Q M + V_m N with M = Mi^-1
+    G[:m, :m] -= N @ Mi @ G[m:c, :m]
+    G[m:c, :m] = Mi @ G[m:c, :m]
+    assert _relation_error(T, V, G, m, b)[0] < 1e-13  # still a valid relation, with a bad block
+    assert (KR._second_pass(V[:, :c].T @ V[:, m:c], m) is None) == refused
+    KR._arnoldi_block(lambda X: T @ X, V, G, m, b, rng)
+    rel, orth = _relation_error(T, V, G, c, b)
+    assert rel < 1e-12 and orth < 1e-12
+
+
 # ------------------------------------------------------------ the k lowest
 def test_lowest_equals_dense_with_pairs(states):
     prob = states[0]

@@ -235,7 +235,7 @@ def _block_krylov_schur(
 ):
     """The nev eigenvalues lambda = sigma + 1/theta with the largest |theta| of
     the real operator T = op ((A - sigma)^-1), by a block Krylov-Schur method
-    (block Arnoldi with classical Gram-Schmidt twice, all BLAS-3; thick restart
+    (block Arnoldi with delayed classical Gram-Schmidt twice, all BLAS-3; thick restart
     by a reordered real Schur form, LAPACK trsen). A Ritz pair (theta, x)
     counts as converged when its estimated eigenvalue error
     ||T x - theta x|| / |theta|^2 <= tol_abs. Returns (lambda, converged mask,
@@ -257,6 +257,7 @@ def _block_krylov_schur(
         while m + b <= m_max:
             _arnoldi_block(op, V, G, m, b, rng)
             m += b
+        _finish_cycle(V, G, m, b)
         H = G[:m, :m]
         E = G[m : m + b, :m]
         theta, Yr = sla.eig(H, check_finite=False)
@@ -279,25 +280,97 @@ def _block_krylov_schur(
 
 
 def _arnoldi_block(op, V: np.ndarray, G: np.ndarray, m: int, b: int, rng: np.random.Generator) -> None:
-    """One block Arnoldi step in place: V[:, m + b : m + 2b] from op(V[:, m : m + b])
-    orthogonalized against V[:, : m + b] (classical Gram-Schmidt, a second pass
-    only when cancellation was large), its coefficients into G."""
+    """One block Arnoldi step in place, by block classical Gram-Schmidt with
+    delayed reorthogonalization (DCGS2). On entry V[:, :m] is orthonormal and
+    the current block Q = V[:, m : m + b] has had one pass. One product
+    V[:, : m + b]^T [Q, op(Q)] gives Q's second-pass coefficients and
+    op(Q)'s first-pass ones, one product V[:, : m + b] C corrects both: two
+    sweeps of the basis with 2b columns per step instead of four with b (the
+    skinny GEMMs are memory-bound, benchmarks/README.md). Q's correction
+    enters G, so op(V[:, :c]) = V[:, : c + b] G[: c + b, :c] stays exact. On
+    exit V[:, : m + b] is orthonormal and the new block V[:, m + b : m + 2b]
+    has had one pass (_finish_cycle gives it its second)."""
     n: int = V.shape[0]
     c = m + b
-    Y = op(V[:, m:c])
     Vc = V[:, :c]
-    y0 = np.linalg.norm(Y, axis=0)
-    h = Vc.T @ Y
-    Y -= Vc @ h
-    ynorm = np.linalg.norm(Y, axis=0)
-    if np.any(ynorm < 0.7 * y0):  # DGKS: a second pass only when cancellation was large
-        h2 = Vc.T @ Y
-        Y -= Vc @ h2
-        h += h2
-        ynorm = np.linalg.norm(Y, axis=0)
+    Wk = np.empty((n, 2 * b), order="F")
+    Wk[:, b:] = op(V[:, m:c])
+    Wk[:, :b] = V[:, m:c]
+    S = Vc.T @ Wk
+    R2 = _second_pass(S[:, :b], m)
+    if R2 is None:  # Q far from orthogonal (rare): reorthogonalize it explicitly
+        _project_twice(V, G, m, b, Wk[:, b:], rng)
+        return
+    s, top, qy = S[:m, :b], S[:m, b:], S[m:c, b:]
+    G[:m, :m] += s @ G[m:c, :m]  # op(V_m) in the corrected basis: old Q = Q'' R2 + V_m s
+    G[m:c, :m] = R2 @ G[m:c, :m]
+    bot = sla.solve_triangular(R2, qy - s.T @ top, trans="T", check_finite=False)  # Q''^T op(Q)
+    u = sla.solve_triangular(R2, bot, check_finite=False)
+    C = np.zeros((c, 2 * b), order="F")
+    C[:m, :b], C[:m, b:], C[m:, b:] = s, top - s @ u, u
+    Wk -= Vc @ C  # [Q - V_m s, op(Q) - V' [top; bot]] in the old basis
+    R2inv = sla.solve_triangular(R2, np.eye(b), check_finite=False)
+    V[:, m:c] = Wk[:, :b] @ R2inv
+    # op(Q'') = (op(Q) - V' G' s) R2^-1: its coefficients on V' and its residual (one pass)
+    G[:c, m:c] = (np.vstack([top, bot]) - G[:c, :m] @ s) @ R2inv
+    _new_block(V, G, c, b, Wk[:, b:] @ R2inv, max(float(np.abs(G[:c, m:c]).max()), 1e-300), rng)
+
+
+def _second_pass(Sq: np.ndarray, m: int) -> np.ndarray | None:
+    """R2 upper triangular with R2^T R2 = (Q - V_m s)^T (Q - V_m s), s = V_m^T Q
+    (Sq = V_c^T Q; Pythagoras, V_m orthonormal), or None when that Gram
+    matrix is not safely positive definite."""
+    s = Sq[:m]
+    gram = Sq[m:] - s.T @ s
+    try:
+        R2 = sla.cholesky(0.5 * (gram + gram.T), lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    d = np.abs(np.diag(R2))
+    return R2 if d.min() > 0.5 * d.max() and d.min() > 0.5 else None
+
+
+def _finish_cycle(V: np.ndarray, G: np.ndarray, m: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """The second pass of the block Q = V[:, m : m + b] (CGS twice, then QR:
+    Q = Q'' R2 + V[:, :m] s), with G corrected so that op(V[:, :m]) =
+    V[:, : m + b] G still holds; returns (s, R2)."""
+    Vm, Q = V[:, :m], V[:, m : m + b]
+    s = Vm.T @ Q
+    Q1 = Q - Vm @ s
+    s2 = Vm.T @ Q1
+    Q1 -= Vm @ s2
+    s += s2
+    Q2, R2 = np.linalg.qr(Q1)
+    G[:m, :m] += s @ G[m : m + b, :m]
+    G[m : m + b, :m] = R2 @ G[m : m + b, :m]
+    V[:, m : m + b] = Q2
+    return s, R2
+
+
+def _project_twice(V: np.ndarray, G: np.ndarray, m: int, b: int, Y: np.ndarray, rng: np.random.Generator) -> None:
+    """The rare path of _arnoldi_block: Q reorthogonalized explicitly, then
+    op(Q'') = (Y - op(V_m) s) R2^-1 from Y = op(Q) projected twice on V[:, : m + b]."""
+    c = m + b
+    s, R2 = _finish_cycle(V, G, m, b)
+    Vc = V[:, :c]
+    Z = (Y - Vc @ (G[:c, :m] @ s)) @ sla.solve_triangular(R2, np.eye(b), check_finite=False)
+    h = Vc.T @ Z
+    Z -= Vc @ h
+    h2 = Vc.T @ Z
+    Z -= Vc @ h2
+    G[:c, m:c] = h + h2
+    _new_block(V, G, c, b, Z, max(float(np.abs(G[:c, m:c]).max()), 1e-300), rng)
+
+
+def _new_block(V: np.ndarray, G: np.ndarray, c: int, b: int, Y: np.ndarray, scale: float, rng) -> None:
+    """QR of the projected residual Y into V[:, c : c + b] and G[c : c + b, c - b : c];
+    (near) dependent columns (an invariant subspace) become fresh random
+    directions orthogonal to V[:, : c + b]."""
+    n: int = V.shape[0]
+    Vc = V[:, :c]
     Q, R = np.linalg.qr(Y)
-    small = np.abs(np.diag(R)) <= 1e-10 * max(float(np.abs(h).max()), float(ynorm.max()), 1e-300)
-    if small.any():  # (near) invariant subspace: continue with fresh random directions
+    small = np.abs(np.diag(R)) <= 1e-10 * max(scale, float(np.linalg.norm(Y, axis=0).max()), 1e-300)
+    if small.any():  # continue with fresh random directions
         for j in np.flatnonzero(small):
             z = rng.standard_normal(n)
             for _ in range(2):
@@ -306,8 +379,7 @@ def _arnoldi_block(op, V: np.ndarray, G: np.ndarray, m: int, b: int, rng: np.ran
             Q[:, j] = z / np.linalg.norm(z)
             R[j, :] = 0.0
     V[:, c : c + b] = Q
-    G[:c, m:c] = h
-    G[c : c + b, m:c] = R
+    G[c : c + b, c - b : c] = R
 
 
 def _thick_restart(V: np.ndarray, G: np.ndarray, m: int, p: int, b: int) -> tuple[np.ndarray, int]:
