@@ -2,6 +2,7 @@
 
     python benchmarks/bench_certificate.py                       # N = 1e4, k = 3000 (about 20 minutes)
     python benchmarks/bench_certificate.py --n 2000 --k 600      # a quick look
+    python benchmarks/bench_certificate.py --slice 0.02 --repeat 2  # one slice of the N = 1e4 run
 
 1. the peer: scipy.linalg.eigvals of the reduced D of an N = --dense-n
    packing (3N = 3000 by default), before and after the rest (a shared
@@ -13,6 +14,12 @@
    against Bendixson's bound of |Im lambda|;
 4. with --dense-check (N <= 2000): the count of dense LAPACK eigenvalues of
    the same state below the certificate's tau.
+
+--slice SIGMA times one slice of that slicing instead (the default
+per-shift count, basis and block at the shift SIGMA, --repeat times): CPU
+seconds, the wall seconds of the factorization, of the solves and of the
+rest (the block Arnoldi's orthogonalization, the restarts), and the
+eigenvalues in the slice's disc.
 
 The scene: random_packing(N, phi = 0.86, seed = 1, Model(mu = 10),
 tol = 1e-12), 10 AQS steps of 1e-4 relaxed by FIRE to 1e-12, cached in
@@ -33,6 +40,7 @@ import scipy.linalg as sla
 
 import granstab as gs
 from common import RESULTS, load_packing, parser, save_packing
+from granstab.spectrum import slicing
 
 MODEL = gs.Model(mu=10.0)
 STEPS, DGAMMA, TOL = 10, 1e-4, 1e-12
@@ -61,13 +69,35 @@ def dense_eigvals(n: int) -> tuple[float, float]:
     return time.perf_counter() - t, time.process_time() - c
 
 
+def one_slice(n: int, sigma: float, repeat: int) -> None:
+    """Seconds of one slice of the census's slicing at sigma, split (--slice)."""
+    prob = gs.spectrum.StabilityProblem.of(scene(n))
+    nev = slicing.LOWEST_PER_SHIFT
+    for _ in range(repeat):
+        c = time.process_time()
+        s = slicing.solve_slice(
+            prob, sigma, nev, block=slicing.LOWEST_BLOCK, basis=int(slicing.LOWEST_BASIS * nev), sign=True
+        )
+        cpu = time.process_time() - c
+        print(
+            f"slice N = {n}, sigma {s.sigma:.4g}: {cpu:.2f} s CPU (wall: factor {s.factor_s:.2f}, solves "
+            f"{s.solve_s:.2f}, the rest {s.seconds - s.factor_s - s.solve_s:.2f}), {s.solves} solves, "
+            f"{s.restarts} restarts, {s.lam.size} in the disc of radius {s.radius:.4g}"
+        )
+
+
 def main() -> None:
     ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--k", type=int, default=3000)
     ap.add_argument("--dense-n", type=int, default=1000)
     ap.add_argument("--dense-check", action="store_true")
+    ap.add_argument("--slice", type=float, default=None, metavar="SIGMA")
+    ap.add_argument("--repeat", type=int, default=1)
     a = ap.parse_args()
+    if a.slice is not None:
+        one_slice(a.n, a.slice, a.repeat)
+        return
     p = scene(a.n)
     before = dense_eigvals(a.dense_n)
     t, c = time.perf_counter(), time.process_time()

@@ -73,6 +73,24 @@ def _negative_eigenvalues(G: np.ndarray) -> int:
     return int(np.count_nonzero(sla.eigvalsh_tridiagonal(diag, off, check_finite=False) < 0))
 
 
+#: right-hand sides per block of the proof's solves: SuperLU's solve costs per right-hand side at
+#: 3N = 3e4 2.3-2.9 ms in blocks of 64-256, 4.5 ms in one block of 1024 (benchmarks/README.md).
+PROOF_BLOCK = 128
+
+
+def _pencil_gram(fac: SymmetricFactor, X: np.ndarray) -> np.ndarray:
+    """X^T (Ksym - tau M)^-1 X, symmetric: solved PROOF_BLOCK columns at a
+    time, each block multiplied by the columns up to its own only (the upper
+    triangle: half the products, and no n x m solution kept)."""
+    m = X.shape[1]
+    G = np.zeros((m, m))
+    for a in range(0, m, PROOF_BLOCK):
+        b = min(a + PROOF_BLOCK, m)
+        G[:b, a:b] = X[:, :b].T @ fac.solve(X[:, a:b])
+    upper = np.triu(G)
+    return upper + np.triu(G, 1).T
+
+
 def deflated_count(prob: StabilityProblem, Y: np.ndarray, tau: float) -> tuple[int | None, dict]:
     """#{eigenvalues of H_22 below tau} for the complement of span(Y) (module
     docstring), or None when the symmetric LDL^T is not an inertia there;
@@ -83,9 +101,7 @@ def deflated_count(prob: StabilityProblem, Y: np.ndarray, tau: float) -> tuple[i
         return None, dict(tau=tau, reason="the symmetric LDL^T at tau left the diagonal or is singular")
     sq = np.sqrt(prob.reduced.mass)
     X = sq[:, None] * Y  # (H_A - tau)^-1 = S^-1 (Ksym - tau M)^-1 S^-1, S^-1 = M^1/2
-    G = X.T @ fac.solve(X)
-    G = 0.5 * (G + G.T)
-    below, deflated = fac.negative(), _negative_eigenvalues(G)
+    below, deflated = fac.negative(), _negative_eigenvalues(_pencil_gram(fac, X))
     return below - deflated, dict(tau=tau, symmetric_below=below, deflated=deflated, columns=int(Y.shape[1]))
 
 

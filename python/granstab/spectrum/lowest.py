@@ -289,8 +289,11 @@ def _certified_rounds(sl: _LowestSlicer, lo: float, k: int, pending: list[Planne
             for s in [s for s in sl.slices if found is not None and s.sigma < found.end]:
                 sl.solve(s.sigma, min(2 * s.nev, n_free - 2 - sl.block), replace=s)
             guard *= 2
-        start = lo if found is None else found.lo
+        start, runs = (lo if found is None else found.lo), sl.runs
+        before = None if found is None else found.eigenvalues
         found = _repaired_rounds(sl, start, min(n_free, k + guard), pending, floor, max_repairs if attempt else 0)
+        if attempt == 1 and sl.runs == runs and np.array_equal(found.eigenvalues, before):
+            continue  # the repairs changed nothing: the same proof would fail again
         t = time.perf_counter()
         cert = _certificate(sl, found, k)
         proof_s += time.perf_counter() - t
