@@ -290,7 +290,7 @@ def _certified_rounds(sl: _LowestSlicer, lo: float, k: int, pending: list[Planne
                 sl.solve(s.sigma, min(2 * s.nev, n_free - 2 - sl.block), replace=s)
             guard *= 2
         start, runs = (lo if found is None else found.lo), sl.runs
-        before = None if found is None else found.eigenvalues
+        before = np.empty(0, complex) if found is None else found.eigenvalues
         found = _repaired_rounds(sl, start, min(n_free, k + guard), pending, floor, max_repairs if attempt else 0)
         if attempt == 1 and sl.runs == runs and np.array_equal(found.eigenvalues, before):
             continue  # the repairs changed nothing: the same proof would fail again
