@@ -136,3 +136,20 @@ def test_paper_scene_at_n1000_equals_dense():
     rows, cols = linear_sum_assignment(cost)
     assert cost[rows, cols].max() < 1e-10 * prob.norm
     assert np.count_nonzero(ref.imag > prob.threshold(accuracy=TOL)) > 0
+
+
+def test_a_failed_proof_is_not_repeated_on_an_unchanged_list(case, monkeypatch):
+    """When the first proof fails and the repair round changes nothing, the
+    same proof is not run again: the next one follows the raised round."""
+    prob, lam = case
+    real_certificate, calls = LO._certificate, []
+
+    def failing_first(sl, r, k):
+        calls.append(r.eigenvalues.size)
+        cert = real_certificate(sl, r, k)
+        return cert if len(calls) > 1 else C.Certificate(cert.method, cert.region, None, cert.found, False, "forced")
+
+    monkeypatch.setattr(LO, "_certificate", failing_first)
+    res, cert = certified(prob, 30, per_shift=min(40, prob.n_free // 4))
+    assert cert.complete and cert.found == dense_below(prob, lam, cert.region[1])
+    assert len(calls) == 2 and res.info["proof_rounds"] == 3
