@@ -139,8 +139,19 @@ def test_bad_input_raises():
 def test_core_refuses_malformed_csr():
     with pytest.raises(gs.InvalidInput, match="unsorted"):
         gs._core.SparseLU(np.ones(2), np.array([1, 0]), np.array([0, 2, 2]), 2)
-    with pytest.raises(gs.InvalidInput, match="ordering"):
+    with pytest.raises(gs.InvalidInput, match=r"ordering: unknown \"metis\" \(use one of \[\"colamd\", \"amd\"\]\)"):
         gs._core.SparseLU(np.ones(1), np.array([0]), np.array([0, 1]), 1, "metis")
+
+
+def test_faer_orderings_are_the_cores():
+    """ORDERINGS["faer"] lists the core's orders by name, its default first."""
+    names = gs._core.lu_orderings()
+    assert ORDERINGS["faer"] == tuple(names) and len(names) == len(set(names)) >= 2
+    one = (np.ones(1), np.array([0]), np.array([0, 1]), 1)
+    assert gs._core.SparseLU(*one).ordering == names[0]
+    for name in names:
+        assert gs._core.SparseLU(*one, name).ordering == name
+        assert factorize(sp.eye(3, format="csr"), "faer", name).ordering == name
 
 
 # ------------------------------------------------ METIS order, static pivots

@@ -13,6 +13,7 @@ __all__ = [
     "fire_defaults",
     "frictional",
     "law_names",
+    "lu_orderings",
     "min_image",
     "reduced_gamma",
     "sparse_cholesky",
@@ -50,6 +51,9 @@ def law_names() -> dict[str, list[str]]:
 
 def frictional(tangential: str, mu: float) -> bool:
     """Whether the tangential law `tangential` with coefficient mu is a frictional scene (the core's rule)."""
+
+def lu_orderings() -> list[str]:
+    """The fill-reducing orders of SparseLU by name, the default first."""
 
 def fire_defaults() -> dict[str, float | int | bool]:
     """The core's FIRE 2.0 defaults by parameter name (the keywords relax_fire accepts)."""
@@ -119,7 +123,7 @@ class Core:
 class SparseLU:
     """LU factors (faer) of the n x n matrix with CSR arrays (data, indices, indptr)."""
     def __new__(
-        cls, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int, ordering: str = "colamd"
+        cls, data: np.ndarray, indices: np.ndarray, indptr: np.ndarray, n: int, ordering: str | None = None
     ) -> Self: ...
     def solve(self, b: np.ndarray) -> np.ndarray: ...
     n: int

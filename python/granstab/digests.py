@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 
 from .errors import InvalidInput
-from .schema import STATE_DIGEST
+from .schema import STATE_DIGEST, decode_value
 
 
 def _hash_value(h, value) -> None:
@@ -83,7 +83,7 @@ def verify(f, where: str) -> int:
             actual = dataset_digest(obj) if isinstance(obj, h5py.Dataset) else group_digest(obj)
         except OSError as exc:
             raise InvalidInput(f"{where}: {what} {name} is unreadable ({exc})") from None
-        stored = stored.decode() if isinstance(stored, bytes) else str(stored)
+        stored = str(decode_value(stored))
         if stored != actual:
             part = "its values" if what == "dataset" else "its attributes or members"
             raise InvalidInput(f"{where}: {what} {name} is corrupt ({part} do not match its digest)")

@@ -30,7 +30,7 @@ from .ordering import _metis_order
 #: A), or "metis" / "metis-dofs": nested dissection with static pivoting
 #: (module docstring).
 ORDERINGS = {
-    "faer": ("colamd", "amd"),
+    "faer": tuple(_core.lu_orderings()),
     "superlu": ("MMD_AT_PLUS_A", "COLAMD", "MMD_ATA", "NATURAL", "metis", "metis-dofs"),
 }
 

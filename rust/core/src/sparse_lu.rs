@@ -16,10 +16,11 @@ use faer::{Conj, MatMut, Par};
 use crate::error::{CoreError, Result};
 
 /// The fill-reducing column order of the factorization.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Ordering {
     /// faer's default: COLAMD on the columns of A^T, then faer picks a
     /// supernodal or simplicial kernel from its flop estimate.
+    #[default]
     Colamd,
     /// AMD on the pattern of A + A^T (suits structurally symmetric
     /// matrices), with faer's simplicial (left-looking) kernel.
@@ -27,15 +28,22 @@ pub enum Ordering {
 }
 
 impl Ordering {
-    pub fn parse(name: &str) -> Result<Self> {
-        match name {
-            "colamd" => Ok(Ordering::Colamd),
-            "amd" => Ok(Ordering::Amd),
-            o => Err(CoreError::invalid(
-                "ordering",
-                format!("unknown {o:?} (use 'colamd' or 'amd')"),
-            )),
+    /// Every ordering, the default first.
+    pub const ALL: [Ordering; 2] = [Ordering::Colamd, Ordering::Amd];
+
+    /// The name users choose it by.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ordering::Colamd => "colamd",
+            Ordering::Amd => "amd",
         }
+    }
+
+    pub fn parse(name: &str) -> Result<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == name).ok_or_else(|| {
+            let names = Self::ALL.map(Ordering::name);
+            CoreError::invalid("ordering", format!("unknown {name:?} (use one of {names:?})"))
+        })
     }
 }
 

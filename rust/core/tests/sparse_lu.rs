@@ -6,7 +6,7 @@ use common::*;
 use granstab_core::{CoreError, Csr, FireParams, ModelSpec, Order, Ordering, SparseLu, TangentialKind};
 use nalgebra::{DMatrix, DVector};
 
-const ORDERINGS: [Ordering; 2] = [Ordering::Colamd, Ordering::Amd];
+const ORDERINGS: [Ordering; 2] = Ordering::ALL;
 
 fn factor(a: &Csr, ordering: Ordering) -> granstab_core::Result<SparseLu> {
     SparseLu::from_csr(a.nrows, &a.indptr, &a.indices, &a.data, ordering)

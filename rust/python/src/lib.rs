@@ -499,16 +499,18 @@ fn contiguous<'a, T: numpy::Element>(a: &'a PyReadonlyArray1<'_, T>, field: &str
 #[pymethods]
 impl SparseLU {
     #[new]
-    #[pyo3(signature = (data, indices, indptr, n, ordering="colamd"))]
+    #[pyo3(signature = (data, indices, indptr, n, ordering=None))]
     fn new(
         py: Python<'_>,
         data: PyReadonlyArray1<f64>,
         indices: PyReadonlyArray1<i64>,
         indptr: PyReadonlyArray1<i64>,
         n: usize,
-        ordering: &str,
+        ordering: Option<&str>,
     ) -> PyResult<Self> {
-        let ordering = Ordering::parse(ordering).map_err(to_py)?;
+        let ordering = ordering
+            .map_or(Ok(Ordering::default()), Ordering::parse)
+            .map_err(to_py)?;
         let (data, indices, indptr) = (
             contiguous(&data, "data")?,
             contiguous(&indices, "indices")?,
@@ -552,10 +554,7 @@ impl SparseLU {
     }
     #[getter]
     fn ordering(&self) -> &'static str {
-        match self.lu.ordering() {
-            Ordering::Colamd => "colamd",
-            Ordering::Amd => "amd",
-        }
+        self.lu.ordering().name()
     }
     /// Nonzeros of L and U: exact for 'amd', an upper bound for 'colamd' (see nnz_exact).
     #[getter]
@@ -653,56 +652,62 @@ fn fire_state_from(d: &Bound<'_, PyDict>) -> PyResult<FireState> {
     })
 }
 
-/// Set one FIRE parameter by name (the names are FireParams' fields).
-fn set_fire_param(p: &mut FireParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-    match key {
-        "abc" => p.abc = value.extract()?,
-        "max_step" => p.max_step = value.extract()?,
-        "dt_max_factor" => p.dt_max_factor = value.extract()?,
-        "dt_min_factor" => p.dt_min_factor = value.extract()?,
-        "n_delay" => p.n_delay = value.extract()?,
-        "f_inc" => p.f_inc = value.extract()?,
-        "f_dec" => p.f_dec = value.extract()?,
-        "alpha0" => p.alpha0 = value.extract()?,
-        "f_alpha" => p.f_alpha = value.extract()?,
-        other => {
-            return Err(InvalidInput::new_err(format!(
-                "relax: unknown FIRE parameter {other:?} (use one of {:?})",
-                FIRE_PARAMS
-            )))
-        }
-    }
-    Ok(())
+/// The fields of FireParams a caller may set, in the order `fire_defaults`
+/// lists them: the one list the setter, the defaults and the message read
+/// (`$then!(field, ...)`).
+macro_rules! fire_fields {
+    ($then:ident) => {
+        $then!(
+            abc,
+            max_step,
+            dt_max_factor,
+            dt_min_factor,
+            n_delay,
+            f_inc,
+            f_dec,
+            alpha0,
+            f_alpha
+        )
+    };
 }
 
-/// The FIRE parameters a caller may set, as `fire_defaults` lists them.
-const FIRE_PARAMS: [&str; 9] = [
-    "abc",
-    "max_step",
-    "dt_max_factor",
-    "dt_min_factor",
-    "n_delay",
-    "f_inc",
-    "f_dec",
-    "alpha0",
-    "f_alpha",
-];
+/// Set one FIRE parameter by name.
+fn set_fire_param(p: &mut FireParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    macro_rules! set {
+        ($($field:ident),*) => {
+            match key {
+                $(stringify!($field) => p.$field = value.extract()?,)*
+                other => {
+                    return Err(InvalidInput::new_err(format!(
+                        "relax: unknown FIRE parameter {other:?} (use one of {:?})",
+                        [$(stringify!($field)),*]
+                    )))
+                }
+            }
+        };
+    }
+    fire_fields!(set);
+    Ok(())
+}
 
 /// The core's FIRE defaults (FireParams::default()), by parameter name.
 #[pyfunction]
 fn fire_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let p = FireParams::default();
     let d = PyDict::new(py);
-    d.set_item("abc", p.abc)?;
-    d.set_item("max_step", p.max_step)?;
-    d.set_item("dt_max_factor", p.dt_max_factor)?;
-    d.set_item("dt_min_factor", p.dt_min_factor)?;
-    d.set_item("n_delay", p.n_delay)?;
-    d.set_item("f_inc", p.f_inc)?;
-    d.set_item("f_dec", p.f_dec)?;
-    d.set_item("alpha0", p.alpha0)?;
-    d.set_item("f_alpha", p.f_alpha)?;
+    macro_rules! put {
+        ($($field:ident),*) => {
+            $(d.set_item(stringify!($field), p.$field)?;)*
+        };
+    }
+    fire_fields!(put);
     Ok(d)
+}
+
+/// The fill-reducing orders of SparseLU by name, the default first.
+#[pyfunction]
+fn lu_orderings() -> Vec<&'static str> {
+    Ordering::ALL.map(Ordering::name).to_vec()
 }
 
 /// Whether the tangential law `tangential` with coefficient mu is a frictional scene (the core's rule).
@@ -727,6 +732,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fire_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(py_law_names, m)?)?;
     m.add_function(wrap_pyfunction!(py_frictional, m)?)?;
+    m.add_function(wrap_pyfunction!(lu_orderings, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::wrap, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::unwrap, m)?)?;
     m.add_function(wrap_pyfunction!(lebox::reduced_gamma, m)?)?;
