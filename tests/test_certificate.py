@@ -152,4 +152,4 @@ def test_a_failed_proof_is_not_repeated_on_an_unchanged_list(case, monkeypatch):
     monkeypatch.setattr(LO, "_certificate", failing_first)
     res, cert = certified(prob, 30, per_shift=min(40, prob.n_free // 4))
     assert cert.complete and cert.found == dense_below(prob, lam, cert.region[1])
-    assert len(calls) == 2 and res.info["proof_rounds"] == 3
+    assert len(calls) == res.info["proof_rounds"] == 2 and res.info["located_rounds"] == 0

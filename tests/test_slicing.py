@@ -194,6 +194,21 @@ def test_a_pair_above_every_disc_is_what_no_check_sees(states):
     assert res.complete  # what the checks cannot know
 
 
+def test_the_proof_locates_the_pair_above_every_disc(states, monkeypatch):
+    """The same blind spot with the proof (certify=True): it counts the pair
+    missing, bisection of its count finds where, and only the slices there
+    are redone, after which the list is LAPACK's, at fewer solves than
+    redoing the whole chain (LOCATE_ROUNDS = 0) takes."""
+    prob = states[0]
+    res = SL.lowest_by_slicing(prob, 150, per_shift=40, tol=TOL, certify=True)
+    assert res.info["certificate"].complete and res.info["located_rounds"] >= 1
+    assert match(res.eigenvalues, lowest_dense(prob, 150)) < 1e-10
+    monkeypatch.setattr(LO, "LOCATE_ROUNDS", 0)
+    whole = SL.lowest_by_slicing(prob, 150, per_shift=40, tol=TOL, certify=True)
+    assert whole.info["certificate"].complete and whole.info["located_rounds"] == 0
+    assert res.info["solves"] < whole.info["solves"] and res.info["runs"] < whole.info["runs"]
+
+
 def test_missing_real_eigenvalue_fails_the_parity_check(states, monkeypatch):
     prob = states[0]
     real_merge = LO.merge_slices

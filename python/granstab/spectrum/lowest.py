@@ -22,6 +22,7 @@ from .certificate import Certificate, certify_below
 from .checks import _tolerance
 from .determinant import parity_checks
 from .inertia import symmetric_inertia
+from .locate import missing_interval
 from .merge import merge_slices
 from .plan import Planned, _plan_of, _replan
 from .problem import ProblemSource, StabilityProblem
@@ -47,6 +48,9 @@ CERTIFIED_ALPHA_MAX = 0.95
 CERTIFY_GUARD = 16
 #: rounds in which a failed proof redoes the whole chain with twice the eigenvalues per shift
 RAISE_ROUNDS = 2
+#: rounds in which a proof that counts eigenvalues missing redoes, with twice the eigenvalues, only
+#: the slices where the first of them lie (located by bisection of the count: locate.py)
+LOCATE_ROUNDS = 6
 CERTIFY_GUARD_FRACTION = 0.02
 
 
@@ -269,37 +273,67 @@ def lowest_by_slicing(
     lo = s0.sigma - s0.alpha * s0.radius
     if not certify:
         return _lowest_result(sl, _repaired_rounds(sl, lo, k, pending, floor, max_repairs), k, planned)
-    found, cert, proof_s, rounds = _certified_rounds(sl, lo, k, pending, floor, max_repairs)
+    found, cert, proof_s, rounds, located = _certified_rounds(sl, lo, k, pending, floor, max_repairs)
     res = _lowest_result(sl, found, k, planned)
-    res.info.update(certificate=cert, certificate_s=proof_s, proof_rounds=rounds)
+    res.info.update(certificate=cert, certificate_s=proof_s, proof_rounds=rounds, located_rounds=located)
     return res
 
 
 def _certified_rounds(sl: _LowestSlicer, lo: float, k: int, pending: list[Planned], floor: bool, max_repairs: int):
     """Slice and prove (_certificate) until the proof holds: first without
     repairs (the proof sees every pair, so the height checks' repairs wait
-    until it fails), then with them, then up to RAISE_ROUNDS times with every
-    slice of the chain redone with twice its eigenvalues (discs twice as
-    high, over pairs no check saw) and a guard twice as long. Returns
-    (rounds state, Certificate, seconds of the proofs, rounds taken)."""
+    until it fails); then, while it counts eigenvalues missing, up to
+    LOCATE_ROUNDS times with the slices where the first of them lie
+    (locate.missing_interval) redone with twice their eigenvalues; then with
+    the repairs; then up to RAISE_ROUNDS times with every slice of the chain
+    redone with twice its eigenvalues (discs twice as high, over pairs no
+    check saw) and a guard twice as long. Returns (rounds state,
+    Certificate, seconds of the proofs and of locating, proofs of the whole
+    list made, located rounds)."""
     n_free, guard = sl.prob.n_free, CERTIFY_GUARD + int(CERTIFY_GUARD_FRACTION * k)
-    proof_s, found = 0.0, None
-    for attempt in range(2 + RAISE_ROUNDS if max_repairs else 1):
+    clock = dict(proof_s=0.0)
+
+    def timed(f, *args):
+        t = time.perf_counter()
+        out = f(*args)
+        clock["proof_s"] += time.perf_counter() - t
+        return out
+
+    found = _repaired_rounds(sl, lo, min(n_free, k + guard), pending, floor, 0)
+    cert = timed(_certificate, sl, found, k)
+    rounds = located = 0
+    while not cert.complete and max_repairs and located < LOCATE_ROUNDS and _lacks(cert):
+        a, b = timed(
+            missing_interval, sl.prob, sl.slices, found.eigenvalues, found.lo, cert.region[1], guard, sl.match_tol
+        )
+        _raise_between(sl, a, b)
+        found = _repaired_rounds(sl, found.lo, min(n_free, k + guard), pending, floor, 0)
+        cert, located = timed(_certificate, sl, found, k), located + 1
+    for attempt in range(1, 2 + RAISE_ROUNDS if max_repairs and not cert.complete else 1):
         if attempt >= 2:
-            for s in [s for s in sl.slices if found is not None and s.sigma < found.end]:
-                sl.solve(s.sigma, min(2 * s.nev, n_free - 2 - sl.block), replace=s)
+            for s in [s for s in sl.slices if s.sigma < found.end]:
+                sl.solve(s.sigma, 2 * s.nev, replace=s)
             guard *= 2
-        start, runs = (lo if found is None else found.lo), sl.runs
-        before = np.empty(0, complex) if found is None else found.eigenvalues
-        found = _repaired_rounds(sl, start, min(n_free, k + guard), pending, floor, max_repairs if attempt else 0)
+        runs, before = sl.runs, found.eigenvalues
+        found = _repaired_rounds(sl, found.lo, min(n_free, k + guard), pending, floor, max_repairs)
         if attempt == 1 and sl.runs == runs and np.array_equal(found.eigenvalues, before):
             continue  # the repairs changed nothing: the same proof would fail again
-        t = time.perf_counter()
-        cert = _certificate(sl, found, k)
-        proof_s += time.perf_counter() - t
+        cert, rounds = timed(_certificate, sl, found, k), rounds + 1
         if cert.complete:
             break
-    return found, cert, proof_s, attempt + 1
+    return found, cert, clock["proof_s"], 1 + located + rounds, located
+
+
+def _lacks(cert: Certificate) -> bool:
+    """Whether a failed proof counted eigenvalues missing from the list."""
+    return cert.expected is not None and cert.expected > cert.found
+
+
+def _raise_between(sl: _LowestSlicer, a: float, b: float) -> None:
+    """Redo with twice their eigenvalues the slices whose trusted intervals meet (a, b)."""
+    redo = [s for s in sl.slices if s.sigma - s.alpha * s.radius < b and s.sigma + s.alpha * s.radius > a]
+    for s in redo:
+        sl.solve(s.sigma, 2 * s.nev, replace=s)
 
 
 def _certificate(sl: _LowestSlicer, r: _Rounds, k: int) -> Certificate:
