@@ -312,20 +312,40 @@ def test_a_contradicted_claim_is_written_as_its_negation():
 def test_fig12_follows_one_pair_from_its_birth_to_its_death():
     """follow_pair on synthetic spectra: two real eigenvalues 1 ± sqrt(c)
     approach (c falls), are a pair 1 ± i sqrt(-c) while c < 0, and part
-    again; a spectator eigenvalue stays real."""
+    again; a spectator eigenvalue stays real. The birth and the death are
+    resolved on substeps of their steps, where the two real eigenvalues are
+    seen to meet and to part."""
     import numpy as np
 
-    from granstab.reproduce.figures.contact_laws import follow_pair
+    from granstab.reproduce.figures.pair_life import follow_pair
+
+    def spectra_of(c):
+        return np.array([[1 + np.sqrt(x + 0j), 1 - np.sqrt(x + 0j), 3.0] for x in c])
+
+    def c_of(g):  # negative for 5.5e-4 < gamma < 13.5e-4: complex at steps 6..13
+        return np.abs(g / 1e-4 - 9.5) - 4.0
 
     gamma = np.arange(20) * 1e-4
-    c = 1e-4 * (np.abs(np.arange(20) - 9.5) - 4.0)  # negative for steps 6..13
-    spectra = np.array([[1 + np.sqrt(x + 0j), 1 - np.sqrt(x + 0j), 3.0] for x in c])
-    pair = follow_pair(gamma, spectra, np.full(20, 1e-9), 9, complex(spectra[9][0]))
+    spectra = spectra_of(1e-4 * c_of(gamma))
+    sub = np.linspace(0, 1e-4, 11)
+    resolved = {
+        name: dict(gamma=g0 + sub, spectra=spectra_of(1e-4 * c_of(g0 + sub)), thresholds=np.full(11, 1e-9), step=k)
+        for name, k, g0 in (("birth", 5, gamma[5]), ("death", 13, gamma[13]))
+    }
+    pair = follow_pair(gamma, spectra, np.full(20, 1e-9), 9, complex(spectra[9][0]), resolved=resolved)
     assert pair.birth == pytest.approx(gamma[6]) and pair.death == pytest.approx(gamma[14])
-    assert pair.gap_near < pair.gap_far
     inside = pair.im > 0
     assert np.allclose(pair.re[inside], 1.0) and np.all(np.isnan(pair.lo[inside]))
     assert np.allclose(
         pair.hi[~inside] - pair.lo[~inside],
-        2 * np.sqrt(c[(gamma >= pair.gamma[0]) & (gamma <= pair.gamma[-1])][~inside]),
+        2 * np.sqrt(1e-4 * c_of(pair.gamma[~inside])),
     )
+    birth, death = pair.collisions["birth"], pair.collisions["death"]
+    # the collisions at gamma = 5.5e-4 and 13.5e-4 fall between the substeps next to them
+    assert birth.gamma_real == pytest.approx(5.5e-4) and birth.gamma_complex == pytest.approx(5.6e-4)
+    assert death.gamma_complex == pytest.approx(13.4e-4) and death.gamma_real == pytest.approx(13.5e-4)
+    assert birth.gap_near == pytest.approx(0.0, abs=1e-12) and birth.gap_far == pytest.approx(2 * np.sqrt(5e-5))
+    assert death.gap_near < death.gap_far
+    # a resolved step that is not the one of the collision is not used
+    shifted = {"birth": {**resolved["birth"], "step": 4}}
+    assert follow_pair(gamma, spectra, np.full(20, 1e-9), 9, complex(spectra[9][0]), resolved=shifted).collisions == {}

@@ -21,6 +21,9 @@ AQS_RELAX = "tangent"  # the AQS runs' (granstab.aqs.Protocol's default)
 
 REPORT_STAGE = "figures and report"
 
+#: Fig. 12's cause: a contact flagged sliding is moved to the elastic side of the cap, s = 1 - ELASTIC_SIDE
+ELASTIC_SIDE = 1e-9
+
 
 @dataclass(frozen=True)
 class SceneSpec:
@@ -76,6 +79,7 @@ class Preset:
     max_ratio: float = 0.05  # kicked pair: omega_i / omega_r at most this (paper: 6e-5)
     bench_n: int = 0  # > 0: measure per-step costs at this N for the full-run estimate
     laws_follow_factor: float = 40.0
+    fig12_refine: int = 20  # Fig. 12(a): substeps resolving the step of its pair's birth and of its death
     kicks: int = 3  # kicked states followed for long times (Fig. 7 shows each)
     single_efolds: float = 25.0  # Fig. 8's single-pair start: followed this many 1 / omega_i ...
     t_single_max: float = 2e5  # ... at most this long
@@ -234,7 +238,8 @@ def stage_estimates(preset: Preset) -> dict:
         # replay, kicked runs at their longest, and a quarter more for the spiral and damped runs
         "dynamics": m.steps * _relax_s(m.n) + 1.25 * preset.kicks * kick + single,
         "linearization": (m.steps + 1) * (_relax_s(m.n) + 2 * _dense_s(3 * m.n)),
-        "laws": (lw.steps + 1) * (laws * _relax_s(lw.n) + (laws + 1) * _dense_s(3 * lw.n)),
+        "laws": (lw.steps + 1) * (laws * _relax_s(lw.n) + (laws + 1) * _dense_s(3 * lw.n))
+        + 2 * (preset.fig12_refine + 1) * (_relax_s(lw.n) + _dense_s(3 * lw.n)),
         "bench": 1.0 + 20 * _relax_s(nb) + _dense_s(3 * nb) + 200 * _follow_s(nb) if nb else 0.0,
         "report": 10.0 + 0.1 * m.n,
     }

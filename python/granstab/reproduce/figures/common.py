@@ -190,13 +190,3 @@ def stress_drop_time(tr, omega_r: float) -> float:
     smooth = running_mean(tr.t, tr.shear_stress, 2 * SMOOTHING_PERIODS * np.pi / omega_r)
     below = np.flatnonzero(smooth < (1 - STRESS_DROP) * tr.shear_stress[0])
     return float(tr.t[below[0]]) if below.size else float("nan")
-
-
-def continuing(candidates: np.ndarray, lam: complex) -> int | None:
-    """The index of the eigenvalue among `candidates` (Im > 0 members of
-    pairs) that continues the pair `lam` from one spectrum to the next: the
-    nearest, if within half its Im or 1e-3 of |lam| (None: the pair is gone)."""
-    if not candidates.size:
-        return None
-    j = int(np.argmin(np.abs(candidates - lam)))
-    return j if abs(candidates[j] - lam) < max(0.5 * abs(lam.imag), 1e-3 * abs(lam)) else None

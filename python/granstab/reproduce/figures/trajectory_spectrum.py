@@ -10,10 +10,10 @@ import numpy as np
 
 from ...spectrum import stored_threshold
 from ..claims import compare
+from ..pairs import continuing
 from ..presets import FILES, Preset
 from .common import (
     Description,
-    continuing,
     new_figure,
     plateau_phases,
     read_kicked_state,

@@ -1,6 +1,7 @@
 """The contact-laws stage (Fig. 12): AQS with the harmonic model under the
 smooth and the abrupt Coulomb law, the abrupt law on the smooth law's
-states, and a kick of the harmonic model's dominant pair."""
+states with the cause of its pairs (stages.abrupt), and a kick of the
+harmonic model's dominant pair."""
 
 from __future__ import annotations
 
@@ -17,8 +18,10 @@ from ...progress import Stages
 from ...spectrum import dense_spectrum, eigenvector
 from ...state import PackingState
 from ...storage import open_file
+from ..pairs import longest_lived, pair_life
 from ..presets import FILES, Preset, law_runs
 from ..runs import follow_with_bar, relax_to_tol, strain_step
+from .abrupt import CapCause, cap_cause, cap_cause_at
 
 HARMONIC_KICK_MIN_TIME = 200.0  # the harmonic kick is followed at least this long
 
@@ -28,7 +31,9 @@ class LawScan:
     """One contact law along its AQS scan: the strains, the number of complex
     pairs and the largest omega_i at each; for the smooth law also the pairs
     of the abrupt law on the same states, max|Im lambda| / max|lambda| and
-    every eigenvalue of D at each strain (Fig. 12(a) follows one pair)."""
+    every eigenvalue of D at each strain (Fig. 12(a) follows one pair);
+    for the abrupt law's states (the smooth law's: on the same states) the
+    cause of their pairs (CapCause)."""
 
     gamma: np.ndarray
     counts: np.ndarray
@@ -37,6 +42,7 @@ class LawScan:
     on_same: np.ndarray
     spectra: np.ndarray  # (strains, 3N) for the harmonic smooth law, else empty
     thresholds: np.ndarray  # the complex-pair threshold of each of those spectra
+    cause: CapCause | None
 
 
 @dataclass(frozen=True)
@@ -61,12 +67,14 @@ def _kick_candidate(p, pairs, step: int, preset: Preset) -> KickState | None:
     return KickState((ok, float(w[kk].imag)), step, p.state)
 
 
-def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, KickState | None]:
+def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, KickState | None, list]:
+    """The scan of one law (LawScan), its best state to kick and, for the
+    smooth law, its state at every strain (Fig. 12(a) resolves a collision from them)."""
     sc = preset.laws
     p = random_packing(sc.n, phi=sc.phi, seed=sc.seed, model=model)
     relax_to_tol(p)
-    counts, on_same, im_rel, omax, gam, spectra, thresholds = [], [], [], [], [], [], []
-    best = None
+    counts, on_same, im_rel, omax, gam, spectra, thresholds, cause = [], [], [], [], [], [], [], []
+    best, states = None, []
     for s in range(sc.steps + 1):
         if s:
             p = strain_step(p, sc.dgamma)
@@ -81,19 +89,71 @@ def _scan_law(name: str, model, abrupt, preset: Preset, bar) -> tuple[LawScan, K
             Sa = dense_spectrum(qa, max_force=0.0)
             on_same.append(Sa.pairs.size)
             im_rel.append(_im_rel(Sa))
+            cause.append(cap_cause_at(qa, Sa.pairs.size, max_force=0.0))
             spectra.append(S.eigenvalues)
             thresholds.append(S.threshold)
+            states.append(p.state)
             cand = _kick_candidate(p, pr, s, preset)
             if cand is not None and (best is None or cand.key > best.key):
                 best = cand
         elif name == "harmonic_abrupt":
             im_rel.append(_im_rel(S))
+            cause.append(cap_cause_at(p, pr.size, max_force=None))
         bar.update(1, postfix=f"{name} gamma={p.gamma:.5f}")
     spec = np.array(spectra) if spectra else np.zeros((0, 0), complex)
     scan = LawScan(
-        np.array(gam), np.array(counts), np.array(omax), np.array(im_rel), np.array(on_same), spec, np.array(thresholds)
+        np.array(gam),
+        np.array(counts),
+        np.array(omax),
+        np.array(im_rel),
+        np.array(on_same),
+        spec,
+        np.array(thresholds),
+        cap_cause(cause) if cause else None,
     )
-    return scan, best
+    return scan, best, states
+
+
+@dataclass(frozen=True)
+class CollisionScan:
+    """Fig. 12(a): every eigenvalue of D at `refine` + 1 strains across the one
+    step of the harmonic smooth scan in which its longest-lived pair is born
+    (or dies), by `refine` substeps from the scan's state at `step`."""
+
+    step: int
+    gamma: np.ndarray
+    spectra: np.ndarray
+    thresholds: np.ndarray
+
+
+def _collision_scan(state, step: int, model, preset: Preset, bar) -> CollisionScan:
+    p = Packing.from_state(state, model)
+    h = preset.laws.dgamma / preset.fig12_refine
+    gam, spectra, thresholds = [], [], []
+    for k in range(preset.fig12_refine + 1):
+        if k:
+            p = strain_step(p, h)
+        S = dense_spectrum(p)
+        gam.append(p.gamma)
+        spectra.append(S.eigenvalues)
+        thresholds.append(S.threshold)
+        bar.update(1, postfix=f"collision gamma={p.gamma:.6f}")
+    return CollisionScan(step, np.array(gam), np.array(spectra), np.array(thresholds))
+
+
+def _collision_scans(scan: LawScan, states: list, model, preset: Preset, bar) -> dict:
+    """The birth and the death of the harmonic smooth scan's longest-lived
+    pair, each resolved over its step (where they fall inside the scan)."""
+    found = longest_lived(scan.spectra, scan.thresholds)
+    if found is None:
+        return {}
+    first, last, _ = pair_life(scan.spectra, scan.thresholds, *found)
+    out = {}
+    if first > 0:
+        out["birth"] = _collision_scan(states[first - 1], first - 1, model, preset, bar)
+    if last + 1 < len(states):
+        out["death"] = _collision_scan(states[last], last, model, preset, bar)
+    return out
 
 
 def _harmonic_kick(best: KickState, smooth, preset: Preset, out: str, prog: Stages) -> dict:
@@ -115,16 +175,20 @@ def _harmonic_kick(best: KickState, smooth, preset: Preset, out: str, prog: Stag
 def stage_laws(preset: Preset, prog: Stages, out: str) -> None:
     """AQS of the harmonic model with the smooth law and with the abrupt law
     (own paths), and the abrupt law on the smooth law's states (same
-    positions and histories); a kick of the harmonic model's dominant pair."""
+    positions and histories), each abrupt-law state with the cause of its
+    pairs; the birth and death of the smooth law's longest-lived pair
+    resolved over their steps; a kick of the harmonic model's dominant pair."""
     sc = preset.laws
     runs = law_runs(preset)
     smooth, abrupt = dict(runs)["harmonic_smooth"], dict(runs)["harmonic_abrupt"]
-    res, best = {}, None
-    bar = prog.bar(len(runs) * (sc.steps + 1), "scans of the contact laws", unit="strain", whole=False)
+    res, best, collisions = {}, None, {}
+    total = len(runs) * (sc.steps + 1) + 2 * (preset.fig12_refine + 1)
+    bar = prog.bar(total, "scans of the contact laws", unit="strain", whole=False)
     for name, model in runs:
-        scan, found = _scan_law(name, model, abrupt, preset, bar)
+        scan, found, states = _scan_law(name, model, abrupt, preset, bar)
         res[name] = scan
-        best = found if name == "harmonic_smooth" else best
+        if name == "harmonic_smooth":
+            best, collisions = found, _collision_scans(scan, states, smooth, preset, bar)
         counts = scan.counts
         prog.say(f"  {name}: pairs at {np.count_nonzero(counts)} of {len(counts)} strains, max {max(counts)}")
     bar.close()
@@ -133,6 +197,11 @@ def stage_laws(preset: Preset, prog: Stages, out: str) -> None:
         for name, scan in res.items():
             g = f.create_group(name)
             for k, v in dataclasses.asdict(scan).items():
-                g[k] = v
+                if isinstance(v, dict):  # a record of its own (the cause): a subgroup
+                    g.create_group(k).update(v)
+                elif v is not None:
+                    g[k] = v
+        for name, c in collisions.items():
+            f.create_group(f"collisions/{name}").update(dataclasses.asdict(c))
         if best is not None:
             f.attrs.update(_harmonic_kick(best, smooth, preset, out, prog))

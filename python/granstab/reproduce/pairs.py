@@ -1,0 +1,97 @@
+"""One complex pair followed through a sequence of stored spectra by its
+nearest eigenvalue (Figs. 8 and 12): which eigenvalue continues it, its
+life, the longest-lived pair of a scan, and the two real eigenvalues it
+collides from. What the stages and the figures both need; no physics is
+computed here."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def complex_members(lam: np.ndarray, thr: float) -> np.ndarray:
+    """The Im > thr eigenvalues of a spectrum (one member of each pair)."""
+    lam = np.asarray(lam)
+    return lam[lam.imag > thr]
+
+
+def continuing(candidates: np.ndarray, lam: complex) -> int | None:
+    """The index of the eigenvalue among `candidates` (Im > 0 members of
+    pairs) that continues the pair `lam` from one spectrum to the next: the
+    nearest, if within half its Im or 1e-3 of |lam| (None: the pair is gone)."""
+    if not candidates.size:
+        return None
+    j = int(np.argmin(np.abs(candidates - lam)))
+    return j if abs(candidates[j] - lam) < max(0.5 * abs(lam.imag), 1e-3 * abs(lam)) else None
+
+
+def pair_life(spectra, thresholds, start: int, lam0: complex) -> tuple[int, int, np.ndarray]:
+    """(first, last) index of the spectra in which the pair through `lam0`
+    at `start` is complex (followed both ways by continuing), and its
+    eigenvalue in each (nan outside its life)."""
+    track = np.full(len(spectra), np.nan + 0j)
+    for direction in (1, -1):
+        lam, k = lam0, start
+        while 0 <= k < len(spectra):
+            c = complex_members(spectra[k], thresholds[k])
+            j = continuing(c, lam)
+            if j is None:
+                break
+            lam = complex(c[j])
+            track[k] = lam
+            k += direction
+    alive = np.flatnonzero(np.isfinite(track.real))
+    if not alive.size:
+        raise ValueError(f"no complex eigenvalue continues {lam0} at index {start}")
+    return int(alive[0]), int(alive[-1]), track
+
+
+def longest_lived(spectra, thresholds) -> tuple[int, complex] | None:
+    """(index, eigenvalue) of a member of the pair that stays complex over
+    the most spectra of the sequence (the first such; None: no pair)."""
+    best, found = -1, None
+    for k, (lam, thr) in enumerate(zip(spectra, thresholds)):
+        for z in complex_members(lam, thr):
+            first, last, _ = pair_life(spectra, thresholds, k, complex(z))
+            if last - first > best:
+                best, found = last - first, (k, complex(z))
+    return found
+
+
+def nearest_real(lam: np.ndarray, thr: float, x: float) -> tuple[float, float]:
+    """The two real eigenvalues of a spectrum on either side of x (the two
+    nearest x from below and above; nan if there are fewer than two)."""
+    lam = np.asarray(lam)
+    real = np.sort(lam.real[np.abs(lam.imag) <= thr])
+    if real.size < 2:
+        return float("nan"), float("nan")
+    k = int(np.clip(np.searchsorted(real, x), 1, real.size - 1))
+    return float(real[k - 1]), float(real[k])
+
+
+def resolve_collision(spectra, thresholds, start: int, lam: complex, toward: int):
+    """A collision of the pair through `lam` at index `start`, resolved: the
+    pair followed toward index 0 (toward = -1) or the end (+1) while it is
+    complex, then the two real eigenvalues it collides from, each two
+    nearest the midpoint of the two before. (the pair's eigenvalue, lo, hi)
+    at every index, nan where not defined; None if no complex eigenvalue
+    continues `lam` at `start`."""
+    n = len(spectra)
+    track, lo, hi = np.full(n, np.nan + 0j), np.full(n, np.nan), np.full(n, np.nan)
+    k = start
+    while 0 <= k < n:
+        c = complex_members(spectra[k], thresholds[k])
+        j = continuing(c, lam)
+        if j is None:
+            break
+        lam = complex(c[j])
+        track[k] = lam
+        k += toward
+    if k == start:
+        return None
+    anchor = lam.real
+    while 0 <= k < n:
+        lo[k], hi[k] = nearest_real(spectra[k], thresholds[k], anchor)
+        anchor = 0.5 * (lo[k] + hi[k])
+        k += toward
+    return track, lo, hi
