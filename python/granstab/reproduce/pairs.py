@@ -18,11 +18,15 @@ def complex_members(lam: np.ndarray, thr: float) -> np.ndarray:
 def continuing(candidates: np.ndarray, lam: complex) -> int | None:
     """The index of the eigenvalue among `candidates` (Im > 0 members of
     pairs) that continues the pair `lam` from one spectrum to the next: the
-    nearest, if within half its Im or 1e-3 of |lam| (None: the pair is gone)."""
+    nearest, if within the larger Im of the two or 1e-3 of |lam| (None: the
+    pair is gone). Near a birth or a death Im goes as the square root of the
+    distance to it, and between two samples it changes by at most the
+    larger of the two; a tighter bound loses a newborn pair that grows fast."""
     if not candidates.size:
         return None
     j = int(np.argmin(np.abs(candidates - lam)))
-    return j if abs(candidates[j] - lam) < max(0.5 * abs(lam.imag), 1e-3 * abs(lam)) else None
+    step = abs(candidates[j] - lam)
+    return j if step < max(abs(lam.imag), abs(candidates[j].imag), 1e-3 * abs(lam)) else None
 
 
 def pair_life(spectra, thresholds, start: int, lam0: complex) -> tuple[int, int, np.ndarray]:

@@ -13,6 +13,7 @@ from ..claims import compare
 from ..pairs import longest_lived, nearest_real, pair_life, resolve_collision
 
 WINDOW = 4  # strains drawn before the birth and after the death of the followed pair
+SQRT_POINTS = 3  # substeps on each side of a collision fitted by the square-root law
 #: (name of the collision, its direction away from the pair's life: -1 earlier strains, +1 later)
 SIDES = (("birth", -1), ("death", 1))
 
@@ -31,6 +32,12 @@ class Collision:
     gamma_complex: float  # the complex strain next to it
     gap_far: float  # hi - lo at the end of the step away from the collision
     gap_near: float  # hi - lo at gamma_real
+    # where (hi - lo)^2 on the real side and (2 Im)^2 on the complex side,
+    # each fitted linearly over its SQRT_POINTS substeps nearest the
+    # collision, reach zero (nan: fewer substeps on a side); a square-root
+    # collision has them at one strain, and the two slopes opposite
+    zero_real: float
+    zero_complex: float
 
 
 @dataclass(frozen=True)
@@ -66,7 +73,30 @@ def _collision(scan: dict, lam: complex, toward: int) -> Collision | None:
     near, far = (real[-1], real[0]) if toward < 0 else (real[0], real[-1])
     inner = cx[0] if toward < 0 else cx[-1]
     g = np.asarray(scan["gamma"])
-    return Collision(g, track, lo, hi, float(g[near]), float(g[inner]), hi[far] - lo[far], hi[near] - lo[near])
+    # the substeps nearest the collision on each side
+    real_side = real[-SQRT_POINTS:] if toward < 0 else real[:SQRT_POINTS]
+    cx_side = cx[:SQRT_POINTS] if toward < 0 else cx[-SQRT_POINTS:]
+    gap = hi - lo
+    return Collision(
+        g,
+        track,
+        lo,
+        hi,
+        float(g[near]),
+        float(g[inner]),
+        float(gap[far]),
+        float(gap[near]),
+        _zero_of_square(g[real_side], gap[real_side]),
+        _zero_of_square(g[cx_side], 2.0 * track.imag[cx_side]),
+    )
+
+
+def _zero_of_square(g: np.ndarray, x: np.ndarray) -> float:
+    """Where x^2, fitted linearly in g, reaches zero (nan: fewer than 2 points, or flat)."""
+    if g.size < 2:
+        return float("nan")
+    slope, intercept = np.polyfit(g, x**2, 1)
+    return float(-intercept / slope) if slope != 0 else float("nan")
 
 
 def follow_pair(gamma, spectra, thresholds, step: int, lam0: complex, resolved: dict | None = None):
@@ -159,6 +189,9 @@ def pair_numbers(pair: FollowedPair | None) -> dict:
                 f"{name}_gap_far": c.gap_far,
                 f"{name}_gap_near": c.gap_near,
                 f"{name}_step": float(c.gamma[1] - c.gamma[0]),
+                f"{name}_zero_real": c.zero_real,
+                f"{name}_zero_complex": c.zero_complex,
+                f"{name}_zero_gap": abs(c.zero_real - c.zero_complex),
             }
         )
     return nums
@@ -177,18 +210,24 @@ def _collision_line(name: str, nums: dict):
         return text
 
     meet = "meet" if name == "birth" else "part"
-    where = "is complex from" if name == "birth" else "is complex up to"
-    when_true = named(
-        f"Its {name}, resolved by substeps of dγ = {{step:.1e}}: two real eigenvalues {meet}, their gap "
-        f"{{gap_far:.3g}} at the far end of the step and {{gap_near:.3g}} at γ = {{gamma_real:.7f}}, next to the "
-        f"collision; the pair {where} γ = {{gamma_complex:.7f}}."
+    head = (
+        f"Its {name}, resolved by substeps of dγ = {{step:.1e}}: two real eigenvalues (gap {{gap_far:.3g}} at "
+        f"the far end of the step, {{gap_near:.3g}} at γ = {{gamma_real:.7f}}) and the pair (complex "
+        f"{'from' if name == 'birth' else 'up to'} γ = {{gamma_complex:.7f}}); their gap² and (2 Im λ)², fitted "
+        f"linearly over {SQRT_POINTS} substeps each side, reach zero at γ = {{zero_real:.7f}} and {{zero_complex:.7f}}"
     )
-    when_false = named(
-        f"Its {name}, resolved by substeps of dγ = {{step:.1e}}: the two real eigenvalues nearest it do not close "
-        f"in toward the collision (gap {{gap_far:.3g}} at the far end of the step, {{gap_near:.3g}} at "
-        "γ = {gamma_real:.7f}, next to it)."
+    return compare(
+        n["zero_gap"],
+        "<=",
+        n["step"],
+        named(
+            head + f", within one substep: the two real eigenvalues {meet} in a square-root collision, as in "
+            "the paper's Fig. 12(a)."
+        ),
+        named(head + ", more than one substep apart: not one square-root collision (the step holds a jump)."),
+        when_missing=named(head + " (too few substeps on a side to fit)."),
+        **cites,
     )
-    return compare(n["gap_near"], "<", n["gap_far"], when_true, when_false, **cites)
 
 
 def pair_lines(pair: FollowedPair | None, nums: dict) -> list:
