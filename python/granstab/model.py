@@ -107,7 +107,10 @@ class Model:
         "harmonic": harmonic normal + constant k_t + the smooth law (complex
             pairs still appear, §VIII);
         "harmonic-abrupt": the same with the abrupt Coulomb cap (no complex
-            pairs, §VIII). Hertz + Mindlin with the abrupt cap is not pair-free."""
+            pairs while every contact is below the cap, §VIII; a contact at
+            the cap, where K is the saturated side's derivative, can give
+            pairs: docs/physics.md §4). Hertz + Mindlin with the abrupt cap
+            is not pair-free."""
         laws: dict[str, dict[str, Any]] = {
             "paper": dict(normal="hertz", tangential="smooth", tangential_stiffness="mindlin"),
             "harmonic": dict(normal="harmonic", tangential="smooth", tangential_stiffness="constant"),

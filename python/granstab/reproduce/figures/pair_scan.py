@@ -34,6 +34,7 @@ class PairScanNumbers:
     min_match: float
     scan_birth_steps: float  # (scan_birth - gamma_c1) / scan step
     scan_death_steps: float  # (scan_death - gamma_c2) / scan step
+    other_windows: int  # runs of complex points on the scan that are not the pair's own
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,8 @@ class PairScan:
     lam2: np.ndarray
     scalar_product: np.ndarray
     is_complex: np.ndarray
-    omega_i: float  # the largest Im sqrt(lambda) while complex
+    omega_i: float  # the largest Im sqrt(lambda) in the pair's own window
+    windows: np.ndarray  # (k, 2) strain range of each run of complex points, the pair's own included
 
 
 def measure(out, preset: Preset) -> PairScan:
@@ -53,7 +55,10 @@ def measure(out, preset: Preset) -> PairScan:
         a = read_attrs(f)
         g, l1, l2, sp, cx = (f[k][()] for k in ("gamma", "lam1", "lam2", "scalar_product", "complex"))
         match = f["match"][()]
-    on = np.flatnonzero(cx)
+        windows = f["windows"][()]
+    # the pair's own window (scan_birth..scan_death); other complex runs belong to other pairs
+    own = (g >= a["scan_birth"]) & (g <= a["scan_death"])
+    on = np.flatnonzero(own)
     before = on[0] - 1 if on.size and on[0] > 0 else None
     numbers = PairScanNumbers(
         gamma_c1=a["gamma_c1"],
@@ -62,21 +67,25 @@ def measure(out, preset: Preset) -> PairScan:
         scan_death=a["scan_death"],
         sp_start=float(sp[0]),
         sp_before=float(sp[before]) if before is not None else float("nan"),
-        sp_complex_min=float(sp[cx].min()) if on.size else float("nan"),
-        max_im=float(np.max(l1.imag)),
+        sp_complex_min=float(sp[own].min()) if on.size else float("nan"),
+        max_im=float(np.max(l1.imag[own])) if on.size else float("nan"),
         min_match=float(match.min()),
         scan_birth_steps=float((a["scan_birth"] - a["gamma_c1"]) / a["step_size"]),
         scan_death_steps=float((a["scan_death"] - a["gamma_c2"]) / a["step_size"]),
+        other_windows=int(len(windows) - (1 if on.size else 0)),
     )
-    om = float(np.max(growth_rate(l1[cx]))) if on.size else float("nan")
-    return PairScan(numbers, a, g, l1, l2, sp, cx, om)
+    om = float(np.max(growth_rate(l1[own]))) if on.size else float("nan")
+    return PairScan(numbers, a, g, l1, l2, sp, cx, om, windows)
 
 
 def draw(m: PairScan, out) -> str:
     g, cx, sp, a = m.gamma, m.is_complex, m.scalar_product, m.attrs
     fig, ax = new_figure(3, 1, size=(7.0, 8.0), sharex=True)
     ax[0, 0].plot(g[~cx], sp[~cx], "o", color="C0", ms=3.5, label="two real modes")
-    ax[0, 0].plot(g[cx], sp[cx], "s", color="C3", ms=3.5, label="complex-conjugate pair")
+    own = (g >= m.numbers.scan_birth) & (g <= m.numbers.scan_death)
+    ax[0, 0].plot(g[cx & own], sp[cx & own], "s", color="C3", ms=3.5, label="complex-conjugate pair")
+    if np.any(cx & ~own):
+        ax[0, 0].plot(g[cx & ~own], sp[cx & ~own], "s", color="0.6", ms=3.5, label="another complex window")
     ax[0, 0].set_ylabel(r"$\langle u^1 | u^2 \rangle$")
     ax[0, 0].set_ylim(min(0.0, np.nanmin(sp) - 0.05), 1.05)
     ax[0, 0].legend(fontsize=8, loc="lower center")
@@ -98,6 +107,19 @@ def draw(m: PairScan, out) -> str:
     return save_figure(fig, out, 3)
 
 
+def _other_windows(m: PairScan) -> str:
+    own = (m.numbers.scan_birth, m.numbers.scan_death)
+    others = [w for w in m.windows if not (w[0] == own[0] and w[1] == own[1])]
+    if not others:
+        return "The scan meets no other complex pair along the followed subspace."
+    spans = ", ".join(f"{fmt(lo, 6)}-{fmt(hi, 6)}" for lo, hi in others)
+    return (
+        f"The followed subspace also passes through {len(others)} other complex window(s) ({spans}), each "
+        f"separated from the pair's own by real points: counted as other lives, not pair {m.attrs['track']}'s "
+        "(grey in the figure)."
+    )
+
+
 def describe(m: PairScan, preset: Preset) -> Description:
     a, n = m.attrs, m.numbers
     g1, g2 = n.gamma_c1, n.gamma_c2
@@ -108,14 +130,16 @@ def describe(m: PairScan, preset: Preset) -> Description:
         f"{bool(a['replay_identical'])}); 8 eigenvalues nearest the pair's Re λ (ARPACK shift-invert) with right "
         f"eigenvectors; the pair is followed as the 2-D invariant subspace (worst overlap between neighbours "
         f"{fmt(n.min_match, 3)}).",
-        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)}.",
+        f"On the scan's own path the pair is complex from γ = {fmt(a['scan_birth'], 6)} to {fmt(a['scan_death'], 6)} "
+        "(its window: the run of complex points holding the middle of its bracketed life).",
+        _other_windows(m),
         compare(
             "scan_birth_steps",
             ">=",
             "zero",
             "Its first complex point lies {scan_birth_steps:+.2f} scan steps after γ_c1.",
             "Its first complex point lies {scan_birth_steps:+.2f} scan steps from γ_c1, before it: the scan's "
-            "sub-stepped path meets a pair earlier than the bracketing's (or another pair, see the overlap above).",
+            "sub-stepped path meets the pair earlier than the bracketing's.",
             scan_birth_steps=n.scan_birth_steps,
             zero=0.0,
         ),
@@ -130,7 +154,7 @@ def describe(m: PairScan, preset: Preset) -> Description:
             zero=0.0,
         ),
         f"Scalar product: {fmt(n.sp_start, 3)} at the first point, {fmt(n.sp_before, 4)} at the "
-        f"last real point before γ_c1, {fmt(n.sp_complex_min, 6)} (minimum) while complex; "
+        f"last real point before γ_c1, {fmt(n.sp_complex_min, 6)} (minimum) in its window; "
         f"largest Im λ = {fmt(n.max_im)}, ω_i = {fmt(m.omega_i)}.",
     ]
     diffs = [f"Fig. 3 uses the main scene's N = {a['n']} instead of 500."] if a["n"] != 500 else []

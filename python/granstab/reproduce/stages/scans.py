@@ -269,13 +269,36 @@ def _follow_pair(scan: NearScan, run: RunData, pair: PairChoice) -> PairPath:
     return PairPath(lam1, lam2, sp, is_cx, score)
 
 
+def _complex_windows(is_complex: np.ndarray) -> np.ndarray:
+    """(k, 2) first and last index of each run of consecutive complex points."""
+    on = np.flatnonzero(is_complex)
+    if not on.size:
+        return np.zeros((0, 2), int)
+    runs = np.split(on, np.flatnonzero(np.diff(on) > 1) + 1)
+    return np.array([[r[0], r[-1]] for r in runs])
+
+
+def _own_window(windows: np.ndarray, gamma: np.ndarray, middle: float):
+    """The window of the followed pair: the one holding the scan point
+    nearest the middle of its bracketed life (None: complex nowhere there).
+    The subspace following can pass through other pairs' windows before
+    and after it."""
+    i = int(np.argmin(np.abs(gamma - middle)))
+    for w in windows:
+        if w[0] <= i <= w[1]:
+            return w
+    return None
+
+
 def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages) -> None:
     """A fine AQS scan across one pair's life (gamma_c1 - margin .. gamma_c2 +
     margin) from the replayed run; at each strain the 8 eigenvalues of D
     nearest the pair's real part with right eigenvectors (ARPACK
     shift-invert). The two colliding modes are followed as the 2-D invariant
     subspace best overlapping the previous one (a complex pair, or two real
-    modes), outward from the middle of the life."""
+    modes), outward from the middle of the life. Its own window is the run
+    of complex points holding the middle; the others are stored as
+    `windows` (strain ranges of every run)."""
     run = read_run(main_path)
     pair = choose_pair_track(run)
     b, de = pair.birth, pair.death
@@ -283,7 +306,9 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages) -> None:
     scan = _near_scan(main_path, run, pair, npoints, prog)
     path_ = _follow_pair(scan, run, pair)
     gam = scan.gamma
-    on = np.flatnonzero(path_.is_complex)
+    windows = _complex_windows(path_.is_complex)
+    own = _own_window(windows, gam, 0.5 * (g1 + g2))
+    on = np.arange(own[0], own[1] + 1) if own is not None else np.zeros(0, int)
     with open_file(path, "w") as f:
         f.attrs.update(
             dict(
@@ -304,6 +329,7 @@ def stage_fig3(main_path: str, npoints: int, path: str, prog: Stages) -> None:
         )
         f["gamma"], f["lam1"], f["lam2"] = gam, path_.lam1, path_.lam2
         f["scalar_product"], f["complex"], f["match"] = path_.scalar_product, path_.is_complex, path_.match
+        f["windows"] = gam[windows] if windows.size else np.zeros((0, 2))
         f["track_gamma"], f["track_re"], f["track_im"] = _pair_curve(run, pair)
     prog.say(
         f"  pair {pair.track}: gamma_c1 = {g1:.6f}, gamma_c2 = {g2:.6f}; scan of {gam.size} strains "
