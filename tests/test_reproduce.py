@@ -349,3 +349,41 @@ def test_fig12_follows_one_pair_from_its_birth_to_its_death():
     # a resolved step that is not the one of the collision is not used
     shifted = {"birth": {**resolved["birth"], "step": 4}}
     assert follow_pair(gamma, spectra, np.full(20, 1e-9), 9, complex(spectra[9][0]), resolved=shifted).collisions == {}
+
+
+def test_fig3_takes_the_pairs_own_window_of_the_scan():
+    """The subspace followed on Fig. 3's scan can pass through other pairs'
+    complex windows; the pair's own is the run of complex points holding the
+    middle of its bracketed life."""
+    import numpy as np
+
+    from granstab.reproduce.stages.scans import _complex_windows, _own_window
+
+    cx = np.array([1, 1, 0, 0, 1, 1, 1, 1, 0, 1, 0], bool)
+    gamma = np.arange(cx.size) * 1.0
+    windows = _complex_windows(cx)
+    assert windows.tolist() == [[0, 1], [4, 7], [9, 9]]
+    assert _own_window(windows, gamma, 5.2).tolist() == [4, 7]
+    assert _own_window(windows, gamma, 2.9) is None  # the middle is real: no window of its own
+    assert _complex_windows(np.zeros(4, bool)).shape == (0, 2)
+
+
+def test_a_pair_continues_by_the_rule_of_its_sequence():
+    """Between two AQS strains a newborn pair's Im grows as a square root
+    (quick preset, Fig. 12: 2.97283 + 0.00190i, then 2.97417 + 0.00531i one
+    strain on): the strain-scan rule continues it, the Newtonian one (half
+    the Im) does not. Along a Newtonian run a move of more than half the Im
+    is a jump at a contact change (quick, Fig. 8: 0.103353 + 0.002935i, then
+    0.103364 + 0.004642i): not continued there."""
+    import numpy as np
+
+    from granstab.reproduce.pairs import continuing
+
+    newborn = np.array([2.974169 + 0.0053086j, 2.9334 + 0.02j])
+    assert continuing(newborn, 2.9728299 + 0.0019009j, square_root=True) == 0
+    assert continuing(newborn, 2.9728299 + 0.0019009j) is None
+    jumped = np.array([0.103364 + 0.004642j])
+    assert continuing(jumped, 0.103353 + 0.002935j) is None
+    assert continuing(jumped, 0.103353 + 0.0029350j, square_root=False) is None
+    assert continuing(np.array([0.1034 + 0.00295j]), 0.103353 + 0.002935j) == 0
+    assert continuing(np.zeros(0, complex), 1.0 + 0.1j) is None

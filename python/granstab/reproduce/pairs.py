@@ -15,30 +15,34 @@ def complex_members(lam: np.ndarray, thr: float) -> np.ndarray:
     return lam[lam.imag > thr]
 
 
-def continuing(candidates: np.ndarray, lam: complex) -> int | None:
+def continuing(candidates: np.ndarray, lam: complex, square_root: bool = False) -> int | None:
     """The index of the eigenvalue among `candidates` (Im > 0 members of
     pairs) that continues the pair `lam` from one spectrum to the next: the
-    nearest, if within the larger Im of the two or 1e-3 of |lam| (None: the
-    pair is gone). Near a birth or a death Im goes as the square root of the
-    distance to it, and between two samples it changes by at most the
-    larger of the two; a tighter bound loses a newborn pair that grows fast."""
+    nearest, if within half the Im of `lam` (square_root: the larger Im of
+    the two) or 1e-3 of |lam| (None: the pair is gone).
+
+    Along a Newtonian run (Fig. 8) the spectra are close in time and a
+    larger move is a jump at a contact change. Between the strains of an
+    AQS scan (Fig. 12), near a birth or a death Im goes as the square root
+    of the distance to it, and changes between two strains by up to the
+    larger of the two: half of it loses a newborn pair that grows fast."""
     if not candidates.size:
         return None
     j = int(np.argmin(np.abs(candidates - lam)))
-    step = abs(candidates[j] - lam)
-    return j if step < max(abs(lam.imag), abs(candidates[j].imag), 1e-3 * abs(lam)) else None
+    im = max(abs(lam.imag), abs(candidates[j].imag)) if square_root else 0.5 * abs(lam.imag)
+    return j if abs(candidates[j] - lam) < max(im, 1e-3 * abs(lam)) else None
 
 
 def pair_life(spectra, thresholds, start: int, lam0: complex) -> tuple[int, int, np.ndarray]:
-    """(first, last) index of the spectra in which the pair through `lam0`
-    at `start` is complex (followed both ways by continuing), and its
-    eigenvalue in each (nan outside its life)."""
+    """(first, last) index of the spectra of a strain scan in which the pair
+    through `lam0` at `start` is complex (followed both ways by continuing,
+    square_root), and its eigenvalue in each (nan outside its life)."""
     track = np.full(len(spectra), np.nan + 0j)
     for direction in (1, -1):
         lam, k = lam0, start
         while 0 <= k < len(spectra):
             c = complex_members(spectra[k], thresholds[k])
-            j = continuing(c, lam)
+            j = continuing(c, lam, square_root=True)
             if j is None:
                 break
             lam = complex(c[j])
@@ -52,7 +56,7 @@ def pair_life(spectra, thresholds, start: int, lam0: complex) -> tuple[int, int,
 
 def longest_lived(spectra, thresholds) -> tuple[int, complex] | None:
     """(index, eigenvalue) of a member of the pair that stays complex over
-    the most spectra of the sequence (the first such; None: no pair)."""
+    the most spectra of a strain scan (pair_life; the first such; None: no pair)."""
     best, found = -1, None
     for k, (lam, thr) in enumerate(zip(spectra, thresholds)):
         for z in complex_members(lam, thr):
@@ -74,8 +78,8 @@ def nearest_real(lam: np.ndarray, thr: float, x: float) -> tuple[float, float]:
 
 
 def resolve_collision(spectra, thresholds, start: int, lam: complex, toward: int):
-    """A collision of the pair through `lam` at index `start`, resolved: the
-    pair followed toward index 0 (toward = -1) or the end (+1) while it is
+    """A collision of the pair through `lam` at index `start` of a strain
+    scan, resolved: the pair followed (continuing, square_root) toward index 0 (toward = -1) or the end (+1) while it is
     complex, then the two real eigenvalues it collides from, each two
     nearest the midpoint of the two before. (the pair's eigenvalue, lo, hi)
     at every index, nan where not defined; None if no complex eigenvalue
@@ -85,7 +89,7 @@ def resolve_collision(spectra, thresholds, start: int, lam: complex, toward: int
     k = start
     while 0 <= k < n:
         c = complex_members(spectra[k], thresholds[k])
-        j = continuing(c, lam)
+        j = continuing(c, lam, square_root=True)
         if j is None:
             break
         lam = complex(c[j])

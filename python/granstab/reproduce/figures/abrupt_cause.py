@@ -4,6 +4,8 @@ two non-symmetric terms of K, taken away, removes them."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..claims import compare
@@ -123,7 +125,7 @@ def cause_differences(nums: dict) -> list:
     }
     if not total["total_steps"]:
         return []
-    c = {**total, "zero": 0, **{f"{p}_steps": int(nums.get(f"{p}_steps", 0)) for p, *_ in RUNS}}
+    c: dict[str, Any] = {**total, "zero": 0, **{f"{p}_steps": int(nums.get(f"{p}_steps", 0)) for p, *_ in RUNS}}
     head = (
         "Fig. 12: the abrupt law has complex pairs at {abrupt_steps:.0f} strains of its own AQS and "
         "{same_steps:.0f} of the smooth law's states, where the paper has none. "

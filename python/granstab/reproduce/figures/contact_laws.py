@@ -100,12 +100,14 @@ def _draw_counts(a0, m: ContactLaws) -> None:
     a0.plot(ha["gamma"], ha["counts"], "x", color="C3", ms=5, label="harmonic + constant k_t, abrupt law (own AQS)")
     label = "abrupt law on the smooth law's states (same packing)"
     a0.plot(hs["gamma"], hs["on_same"], "+", color="C1", ms=7, label=label)
-    label = "abrupt law, its contacts at the cap moved to the elastic side"
+    elastic: str | None = "abrupt law, its contacts at the cap moved to the elastic side"
     for run, counted in ((hs, "on_same"), (ha, "counts")):
         on = np.asarray(run[counted]) > 0
         if "cause" in run and on.any():
-            a0.plot(run["gamma"][on], run["cause"]["pairs_elastic"][on], "o", mfc="none", color="C2", ms=6, label=label)
-            label = None
+            a0.plot(
+                run["gamma"][on], run["cause"]["pairs_elastic"][on], "o", mfc="none", color="C2", ms=6, label=elastic
+            )
+            elastic = None
     a0.set_xlabel("strain γ")
     a0.set_ylabel("complex pairs of D")
     a0.set_title(f"(c) complex pairs along AQS; N = {m.attrs['n']}, μ = {m.attrs['mu']:g}", fontsize=10)
