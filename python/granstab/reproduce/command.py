@@ -12,7 +12,7 @@ paper shows, what this run measured, the figure embedded). Intermediate data
 (AQS run files aqs_*.h5, trajectories traj_*.h5, scans scan_*.h5,
 dynamics.h5, laws.h5, spiral.extxyz for OVITO) are written into DIR, so that
 --from-existing redraws the figures without recomputing. --quick: small
-scenes (N = 10-64), 1-2 minutes. Default (full): the paper's N = 500 (mu = 10 and 0.5), 100 AQS steps
+scenes (N = 10-64), a few minutes. Default (full): the paper's N = 500 (mu = 10 and 0.5), 100 AQS steps
 each, 10 AQS steps at N = 1000 (Fig. 4's events), long Newtonian dynamics: {FULL_TIME_ESTIMATE} (the main scene's AQS run
 alone, bracketing ~50 events per step, is about 1 h of it; a --quick run measures
 again and writes the estimate into its report). Seeds are fixed: the same
@@ -27,7 +27,7 @@ def configure_parser(parser):
     parser.add_argument(
         "--quick",
         action="store_true",
-        help=f"small scenes (N = 10-64), 1-2 minutes, instead of the full run (N = 500, {FULL_TIME_ESTIMATE})",
+        help=f"small scenes (N = 10-64), a few minutes, instead of the full run (N = 500, {FULL_TIME_ESTIMATE})",
     )
     parser.add_argument("--out", default="granstab-reproduce", help="output directory (default ./granstab-reproduce)")
     parser.add_argument(

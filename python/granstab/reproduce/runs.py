@@ -1,17 +1,18 @@
 """What the stages and the figures both need: the AQS run files read back
-(replayed step by step exactly as AQSRun computed them), the phases of a
-Newtonian run's M(t), dynamics.follow with a progress bar, and BLAS held
-on one thread."""
+(replayed step by step exactly as AQSRun computed them), the growth fit
+and the phases of a Newtonian run's M(t), dynamics.follow with a progress
+bar, and BLAS held on one thread."""
 
 from __future__ import annotations
 
-from collections import deque
+import hashlib
+from collections import OrderedDict, deque
 from collections.abc import Iterator
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..analysis import growth_phases
+from ..analysis import GrowthFit, fit_growth, growth_phases
 from ..dynamics import follow
 from ..model import Model
 from ..packing import Packing
@@ -78,11 +79,31 @@ def strain_step(p: Packing, dgamma: float) -> Packing:
     return aqs_step(p, dgamma, relax_to_tol, rebuild=False).after
 
 
+#: growth fits already made in this process, by the digest of (t, y, power)
+_FITS: OrderedDict[str, GrowthFit] = OrderedDict()
+_FITS_KEPT = 64
+
+
+def growth_fit(t, y, power: int = 2) -> GrowthFit:
+    """analysis.fit_growth(t, y, power), made once per distinct (t, y, power)
+    in this process: several figures fit the same run's M(t) (Figs. 6-11
+    through its phases), and one fit costs seconds. The result is frozen,
+    so sharing it is safe."""
+    t, y = np.ascontiguousarray(t, float), np.ascontiguousarray(y, float)
+    key = hashlib.sha1(t.tobytes() + y.tobytes() + str(int(power)).encode()).hexdigest()
+    if key not in _FITS:
+        _FITS[key] = fit_growth(t, y, power=power)
+        while len(_FITS) > _FITS_KEPT:
+            _FITS.popitem(last=False)
+    return _FITS[key]
+
+
 def phases(t, M):
-    """analysis.growth_phases with the second instability counted when M stays
-    above PHASE_RISE (10) times its plateau level (the default 100 is for
-    large packings; a small one's second rise is one or two decades)."""
-    return growth_phases(t, M, rise=PHASE_RISE)
+    """analysis.growth_phases (on growth_fit of M) with the second
+    instability counted when M stays above PHASE_RISE (10) times its plateau
+    level (the default 100 is for large packings; a small one's second rise
+    is one or two decades)."""
+    return growth_phases(t, M, growth=growth_fit(t, M), rise=PHASE_RISE)
 
 
 def follow_with_bar(prog: Stages, desc: str, packing, time: float, on_frame=None, **kw):

@@ -11,12 +11,13 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ...analysis import GrowthFit, fit_growth
+from ...analysis import GrowthFit
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ...storage import open_file, read_attrs
 from ..claims import compare
 from ..presets import FILES, Preset
+from ..runs import growth_fit
 from .abrupt_cause import cause_differences, cause_lines, cause_numbers
 from .common import (
     Description,
@@ -67,7 +68,7 @@ def _harmonic_kick(out, a: dict) -> HarmonicKick | None:
         return None
     tr = read_trajectory(out, FILES["harmonic"])
     try:
-        fm = fit_growth(tr.t, tr.msd)
+        fm = growth_fit(tr.t, tr.msd)
     except ValueError:
         fm = None
     return HarmonicKick(a["kick_step"], a["kick_gamma"], growth_rate(complex(a["lam_re"], a["lam_im"])), tr, fm)

@@ -11,10 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...dynamics import Trajectory
-from ...growth import damped_growth, fit_growth, pencil_growth
+from ...growth import damped_growth, pencil_growth
 from ...spectrum import growth_rate
 from ..claims import compare
 from ..presets import Preset, damping_file
+from ..runs import growth_fit
 from .common import (
     SMOOTHING_PERIODS,
     STRESS_DROP,
@@ -68,7 +69,7 @@ def measure(out, preset: Preset) -> Damping:
         tr = read_trajectory(out, damping_file(k))
         eta = float(tr.meta["eta_value"])
         rotations = bool(eta > 0 and tr.meta["eta_rot"] > 0)
-        f = fit_growth(tr.t, tr.msd)
+        f = growth_fit(tr.t, tr.msd)
         meas, err = (f.omega_i, f.omega_i_err) if f.supported else (float("nan"), float("nan"))
         pred = damped_growth(ks.lam, eta)[0] if rotations else pencil_growth(d, ks.lam, eta).real
         t_drop = stress_drop_time(tr, float(np.sqrt(ks.lam).real))

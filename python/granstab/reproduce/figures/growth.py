@@ -9,13 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import GrowthFit, Phases, fit_growth
+from ...analysis import GrowthFit, Phases
 from ...dynamics import Trajectory
 from ...growth import Oscillation, fitted_oscillation, kicked_oscillation
 from ...spectrum import census, growth_rate
 from ...storage import open_file
 from ..claims import compare
 from ..presets import FILES, Preset
+from ..runs import growth_fit
 from .common import (
     Description,
     fmt,
@@ -133,7 +134,7 @@ def measure(out, preset: Preset) -> Growth:
     ks = read_kicked_state(out)
     omega = np.sqrt(ks.lam)
     tr = read_trajectory(out, FILES["newton"])
-    fm, fa = fit_growth(tr.t, tr.msd), fit_growth(tr.t, tr.asd)
+    fm, fa = growth_fit(tr.t, tr.msd), growth_fit(tr.t, tr.asd)
     ph = plateau_phases(tr)
     exact = census(ks.initial, method="dense").pairs
     paper = census(ks.initial, method="dense", linearization="paper").pairs

@@ -10,12 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...analysis import GrowthFit, Phases, fit_growth
+from ...analysis import GrowthFit, Phases
 from ...dynamics import Trajectory
 from ...spectrum import growth_rate
 from ...storage import open_file
 from ..claims import compare
 from ..presets import FILES, Preset, newton_file
+from ..runs import growth_fit
 from .common import (
     SHARP_RISE,
     SMOOTHING_PERIODS,
@@ -131,7 +132,7 @@ def measure(out, preset: Preset) -> LongTime:
         runs.append(KickRun(tr, ph, lam, row))
     tr = runs[0].trajectory
     try:
-        fp = fit_growth(tr.t, np.abs(tr.pressure - tr.pressure[0]), power=1)
+        fp = growth_fit(tr.t, np.abs(tr.pressure - tr.pressure[0]), power=1)
     except ValueError:
         fp = None
     return LongTime(tuple(runs), ks.attrs["why"], ks.initial.n, ks.initial.model.mu, ks.lam, fp)
