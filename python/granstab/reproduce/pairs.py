@@ -33,21 +33,29 @@ def continuing(candidates: np.ndarray, lam: complex, square_root: bool = False) 
     return j if abs(candidates[j] - lam) < max(im, 1e-3 * abs(lam)) else None
 
 
+def _follow(spectra, thresholds, track: np.ndarray, start: int, lam: complex, direction: int) -> tuple[int, complex]:
+    """Follow the pair through `lam` from index `start` in `direction` while
+    it is complex (continuing, square_root), writing its eigenvalues into
+    `track`; (the first index where it is not, its last eigenvalue)."""
+    k = start
+    while 0 <= k < len(spectra):
+        c = complex_members(spectra[k], thresholds[k])
+        j = continuing(c, lam, square_root=True)
+        if j is None:
+            break
+        lam = complex(c[j])
+        track[k] = lam
+        k += direction
+    return k, lam
+
+
 def pair_life(spectra, thresholds, start: int, lam0: complex) -> tuple[int, int, np.ndarray]:
     """(first, last) index of the spectra of a strain scan in which the pair
     through `lam0` at `start` is complex (followed both ways by continuing,
     square_root), and its eigenvalue in each (nan outside its life)."""
     track = np.full(len(spectra), np.nan + 0j)
     for direction in (1, -1):
-        lam, k = lam0, start
-        while 0 <= k < len(spectra):
-            c = complex_members(spectra[k], thresholds[k])
-            j = continuing(c, lam, square_root=True)
-            if j is None:
-                break
-            lam = complex(c[j])
-            track[k] = lam
-            k += direction
+        _follow(spectra, thresholds, track, start, lam0, direction)
     alive = np.flatnonzero(np.isfinite(track.real))
     if not alive.size:
         raise ValueError(f"no complex eigenvalue continues {lam0} at index {start}")
@@ -79,22 +87,14 @@ def nearest_real(lam: np.ndarray, thr: float, x: float) -> tuple[float, float]:
 
 def resolve_collision(spectra, thresholds, start: int, lam: complex, toward: int):
     """A collision of the pair through `lam` at index `start` of a strain
-    scan, resolved: the pair followed (continuing, square_root) toward index 0 (toward = -1) or the end (+1) while it is
-    complex, then the two real eigenvalues it collides from, each two
-    nearest the midpoint of the two before. (the pair's eigenvalue, lo, hi)
-    at every index, nan where not defined; None if no complex eigenvalue
-    continues `lam` at `start`."""
+    scan, resolved: the pair followed toward index 0 (toward = -1) or the
+    end (+1) while it is complex, then the two real eigenvalues it collides
+    from, each two nearest the midpoint of the two before. (the pair's
+    eigenvalue, lo, hi) at every index, nan where not defined; None if no
+    complex eigenvalue continues `lam` at `start`."""
     n = len(spectra)
     track, lo, hi = np.full(n, np.nan + 0j), np.full(n, np.nan), np.full(n, np.nan)
-    k = start
-    while 0 <= k < n:
-        c = complex_members(spectra[k], thresholds[k])
-        j = continuing(c, lam, square_root=True)
-        if j is None:
-            break
-        lam = complex(c[j])
-        track[k] = lam
-        k += toward
+    k, lam = _follow(spectra, thresholds, track, start, lam, toward)
     if k == start:
         return None
     anchor = lam.real
