@@ -2,9 +2,11 @@
 step, and Newton with the exact K converges in a few solves."""
 
 import inspect
+import math
 
 import numpy as np
 import pytest
+import scipy.sparse
 
 import granstab as gs
 from granstab.newton import NEWTON_PARAMS, newton_relax
@@ -126,3 +128,35 @@ def test_tangent_relaxation_falls_back_to_fire(stepped):
     p.relax("fire", tol=5e-14)
     q, r = _tangent_step(p, 1e-4, max_iter=1)
     assert r.converged and q.max_force() < 5e-14 and r.iterations > 1
+
+
+def test_tangent_relaxation_on_one_metis_order_ends_where_minimum_degree_does(stepped):
+    """The tangent relaxation factors every LU of a step on the METIS order
+    of the state before it (newton.OrderedFactorize); with scipy's
+    minimum-degree order instead it reaches the same equilibrium (the same
+    contacts, positions within 1e-9, both to the tolerance). A matrix of
+    another size gets the default factorization, which solves it too."""
+    from granstab.newton import OrderedFactorize, _default_factorize, factor_state
+    from granstab.stepping import TangentRelax
+
+    p = stepped.copy()
+    p.relax("fire", tol=5e-14)
+    p = gs.Packing.from_state(p.state, p.model)
+    ordered, r = _tangent_step(p, 1e-4)
+    relax = TangentRelax(p, 5e-14)
+    relax.factorize = _default_factorize
+    relax.start = factor_state(p)
+    mmd = p.copy()
+    mmd.shear(1e-4)
+    r_mmd = relax(mmd)
+    assert relax.start is not None and TangentRelax(p, 5e-14).start is not None
+    for res in (r, r_mmd):  # Newton's chords did it (FIRE's fallback reports its time step)
+        assert res.converged and math.isnan(res.dt) and res.iterations <= 40
+    assert ordered.max_force() < 5e-14 and mmd.max_force() < 5e-14
+    for a, b in zip(ordered.contacts[:2], mmd.contacts[:2]):  # the same contacts (i, j)
+        assert np.array_equal(a, b)
+    assert np.abs(ordered.positions - mmd.positions).max() < 1e-9
+    order = OrderedFactorize(p)
+    a = scipy.sparse.csc_matrix(p.stiffness_matrix()[:30, :30] + 1e3 * scipy.sparse.identity(30))
+    b = np.arange(30.0)
+    assert np.allclose(a @ order(a).solve(b), b)

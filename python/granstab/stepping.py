@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from ._arrays import choice, count, real_number
 from .errors import SingularMatrixError
-from .newton import StateFactorization, factor_state, newton_relax
+from .newton import OrderedFactorize, StateFactorization, factor_state, newton_relax
 from .packing import STEP_RELAX_METHODS, Packing, RelaxResult
 
 
@@ -44,15 +44,18 @@ class TangentRelax:
         self.tol = real_number("tol", tol, positive=True)
         self.relaxation = Relaxation("tangent", self.tol)  # what rebinds it to a copy of `before` (worker processes)
         self.max_iter = count("max_iter", max_iter, minimum=1)
+        self.factorize = OrderedFactorize(before)  # every LU of the step on before's METIS order
         try:
-            self.start: StateFactorization | None = factor_state(before)
+            self.start: StateFactorization | None = factor_state(before, factorize=self.factorize)
         except SingularMatrixError:  # no stiffness to factor (no contacts): FIRE does it all
             self.start = None
 
     def __call__(self, packing):
         iterations = 0
         if self.start is not None:
-            rep = newton_relax(packing, tol=self.tol, max_iter=self.max_iter, pre=None, start=self.start)
+            rep = newton_relax(
+                packing, tol=self.tol, max_iter=self.max_iter, pre=None, start=self.start, factorize=self.factorize
+            )
             if rep.converged:
                 return RelaxResult(True, rep.iterations, rep.max_force, float("nan"), "tangent")
             iterations = rep.iterations

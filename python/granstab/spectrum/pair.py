@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import SingularMatrixError
-from ..linalg import factorize, metis_order, superlu
+from ..linalg import metis_order, static_lu, superlu
 from .krylov import eigs_near
 from .problem import StabilityProblem
 
@@ -124,7 +124,13 @@ class PairSolver:
     small overlaps), so even 1e-9 away the start residual is ~1e-7 and the
     corrections stall."""
 
-    def __init__(self, K_pattern: sp.spmatrix, block: int = 6, iterations: int = 12):
+    #: late in a run (hundreds of pairs at N = 500) the residual falls by ~0.45
+    #: decades per iteration: 15 % of a crowded step's probes took more than 12,
+    #: where the fallbacks cost another LU and ARPACK (~25 ms against ~1.4 ms an
+    #: iteration); 4 % take more than 20
+    ITERATIONS = 20
+
+    def __init__(self, K_pattern: sp.spmatrix, block: int = 6, iterations: int = ITERATIONS):
         self.block, self.iterations = block, iterations
         self.order = metis_order(K_pattern)
 
@@ -136,8 +142,8 @@ class PairSolver:
         (n x k, pair first) at a nearby state; None when it does not converge
         or the shift is singular (the caller falls back)."""
         sigma = sigma if abs(sigma) > 1e-9 * norm else -1e-9 * norm
-        try:
-            lu = factorize(K - sigma * sp.diags(mass), "superlu", "metis", permutation=self.order)
+        try:  # static pivots, no probe of the LU: the pair's residual below checks the result itself
+            lu = static_lu(sp.csr_matrix(K - sigma * sp.diags(mass)), self.order)
         except SingularMatrixError:
             return None
         found = _iterate(lu, K, mass, self._start(start, context, K.shape[0]), self.iterations)
@@ -168,7 +174,10 @@ def _iterate(lu, K: sp.spmatrix, mass: np.ndarray, x: np.ndarray, iterations: in
     best: tuple = (math.inf,)
     solves = 0
     for _ in range(iterations):
-        x, _ = np.linalg.qr(lu.solve(mass[:, None] * x))
+        z = lu.solve(mass[:, None] * x)
+        if not np.all(np.isfinite(z)):  # a pivot too small for static pivoting: the fallbacks take over
+            break
+        x, _ = np.linalg.qr(z)
         solves += x.shape[1]
         dx = (K @ x) / mass[:, None]
         res, y, h = _pair_of(x, dx, ref)
