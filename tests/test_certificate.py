@@ -153,3 +153,18 @@ def test_a_failed_proof_is_not_repeated_on_an_unchanged_list(case, monkeypatch):
     res, cert = certified(prob, 30, per_shift=min(40, prob.n_free // 4))
     assert cert.complete and cert.found == dense_below(prob, lam, cert.region[1])
     assert len(calls) == res.info["proof_rounds"] == 2 and res.info["located_rounds"] == 0
+
+
+def test_locating_stops_when_it_lowers_no_count(case, monkeypatch):
+    """A deficit that raising the located slices does not lower (the proof's
+    own slack, not a missing eigenvalue) ends the located rounds after two."""
+    prob, _ = case
+    real_certificate = LO._certificate
+
+    def short_by_two(sl, r, k):
+        cert = real_certificate(sl, r, k)
+        return C.Certificate(cert.method, cert.region, cert.found + 2, cert.found, False, "forced")
+
+    monkeypatch.setattr(LO, "_certificate", short_by_two)
+    res, cert = certified(prob, 30, per_shift=min(40, prob.n_free // 4))
+    assert not cert.complete and res.info["located_rounds"] == 2

@@ -49,8 +49,12 @@ CERTIFY_GUARD = 16
 #: rounds in which a failed proof redoes the whole chain with twice the eigenvalues per shift
 RAISE_ROUNDS = 2
 #: rounds in which a proof that counts eigenvalues missing redoes, with twice the eigenvalues, only
-#: the slices where the first of them lie (located by bisection of the count: locate.py)
+#: the slices where the first of them lie (located by bisection of the count: locate.py); locating
+#: stops after two rounds in a row that lower no count, and raises no slice past LOCATE_MAX_FACTOR
+#: times the per-shift count (at N = 1e4 the lowest deficit of a short deflation is not a missing
+#: eigenvalue: benchmarks/README.md).
 LOCATE_ROUNDS = 6
+LOCATE_MAX_FACTOR = 4
 CERTIFY_GUARD_FRACTION = 0.02
 
 
@@ -301,14 +305,17 @@ def _certified_rounds(sl: _LowestSlicer, lo: float, k: int, pending: list[Planne
 
     found = _repaired_rounds(sl, lo, min(n_free, k + guard), pending, floor, 0)
     cert = timed(_certificate, sl, found, k)
-    rounds = located = 0
-    while not cert.complete and max_repairs and located < LOCATE_ROUNDS and _lacks(cert):
+    rounds = located = stalled = 0
+    while not cert.complete and max_repairs and located < LOCATE_ROUNDS and _lacks(cert) and stalled < 2:
         a, b = timed(
             missing_interval, sl.prob, sl.slices, found.eigenvalues, found.lo, cert.region[1], guard, sl.match_tol
         )
-        _raise_between(sl, a, b)
+        if not _raise_between(sl, a, b):
+            break
+        lacking = _lacking(cert)
         found = _repaired_rounds(sl, found.lo, min(n_free, k + guard), pending, floor, 0)
         cert, located = timed(_certificate, sl, found, k), located + 1
+        stalled = stalled + 1 if _lacking(cert) >= lacking else 0
     for attempt in range(1, 2 + RAISE_ROUNDS if max_repairs and not cert.complete else 1):
         if attempt >= 2:
             for s in [s for s in sl.slices if s.sigma < found.end]:
@@ -329,11 +336,19 @@ def _lacks(cert: Certificate) -> bool:
     return cert.expected is not None and cert.expected > cert.found
 
 
-def _raise_between(sl: _LowestSlicer, a: float, b: float) -> None:
-    """Redo with twice their eigenvalues the slices whose trusted intervals meet (a, b)."""
+def _lacking(cert: Certificate) -> int:
+    return 0 if cert.expected is None else cert.expected - cert.found
+
+
+def _raise_between(sl: _LowestSlicer, a: float, b: float) -> bool:
+    """Redo with twice their eigenvalues the slices whose trusted intervals meet
+    (a, b), none beyond LOCATE_MAX_FACTOR times the slicer's per-shift count;
+    whether any was redone."""
     redo = [s for s in sl.slices if s.sigma - s.alpha * s.radius < b and s.sigma + s.alpha * s.radius > a]
+    redo = [s for s in redo if 2 * s.nev <= LOCATE_MAX_FACTOR * sl.nev]
     for s in redo:
         sl.solve(s.sigma, 2 * s.nev, replace=s)
+    return bool(redo)
 
 
 def _certificate(sl: _LowestSlicer, r: _Rounds, k: int) -> Certificate:
