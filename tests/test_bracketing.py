@@ -459,3 +459,27 @@ def test_an_unguarded_script_runs_with_auto_workers_serially(tmp_path):
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "steps 4" in r.stdout, r.stdout
+
+
+def test_the_command_line_takes_auto_or_a_count_of_workers(tmp_path):
+    """`--bracket-workers auto` (the default) and a count run the same AQS run."""
+    from granstab.cli import main
+
+    base = [
+        "aqs",
+        "--n",
+        "16",
+        "--phi",
+        "0.86",
+        "--seed",
+        "2",
+        "--dgamma",
+        "1e-4",
+        "--gamma-max",
+        "3e-4",
+        "--no-progress",
+    ]
+    for name, workers in (("auto.h5", "auto"), ("one.h5", "1")):
+        assert main([*base, "--out", str(tmp_path / name), "--bracket-workers", workers]) == 0
+    a, b = (RunFile(str(tmp_path / n)).read() for n in ("auto.h5", "one.h5"))
+    assert np.array_equal(a.records["sigma_xy"], b.records["sigma_xy"])

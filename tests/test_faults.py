@@ -362,6 +362,8 @@ FUZZ = [
     ["aqs", "--out", "{tmp}/a.h5", "--tol", "inf"],
     ["aqs", "--out", "{tmp}/a.h5", "--n", "8", "--tol", "1e-18", "--gamma-max", "2e-4", "--dgamma", "1e-4"],
     ["aqs", "--out", "{tmp}/a.h5", "--bracket-workers", "100000"],
+    ["aqs", "--out", "{tmp}/a.h5", "--bracket-workers", "many"],
+    ["aqs", "--out", "{tmp}/a.h5", "--bracket-workers", "0"],
     ["aqs", "--out", "{tmp}/a.h5", "--band", "1", "0", "--spectrum", "slicing"],
     ["aqs", "--out", "{tmp}/a.h5", "--k", "1", "--spectrum", "shift-invert"],
     ["aqs", "--out", "{tmp}/a.h5", "--checkpoint-seconds", "-1"],
