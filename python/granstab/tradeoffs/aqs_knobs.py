@@ -179,9 +179,9 @@ def precision_knob(data: dict, proto: Protocol, precisions, progress) -> Knob:
         t = time.process_time()
         b = bracket_events(before, after.gamma, prec, s.relax, [(lam, u, True)], after=after)[0]
         cpu = time.process_time() - t
-        lo, hi, probes, _ = b
-        row = summarize_event(EVENT_BIRTH, 0, fb["step"], lo, hi, probes, (before.gamma, after.gamma), precision=prec)
-        found[prec] = (cpu, row.gamma_c, len(probes), hi - lo)
+        step = (before.gamma, after.gamma)
+        row = summarize_event(EVENT_BIRTH, 0, fb["step"], b.lo, b.hi, b.probes, step, precision=prec)
+        found[prec] = (cpu, row.gamma_c, len(b.probes), b.hi - b.lo)
         if bar is not None:
             bar.update(1)
     if bar is not None:
