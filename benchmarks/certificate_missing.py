@@ -13,7 +13,9 @@ Lanczos (ARPACK's eigsh, the q most negative) on
 
 whose negative eigenvalues are 1 / (mu - tau) for the eigenvalues mu < tau
 of H_22 (the proof's LDL^T and m x m matrix give B), then the Ritz values
-of A on span(Z, A Z): candidates for the eigenvalues the slicing missed.
+of A on span(Z, A Z): candidates for the eigenvalues the slicing missed;
+from each candidate with Im > 0, inverse iteration (spectrum.eigenvector)
+to the eigenvalue it points at, and whether the list has it.
 """
 
 from __future__ import annotations
@@ -101,6 +103,14 @@ def main() -> None:
     for x in ritz[ritz.real < tau]:
         near = np.abs(lam - x).min()
         print(f"  {x.real:.6f} {x.imag:+.6f}i  (nearest listed eigenvalue {near:.2e} away)")
+    for x in ritz[(ritz.real < tau) & (ritz.imag > 0)]:
+        c = time.process_time()
+        e = gs.spectrum.eigenvector(prob, None, x, left=False, maxiter=40)
+        listed = np.abs(lam - e.value).min() < 1e-8 * (prob.norm or 1.0)
+        print(
+            f"  from {x:.6f}: {e.value:.6f}, residual {e.residual:.1e} after {e.iterations} steps, "
+            f"{time.process_time() - c:.1f} s CPU, listed {listed}"
+        )
 
 
 if __name__ == "__main__":
