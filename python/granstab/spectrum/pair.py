@@ -124,11 +124,14 @@ class PairSolver:
     small overlaps), so even 1e-9 away the start residual is ~1e-7 and the
     corrections stall."""
 
-    #: late in a run (hundreds of pairs at N = 500) the residual falls by ~0.45
-    #: decades per iteration: 15 % of a crowded step's probes took more than 12,
-    #: where the fallbacks cost another LU and ARPACK (~25 ms against ~1.4 ms an
-    #: iteration); 4 % take more than 20
-    ITERATIONS = 20
+    #: iterations before the fallbacks. More would save some of them late in a
+    #: run (15 % of a crowded step's probes need more than 12), but a block
+    #: iterated that long drifts to the eigenvalues nearest sigma: with 20, 15
+    #: of the 431 events of the first 15 steps at N = 500 followed another pair
+    #: (gamma_c moved by up to 7.4e-5) and 5 more lost their fits, where the
+    #: fallbacks (a fresh block, then ARPACK with an overlap test) keep the pair
+    #: (benchmarks/README.md, "bench_step.py")
+    ITERATIONS = 12
 
     def __init__(self, K_pattern: sp.spmatrix, block: int = 6, iterations: int = ITERATIONS):
         self.block, self.iterations = block, iterations
@@ -227,7 +230,7 @@ def arpack_pair(prob: StabilityProblem, lam_ref: complex, start: np.ndarray, thr
     shift-invert; the pair is the complex one that overlaps `start` best
     (score > 0.3), else the two real eigenvalues nearest Re lam_ref (nan
     when there are fewer than two)."""
-    near = eigs_near(prob, None, lam_ref.real, min(8, prob.n_full - 2))
+    near = eigs_near(prob, None, lam_ref.real, min(8, prob.near_limit()))
     lam, vec = near.eigenvalues, near.vectors
     q, _ = np.linalg.qr(start)
     best, score = None, 0.3
