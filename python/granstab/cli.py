@@ -24,6 +24,7 @@ from .budget import AUTO_WORKERS_FROM, AUTO_WORKERS_MAX, DENSE_LIMIT, check_dens
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, START_METHODS, STEP_RELAX_METHODS
+from .prepare import DEFAULT_FINISH, DEFAULT_START
 from .schema import TIMING_COLUMNS
 
 # The parser needs only the light modules above (numpy and the core): a
@@ -299,15 +300,17 @@ def add_run_options(sub) -> None:
     r.add_argument("--threads", type=_positive_int, default=1)
     r.add_argument(
         "--prepare-start",
-        default="uniform",
+        default=DEFAULT_START,
         choices=START_METHODS,
-        help="start of the preparation: uniform random positions at phi, or compressed from a dilute state (docs/preparation.md)",
+        help="start of the preparation: compressed from a dilute state, or uniform random positions at phi "
+        f"(default {DEFAULT_START}, docs/preparation.md)",
     )
     r.add_argument(
         "--prepare-finish",
-        default="relax",
+        default=DEFAULT_FINISH,
         choices=FINISH_METHODS,
-        help="last decades of the preparation: by FIRE (relax) or by Newton on the energy (docs/preparation.md)",
+        help=f"last decades of the preparation: by FIRE (relax) or by Newton on the energy (default {DEFAULT_FINISH}, "
+        "docs/preparation.md)",
     )
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"

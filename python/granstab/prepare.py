@@ -30,6 +30,14 @@ DILUTE_OVERLAP = 1e-2
 state is below this fraction of the smaller radius."""
 DILUTE_PIECE = 50
 """FIRE steps between two looks at the dilute state's largest overlap."""
+DEFAULT_START = "compressed"
+"""random_packing's start: the faster one at every N measured
+(benchmarks/README.md, bench_prepare.py)."""
+DEFAULT_FINISH = "relax"
+"""random_packing's finisher: `relax` all the way. finish="newton" is not
+the default: its hand-overs can cost more than they save (a run from a
+FIRE state at N = 2e4, max|f| 1e-6: 309k FIRE iterations after its failed
+Newton steps, against 25k for FIRE alone; benchmarks/README.md)."""
 
 
 def box_side(radii: np.ndarray, phi: float) -> float:
@@ -66,8 +74,8 @@ def random_packing(
     threads: int = 1,
     spatial_sort: bool = True,
     relax: str = "fire",
-    finish: str = "relax",
-    start: str = "uniform",
+    finish: str = DEFAULT_FINISH,
+    start: str = DEFAULT_START,
     progress=None,
 ) -> Packing:
     """A jammed binary packing of n disks (50:50 radii) at packing fraction phi
@@ -79,16 +87,18 @@ def random_packing(
 
     finish "newton" (with relax "fire"): FIRE only to NEWTON_SWITCH_TOL,
     then Newton steps on the frictionless energy
-    (granstab.jamming.minimize_energy) to tol, the result checked to be a
-    minimum (rattlers removed, K of the backbone positive definite); where
-    Newton finds no minimum to converge to, FIRE goes one decade further
-    and Newton tries again (docs/preparation.md).
-    start "uniform": uniform random positions at phi; "compressed": uniform
-    random positions at DILUTE_PHI, FIRE until no overlap is larger than
-    DILUTE_OVERLAP of the smaller radius, then every position scaled with
-    the box to phi (docs/preparation.md: a start with no large-scale density
-    fluctuations to even out, which the relaxation at phi reaches in far
-    fewer iterations).
+    (granstab.jamming.minimize_energy) to tol; where Newton finds no
+    minimum to converge to, FIRE goes one decade further and Newton tries
+    again (docs/preparation.md); "relax" (the default): `relax` all the
+    way. Either way the result is checked to be a minimum (rattlers
+    removed, K of the backbone positive definite).
+    start "compressed" (the default): uniform random positions at
+    DILUTE_PHI, FIRE until no overlap is larger than DILUTE_OVERLAP of the
+    smaller radius, then every position scaled with the box to phi
+    (docs/preparation.md: a start with no large-scale density fluctuations
+    to even out, which the relaxation at phi reaches in far fewer
+    iterations); "uniform": uniform random positions at phi (how packings
+    were made before "compressed" was the default).
     progress: True (a bar on stderr), a granstab.progress.Stages, or None:
     FIRE's iterations and max|f| every FIRE_PIECE steps, then one unit per
     Newton step."""
@@ -176,7 +186,7 @@ def jam(
     relax: str = "fire",
     tol: float = PAPER_TOL,
     max_iter: int = 2_000_000,
-    finish: str = "relax",
+    finish: str = DEFAULT_FINISH,
     progress=None,
 ) -> JamReport:
     """Relax the frictionless packing p in place to max|f| < tol, as

@@ -33,6 +33,10 @@ PROTOCOL = "protocol"
 TABLES = {"records": RECORDS, "pairs": PAIRS, "events": EVENTS, "probes": PROBES}
 """RunData's name of each table -> its group in the file."""
 
+UNRECORDED_PREPARATION = {"prepare_start": "uniform", "prepare_finish": "relax"}
+"""The scene attributes of a file written before the scene recorded how its
+packing was prepared: the preparation of that time (readers fill them in)."""
+
 # ------------------------------------------------------------------ columns
 TIMING_COLUMNS = ("t_shear", "t_relax", "t_assembly", "t_spectrum", "t_bracket")
 """Seconds spent per step in each stage: the only columns that differ between

@@ -62,6 +62,7 @@ from .schema import (
     SCHEMA_VERSION,
     STATES,
     TABLES,
+    UNRECORDED_PREPARATION,
     column_array,
     read_attrs,
     write_attrs,
@@ -357,7 +358,7 @@ class RunFile:
         return RunData(
             path=self.path,
             schema=version,
-            scene=read_attrs(f[SCENE]),
+            scene={**UNRECORDED_PREPARATION, **read_attrs(f[SCENE])},
             radii=f[f"{SCENE}/radii"][()],
             masses=f[f"{SCENE}/masses"][()],
             protocol=read_attrs(f[PROTOCOL]),

@@ -14,6 +14,7 @@ from ..budget import bounded_workers
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import PAPER_TOL, RELAX_METHODS, STEP_RELAX_METHODS
+from ..prepare import DEFAULT_FINISH, DEFAULT_START
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
 
@@ -103,8 +104,9 @@ class Protocol:
 @dataclass(frozen=True)
 class Scene:
     """The AQS run's packing: n disks at packing fraction phi from `seed`
-    (granstab.random_packing, relaxed by `prepare_relax`) under `model`;
-    `threads` of the force passes (not part of the results)."""
+    (granstab.random_packing with its default start and finisher, relaxed
+    by `prepare_relax`) under `model`; `threads` of the force passes (not
+    part of the results). Its attributes record the start and finisher."""
 
     n: int = 500
     phi: float = 0.88
@@ -128,5 +130,7 @@ class Scene:
             "phi": self.phi,
             "seed": self.seed,
             "prepare_relax": self.prepare_relax,
+            "prepare_start": DEFAULT_START,
+            "prepare_finish": DEFAULT_FINISH,
             **self.model.to_attrs(),
         }
