@@ -17,8 +17,8 @@ import tempfile
 import numpy as np
 
 HERE = pathlib.Path(__file__).parent
-# A frictional scene in which complex pairs are born and bracketed within 80 steps.
-AQS_ARGS = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "2", "--dgamma", "2e-4", "--gamma-max", "1.6e-2"]
+# A frictional scene in which complex pairs are born and bracketed within 80 steps (seed 4: 29 events, 322 probes).
+AQS_ARGS = ["--n", "24", "--phi", "0.86", "--mu", "10", "--seed", "4", "--dgamma", "2e-4", "--gamma-max", "1.6e-2"]
 
 
 def aqs_results(workdir: pathlib.Path) -> dict[str, np.ndarray]:
