@@ -3,6 +3,7 @@ atomic replacements, the schema is versioned, and broken files are refused
 with the file and the fault named."""
 
 import dataclasses
+import inspect
 import shutil
 
 import h5py
@@ -10,6 +11,8 @@ import numpy as np
 import pytest
 
 import granstab as gs
+from granstab import prepare
+from granstab.schema import UNRECORDED_PREPARATION
 from granstab.state import PackingState
 from granstab.storage import SCHEMA_VERSION, RunFile, open_file, read_attrs, read_state, write_state
 
@@ -185,3 +188,19 @@ def test_read_attrs_gives_python_values(tmp_path):
     assert type(a["x"]) is float and a["x"] == 0.25
     assert a["word"] == "fire" and a["text"] == "damped"
     assert isinstance(a["v"], np.ndarray) and a["v"].tolist() == [0.0, 1.0, 2.0]
+
+
+def test_a_run_file_records_how_its_packing_was_prepared(sheared64, tmp_path):
+    """The scene records the start and the finisher that random_packing
+    uses by default (what aqs prepares with); a file written before they
+    were recorded reads as the preparation of that time."""
+    defaults = inspect.signature(prepare.random_packing).parameters
+    attrs = gs.Scene(n=sheared64.n).attrs()
+    assert attrs["prepare_start"] == defaults["start"].default == prepare.DEFAULT_START == "compressed"
+    assert attrs["prepare_finish"] == defaults["finish"].default == prepare.DEFAULT_FINISH
+    new = RunFile(tmp_path / "new.h5")
+    new.create(attrs, {"dgamma": 1e-4}, sheared64.radii, sheared64.masses, "test")
+    scene = new.read().scene
+    assert (scene["prepare_start"], scene["prepare_finish"]) == (prepare.DEFAULT_START, prepare.DEFAULT_FINISH)
+    old = new_run(tmp_path / "old.h5", sheared64).read().scene  # a scene without them
+    assert {k: old[k] for k in UNRECORDED_PREPARATION} == {"prepare_start": "uniform", "prepare_finish": "relax"}
