@@ -52,7 +52,7 @@ def aqs_states(n, steps, dgamma, skip=0):
 
 @pytest.mark.parametrize(
     "n, steps, dgamma, skip, method",
-    [(64, 22, 1e-4, 9, "slicing"), (64, 22, 1e-4, 9, "auto"), (256, 4, 2e-4, 0, "slicing")],
+    [(64, 22, 1e-4, 9, "slicing"), (64, 22, 1e-4, 9, "auto"), (256, 6, 2e-4, 2, "slicing")],
 )
 def test_whole_census_equals_dense_lapack_at_every_step(n, steps, dgamma, skip, method):
     counts = []
