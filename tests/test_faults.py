@@ -3,6 +3,7 @@ changed bit or value of a run file refused by name on inspect and resume,
 bad relaxation parameters refused, failed writes that leave the old file
 and nothing else, and protocols that end where they say."""
 
+import dataclasses
 import errno
 import os
 import subprocess
@@ -421,8 +422,9 @@ def test_scale_crowded_steps_and_nonlinear_kicks_are_warned(tmp_path):
     with pytest.warns(UserWarning, match="left the linear regime"):
         dynamics.follow(q, 20.0)
     with pytest.warns(UserWarning, match="within one step of dgamma"):
-        coarse = Protocol(dgamma=5e-2, gamma_max=5e-2, bracket=False)  # 14 events in its one step
-        AQSRun(tmp_path / "coarse.h5", SCENE, coarse, progress=False).run()
+        coarse = Protocol(dgamma=5e-2, gamma_max=5e-2, bracket=False)
+        crowded = dataclasses.replace(SCENE, seed=4)  # 14 events in its one step (seed 2: 0)
+        AQSRun(tmp_path / "coarse.h5", crowded, coarse, progress=False).run()
 
 
 @pytest.fixture
