@@ -1,10 +1,12 @@
 """Cost of a preparation, `granstab.random_packing(N, phi=0.86, seed=0)`, its
-starts (start="uniform": random positions at phi; "compressed": random
-positions at DILUTE_PHI, relaxed, compressed to phi) and finishers
-(finish="relax": FIRE all the way to 5e-14; "newton": FIRE to
-NEWTON_SWITCH_TOL, then Newton on the energy) side by side, in one run:
+starts (start="compressed", the default: random positions at DILUTE_PHI,
+relaxed, compressed to phi; "uniform": random positions at phi) and
+finishers (finish="relax", the default: FIRE all the way to 5e-14;
+"newton": FIRE to NEWTON_SWITCH_TOL, then Newton on the energy) side by
+side, in one run:
 
     python benchmarks/bench_prepare.py                          # N = 1e3 .. 2e4, all four
+    python benchmarks/bench_prepare.py --starts compressed --methods relax --seeds 0 1 2   # the default
     python benchmarks/bench_prepare.py --sizes 100000 --starts compressed --methods relax
     python benchmarks/bench_prepare.py --sizes 2000 5000 --seeds 0 1 2
     python benchmarks/bench_prepare.py --sizes 2000 20000 --switch 1e-5 1e-6 1e-7

@@ -13,7 +13,7 @@ from granstab.aqs import AQSRun, Protocol, Scene
 from granstab.bracketing import summarize_event
 from granstab.storage import RunFile
 
-SCENE = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+SCENE = Scene(n=24, phi=0.86, seed=6, model=gs.Model(mu=10.0))  # 6 events, 68 probes by gamma = 4e-3
 PROTO = Protocol(dgamma=2e-4, gamma_max=4e-3)
 
 
