@@ -118,11 +118,17 @@ def test_at_zero_history_both_linearizations_agree_exactly():
     assert (p.dynamical_matrix("paper", linearization="paper") != p.dynamical_matrix("paper")).nnz == 0
 
 
-def test_pair_free_scene_is_symmetric_only_under_the_paper_linearization(sheared64):
-    """Harmonic + constant k_t + abrupt cap: symmetric K under "paper", an
-    antisymmetric part ~ |F_t| / r under "exact" (docs/physics.md §4)."""
-    q = sheared64.with_model(gs.Model.scene("harmonic-abrupt", mu=10.0), keep_history=True)
-    assert np.any(q.contact_table().tau != 0)
+def test_pair_free_scene_is_symmetric_only_under_the_paper_linearization():
+    """Harmonic + constant k_t + abrupt cap, no contact sliding: symmetric K
+    under "paper", an antisymmetric part ~ |F_t| / r under "exact"
+    (docs/physics.md §4). Seed 0: no contact at the cap after 5 steps of
+    2e-3 (seed 3's packing has one)."""
+    p = gs.random_packing(64, phi=0.88, seed=0)
+    for _ in range(5):
+        p.shear(2e-3)
+        p.relax("fire", tol=1e-12)
+    q = p.with_model(gs.Model.scene("harmonic-abrupt", mu=10.0), keep_history=True)
+    assert np.any(q.contact_table().tau != 0) and q.sliding_contacts() == 0
     kp = q.stiffness_matrix(linearization="paper")
     ke = q.stiffness_matrix()
     scale = abs(kp).max()
