@@ -26,8 +26,10 @@ TOL = 1e-13
 def states():
     """Two consecutive AQS states of 300 frictional disks (mu = 10, sheared
     3 x 1e-3, then one more step of 1e-4 with FIRE to 1e-12): pairs exist,
-    one of them with |Im| ~ 1e-2 ||D||."""
-    p = gs.random_packing(300, phi=0.88, seed=5, model=gs.Model(mu=10))
+    one of them with |Im| ~ 1e-2 ||D||. The uniform start: the checks below
+    were tuned on this state (a pair above 40-per-shift discs), which the
+    compressed start's seeds 0-2 do not give."""
+    p = gs.random_packing(300, phi=0.88, seed=5, model=gs.Model(mu=10), start="uniform")
     for _ in range(3):
         p.shear(1e-3)
         p.relax("fire", tol=1e-12)
