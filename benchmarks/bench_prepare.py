@@ -1,12 +1,13 @@
 """Cost of a preparation, `granstab.random_packing(N, phi=0.86, seed=0)`, its
 starts (start="compressed", the default: random positions at DILUTE_PHI,
 relaxed, compressed to phi; "uniform": random positions at phi) and
-finishers (finish="relax", the default: FIRE all the way to 5e-14;
-"newton": FIRE to NEWTON_SWITCH_TOL, then Newton on the energy) side by
-side, in one run:
+finishers (finish="auto", the default: "late-newton" from NEWTON_MIN_N disks on,
+else "relax"; "relax": FIRE all the way to 5e-14; "newton" and
+"late-newton": FIRE to NEWTON_SWITCH_TOL or LATE_SWITCH_TOL, then Newton on
+the energy) side by side, in one run:
 
     python benchmarks/bench_prepare.py                          # N = 1e3 .. 2e4, all four
-    python benchmarks/bench_prepare.py --starts compressed --methods relax --seeds 0 1 2   # the default
+    python benchmarks/bench_prepare.py --starts compressed --methods auto --seeds 0 1 2   # the default
     python benchmarks/bench_prepare.py --sizes 100000 --starts compressed --methods relax
     python benchmarks/bench_prepare.py --sizes 2000 5000 --seeds 0 1 2
     python benchmarks/bench_prepare.py --sizes 2000 20000 --switch 1e-5 1e-6 1e-7
@@ -39,7 +40,7 @@ PHI, TOL = 0.86, 5e-14
 
 
 def case(n: int, seed: int, start: str, finish: str, switch: float, threads: int) -> dict:
-    prepare.NEWTON_SWITCH_TOL = switch
+    prepare.NEWTON_SWITCHES = {**prepare.NEWTON_SWITCHES, "newton": switch}
     cpu, wall = time.process_time(), time.perf_counter()
     p = prepare.initial_packing(n, PHI, seed, (0.5, 0.7), gs.Model(), threads=threads, start=start)
     rep = prepare.jam(p, tol=TOL, finish=finish)
@@ -49,7 +50,7 @@ def case(n: int, seed: int, start: str, finish: str, switch: float, threads: int
         seed=seed,
         start=start,
         finish=finish,
-        switch=switch if finish == "newton" else None,
+        switch=prepare.NEWTON_SWITCHES.get(prepare.finish_method(n, "fire", finish)),
         threads=threads,
         cpu_s=cpu,
         wall_s=wall,
@@ -74,7 +75,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"# load average at start: {os.getloadavg()}", flush=True)
     header = (
-        f"{'N':>7} {'seed':>4} {'start':>10} {'finish':>7} {'switch':>7} {'thr':>3} {'cpu s':>8} {'wall s':>8} "
+        f"{'N':>7} {'seed':>4} {'start':>10} {'finish':>11} {'switch':>7} {'thr':>3} {'cpu s':>8} {'wall s':>8} "
         f"{'ms/part':>8} {'FIRE it':>8} {'Newton':>6} {'fact':>4} {'hand':>4} {'max|f|':>8} {'E/N':>14} {'min':>3}"
     )
     print(header, flush=True)
@@ -93,7 +94,7 @@ def main() -> None:
         rows.append(r)
         sw = f"{r['switch']:.0e}" if r["switch"] else "-"
         print(
-            f"{r['n']:>7} {r['seed']:>4} {r['start']:>10} {r['finish']:>7} {sw:>7} {r['threads']:>3} "
+            f"{r['n']:>7} {r['seed']:>4} {r['start']:>10} {r['finish']:>11} {sw:>7} {r['threads']:>3} "
             f"{r['cpu_s']:>8.2f} {r['wall_s']:>8.2f} {r['ms_per_particle']:>8.3f} {r['fire_iterations']:>8} "
             f"{r['newton_steps']:>6} {r['factorizations']:>4} {r['hand_overs']:>4} {r['max_force']:>8.1e} "
             f"{r['energy_per_particle']:>14.10e} {'yes' if r['minimum'] else 'NO':>3}",

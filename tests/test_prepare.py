@@ -77,3 +77,26 @@ def test_start_is_validated():
         gs.random_packing(16, start="grid")
     with pytest.raises(InvalidInput, match="start"):
         prepare.initial_packing(16, 0.86, 0, (0.5, 0.7), gs.Model(), start="lattice")
+
+
+def test_auto_is_relax_for_small_packings_and_late_newton_for_large_ones():
+    n = prepare.NEWTON_MIN_N
+    assert [prepare.finish_method(k) for k in (n - 1, n)] == ["relax", "late-newton"]
+    assert prepare.finish_method(n, relax="damped") == "relax"
+    assert prepare.finish_method(n - 1, finish="newton") == "newton"
+    with pytest.raises(InvalidInput, match="finish"):
+        prepare.finish_method(16, finish="cholesky")
+    with pytest.raises(InvalidInput, match="late-newton"):
+        prepare.jam(prepare.initial_packing(64, 0.86, 0, (0.5, 0.7), gs.Model()), relax="damped", finish="late-newton")
+
+
+def test_the_late_newton_finisher_ends_in_fires_minimum():
+    """From max|f| = LATE_SWITCH_TOL the state is in the basin of FIRE's own
+    minimum: Newton ends there (the same energy to rounding), a true minimum."""
+    fire = prepare.initial_packing(400, 0.86, 1, (0.5, 0.7), gs.Model(), start="compressed")
+    late = fire.copy()
+    assert prepare.jam(fire, finish="relax").newton == ()
+    report = prepare.jam(late, finish="late-newton")
+    assert report.minimum == "" and report.newton_steps > 0 and report.max_force < prepare.PAPER_TOL
+    assert late.potential_energy() == pytest.approx(fire.potential_energy(), rel=1e-12)
+    assert np.abs(late.positions - fire.positions).max() < 1e-6

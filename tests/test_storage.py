@@ -197,10 +197,12 @@ def test_a_run_file_records_how_its_packing_was_prepared(sheared64, tmp_path):
     defaults = inspect.signature(prepare.random_packing).parameters
     attrs = gs.Scene(n=sheared64.n).attrs()
     assert attrs["prepare_start"] == defaults["start"].default == prepare.DEFAULT_START == "compressed"
-    assert attrs["prepare_finish"] == defaults["finish"].default == prepare.DEFAULT_FINISH
+    assert defaults["finish"].default == prepare.DEFAULT_FINISH == "auto"
+    assert attrs["prepare_finish"] == prepare.finish_method(sheared64.n) == "relax"  # what "auto" ran
+    assert gs.Scene(n=prepare.NEWTON_MIN_N).attrs()["prepare_finish"] == "late-newton"
     new = RunFile(tmp_path / "new.h5")
     new.create(attrs, {"dgamma": 1e-4}, sheared64.radii, sheared64.masses, "test")
     scene = new.read().scene
-    assert (scene["prepare_start"], scene["prepare_finish"]) == (prepare.DEFAULT_START, prepare.DEFAULT_FINISH)
+    assert (scene["prepare_start"], scene["prepare_finish"]) == (prepare.DEFAULT_START, "relax")
     old = new_run(tmp_path / "old.h5", sheared64).read().scene  # a scene without them
     assert {k: old[k] for k in UNRECORDED_PREPARATION} == {"prepare_start": "uniform", "prepare_finish": "relax"}

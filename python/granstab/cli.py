@@ -24,7 +24,7 @@ from .budget import AUTO_WORKERS_FROM, AUTO_WORKERS_MAX, DENSE_LIMIT, check_dens
 from .errors import GranstabError, InvalidInput
 from .model import NORMAL_LAWS, TANGENTIAL_LAWS, TANGENTIAL_STIFFNESS, Model
 from .packing import FINISH_METHODS, PAPER_TOL, RELAX_METHODS, START_METHODS, STEP_RELAX_METHODS
-from .prepare import DEFAULT_FINISH, DEFAULT_START
+from .prepare import DEFAULT_FINISH, DEFAULT_START, NEWTON_MIN_N, NEWTON_SWITCHES, finish_method
 from .schema import TIMING_COLUMNS
 
 # The parser needs only the light modules above (numpy and the core): a
@@ -60,7 +60,9 @@ def run(args) -> int:
         finish=args.prepare_finish,
     )
     print(f"# granstab: N = {p.n}, phi = {args.phi}, L = {p.box_side:.4f}, model = {model}")
-    how = "FIRE" if args.prepare_finish == "relax" else "FIRE, then Newton on the energy,"
+    how = (
+        "FIRE" if finish_method(args.n, "fire", args.prepare_finish) == "relax" else "FIRE, then Newton on the energy,"
+    )
     print(
         f"# prepared in {time.perf_counter() - t0:.2f} s ({args.prepare_start} start, frictionless {how} "
         f"to max|f| < {PAPER_TOL:g}, then friction on)"
@@ -309,8 +311,10 @@ def add_run_options(sub) -> None:
         "--prepare-finish",
         default=DEFAULT_FINISH,
         choices=FINISH_METHODS,
-        help=f"last decades of the preparation: by FIRE (relax) or by Newton on the energy (default {DEFAULT_FINISH}, "
-        "docs/preparation.md)",
+        help="last decades of the preparation: by FIRE (relax), by Newton on the energy from max|f| = "
+        f"{NEWTON_SWITCHES['newton']:g} (newton) or {NEWTON_SWITCHES['late-newton']:g} (late-newton), or auto: "
+        f"late-newton from N = {NEWTON_MIN_N} on, else relax (default "
+        f"{DEFAULT_FINISH}, docs/preparation.md)",
     )
     r.add_argument(
         "--max-dense", type=_nonneg_int, default=600, help="largest N for which the spectrum is computed densely"

@@ -52,9 +52,11 @@ STEP_RELAX_METHODS = ("tangent", *RELAX_METHODS)
 """The relaxations of an AQS step (granstab.stepping): the packing's own
 methods, and "tangent" (Newton along the linear response of the state
 before the step)."""
-FINISH_METHODS = ("relax", "newton")
+FINISH_METHODS = ("auto", "relax", "newton", "late-newton")
 """How random_packing does the last decades of a preparation: by its `relax`
-itself, or by Newton steps on the frictionless energy (granstab.jamming)."""
+itself, or by Newton steps on the frictionless energy (granstab.jamming)
+from an early or a late hand-over; "auto" picks one by N
+(granstab.prepare.finish_method)."""
 START_METHODS = ("uniform", "compressed")
 """Where random_packing's disks start: at uniform random positions at the
 packing fraction asked, or compressed to it from a relaxed dilute state."""

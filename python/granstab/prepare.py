@@ -33,11 +33,28 @@ DILUTE_PIECE = 50
 DEFAULT_START = "compressed"
 """random_packing's start: the faster one at every N measured
 (benchmarks/README.md, bench_prepare.py)."""
-DEFAULT_FINISH = "relax"
-"""random_packing's finisher: `relax` all the way. finish="newton" is not
-the default: its hand-overs can cost more than they save (a run from a
-FIRE state at N = 2e4, max|f| 1e-6: 309k FIRE iterations after its failed
-Newton steps, against 25k for FIRE alone; benchmarks/README.md)."""
+DEFAULT_FINISH = "auto"
+"""random_packing's finisher: finish_method's choice for N."""
+LATE_SWITCH_TOL = 1e-10
+"""max|f| at which finish="late-newton" hands over from FIRE to Newton:
+late enough that the state is in the basin of its minimum (an early
+hand-over can fail, and FIRE then restarts from rest), early enough to
+skip FIRE's slowest tails (benchmarks/README.md: N = 2e4, seed 1, FIRE
+stalls near 1.6e-13; Newton from 1e-10 converges in 9 steps)."""
+NEWTON_MIN_N = 10_000
+"""finish="auto" is "late-newton" from this many disks on, "relax" below."""
+NEWTON_SWITCHES = {"newton": NEWTON_SWITCH_TOL, "late-newton": LATE_SWITCH_TOL}
+"""The first hand-over of each Newton finisher."""
+
+
+def finish_method(n: int, relax: str = "fire", finish: str = DEFAULT_FINISH) -> str:
+    """The finisher that random_packing(n, relax=relax, finish=finish)
+    runs: `finish` itself, or for "auto" "late-newton" (FIRE from
+    NEWTON_MIN_N disks on) or "relax"."""
+    choice("finish", finish, FINISH_METHODS)
+    if finish != "auto":
+        return finish
+    return "late-newton" if relax == "fire" and n >= NEWTON_MIN_N else "relax"
 
 
 def box_side(radii: np.ndarray, phi: float) -> float:
@@ -89,9 +106,10 @@ def random_packing(
     then Newton steps on the frictionless energy
     (granstab.jamming.minimize_energy) to tol; where Newton finds no
     minimum to converge to, FIRE goes one decade further and Newton tries
-    again (docs/preparation.md); "relax" (the default): `relax` all the
-    way. Either way the result is checked to be a minimum (rattlers
-    removed, K of the backbone positive definite).
+    again (docs/preparation.md); "late-newton": the same from
+    LATE_SWITCH_TOL; "relax": `relax` all the way; "auto" (the default):
+    finish_method(n, relax). Either way the result is checked to be a
+    minimum (rattlers removed, K of the backbone positive definite).
     start "compressed" (the default): uniform random positions at
     DILUTE_PHI, FIRE until no overlap is larger than DILUTE_OVERLAP of the
     smaller radius, then every position scaled with the box to phi
@@ -193,16 +211,16 @@ def jam(
     random_packing does (its arguments of the same names), and check the
     result (granstab.jamming.check_minimum, in JamReport.minimum): a warning
     where a packing relaxed to tol <= NEWTON_SWITCH_TOL is a saddle."""
-    choice("finish", finish, FINISH_METHODS)
-    if finish == "newton" and relax != "fire":
-        raise InvalidInput(f"finish: 'newton' takes over from relax='fire', got relax={relax!r}")
+    finish = finish_method(p.n, relax, finish)
+    if finish in NEWTON_SWITCHES and relax != "fire":
+        raise InvalidInput(f"finish: {finish!r} takes over from relax='fire', got relax={relax!r}")
     bar = progress_bar(progress, None, f"prepare N = {p.n}", unit="stage")
     try:
         if relax != "fire":
             r = p.relax(relax, tol=tol, max_iter=max_iter)
             report = JamReport(r.iterations, (), r.max_force)
         else:
-            report = _fire_then_newton(p, tol, max_iter, bar, newton=finish == "newton")
+            report = _fire_then_newton(p, tol, max_iter, bar, NEWTON_SWITCHES.get(finish))
     finally:
         if bar is not None:
             bar.close()
@@ -240,14 +258,14 @@ class _Fire:
                 self.bar.update(0, postfix=f"FIRE: {self.iterations} iterations, max|f| = {r.max_force:.1e}")
 
 
-def _fire_then_newton(p: Packing, tol: float, max_iter: int, bar, newton: bool) -> JamReport:
-    """FIRE to tol or, with `newton`, to NEWTON_SWITCH_TOL and Newton on the
+def _fire_then_newton(p: Packing, tol: float, max_iter: int, bar, switch: float | None) -> JamReport:
+    """FIRE to tol or, with a `switch`, to that max|f| and Newton on the
     energy from there. Where Newton takes no step (K not positive definite,
     or a step that does not lower |f|), FIRE goes on from where it was, one
     decade further, and Newton tries again; where Newton took steps but
     found no minimum, FIRE starts afresh from the state Newton left."""
     fire = _Fire(p, max_iter, bar)
-    switch = NEWTON_SWITCH_TOL if newton else tol
+    switch = tol if switch is None else switch
     reports: list[JammingReport] = []
     while True:
         fire.run(max(tol, switch))

@@ -14,7 +14,7 @@ from ..budget import bounded_workers
 from ..errors import InvalidInput
 from ..model import Model
 from ..packing import PAPER_TOL, RELAX_METHODS, STEP_RELAX_METHODS
-from ..prepare import DEFAULT_FINISH, DEFAULT_START
+from ..prepare import DEFAULT_START, finish_method
 
 SPECTRUM_METHODS = ("dense", "slicing", "shift-invert", "none")
 
@@ -131,6 +131,6 @@ class Scene:
             "seed": self.seed,
             "prepare_relax": self.prepare_relax,
             "prepare_start": DEFAULT_START,
-            "prepare_finish": DEFAULT_FINISH,
+            "prepare_finish": finish_method(self.n, self.prepare_relax),
             **self.model.to_attrs(),
         }
