@@ -106,7 +106,7 @@ def _paper_scenes(name: str, n: int, **settings) -> Preset:
         name=name,
         main=SceneSpec(n=n, phi=0.86, seed=0, mu=10.0, dgamma=1e-4, gamma_max=1e-2),
         second=SceneSpec(n=n, phi=0.86, seed=0, mu=0.5, dgamma=1e-4, gamma_max=1e-2),
-        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
+        fig2=SceneSpec(n=10, phi=0.86, seed=3, mu=10.0, dgamma=1e-5, gamma_max=5e-3),
         fig3_points=150,
         **settings,
     )
@@ -115,10 +115,10 @@ def _paper_scenes(name: str, n: int, **settings) -> Preset:
 PRESETS = {
     "tiny": Preset(
         name="tiny",
-        main=SceneSpec(n=24, phi=0.86, seed=2, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
-        laws_scene=SceneSpec(n=24, phi=0.86, seed=1, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
+        main=SceneSpec(n=24, phi=0.86, seed=6, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
+        laws_scene=SceneSpec(n=24, phi=0.86, seed=0, mu=10.0, dgamma=2e-4, gamma_max=6e-3),
         second=SceneSpec(n=16, phi=0.86, seed=1, mu=0.5, dgamma=2e-4, gamma_max=6e-3),
-        fig2=SceneSpec(n=10, phi=0.86, seed=2, mu=10.0, dgamma=4e-5, gamma_max=5e-3),
+        fig2=SceneSpec(n=10, phi=0.86, seed=3, mu=10.0, dgamma=4e-5, gamma_max=5e-3),
         fig3_points=40,
         t_long_factor=40.0,
         t_long_min=1000.0,
