@@ -21,7 +21,7 @@ seconds, the wall seconds of the factorization, of the solves and of the
 rest (the block Arnoldi's orthogonalization, the restarts), and the
 eigenvalues in the slice's disc.
 
-The scene: random_packing(N, phi = 0.86, seed = 1, Model(mu = 10),
+The scene: random_packing(N, phi = 0.86, seed = 1, Model(mu = 10), start = "uniform",
 tol = 1e-12), 10 AQS steps of 1e-4 relaxed by FIRE to 1e-12, cached in
 benchmarks/results/certificate/. One BLAS thread.
 """
@@ -52,7 +52,7 @@ def scene(n: int) -> gs.Packing:
     p = load_packing(path, MODEL)
     if p is not None:
         return p
-    p = gs.random_packing(n, phi=0.86, seed=1, model=MODEL, tol=TOL)
+    p = gs.random_packing(n, phi=0.86, seed=1, model=MODEL, tol=TOL, start="uniform")
     for _ in range(STEPS):
         p.shear(DGAMMA)
         p.relax("fire", tol=TOL)
