@@ -127,3 +127,23 @@ def test_resume_from_a_broken_file_is_refused_by_name(uninterrupted, tmp_path, r
     with h5py.File(missing, "a") as f:
         digests.sign(f)  # the same fault in a file whose digests agree: the checkpoint's own check
     refused_quickly(AQSRun(missing, scene, proto, progress=False).run, "missing.h5", "checkpoint_00000077")
+
+
+def test_a_file_prepared_by_an_older_default_resumes(uninterrupted, tmp_path):
+    """A run file written before the scene recorded its preparation (read as
+    the uniform start of that time) goes on from its checkpoint under
+    today's default preparation; what the run computes must still match."""
+    scene = Scene(n=24, phi=0.86, seed=2, model=gs.Model(mu=10.0))
+    proto = Protocol(dgamma=2e-4, gamma_max=8e-3)
+    older = tmp_path / "older.h5"
+    shutil.copyfile(uninterrupted, older)
+    with h5py.File(older, "a") as f:
+        for key in ("prepare_start", "prepare_finish"):
+            del f["scene"].attrs[key]
+        digests.sign(f)
+    assert RunFile(older).read().scene["prepare_start"] == "uniform"
+    data = AQSRun(older, scene, proto, progress=False).run()
+    assert data.checkpoint["finished"] and data.checkpoint["step"] == N_STEPS
+    other = Scene(n=24, phi=0.87, seed=2, model=gs.Model(mu=10.0))
+    with pytest.raises(gs.InvalidInput, match="phi"):
+        AQSRun(older, other, proto, progress=False).run()

@@ -46,8 +46,8 @@ Cost. A probe is one relaxation from `before` (the step's "tangent" chord
 steps on one LU of K(before), ~3.5 ms at N = 500; where the chords stall, as
 for about half the probes of a crowded step, a fresh LU on before's METIS
 order and a few more chords, ~13 ms), one LU of K - sigma M and two to
-twenty block solves (spectrum.pair.PairSolver): ~17 ms early in a run,
-~24 ms late (CPU seconds under load). An event
+twelve block solves (spectrum.pair.PairSolver): ~17 ms early in a run,
+~25 ms late (CPU seconds under load). An event
 takes about 11 probes: ~6 of the root-find (Delta is linear only within
 ~1e-7 .. 1e-5 of gamma_c at N = 500 and bends, kinks or turns over beyond,
 so the first probes are mostly bisection steps into that window), ~4 fit

@@ -27,6 +27,7 @@ from ..prepare import random_packing
 from ..progress import Stages, progress_bar
 from ..runcheck import check_checkpoint, check_equilibrium
 from ..runlock import exclusive_writer
+from ..schema import UNRECORDED_PREPARATION as PREPARATION_ATTRS
 from ..schema import checkpoint_name
 from ..stepping import AQSStep, Relaxation, step
 from ..storage import RunData, RunFile, writable_path
@@ -119,7 +120,13 @@ class AQSRun:
         return p
 
     def _check_same(self, data):
+        """The file's scene and protocol are this run's. How the packing was
+        prepared is not compared once the file has a checkpoint: the run goes
+        on from its stored state (an older file, prepared by an older default,
+        resumes)."""
         want_s, want_p = self.scene.attrs(), self.proto.attrs()
+        if data["checkpoint"] is not None:
+            want_s = {k: v for k, v in want_s.items() if k not in PREPARATION_ATTRS}
         for name, want, got in (("scene", want_s, data["scene"]), ("protocol", want_p, data["protocol"])):
             for key, v in want.items():
                 g = got.get(key)
