@@ -58,7 +58,7 @@ class Protocol:
     band: tuple | None = None  # Re-lambda band of the slicing census (None: all)
     bracket: bool = True
     bracket_precision: float = 1e-9
-    # worker processes for the events of one step: "auto" (budget.event_workers) or a number; results identical for any
+    # worker processes for the events of one step: "auto" (bracketing.event_workers) or a number; results identical for any
     bracket_workers: int | str = "auto"
     stop_after_births: int = 0  # 0: run to gamma_max
     checkpoint_seconds: float = 60.0
